@@ -1,0 +1,38 @@
+# Build options and the compile flags every Flatland target shares.
+option(FLATLAND_BUILD_TESTS "Build the tests and benchmarks" ON)
+option(FLATLAND_WERROR "Treat warnings in Flatland's own code as errors" OFF)
+set(FLATLAND_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
+set_property(CACHE FLATLAND_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
+
+# Never -march=native: Debian's PCL is built for generic x86-64 and Eigen's alignment
+# assumptions must match it, or binaries crash.
+find_program(FLATLAND_CCACHE ccache)
+if(FLATLAND_CCACHE)
+  set(CMAKE_C_COMPILER_LAUNCHER ${FLATLAND_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${FLATLAND_CCACHE})
+endif()
+
+if(FLATLAND_SANITIZE)
+  if(NOT FLATLAND_SANITIZE MATCHES "^(address,undefined|address|undefined|thread)$")
+    message(FATAL_ERROR "FLATLAND_SANITIZE must be 'address,undefined' or 'thread', got '${FLATLAND_SANITIZE}'")
+  endif()
+  add_compile_options(-fsanitize=${FLATLAND_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=${FLATLAND_SANITIZE})
+endif()
+
+# Warnings for our own targets only (generated and third-party code is left alone).
+add_library(flatland_warnings INTERFACE)
+target_compile_options(flatland_warnings INTERFACE -Wall -Wextra -Wpedantic)
+if(FLATLAND_WERROR)
+  target_compile_options(flatland_warnings INTERFACE -Werror)
+endif()
+
+# flatland_module(NAME SOURCES... DEPS...) : one library target per server module,
+# exported as flatland::NAME, public headers at the module folder root.
+function(flatland_module name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(flatland_${name} ${ARG_SOURCES})
+  add_library(flatland::${name} ALIAS flatland_${name})
+  target_include_directories(flatland_${name} PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/server>)
+  target_link_libraries(flatland_${name} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS} flatland_warnings)
+endfunction()

@@ -1,0 +1,134 @@
+# Flatland default configuration. Every key maps onto a typed config struct; unknown keys
+# and bad values are errors naming this file and the line. Override any value with
+#   flatland-server --config FILE --set section.key=value
+# Sources: "JFR 2009" = Rusu et al., Leaving Flatland, J. Field Robotics 26(10), 2009;
+# "IROS 2008" = the conference version; "Henry 2010" = Henry et al., RGB-D Mapping, ISER 2010.
+# "Flatland" marks our own default where the papers give no number.
+
+logging:
+  level: info                     # trace | debug | info | warn | error | off
+
+source:
+  uri: "synthetic:two_level"      # KIND:PATH: synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd
+  max_frames: 0                   # 0 = every frame
+  realtime: true                  # replay at the recorded rate (--headless: as fast as possible)
+  worlds_dir: config/worlds       # where synthetic:NAME finds NAME.yaml
+
+synthetic_noise:                  # sensor models of the synthetic renderer (Flatland)
+  seed: 42
+  stereo_disparity_sigma_px: 0.25 # disparity noise: depth error grows with range^2
+  kinect_sigma_coefficient: 1.425e-3  # sigma_z = c z^2 m (Khoshelham & Elberink 2012)
+  hole_fraction: 0.01             # pixels without depth
+  gyro_noise_rad_s: 1.7e-4        # white noise per sample (EuRoC ADIS16448 class)
+  gyro_bias_rad_s: 2.0e-3         # constant bias per run
+  accel_noise_m_s2: 2.0e-3
+  accel_bias_m_s2: 3.0e-2
+  imu_rate_hz: 200
+
+stereo:                           # OpenCV StereoSGBM / StereoBM (JFR 2009 section 4 uses dense stereo)
+  algorithm: sgbm_3way            # sgbm | sgbm_3way | hh | bm
+  min_disparity: 0
+  num_disparities: 128            # multiple of 16
+  block_size: 5                   # odd
+  p1: 0                           # 0: 8 * block_size^2 (OpenCV's recommendation)
+  p2: 0                           # 0: 32 * block_size^2
+  disp12_max_diff: 1              # left-right consistency (px)
+  pre_filter_cap: 63
+  uniqueness_ratio: 10            # percent
+  speckle_window_size: 100        # speckle filter region (px)
+  speckle_range: 2                # disparity variation inside a speckle region
+  max_depth_m: 30.0               # farther points are dropped
+
+odometry:
+  detector: fast                  # fast | orb | gftt; JFR 2009 section 4 tracks FAST-like corners
+  max_features: 1000              # Flatland
+  fast_threshold: 20              # Flatland
+  klt_window_px: 21               # Flatland
+  klt_pyramid_levels: 3           # Flatland
+  ransac_iterations: 200          # three-point hypotheses (JFR 2009 section 4; count: Flatland)
+  ransac_inlier_px: 1.5           # reprojection inlier threshold (Flatland)
+  min_inliers: 15                 # below this VO has failed and the IMU fills in (Flatland)
+  refine_nonlinear: true          # least squares on reprojection error (JFR 2009 section 4)
+  keyframe_translation_m: 0.1     # keyframe gate (JFR 2009 section 4)
+  keyframe_rotation_rad: 0.1      # keyframe gate (JFR 2009 section 4)
+  imu_fill_in: true               # rotation from the IMU when VO fails (JFR 2009 section 4)
+  icp_alpha: 0.5                  # RGBD-ICP feature weight: 0 = ICP only, 1 = RANSAC only (Henry 2010)
+  icp_iterations: 10              # Flatland
+  icp_downsample_m: 0.02          # ICP on downsampled clouds (Henry 2010; size: Flatland)
+  icp_max_correspondence_m: 0.05  # reject pairs farther apart (Henry 2010; value: Flatland)
+  icp_outlier_fraction: 0.1       # reject the worst percentage of pairs (Henry 2010; value: Flatland)
+  icp_reject_boundary: true       # reject pairs on depth boundaries (Henry 2010)
+
+loop_closure:                     # Henry 2010 section III-C; Leaving Flatland lists it as future work
+  enabled: true
+  candidate_radius_m: 2.0         # keyframes with a similar estimated pose (Flatland)
+  min_keyframe_gap: 30            # skip the most recent keyframes (Flatland)
+  min_inliers: 40                 # RANSAC verification (Henry 2010; value: Flatland)
+  max_inlier_rms_m: 0.03          # RGBD-ICP verification (Flatland)
+  robust_loss_scale_m: 0.1        # Huber loss of the pose graph (Flatland)
+
+mapping:                          # JFR 2009 section 5, IROS 2008 section 3
+  cell_size_m: 0.1                # grid-aligned octree leaf (JFR 2009 section 5.1; size: Flatland)
+  n_min: 5                        # Algorithm 1: minimum points in a cell
+  n_poly: 1                       # Algorithm 1: planes per cell
+  rmsac_iterations: 50            # Algorithm 1 RMSAC (count: Flatland)
+  rmsac_inlier_m: 0.02            # Algorithm 1 inlier distance (value: Flatland)
+  rmsac_pretest: true             # T(d,d) pre-test, Chum and Matas 2002 (JFR 2009 section 5.2)
+  merge_angle_deg: 15.0           # similar polygons: normals within 15 deg (JFR 2009 section 5.3)
+  merge_distance_m: 0.02          # ... and polygon distance under 2 cm (JFR 2009 section 5.3)
+  refine_remove_lone: true        # refinement: drop polygons without neighbours (JFR 2009 section 5.3)
+  refine_remove_duplicates: true  # refinement: drop the smaller of close duplicates (section 5.3)
+  refine_super_polygons: true     # refinement: 2x2x2 similar groups -> one polygon (section 5.3)
+  labels:                         # JFR 2009 section 5.4
+    level_max_angle_deg: 15.0     # level: normal within 15 deg of vertical
+    vertical_min_angle_deg: 75.0  # vertical: normal over 75 deg from vertical
+    ground_seed_height_m: 0.02    # ground seeds: level polygons within 2 cm of z = 0
+    ground_grow_angle_deg: 15.0   # ground wave: neighbours within 15 deg ...
+    ground_grow_distance_m: 0.02  # ... and 2 cm of a ground polygon
+    stairs_search_radius_m: 0.2   # Algorithm 2: vertical neighbours of horizontal centroids
+    stairs_min_steps: 2           # Flatland
+    ramp_enabled: false           # optional label (Flatland)
+    ramp_min_angle_deg: 5.0
+    ramp_max_angle_deg: 30.0
+  hybrid:                         # JFR 2009 section 5.5
+    polygon_labels: [ground, level]  # sent as polygons; everything else as sampled points
+    point_cell_size_m: 0.02       # surfel-style accumulation cell (Henry 2010 surfels; size: Flatland)
+    max_points_per_cell: 64       # sampled points kept per map cell (Flatland)
+
+planning:                         # JFR 2009 sections 6 and 7
+  robot_profile: config/robots/rhex.yaml
+  grid_resolution_m: 0.05         # decomposition raster (JFR 2009 section 6.2; value: Flatland)
+  astar_theta_bins: 16            # A* heading lattice (JFR 2009 section 6.3; value: Flatland)
+  # Weights of the seven execution-cost features of JFR 2009 section 6.3: roll/tilt of the
+  # plane under the robot, mean squared deviation, max deviation, normal pitch/roll, normal
+  # spread, projected-area ratio (missing data), gait constant.
+  cost_weights: [1.0, 4.0, 2.0, 1.0, 1.0, 2.0, 1.0]
+  sbl_range_m: 0.5                # OMPL SBL on flat ground (JFR 2009 section 6.3; value: Flatland)
+  max_planning_time_ms: 200       # Flatland
+  transition_samples: 20          # transition configurations per region pair (section 6.4)
+  rls_forgetting: 0.98            # recursive least squares of a_p d + b_p (section 6.4)
+  default_aggressiveness: 0.5     # section 7
+  line_following_weight: 1.0      # joystick-direction penalty (section 7)
+
+streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
+  position_quantisation_m: 0.01   # Draco vertex grid
+  draco_compression_level: 7      # 0 fast .. 10 small
+  max_chunk_cells: 64             # cells per geometry chunk
+  default_budget_bytes_per_s: 0   # 0 = unlimited until the client subscribes with a budget
+  max_budget_bytes_per_s: 0       # 0 = no server cap
+  pose_rate_hz: 10                # robot state messages
+  stats_rate_hz: 1
+
+service:
+  bind_address: 127.0.0.1         # loopback only unless changed
+  port: 8080
+  static_dir: web/dist            # the built browser UI
+  view_token: ""                  # or FLATLAND_VIEW_TOKEN; empty: viewing needs no token
+  control_token: ""               # or FLATLAND_CONTROL_TOKEN; empty: teleop disabled
+  allowed_origins: []             # empty: same host only
+  max_message_bytes: 1048576      # largest WebSocket message accepted
+  max_http_body_bytes: 65536      # largest HTTP request body accepted
+  max_send_queue_bytes: 8388608   # per client, before coalescing and dropping
+  deadman_timeout_ms: 500         # stop the robot without fresh teleop commands (JFR 2009 section 7)
+  lease_timeout_ms: 2000          # control lease lapses without heartbeat
+  plan_rate_limit_per_s: 10

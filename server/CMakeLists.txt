@@ -1,0 +1,26 @@
+# One library target per module; dependencies point one way:
+# app -> service -> streaming -> {planning, mapping} -> odometry -> stereo -> sensors -> core.
+flatland_module(core
+  SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
+          core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp
+  DEPS Eigen3::Eigen yaml-cpp::yaml-cpp spdlog::spdlog Threads::Threads
+  PRIVATE_DEPS nlohmann_json::nlohmann_json)
+
+flatland_module(sensors SOURCES sensors/sensors_config.cpp DEPS flatland::core)
+flatland_module(stereo SOURCES stereo/stereo_config.cpp DEPS flatland::sensors)
+flatland_module(odometry SOURCES odometry/odometry_config.cpp DEPS flatland::stereo)
+flatland_module(mapping SOURCES mapping/mapping_config.cpp DEPS flatland::odometry)
+flatland_module(planning SOURCES planning/planning_config.cpp DEPS flatland::mapping)
+flatland_module(streaming SOURCES streaming/streaming_config.cpp
+  DEPS flatland::planning flatland::mapping flatland::proto)
+flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
+  DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers)
+
+configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
+flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
+  DEPS flatland::service Boost::program_options)
+target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+
+add_executable(flatland-server app/server_main.cpp)
+target_link_libraries(flatland-server PRIVATE flatland::app flatland_warnings)
+set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -1,0 +1,60 @@
+// The whole configuration of flatland-server: one section per component, as in
+// config/default.yaml. Each module is built from its own section by the app.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+#include "mapping/mapping_config.h"
+#include "odometry/odometry_config.h"
+#include "planning/planning_config.h"
+#include "sensors/sensors_config.h"
+#include "service/service_config.h"
+#include "stereo/stereo_config.h"
+#include "streaming/streaming_config.h"
+
+namespace flatland::app {
+
+struct LoggingConfig {
+  std::string level = "info";  // trace | debug | info | warn | error | off
+
+  template <typename F>
+  void fields(F& f) {
+    f("level", level);
+  }
+  Status validate() const;
+};
+
+struct AppConfig {
+  LoggingConfig logging;
+  sensors::SourceConfig source;
+  sensors::SyntheticNoiseConfig synthetic_noise;
+  stereo::StereoConfig stereo;
+  odometry::OdometryConfig odometry;
+  odometry::LoopClosureConfig loop_closure;
+  mapping::MappingConfig mapping;
+  planning::PlanningConfig planning;
+  streaming::StreamingConfig streaming;
+  service::ServiceConfig service;
+
+  template <typename F>
+  void fields(F& f) {
+    f("logging", logging);
+    f("source", source);
+    f("synthetic_noise", synthetic_noise);
+    f("stereo", stereo);
+    f("odometry", odometry);
+    f("loop_closure", loop_closure);
+    f("mapping", mapping);
+    f("planning", planning);
+    f("streaming", streaming);
+    f("service", service);
+  }
+};
+
+// Loads `path` with `overrides` applied ("section.key=value"); every error names file:line.
+StatusOr<AppConfig> loadAppConfig(const std::string& path,
+                                  const std::vector<std::string>& overrides);
+
+}  // namespace flatland::app

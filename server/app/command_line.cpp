@@ -1,0 +1,84 @@
+#include "app/command_line.h"
+
+#include <boost/program_options.hpp>
+#include <sstream>
+
+namespace flatland::app {
+namespace po = boost::program_options;
+namespace {
+
+po::options_description describeOptions(ServerOptions& o) {
+  po::options_description options("Options");
+  options.add_options()("help,h", po::bool_switch(&o.help), "print this help and exit")(
+      "version", po::bool_switch(&o.version), "print the version and exit")(
+      "config", po::value(&o.config_path)->value_name("FILE"),
+      "configuration file (default config/default.yaml)")(
+      "set", po::value(&o.overrides)->composing()->value_name("KEY=VALUE"),
+      "override one config value, e.g. --set mapping.cell_size_m=0.05 (repeatable)")(
+      "source", po::value<std::string>()->value_name("KIND:PATH"),
+      "frame source: synthetic:NAME, 7scenes:DIR, tum:DIR, kitti:DIR, euroc:DIR, "
+      "middlebury:DIR, pcd:DIR")("max-frames", po::value<int64_t>()->value_name("N"),
+                                 "stop after N frames")(
+      "headless", po::bool_switch(&o.headless),
+      "no server: replay as fast as possible, write the outputs, exit after the last frame")(
+      "report", po::value<std::string>()->value_name("FILE"),
+      "write per-stage timings, counters and peak memory as JSON")(
+      "print-config", po::bool_switch(&o.print_config),
+      "print the effective configuration as YAML and exit");
+  return options;
+}
+
+// A YAML single-quoted scalar, so paths with ':' or '#' survive the override parser.
+std::string yamlQuote(const std::string& text) {
+  std::string out = "'";
+  for (char c : text) out += c == '\'' ? std::string("''") : std::string(1, c);
+  return out + "'";
+}
+
+}  // namespace
+
+StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv) {
+  ServerOptions o;
+  const po::options_description options = describeOptions(o);
+  po::variables_map vm;
+  try {
+    po::store(po::command_line_parser(argc, argv).options(options).run(), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    return invalidArgument(e.what());
+  }
+  if (vm.count("source")) o.source = vm["source"].as<std::string>();
+  if (vm.count("report")) o.report_path = vm["report"].as<std::string>();
+  if (vm.count("max-frames")) {
+    o.max_frames = vm["max-frames"].as<int64_t>();
+    if (*o.max_frames < 0) return invalidArgument("--max-frames must be >= 0");
+  }
+  for (const auto& assignment : o.overrides) {
+    if (assignment.find('=') == std::string::npos) {
+      return invalidArgument("--set expects KEY=VALUE, got '" + assignment + "'");
+    }
+  }
+  return o;
+}
+
+std::string serverUsage() {
+  ServerOptions scratch;
+  std::ostringstream out;
+  out << "Usage: flatland-server [options]\n\n"
+         "Flatland onboard server: camera frames in, semantic polygon map, plans and a\n"
+         "compressed map stream out (HTTP and WebSocket on service.bind_address:port).\n\n"
+      << describeOptions(scratch);
+  return out.str();
+}
+
+std::vector<std::string> effectiveOverrides(const ServerOptions& options) {
+  std::vector<std::string> overrides = options.overrides;
+  if (options.source) overrides.push_back("source.uri=" + yamlQuote(*options.source));
+  if (options.max_frames) {
+    overrides.push_back("source.max_frames=" + std::to_string(*options.max_frames));
+  }
+  if (options.headless) overrides.push_back("source.realtime=false");
+  return overrides;
+}
+
+}  // namespace flatland::app

@@ -1,0 +1,31 @@
+// Command line of flatland-server. Parsing is separate from main() so it can be tested.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace flatland::app {
+
+struct ServerOptions {
+  bool help = false;
+  bool version = false;
+  bool print_config = false;
+  bool headless = false;  // replay as fast as possible, write outputs, exit after the last frame
+  std::string config_path = "config/default.yaml";
+  std::vector<std::string> overrides;      // --set section.key=value, in order
+  std::optional<std::string> source;       // --source KIND:PATH (= --set source.uri=...)
+  std::optional<int64_t> max_frames;       // --max-frames N
+  std::optional<std::string> report_path;  // --report FILE (JSON)
+};
+
+// Fails with InvalidArgument naming the bad flag or value; main prints usage and exits 2.
+StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv);
+std::string serverUsage();
+
+// The overrides implied by the options, after the explicit --set ones.
+std::vector<std::string> effectiveOverrides(const ServerOptions& options);
+
+}  // namespace flatland::app

@@ -1,0 +1,71 @@
+// CellKey: integer coordinates of a cube of edge `cell_size_m` on the one global grid of
+// the world frame W. Cell (i, j, k) spans [i, i+1) x [j, j+1) x [k, k+1) times the size, so
+// local and global cells correspond one to one.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <functional>
+
+namespace flatland {
+
+struct CellKey {
+  int32_t x = 0, y = 0, z = 0;
+
+  // Keys stay within +-2^20 cells on each axis (about +-100 km at 0.1 m) so that they pack.
+  static constexpr int32_t kMaxAbsCoordinate = (1 << 20) - 1;
+
+  // The cell containing `point_W`. The point must be finite.
+  static CellKey fromPoint(const Eigen::Vector3d& point_W, double cell_size_m) {
+    return {static_cast<int32_t>(std::floor(point_W.x() / cell_size_m)),
+            static_cast<int32_t>(std::floor(point_W.y() / cell_size_m)),
+            static_cast<int32_t>(std::floor(point_W.z() / cell_size_m))};
+  }
+
+  Eigen::Vector3d minCorner(double cell_size_m) const {
+    return Eigen::Vector3d(x, y, z) * cell_size_m;
+  }
+  Eigen::Vector3d center(double cell_size_m) const {
+    return (Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) * cell_size_m;
+  }
+
+  // 21 bits per axis, offset to be non-negative; ordering is z-major, then y, then x.
+  uint64_t packed() const {
+    auto field = [](int32_t v) { return static_cast<uint64_t>(v + (1 << 20)) & 0x1FFFFF; };
+    return (field(z) << 42) | (field(y) << 21) | field(x);
+  }
+  static CellKey unpack(uint64_t bits) {
+    auto coord = [](uint64_t v) { return static_cast<int32_t>(v & 0x1FFFFF) - (1 << 20); };
+    return {coord(bits), coord(bits >> 21), coord(bits >> 42)};
+  }
+  bool inPackableRange() const {
+    return std::abs(x) <= kMaxAbsCoordinate && std::abs(y) <= kMaxAbsCoordinate &&
+           std::abs(z) <= kMaxAbsCoordinate;
+  }
+
+  CellKey offset(int32_t dx, int32_t dy, int32_t dz) const { return {x + dx, y + dy, z + dz}; }
+
+  friend bool operator==(const CellKey&, const CellKey&) = default;
+  friend auto operator<=>(const CellKey&, const CellKey&) = default;
+};
+
+// The 6 face neighbours or all 26 face, edge and corner neighbours (the cell itself excluded).
+std::array<CellKey, 6> faceNeighbours(const CellKey& key);
+std::array<CellKey, 26> allNeighbours(const CellKey& key);
+
+struct CellKeyHash {
+  size_t operator()(const CellKey& key) const {
+    // splitmix64 finaliser over the packed key: well mixed for open addressing.
+    uint64_t h = key.packed() + 0x9E3779B97F4A7C15ull;
+    h = (h ^ (h >> 30)) * 0xBF58476D1CE4E5B9ull;
+    h = (h ^ (h >> 27)) * 0x94D049BB133111EBull;
+    return static_cast<size_t>(h ^ (h >> 31));
+  }
+};
+
+}  // namespace flatland
+
+template <>
+struct std::hash<flatland::CellKey> : flatland::CellKeyHash {};

@@ -1,0 +1,149 @@
+#include "core/convex_polygon.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace flatland {
+namespace {
+double cross(const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+
+// A basis (u, v) of the plane with u x v = n, chosen deterministically from n.
+void planeBasis(const Eigen::Vector3d& n, Eigen::Vector3d& u, Eigen::Vector3d& v) {
+  Eigen::Index axis;
+  n.cwiseAbs().minCoeff(&axis);
+  u = n.cross(Eigen::Vector3d::Unit(axis)).normalized();
+  v = n.cross(u);
+}
+
+// Integral of |d(t)| over an edge of length `length` where d is linear from d0 to d1.
+double absLinearIntegral(double d0, double d1, double length) {
+  if ((d0 >= 0) == (d1 >= 0)) return length * 0.5 * (std::abs(d0) + std::abs(d1));
+  const double sum = std::abs(d0) + std::abs(d1);
+  return length * 0.5 * (d0 * d0 + d1 * d1) / sum;
+}
+}  // namespace
+
+std::vector<Eigen::Vector2d> convexHull2d(std::span<const Eigen::Vector2d> points) {
+  std::vector<Eigen::Vector2d> p;
+  p.reserve(points.size());
+  for (const auto& q : points) {
+    if (q.allFinite()) p.push_back(q);
+  }
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  p.erase(std::unique(p.begin(), p.end()), p.end());
+  if (p.size() < 3) return p;
+
+  std::vector<Eigen::Vector2d> hull(2 * p.size());
+  size_t k = 0;
+  for (size_t i = 0; i < p.size(); ++i) {  // lower hull
+    while (k >= 2 && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+    hull[k++] = p[i];
+  }
+  for (size_t i = p.size() - 1, t = k + 1; i-- > 0;) {  // upper hull
+    while (k >= t && cross(hull[k - 2], hull[k - 1], p[i]) <= 0) --k;
+    hull[k++] = p[i];
+  }
+  hull.resize(k - 1);  // the last point repeats the first
+  return hull;
+}
+
+ConvexPolygon::ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d)
+    : plane_(plane), vertices_2d_(std::move(vertices_2d)) {
+  planeBasis(plane_.normal(), u_, v_);
+  origin_ = -plane_.offset() * plane_.normal();
+}
+
+StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
+                                                  std::span<const Eigen::Vector3d> points) {
+  ConvexPolygon polygon(plane, {});
+  std::vector<Eigen::Vector2d> projected;
+  projected.reserve(points.size());
+  for (const auto& p : points) {
+    if (p.allFinite()) projected.push_back(polygon.toPlane(p));
+  }
+  polygon.vertices_2d_ = convexHull2d(projected);
+  if (polygon.vertices_2d_.size() < 3) {
+    return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
+                           std::to_string(polygon.vertices_2d_.size()));
+  }
+  return polygon;
+}
+
+Eigen::Vector2d ConvexPolygon::toPlane(const Eigen::Vector3d& point) const {
+  const Eigen::Vector3d d = point - origin_;
+  return {u_.dot(d), v_.dot(d)};
+}
+
+std::vector<Eigen::Vector3d> ConvexPolygon::vertices3d() const {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(vertices_2d_.size());
+  for (const auto& uv : vertices_2d_) out.push_back(toWorld(uv));
+  return out;
+}
+
+double ConvexPolygon::area() const {
+  double twice = 0;
+  for (size_t i = 0, n = vertices_2d_.size(); i < n; ++i) {
+    const auto& a = vertices_2d_[i];
+    const auto& b = vertices_2d_[(i + 1) % n];
+    twice += a.x() * b.y() - b.x() * a.y();
+  }
+  return 0.5 * twice;
+}
+
+double ConvexPolygon::perimeter() const {
+  double total = 0;
+  for (size_t i = 0, n = vertices_2d_.size(); i < n; ++i) {
+    total += (vertices_2d_[(i + 1) % n] - vertices_2d_[i]).norm();
+  }
+  return total;
+}
+
+Eigen::Vector3d ConvexPolygon::centroid() const {
+  // Area-weighted centroid of the fan triangles (relative to vertex 0 for precision).
+  const Eigen::Vector2d o = vertices_2d_[0];
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double twice_area = 0;
+  for (size_t i = 1; i + 1 < vertices_2d_.size(); ++i) {
+    const Eigen::Vector2d a = vertices_2d_[i] - o;
+    const Eigen::Vector2d b = vertices_2d_[i + 1] - o;
+    const double w = a.x() * b.y() - b.x() * a.y();
+    sum += w * (a + b) / 3.0;
+    twice_area += w;
+  }
+  return toWorld(o + sum / twice_area);
+}
+
+bool ConvexPolygon::containsProjection(const Eigen::Vector3d& point) const {
+  constexpr double kEdgeTolerance = 1e-9;  // points on an edge, up to rounding, are inside
+  const Eigen::Vector2d q = toPlane(point);
+  for (size_t i = 0, n = vertices_2d_.size(); i < n; ++i) {
+    const Eigen::Vector2d& a = vertices_2d_[i];
+    const Eigen::Vector2d& b = vertices_2d_[(i + 1) % n];
+    if (cross(a, b, q) < -kEdgeTolerance * (b - a).norm()) return false;
+  }
+  return true;
+}
+
+double polygonDistance(const ConvexPolygon& a, const ConvexPolygon& b) {
+  const bool a_smaller = a.area() <= b.area();
+  const ConvexPolygon& smaller = a_smaller ? a : b;
+  const Plane& other_plane = (a_smaller ? b : a).plane();
+  const std::vector<Eigen::Vector3d> boundary = smaller.vertices3d();
+  double integral = 0, perimeter = 0;
+  for (size_t i = 0, n = boundary.size(); i < n; ++i) {
+    const Eigen::Vector3d& p0 = boundary[i];
+    const Eigen::Vector3d& p1 = boundary[(i + 1) % n];
+    const double length = (p1 - p0).norm();
+    integral +=
+        absLinearIntegral(other_plane.signedDistance(p0), other_plane.signedDistance(p1), length);
+    perimeter += length;
+  }
+  return integral / perimeter;
+}
+
+}  // namespace flatland

@@ -1,0 +1,58 @@
+// A convex polygon lying on a plane: the 2D convex hull of points projected onto the plane,
+// kept in plane coordinates (an orthonormal basis u, v with u x v = normal) with vertices in
+// counter-clockwise order seen from the normal's side. Units are those of the points (m).
+#pragma once
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <span>
+#include <vector>
+
+#include "core/plane.h"
+#include "core/status.h"
+
+namespace flatland {
+
+// Andrew's monotone chain. Non-finite and duplicate points are dropped and collinear points
+// on the boundary are removed. Returns the hull CCW; fewer than 3 points when degenerate.
+std::vector<Eigen::Vector2d> convexHull2d(std::span<const Eigen::Vector2d> points);
+
+class ConvexPolygon {
+ public:
+  // Projects `points` onto `plane` and takes their convex hull. Fails with InvalidArgument
+  // when fewer than 3 non-collinear finite points remain (the hull would have no area).
+  static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
+                                            std::span<const Eigen::Vector3d> points);
+
+  const Plane& plane() const { return plane_; }
+  const std::vector<Eigen::Vector2d>& vertices2d() const { return vertices_2d_; }
+  std::vector<Eigen::Vector3d> vertices3d() const;
+  Eigen::Vector3d toWorld(const Eigen::Vector2d& uv) const {
+    return origin_ + u_ * uv.x() + v_ * uv.y();
+  }
+  Eigen::Vector2d toPlane(const Eigen::Vector3d& point) const;
+
+  double area() const;
+  double perimeter() const;
+  Eigen::Vector3d centroid() const;
+  // Signed distance of a point to the polygon's plane.
+  double distanceToPlane(const Eigen::Vector3d& point) const {
+    return plane_.signedDistance(point);
+  }
+  // True if the projection of `point` onto the plane falls inside the polygon (edges count).
+  bool containsProjection(const Eigen::Vector3d& point) const;
+
+ private:
+  ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d);
+
+  Plane plane_;
+  Eigen::Vector3d origin_, u_, v_;
+  std::vector<Eigen::Vector2d> vertices_2d_;
+};
+
+// The polygon "distance" of JFR 2009 section 5.3: the mean absolute distance, along the
+// boundary of the smaller polygon (by area), to the plane of the other one, i.e. the line
+// integral of |point-to-plane distance| divided by the perimeter. Exact for straight edges.
+double polygonDistance(const ConvexPolygon& a, const ConvexPolygon& b);
+
+}  // namespace flatland

@@ -1,0 +1,46 @@
+#include "mapping/mapping_config.h"
+
+#include "core/config.h"
+
+namespace flatland::mapping {
+
+using namespace config;  // NOLINT: the require* checks
+
+Status LabelConfig::validate() const {
+  if (vertical_min_angle_deg <= level_max_angle_deg) {
+    return fieldError("vertical_min_angle_deg", "must be greater than level_max_angle_deg");
+  }
+  if (ramp_max_angle_deg <= ramp_min_angle_deg) {
+    return fieldError("ramp_max_angle_deg", "must be greater than ramp_min_angle_deg");
+  }
+  return firstError({requireInRange("level_max_angle_deg", level_max_angle_deg, 0, 90),
+                     requireInRange("vertical_min_angle_deg", vertical_min_angle_deg, 0, 90),
+                     requireNonNegative("ground_seed_height_m", ground_seed_height_m),
+                     requireInRange("ground_grow_angle_deg", ground_grow_angle_deg, 0, 90),
+                     requireNonNegative("ground_grow_distance_m", ground_grow_distance_m),
+                     requirePositive("stairs_search_radius_m", stairs_search_radius_m),
+                     requireInRange("stairs_min_steps", stairs_min_steps, 2, 1000),
+                     requireInRange("ramp_min_angle_deg", ramp_min_angle_deg, 0, 90),
+                     requireInRange("ramp_max_angle_deg", ramp_max_angle_deg, 0, 90)});
+}
+
+Status HybridConfig::validate() const {
+  for (const auto& label : polygon_labels) {
+    RETURN_IF_ERROR(requireOneOf("polygon_labels", label,
+                                 {"ground", "level", "vertical", "stairs", "unknown", "ramp"}));
+  }
+  return firstError({requirePositive("point_cell_size_m", point_cell_size_m),
+                     requirePositive("max_points_per_cell", max_points_per_cell)});
+}
+
+Status MappingConfig::validate() const {
+  return firstError({requirePositive("cell_size_m", cell_size_m),
+                     requireInRange("n_min", n_min, 3, 1e6),
+                     requireInRange("n_poly", n_poly, 1, 16),
+                     requirePositive("rmsac_iterations", rmsac_iterations),
+                     requirePositive("rmsac_inlier_m", rmsac_inlier_m),
+                     requireInRange("merge_angle_deg", merge_angle_deg, 0, 90),
+                     requireNonNegative("merge_distance_m", merge_distance_m)});
+}
+
+}  // namespace flatland::mapping

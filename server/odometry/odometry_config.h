@@ -1,0 +1,75 @@
+// Configuration of visual odometry, IMU fill-in, the keyframe gate, RGBD-ICP and loop closure.
+#pragma once
+
+#include <string>
+
+#include "core/status.h"
+
+namespace flatland::odometry {
+
+struct OdometryConfig {
+  std::string detector = "fast";  // fast | orb | gftt
+  int max_features = 1000;
+  int fast_threshold = 20;
+  int klt_window_px = 21;
+  int klt_pyramid_levels = 3;
+  int ransac_iterations = 200;
+  double ransac_inlier_px = 1.5;
+  int min_inliers = 15;
+  bool refine_nonlinear = true;
+  double keyframe_translation_m = 0.1;  // JFR 2009 section 4
+  double keyframe_rotation_rad = 0.1;   // JFR 2009 section 4
+  bool imu_fill_in = true;              // JFR 2009 section 4
+  // RGBD-ICP, Henry et al. 2010 section III-B
+  double icp_alpha = 0.5;  // 0 = ICP only, 1 = RANSAC only
+  int icp_iterations = 10;
+  double icp_downsample_m = 0.02;
+  double icp_max_correspondence_m = 0.05;
+  double icp_outlier_fraction = 0.1;
+  bool icp_reject_boundary = true;
+
+  template <typename F>
+  void fields(F& f) {
+    f("detector", detector);
+    f("max_features", max_features);
+    f("fast_threshold", fast_threshold);
+    f("klt_window_px", klt_window_px);
+    f("klt_pyramid_levels", klt_pyramid_levels);
+    f("ransac_iterations", ransac_iterations);
+    f("ransac_inlier_px", ransac_inlier_px);
+    f("min_inliers", min_inliers);
+    f("refine_nonlinear", refine_nonlinear);
+    f("keyframe_translation_m", keyframe_translation_m);
+    f("keyframe_rotation_rad", keyframe_rotation_rad);
+    f("imu_fill_in", imu_fill_in);
+    f("icp_alpha", icp_alpha);
+    f("icp_iterations", icp_iterations);
+    f("icp_downsample_m", icp_downsample_m);
+    f("icp_max_correspondence_m", icp_max_correspondence_m);
+    f("icp_outlier_fraction", icp_outlier_fraction);
+    f("icp_reject_boundary", icp_reject_boundary);
+  }
+  Status validate() const;
+};
+
+struct LoopClosureConfig {
+  bool enabled = true;
+  double candidate_radius_m = 2.0;  // keyframes with a similar estimated pose
+  int min_keyframe_gap = 30;        // do not match against the most recent keyframes
+  int min_inliers = 40;             // Henry et al. 2010: a minimum RANSAC inlier count
+  double max_inlier_rms_m = 0.03;
+  double robust_loss_scale_m = 0.1;  // Huber loss in the pose graph
+
+  template <typename F>
+  void fields(F& f) {
+    f("enabled", enabled);
+    f("candidate_radius_m", candidate_radius_m);
+    f("min_keyframe_gap", min_keyframe_gap);
+    f("min_inliers", min_inliers);
+    f("max_inlier_rms_m", max_inlier_rms_m);
+    f("robust_loss_scale_m", robust_loss_scale_m);
+  }
+  Status validate() const;
+};
+
+}  // namespace flatland::odometry

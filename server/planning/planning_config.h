@@ -1,0 +1,43 @@
+// Configuration of terrain decomposition, the primitive planners, the multi-region planner
+// and assisted teleoperation (JFR 2009 sections 6 and 7).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace flatland::planning {
+
+struct PlanningConfig {
+  std::string robot_profile = "config/robots/rhex.yaml";
+  double grid_resolution_m = 0.05;  // x-y raster of the decomposition (section 6.2)
+  int astar_theta_bins = 16;        // heading discretisation of the A* lattice
+  // Weights of the seven execution-cost features of section 6.3, in the paper's order:
+  // roll/tilt of the plane under the robot, mean squared deviation, max deviation, mean normal
+  // pitch and roll, normal spread, projected-area ratio (missing data), gait constant.
+  std::vector<double> cost_weights = {1.0, 4.0, 2.0, 1.0, 1.0, 2.0, 1.0};
+  double sbl_range_m = 0.5;  // OMPL SBL step for flat ground (section 6.3)
+  double max_planning_time_ms = 200;
+  int transition_samples = 20;          // per region pair, section 6.4
+  double rls_forgetting = 0.98;         // cost model a_p d + b_p, section 6.4
+  double default_aggressiveness = 0.5;  // section 7
+  double line_following_weight = 1.0;   // section 7: joystick direction penalty
+
+  template <typename F>
+  void fields(F& f) {
+    f("robot_profile", robot_profile);
+    f("grid_resolution_m", grid_resolution_m);
+    f("astar_theta_bins", astar_theta_bins);
+    f("cost_weights", cost_weights);
+    f("sbl_range_m", sbl_range_m);
+    f("max_planning_time_ms", max_planning_time_ms);
+    f("transition_samples", transition_samples);
+    f("rls_forgetting", rls_forgetting);
+    f("default_aggressiveness", default_aggressiveness);
+    f("line_following_weight", line_following_weight);
+  }
+  Status validate() const;
+};
+
+}  // namespace flatland::planning

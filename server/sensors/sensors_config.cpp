@@ -1,0 +1,27 @@
+#include "sensors/sensors_config.h"
+
+#include "core/config.h"
+
+namespace flatland::sensors {
+
+using namespace config;  // NOLINT: the require* checks
+
+Status SourceConfig::validate() const {
+  if (uri.find(':') == std::string::npos) {
+    return fieldError("uri", "expected KIND:PATH (e.g. synthetic:two_level), got '" + uri + "'");
+  }
+  return requireNonNegative("max_frames", static_cast<double>(max_frames));
+}
+
+Status SyntheticNoiseConfig::validate() const {
+  return firstError({requireNonNegative("stereo_disparity_sigma_px", stereo_disparity_sigma_px),
+                     requireNonNegative("kinect_sigma_coefficient", kinect_sigma_coefficient),
+                     requireInRange("hole_fraction", hole_fraction, 0, 0.9),
+                     requireNonNegative("gyro_noise_rad_s", gyro_noise_rad_s),
+                     requireNonNegative("gyro_bias_rad_s", gyro_bias_rad_s),
+                     requireNonNegative("accel_noise_m_s2", accel_noise_m_s2),
+                     requireNonNegative("accel_bias_m_s2", accel_bias_m_s2),
+                     requirePositive("imu_rate_hz", imu_rate_hz)});
+}
+
+}  // namespace flatland::sensors

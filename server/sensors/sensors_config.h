@@ -1,0 +1,53 @@
+// Configuration of frame sources and the synthetic renderer's sensor noise.
+#pragma once
+
+#include <string>
+
+#include "core/status.h"
+
+namespace flatland::sensors {
+
+struct SourceConfig {
+  // KIND:PATH, e.g. "synthetic:two_level", "7scenes:../shared/data/rgbd/...", "tum:DIR".
+  std::string uri = "synthetic:two_level";
+  int64_t max_frames = 0;  // 0 = all frames
+  bool realtime = true;    // replay at the recorded rate (false: as fast as possible)
+  std::string worlds_dir = "config/worlds";
+
+  template <typename F>
+  void fields(F& f) {
+    f("uri", uri);
+    f("max_frames", max_frames);
+    f("realtime", realtime);
+    f("worlds_dir", worlds_dir);
+  }
+  Status validate() const;
+};
+
+struct SyntheticNoiseConfig {
+  int64_t seed = 42;
+  double stereo_disparity_sigma_px = 0.25;
+  double kinect_sigma_coefficient = 1.425e-3;  // sigma_z = c * z^2 (m), Khoshelham & Elberink
+  double hole_fraction = 0.01;
+  double gyro_noise_rad_s = 1.7e-4;
+  double gyro_bias_rad_s = 2e-3;
+  double accel_noise_m_s2 = 2e-3;
+  double accel_bias_m_s2 = 3e-2;
+  double imu_rate_hz = 200;
+
+  template <typename F>
+  void fields(F& f) {
+    f("seed", seed);
+    f("stereo_disparity_sigma_px", stereo_disparity_sigma_px);
+    f("kinect_sigma_coefficient", kinect_sigma_coefficient);
+    f("hole_fraction", hole_fraction);
+    f("gyro_noise_rad_s", gyro_noise_rad_s);
+    f("gyro_bias_rad_s", gyro_bias_rad_s);
+    f("accel_noise_m_s2", accel_noise_m_s2);
+    f("accel_bias_m_s2", accel_bias_m_s2);
+    f("imu_rate_hz", imu_rate_hz);
+  }
+  Status validate() const;
+};
+
+}  // namespace flatland::sensors

@@ -1,0 +1,243 @@
+#include "service/http_server.h"
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+
+#include "core/log.h"
+
+namespace flatland::service {
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+namespace {
+
+constexpr auto kIdleTimeout = std::chrono::seconds(30);
+
+beast::string_view mimeType(const std::string& path) {
+  const std::string ext = std::filesystem::path(path).extension().string();
+  if (ext == ".html") return "text/html; charset=utf-8";
+  if (ext == ".js" || ext == ".mjs") return "text/javascript";
+  if (ext == ".css") return "text/css";
+  if (ext == ".json") return "application/json";
+  if (ext == ".wasm") return "application/wasm";
+  if (ext == ".png") return "image/png";
+  if (ext == ".svg") return "image/svg+xml";
+  return "application/octet-stream";
+}
+
+struct Shared {
+  ServiceConfig config;
+  metrics::Registry& registry;
+  HttpServer::StatusProvider status_provider;
+  metrics::Counter& requests;
+  metrics::Counter& errors;
+  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+};
+
+http::response<http::string_body> textResponse(const http::request<http::string_body>& request,
+                                               http::status status, std::string body,
+                                               beast::string_view content_type) {
+  http::response<http::string_body> response{status, request.version()};
+  response.set(http::field::server, "flatland");
+  response.set(http::field::content_type, content_type);
+  response.keep_alive(request.keep_alive());
+  response.body() = std::move(body);
+  response.prepare_payload();
+  return response;
+}
+
+http::response<http::string_body> errorResponse(const http::request<http::string_body>& request,
+                                                http::status status, const std::string& message) {
+  return textResponse(request, status, nlohmann::json{{"error", message}}.dump() + "\n",
+                      "application/json");
+}
+
+http::response<http::string_body> route(Shared& shared,
+                                        const http::request<http::string_body>& request) {
+  const std::string target(request.target());
+  const std::string path = target.substr(0, target.find('?'));
+  if (request.method() != http::verb::get && request.method() != http::verb::head) {
+    return errorResponse(
+        request, http::status::method_not_allowed,
+        "method " + std::string(request.method_string()) + " not allowed on " + path);
+  }
+  if (path == "/api/v1/status") {
+    nlohmann::json body =
+        shared.status_provider ? shared.status_provider() : nlohmann::json::object();
+    body["uptime_s"] =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - shared.started).count();
+    return textResponse(request, http::status::ok, body.dump(2) + "\n", "application/json");
+  }
+  if (path == "/metrics") {
+    return textResponse(request, http::status::ok, shared.registry.renderPrometheus(),
+                        "text/plain; version=0.0.4");
+  }
+  const auto file = resolveStaticPath(shared.config.static_dir, path);
+  if (!file.ok()) {
+    const bool bad = file.status().code() == StatusCode::kInvalidArgument;
+    return errorResponse(request, bad ? http::status::bad_request : http::status::not_found,
+                         file.status().message());
+  }
+  std::ifstream in(*file, std::ios::binary);
+  std::ostringstream content;
+  content << in.rdbuf();
+  return textResponse(request, http::status::ok, content.str(), mimeType(*file));
+}
+
+class Session : public std::enable_shared_from_this<Session> {
+ public:
+  Session(tcp::socket&& socket, Shared& shared) : stream_(std::move(socket)), shared_(shared) {}
+  void run() {
+    net::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->read(); });
+  }
+
+ private:
+  void read() {
+    parser_.emplace();
+    parser_->body_limit(shared_.config.max_http_body_bytes);
+    stream_.expires_after(kIdleTimeout);
+    http::async_read(
+        stream_, buffer_, *parser_,
+        [self = shared_from_this()](beast::error_code ec, size_t) { self->onRead(ec); });
+  }
+
+  void onRead(beast::error_code ec) {
+    if (ec == http::error::end_of_stream || ec == beast::error::timeout ||
+        ec == net::error::operation_aborted) {
+      return close();
+    }
+    shared_.requests.increment();
+    if (ec) {
+      shared_.errors.increment();
+      http::request<http::string_body> empty;
+      const bool too_big = ec == http::error::body_limit || ec == http::error::header_limit;
+      response_ = errorResponse(
+          empty, too_big ? http::status::payload_too_large : http::status::bad_request,
+          "malformed HTTP request: " + ec.message());
+      response_.keep_alive(false);
+    } else {
+      response_ = route(shared_, parser_->get());
+      if (response_.result_int() >= 400) shared_.errors.increment();
+    }
+    http::async_write(stream_, response_,
+                      [self = shared_from_this()](beast::error_code write_ec, size_t) {
+                        if (write_ec || !self->response_.keep_alive()) return self->close();
+                        self->read();
+                      });
+  }
+
+  void close() {
+    beast::error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+  }
+
+  beast::tcp_stream stream_;
+  beast::flat_buffer buffer_;
+  Shared& shared_;
+  std::optional<http::request_parser<http::string_body>> parser_;
+  http::response<http::string_body> response_;
+};
+
+}  // namespace
+
+struct HttpServer::Impl {
+  Impl(ServiceConfig config, metrics::Registry& registry, StatusProvider provider)
+      : shared{std::move(config), registry, std::move(provider),
+               registry.counter("http_requests", "HTTP requests received"),
+               registry.counter("http_errors", "HTTP requests answered with an error")},
+        acceptor(io) {}
+
+  void accept() {
+    acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket socket) {
+      if (ec) {
+        if (ec != net::error::operation_aborted) log::warn("accept failed: {}", ec.message());
+        if (!acceptor.is_open()) return;
+      } else {
+        std::make_shared<Session>(std::move(socket), shared)->run();
+      }
+      accept();
+    });
+  }
+
+  Shared shared;
+  net::io_context io;
+  tcp::acceptor acceptor;
+  std::thread thread;
+};
+
+HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry,
+                       StatusProvider status_provider)
+    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(status_provider))) {}
+
+HttpServer::~HttpServer() { stop(); }
+
+Status HttpServer::start() {
+  const auto& config = impl_->shared.config;
+  beast::error_code ec;
+  const auto address = net::ip::make_address(config.bind_address, ec);
+  if (ec)
+    return invalidArgument("service.bind_address '" + config.bind_address + "': " + ec.message());
+  const tcp::endpoint endpoint(address, static_cast<uint16_t>(config.port));
+  auto& acceptor = impl_->acceptor;
+  acceptor.open(endpoint.protocol(), ec);
+  if (!ec) acceptor.set_option(net::socket_base::reuse_address(true), ec);
+  if (!ec) acceptor.bind(endpoint, ec);
+  if (!ec) acceptor.listen(net::socket_base::max_listen_connections, ec);
+  if (ec) {
+    return unavailable("cannot listen on " + config.bind_address + ":" +
+                       std::to_string(config.port) + ": " + ec.message());
+  }
+  impl_->accept();
+  impl_->thread = std::thread([this] { impl_->io.run(); });
+  return okStatus();
+}
+
+void HttpServer::stop() {
+  if (!impl_->thread.joinable()) return;
+  net::post(impl_->io, [this] {
+    beast::error_code ignored;
+    impl_->acceptor.close(ignored);
+    impl_->io.stop();
+  });
+  impl_->thread.join();
+}
+
+int HttpServer::port() const {
+  beast::error_code ec;
+  const auto endpoint = impl_->acceptor.local_endpoint(ec);
+  return ec ? -1 : endpoint.port();
+}
+
+StatusOr<std::string> resolveStaticPath(const std::string& root, std::string_view target) {
+  if (target.empty() || target.front() != '/') {
+    return invalidArgument("request target must start with '/'");
+  }
+  if (target.find('\0') != std::string_view::npos || target.find('\\') != std::string_view::npos) {
+    return invalidArgument("request target contains a forbidden character");
+  }
+  std::filesystem::path relative;
+  std::stringstream segments{std::string(target.substr(1))};
+  for (std::string segment; std::getline(segments, segment, '/');) {
+    if (segment == "..") return invalidArgument("request target may not contain '..'");
+    if (segment.empty() || segment == ".") continue;
+    relative /= segment;
+  }
+  std::filesystem::path file = std::filesystem::path(root) / relative;
+  std::error_code ec;
+  if (std::filesystem::is_directory(file, ec)) file /= "index.html";
+  if (!std::filesystem::is_regular_file(file, ec)) {
+    return notFound("no such file: " + std::string(target) +
+                    (relative.empty() ? " (the web UI is not built: run ./flatland build)" : ""));
+  }
+  return file.string();
+}
+
+}  // namespace flatland::service

@@ -1,0 +1,21 @@
+#include "service/service_config.h"
+
+#include "core/config.h"
+
+namespace flatland::service {
+
+using namespace config;  // NOLINT: the require* checks
+
+Status ServiceConfig::validate() const {
+  if (bind_address.empty()) return fieldError("bind_address", "must not be empty");
+  return firstError(
+      {requireInRange("port", port, 0, 65535),
+       requireInRange("max_message_bytes", max_message_bytes, 1024, 1 << 28),
+       requireInRange("max_http_body_bytes", max_http_body_bytes, 1024, 1 << 28),
+       requirePositive("max_send_queue_bytes", static_cast<double>(max_send_queue_bytes)),
+       requirePositive("deadman_timeout_ms", deadman_timeout_ms),
+       requirePositive("lease_timeout_ms", lease_timeout_ms),
+       requirePositive("plan_rate_limit_per_s", plan_rate_limit_per_s)});
+}
+
+}  // namespace flatland::service

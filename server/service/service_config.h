@@ -1,0 +1,45 @@
+// Configuration of the HTTP / WebSocket server: address, tokens, limits, teleop lease.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "core/status.h"
+
+namespace flatland::service {
+
+struct ServiceConfig {
+  std::string bind_address = "127.0.0.1";
+  int port = 8080;
+  std::string static_dir = "web/dist";
+  // Tokens may also come from FLATLAND_VIEW_TOKEN / FLATLAND_CONTROL_TOKEN; empty view token
+  // = viewing needs no token. Control always needs a token: empty disables teleop.
+  std::string view_token;
+  std::string control_token;
+  std::vector<std::string> allowed_origins;  // empty: same host only
+  int max_message_bytes = 1 << 20;
+  int max_http_body_bytes = 1 << 16;
+  int64_t max_send_queue_bytes = 8 << 20;  // per client, before coalescing and dropping
+  int deadman_timeout_ms = 500;            // JFR 2009 section 7: stop without commands
+  int lease_timeout_ms = 2000;             // control lease expires without heartbeat
+  double plan_rate_limit_per_s = 10;
+
+  template <typename F>
+  void fields(F& f) {
+    f("bind_address", bind_address);
+    f("port", port);
+    f("static_dir", static_dir);
+    f("view_token", view_token);
+    f("control_token", control_token);
+    f("allowed_origins", allowed_origins);
+    f("max_message_bytes", max_message_bytes);
+    f("max_http_body_bytes", max_http_body_bytes);
+    f("max_send_queue_bytes", max_send_queue_bytes);
+    f("deadman_timeout_ms", deadman_timeout_ms);
+    f("lease_timeout_ms", lease_timeout_ms);
+    f("plan_rate_limit_per_s", plan_rate_limit_per_s);
+  }
+  Status validate() const;
+};
+
+}  // namespace flatland::service

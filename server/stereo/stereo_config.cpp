@@ -1,0 +1,26 @@
+#include "stereo/stereo_config.h"
+
+#include "core/config.h"
+
+namespace flatland::stereo {
+
+using namespace config;  // NOLINT: the require* checks
+
+Status StereoConfig::validate() const {
+  if (num_disparities <= 0 || num_disparities % 16 != 0) {
+    return fieldError("num_disparities",
+                      "must be a positive multiple of 16, got " + std::to_string(num_disparities));
+  }
+  if (block_size < 1 || block_size % 2 == 0) {
+    return fieldError("block_size", "must be odd and >= 1, got " + std::to_string(block_size));
+  }
+  if (p2 != 0 && p2 <= p1) return fieldError("p2", "must be greater than p1 (or 0 for auto)");
+  return firstError({requireOneOf("algorithm", algorithm, {"sgbm", "sgbm_3way", "hh", "bm"}),
+                     requireNonNegative("p1", p1),
+                     requireInRange("uniqueness_ratio", uniqueness_ratio, 0, 100),
+                     requireNonNegative("speckle_window_size", speckle_window_size),
+                     requireNonNegative("speckle_range", speckle_range),
+                     requirePositive("max_depth_m", max_depth_m)});
+}
+
+}  // namespace flatland::stereo

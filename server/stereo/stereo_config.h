@@ -1,0 +1,42 @@
+// Configuration of stereo matching (OpenCV StereoSGBM / StereoBM) and disparity to depth.
+#pragma once
+
+#include <string>
+
+#include "core/status.h"
+
+namespace flatland::stereo {
+
+struct StereoConfig {
+  std::string algorithm = "sgbm_3way";  // sgbm | sgbm_3way | hh | bm
+  int min_disparity = 0;
+  int num_disparities = 128;  // multiple of 16
+  int block_size = 5;         // odd
+  int p1 = 0;                 // 0: 8 * block_size^2 (OpenCV's recommendation)
+  int p2 = 0;                 // 0: 32 * block_size^2
+  int disp12_max_diff = 1;
+  int pre_filter_cap = 63;
+  int uniqueness_ratio = 10;
+  int speckle_window_size = 100;
+  int speckle_range = 2;
+  double max_depth_m = 30.0;
+
+  template <typename F>
+  void fields(F& f) {
+    f("algorithm", algorithm);
+    f("min_disparity", min_disparity);
+    f("num_disparities", num_disparities);
+    f("block_size", block_size);
+    f("p1", p1);
+    f("p2", p2);
+    f("disp12_max_diff", disp12_max_diff);
+    f("pre_filter_cap", pre_filter_cap);
+    f("uniqueness_ratio", uniqueness_ratio);
+    f("speckle_window_size", speckle_window_size);
+    f("speckle_range", speckle_range);
+    f("max_depth_m", max_depth_m);
+  }
+  Status validate() const;
+};
+
+}  // namespace flatland::stereo

@@ -1,0 +1,30 @@
+// Configuration of map streaming: Draco quantisation, chunking and per-client budgets.
+#pragma once
+
+#include "core/status.h"
+
+namespace flatland::streaming {
+
+struct StreamingConfig {
+  double position_quantisation_m = 0.01;  // vertex grid of the Draco geometry
+  int draco_compression_level = 7;        // 0 (fast) .. 10 (small)
+  int max_chunk_cells = 64;
+  int64_t default_budget_bytes_per_s = 0;  // 0 = unlimited
+  int64_t max_budget_bytes_per_s = 0;      // 0 = no cap
+  double pose_rate_hz = 10;
+  double stats_rate_hz = 1;
+
+  template <typename F>
+  void fields(F& f) {
+    f("position_quantisation_m", position_quantisation_m);
+    f("draco_compression_level", draco_compression_level);
+    f("max_chunk_cells", max_chunk_cells);
+    f("default_budget_bytes_per_s", default_budget_bytes_per_s);
+    f("max_budget_bytes_per_s", max_budget_bytes_per_s);
+    f("pose_rate_hz", pose_rate_hz);
+    f("stats_rate_hz", stats_rate_hz);
+  }
+  Status validate() const;
+};
+
+}  // namespace flatland::streaming

@@ -1,0 +1,22 @@
+include(GoogleTest)
+
+# flatland_test(NAME LABEL SOURCES... DEPS...): a GoogleTest binary discovered by CTest.
+function(flatland_test name label)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main
+                                        flatland_warnings)
+  target_compile_definitions(${name} PRIVATE
+    FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+flatland_test(core_test unit
+  SOURCES core/status_test.cpp core/config_test.cpp core/metrics_test.cpp core/pose_test.cpp
+          core/plane_test.cpp core/convex_polygon_test.cpp core/cell_key_test.cpp
+  DEPS flatland::core)
+flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto)
+flatland_test(app_test unit SOURCES app/app_config_test.cpp app/command_line_test.cpp
+  DEPS flatland::app)
+flatland_test(service_test integration SOURCES service/http_server_test.cpp DEPS flatland::service)
+add_dependencies(app_test flatland-server)

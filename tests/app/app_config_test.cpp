@@ -1,0 +1,106 @@
+#include "app/app_config.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "core/config.h"
+
+namespace flatland::app {
+namespace {
+
+const std::string kDefaultYaml = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
+
+std::string readFile(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Every key path of `expected` must exist in `actual`.
+void expectSameKeys(const YAML::Node& expected, const YAML::Node& actual, const std::string& path) {
+  if (!expected.IsMap()) return;
+  ASSERT_TRUE(actual.IsMap()) << path << " is not a section in default.yaml";
+  for (const auto& item : expected) {
+    const std::string key = item.first.as<std::string>();
+    const std::string full = path.empty() ? key : path + "." + key;
+    ASSERT_TRUE(actual[key]) << "default.yaml lacks " << full;
+    expectSameKeys(item.second, actual[key], full);
+  }
+}
+
+TEST(AppConfigTest, DefaultYamlLoadsAndMatchesCodeDefaults) {
+  const auto loaded = loadAppConfig(kDefaultYaml, {});
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  EXPECT_EQ(config::toYaml(*loaded), config::toYaml(AppConfig{}))
+      << "config/default.yaml and the config structs' defaults disagree";
+}
+
+TEST(AppConfigTest, DefaultYamlDocumentsEveryKey) {
+  expectSameKeys(YAML::Load(config::toYaml(AppConfig{})), YAML::LoadFile(kDefaultYaml), "");
+}
+
+TEST(AppConfigTest, PaperDefaults) {
+  const AppConfig c;
+  EXPECT_EQ(c.mapping.n_min, 5);
+  EXPECT_EQ(c.mapping.n_poly, 1);
+  EXPECT_DOUBLE_EQ(c.mapping.merge_angle_deg, 15);
+  EXPECT_DOUBLE_EQ(c.mapping.merge_distance_m, 0.02);
+  EXPECT_DOUBLE_EQ(c.mapping.labels.stairs_search_radius_m, 0.2);
+  EXPECT_DOUBLE_EQ(c.mapping.labels.vertical_min_angle_deg, 75);
+  EXPECT_DOUBLE_EQ(c.odometry.keyframe_translation_m, 0.1);
+  EXPECT_DOUBLE_EQ(c.odometry.keyframe_rotation_rad, 0.1);
+  EXPECT_DOUBLE_EQ(c.odometry.icp_alpha, 0.5);
+}
+
+TEST(AppConfigTest, MisspeltKeyNamesFileLineAndSuggestion) {
+  std::string text = readFile(kDefaultYaml);
+  const size_t at = text.find("  merge_angle_deg:");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 18, "  merge_angel_deg:");
+  const int line = 1 + static_cast<int>(std::count(text.begin(), text.begin() + at, '\n'));
+  const auto path = std::filesystem::temp_directory_path() / "flatland_misspelt.yaml";
+  std::ofstream(path) << text;
+  const auto loaded = loadAppConfig(path.string(), {});
+  ASSERT_FALSE(loaded.ok());
+  EXPECT_EQ(
+      loaded.status().message(),
+      path.string() + ":" + std::to_string(line) +
+          ": unknown key 'mapping.merge_angel_deg' (did you mean 'mapping.merge_angle_deg'?)");
+  std::filesystem::remove(path);
+}
+
+TEST(AppConfigTest, OverridesAndValidationThroughTheRealFile) {
+  const auto ok = loadAppConfig(kDefaultYaml, {"mapping.cell_size_m=0.05", "stereo.block_size=7"});
+  ASSERT_TRUE(ok.ok()) << ok.status();
+  EXPECT_DOUBLE_EQ(ok->mapping.cell_size_m, 0.05);
+  EXPECT_EQ(ok->stereo.block_size, 7);
+
+  const auto bad = loadAppConfig(kDefaultYaml, {"stereo.num_disparities=100"});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().message(),
+            "--set stereo.num_disparities=100: stereo.num_disparities: must be a positive "
+            "multiple of 16, got 100");
+
+  const auto missing = loadAppConfig("/nonexistent/flatland.yaml", {});
+  ASSERT_FALSE(missing.ok());
+  EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
+}
+
+TEST(AppConfigTest, EveryValidatorRejectsABadValue) {
+  for (const char* bad :
+       {"mapping.cell_size_m=-0.1", "mapping.n_poly=0", "mapping.labels.level_max_angle_deg=80",
+        "mapping.hybrid.polygon_labels=[grass]", "odometry.icp_alpha=1.5", "odometry.detector=sift",
+        "loop_closure.min_inliers=2", "planning.cost_weights=[1,2]",
+        "streaming.draco_compression_level=11", "service.port=70000", "source.uri=nocolon",
+        "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4", "logging.level=loud"}) {
+    const auto loaded = loadAppConfig(kDefaultYaml, {bad});
+    EXPECT_FALSE(loaded.ok()) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace flatland::app

@@ -1,0 +1,97 @@
+#include "app/command_line.h"
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+#include <nlohmann/json.hpp>
+
+namespace flatland::app {
+namespace {
+
+StatusOr<ServerOptions> parse(std::vector<const char*> args) {
+  args.insert(args.begin(), "flatland-server");
+  return parseServerCommandLine(static_cast<int>(args.size()), args.data());
+}
+
+TEST(CommandLineTest, ParsesOptions) {
+  const auto o = parse({"--config", "c.yaml", "--set", "a.b=1", "--set", "c.d=2", "--headless",
+                        "--source", "tum:/data/x: y", "--max-frames", "30", "--report", "r.json"});
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->config_path, "c.yaml");
+  EXPECT_EQ(o->overrides, (std::vector<std::string>{"a.b=1", "c.d=2"}));
+  EXPECT_TRUE(o->headless);
+  EXPECT_EQ(*o->report_path, "r.json");
+  EXPECT_EQ(effectiveOverrides(*o),
+            (std::vector<std::string>{"a.b=1", "c.d=2", "source.uri='tum:/data/x: y'",
+                                      "source.max_frames=30", "source.realtime=false"}));
+}
+
+TEST(CommandLineTest, RejectsBadFlagsAndValues) {
+  EXPECT_FALSE(parse({"--bogus"}).ok());
+  EXPECT_FALSE(parse({"--max-frames", "ten"}).ok());
+  EXPECT_FALSE(parse({"--max-frames", "-3"}).ok());
+  EXPECT_FALSE(parse({"--set", "novalue"}).ok());
+  EXPECT_FALSE(parse({"--config"}).ok());
+}
+
+struct ProcessResult {
+  int exit_code;
+  std::string output;
+};
+
+ProcessResult runServer(const std::string& args) {
+  const std::string command =
+      std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server " + args + " 2>&1";
+  ProcessResult run{-1, {}};
+  FILE* pipe = popen(command.c_str(), "r");
+  if (!pipe) return run;
+  std::array<char, 4096> buffer{};
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe))
+    run.output.append(buffer.data(), n);
+  const int status = pclose(pipe);
+  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return run;
+}
+
+TEST(ServerBinaryTest, HelpVersionAndUsageErrors) {
+  const ProcessResult help = runServer("--help");
+  EXPECT_EQ(help.exit_code, 0);
+  EXPECT_NE(help.output.find("--config"), std::string::npos);
+  const ProcessResult version = runServer("--version");
+  EXPECT_EQ(version.exit_code, 0);
+  EXPECT_NE(version.output.find("flatland-server 0."), std::string::npos);
+  const ProcessResult bogus = runServer("--frobnicate");
+  EXPECT_EQ(bogus.exit_code, 2);
+  EXPECT_NE(bogus.output.find("frobnicate"), std::string::npos);
+  EXPECT_NE(bogus.output.find("Usage: flatland-server"), std::string::npos);
+}
+
+TEST(ServerBinaryTest, BadConfigValueExitsWithUsageCode) {
+  const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
+  const ProcessResult bad = runServer("--config " + config + " --set mapping.cell_size_m=-1");
+  EXPECT_EQ(bad.exit_code, 2);
+  EXPECT_NE(bad.output.find("mapping.cell_size_m: must be > 0"), std::string::npos) << bad.output;
+  const ProcessResult print =
+      runServer("--config " + config + " --print-config --set mapping.n_min=9");
+  EXPECT_EQ(print.exit_code, 0);
+  EXPECT_NE(print.output.find("n_min: 9"), std::string::npos) << print.output;
+}
+
+TEST(ServerBinaryTest, HeadlessWritesReport) {
+  const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
+  const std::string report = std::string(FLATLAND_BINARY_DIR) + "/headless_report.json";
+  const ProcessResult run = runServer("--config " + config + " --headless --report " + report);
+  EXPECT_EQ(run.exit_code, 0) << run.output;
+  std::ifstream in(report);
+  ASSERT_TRUE(in.good());
+  const auto json = nlohmann::json::parse(in);
+  EXPECT_GT(json["peak_rss_bytes"].get<int64_t>(), 1 << 20);
+  EXPECT_EQ(json["source"], "synthetic:two_level");
+  EXPECT_TRUE(json.contains("histograms"));
+}
+
+}  // namespace
+}  // namespace flatland::app

@@ -1,0 +1,54 @@
+#include "core/cell_key.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+#include <unordered_set>
+
+namespace flatland {
+namespace {
+
+TEST(CellKeyTest, SnapsToTheGlobalGrid) {
+  EXPECT_EQ(CellKey::fromPoint({0.05, 0.15, -0.05}, 0.1), (CellKey{0, 1, -1}));
+  EXPECT_EQ(CellKey::fromPoint({-0.0001, 0, 0.2999}, 0.1), (CellKey{-1, 0, 2}));
+  const CellKey k{3, -4, 5};
+  EXPECT_EQ(CellKey::fromPoint(k.center(0.25), 0.25), k);
+  EXPECT_TRUE(k.minCorner(0.5).isApprox(Eigen::Vector3d(1.5, -2, 2.5)));
+}
+
+TEST(CellKeyTest, PackRoundTripsAndOrders) {
+  for (const CellKey k : {CellKey{0, 0, 0}, CellKey{-1, 2, -3},
+                          CellKey{CellKey::kMaxAbsCoordinate, -CellKey::kMaxAbsCoordinate, 7}}) {
+    EXPECT_TRUE(k.inPackableRange());
+    EXPECT_EQ(CellKey::unpack(k.packed()), k);
+  }
+  EXPECT_LT((CellKey{5, 5, 0}).packed(), (CellKey{0, 0, 1}).packed());  // z-major
+  EXPECT_FALSE((CellKey{1 << 21, 0, 0}).inPackableRange());
+}
+
+TEST(CellKeyTest, Neighbours) {
+  const CellKey k{1, 2, 3};
+  const auto faces = faceNeighbours(k);
+  const auto all = allNeighbours(k);
+  std::set<CellKey> unique(all.begin(), all.end());
+  EXPECT_EQ(unique.size(), 26u);
+  EXPECT_EQ(unique.count(k), 0u);
+  for (const auto& f : faces) {
+    EXPECT_EQ(unique.count(f), 1u);
+    EXPECT_EQ(std::abs(f.x - k.x) + std::abs(f.y - k.y) + std::abs(f.z - k.z), 1);
+  }
+}
+
+TEST(CellKeyTest, HashSpreadsNeighbouringKeys) {
+  std::unordered_set<size_t> buckets;
+  for (int x = -10; x < 10; ++x) {
+    for (int y = -10; y < 10; ++y) {
+      for (int z = -5; z < 5; ++z) buckets.insert(CellKeyHash{}(CellKey{x, y, z}) % 4096);
+    }
+  }
+  // 4000 keys into 4096 buckets: a good hash fills about 63% of them.
+  EXPECT_GT(buckets.size(), 2300u);
+}
+
+}  // namespace
+}  // namespace flatland

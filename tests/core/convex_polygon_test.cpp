@@ -1,0 +1,100 @@
+#include "core/convex_polygon.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+namespace flatland {
+namespace {
+
+const Plane kGround(Eigen::Vector3d::UnitZ(), 0);
+
+std::vector<Eigen::Vector3d> squareWithInterior(double side, double z) {
+  std::vector<Eigen::Vector3d> pts = {{0, 0, z}, {side, 0, z}, {side, side, z}, {0, side, z}};
+  for (int i = 1; i < 10; ++i) pts.emplace_back(side * i / 10.0, side * (10 - i) / 20.0, z);
+  pts.emplace_back(side / 2, 0, z);  // collinear with an edge
+  pts.emplace_back(0, 0, z);         // duplicate
+  return pts;
+}
+
+TEST(ConvexHullTest, DropsInteriorCollinearDuplicateAndNaN) {
+  std::vector<Eigen::Vector2d> pts = {{0, 0}, {1, 0},     {0.5, 0}, {1, 1},
+                                      {0, 1}, {0.5, 0.5}, {0, 0},   {std::nan(""), 0.2}};
+  const auto hull = convexHull2d(pts);
+  ASSERT_EQ(hull.size(), 4u);
+  EXPECT_TRUE(hull[0].isApprox(Eigen::Vector2d(0, 0)));
+  EXPECT_TRUE(hull[1].isApprox(Eigen::Vector2d(1, 0)));  // counter-clockwise
+  EXPECT_TRUE(hull[2].isApprox(Eigen::Vector2d(1, 1)));
+}
+
+TEST(ConvexHullTest, DegenerateInputs) {
+  EXPECT_TRUE(convexHull2d({}).empty());
+  const std::vector<Eigen::Vector2d> same = {{1, 1}, {1, 1}, {1, 1}};
+  EXPECT_EQ(convexHull2d(same).size(), 1u);
+  const std::vector<Eigen::Vector2d> line = {{0, 0}, {1, 1}, {2, 2}, {3, 3}};
+  EXPECT_EQ(convexHull2d(line).size(), 2u);
+}
+
+TEST(ConvexPolygonTest, SquareMeasures) {
+  const auto poly = ConvexPolygon::fromPoints(kGround, squareWithInterior(2.0, 0.3));
+  ASSERT_TRUE(poly.ok());
+  EXPECT_EQ(poly->vertices2d().size(), 4u);
+  EXPECT_NEAR(poly->area(), 4.0, 1e-12);  // positive: CCW seen from the normal
+  EXPECT_NEAR(poly->perimeter(), 8.0, 1e-12);
+  EXPECT_TRUE(poly->centroid().isApprox(Eigen::Vector3d(1, 1, 0), 1e-12));  // on the plane
+  for (const auto& v : poly->vertices3d()) EXPECT_NEAR(v.z(), 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(poly->distanceToPlane({5, 5, 0.25}), 0.25);
+  EXPECT_TRUE(poly->containsProjection({1.5, 0.5, 9}));
+  EXPECT_FALSE(poly->containsProjection({2.5, 0.5, 0}));
+}
+
+TEST(ConvexPolygonTest, TiltedPlaneKeepsCcwAndArea) {
+  const Plane tilted(Eigen::Vector3d(1, 1, 1), -1);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 200; ++i) pts.push_back(tilted.project({u(rng), u(rng), u(rng)}));
+  const auto poly = ConvexPolygon::fromPoints(tilted, pts);
+  ASSERT_TRUE(poly.ok());
+  EXPECT_GT(poly->area(), 0);
+  for (const auto& v : poly->vertices3d()) EXPECT_NEAR(tilted.signedDistance(v), 0, 1e-12);
+  for (const auto& p : pts) EXPECT_TRUE(poly->containsProjection(p + 1e-9 * tilted.normal()));
+}
+
+TEST(ConvexPolygonTest, DegenerateInputsFail) {
+  const std::vector<Eigen::Vector3d> collinear = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  EXPECT_FALSE(ConvexPolygon::fromPoints(kGround, collinear).ok());
+  const std::vector<Eigen::Vector3d> vertical_line = {{0, 0, 0}, {0, 0, 1}, {0, 0, 2}};
+  EXPECT_FALSE(ConvexPolygon::fromPoints(kGround, vertical_line).ok());  // projects to a point
+  const double nan = std::nan("");
+  const std::vector<Eigen::Vector3d> nans = {{nan, 0, 0}, {1, nan, 0}, {0, 1, 0}};
+  EXPECT_FALSE(ConvexPolygon::fromPoints(kGround, nans).ok());
+}
+
+TEST(PolygonDistanceTest, ParallelPlanesGiveTheirGap) {
+  const auto a = ConvexPolygon::fromPoints(kGround, squareWithInterior(1.0, 0));
+  const Plane raised(Eigen::Vector3d::UnitZ(), -0.015);
+  const auto b = ConvexPolygon::fromPoints(raised, squareWithInterior(2.0, 0.015));
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_NEAR(polygonDistance(*a, *b), 0.015, 1e-12);
+  EXPECT_NEAR(polygonDistance(*b, *a), 0.015, 1e-12);  // symmetric: uses the smaller one
+}
+
+TEST(PolygonDistanceTest, CrossingPlanesIntegrateAbsoluteDistance) {
+  // Unit square on z=0 against the plane z = x - 0.5: distance along the boundary is
+  // |x - 0.5| / sqrt(2). Edges y=0 and y=1 contribute 1/4 each, x=0 and x=1 1/2 each,
+  // so the mean over the perimeter 4 is (1.5 / sqrt(2)) / 4.
+  const auto square = ConvexPolygon::fromPoints(kGround, squareWithInterior(1.0, 0));
+  const Plane slope(Eigen::Vector3d(-1, 0, 1), 0.5);
+  std::vector<Eigen::Vector3d> big;
+  for (double x = -3; x <= 3; x += 1) {
+    for (double y = -3; y <= 3; y += 1) big.push_back(slope.project({x, y, 0}));
+  }
+  const auto other = ConvexPolygon::fromPoints(slope, big);
+  ASSERT_TRUE(square.ok() && other.ok());
+  EXPECT_NEAR(polygonDistance(*square, *other), 1.5 / std::sqrt(2.0) / 4.0, 1e-12);
+}
+
+}  // namespace
+}  // namespace flatland

@@ -1,0 +1,123 @@
+#include "service/http_server.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <filesystem>
+#include <fstream>
+
+namespace flatland::service {
+namespace {
+namespace beast = boost::beast;
+namespace http = beast::http;
+using tcp = boost::asio::ip::tcp;
+
+http::response<http::string_body> request(int port, http::verb verb, const std::string& target,
+                                          const std::string& body = {}) {
+  boost::asio::io_context io;
+  beast::tcp_stream stream(io);
+  stream.connect(tcp::endpoint(boost::asio::ip::make_address("127.0.0.1"), port));
+  http::request<http::string_body> req{verb, target, 11};
+  req.set(http::field::host, "127.0.0.1");
+  req.body() = body;
+  req.prepare_payload();
+  http::write(stream, req);
+  beast::flat_buffer buffer;
+  http::response<http::string_body> res;
+  http::read(stream, buffer, res);
+  return res;
+}
+
+class HttpServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    // One folder per test: CTest runs the tests of this file in parallel processes.
+    root_ = std::filesystem::temp_directory_path() /
+            ("flatland_http_" + std::to_string(::getpid()) + "_" +
+             ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    std::filesystem::create_directories(root_ / "assets");
+    std::ofstream(root_ / "index.html") << "<html>flatland</html>";
+    std::ofstream(root_ / "assets" / "app.js") << "console.log(1)";
+    ServiceConfig config;
+    config.port = 0;
+    config.static_dir = root_.string();
+    config.max_http_body_bytes = 1024;
+    server_ = std::make_unique<HttpServer>(config, registry_, [] {
+      return nlohmann::json{{"map_version", 7}};
+    });
+    ASSERT_TRUE(server_->start().ok());
+  }
+  void TearDown() override {
+    server_->stop();
+    std::filesystem::remove_all(root_);
+  }
+
+  std::filesystem::path root_;
+  metrics::Registry registry_;
+  std::unique_ptr<HttpServer> server_;
+};
+
+TEST_F(HttpServerTest, StatusIsJson) {
+  const auto res = request(server_->port(), http::verb::get, "/api/v1/status");
+  EXPECT_EQ(res.result(), http::status::ok);
+  const auto json = nlohmann::json::parse(res.body());
+  EXPECT_EQ(json["map_version"], 7);
+  EXPECT_GE(json["uptime_s"].get<double>(), 0.0);
+}
+
+TEST_F(HttpServerTest, MetricsArePrometheusText) {
+  request(server_->port(), http::verb::get, "/nope");
+  const auto res = request(server_->port(), http::verb::get, "/metrics");
+  EXPECT_EQ(res.result(), http::status::ok);
+  EXPECT_NE(res.body().find("flatland_http_requests_total 2"), std::string::npos) << res.body();
+  EXPECT_NE(res.body().find("flatland_http_errors_total 1"), std::string::npos) << res.body();
+}
+
+TEST_F(HttpServerTest, ServesStaticFilesAndRejectsTraversal) {
+  const auto index = request(server_->port(), http::verb::get, "/");
+  EXPECT_EQ(index.result(), http::status::ok);
+  EXPECT_EQ(index.body(), "<html>flatland</html>");
+  EXPECT_EQ(index[http::field::content_type], "text/html; charset=utf-8");
+  const auto js = request(server_->port(), http::verb::get, "/assets/app.js?v=1");
+  EXPECT_EQ(js.result(), http::status::ok);
+  EXPECT_EQ(js[http::field::content_type], "text/javascript");
+  EXPECT_EQ(request(server_->port(), http::verb::get, "/../../etc/passwd").result(),
+            http::status::bad_request);
+  EXPECT_EQ(request(server_->port(), http::verb::get, "/missing.js").result(),
+            http::status::not_found);
+}
+
+TEST_F(HttpServerTest, WrongMethodAndOversizedBody) {
+  EXPECT_EQ(request(server_->port(), http::verb::delete_, "/api/v1/status").result(),
+            http::status::method_not_allowed);
+  EXPECT_EQ(
+      request(server_->port(), http::verb::post, "/api/v1/status", std::string(4096, 'x')).result(),
+      http::status::payload_too_large);
+  // The server is still up afterwards.
+  EXPECT_EQ(request(server_->port(), http::verb::get, "/api/v1/status").result(), http::status::ok);
+}
+
+TEST(StaticPathTest, Resolution) {
+  EXPECT_EQ(resolveStaticPath("/srv", "relative").status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(resolveStaticPath("/srv", "/a/../b").status().code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(resolveStaticPath("/srv", std::string_view("/a\0b", 4)).status().code(),
+            StatusCode::kInvalidArgument);
+  EXPECT_EQ(resolveStaticPath("/nonexistent-root", "/").status().code(), StatusCode::kNotFound);
+}
+
+TEST(HttpServerStartTest, PortInUseIsAnError) {
+  metrics::Registry registry;
+  ServiceConfig config;
+  config.port = 0;
+  HttpServer first(config, registry);
+  ASSERT_TRUE(first.start().ok());
+  config.port = first.port();
+  HttpServer second(config, registry);
+  EXPECT_EQ(second.start().code(), StatusCode::kUnavailable);
+}
+
+}  // namespace
+}  // namespace flatland::service
