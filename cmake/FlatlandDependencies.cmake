@@ -7,6 +7,20 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d video)
+
+# PCL's config pulls in VTK (hence project(... C CXX)); only the components we use.
+find_package(PCL 1.12 REQUIRED COMPONENTS common io)
+add_library(flatland_pcl INTERFACE)
+target_include_directories(flatland_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
+target_link_libraries(flatland_pcl INTERFACE ${PCL_LIBRARIES})
+target_compile_definitions(flatland_pcl INTERFACE ${PCL_DEFINITIONS})
+add_library(flatland::pcl ALIAS flatland_pcl)
+
+add_library(flatland_opencv INTERFACE)
+target_include_directories(flatland_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(flatland_opencv INTERFACE ${OpenCV_LIBS})
+add_library(flatland::opencv ALIAS flatland_opencv)
 
 if(FLATLAND_BUILD_TESTS)
   find_package(GTest REQUIRED)

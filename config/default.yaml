@@ -16,6 +16,9 @@ source:
 
 synthetic_noise:                  # sensor models of the synthetic renderer (Flatland)
   seed: 42
+  depth_model: stereo             # none | stereo | kinect: which noise the depth image gets
+  max_depth_m: 10.0               # farther depth pixels are invalid
+  image_noise_sigma: 2.0          # grey-level noise of the rendered images
   stereo_disparity_sigma_px: 0.25 # disparity noise: depth error grows with range^2
   kinect_sigma_coefficient: 1.425e-3  # sigma_z = c z^2 m (Khoshelham & Elberink 2012)
   hole_fraction: 0.01             # pixels without depth

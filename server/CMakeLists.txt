@@ -6,7 +6,14 @@ flatland_module(core
   DEPS Eigen3::Eigen yaml-cpp::yaml-cpp spdlog::spdlog Threads::Threads
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
-flatland_module(sensors SOURCES sensors/sensors_config.cpp DEPS flatland::core)
+flatland_module(sensors
+  SOURCES sensors/sensors_config.cpp sensors/camera.cpp sensors/frame_source.cpp
+          sensors/synthetic_world.cpp sensors/renderer.cpp sensors/trajectory.cpp
+          sensors/synthetic_source.cpp sensors/rgbd_sources.cpp sensors/stereo_sources.cpp
+          sensors/euroc_source.cpp sensors/pcd_source.cpp sensors/internal/dataset_io.cpp
+          sensors/internal/indexed_source.cpp
+  DEPS flatland::core
+  PRIVATE_DEPS flatland::opencv flatland::pcl)
 flatland_module(stereo SOURCES stereo/stereo_config.cpp DEPS flatland::sensors)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp DEPS flatland::stereo)
 flatland_module(mapping SOURCES mapping/mapping_config.cpp DEPS flatland::odometry)

@@ -20,3 +20,20 @@ flatland_test(app_test unit SOURCES app/app_config_test.cpp app/command_line_tes
   DEPS flatland::app)
 flatland_test(service_test integration SOURCES service/http_server_test.cpp DEPS flatland::service)
 add_dependencies(app_test flatland-server)
+flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp DEPS flatland::sensors)
+flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
+  DEPS flatland::sensors flatland::opencv)
+target_include_directories(sensors_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(datasets_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+
+# flatland_bench(NAME SOURCES... DEPS...): a Google Benchmark binary in bin/, run by ./flatland bench.
+function(flatland_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark flatland_warnings)
+  target_compile_definitions(${name} PRIVATE FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endfunction()
+
+flatland_bench(bench_sensors SOURCES bench/bench_sensors.cpp DEPS flatland::sensors)

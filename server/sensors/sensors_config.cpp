@@ -14,7 +14,10 @@ Status SourceConfig::validate() const {
 }
 
 Status SyntheticNoiseConfig::validate() const {
-  return firstError({requireNonNegative("stereo_disparity_sigma_px", stereo_disparity_sigma_px),
+  return firstError({requireOneOf("depth_model", depth_model, {"none", "stereo", "kinect"}),
+                     requirePositive("max_depth_m", max_depth_m),
+                     requireNonNegative("image_noise_sigma", image_noise_sigma),
+                     requireNonNegative("stereo_disparity_sigma_px", stereo_disparity_sigma_px),
                      requireNonNegative("kinect_sigma_coefficient", kinect_sigma_coefficient),
                      requireInRange("hole_fraction", hole_fraction, 0, 0.9),
                      requireNonNegative("gyro_noise_rad_s", gyro_noise_rad_s),

@@ -26,6 +26,9 @@ struct SourceConfig {
 
 struct SyntheticNoiseConfig {
   int64_t seed = 42;
+  std::string depth_model = "stereo";  // none | stereo | kinect: noise of the depth image
+  double max_depth_m = 10.0;           // farther depth pixels are invalid
+  double image_noise_sigma = 2.0;      // grey-level noise of the rendered images
   double stereo_disparity_sigma_px = 0.25;
   double kinect_sigma_coefficient = 1.425e-3;  // sigma_z = c * z^2 (m), Khoshelham & Elberink
   double hole_fraction = 0.01;
@@ -38,6 +41,9 @@ struct SyntheticNoiseConfig {
   template <typename F>
   void fields(F& f) {
     f("seed", seed);
+    f("depth_model", depth_model);
+    f("max_depth_m", max_depth_m);
+    f("image_noise_sigma", image_noise_sigma);
     f("stereo_disparity_sigma_px", stereo_disparity_sigma_px);
     f("kinect_sigma_coefficient", kinect_sigma_coefficient);
     f("hole_fraction", hole_fraction);

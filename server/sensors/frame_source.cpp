@@ -1,0 +1,49 @@
+#include "sensors/frame_source.h"
+
+#include <filesystem>
+
+#include "sensors/internal/adapters.h"
+#include "sensors/synthetic_source.h"
+
+namespace flatland::sensors {
+
+StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
+                                                  const SyntheticNoiseConfig& noise) {
+  const size_t colon = config.uri.find(':');
+  if (colon == std::string::npos) {
+    return invalidArgument("source '" + config.uri + "': expected KIND:PATH");
+  }
+  const std::string kind = config.uri.substr(0, colon);
+  const std::string path = config.uri.substr(colon + 1);
+  if (path.empty()) return invalidArgument("source '" + config.uri + "': empty path");
+  const int64_t max = config.max_frames;
+  using namespace internal;
+  StatusOr<SourcePtr> source =
+      invalidArgument("unknown source kind '" + kind +
+                      "' (expected synthetic, 7scenes, tum, kitti, euroc, middlebury or pcd)");
+  if (kind == "synthetic") {
+    // NAME (looked up in worlds_dir) or a path to a world file.
+    const std::string file =
+        path.find('/') != std::string::npos || path.ends_with(".yaml")
+            ? path
+            : (std::filesystem::path(config.worlds_dir) / (path + ".yaml")).string();
+    auto synthetic = SyntheticSource::open(file, noise, max);
+    if (!synthetic.ok()) return synthetic.status();
+    source = SourcePtr(std::move(synthetic).value());
+  } else if (kind == "7scenes") {
+    source = openSevenScenes(path, max);
+  } else if (kind == "tum") {
+    source = openTum(path, max);
+  } else if (kind == "kitti") {
+    source = openKarlsruhe(path, max);
+  } else if (kind == "euroc") {
+    source = openEuroc(path, max);
+  } else if (kind == "middlebury") {
+    source = openMiddlebury(path, max);
+  } else if (kind == "pcd") {
+    source = openPcd(path, max);
+  }
+  return source;
+}
+
+}  // namespace flatland::sensors

@@ -1,0 +1,30 @@
+// FrameSource: frames in time order from a dataset, a synthetic world or a live sensor.
+//
+//   ASSIGN_OR_RETURN(auto source, openSource(config.source, config.synthetic_noise));
+//   Frame frame;
+//   while (true) { ASSIGN_OR_RETURN(bool got, source->next(frame)); if (!got) break; ... }
+#pragma once
+
+#include <memory>
+
+#include "core/status.h"
+#include "sensors/frame.h"
+#include "sensors/sensors_config.h"
+
+namespace flatland::sensors {
+
+class FrameSource {
+ public:
+  virtual ~FrameSource() = default;
+  virtual const SourceInfo& info() const = 0;
+  // Fills `frame` with the next frame and returns true, or returns false after the last one.
+  // Bad data (missing or corrupt image, bad number) is an error naming the file and line;
+  // the source is then finished.
+  virtual StatusOr<bool> next(Frame& frame) = 0;
+};
+
+// Opens `config.uri` ("KIND:PATH"); honours max_frames. `noise` configures synthetic worlds.
+StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
+                                                  const SyntheticNoiseConfig& noise);
+
+}  // namespace flatland::sensors

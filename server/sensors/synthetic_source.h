@@ -1,0 +1,44 @@
+// synthetic:NAME — frames rendered from config/worlds/NAME.yaml along its trajectory:
+// rectified stereo pair, depth (with the configured noise model), colour, IMU (noise and
+// bias), the true pose and per-pixel ground-truth surface ids and labels. Deterministic for
+// a given seed.
+#pragma once
+
+#include <memory>
+#include <random>
+
+#include "sensors/frame_source.h"
+#include "sensors/renderer.h"
+#include "sensors/synthetic_world.h"
+#include "sensors/trajectory.h"
+
+namespace flatland::sensors {
+
+class SyntheticSource : public FrameSource {
+ public:
+  static StatusOr<std::unique_ptr<SyntheticSource>> open(const std::string& world_path,
+                                                         const SyntheticNoiseConfig& noise,
+                                                         int64_t max_frames);
+
+  const SourceInfo& info() const override { return info_; }
+  StatusOr<bool> next(Frame& frame) override;
+
+  const SyntheticWorld& world() const { return *world_; }
+  const Trajectory& trajectory() const { return trajectory_; }
+
+ private:
+  SyntheticSource(std::unique_ptr<SyntheticWorld> world, const SyntheticNoiseConfig& noise,
+                  int64_t frame_count);
+
+  std::unique_ptr<SyntheticWorld> world_;  // heap: the renderer keeps a reference
+  SyntheticNoiseConfig noise_;
+  Trajectory trajectory_;
+  Renderer renderer_;
+  SourceInfo info_;
+  int64_t frame_count_;
+  int64_t next_index_ = 0;
+  Eigen::Vector3d gyro_bias_, accel_bias_;
+  RenderedView left_, right_;
+};
+
+}  // namespace flatland::sensors
