@@ -158,7 +158,7 @@ TEST(TumTest, ReadsTumLayoutBuiltFromTheFr1Pairs) {
   Frame frame;
   ASSERT_TRUE((*source)->next(frame).value());
   ASSERT_TRUE(frame.T_W_C_true);
-  EXPECT_NEAR(frame.T_W_C_true->translation().x(), 1.3160, 1e-9);
+  EXPECT_NEAR(frame.T_W_C_true->translation().x(), 1.3303, 1e-9);  // pose_prev.txt
   // Depth scale: 5000 units per metre; fr1_xyz looks at a desk about 1-2 m away.
   std::vector<float> valid;
   for (size_t i = 0; i < frame.depth.size(); ++i) {
@@ -224,7 +224,9 @@ TEST(EurocTest, RectifiesAndReadsImu) {
     samples += frame.imu.size();
   }
   EXPECT_EQ(frames, 40);
-  EXPECT_GT(with_truth, 30);
+  // The ground-truth clip overlaps the last second of the 2 s image clip.
+  EXPECT_GE(with_truth, 15);
+  EXPECT_LE(with_truth, 22);
   EXPECT_NEAR((accel / samples).norm(), 9.81, 0.1);  // almost static: gravity only
 }
 
@@ -291,7 +293,8 @@ TEST(PcdTest, CorruptCloudIsAnError) {
   ASSERT_TRUE(source.ok());
   Frame frame;
   const auto got = (*source)->next(frame);
-  EXPECT_FALSE(got.ok() && *got && frame.cloud.points_C.size() == 100);
+  ASSERT_FALSE(got.ok());
+  EXPECT_NE(got.status().message().find("broken.pcd"), std::string::npos);
   fs::remove_all(dir);
 }
 
