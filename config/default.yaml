@@ -41,6 +41,7 @@ stereo:                           # OpenCV StereoSGBM / StereoBM (JFR 2009 secti
   speckle_window_size: 100        # speckle filter region (px)
   speckle_range: 2                # disparity variation inside a speckle region
   max_depth_m: 30.0               # farther points are dropped
+  fill_holes: true                # invalid pixels take the farther valid neighbour on their row
 
 odometry:
   detector: fast                  # fast | orb | gftt; JFR 2009 section 4 tracks FAST-like corners

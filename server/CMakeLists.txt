@@ -14,7 +14,8 @@ flatland_module(sensors
           sensors/internal/indexed_source.cpp
   DEPS flatland::core
   PRIVATE_DEPS flatland::opencv flatland::pcl)
-flatland_module(stereo SOURCES stereo/stereo_config.cpp DEPS flatland::sensors)
+flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
+  DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp DEPS flatland::stereo)
 flatland_module(mapping SOURCES mapping/mapping_config.cpp DEPS flatland::odometry)
 flatland_module(planning SOURCES planning/planning_config.cpp DEPS flatland::mapping)
@@ -24,10 +25,14 @@ flatland_module(service SOURCES service/service_config.cpp service/http_server.c
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers)
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
-flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
+flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp app/pipeline.cpp
   DEPS flatland::service Boost::program_options)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 add_executable(flatland-server app/server_main.cpp)
 target_link_libraries(flatland-server PRIVATE flatland::app flatland_warnings)
 set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(flatland-eval app/eval_main.cpp)
+target_link_libraries(flatland-eval PRIVATE flatland::app flatland_warnings)
+set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

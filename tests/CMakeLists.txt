@@ -8,12 +8,14 @@ function(flatland_test name label)
                                         flatland_warnings)
   target_compile_definitions(${name} PRIVATE
     FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 flatland_test(core_test unit
   SOURCES core/status_test.cpp core/config_test.cpp core/metrics_test.cpp core/pose_test.cpp
           core/plane_test.cpp core/convex_polygon_test.cpp core/cell_key_test.cpp
+          core/bounded_queue_test.cpp
   DEPS flatland::core)
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto)
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/command_line_test.cpp
@@ -23,8 +25,6 @@ add_dependencies(app_test flatland-server)
 flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp DEPS flatland::sensors)
 flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
   DEPS flatland::sensors flatland::opencv)
-target_include_directories(sensors_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-target_include_directories(datasets_test PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 
 # flatland_bench(NAME SOURCES... DEPS...): a Google Benchmark binary in bin/, run by ./flatland bench.
 function(flatland_bench name)
@@ -37,3 +37,8 @@ function(flatland_bench name)
 endfunction()
 
 flatland_bench(bench_sensors SOURCES bench/bench_sensors.cpp DEPS flatland::sensors)
+flatland_bench(bench_stereo SOURCES bench/bench_stereo.cpp DEPS flatland::app flatland::opencv)
+flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::stereo)
+flatland_test(server_process_test integration SOURCES app/server_process_test.cpp
+  DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
+add_dependencies(server_process_test flatland-server)

@@ -9,21 +9,24 @@ namespace {
 
 po::options_description describeOptions(ServerOptions& o) {
   po::options_description options("Options");
-  options.add_options()("help,h", po::bool_switch(&o.help), "print this help and exit")(
-      "version", po::bool_switch(&o.version), "print the version and exit")(
-      "config", po::value(&o.config_path)->value_name("FILE"),
-      "configuration file (default config/default.yaml)")(
-      "set", po::value(&o.overrides)->composing()->value_name("KEY=VALUE"),
-      "override one config value, e.g. --set mapping.cell_size_m=0.05 (repeatable)")(
-      "source", po::value<std::string>()->value_name("KIND:PATH"),
+  auto add = options.add_options();
+  add("help,h", po::bool_switch(&o.help), "print this help and exit");
+  add("version", po::bool_switch(&o.version), "print the version and exit");
+  add("config", po::value(&o.config_path)->value_name("FILE"),
+      "configuration file (default config/default.yaml)");
+  add("set", po::value(&o.overrides)->composing()->value_name("KEY=VALUE"),
+      "override one config value, e.g. --set mapping.cell_size_m=0.05 (repeatable)");
+  add("source", po::value<std::string>()->value_name("KIND:PATH"),
       "frame source: synthetic:NAME, 7scenes:DIR, tum:DIR, kitti:DIR, euroc:DIR, "
-      "middlebury:DIR, pcd:DIR")("max-frames", po::value<int64_t>()->value_name("N"),
-                                 "stop after N frames")(
-      "headless", po::bool_switch(&o.headless),
-      "no server: replay as fast as possible, write the outputs, exit after the last frame")(
-      "report", po::value<std::string>()->value_name("FILE"),
-      "write per-stage timings, counters and peak memory as JSON")(
-      "print-config", po::bool_switch(&o.print_config),
+      "middlebury:DIR, pcd:DIR");
+  add("max-frames", po::value<int64_t>()->value_name("N"), "stop after N frames");
+  add("headless", po::bool_switch(&o.headless),
+      "no server: replay as fast as possible, write the outputs, exit after the last frame");
+  add("report", po::value<std::string>()->value_name("FILE"),
+      "write per-stage timings, counters and peak memory as JSON");
+  add("ground-truth", po::value<std::string>()->value_name("FILE"),
+      "write the source's ground-truth camera poses (TUM format), one per processed frame");
+  add("print-config", po::bool_switch(&o.print_config),
       "print the effective configuration as YAML and exit");
   return options;
 }
@@ -49,6 +52,7 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
   }
   if (vm.count("source")) o.source = vm["source"].as<std::string>();
   if (vm.count("report")) o.report_path = vm["report"].as<std::string>();
+  if (vm.count("ground-truth")) o.ground_truth_path = vm["ground-truth"].as<std::string>();
   if (vm.count("max-frames")) {
     o.max_frames = vm["max-frames"].as<int64_t>();
     if (*o.max_frames < 0) return invalidArgument("--max-frames must be >= 0");

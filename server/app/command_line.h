@@ -15,10 +15,11 @@ struct ServerOptions {
   bool print_config = false;
   bool headless = false;  // replay as fast as possible, write outputs, exit after the last frame
   std::string config_path = "config/default.yaml";
-  std::vector<std::string> overrides;      // --set section.key=value, in order
-  std::optional<std::string> source;       // --source KIND:PATH (= --set source.uri=...)
-  std::optional<int64_t> max_frames;       // --max-frames N
-  std::optional<std::string> report_path;  // --report FILE (JSON)
+  std::vector<std::string> overrides;            // --set section.key=value, in order
+  std::optional<std::string> source;             // --source KIND:PATH (= --set source.uri=...)
+  std::optional<int64_t> max_frames;             // --max-frames N
+  std::optional<std::string> report_path;        // --report FILE (JSON)
+  std::optional<std::string> ground_truth_path;  // --ground-truth FILE (TUM)
 };
 
 // Fails with InvalidArgument naming the bad flag or value; main prints usage and exits 2.

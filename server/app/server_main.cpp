@@ -1,5 +1,6 @@
 // flatland-server: loads the configuration, builds every component from its section and
-// runs until SIGINT/SIGTERM (or, with --headless, until the source ends).
+// runs until SIGINT/SIGTERM (or, with --headless, until the source ends). When the source
+// ends, the server keeps serving.
 #include <pthread.h>
 
 #include <csignal>
@@ -10,6 +11,7 @@
 
 #include "app/app_config.h"
 #include "app/command_line.h"
+#include "app/pipeline.h"
 #include "app/version.h"
 #include "core/config.h"
 #include "core/log.h"
@@ -64,25 +66,46 @@ int main(int argc, char** argv) {
   log::info("flatland-server {} starting, config {}, source {}", app::kVersion, options.config_path,
             config->source.uri);
 
+  // Block the stop signals before any thread starts, so only sigwait() below receives them.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  app::Pipeline pipeline(*config, metrics::Registry::global());
+  if (Status status = pipeline.open(); !status.ok()) {
+    log::error("{}", status.message());
+    return kExitRuntime;
+  }
   int exit_code = 0;
-  if (!options.headless) {
-    // Block the stop signals before any thread starts, so only sigwait() below receives them.
-    sigset_t signals;
-    sigemptyset(&signals);
-    sigaddset(&signals, SIGINT);
-    sigaddset(&signals, SIGTERM);
-    pthread_sigmask(SIG_BLOCK, &signals, nullptr);
-    service::HttpServer server(config->service, metrics::Registry::global());
+  if (options.headless) {
+    pipeline.start(/*realtime=*/false);
+    pipeline.waitUntilDone();
+    if (!pipeline.sourceStatus().ok()) exit_code = kExitRuntime;
+    log::info("replay finished: {}", pipeline.statusJson().dump());
+  } else {
+    service::HttpServer server(config->service, metrics::Registry::global(),
+                               [&pipeline] { return pipeline.statusJson(); });
     if (Status status = server.start(); !status.ok()) {
       log::error("{}", status.message());
       return kExitRuntime;
     }
     log::info("serving on http://{}:{}/ (Ctrl-C to stop)", config->service.bind_address,
               server.port());
+    pipeline.start(config->source.realtime);
     int received = 0;
     sigwait(&signals, &received);
     log::info("signal {} received, shutting down", received);
+    pipeline.stop();
     server.stop();
+  }
+  if (options.ground_truth_path) {
+    if (Status status = app::writeTumTrajectory(*options.ground_truth_path, pipeline.groundTruth());
+        !status.ok()) {
+      log::error("{}", status.message());
+      exit_code = kExitRuntime;
+    }
   }
   if (options.report_path) {
     if (Status status = writeReport(*options.report_path, *config); !status.ok()) {

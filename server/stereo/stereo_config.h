@@ -20,6 +20,7 @@ struct StereoConfig {
   int speckle_window_size = 100;
   int speckle_range = 2;
   double max_depth_m = 30.0;
+  bool fill_holes = true;  // occluded / rejected pixels take the background neighbour
 
   template <typename F>
   void fields(F& f) {
@@ -35,6 +36,7 @@ struct StereoConfig {
     f("speckle_window_size", speckle_window_size);
     f("speckle_range", speckle_range);
     f("max_depth_m", max_depth_m);
+    f("fill_holes", fill_holes);
   }
   Status validate() const;
 };

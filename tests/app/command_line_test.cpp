@@ -83,14 +83,28 @@ TEST(ServerBinaryTest, BadConfigValueExitsWithUsageCode) {
 TEST(ServerBinaryTest, HeadlessWritesReport) {
   const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
   const std::string report = std::string(FLATLAND_BINARY_DIR) + "/headless_report.json";
-  const ProcessResult run = runServer("--config " + config + " --headless --report " + report);
+  const std::string truth = std::string(FLATLAND_BINARY_DIR) + "/headless_truth.txt";
+  const ProcessResult run = runServer(
+      "--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
+      "/config/worlds --headless --max-frames 12 --report " + report + " --ground-truth " + truth);
   EXPECT_EQ(run.exit_code, 0) << run.output;
   std::ifstream in(report);
   ASSERT_TRUE(in.good());
   const auto json = nlohmann::json::parse(in);
   EXPECT_GT(json["peak_rss_bytes"].get<int64_t>(), 1 << 20);
   EXPECT_EQ(json["source"], "synthetic:two_level");
-  EXPECT_TRUE(json.contains("histograms"));
+  EXPECT_EQ(json["counters"]["frames_processed"], 12);
+  EXPECT_EQ(json["histograms"]["stage_duration_ms"]["source"]["count"].get<int>(), 13);
+  std::ifstream poses(truth);
+  std::string line;
+  int lines = 0;
+  while (std::getline(poses, line)) lines += line.empty() || line[0] == '#' ? 0 : 1;
+  EXPECT_EQ(lines, 12);
+
+  const ProcessResult bad_source =
+      runServer("--config " + config + " --headless --source tum:/nonexistent");
+  EXPECT_EQ(bad_source.exit_code, 1);
+  EXPECT_NE(bad_source.output.find("/nonexistent/rgb.txt"), std::string::npos) << bad_source.output;
 }
 
 }  // namespace

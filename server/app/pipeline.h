@@ -1,0 +1,69 @@
+// The onboard pipeline of flatland-server (DESIGN "Data flow and threads"): a source thread
+// reads frames (at the recorded rate unless headless), a frontend thread turns them into
+// depth and organized clouds; the queue between them is bounded, drops the oldest frame and
+// counts it. Stage timings and counters go to the metrics registry.
+#pragma once
+
+#include <atomic>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "app/app_config.h"
+#include "core/bounded_queue.h"
+#include "core/metrics.h"
+#include "sensors/frame_source.h"
+#include "stereo/stereo_matcher.h"
+
+namespace flatland::app {
+
+class Pipeline {
+ public:
+  Pipeline(const AppConfig& config, metrics::Registry& registry);
+  ~Pipeline();
+
+  // Opens the source; errors name the source and what is wrong with it.
+  Status open();
+  // Starts the threads. `realtime`: pace frames at the source's timestamps.
+  void start(bool realtime);
+  // Blocks until the source is exhausted and every frame is processed.
+  void waitUntilDone();
+  // Stops early (idempotent).
+  void stop();
+
+  // Ground truth T_W_C of every processed frame, for --ground-truth.
+  struct StampedPose {
+    double timestamp_s;
+    Pose T_W_C;
+  };
+  std::vector<StampedPose> groundTruth() const;
+  // Where the first error occurred, if any (a corrupt frame ends the source).
+  Status sourceStatus() const;
+  nlohmann::json statusJson() const;
+  const sensors::SourceInfo& sourceInfo() const { return source_->info(); }
+
+ private:
+  void sourceLoop(bool realtime);
+  void frontendLoop();
+
+  AppConfig config_;
+  metrics::Registry& registry_;
+  std::unique_ptr<sensors::FrameSource> source_;
+  std::unique_ptr<stereo::StereoMatcher> matcher_;
+  BoundedQueue<std::shared_ptr<sensors::Frame>> frames_{4};
+  std::thread source_thread_, frontend_thread_;
+  std::atomic<bool> stopping_{false};
+  mutable std::mutex mutex_;
+  std::vector<StampedPose> ground_truth_;
+  Status source_status_;
+  int64_t frames_read_ = 0, frames_processed_ = 0;
+  metrics::Counter& frames_read_counter_;
+  metrics::Counter& frames_processed_counter_;
+  metrics::Counter& frames_dropped_counter_;
+  metrics::Gauge& valid_depth_gauge_;
+};
+
+// Writes poses as TUM lines "timestamp tx ty tz qx qy qz qw" (atomic: temp file + rename).
+Status writeTumTrajectory(const std::string& path, const std::vector<Pipeline::StampedPose>& poses);
+
+}  // namespace flatland::app

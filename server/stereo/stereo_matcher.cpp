@@ -1,0 +1,164 @@
+#include "stereo/stereo_matcher.h"
+
+#include <cmath>
+#include <limits>
+#include <opencv2/calib3d.hpp>
+
+namespace flatland::stereo {
+namespace {
+constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
+
+int sgbmMode(const std::string& algorithm) {
+  if (algorithm == "sgbm_3way") return cv::StereoSGBM::MODE_SGBM_3WAY;
+  if (algorithm == "hh") return cv::StereoSGBM::MODE_HH;
+  return cv::StereoSGBM::MODE_SGBM;
+}
+}  // namespace
+
+struct StereoMatcher::Impl {
+  StereoConfig config;
+  cv::Ptr<cv::StereoMatcher> matcher;
+  bool fill_holes = false;
+};
+
+StereoMatcher::StereoMatcher(const StereoConfig& config) : impl_(std::make_unique<Impl>()) {
+  FLATLAND_CHECK(config.validate().ok(), "StereoMatcher needs a valid StereoConfig");
+  impl_->config = config;
+  impl_->fill_holes = config.fill_holes;
+  const int b = config.block_size;
+  if (config.algorithm == "bm") {
+    auto bm = cv::StereoBM::create(config.num_disparities, std::max(5, b | 1));
+    bm->setMinDisparity(config.min_disparity);
+    bm->setPreFilterCap(std::min(config.pre_filter_cap, 63));
+    bm->setUniquenessRatio(config.uniqueness_ratio);
+    bm->setSpeckleWindowSize(config.speckle_window_size);
+    bm->setSpeckleRange(config.speckle_range);
+    bm->setDisp12MaxDiff(config.disp12_max_diff);
+    impl_->matcher = bm;
+  } else {
+    impl_->matcher = cv::StereoSGBM::create(
+        config.min_disparity, config.num_disparities, b, config.p1 > 0 ? config.p1 : 8 * b * b,
+        config.p2 > 0 ? config.p2 : 32 * b * b, config.disp12_max_diff, config.pre_filter_cap,
+        config.uniqueness_ratio, config.speckle_window_size, config.speckle_range,
+        sgbmMode(config.algorithm));
+  }
+}
+
+StereoMatcher::~StereoMatcher() = default;
+StereoMatcher::StereoMatcher(StereoMatcher&&) noexcept = default;
+StereoMatcher& StereoMatcher::operator=(StereoMatcher&&) noexcept = default;
+
+StatusOr<DisparityImage> StereoMatcher::compute(const GrayImage& left,
+                                                const GrayImage& right) const {
+  if (left.empty() || right.empty()) return invalidArgument("stereo: empty image");
+  if (left.width() != right.width() || left.height() != right.height()) {
+    return invalidArgument("stereo: left and right images differ in size");
+  }
+  const int range = impl_->config.min_disparity + impl_->config.num_disparities;
+  if (left.width() <= range) {
+    return invalidArgument("stereo: image width " + std::to_string(left.width()) +
+                           " is not larger than the disparity range " + std::to_string(range));
+  }
+  const cv::Mat l(left.height(), left.width(), CV_8UC1, const_cast<uint8_t*>(left.data()));
+  const cv::Mat r(right.height(), right.width(), CV_8UC1, const_cast<uint8_t*>(right.data()));
+  cv::Mat fixed;  // 16-bit, 4 fractional bits
+  try {
+    impl_->matcher->compute(l, r, fixed);
+  } catch (const cv::Exception& e) {
+    return internalError(std::string("stereo matching failed: ") + e.what());
+  }
+  DisparityImage disparity(left.width(), left.height());
+  const int invalid_below = impl_->config.min_disparity * 16;
+  for (int y = 0; y < fixed.rows; ++y) {
+    const int16_t* row = fixed.ptr<int16_t>(y);
+    float* out = disparity.row(y);
+    for (int x = 0; x < fixed.cols; ++x) {
+      out[x] = row[x] < invalid_below || row[x] <= 0 ? kNaN : row[x] / 16.0f;
+    }
+  }
+  if (impl_->fill_holes) fillHoles(disparity);
+  return disparity;
+}
+
+void fillHoles(DisparityImage& disparity) {
+  const int w = disparity.width();
+  std::vector<float> left_valid(w);
+  for (int y = 0; y < disparity.height(); ++y) {
+    float* row = disparity.row(y);
+    float last = kNaN;
+    for (int x = 0; x < w; ++x) {
+      if (!std::isnan(row[x])) last = row[x];
+      left_valid[x] = last;
+    }
+    float next = kNaN;
+    for (int x = w - 1; x >= 0; --x) {
+      if (!std::isnan(row[x])) {
+        next = row[x];
+        continue;
+      }
+      const float a = left_valid[x], b = next;
+      row[x] = std::isnan(a) ? b : std::isnan(b) ? a : std::min(a, b);
+    }
+  }
+}
+
+DepthImage disparityToDepth(const DisparityImage& disparity, double fx, double baseline_m,
+                            double offset_px, double max_depth_m) {
+  DepthImage depth(disparity.width(), disparity.height());
+  const double fb = fx * baseline_m;
+  for (size_t i = 0; i < disparity.size(); ++i) {
+    const double d = disparity.data()[i] + offset_px;
+    const double z = d > 0 ? fb / d : kNaN;
+    depth.data()[i] =
+        (std::isfinite(z) && z > 0 && z <= max_depth_m) ? static_cast<float>(z) : kNaN;
+  }
+  return depth;
+}
+
+sensors::PointCloud depthToCloud(const DepthImage& depth, const sensors::PinholeCamera& camera,
+                                 const ColorImage& color) {
+  sensors::PointCloud cloud;
+  cloud.width = depth.width();
+  cloud.height = depth.height();
+  cloud.points_C.resize(depth.size());
+  const bool colored = color.width() == depth.width() && color.height() == depth.height();
+  if (colored) cloud.colors.assign(color.data(), color.data() + color.size());
+  const float inv_fx = static_cast<float>(1.0 / camera.fx),
+              inv_fy = static_cast<float>(1.0 / camera.fy);
+  for (int y = 0; y < depth.height(); ++y) {
+    const float* row = depth.row(y);
+    for (int x = 0; x < depth.width(); ++x) {
+      const float z = row[x];
+      cloud.points_C[static_cast<size_t>(y) * depth.width() + x] =
+          std::isnan(z) ? Eigen::Vector3f::Constant(kNaN)
+                        : Eigen::Vector3f((x - static_cast<float>(camera.cx)) * inv_fx * z,
+                                          (y - static_cast<float>(camera.cy)) * inv_fy * z, z);
+    }
+  }
+  return cloud;
+}
+
+DisparityError evaluateDisparity(const DisparityImage& estimate, const Image<float>& truth,
+                                 double threshold_px) {
+  DisparityError error;
+  int64_t bad = 0, estimated = 0;
+  for (size_t i = 0; i < truth.size() && i < estimate.size(); ++i) {
+    const float t = truth.data()[i];
+    if (std::isnan(t)) continue;
+    ++error.evaluated_pixels;
+    const float e = estimate.data()[i];
+    if (std::isnan(e)) {
+      ++bad;
+      continue;
+    }
+    ++estimated;
+    if (std::abs(e - t) > threshold_px) ++bad;
+  }
+  if (error.evaluated_pixels > 0) {
+    error.bad_fraction = static_cast<double>(bad) / error.evaluated_pixels;
+    error.density = static_cast<double>(estimated) / error.evaluated_pixels;
+  }
+  return error;
+}
+
+}  // namespace flatland::stereo
