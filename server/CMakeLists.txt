@@ -2,7 +2,7 @@
 # app -> service -> streaming -> {planning, mapping} -> odometry -> stereo -> sensors -> core.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
-          core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp
+          core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp
   DEPS Eigen3::Eigen yaml-cpp::yaml-cpp spdlog::spdlog Threads::Threads
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
@@ -16,7 +16,8 @@ flatland_module(sensors
   PRIVATE_DEPS flatland::opencv flatland::pcl)
 flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
-flatland_module(odometry SOURCES odometry/odometry_config.cpp DEPS flatland::stereo)
+flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
+  DEPS flatland::stereo)
 flatland_module(mapping SOURCES mapping/mapping_config.cpp DEPS flatland::odometry)
 flatland_module(planning SOURCES planning/planning_config.cpp DEPS flatland::mapping)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp

@@ -12,8 +12,6 @@
 namespace flatland::sensors::internal {
 namespace {
 
-std::string where(const std::string& path, int line) { return path + ":" + std::to_string(line); }
-
 StatusOr<cv::Mat> readMat(const std::string& path, int flags) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) return notFound("missing image " + path);
@@ -28,80 +26,6 @@ StatusOr<cv::Mat> readMat(const std::string& path, int flags) {
 }
 
 }  // namespace
-
-StatusOr<std::vector<TextLine>> readLines(const std::string& path, bool skip_comments) {
-  std::ifstream in(path);
-  if (!in) return notFound("cannot open " + path);
-  std::vector<TextLine> lines;
-  std::string text;
-  for (int number = 1; std::getline(in, text); ++number) {
-    if (!text.empty() && text.back() == '\r') text.pop_back();
-    if (skip_comments) {
-      const size_t first = text.find_first_not_of(" \t");
-      if (first == std::string::npos || text[first] == '#') continue;
-    }
-    lines.push_back({number, text});
-  }
-  return lines;
-}
-
-std::vector<std::string> splitFields(std::string_view line) {
-  std::vector<std::string> fields;
-  std::string current;
-  for (char c : line) {
-    if (c == ' ' || c == '\t' || c == ',') {
-      if (!current.empty()) fields.push_back(std::move(current));
-      current.clear();
-    } else {
-      current += c;
-    }
-  }
-  if (!current.empty()) fields.push_back(std::move(current));
-  return fields;
-}
-
-StatusOr<double> parseNumber(const std::string& field, const std::string& path, int line) {
-  double value = 0;
-  const char* end = field.data() + field.size();
-  const auto [ptr, ec] = std::from_chars(field.data(), end, value);
-  if (ec != std::errc() || ptr != end) {
-    return invalidArgument(where(path, line) + ": expected a number, got '" + field + "'");
-  }
-  return value;
-}
-
-StatusOr<std::vector<double>> parseNumbers(const std::vector<std::string>& fields, size_t first,
-                                           const std::string& path, int line) {
-  std::vector<double> values;
-  for (size_t i = first; i < fields.size(); ++i) {
-    ASSIGN_OR_RETURN(double v, parseNumber(fields[i], path, line));
-    values.push_back(v);
-  }
-  return values;
-}
-
-StatusOr<Eigen::Matrix4d> readMatrixFile(const std::string& path, int rows) {
-  ASSIGN_OR_RETURN(auto lines, readLines(path));
-  std::vector<double> values;
-  for (const auto& line : lines) {
-    ASSIGN_OR_RETURN(auto numbers, parseNumbers(splitFields(line.text), 0, path, line.number));
-    values.insert(values.end(), numbers.begin(), numbers.end());
-  }
-  if (values.size() != static_cast<size_t>(rows) * 4) {
-    return invalidArgument(path + ": expected a " + std::to_string(rows) + "x4 matrix, got " +
-                           std::to_string(values.size()) + " numbers");
-  }
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  for (int r = 0; r < rows; ++r) {
-    for (int c = 0; c < 4; ++c) T(r, c) = values[r * 4 + c];
-  }
-  if (!T.allFinite()) return invalidArgument(path + ": matrix has non-finite entries");
-  return T;
-}
-
-Pose poseFromTum(const std::vector<double>& v) {
-  return Pose(Eigen::Quaterniond(v[6], v[3], v[4], v[5]), Eigen::Vector3d(v[0], v[1], v[2]));
-}
 
 StatusOr<GrayImage> readGray(const std::string& path) {
   ASSIGN_OR_RETURN(cv::Mat mat, readMat(path, cv::IMREAD_GRAYSCALE));
