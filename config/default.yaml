@@ -73,11 +73,14 @@ loop_closure:                     # Henry 2010 section III-C; Leaving Flatland l
 
 mapping:                          # JFR 2009 section 5, IROS 2008 section 3
   cell_size_m: 0.1                # grid-aligned octree leaf (JFR 2009 section 5.1; size: Flatland)
+  max_range_m: 3.0                # farther stereo points are too noisy (3.6 cm at 3 m; Flatland)
+  point_stride: 2                 # organized clouds: every 2nd row and column (Flatland)
   n_min: 5                        # Algorithm 1: minimum points in a cell
   n_poly: 1                       # Algorithm 1: planes per cell
   rmsac_iterations: 50            # Algorithm 1 RMSAC (count: Flatland)
   rmsac_inlier_m: 0.02            # Algorithm 1 inlier distance (value: Flatland)
   rmsac_pretest: true             # T(d,d) pre-test, Chum and Matas 2002 (JFR 2009 section 5.2)
+  min_polygon_width_m: 0.01       # slivers (nearly collinear inliers) give no polygon (Flatland)
   merge_angle_deg: 15.0           # similar polygons: normals within 15 deg (JFR 2009 section 5.3)
   merge_distance_m: 0.02          # ... and polygon distance under 2 cm (JFR 2009 section 5.3)
   refine_remove_lone: true        # refinement: drop polygons without neighbours (JFR 2009 section 5.3)
@@ -91,6 +94,11 @@ mapping:                          # JFR 2009 section 5, IROS 2008 section 3
     ground_grow_distance_m: 0.02  # ... and 2 cm of a ground polygon
     stairs_search_radius_m: 0.2   # Algorithm 2: vertical neighbours of horizontal centroids
     stairs_min_steps: 2           # Flatland
+    stairs_min_rise_m: 0.05       # treads of one flight differ in height by 5 ... (Flatland)
+    stairs_max_rise_m: 0.3        # ... 30 cm (Flatland)
+    stairs_max_tread_depth_m: 0.6 # wider level regions are floors or landings (Flatland)
+    stairs_max_tread_tilt_deg: 10.0 # treads are level, not noisy patches of a slope (Flatland)
+    stairs_min_tread_area_m2: 0.04  # smaller level patches are noise (Flatland)
     ramp_enabled: false           # optional label (Flatland)
     ramp_min_angle_deg: 5.0
     ramp_max_angle_deg: 30.0

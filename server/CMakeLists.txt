@@ -18,7 +18,10 @@ flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
   DEPS flatland::stereo)
-flatland_module(mapping SOURCES mapping/mapping_config.cpp DEPS flatland::odometry)
+flatland_module(mapping
+  SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp
+          mapping/map_refinement.cpp mapping/map_labels.cpp mapping/label_evaluation.cpp
+  DEPS flatland::odometry)
 flatland_module(planning SOURCES planning/planning_config.cpp DEPS flatland::mapping)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp
   DEPS flatland::planning flatland::mapping flatland::proto)

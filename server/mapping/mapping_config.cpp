@@ -10,6 +10,9 @@ Status LabelConfig::validate() const {
   if (vertical_min_angle_deg <= level_max_angle_deg) {
     return fieldError("vertical_min_angle_deg", "must be greater than level_max_angle_deg");
   }
+  if (stairs_max_rise_m <= stairs_min_rise_m) {
+    return fieldError("stairs_max_rise_m", "must be greater than stairs_min_rise_m");
+  }
   if (ramp_max_angle_deg <= ramp_min_angle_deg) {
     return fieldError("ramp_max_angle_deg", "must be greater than ramp_min_angle_deg");
   }
@@ -20,6 +23,10 @@ Status LabelConfig::validate() const {
                      requireNonNegative("ground_grow_distance_m", ground_grow_distance_m),
                      requirePositive("stairs_search_radius_m", stairs_search_radius_m),
                      requireInRange("stairs_min_steps", stairs_min_steps, 2, 1000),
+                     requirePositive("stairs_min_rise_m", stairs_min_rise_m),
+                     requirePositive("stairs_max_tread_depth_m", stairs_max_tread_depth_m),
+                     requireInRange("stairs_max_tread_tilt_deg", stairs_max_tread_tilt_deg, 0, 90),
+                     requireNonNegative("stairs_min_tread_area_m2", stairs_min_tread_area_m2),
                      requireInRange("ramp_min_angle_deg", ramp_min_angle_deg, 0, 90),
                      requireInRange("ramp_max_angle_deg", ramp_max_angle_deg, 0, 90)});
 }
@@ -34,13 +41,15 @@ Status HybridConfig::validate() const {
 }
 
 Status MappingConfig::validate() const {
-  return firstError({requirePositive("cell_size_m", cell_size_m),
-                     requireInRange("n_min", n_min, 3, 1e6),
-                     requireInRange("n_poly", n_poly, 1, 16),
-                     requirePositive("rmsac_iterations", rmsac_iterations),
-                     requirePositive("rmsac_inlier_m", rmsac_inlier_m),
-                     requireInRange("merge_angle_deg", merge_angle_deg, 0, 90),
-                     requireNonNegative("merge_distance_m", merge_distance_m)});
+  return firstError(
+      {requirePositive("cell_size_m", cell_size_m), requirePositive("max_range_m", max_range_m),
+       requireInRange("point_stride", point_stride, 1, 16), requireInRange("n_min", n_min, 3, 1e6),
+       requireInRange("n_poly", n_poly, 1, 16),
+       requirePositive("rmsac_iterations", rmsac_iterations),
+       requirePositive("rmsac_inlier_m", rmsac_inlier_m),
+       requireNonNegative("min_polygon_width_m", min_polygon_width_m),
+       requireInRange("merge_angle_deg", merge_angle_deg, 0, 90),
+       requireNonNegative("merge_distance_m", merge_distance_m)});
 }
 
 }  // namespace flatland::mapping

@@ -16,6 +16,11 @@ struct LabelConfig {
   double ground_grow_distance_m = 0.02;  // section 5.4: ... and 2 cm
   double stairs_search_radius_m = 0.2;   // Algorithm 2
   int stairs_min_steps = 2;
+  double stairs_min_rise_m = 0.05;  // height between consecutive treads
+  double stairs_max_rise_m = 0.3;
+  double stairs_max_tread_depth_m = 0.6;    // wider level regions are floors and landings
+  double stairs_max_tread_tilt_deg = 10.0;  // treads are level, not noisy patches of a slope
+  double stairs_min_tread_area_m2 = 0.04;   // smaller level patches are noise
   bool ramp_enabled = false;
   double ramp_min_angle_deg = 5.0;
   double ramp_max_angle_deg = 30.0;
@@ -29,6 +34,11 @@ struct LabelConfig {
     f("ground_grow_distance_m", ground_grow_distance_m);
     f("stairs_search_radius_m", stairs_search_radius_m);
     f("stairs_min_steps", stairs_min_steps);
+    f("stairs_min_rise_m", stairs_min_rise_m);
+    f("stairs_max_rise_m", stairs_max_rise_m);
+    f("stairs_max_tread_depth_m", stairs_max_tread_depth_m);
+    f("stairs_max_tread_tilt_deg", stairs_max_tread_tilt_deg);
+    f("stairs_min_tread_area_m2", stairs_min_tread_area_m2);
     f("ramp_enabled", ramp_enabled);
     f("ramp_min_angle_deg", ramp_min_angle_deg);
     f("ramp_max_angle_deg", ramp_max_angle_deg);
@@ -52,11 +62,14 @@ struct HybridConfig {
 
 struct MappingConfig {
   double cell_size_m = 0.1;              // grid-aligned octree leaf (section 5.1)
+  double max_range_m = 3.0;              // farther points are too noisy to map
+  int point_stride = 2;                  // organized clouds: every n-th row and column
   int n_min = 5;                         // Algorithm 1: minimum points per cell
   int n_poly = 1;                        // Algorithm 1: planes per cell
   int rmsac_iterations = 50;             // Algorithm 1
   double rmsac_inlier_m = 0.02;          // Algorithm 1: inlier distance
   bool rmsac_pretest = true;             // T(d,d) pre-test (Chum and Matas 2002)
+  double min_polygon_width_m = 0.01;     // inlier spread across a polygon's short axis
   double merge_angle_deg = 15.0;         // section 5.3
   double merge_distance_m = 0.02;        // section 5.3
   bool refine_remove_lone = true;        // section 5.3
@@ -68,11 +81,14 @@ struct MappingConfig {
   template <typename F>
   void fields(F& f) {
     f("cell_size_m", cell_size_m);
+    f("max_range_m", max_range_m);
+    f("point_stride", point_stride);
     f("n_min", n_min);
     f("n_poly", n_poly);
     f("rmsac_iterations", rmsac_iterations);
     f("rmsac_inlier_m", rmsac_inlier_m);
     f("rmsac_pretest", rmsac_pretest);
+    f("min_polygon_width_m", min_polygon_width_m);
     f("merge_angle_deg", merge_angle_deg);
     f("merge_distance_m", merge_distance_m);
     f("refine_remove_lone", refine_remove_lone);

@@ -23,6 +23,10 @@ class SyntheticSource : public FrameSource {
   const SourceInfo& info() const override { return info_; }
   StatusOr<bool> next(Frame& frame) override;
 
+  // The next call to next() renders frame `index` (frames are independent renders; its IMU
+  // samples cover the interval since frame index - 1). Past the end, next() returns false.
+  void seek(int64_t index) { next_index_ = std::max<int64_t>(0, index); }
+
   const SyntheticWorld& world() const { return *world_; }
   const Trajectory& trajectory() const { return trajectory_; }
 

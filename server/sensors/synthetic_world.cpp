@@ -116,6 +116,15 @@ void buildSurface(const SurfaceSpec& s, int index, std::vector<WorldBox>& boxes)
       builder.add(origin + R * local_center, R, half, Label::kStairs,
                   s.open_risers ? std::optional<Label>() : Label::kStairs);
     }
+    if (s.landing_riser) {
+      // The last rise, in front of the landing: a thin stairs-labelled face.
+      constexpr double kRiserDepth_m = 0.01;
+      const Eigen::Vector3d local_center(s.count * s.run_m - kRiserDepth_m / 2, 0.0,
+                                         (s.count + 0.5) * s.rise_m);
+      builder.add(origin + R * local_center, R,
+                  Eigen::Vector3d(kRiserDepth_m / 2, s.width_m / 2, s.rise_m / 2), Label::kStairs,
+                  Label::kStairs);
+    }
   }
 }
 

@@ -33,6 +33,7 @@ struct SurfaceSpec {
   double run_m = 0.3;          // stairs: tread depth
   int count = 6;               // stairs: number of steps
   bool open_risers = false;    // stairs: thin treads instead of solid steps
+  bool landing_riser = false;  // stairs: one more rise, up to a landing that follows the flight
   std::string top_label;       // override for upward faces (e.g. "ground"); empty = by type
   double texture_scale_m = 0.15;
   std::vector<int> color = {};  // [r, g, b]; empty = by label
@@ -53,6 +54,7 @@ struct SurfaceSpec {
     f("run_m", run_m);
     f("count", count);
     f("open_risers", open_risers);
+    f("landing_riser", landing_riser);
     f("top_label", top_label);
     f("texture_scale_m", texture_scale_m);
     f("color", color);

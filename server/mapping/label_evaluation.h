@@ -1,0 +1,38 @@
+// Map quality against a synthetic world's ground truth: every polygon is matched to the box
+// face it lies on; label accuracy is area-weighted per true label, plane error is the RMS
+// distance of polygon vertices to the true face.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "core/label.h"
+#include "mapping/polygon_map.h"
+#include "sensors/synthetic_world.h"
+
+namespace flatland::mapping {
+
+struct LabelEvaluation {
+  std::array<double, kLabelCount> true_area_m2{};     // by true label
+  std::array<double, kLabelCount> correct_area_m2{};  // ... labelled correctly
+  // confusion_m2[true][predicted]: area per pair of labels.
+  std::array<std::array<double, kLabelCount>, kLabelCount> confusion_m2{};
+  double stair_tread_area_m2 = 0, stair_tread_correct_m2 = 0;
+  double unmatched_area_m2 = 0;  // polygons on no true face (ghosts)
+  double plane_rms_m = 0;        // over matched polygons' vertices
+  size_t polygons = 0;
+
+  double accuracy(Label label) const {
+    const double total = true_area_m2[static_cast<int>(label)];
+    return total > 0 ? correct_area_m2[static_cast<int>(label)] / total : 0;
+  }
+  double stairTreadRecall() const {
+    return stair_tread_area_m2 > 0 ? stair_tread_correct_m2 / stair_tread_area_m2 : 0;
+  }
+};
+
+// `max_distance_m`: how far from a face (and beyond its edges) a polygon centroid may be.
+LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
+                               const sensors::SyntheticWorld& world, double max_distance_m);
+
+}  // namespace flatland::mapping

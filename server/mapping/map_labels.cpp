@@ -1,0 +1,272 @@
+// Semantic labels (JFR 2009 section 5.4): level / vertical / unknown by normal angle, ground
+// by a wave from the seeds at z = 0, stairs by Algorithm 2 (level treads linked by a rise,
+// found within the search radius; open risers count too).
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+#include <queue>
+
+#include "mapping/polygon_map.h"
+
+namespace flatland::mapping {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+struct Ref {
+  CellKey cell;
+  size_t index;
+};
+
+struct UnionFind {
+  std::vector<size_t> parent;
+  explicit UnionFind(size_t n) : parent(n) { std::iota(parent.begin(), parent.end(), 0); }
+  size_t find(size_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  void unite(size_t a, size_t b) { parent[find(a)] = find(b); }
+};
+
+}  // namespace
+
+void PolygonMap::relabel(UpdateStats& stats) {
+  const LabelConfig& lc = config_.labels;
+  std::vector<Ref> refs;
+  std::unordered_map<CellKey, size_t, CellKeyHash> first_ref;  // cell -> index of its first ref
+  for (const auto& [key, cell] : cells_) {
+    if (cell.polygons.empty()) continue;
+    first_ref[key] = refs.size();
+    for (size_t i = 0; i < cell.polygons.size(); ++i) refs.push_back({key, i});
+  }
+  auto poly = [&](size_t r) -> const MapPolygon& {
+    return cells_.at(refs[r].cell).polygons[refs[r].index];
+  };
+  auto for_each_in_cell = [&](const CellKey& key, auto&& fn) {
+    const auto it = first_ref.find(key);
+    if (it == first_ref.end()) return;
+    for (size_t r = it->second; r < refs.size() && refs[r].cell == key; ++r) fn(r);
+  };
+
+  // Angle classes.
+  std::vector<Label> labels(refs.size(), Label::kUnknown);
+  std::vector<Eigen::Vector3d> centroids(refs.size());
+  for (size_t r = 0; r < refs.size(); ++r) {
+    const ConvexPolygon& p = poly(r).polygon;
+    centroids[r] = p.centroid();
+    const double angle_deg = std::acos(std::min(1.0, std::abs(p.plane().normal().z()))) / kDegToRad;
+    if (angle_deg < lc.level_max_angle_deg) {
+      labels[r] = Label::kLevel;
+    } else if (angle_deg > lc.vertical_min_angle_deg) {
+      labels[r] = Label::kVertical;
+    } else if (lc.ramp_enabled && angle_deg >= lc.ramp_min_angle_deg &&
+               angle_deg <= lc.ramp_max_angle_deg) {
+      labels[r] = Label::kRamp;
+    }
+  }
+
+  // Ground: level polygons within ground_seed_height_m of z = 0, grown to neighbours within
+  // the grow angle and distance.
+  std::queue<size_t> wave;
+  for (size_t r = 0; r < refs.size(); ++r) {
+    if (labels[r] == Label::kLevel && std::abs(centroids[r].z()) < lc.ground_seed_height_m) {
+      labels[r] = Label::kGround;
+      wave.push(r);
+    }
+  }
+  while (!wave.empty()) {
+    const size_t r = wave.front();
+    wave.pop();
+    const ConvexPolygon& p = poly(r).polygon;
+    for (const CellKey& n : allNeighbours(refs[r].cell)) {
+      for_each_in_cell(n, [&](size_t q) {
+        if (labels[q] != Label::kLevel) return;
+        const ConvexPolygon& other = poly(q).polygon;
+        if (p.plane().angleTo(other.plane()) < lc.ground_grow_angle_deg * kDegToRad &&
+            polygonDistance(p, other) < lc.ground_grow_distance_m) {
+          labels[q] = Label::kGround;
+          wave.push(q);
+        }
+      });
+    }
+  }
+
+  // Stairs. Level regions: level or ground polygons joined through similar neighbours.
+  UnionFind regions(refs.size());
+  for (size_t r = 0; r < refs.size(); ++r) {
+    if (labels[r] != Label::kLevel && labels[r] != Label::kGround) continue;
+    for (const CellKey& n : allNeighbours(refs[r].cell)) {
+      for_each_in_cell(n, [&](size_t q) {
+        if ((labels[q] == Label::kLevel || labels[q] == Label::kGround) &&
+            similar(poly(r).polygon, poly(q).polygon)) {
+          regions.unite(r, q);
+        }
+      });
+    }
+  }
+  // Tread candidates: level (not ground) regions narrow in their minor horizontal direction.
+  std::map<size_t, std::vector<size_t>> members;
+  for (size_t r = 0; r < refs.size(); ++r) {
+    if (labels[r] == Label::kLevel || labels[r] == Label::kGround)
+      members[regions.find(r)].push_back(r);
+  }
+  struct Region {
+    bool tread = false;
+    bool ground = false;
+    double z = 0;
+    Eigen::Vector2d center = Eigen::Vector2d::Zero();
+  };
+  std::map<size_t, Region> region_info;
+  for (const auto& [root, list] : members) {
+    Region info;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    double z = 0, area = 0;
+    Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero();
+    for (size_t r : list) {
+      const double a = poly(r).polygon.area();
+      const Eigen::Vector3d& n = poly(r).polygon.plane().normal();
+      mean_normal += a * (n.z() < 0 ? -n : n);
+      mean += a * centroids[r].head<2>();
+      z += a * centroids[r].z();
+      area += a;
+      info.ground = info.ground || labels[r] == Label::kGround;
+    }
+    mean /= area;
+    info.z = z / area;
+    info.center = mean;
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    double min_extent = 0;
+    {
+      // Extent along the minor axis of the region's vertices.
+      std::vector<Eigen::Vector2d> vs;
+      for (size_t r : list) {
+        for (const auto& v : poly(r).polygon.vertices3d()) vs.push_back(v.head<2>());
+      }
+      for (const auto& v : vs) cov += (v - mean) * (v - mean).transpose();
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
+      const Eigen::Vector2d minor = solver.eigenvectors().col(0);
+      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+      for (const auto& v : vs) lo = std::min(lo, minor.dot(v)), hi = std::max(hi, minor.dot(v));
+      min_extent = hi - lo;
+    }
+    // A tread is narrow but not a speck: at least two polygons.
+    const double tilt_deg = std::acos(std::min(1.0, mean_normal.normalized().z())) / kDegToRad;
+    info.tread = !info.ground && list.size() >= 2 && min_extent <= lc.stairs_max_tread_depth_m &&
+                 tilt_deg <= lc.stairs_max_tread_tilt_deg;
+    region_info[root] = info;
+  }
+  // Rise links: level polygons of two regions, horizontally within the search radius (plus a
+  // cell, centroids sit inside cells) and a rise apart.
+  const double reach = lc.stairs_search_radius_m + config_.cell_size_m;
+  const int dxy = static_cast<int>(std::ceil(reach / config_.cell_size_m));
+  const int dz = static_cast<int>(std::ceil(lc.stairs_max_rise_m / config_.cell_size_m)) + 1;
+  UnionFind flights(refs.size());
+  std::map<std::pair<size_t, size_t>, bool> linked;
+  for (size_t r = 0; r < refs.size(); ++r) {
+    const auto rit = region_info.find(regions.find(r));
+    if (rit == region_info.end()) continue;
+    const CellKey& c = refs[r].cell;
+    for (int x = -dxy; x <= dxy; ++x) {
+      for (int y = -dxy; y <= dxy; ++y) {
+        for (int z = 1; z <= dz; ++z) {  // only upwards: each pair once
+          for_each_in_cell(c.offset(x, y, z), [&](size_t q) {
+            const auto qit = region_info.find(regions.find(q));
+            if (qit == region_info.end() || qit->first == rit->first) return;
+            if (!rit->second.tread && !qit->second.tread) return;
+            const double rise = centroids[q].z() - centroids[r].z();
+            if (rise < lc.stairs_min_rise_m || rise > lc.stairs_max_rise_m) return;
+            if ((centroids[q].head<2>() - centroids[r].head<2>()).norm() > reach) return;
+            flights.unite(rit->first, qit->first);
+            linked[{std::min(rit->first, qit->first), std::max(rit->first, qit->first)}] = true;
+          });
+        }
+      }
+    }
+  }
+  std::map<size_t, std::vector<size_t>> flight_regions;
+  for (const auto& [root, info] : region_info) {
+    bool any_link = false;
+    for (const auto& [pair, yes] : linked)
+      any_link = any_link || pair.first == root || pair.second == root;
+    if (any_link) flight_regions[flights.find(root)].push_back(root);
+  }
+  stairs_.clear();
+  std::vector<int> flight_of(refs.size(), -1);
+  std::vector<Eigen::Vector2d> flight_direction;  // horizontal, bottom to top
+  for (auto& [flight, list] : flight_regions) {
+    size_t treads = 0;
+    for (size_t root : list) treads += region_info[root].tread ? 1 : 0;
+    if (static_cast<int>(treads) < lc.stairs_min_steps) continue;
+    std::sort(list.begin(), list.end(),
+              [&](size_t a, size_t b) { return region_info[a].z < region_info[b].z; });
+    // Steps are the rises between the distinct heights of the flight (treads, the floor it
+    // starts from and the landing it reaches); regions closer than a minimum rise are one level.
+    int levels = 1;
+    for (size_t i = 1; i < list.size(); ++i) {
+      if (region_info[list[i]].z - region_info[list[i - 1]].z >= lc.stairs_min_rise_m) ++levels;
+    }
+    StairsFlight f;
+    f.steps = levels - 1;
+    f.rise_m = (region_info[list.back()].z - region_info[list.front()].z) / std::max(1, f.steps);
+    std::vector<size_t> tread_roots;
+    for (size_t root : list) {
+      if (region_info[root].tread) tread_roots.push_back(root);
+    }
+    f.run_m =
+        tread_roots.size() >= 2
+            ? (region_info[tread_roots.back()].center - region_info[tread_roots.front()].center)
+                      .norm() /
+                  static_cast<double>(tread_roots.size() - 1)
+            : 0;
+    for (size_t root : tread_roots) {
+      for (size_t r : members[root]) {
+        labels[r] = Label::kStairs;
+        flight_of[r] = static_cast<int>(stairs_.size());
+        f.tread_ids.push_back(poly(r).id);
+      }
+    }
+    const Eigen::Vector2d along =
+        region_info[tread_roots.back()].center - region_info[tread_roots.front()].center;
+    flight_direction.push_back(along.norm() > 0 ? Eigen::Vector2d(along.normalized())
+                                                : Eigen::Vector2d::Zero());
+    stairs_.push_back(std::move(f));
+  }
+  // Risers: vertical polygons facing along a flight (not its side walls) with one of its
+  // treads within the search radius.
+  const double riser_alignment = std::cos(30.0 * kDegToRad);
+  for (size_t r = 0; r < refs.size(); ++r) {
+    if (labels[r] != Label::kVertical) continue;
+    const Eigen::Vector3d n = poly(r).polygon.plane().normal();
+    bool near_tread = false;
+    const CellKey& c = refs[r].cell;
+    for (int x = -dxy; x <= dxy && !near_tread; ++x) {
+      for (int y = -dxy; y <= dxy && !near_tread; ++y) {
+        for (int z = -dz; z <= dz && !near_tread; ++z) {
+          for_each_in_cell(c.offset(x, y, z), [&](size_t q) {
+            if (flight_of[q] < 0 ||
+                (centroids[q] - centroids[r]).norm() > lc.stairs_search_radius_m)
+              return;
+            near_tread =
+                std::abs(flight_direction[flight_of[q]].dot(n.head<2>())) > riser_alignment;
+          });
+        }
+      }
+    }
+    if (near_tread) labels[r] = Label::kStairs;
+  }
+
+  for (size_t r = 0; r < refs.size(); ++r) {
+    MapCell& cell = cells_.at(refs[r].cell);
+    MapPolygon& p = cell.polygons[refs[r].index];
+    if (p.label == labels[r]) continue;
+    p.label = labels[r];
+    p.version = version_;
+    touch(refs[r].cell, cell);
+    ++stats.relabelled;
+  }
+}
+
+}  // namespace flatland::mapping

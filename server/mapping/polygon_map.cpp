@@ -1,0 +1,222 @@
+#include "mapping/polygon_map.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_set>
+
+namespace flatland::mapping {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+
+// Support-weighted average of two polygons (section 5.3): the plane re-fitted to the vertices
+// of both, weighted by their supports, and the hull of all vertices projected onto it.
+std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t support_a,
+                                             const ConvexPolygon& b, int64_t support_b) {
+  std::vector<Eigen::Vector3d> vertices = a.vertices3d();
+  std::vector<double> weights(vertices.size(), static_cast<double>(support_a));
+  for (const auto& v : b.vertices3d()) {
+    vertices.push_back(v);
+    weights.push_back(static_cast<double>(support_b));
+  }
+  auto plane = Plane::fit(vertices, weights);
+  if (!plane.ok()) return std::nullopt;
+  auto merged = ConvexPolygon::fromPoints(plane->orientedTowards(a.plane().normal()), vertices);
+  if (!merged.ok()) return std::nullopt;
+  return std::move(merged).value();
+}
+
+}  // namespace
+
+PolygonMap::PolygonMap(const MappingConfig& config) : config_(config), local_builder_(config) {}
+
+const MapCell* PolygonMap::cell(const CellKey& key) const {
+  const auto it = cells_.find(key);
+  return it == cells_.end() ? nullptr : &it->second;
+}
+
+bool PolygonMap::similar(const ConvexPolygon& a, const ConvexPolygon& b) const {
+  return a.plane().angleTo(b.plane()) < config_.merge_angle_deg * kDegToRad &&
+         polygonDistance(a, b) < config_.merge_distance_m;
+}
+
+void PolygonMap::touch(const CellKey& key, MapCell& cell) {
+  if (cell.version == version_) return;
+  cell.version = version_;
+  change_log_.emplace_back(version_, key);
+}
+
+UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
+  ++version_;
+  UpdateStats stats;
+  std::vector<Eigen::Vector3f> points_W;
+  points_W.reserve(keyframe.points_C.size());
+  const Eigen::Matrix3f R = keyframe.T_W_C.rotationMatrix().cast<float>();
+  const Eigen::Vector3f t = keyframe.T_W_C.translation().cast<float>();
+  const float max_range2 = static_cast<float>(config_.max_range_m * config_.max_range_m);
+  std::vector<Rgb8> colors;
+  const bool colored = keyframe.colors.size() == keyframe.points_C.size();
+  // Organized clouds are subsampled on their pixel grid; unorganized ones are taken whole.
+  const bool organized = keyframe.width > 0 && keyframe.points_C.size() % keyframe.width == 0;
+  const size_t stride = organized ? static_cast<size_t>(config_.point_stride) : 1;
+  const size_t width = organized ? static_cast<size_t>(keyframe.width) : keyframe.points_C.size();
+  const size_t rows = width > 0 ? keyframe.points_C.size() / width : 0;
+  for (size_t row = 0; row < rows; row += stride) {
+    for (size_t col = 0; col < width; col += stride) {
+      const size_t i = row * width + col;
+      const Eigen::Vector3f& p = keyframe.points_C[i];
+      if (!p.allFinite() || p.squaredNorm() > max_range2) continue;
+      points_W.push_back(R * p + t);
+      if (colored) colors.push_back(keyframe.colors[i]);
+    }
+  }
+  const CellDecomposition decomposition = decompose(points_W, colors, config_.cell_size_m);
+
+  std::vector<LocalPolygon> local = local_builder_.build(decomposition);
+  stats.local_polygons = local.size();
+  const Eigen::Vector3d camera_W = keyframe.T_W_C.translation();
+  std::vector<CellKey> updated;
+  for (auto& lp : local) {
+    // Normals face the camera that saw the surface, so the two sides of a slab stay apart.
+    if (lp.polygon.plane().signedDistance(camera_W) < 0) {
+      auto flipped =
+          ConvexPolygon::fromPoints(lp.polygon.plane().flipped(), lp.polygon.vertices3d());
+      if (!flipped.ok()) continue;
+      lp.polygon = std::move(flipped).value();
+    }
+    merge(lp, keyframe.id, stats);
+    updated.push_back(lp.cell);
+  }
+  refine(updated, stats);
+  addSurfels(decomposition);
+  relabel(stats);
+  stats.cells_changed = changedSince(version_ - 1).size();
+  if (change_log_.size() > 2 * cells_.size() + 1024) compactChangeLog();
+  return stats;
+}
+
+void PolygonMap::merge(const LocalPolygon& local, uint64_t keyframe_id, UpdateStats& stats) {
+  MapCell& cell = cells_[local.cell];
+  for (MapPolygon& global : cell.polygons) {
+    if (!similar(global.polygon, local.polygon)) continue;
+    auto merged = weightedAverage(global.polygon, global.support, local.polygon, local.support);
+    if (!merged) continue;
+    global.polygon = std::move(*merged);
+    global.support += local.support;
+    global.version = version_;
+    touch(local.cell, cell);
+    ++stats.merged;
+    return;
+  }
+  MapPolygon fresh{next_polygon_id_++, local.polygon, local.support,
+                   Label::kUnknown,    version_,      keyframe_id};
+  if (cell.polygons.size() < static_cast<size_t>(config_.n_poly)) {
+    cell.polygons.push_back(std::move(fresh));
+    ++stats.added;
+  } else {
+    // Dissimilar and no room: the larger support stays.
+    auto weakest = std::min_element(
+        cell.polygons.begin(), cell.polygons.end(),
+        [](const MapPolygon& a, const MapPolygon& b) { return a.support < b.support; });
+    if (weakest->support >= local.support) return;
+    *weakest = std::move(fresh);
+    ++stats.replaced;
+  }
+  touch(local.cell, cell);
+}
+
+void PolygonMap::addSurfels(const CellDecomposition& d) {
+  const double sub = config_.hybrid.point_cell_size_m;
+  const int per_axis = std::max(1, static_cast<int>(std::ceil(config_.cell_size_m / sub - 1e-9)));
+  const bool colored = !d.colors.empty();
+  for (size_t c = 0; c < d.cells.size(); ++c) {
+    MapCell& cell = cells_[d.cells[c]];
+    const Eigen::Vector3d corner = d.cells[c].minCorner(config_.cell_size_m);
+    Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+    if (!cell.polygons.empty())
+      normal = cell.polygons.front().polygon.plane().normal().cast<float>();
+    bool changed = false;
+    for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
+      const Eigen::Vector3f& p = d.points_W[i];
+      const Eigen::Vector3d local = (p.cast<double>() - corner) / sub;
+      const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
+      const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);
+      const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
+      const uint8_t index =
+          static_cast<uint8_t>(std::min(255, (sz * per_axis + sy) * per_axis + sx));
+      auto it = std::find_if(cell.surfels.begin(), cell.surfels.end(),
+                             [index](const Surfel& s) { return s.subcell == index; });
+      if (it == cell.surfels.end()) {
+        if (cell.surfels.size() >= static_cast<size_t>(config_.hybrid.max_points_per_cell))
+          continue;
+        cell.surfels.push_back(Surfel{});
+        it = std::prev(cell.surfels.end());
+        it->subcell = index;
+      }
+      // Running means: revisits refine the surfel instead of adding a duplicate.
+      const float w = 1.0f / static_cast<float>(++it->count);
+      it->position_W += w * (p - it->position_W);
+      if (colored) {
+        const Rgb8& rgb = d.colors[i];
+        it->color += w * (Eigen::Vector3f(rgb.r, rgb.g, rgb.b) - it->color);
+      }
+      it->normal_W = normal;
+      changed = true;
+    }
+    if (changed) touch(d.cells[c], cell);
+  }
+}
+
+std::vector<CellKey> PolygonMap::changedSince(uint64_t since) const {
+  const auto first =
+      std::upper_bound(change_log_.begin(), change_log_.end(), since,
+                       [](uint64_t v, const auto& entry) { return v < entry.first; });
+  std::unordered_set<CellKey, CellKeyHash> seen;
+  std::vector<CellKey> out;
+  for (auto it = first; it != change_log_.end(); ++it) {
+    if (seen.insert(it->second).second) out.push_back(it->second);
+  }
+  return out;
+}
+
+void PolygonMap::compactChangeLog() {
+  // Keep each cell's latest entry only.
+  std::vector<std::pair<uint64_t, CellKey>> kept;
+  kept.reserve(cells_.size());
+  for (const auto& entry : change_log_) {
+    const auto it = cells_.find(entry.second);
+    if (it != cells_.end() && it->second.version == entry.first) kept.push_back(entry);
+  }
+  change_log_ = std::move(kept);
+}
+
+size_t PolygonMap::polygonCount() const {
+  size_t n = 0;
+  for (const auto& [key, cell] : cells_) n += cell.polygons.size();
+  return n;
+}
+
+size_t PolygonMap::surfelCount() const {
+  size_t n = 0;
+  for (const auto& [key, cell] : cells_) n += cell.surfels.size();
+  return n;
+}
+
+void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells,
+                         uint64_t version) {
+  cells_ = std::move(cells);
+  version_ = version;
+  change_log_.clear();
+  next_polygon_id_ = 1;
+  for (const auto& [key, cell] : cells_) {
+    change_log_.emplace_back(cell.version, key);
+    for (const auto& p : cell.polygons) next_polygon_id_ = std::max(next_polygon_id_, p.id + 1);
+  }
+  std::sort(change_log_.begin(), change_log_.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  stairs_.clear();
+  UpdateStats ignored;
+  relabel(ignored);
+}
+
+}  // namespace flatland::mapping

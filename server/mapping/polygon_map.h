@@ -1,0 +1,116 @@
+// The global polygonal semantic map (JFR 2009 section 5): cells of one global grid, each with
+// up to n_poly labelled convex polygons and surfel-style sampled points, grown keyframe by
+// keyframe (local model, merge, refinement, labels), versioned so that the cells changed
+// since any version are cheap to list. Single-threaded: one owner (the mapper); readers get
+// copies or snapshots.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <cstdint>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include "core/cell_key.h"
+#include "core/convex_polygon.h"
+#include "core/image.h"
+#include "core/label.h"
+#include "core/pose.h"
+#include "mapping/local_model.h"
+#include "mapping/mapping_config.h"
+
+namespace flatland::mapping {
+
+struct MapPolygon {
+  uint64_t id = 0;        // stable across merges
+  ConvexPolygon polygon;  // in W
+  int64_t support = 0;    // inliers accumulated over merges
+  Label label = Label::kUnknown;
+  uint64_t version = 0;      // map version of its last change
+  uint64_t keyframe_id = 0;  // the keyframe it is anchored to
+};
+
+// An accumulated point of the hybrid model: running means per point cell (Henry et al.).
+struct Surfel {
+  Eigen::Vector3f position_W = Eigen::Vector3f::Zero();
+  Eigen::Vector3f normal_W = Eigen::Vector3f::Zero();  // zero when unknown
+  Eigen::Vector3f color = Eigen::Vector3f::Zero();     // RGB in [0, 255]
+  uint32_t count = 0;
+  uint8_t subcell = 0;  // index of its point cell inside the map cell
+};
+
+struct MapCell {
+  std::vector<MapPolygon> polygons;
+  std::vector<Surfel> surfels;
+  uint64_t version = 0;  // map version of its last change (polygons, labels or points)
+  bool empty() const { return polygons.empty() && surfels.empty(); }
+};
+
+// One keyframe as the mapper receives it: an organized (width > 0) or unorganized cloud in
+// its camera frame C and the camera pose.
+struct Keyframe {
+  uint64_t id = 0;
+  Pose T_W_C;
+  std::span<const Eigen::Vector3f> points_C;
+  std::span<const Rgb8> colors;  // empty or one per point
+  int width = 0;                 // row length of an organized cloud, 0 if unorganized
+};
+
+struct StairsFlight {
+  std::vector<uint64_t> tread_ids;  // bottom to top
+  int steps = 0;
+  double rise_m = 0, run_m = 0;
+};
+
+struct UpdateStats {
+  size_t local_polygons = 0, merged = 0, added = 0, replaced = 0;
+  size_t removed_lone = 0, removed_duplicates = 0, relabelled = 0;
+  size_t cells_changed = 0;
+};
+
+class PolygonMap {
+ public:
+  explicit PolygonMap(const MappingConfig& config);
+
+  // Integrates one keyframe (Algorithm 1, section 5.3 merge and refinement, section 5.4
+  // labels, section 5.5 points) as map version version() + 1.
+  UpdateStats integrate(const Keyframe& keyframe);
+
+  uint64_t version() const { return version_; }
+  const MappingConfig& config() const { return config_; }
+  const std::unordered_map<CellKey, MapCell, CellKeyHash>& cells() const { return cells_; }
+  const MapCell* cell(const CellKey& key) const;
+  // Cells whose content changed after `since` (including cells that became empty).
+  std::vector<CellKey> changedSince(uint64_t since) const;
+  size_t polygonCount() const;
+  size_t surfelCount() const;
+  const std::vector<StairsFlight>& stairs() const { return stairs_; }
+
+  // The refined view of section 5.3: every 2x2x2 block of cells whose polygons are mutually
+  // similar becomes one "super" polygon. Returns all polygons of that view.
+  std::vector<MapPolygon> refinedPolygons() const;
+
+  // Replaces the whole content (map files): cells, version, next polygon id.
+  void restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version);
+
+ private:
+  bool similar(const ConvexPolygon& a, const ConvexPolygon& b) const;
+  void touch(const CellKey& key, MapCell& cell);
+  void merge(const LocalPolygon& local, uint64_t keyframe_id, UpdateStats& stats);
+  void refine(const std::vector<CellKey>& updated, UpdateStats& stats);
+  void removeBoundaryGhosts(const CellKey& key, MapCell& cell, UpdateStats& stats);
+  void relabel(UpdateStats& stats);
+  void addSurfels(const CellDecomposition& cells);
+  void compactChangeLog();
+
+  MappingConfig config_;
+  LocalModelBuilder local_builder_;
+  std::unordered_map<CellKey, MapCell, CellKeyHash> cells_;
+  std::vector<std::pair<uint64_t, CellKey>> change_log_;  // (version, cell), by version
+  std::vector<StairsFlight> stairs_;
+  uint64_t version_ = 0;
+  uint64_t next_polygon_id_ = 1;
+};
+
+}  // namespace flatland::mapping

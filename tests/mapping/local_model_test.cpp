@@ -1,0 +1,141 @@
+#include "mapping/local_model.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "mapping/polygon_map.h"
+
+namespace flatland::mapping {
+namespace {
+
+std::vector<Eigen::Vector3f> noisyPlane(const Eigen::Vector3d& n, double d, int count, double noise,
+                                        double outliers, std::mt19937& rng) {
+  std::uniform_real_distribution<double> u(0.01, 0.09);
+  std::normal_distribution<double> g(0, noise);
+  const Plane plane(n, d);
+  std::vector<Eigen::Vector3f> out;
+  for (int i = 0; i < count; ++i) {
+    Eigen::Vector3d p(u(rng), u(rng), u(rng));
+    if (i < outliers * count) {
+      out.push_back(p.cast<float>());  // uniform in the cell
+      continue;
+    }
+    out.push_back((plane.project(p) + g(rng) * plane.normal()).cast<float>());
+  }
+  return out;
+}
+
+TEST(RmsacTest, FindsThePlaneDespiteOutliers) {
+  std::mt19937 rng(3);
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, 0.1, 1).normalized();
+  for (bool pretest : {true, false}) {
+    const auto points = noisyPlane(n, -0.05, 300, 0.003, 0.3, rng);
+    const RmsacResult fit = fitPlaneRmsac(points, 0.01, 200, pretest, rng);
+    ASSERT_TRUE(fit.found);
+    EXPECT_GT(std::abs(fit.normal.dot(n)), std::cos(2 * M_PI / 180));
+    EXPECT_GE(fit.inliers.size(), 200u);  // 210 true inliers
+    EXPECT_LE(fit.inliers.size(), 240u);
+  }
+}
+
+TEST(RmsacTest, SliversHaveNoSpread) {
+  std::mt19937 rng(4);
+  std::vector<Eigen::Vector3f> line;
+  for (int i = 0; i < 50; ++i) line.emplace_back(0.002f * i, 0.0001f * (i % 3), 0.05f);
+  const RmsacResult fit = fitPlaneRmsac(line, 0.01, 100, true, rng);
+  EXPECT_LT(fit.minor_spread_m, 0.001);
+}
+
+TEST(DecomposeTest, GroupsPointsByGlobalCell) {
+  const std::vector<Eigen::Vector3f> points = {{0.05f, 0.05f, 0.05f},
+                                               {0.15f, 0.05f, 0.05f},
+                                               {0.06f, 0.01f, 0.09f},
+                                               {NAN, 0, 0},
+                                               {-0.05f, 0, 0}};
+  const CellDecomposition d = decompose(points, {}, 0.1);
+  ASSERT_EQ(d.cells.size(), 3u);
+  EXPECT_EQ(d.points_W.size(), 4u);  // NaN dropped
+  for (size_t c = 0; c < d.cells.size(); ++c) {
+    for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
+      EXPECT_EQ(CellKey::fromPoint(d.points_W[i].cast<double>(), 0.1), d.cells[c]);
+    }
+  }
+}
+
+// A flat 1 m x 1 m floor patch at height z seen from above, as a keyframe cloud.
+std::vector<Eigen::Vector3f> floorPatch(double z, double x0, std::mt19937& rng,
+                                        double noise = 0.002) {
+  std::normal_distribution<double> g(0, noise);
+  std::vector<Eigen::Vector3f> points;
+  for (double x = x0 + 0.005; x < x0 + 1; x += 0.01) {
+    for (double y = 0.005; y < 1; y += 0.01) points.emplace_back(x, y, z + g(rng));
+  }
+  return points;
+}
+
+TEST(PolygonMapUnitTest, MergeVersionsAndChangedCells) {
+  MappingConfig config;
+  config.max_range_m = 100;
+  PolygonMap map(config);
+  std::mt19937 rng(5);
+  const auto first = floorPatch(0.05, 0, rng);
+  const Pose above(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0));  // points are in W
+  const UpdateStats s1 = map.integrate(Keyframe{1, above, first, {}, 0});
+  EXPECT_EQ(map.version(), 1u);
+  EXPECT_EQ(s1.added, 100u);  // 10 x 10 cells of 10 cm
+  EXPECT_EQ(map.polygonCount(), 100u);
+  EXPECT_EQ(map.changedSince(0).size(), map.cells().size());
+  EXPECT_TRUE(map.changedSince(1).empty());
+  for (const auto& [key, cell] : map.cells()) {
+    for (const auto& p : cell.polygons) EXPECT_EQ(p.label, Label::kLevel);  // 5 cm up: not ground
+  }
+  // The same floor again: polygons merge (support adds up), ids stay.
+  const uint64_t some_id = map.cells().begin()->second.polygons.front().id;
+  const CellKey some_key = map.cells().begin()->first;
+  const auto second = floorPatch(0.05, 0, rng);
+  const UpdateStats s2 = map.integrate(Keyframe{2, above, second, {}, 0});
+  EXPECT_EQ(s2.merged, 100u);
+  EXPECT_EQ(map.polygonCount(), 100u);
+  EXPECT_EQ(map.cell(some_key)->polygons.front().id, some_id);
+  EXPECT_GT(map.cell(some_key)->polygons.front().support, 150);
+  // A new patch next to it only changes its own cells (and their neighbours' labels).
+  const auto third = floorPatch(0.05, 1.0, rng);
+  map.integrate(Keyframe{3, above, third, {}, 0});
+  EXPECT_EQ(map.changedSince(2).size(), 100u);
+  EXPECT_EQ(map.polygonCount(), 200u);
+  EXPECT_GT(map.surfelCount(), 200u * 20);  // about 25 surfels of 2 cm per 10 cm cell
+}
+
+TEST(PolygonMapUnitTest, GroundSeedsAndLonePolygons) {
+  MappingConfig config;
+  config.max_range_m = 100;
+  PolygonMap map(config);
+  std::mt19937 rng(6);
+  auto points = floorPatch(0.005, 0, rng);
+  // A lone speck far away: a single cell of points.
+  std::normal_distribution<double> g(0, 0.001);
+  for (double x = 5.01; x < 5.09; x += 0.01) {
+    for (double y = 5.01; y < 5.09; y += 0.01) points.emplace_back(x, y, 0.55 + g(rng));
+  }
+  const UpdateStats s = map.integrate(Keyframe{1, Pose(), points, {}, 0});
+  EXPECT_EQ(s.removed_lone, 1u);
+  EXPECT_EQ(map.polygonCount(), 100u);
+  for (const auto& [key, cell] : map.cells()) {
+    for (const auto& p : cell.polygons) EXPECT_EQ(p.label, Label::kGround);
+  }
+}
+
+TEST(PolygonMapUnitTest, FloorOnACellBoundaryIsNotDoubled) {
+  MappingConfig config;
+  config.max_range_m = 100;
+  PolygonMap map(config);
+  std::mt19937 rng(7);
+  const auto points = floorPatch(0.0, 0, rng, 0.004);  // noise puts points in both z layers
+  const UpdateStats s = map.integrate(Keyframe{1, Pose(), points, {}, 0});
+  EXPECT_GT(s.removed_duplicates, 0u);
+  EXPECT_LE(map.polygonCount(), 105u);
+}
+
+}  // namespace
+}  // namespace flatland::mapping
