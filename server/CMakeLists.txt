@@ -21,7 +21,8 @@ flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajector
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp
           mapping/map_refinement.cpp mapping/map_labels.cpp mapping/label_evaluation.cpp
-  DEPS flatland::odometry)
+          mapping/map_file.cpp
+  DEPS flatland::odometry PRIVATE_DEPS flatland::proto Boost::headers)
 flatland_module(planning SOURCES planning/planning_config.cpp DEPS flatland::mapping)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp
   DEPS flatland::planning flatland::mapping flatland::proto)

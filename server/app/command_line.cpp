@@ -26,6 +26,9 @@ po::options_description describeOptions(ServerOptions& o) {
       "write per-stage timings, counters and peak memory as JSON");
   add("ground-truth", po::value<std::string>()->value_name("FILE"),
       "write the source's ground-truth camera poses (TUM format), one per processed frame");
+  add("save-map", po::value<std::string>()->value_name("FILE"),
+      "write the final map (.flmap) when the replay ends or the server stops");
+  add("load-map", po::value<std::string>()->value_name("FILE"), "start from a stored map (.flmap)");
   add("print-config", po::bool_switch(&o.print_config),
       "print the effective configuration as YAML and exit");
   return options;
@@ -53,6 +56,8 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
   if (vm.count("source")) o.source = vm["source"].as<std::string>();
   if (vm.count("report")) o.report_path = vm["report"].as<std::string>();
   if (vm.count("ground-truth")) o.ground_truth_path = vm["ground-truth"].as<std::string>();
+  if (vm.count("save-map")) o.save_map_path = vm["save-map"].as<std::string>();
+  if (vm.count("load-map")) o.load_map_path = vm["load-map"].as<std::string>();
   if (vm.count("max-frames")) {
     o.max_frames = vm["max-frames"].as<int64_t>();
     if (*o.max_frames < 0) return invalidArgument("--max-frames must be >= 0");

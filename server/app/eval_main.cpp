@@ -2,12 +2,15 @@
 //   flatland-eval stereo --source middlebury:DIR [--config FILE] [--set k=v]... [--json]
 //   flatland-eval ate --gt FILE --est FILE [--max-dt 0.02] [--align se3|sim3|none] [--json]
 //   flatland-eval rpe --gt FILE --est FILE [--max-dt 0.02] [--delta 1] [--delta-unit s|f]
+//   flatland-eval labels --world FILE --map FILE.flmap [--config FILE] [--set k=v]...
 #include <boost/program_options.hpp>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
 #include "app/app_config.h"
+#include "mapping/label_evaluation.h"
+#include "mapping/map_file.h"
 #include "odometry/trajectory_evaluation.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_evaluation.h"
@@ -24,7 +27,8 @@ const char* kUsage =
     "Commands:\n"
     "  stereo   bad-2.0 pixel rate against ground-truth disparity, and time per pair\n"
     "  ate      absolute trajectory error (TUM benchmark definition)\n"
-    "  rpe      relative pose error (TUM benchmark definition)\n\n"
+    "  rpe      relative pose error (TUM benchmark definition)\n"
+    "  labels   label accuracy, stair treads and plane error of a map against its world\n\n"
     "stereo options:\n"
     "  --source KIND:PATH   frame source (e.g. middlebury:DIR, kitti:DIR, synthetic:NAME)\n"
     "  --config FILE        configuration (default config/default.yaml)\n"
@@ -38,6 +42,11 @@ const char* kUsage =
     "  --align A            ate: se3 (default), sim3 or none\n"
     "  --delta D            rpe: offset between compared poses (default 1)\n"
     "  --delta-unit U       rpe: s (seconds, default) or f (frames)\n"
+    "labels options:\n"
+    "  --world FILE         the synthetic world (config/worlds/NAME.yaml) the map was built in\n"
+    "  --map FILE           the map (.flmap, e.g. from flatland-server --headless --save-map)\n"
+    "  --config, --set      as for stereo (the mapping section must match the map)\n"
+    "  --list-errors        print every mislabelled polygon\n"
     "Every command takes --json.\n";
 
 struct CommonOptions {
@@ -46,6 +55,8 @@ struct CommonOptions {
   int64_t max_frames = 0;
   bool json = false;
   std::string gt, est, gt_times, est_times, align = "se3", delta_unit = "s";
+  std::string world, map;
+  bool list_errors = false;
   double max_dt = 0.02, delta = 1;
 };
 
@@ -54,11 +65,17 @@ StatusOr<CommonOptions> parseCommon(const std::string& command, int argc, char**
   po::options_description options;
   auto add = options.add_options();
   add("json", po::bool_switch(&o.json));
-  if (command == "stereo") {
-    add("source", po::value(&o.source)->required());
+  if (command == "stereo" || command == "labels") {
     add("config", po::value(&o.config_path));
     add("set", po::value(&o.overrides)->composing());
+  }
+  if (command == "stereo") {
+    add("source", po::value(&o.source)->required());
     add("max-frames", po::value(&o.max_frames));
+  } else if (command == "labels") {
+    add("world", po::value(&o.world)->required());
+    add("map", po::value(&o.map)->required());
+    add("list-errors", po::bool_switch(&o.list_errors));
   } else {
     add("gt", po::value(&o.gt)->required());
     add("est", po::value(&o.est)->required());
@@ -184,6 +201,73 @@ int runTrajectory(const std::string& command, const CommonOptions& o) {
   return 0;
 }
 
+int runLabels(const CommonOptions& o) {
+  const auto config = app::loadAppConfig(o.config_path, o.overrides);
+  if (!config.ok()) return fail(config.status());
+  const auto world = sensors::SyntheticWorld::load(o.world);
+  if (!world.ok()) return fail(world.status());
+  const auto map = mapping::loadMap(o.map, config->mapping);
+  if (!map.ok()) return fail(map.status());
+  std::vector<mapping::MapPolygon> polygons;
+  for (const auto& [key, cell] : map->cells()) {
+    polygons.insert(polygons.end(), cell.polygons.begin(), cell.polygons.end());
+  }
+  const mapping::LabelEvaluation e =
+      mapping::evaluateLabels(polygons, *world, 2 * config->mapping.merge_distance_m + 0.01);
+  const double reduction =
+      static_cast<double>(map->polygonCount()) / std::max<size_t>(1, map->refinedPolygons().size());
+  nlohmann::json json = {{"polygons", map->polygonCount()},
+                         {"refined_polygons", map->refinedPolygons().size()},
+                         {"reduction_factor", reduction},
+                         {"plane_rms_m", e.plane_rms_m},
+                         {"unmatched_area_m2", e.unmatched_area_m2},
+                         {"stair_tread_recall", e.stairTreadRecall()}};
+  for (Label label :
+       {Label::kGround, Label::kLevel, Label::kVertical, Label::kStairs, Label::kUnknown}) {
+    const int i = static_cast<int>(label);
+    json["labels"][std::string(labelName(label))] = {{"true_area_m2", e.true_area_m2[i]},
+                                                     {"accuracy", e.accuracy(label)}};
+  }
+  for (const auto& f : map->stairs()) {
+    json["stairs"].push_back({{"steps", f.steps}, {"rise_m", f.rise_m}, {"run_m", f.run_m}});
+  }
+  if (o.json) {
+    std::cout << json.dump(2) << "\n";
+    return 0;
+  }
+  std::cout << std::fixed << std::setprecision(3) << "polygons            " << map->polygonCount()
+            << " (refined " << map->refinedPolygons().size() << ", reduction " << reduction
+            << ")\n";
+  for (Label label :
+       {Label::kGround, Label::kLevel, Label::kVertical, Label::kStairs, Label::kUnknown}) {
+    const int i = static_cast<int>(label);
+    if (e.true_area_m2[i] <= 0) continue;
+    std::cout << std::left << std::setw(20) << std::string(labelName(label)) + " accuracy"
+              << 100 * e.accuracy(label) << " %  of " << e.true_area_m2[i] << " m2";
+    for (int q = 1; q < kLabelCount; ++q) {  // where the rest went
+      if (q != i && e.confusion_m2[i][q] > 0.005 * e.true_area_m2[i]) {
+        std::cout << ", " << e.confusion_m2[i][q] << " m2 as " << labelName(static_cast<Label>(q));
+      }
+    }
+    std::cout << "\n";
+  }
+  std::cout << "stair treads        " << 100 * e.stairTreadRecall() << " %  labelled stairs\n"
+            << "plane rms           " << 1000 * e.plane_rms_m << " mm\n"
+            << "unmatched area      " << e.unmatched_area_m2 << " m2\n";
+  if (o.list_errors) {
+    for (const auto& m : e.mislabels) {
+      std::cout << "mislabel polygon " << m.polygon_id << " at (" << m.centroid_W.transpose()
+                << ") normal (" << m.normal_W.transpose() << ") " << labelName(m.truth) << " -> "
+                << labelName(m.predicted) << ", " << m.area_m2 << " m2\n";
+    }
+  }
+  for (const auto& f : map->stairs()) {
+    std::cout << "stairs flight       " << f.steps << " steps, rise " << f.rise_m << " m, run "
+              << f.run_m << " m\n";
+  }
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -200,6 +284,7 @@ int main(int argc, char** argv) {
   }
   if (command == "stereo") return runStereo(*options);
   if (command == "ate" || command == "rpe") return runTrajectory(command, *options);
+  if (command == "labels") return runLabels(*options);
   std::cerr << "flatland-eval: unknown command '" << command << "'\n\n" << kUsage;
   return kExitUsage;
 }

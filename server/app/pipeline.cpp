@@ -7,12 +7,14 @@
 #include <fstream>
 
 #include "core/log.h"
+#include "mapping/map_file.h"
 
 namespace flatland::app {
 namespace {
 using Clock = std::chrono::steady_clock;
 const metrics::Label kSourceStage{"stage", "source"};
 const metrics::Label kDepthStage{"stage", "depth"};
+const metrics::Label kMapperStage{"stage", "mapper"};
 constexpr const char* kStageMetric = "stage_duration_ms";
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 }  // namespace
@@ -20,13 +22,21 @@ constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
     : config_(config),
       registry_(registry),
+      map_(std::make_unique<mapping::PolygonMap>(config.mapping)),
+      gate_(config.odometry.keyframe_translation_m, config.odometry.keyframe_rotation_rad),
       frames_read_counter_(registry.counter("frames_read", "Frames read from the source")),
       frames_processed_counter_(
           registry.counter("frames_processed", "Frames through the frontend")),
       frames_dropped_counter_(
           registry.counter("frames_dropped", "Frames dropped by the full frontend queue")),
       valid_depth_gauge_(
-          registry.gauge("depth_valid_fraction", "Share of pixels with depth in the last frame")) {}
+          registry.gauge("depth_valid_fraction", "Share of pixels with depth in the last frame")),
+      keyframes_counter_(registry.counter("keyframes_mapped", "Keyframes integrated into the map")),
+      keyframes_dropped_counter_(
+          registry.counter("keyframes_dropped", "Keyframes dropped by the full mapper queue")),
+      unposed_frames_counter_(
+          registry.counter("frames_without_pose", "Frames skipped by the mapper: no pose")),
+      map_polygons_gauge_(registry.gauge("map_polygons", "Polygons in the map")) {}
 
 Pipeline::~Pipeline() { stop(); }
 
@@ -44,6 +54,7 @@ Status Pipeline::open() {
 
 void Pipeline::start(bool realtime) {
   FLATLAND_CHECK(source_ != nullptr, "Pipeline::open() first");
+  mapper_thread_ = std::thread([this] { mapperLoop(); });
   frontend_thread_ = std::thread([this] { frontendLoop(); });
   source_thread_ = std::thread([this, realtime] { sourceLoop(realtime); });
 }
@@ -102,12 +113,26 @@ void Pipeline::frontendLoop() {
           log::warn("frame {}: {}", f.index, disparity.status().message());
         }
       }
+      std::optional<sensors::PointCloud> cloud;
       if (!f.depth.empty()) {
-        const sensors::PointCloud cloud = stereo::depthToCloud(f.depth, info.camera, f.color);
+        cloud = stereo::depthToCloud(f.depth, info.camera, f.color);
+      } else if (!f.cloud.points_C.empty()) {
+        cloud = std::move(f.cloud);
+      }
+      if (cloud) {
         size_t valid = 0;
-        for (const auto& p : cloud.points_C) valid += std::isfinite(p.z()) ? 1 : 0;
+        for (const auto& p : cloud->points_C) valid += std::isfinite(p.z()) ? 1 : 0;
         valid_depth_gauge_.set(static_cast<double>(valid) /
-                               std::max<size_t>(1, cloud.points_C.size()));
+                               std::max<size_t>(1, cloud->points_C.size()));
+        if (!f.T_W_C_true) {
+          unposed_frames_counter_.increment();
+        } else if (gate_.accept(*f.T_W_C_true)) {
+          auto item = std::make_shared<KeyframeItem>(
+              KeyframeItem{static_cast<uint64_t>(f.index), *f.T_W_C_true, std::move(*cloud)});
+          const uint64_t dropped_before = keyframes_.dropped();
+          keyframes_.push(std::move(item));
+          if (keyframes_.dropped() > dropped_before) keyframes_dropped_counter_.increment();
+        }
       }
     }
     std::lock_guard lock(mutex_);
@@ -117,9 +142,45 @@ void Pipeline::frontendLoop() {
   }
 }
 
+void Pipeline::mapperLoop() {
+  auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
+  while (auto item = keyframes_.pop()) {
+    const KeyframeItem& kf = **item;
+    {
+      metrics::ScopedTimer t(timer);
+      map_->integrate(mapping::Keyframe{kf.id, kf.T_W_C, kf.cloud.points_C, kf.cloud.colors,
+                                        kf.cloud.organized() ? kf.cloud.width : 0});
+    }
+    keyframes_counter_.increment();
+    map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
+    std::lock_guard lock(mutex_);
+    ++keyframes_mapped_;
+    map_version_ = map_->version();
+    map_cells_ = map_->cells().size();
+    map_polygons_ = map_->polygonCount();
+    map_stairs_ = map_->stairs().size();
+  }
+}
+
 void Pipeline::waitUntilDone() {
   if (source_thread_.joinable()) source_thread_.join();
   if (frontend_thread_.joinable()) frontend_thread_.join();
+  keyframes_.close();
+  if (mapper_thread_.joinable()) mapper_thread_.join();
+}
+
+Status Pipeline::loadMap(const std::string& path) {
+  FLATLAND_CHECK(!mapper_thread_.joinable(), "loadMap() before start()");
+  ASSIGN_OR_RETURN(mapping::PolygonMap map, mapping::loadMap(path, config_.mapping));
+  *map_ = std::move(map);
+  log::info("map {} loaded: version {}, {} cells, {} polygons", path, map_->version(),
+            map_->cells().size(), map_->polygonCount());
+  return okStatus();
+}
+
+Status Pipeline::saveMap(const std::string& path) const {
+  FLATLAND_CHECK(!mapper_thread_.joinable(), "saveMap() after the mapper has stopped");
+  return mapping::saveMap(*map_, path);
 }
 
 void Pipeline::stop() {
@@ -147,6 +208,12 @@ nlohmann::json Pipeline::statusJson() const {
             {"frames_read", frames_read_},
             {"frame_count", info.frame_count.value_or(-1)}}},
           {"frames_processed", frames_processed_},
+          {"map",
+           {{"version", map_version_},
+            {"cells", map_cells_},
+            {"polygons", map_polygons_},
+            {"stairs_flights", map_stairs_},
+            {"keyframes", keyframes_mapped_}}},
           {"frames_dropped", frames_.dropped()},
           {"source_error", source_status_.ok() ? "" : source_status_.message()}};
 }

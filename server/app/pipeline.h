@@ -1,7 +1,9 @@
 // The onboard pipeline of flatland-server (DESIGN "Data flow and threads"): a source thread
 // reads frames (at the recorded rate unless headless), a frontend thread turns them into
-// depth and organized clouds; the queue between them is bounded, drops the oldest frame and
-// counts it. Stage timings and counters go to the metrics registry.
+// depth and organized clouds and gates keyframes, a mapper thread integrates keyframes into
+// the polygon map. Every queue is bounded, drops its oldest item and counts it. Until visual
+// odometry is in, keyframes are posed with the source's ground truth; frames without one are
+// counted and skipped. Stage timings and counters go to the metrics registry.
 #pragma once
 
 #include <atomic>
@@ -12,6 +14,8 @@
 #include "app/app_config.h"
 #include "core/bounded_queue.h"
 #include "core/metrics.h"
+#include "mapping/polygon_map.h"
+#include "odometry/keyframe_gate.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_matcher.h"
 
@@ -41,26 +45,46 @@ class Pipeline {
   Status sourceStatus() const;
   nlohmann::json statusJson() const;
   const sensors::SourceInfo& sourceInfo() const { return source_->info(); }
+  // Starts from a stored map instead of an empty one (before start()).
+  Status loadMap(const std::string& path);
+  // Writes the current map (after waitUntilDone() or stop()).
+  Status saveMap(const std::string& path) const;
 
  private:
   void sourceLoop(bool realtime);
   void frontendLoop();
+  void mapperLoop();
+
+  struct KeyframeItem {
+    uint64_t id;
+    Pose T_W_C;
+    sensors::PointCloud cloud;
+  };
 
   AppConfig config_;
   metrics::Registry& registry_;
   std::unique_ptr<sensors::FrameSource> source_;
   std::unique_ptr<stereo::StereoMatcher> matcher_;
   BoundedQueue<std::shared_ptr<sensors::Frame>> frames_{4};
-  std::thread source_thread_, frontend_thread_;
+  BoundedQueue<std::shared_ptr<KeyframeItem>> keyframes_{8};
+  std::unique_ptr<mapping::PolygonMap> map_;
+  odometry::KeyframeGate gate_;
+  std::thread source_thread_, frontend_thread_, mapper_thread_;
   std::atomic<bool> stopping_{false};
   mutable std::mutex mutex_;
   std::vector<StampedPose> ground_truth_;
   Status source_status_;
-  int64_t frames_read_ = 0, frames_processed_ = 0;
+  int64_t frames_read_ = 0, frames_processed_ = 0, keyframes_mapped_ = 0;
+  uint64_t map_version_ = 0;
+  size_t map_cells_ = 0, map_polygons_ = 0, map_stairs_ = 0;
   metrics::Counter& frames_read_counter_;
   metrics::Counter& frames_processed_counter_;
   metrics::Counter& frames_dropped_counter_;
   metrics::Gauge& valid_depth_gauge_;
+  metrics::Counter& keyframes_counter_;
+  metrics::Counter& keyframes_dropped_counter_;
+  metrics::Counter& unposed_frames_counter_;
+  metrics::Gauge& map_polygons_gauge_;
 };
 
 // Writes poses as TUM lines "timestamp tx ty tz qx qy qz qw" (atomic: temp file + rename).

@@ -78,6 +78,12 @@ int main(int argc, char** argv) {
     log::error("{}", status.message());
     return kExitRuntime;
   }
+  if (options.load_map_path) {
+    if (Status status = pipeline.loadMap(*options.load_map_path); !status.ok()) {
+      log::error("{}", status.message());
+      return kExitRuntime;
+    }
+  }
   int exit_code = 0;
   if (options.headless) {
     pipeline.start(/*realtime=*/false);
@@ -99,6 +105,14 @@ int main(int argc, char** argv) {
     log::info("signal {} received, shutting down", received);
     pipeline.stop();
     server.stop();
+  }
+  if (options.save_map_path) {
+    if (Status status = pipeline.saveMap(*options.save_map_path); !status.ok()) {
+      log::error("{}", status.message());
+      exit_code = kExitRuntime;
+    } else {
+      log::info("map written to {}", *options.save_map_path);
+    }
   }
   if (options.ground_truth_path) {
     if (Status status = app::writeTumTrajectory(*options.ground_truth_path, pipeline.groundTruth());

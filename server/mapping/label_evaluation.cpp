@@ -45,7 +45,11 @@ LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
     }
     const Label truth = best_box->face_labels[best_face];
     e.true_area_m2[static_cast<int>(truth)] += area;
-    if (p.label == truth) e.correct_area_m2[static_cast<int>(truth)] += area;
+    if (p.label == truth) {
+      e.correct_area_m2[static_cast<int>(truth)] += area;
+    } else {
+      e.mislabels.push_back({p.id, c, n, truth, p.label, area});
+    }
     e.confusion_m2[static_cast<int>(truth)][static_cast<int>(p.label)] += area;
     if (truth == Label::kStairs && best_face == 5) {
       e.stair_tread_area_m2 += area;

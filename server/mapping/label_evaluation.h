@@ -12,7 +12,15 @@
 
 namespace flatland::mapping {
 
+struct Mislabel {
+  uint64_t polygon_id;
+  Eigen::Vector3d centroid_W, normal_W;
+  Label truth, predicted;
+  double area_m2;
+};
+
 struct LabelEvaluation {
+  std::vector<Mislabel> mislabels;
   std::array<double, kLabelCount> true_area_m2{};     // by true label
   std::array<double, kLabelCount> correct_area_m2{};  // ... labelled correctly
   // confusion_m2[true][predicted]: area per pair of labels.

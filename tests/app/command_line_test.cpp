@@ -101,6 +101,35 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
   while (std::getline(poses, line)) lines += line.empty() || line[0] == '#' ? 0 : 1;
   EXPECT_EQ(lines, 12);
 
+  const std::string map = std::string(FLATLAND_BINARY_DIR) + "/headless_map.flmap";
+  const ProcessResult mapped =
+      runServer("--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
+                "/config/worlds --headless --max-frames 40 --save-map " + map);
+  EXPECT_EQ(mapped.exit_code, 0) << mapped.output;
+  const ProcessResult reloaded =
+      runServer("--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
+                "/config/worlds --headless --max-frames 1 --load-map " + map);
+  EXPECT_EQ(reloaded.exit_code, 0) << reloaded.output;
+  EXPECT_NE(reloaded.output.find("map " + map + " loaded"), std::string::npos) << reloaded.output;
+  const std::string eval = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-eval";
+  FILE* pipe = popen((eval + " labels --config " + config + " --world " + FLATLAND_SOURCE_DIR +
+                      "/config/worlds/two_level.yaml --map " + map + " --json")
+                         .c_str(),
+                     "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string json_text;
+  std::array<char, 4096> chunk{};
+  while (size_t n = fread(chunk.data(), 1, chunk.size(), pipe)) json_text.append(chunk.data(), n);
+  EXPECT_EQ(pclose(pipe), 0);
+  const auto labels = nlohmann::json::parse(json_text);
+  EXPECT_GT(labels["labels"]["ground"]["accuracy"].get<double>(), 0.95);
+  EXPECT_GT(labels["polygons"].get<int>(), 100);
+
+  const ProcessResult bad_map =
+      runServer("--config " + config + " --headless --load-map " + config);
+  EXPECT_EQ(bad_map.exit_code, 1);
+  EXPECT_NE(bad_map.output.find("bad magic"), std::string::npos) << bad_map.output;
+
   const ProcessResult bad_source =
       runServer("--config " + config + " --headless --source tum:/nonexistent");
   EXPECT_EQ(bad_source.exit_code, 1);

@@ -1,0 +1,244 @@
+#include "mapping/map_file.h"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <boost/crc.hpp>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "flatland/v1/map_file.pb.h"
+
+namespace flatland::mapping {
+namespace {
+
+constexpr char kMagic[8] = {'F', 'L', 'M', 'A', 'P', '\r', '\n', '\x1a'};
+constexpr size_t kHeaderBytes = 8 + 4 + 8;
+
+uint32_t crc32(const std::string& bytes) {
+  boost::crc_32_type crc;
+  crc.process_bytes(bytes.data(), bytes.size());
+  return crc.checksum();
+}
+
+template <typename T>
+void appendLittleEndian(std::string& out, T value) {
+  for (size_t i = 0; i < sizeof(T); ++i)
+    out.push_back(static_cast<char>((value >> (8 * i)) & 0xFF));
+}
+
+template <typename T>
+T readLittleEndian(const char* p) {
+  T value = 0;
+  for (size_t i = 0; i < sizeof(T); ++i)
+    value |= static_cast<T>(static_cast<uint8_t>(p[i])) << (8 * i);
+  return value;
+}
+
+Rgb8 labelColor(Label label) {
+  switch (label) {  // the paper's colours
+    case Label::kGround:
+      return {40, 180, 60};
+    case Label::kLevel:
+      return {230, 210, 40};
+    case Label::kVertical:
+      return {210, 50, 40};
+    case Label::kStairs:
+      return {140, 60, 200};
+    case Label::kRamp:
+      return {40, 160, 220};
+    default:
+      return {150, 150, 150};
+  }
+}
+
+}  // namespace
+
+Status writeFileAtomically(const std::string& path, const std::string& bytes) {
+  const std::string temp = path + ".tmp";
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) return notFound("cannot create " + temp + ": " + std::strerror(errno));
+  size_t written = 0;
+  while (written < bytes.size()) {
+    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      return dataLoss("writing " + temp + " failed: " + why);
+    }
+    written += static_cast<size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) return dataLoss("cannot flush " + temp);
+  if (std::rename(temp.c_str(), path.c_str()) != 0) {
+    return dataLoss("cannot rename " + temp + " to " + path + ": " + std::strerror(errno));
+  }
+  const std::string dir = std::filesystem::path(path).parent_path().string();
+  const int dir_fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd >= 0) {
+    ::fsync(dir_fd);  // the rename itself survives a crash
+    ::close(dir_fd);
+  }
+  return okStatus();
+}
+
+Status saveMap(const PolygonMap& map, const std::string& path) {
+  v1::MapFile file;
+  file.set_cell_size_m(map.config().cell_size_m);
+  file.set_map_version(map.version());
+  file.set_created_by("flatland");
+  for (const auto& [key, cell] : map.cells()) {
+    v1::StoredCell* c = file.add_cells();
+    c->set_x(key.x);
+    c->set_y(key.y);
+    c->set_z(key.z);
+    c->set_version(cell.version);
+    for (const MapPolygon& p : cell.polygons) {
+      v1::StoredPolygon* sp = c->add_polygons();
+      sp->set_id(p.id);
+      const Eigen::Vector3d& n = p.polygon.plane().normal();
+      sp->set_normal_x(n.x());
+      sp->set_normal_y(n.y());
+      sp->set_normal_z(n.z());
+      sp->set_offset(p.polygon.plane().offset());
+      for (const auto& v : p.polygon.vertices3d()) {
+        sp->add_vertices(v.x());
+        sp->add_vertices(v.y());
+        sp->add_vertices(v.z());
+      }
+      sp->set_support(p.support);
+      sp->set_label(static_cast<v1::Label>(p.label));
+      sp->set_version(p.version);
+      sp->set_keyframe_id(p.keyframe_id);
+    }
+    for (const Surfel& s : cell.surfels) {
+      for (int k = 0; k < 3; ++k) {
+        c->add_surfel_positions(s.position_W[k]);
+        c->add_surfel_normals(s.normal_W[k]);
+        c->add_surfel_colors(s.color[k]);
+      }
+      c->add_surfel_counts(s.count);
+      c->add_surfel_subcells(s.subcell);
+    }
+  }
+  std::string body;
+  if (!file.SerializeToString(&body)) return internalError("cannot serialise the map");
+  std::string bytes(kMagic, sizeof kMagic);
+  appendLittleEndian<uint32_t>(bytes, kMapFormatVersion);
+  appendLittleEndian<uint64_t>(bytes, body.size());
+  bytes += body;
+  appendLittleEndian<uint32_t>(bytes, crc32(body));
+  return writeFileAtomically(path, bytes);
+}
+
+StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& config) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return notFound("cannot open map file " + path);
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  const std::string bytes = buffer.str();
+  if (bytes.size() < kHeaderBytes || std::memcmp(bytes.data(), kMagic, sizeof kMagic) != 0) {
+    return dataLoss(path + ": not a Flatland map file (bad magic)");
+  }
+  const uint32_t format = readLittleEndian<uint32_t>(bytes.data() + 8);
+  if (format != kMapFormatVersion) {
+    return invalidArgument(path + ": map format version " + std::to_string(format) +
+                           ", this build reads version " + std::to_string(kMapFormatVersion));
+  }
+  const uint64_t length = readLittleEndian<uint64_t>(bytes.data() + 12);
+  if (bytes.size() != kHeaderBytes + length + 4) {
+    return dataLoss(path + ": truncated or oversized (" + std::to_string(bytes.size()) +
+                    " bytes, header promises " + std::to_string(kHeaderBytes + length + 4) + ")");
+  }
+  const std::string body = bytes.substr(kHeaderBytes, length);
+  if (readLittleEndian<uint32_t>(bytes.data() + kHeaderBytes + length) != crc32(body)) {
+    return dataLoss(path + ": checksum mismatch (the file is corrupt)");
+  }
+  v1::MapFile file;
+  if (!file.ParseFromString(body)) return dataLoss(path + ": cannot decode the map body");
+  if (std::abs(file.cell_size_m() - config.cell_size_m) > 1e-9) {
+    return invalidArgument(path + ": the map was built with cell_size_m " +
+                           std::to_string(file.cell_size_m()) + ", the configuration says " +
+                           std::to_string(config.cell_size_m));
+  }
+  std::unordered_map<CellKey, MapCell, CellKeyHash> cells;
+  for (const v1::StoredCell& c : file.cells()) {
+    MapCell cell;
+    cell.version = c.version();
+    for (const v1::StoredPolygon& sp : c.polygons()) {
+      const Eigen::Vector3d n(sp.normal_x(), sp.normal_y(), sp.normal_z());
+      if (!(n.norm() > 0.5) || !n.allFinite() || sp.vertices_size() % 3 != 0 ||
+          !v1::Label_IsValid(sp.label())) {
+        return dataLoss(path + ": polygon " + std::to_string(sp.id()) + " is malformed");
+      }
+      std::vector<Eigen::Vector3d> vertices;
+      for (int i = 0; i + 2 < sp.vertices_size(); i += 3) {
+        vertices.emplace_back(sp.vertices(i), sp.vertices(i + 1), sp.vertices(i + 2));
+      }
+      auto polygon = ConvexPolygon::fromPoints(Plane(n, sp.offset()), vertices);
+      if (!polygon.ok())
+        return dataLoss(path + ": polygon " + std::to_string(sp.id()) + ": " +
+                        polygon.status().message());
+      cell.polygons.push_back({sp.id(), std::move(polygon).value(), sp.support(),
+                               static_cast<Label>(sp.label()), sp.version(), sp.keyframe_id()});
+    }
+    const int surfels = c.surfel_counts_size();
+    if (c.surfel_positions_size() != 3 * surfels || c.surfel_normals_size() != 3 * surfels ||
+        c.surfel_colors_size() != 3 * surfels || c.surfel_subcells_size() != surfels) {
+      return dataLoss(path + ": cell (" + std::to_string(c.x()) + ", " + std::to_string(c.y()) +
+                      ", " + std::to_string(c.z()) + ") has inconsistent surfel lists");
+    }
+    for (int i = 0; i < surfels; ++i) {
+      Surfel s;
+      s.position_W = {c.surfel_positions(3 * i), c.surfel_positions(3 * i + 1),
+                      c.surfel_positions(3 * i + 2)};
+      s.normal_W = {c.surfel_normals(3 * i), c.surfel_normals(3 * i + 1),
+                    c.surfel_normals(3 * i + 2)};
+      s.color = {c.surfel_colors(3 * i), c.surfel_colors(3 * i + 1), c.surfel_colors(3 * i + 2)};
+      s.count = c.surfel_counts(i);
+      s.subcell = static_cast<uint8_t>(c.surfel_subcells(i));
+      cell.surfels.push_back(s);
+    }
+    cells[CellKey{c.x(), c.y(), c.z()}] = std::move(cell);
+  }
+  PolygonMap map(config);
+  map.restore(std::move(cells), file.map_version());
+  return map;
+}
+
+Status exportPly(const PolygonMap& map, const std::string& path) {
+  std::string vertices, faces;
+  size_t vertex_count = 0, face_count = 0;
+  auto put_float = [&](float f) { vertices.append(reinterpret_cast<const char*>(&f), 4); };
+  for (const auto& [key, cell] : map.cells()) {
+    for (const MapPolygon& p : cell.polygons) {
+      const auto vs = p.polygon.vertices3d();
+      if (vs.size() < 3 || vs.size() > 255) continue;
+      const Rgb8 color = labelColor(p.label);
+      faces.push_back(static_cast<char>(vs.size()));
+      for (const auto& v : vs) {
+        put_float(static_cast<float>(v.x()));
+        put_float(static_cast<float>(v.y()));
+        put_float(static_cast<float>(v.z()));
+        vertices.push_back(static_cast<char>(color.r));
+        vertices.push_back(static_cast<char>(color.g));
+        vertices.push_back(static_cast<char>(color.b));
+        vertices.push_back(static_cast<char>(p.label));
+        const int32_t index = static_cast<int32_t>(vertex_count++);
+        faces.append(reinterpret_cast<const char*>(&index), 4);
+      }
+      ++face_count;
+    }
+  }
+  std::ostringstream header;
+  header << "ply\nformat binary_little_endian 1.0\ncomment Flatland polygon map, version "
+         << map.version() << "\nelement vertex " << vertex_count
+         << "\nproperty float x\nproperty float y\nproperty float z\nproperty uchar red\n"
+            "property uchar green\nproperty uchar blue\nproperty uchar label\nelement face "
+         << face_count << "\nproperty list uchar int vertex_indices\nend_header\n";
+  return writeFileAtomically(path, header.str() + vertices + faces);
+}
+
+}  // namespace flatland::mapping

@@ -1,0 +1,30 @@
+// Stored maps and exports. A .flmap file holds the whole PolygonMap (cells, polygons, labels,
+// surfels, versions); it is written to a temporary file, fsynced and renamed, so a crash
+// leaves either the old or the new file. PLY exports the labelled polygons for MeshLab,
+// Blender or Open3D.
+#pragma once
+
+#include <string>
+
+#include "core/status.h"
+#include "mapping/polygon_map.h"
+
+namespace flatland::mapping {
+
+inline constexpr uint32_t kMapFormatVersion = 1;
+
+Status saveMap(const PolygonMap& map, const std::string& path);
+
+// Fails with NotFound (no file), DataLoss (bad magic, truncated body, checksum mismatch,
+// undecodable body) or InvalidArgument (other format version, cell size differing from
+// `config`), each naming the file.
+StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& config);
+
+// Binary little-endian PLY: one face per polygon, vertices with position, colour (the
+// paper's label colours) and a `label` property (flatland.v1.Label numbers).
+Status exportPly(const PolygonMap& map, const std::string& path);
+
+// Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder).
+Status writeFileAtomically(const std::string& path, const std::string& bytes);
+
+}  // namespace flatland::mapping
