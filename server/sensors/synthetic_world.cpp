@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 
 #include "core/config.h"
 
@@ -201,6 +202,10 @@ Status WorldSpec::validate() const {
 }
 
 StatusOr<SyntheticWorld> SyntheticWorld::load(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) {
+    return notFound("synthetic world file '" + path + "' not found (see source.worlds_dir)");
+  }
   WorldSpec spec;
   RETURN_IF_ERROR(config::loadConfig(path, {}, spec));
   return fromSpec(std::move(spec));

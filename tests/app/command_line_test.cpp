@@ -126,7 +126,8 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
   EXPECT_GT(labels["polygons"].get<int>(), 100);
 
   const ProcessResult bad_map =
-      runServer("--config " + config + " --headless --load-map " + config);
+      runServer("--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
+                "/config/worlds --headless --load-map " + config);
   EXPECT_EQ(bad_map.exit_code, 1);
   EXPECT_NE(bad_map.output.find("bad magic"), std::string::npos) << bad_map.output;
 
