@@ -2,7 +2,7 @@
 # app -> service -> streaming -> {planning, mapping} -> odometry -> stereo -> sensors -> core.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
-          core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp
+          core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp core/rmsac.cpp
   DEPS Eigen3::Eigen yaml-cpp::yaml-cpp spdlog::spdlog Threads::Threads
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 
@@ -17,6 +17,7 @@ flatland_module(sensors
 flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
+  odometry/floor_alignment.cpp
   DEPS flatland::stereo)
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp

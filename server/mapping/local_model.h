@@ -12,6 +12,7 @@
 #include "core/cell_key.h"
 #include "core/convex_polygon.h"
 #include "core/image.h"
+#include "core/rmsac.h"
 #include "mapping/mapping_config.h"
 
 namespace flatland::mapping {
@@ -34,22 +35,6 @@ struct CellDecomposition {
 // Groups finite points into cells (non-finite ones are skipped).
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
                             double cell_size_m);
-
-struct RmsacResult {
-  bool found = false;
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
-  double offset = 0;
-  std::vector<uint32_t> inliers;  // indices into the points given
-  // Standard deviation of the inliers along the plane's shorter in-plane axis: near zero for
-  // a sliver (nearly collinear points), whose plane is undetermined about its axis.
-  double minor_spread_m = 0;
-};
-
-// RMSAC (Chum and Matas 2002): MSAC scoring with the T(1,1) pre-test: a hypothesis is only
-// scored on all points if one random point is an inlier. The winner is refined by least
-// squares on its inliers.
-RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier_m, int iterations,
-                          bool pretest, std::mt19937& rng);
 
 class LocalModelBuilder {
  public:

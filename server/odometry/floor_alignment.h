@@ -1,0 +1,29 @@
+// The world frame W from the floor (DESIGN "Frames and units": when no IMU, gravity file or
+// robot mount gives gravity, it comes from the dominant floor plane): z up along the floor
+// normal, the floor at z = 0, x along the camera's forward direction projected on the floor.
+#pragma once
+
+#include <Eigen/Core>
+#include <optional>
+#include <span>
+
+#include "core/pose.h"
+#include "core/status.h"
+
+namespace flatland::odometry {
+
+struct FloorAlignmentOptions {
+  double inlier_m = 0.02;
+  int iterations = 300;
+  int candidate_planes = 4;  // the largest planes considered
+  double max_tilt_deg = 45;  // floor normal within this of the prior "up"
+  double min_share_of_largest = 0.2;
+};
+
+// T_W_C for a cloud in the camera frame C. `up_C` is the prior up direction in C (for a level
+// camera in the OpenCV convention, -y; from a gravity vector g_C: -g_C). Fails with
+// FailedPrecondition when no plane within max_tilt_deg of the prior has enough support.
+StatusOr<Pose> alignToFloor(std::span<const Eigen::Vector3f> points_C, const Eigen::Vector3d& up_C,
+                            const FloorAlignmentOptions& options = {});
+
+}  // namespace flatland::odometry

@@ -1,0 +1,53 @@
+#include "odometry/floor_alignment.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+namespace flatland::odometry {
+namespace {
+
+// A camera 1.3 m above a floor, pitched down 35 degrees, facing a large wall 2.5 m ahead and
+// a table top 0.7 m high: the wall has the most points, the floor is the lowest level plane.
+std::vector<Eigen::Vector3f> scene(const Pose& T_C_W, std::mt19937& rng) {
+  std::normal_distribution<double> noise(0, 0.005);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Vector3f> points_C;
+  auto add = [&](const Eigen::Vector3d& p_W) { points_C.push_back((T_C_W * p_W).cast<float>()); };
+  for (int i = 0; i < 4000; ++i) add({2.5 + 1.0 * u(rng), 1.5 * u(rng), noise(rng)});  // floor
+  for (int i = 0; i < 9000; ++i) add({3.5 + noise(rng), 2.0 * u(rng), 1.2 + 1.2 * u(rng)});  // wall
+  for (int i = 0; i < 2500; ++i)
+    add({2.0 + 0.3 * u(rng), 0.4 * u(rng), 0.7 + noise(rng)});  // table
+  return points_C;
+}
+
+TEST(FloorAlignmentTest, FindsTheFloorUnderWallsAndTables) {
+  std::mt19937 rng(2);
+  Eigen::Matrix3d R_W_C_level;  // camera looking along +x of W, y down
+  R_W_C_level << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  const Eigen::Matrix3d pitch =
+      Eigen::AngleAxisd(35 * M_PI / 180, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Pose T_W_C(pitch * R_W_C_level, Eigen::Vector3d(0, 0, 1.3));
+  const auto points_C = scene(T_W_C.inverse(), rng);
+  const auto aligned = alignToFloor(points_C, Eigen::Vector3d(0, -1, 0));
+  ASSERT_TRUE(aligned.ok()) << aligned.status();
+  EXPECT_NEAR(aligned->translation().z(), 1.3, 0.01);
+  // Gravity agrees with the truth: the W z axis seen from the camera.
+  const Eigen::Vector3d up_true = T_W_C.rotationMatrix().transpose() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d up_found = aligned->rotationMatrix().transpose() * Eigen::Vector3d::UnitZ();
+  EXPECT_GT(up_true.dot(up_found), std::cos(1.0 * M_PI / 180));
+  // Floor points land on z = 0 in the aligned world.
+  EXPECT_NEAR((*aligned * points_C[0].cast<double>()).z(), 0, 0.03);
+}
+
+TEST(FloorAlignmentTest, NoFloorIsAnError) {
+  std::vector<Eigen::Vector3f> wall;
+  for (int i = 0; i < 1000; ++i)
+    wall.emplace_back(0.001f * i, 0.002f * (i % 37), 2.0f);  // faces the camera
+  EXPECT_EQ(alignToFloor(wall, Eigen::Vector3d(0, -1, 0)).status().code(),
+            StatusCode::kFailedPrecondition);
+  EXPECT_FALSE(alignToFloor({}, Eigen::Vector3d(0, -1, 0)).ok());
+}
+
+}  // namespace
+}  // namespace flatland::odometry
