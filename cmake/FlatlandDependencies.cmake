@@ -10,7 +10,8 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d video)
 
 # PCL's config pulls in VTK (hence project(... C CXX)); only the components we use.
-find_package(PCL 1.12 REQUIRED COMPONENTS common io)
+find_package(PCL 1.12 REQUIRED COMPONENTS common io sample_consensus segmentation surface features
+             search kdtree filters)
 add_library(flatland_pcl INTERFACE)
 target_include_directories(flatland_pcl SYSTEM INTERFACE ${PCL_INCLUDE_DIRS})
 target_link_libraries(flatland_pcl INTERFACE ${PCL_LIBRARIES})

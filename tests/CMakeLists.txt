@@ -47,4 +47,4 @@ flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
   mapping/map_file_test.cpp
   DEPS flatland::mapping)
-flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping)
+flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)

@@ -70,29 +70,21 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
                            std::to_string(polygon.vertices_2d_.size()));
   }
+  polygon.vertices_3d_.reserve(polygon.vertices_2d_.size());
+  double twice_area = 0;
+  for (size_t i = 0, n = polygon.vertices_2d_.size(); i < n; ++i) {
+    const auto& a = polygon.vertices_2d_[i];
+    const auto& b = polygon.vertices_2d_[(i + 1) % n];
+    twice_area += a.x() * b.y() - b.x() * a.y();
+    polygon.vertices_3d_.push_back(polygon.toWorld(a));
+  }
+  polygon.area_ = 0.5 * twice_area;
   return polygon;
 }
 
 Eigen::Vector2d ConvexPolygon::toPlane(const Eigen::Vector3d& point) const {
   const Eigen::Vector3d d = point - origin_;
   return {u_.dot(d), v_.dot(d)};
-}
-
-std::vector<Eigen::Vector3d> ConvexPolygon::vertices3d() const {
-  std::vector<Eigen::Vector3d> out;
-  out.reserve(vertices_2d_.size());
-  for (const auto& uv : vertices_2d_) out.push_back(toWorld(uv));
-  return out;
-}
-
-double ConvexPolygon::area() const {
-  double twice = 0;
-  for (size_t i = 0, n = vertices_2d_.size(); i < n; ++i) {
-    const auto& a = vertices_2d_[i];
-    const auto& b = vertices_2d_[(i + 1) % n];
-    twice += a.x() * b.y() - b.x() * a.y();
-  }
-  return 0.5 * twice;
 }
 
 double ConvexPolygon::perimeter() const {
@@ -133,7 +125,7 @@ double polygonDistance(const ConvexPolygon& a, const ConvexPolygon& b) {
   const bool a_smaller = a.area() <= b.area();
   const ConvexPolygon& smaller = a_smaller ? a : b;
   const Plane& other_plane = (a_smaller ? b : a).plane();
-  const std::vector<Eigen::Vector3d> boundary = smaller.vertices3d();
+  const std::vector<Eigen::Vector3d>& boundary = smaller.vertices3d();
   double integral = 0, perimeter = 0;
   for (size_t i = 0, n = boundary.size(); i < n; ++i) {
     const Eigen::Vector3d& p0 = boundary[i];

@@ -26,13 +26,13 @@ class ConvexPolygon {
 
   const Plane& plane() const { return plane_; }
   const std::vector<Eigen::Vector2d>& vertices2d() const { return vertices_2d_; }
-  std::vector<Eigen::Vector3d> vertices3d() const;
+  const std::vector<Eigen::Vector3d>& vertices3d() const { return vertices_3d_; }
   Eigen::Vector3d toWorld(const Eigen::Vector2d& uv) const {
     return origin_ + u_ * uv.x() + v_ * uv.y();
   }
   Eigen::Vector2d toPlane(const Eigen::Vector3d& point) const;
 
-  double area() const;
+  double area() const { return area_; }
   double perimeter() const;
   Eigen::Vector3d centroid() const;
   // Signed distance of a point to the polygon's plane.
@@ -48,6 +48,9 @@ class ConvexPolygon {
   Plane plane_;
   Eigen::Vector3d origin_, u_, v_;
   std::vector<Eigen::Vector2d> vertices_2d_;
+  // Derived once: polygons are immutable and these are read in every merge and label pass.
+  std::vector<Eigen::Vector3d> vertices_3d_;
+  double area_ = 0;
 };
 
 // The polygon "distance" of JFR 2009 section 5.3: the mean absolute distance, along the

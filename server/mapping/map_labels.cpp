@@ -42,9 +42,11 @@ void PolygonMap::relabel(UpdateStats& stats) {
     first_ref[key] = refs.size();
     for (size_t i = 0; i < cell.polygons.size(); ++i) refs.push_back({key, i});
   }
-  auto poly = [&](size_t r) -> const MapPolygon& {
-    return cells_.at(refs[r].cell).polygons[refs[r].index];
-  };
+  std::vector<const MapPolygon*> polygons(refs.size());
+  for (size_t r = 0; r < refs.size(); ++r) {
+    polygons[r] = &cells_.at(refs[r].cell).polygons[refs[r].index];
+  }
+  auto poly = [&](size_t r) -> const MapPolygon& { return *polygons[r]; };
   auto for_each_in_cell = [&](const CellKey& key, auto&& fn) {
     const auto it = first_ref.find(key);
     if (it == first_ref.end()) return;
@@ -158,8 +160,9 @@ void PolygonMap::relabel(UpdateStats& stats) {
                  tilt_deg <= lc.stairs_max_tread_tilt_deg;
     region_info[root] = info;
   }
-  // Rise links: level polygons of two regions, horizontally within the search radius (plus a
-  // cell, centroids sit inside cells) and a rise apart.
+  // Rise links: a tread polygon and a level polygon of another region, horizontally within the
+  // search radius (plus a cell, centroids sit inside cells) and a rise apart, up or down.
+  // Only tread polygons are searched from: floors are large, treads few.
   const double reach = lc.stairs_search_radius_m + config_.cell_size_m;
   const int dxy = static_cast<int>(std::ceil(reach / config_.cell_size_m));
   const int dz = static_cast<int>(std::ceil(lc.stairs_max_rise_m / config_.cell_size_m)) + 1;
@@ -167,16 +170,16 @@ void PolygonMap::relabel(UpdateStats& stats) {
   std::map<std::pair<size_t, size_t>, bool> linked;
   for (size_t r = 0; r < refs.size(); ++r) {
     const auto rit = region_info.find(regions.find(r));
-    if (rit == region_info.end()) continue;
+    if (rit == region_info.end() || !rit->second.tread) continue;
     const CellKey& c = refs[r].cell;
     for (int x = -dxy; x <= dxy; ++x) {
       for (int y = -dxy; y <= dxy; ++y) {
-        for (int z = 1; z <= dz; ++z) {  // only upwards: each pair once
+        for (int z = -dz; z <= dz; ++z) {
+          if (z == 0) continue;
           for_each_in_cell(c.offset(x, y, z), [&](size_t q) {
             const auto qit = region_info.find(regions.find(q));
             if (qit == region_info.end() || qit->first == rit->first) return;
-            if (!rit->second.tread && !qit->second.tread) return;
-            const double rise = centroids[q].z() - centroids[r].z();
+            const double rise = std::abs(centroids[q].z() - centroids[r].z());
             if (rise < lc.stairs_min_rise_m || rise > lc.stairs_max_rise_m) return;
             if ((centroids[q].head<2>() - centroids[r].head<2>()).norm() > reach) return;
             flights.unite(rit->first, qit->first);
@@ -234,28 +237,27 @@ void PolygonMap::relabel(UpdateStats& stats) {
                                                 : Eigen::Vector2d::Zero());
     stairs_.push_back(std::move(f));
   }
-  // Risers: vertical polygons facing along a flight (not its side walls) with one of its
-  // treads within the search radius.
+  // Risers: vertical polygons facing along a flight (not its side walls) within the search
+  // radius of one of its treads; searched from the treads, which are few.
   const double riser_alignment = std::cos(30.0 * kDegToRad);
-  for (size_t r = 0; r < refs.size(); ++r) {
-    if (labels[r] != Label::kVertical) continue;
-    const Eigen::Vector3d n = poly(r).polygon.plane().normal();
-    bool near_tread = false;
-    const CellKey& c = refs[r].cell;
-    for (int x = -dxy; x <= dxy && !near_tread; ++x) {
-      for (int y = -dxy; y <= dxy && !near_tread; ++y) {
-        for (int z = -dz; z <= dz && !near_tread; ++z) {
-          for_each_in_cell(c.offset(x, y, z), [&](size_t q) {
-            if (flight_of[q] < 0 ||
-                (centroids[q] - centroids[r]).norm() > lc.stairs_search_radius_m)
-              return;
-            near_tread =
-                std::abs(flight_direction[flight_of[q]].dot(n.head<2>())) > riser_alignment;
+  const int dr = static_cast<int>(std::ceil(lc.stairs_search_radius_m / config_.cell_size_m));
+  for (size_t t = 0; t < refs.size(); ++t) {
+    if (flight_of[t] < 0) continue;
+    const CellKey& c = refs[t].cell;
+    for (int x = -dr; x <= dr; ++x) {
+      for (int y = -dr; y <= dr; ++y) {
+        for (int z = -dr; z <= dr; ++z) {
+          for_each_in_cell(c.offset(x, y, z), [&](size_t r) {
+            if (labels[r] != Label::kVertical) return;
+            if ((centroids[t] - centroids[r]).norm() > lc.stairs_search_radius_m) return;
+            const Eigen::Vector3d n = poly(r).polygon.plane().normal();
+            if (std::abs(flight_direction[flight_of[t]].dot(n.head<2>())) > riser_alignment) {
+              labels[r] = Label::kStairs;
+            }
           });
         }
       }
     }
-    if (near_tread) labels[r] = Label::kStairs;
   }
 
   for (size_t r = 0; r < refs.size(); ++r) {

@@ -136,6 +136,10 @@ void PolygonMap::addSurfels(const CellDecomposition& d) {
     if (!cell.polygons.empty())
       normal = cell.polygons.front().polygon.plane().normal().cast<float>();
     bool changed = false;
+    std::array<int16_t, 256> slot;  // point cell index -> position in cell.surfels, or -1
+    slot.fill(-1);
+    for (size_t s = 0; s < cell.surfels.size(); ++s)
+      slot[cell.surfels[s].subcell] = static_cast<int16_t>(s);
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
       const Eigen::Vector3f& p = d.points_W[i];
       const Eigen::Vector3d local = (p.cast<double>() - corner) / sub;
@@ -144,15 +148,15 @@ void PolygonMap::addSurfels(const CellDecomposition& d) {
       const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
       const uint8_t index =
           static_cast<uint8_t>(std::min(255, (sz * per_axis + sy) * per_axis + sx));
-      auto it = std::find_if(cell.surfels.begin(), cell.surfels.end(),
-                             [index](const Surfel& s) { return s.subcell == index; });
-      if (it == cell.surfels.end()) {
-        if (cell.surfels.size() >= static_cast<size_t>(config_.hybrid.max_points_per_cell))
+      if (slot[index] < 0) {
+        if (cell.surfels.size() >= static_cast<size_t>(config_.hybrid.max_points_per_cell)) {
           continue;
+        }
+        slot[index] = static_cast<int16_t>(cell.surfels.size());
         cell.surfels.push_back(Surfel{});
-        it = std::prev(cell.surfels.end());
-        it->subcell = index;
+        cell.surfels.back().subcell = index;
       }
+      Surfel* it = &cell.surfels[slot[index]];
       // Running means: revisits refine the surfel instead of adding a duplicate.
       const float w = 1.0f / static_cast<float>(++it->count);
       it->position_W += w * (p - it->position_W);
