@@ -284,6 +284,25 @@ TEST(PcdTest, StairsCapturesAreOrganized) {
   EXPECT_GT(frame.cloud.points_C.size(), 1000u);
 }
 
+TEST(PcdTest, IsprsTerrainSamplesAndIndoorScans) {
+  FLATLAND_REQUIRE_DATA();
+  for (const char* file :
+       {"clouds/isprs-terrain/samp11-utm.pcd", "clouds/isprs-terrain/samp11-utm-ground.pcd",
+        "clouds/pcl-indoor/office1.pcd", "clouds/pcl-indoor/five_people.pcd"}) {
+    auto source = open(std::string("pcd:") + dataPath(file));
+    ASSERT_TRUE(source.ok()) << file << ": " << source.status();
+    Frame frame;
+    ASSERT_TRUE((*source)->next(frame).value()) << file;
+    EXPECT_GT(frame.cloud.points_C.size(), 1000u) << file;
+  }
+  // The bare-earth reference is a subset of its sample.
+  auto all = open("pcd:" + dataPath("clouds/isprs-terrain/samp11-utm.pcd"));
+  auto ground = open("pcd:" + dataPath("clouds/isprs-terrain/samp11-utm-ground.pcd"));
+  Frame a, g;
+  ASSERT_TRUE((*all)->next(a).value() && (*ground)->next(g).value());
+  EXPECT_LT(g.cloud.points_C.size(), a.cloud.points_C.size());
+}
+
 TEST(PcdTest, CorruptCloudIsAnError) {
   const fs::path dir = scratchDir("pcd_bad");
   std::ofstream(dir / "broken.pcd") << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\n"
