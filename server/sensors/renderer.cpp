@@ -100,7 +100,7 @@ Renderer::Renderer(const SyntheticWorld& world, int threads)
 }
 
 const std::vector<uint8_t>& Renderer::textureTile() {
-  // Three octaves of value noise, periodic over kTileUnits noise units, computed once: per
+  // Four octaves of value noise, periodic over kTileUnits noise units, computed once: per
   // pixel the renderer then only interpolates (about ten times cheaper than evaluating it).
   static const std::vector<uint8_t> tile = [] {
     std::vector<uint8_t> texels(static_cast<size_t>(kTileTexels) * kTileTexels);
@@ -123,11 +123,13 @@ const std::vector<uint8_t>& Renderer::textureTile() {
       for (int x = 0; x < kTileTexels; ++x) {
         const double u = x / per_unit, v = y / per_unit;
         // Octave frequencies 1, 3 and 8 per unit keep the tile periodic.
-        const double n = 0.5 * periodic(u, v, kTileUnits, 11) +
-                         0.3 * periodic(3 * u, 3 * v, 3 * kTileUnits, 12) +
-                         0.2 * periodic(8 * u, 8 * v, 8 * kTileUnits, 13);
+        // The finest octave (about 6 mm at the default scale) gives corners up close.
+        const double n = 0.4 * periodic(u, v, kTileUnits, 11) +
+                         0.25 * periodic(3 * u, 3 * v, 3 * kTileUnits, 12) +
+                         0.2 * periodic(8 * u, 8 * v, 8 * kTileUnits, 13) +
+                         0.15 * periodic(24 * u, 24 * v, 24 * kTileUnits, 14);
         texels[static_cast<size_t>(y) * kTileTexels + x] =
-            static_cast<uint8_t>(std::lround(255 * std::clamp(1.6 * (n - 0.5) + 0.5, 0.0, 1.0)));
+            static_cast<uint8_t>(std::lround(255 * std::clamp(2.2 * (n - 0.5) + 0.5, 0.0, 1.0)));
       }
     }
     return texels;

@@ -32,7 +32,7 @@ class Renderer {
 
  private:
   static constexpr int kTileTexels = 2048;  // a power of two
-  static constexpr int kTileUnits = 64;     // noise periods per tile side
+  static constexpr int kTileUnits = 16;     // noise periods per tile side
   static const std::vector<uint8_t>& textureTile();
 
   void renderRows(const PinholeCamera& camera, const Pose& T_W_C, int row_begin, int row_end,

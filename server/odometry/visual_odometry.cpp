@@ -1,0 +1,264 @@
+#include "odometry/visual_odometry.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <opencv2/features2d.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/video/tracking.hpp>
+#include <random>
+
+namespace flatland::odometry {
+namespace {
+
+constexpr double kForwardBackwardMaxPx = 1.0;
+constexpr int kMinFeatureSpacingPx = 10;
+constexpr int kRefineIterations = 6;
+
+cv::Mat wrap(const GrayImage& image) {
+  return cv::Mat(image.height(), image.width(), CV_8UC1, const_cast<uint8_t*>(image.data()));
+}
+
+// Depth at a sub-pixel location: the nearest pixel, NaN outside or without a measurement.
+double depthAt(const DepthImage& depth, const cv::Point2f& p) {
+  const int x = static_cast<int>(std::lround(p.x)), y = static_cast<int>(std::lround(p.y));
+  if (!depth.contains(x, y)) return std::numeric_limits<double>::quiet_NaN();
+  return depth.at(x, y);
+}
+
+// Rigid T with T * a_i ~ b_i (least squares, Umeyama without scale).
+Pose absoluteOrientation(const std::vector<Eigen::Vector3d>& a,
+                         const std::vector<Eigen::Vector3d>& b) {
+  Eigen::Matrix3Xd A(3, a.size()), B(3, b.size());
+  for (size_t i = 0; i < a.size(); ++i) A.col(i) = a[i], B.col(i) = b[i];
+  const Eigen::Matrix4d T = Eigen::umeyama(A, B, false);
+  return Pose(Eigen::Matrix3d(T.topLeftCorner<3, 3>()), T.topRightCorner<3, 1>());
+}
+
+}  // namespace
+
+struct VisualOdometry::Impl {
+  OdometryConfig config;
+  sensors::PinholeCamera camera;
+  Pose T_W_C;
+  Pose velocity;  // T_prev_curr of the last step
+  bool has_previous = false;
+  cv::Mat previous;
+  std::vector<cv::Point2f> points;        // features in the previous image
+  std::vector<Eigen::Vector3d> points_C;  // their 3D points in the previous camera frame
+  std::mt19937 rng{17};
+
+  Eigen::Vector2d project(const Eigen::Vector3d& p) const { return camera.project(p); }
+
+  void detect(const cv::Mat& image, const DepthImage& depth) {
+    const int wanted = config.max_features - static_cast<int>(points.size());
+    if (wanted <= config.max_features / 4) return;
+    cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(255));
+    for (const auto& p : points) cv::circle(mask, p, kMinFeatureSpacingPx, cv::Scalar(0), -1);
+    std::vector<cv::Point2f> fresh;
+    if (config.detector == "gftt") {
+      cv::goodFeaturesToTrack(image, fresh, wanted, 0.01, kMinFeatureSpacingPx, mask);
+    } else {
+      std::vector<cv::KeyPoint> keypoints;
+      if (config.detector == "orb") {
+        cv::ORB::create(wanted)->detect(image, keypoints, mask);
+      } else {
+        cv::FAST(image, keypoints, config.fast_threshold, true);
+        keypoints.erase(std::remove_if(keypoints.begin(), keypoints.end(),
+                                       [&](const cv::KeyPoint& k) {
+                                         return mask.at<uint8_t>(cvRound(k.pt.y),
+                                                                 cvRound(k.pt.x)) == 0;
+                                       }),
+                        keypoints.end());
+        // Spread them: the strongest per 32 px bucket first.
+        cv::KeyPointsFilter::retainBest(keypoints, wanted * 3);
+      }
+      std::sort(
+          keypoints.begin(), keypoints.end(),
+          [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
+      cv::Mat taken(image.size(), CV_8UC1, cv::Scalar(0));
+      for (const auto& k : keypoints) {
+        if (static_cast<int>(fresh.size()) >= wanted) break;
+        if (taken.at<uint8_t>(cvRound(k.pt.y), cvRound(k.pt.x))) continue;
+        cv::circle(taken, k.pt, kMinFeatureSpacingPx, cv::Scalar(1), -1);
+        fresh.push_back(k.pt);
+      }
+    }
+    for (const auto& p : fresh) {
+      const double z = depthAt(depth, p);
+      if (!(z > 0)) continue;
+      points.push_back(p);
+      points_C.push_back(camera.backProject(p.x, p.y, z));
+    }
+  }
+};
+
+VisualOdometry::VisualOdometry(const OdometryConfig& config, const sensors::PinholeCamera& camera)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->config = config;
+  impl_->camera = camera;
+}
+
+VisualOdometry::~VisualOdometry() = default;
+
+void VisualOdometry::initialise(const Pose& T_W_C0) {
+  impl_->T_W_C = T_W_C0;
+  impl_->has_previous = false;
+  impl_->points.clear();
+  impl_->points_C.clear();
+  impl_->velocity = Pose();
+}
+
+VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, double,
+                               const std::vector<sensors::ImuSample>& imu,
+                               const std::optional<Pose>& T_C_I) {
+  Impl& s = *impl_;
+  const cv::Mat current = wrap(gray).clone();
+  VoResult result;
+  if (!s.has_previous) {
+    s.detect(current, depth);
+    s.previous = current;
+    s.has_previous = true;
+    result.T_W_C = s.T_W_C;
+    result.visual_ok = true;
+    return result;
+  }
+
+  // Track the previous features forward, and back again to reject unreliable tracks.
+  std::vector<cv::Point2f> forward, backward;
+  std::vector<uint8_t> ok_f, ok_b;
+  std::vector<float> err;
+  const cv::Size window(s.config.klt_window_px, s.config.klt_window_px);
+  if (!s.points.empty()) {
+    cv::calcOpticalFlowPyrLK(s.previous, current, s.points, forward, ok_f, err, window,
+                             s.config.klt_pyramid_levels - 1);
+    cv::calcOpticalFlowPyrLK(current, s.previous, forward, backward, ok_b, err, window,
+                             s.config.klt_pyramid_levels - 1);
+  }
+  std::vector<Eigen::Vector3d> X_prev, Y_cur;  // 3D in the previous and current camera
+  std::vector<Eigen::Vector2d> u_cur;
+  std::vector<cv::Point2f> kept;
+  std::vector<bool> has_depth;
+  for (size_t i = 0; i < forward.size(); ++i) {
+    if (!ok_f[i] || !ok_b[i] || cv::norm(backward[i] - s.points[i]) > kForwardBackwardMaxPx)
+      continue;
+    const cv::Point2f& p = forward[i];
+    if (p.x < 0 || p.y < 0 || p.x >= gray.width() - 1 || p.y >= gray.height() - 1) continue;
+    const double z = depthAt(depth, p);
+    X_prev.push_back(s.points_C[i]);
+    u_cur.emplace_back(p.x, p.y);
+    Y_cur.push_back(z > 0 ? s.camera.backProject(p.x, p.y, z) : Eigen::Vector3d::Constant(NAN));
+    kept.push_back(p);
+  }
+  result.tracked = static_cast<int>(X_prev.size());
+
+  // RANSAC over three-point absolute-orientation hypotheses, scored by reprojection error.
+  std::vector<size_t> with_depth;
+  for (size_t i = 0; i < Y_cur.size(); ++i) {
+    if (Y_cur[i].allFinite()) with_depth.push_back(i);
+  }
+  const double threshold2 = s.config.ransac_inlier_px * s.config.ransac_inlier_px;
+  auto inliersOf = [&](const Pose& T_cur_prev) {
+    std::vector<size_t> inliers;
+    for (size_t i = 0; i < X_prev.size(); ++i) {
+      const Eigen::Vector3d p = T_cur_prev * X_prev[i];
+      if (p.z() <= 0) continue;
+      if ((s.project(p) - u_cur[i]).squaredNorm() < threshold2) inliers.push_back(i);
+    }
+    return inliers;
+  };
+  Pose best;
+  std::vector<size_t> best_inliers;
+  if (with_depth.size() >= 3) {
+    std::uniform_int_distribution<size_t> pick(0, with_depth.size() - 1);
+    for (int it = 0; it < s.config.ransac_iterations; ++it) {
+      const size_t a = with_depth[pick(s.rng)], b = with_depth[pick(s.rng)],
+                   c = with_depth[pick(s.rng)];
+      if (a == b || b == c || a == c) continue;
+      const Pose hypothesis =
+          absoluteOrientation({X_prev[a], X_prev[b], X_prev[c]}, {Y_cur[a], Y_cur[b], Y_cur[c]});
+      auto inliers = inliersOf(hypothesis);
+      if (inliers.size() > best_inliers.size()) {
+        best = hypothesis;
+        best_inliers = std::move(inliers);
+      }
+    }
+  }
+
+  // Gauss-Newton on reprojection error over the inliers (left perturbation).
+  if (s.config.refine_nonlinear &&
+      best_inliers.size() >= static_cast<size_t>(s.config.min_inliers)) {
+    for (int iteration = 0; iteration < kRefineIterations; ++iteration) {
+      Eigen::Matrix<double, 6, 6> H = Eigen::Matrix<double, 6, 6>::Zero();
+      Eigen::Matrix<double, 6, 1> g = Eigen::Matrix<double, 6, 1>::Zero();
+      for (size_t i : best_inliers) {
+        const Eigen::Vector3d p = best * X_prev[i];
+        const double iz = 1.0 / p.z();
+        const Eigen::Vector2d r = s.project(p) - u_cur[i];
+        Eigen::Matrix<double, 2, 3> du_dp;
+        du_dp << s.camera.fx * iz, 0, -s.camera.fx * p.x() * iz * iz, 0, s.camera.fy * iz,
+            -s.camera.fy * p.y() * iz * iz;
+        Eigen::Matrix<double, 3, 6> dp_dx;
+        dp_dx.leftCols<3>() = Eigen::Matrix3d::Identity();
+        dp_dx.rightCols<3>() << 0, p.z(), -p.y(), -p.z(), 0, p.x(), p.y(), -p.x(), 0;
+        const Eigen::Matrix<double, 2, 6> J = du_dp * dp_dx;
+        H += J.transpose() * J;
+        g += J.transpose() * r;
+      }
+      const Eigen::Matrix<double, 6, 1> step = -H.ldlt().solve(g);
+      if (!step.allFinite()) break;
+      best = Pose::exp(step) * best;
+      if (step.norm() < 1e-8) break;
+    }
+    best_inliers = inliersOf(best);
+  }
+
+  Pose T_prev_cur;
+  if (best_inliers.size() >= static_cast<size_t>(s.config.min_inliers)) {
+    T_prev_cur = best.inverse();
+    result.visual_ok = true;
+    double sum2 = 0;
+    for (size_t i : best_inliers) sum2 += (s.project(best * X_prev[i]) - u_cur[i]).squaredNorm();
+    result.rms_reprojection_px = std::sqrt(sum2 / best_inliers.size());
+  } else {
+    result.failure = "only " + std::to_string(best_inliers.size()) + " inliers of " +
+                     std::to_string(X_prev.size()) + " tracks";
+    T_prev_cur = s.velocity;  // constant velocity
+    if (s.config.imu_fill_in && T_C_I && !imu.empty()) {
+      // Rotation of the IMU from the previous frame to this one, turned into the camera.
+      Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+      double t_prev =
+          imu.front().timestamp_s - (imu.size() > 1 ? imu[1].timestamp_s - imu[0].timestamp_s : 0);
+      for (const auto& sample : imu) {
+        const Eigen::Vector3d angle = sample.gyro_rad_s * (sample.timestamp_s - t_prev);
+        t_prev = sample.timestamp_s;
+        if (angle.norm() > 0)
+          q = q * Eigen::Quaterniond(Eigen::AngleAxisd(angle.norm(), angle.normalized()));
+      }
+      const Eigen::Quaterniond q_C = T_C_I->rotation() * q * T_C_I->rotation().conjugate();
+      T_prev_cur = Pose(q_C, s.velocity.translation());
+      result.imu_fill_in = true;
+    }
+  }
+  result.inliers = static_cast<int>(best_inliers.size());
+  s.velocity = T_prev_cur;
+  s.T_W_C = s.T_W_C * T_prev_cur;
+  result.T_W_C = s.T_W_C;
+
+  // Next frame: the inlier tracks with depth here, topped up with new corners.
+  std::vector<bool> inlier(X_prev.size(), false);
+  for (size_t i : best_inliers) inlier[i] = true;
+  s.points.clear();
+  s.points_C.clear();
+  for (size_t i = 0; i < kept.size(); ++i) {
+    if ((result.visual_ok ? inlier[i] : true) && Y_cur[i].allFinite()) {
+      s.points.push_back(kept[i]);
+      s.points_C.push_back(Y_cur[i]);
+    }
+  }
+  s.detect(current, depth);
+  s.previous = current;
+  return result;
+}
+
+}  // namespace flatland::odometry

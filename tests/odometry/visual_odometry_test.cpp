@@ -1,0 +1,78 @@
+#include "odometry/visual_odometry.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "odometry/trajectory_evaluation.h"
+#include "sensors/synthetic_source.h"
+#include "test_data.h"
+
+namespace flatland::odometry {
+namespace {
+
+struct TrackingRun {
+  double ate_m = 0, length_m = 0, max_rotation_error_deg = 0;
+  int failures = 0, fill_ins = 0;
+};
+
+// Tracks a synthetic world (stereo depth noise) from its first true pose; `blind` frames get
+// a black image, as when vision fails.
+TrackingRun runWorld(const std::string& world, int64_t max_frames, OdometryConfig config = {},
+                     const std::vector<int64_t>& blind = {}) {
+  auto source = sensors::SyntheticSource::open(
+      flatland::testing::sourcePath("config/worlds/" + world + ".yaml"),
+      sensors::SyntheticNoiseConfig{}, max_frames);
+  EXPECT_TRUE(source.ok());
+  VisualOdometry vo(config, (*source)->info().camera);
+  Trajectory estimate, truth;
+  sensors::Frame frame;
+  TrackingRun run;
+  while ((*source)->next(frame).value()) {
+    if (frame.index == 0) vo.initialise(*frame.T_W_C_true);
+    if (std::find(blind.begin(), blind.end(), frame.index) != blind.end()) {
+      std::fill(frame.gray.data(), frame.gray.data() + frame.gray.size(), 0);
+    }
+    const VoResult r =
+        vo.track(frame.gray, frame.depth, frame.timestamp_s, frame.imu, (*source)->info().T_C_I);
+    run.failures += r.visual_ok ? 0 : 1;
+    run.fill_ins += r.imu_fill_in ? 1 : 0;
+    estimate.push_back({frame.timestamp_s, r.T_W_C});
+    truth.push_back({frame.timestamp_s, *frame.T_W_C_true});
+    run.max_rotation_error_deg = std::max(
+        run.max_rotation_error_deg, (frame.T_W_C_true->inverse() * r.T_W_C).angle() * 180 / M_PI);
+    if (truth.size() > 1)
+      run.length_m +=
+          (truth.back().pose.translation() - truth[truth.size() - 2].pose.translation()).norm();
+  }
+  run.ate_m = computeAte(estimate, truth, 0.001, Alignment::kSe3)->rmse_m;
+  std::printf(
+      "%s: %zu frames, path %.2f m, ATE %.4f m (%.2f %%), max rotation error %.2f deg, %d "
+      "failures, %d IMU fill-ins\n",
+      world.c_str(), truth.size(), run.length_m, run.ate_m, 100 * run.ate_m / run.length_m,
+      run.max_rotation_error_deg, run.failures, run.fill_ins);
+  return run;
+}
+
+// Measured: 0.16 % of the 10.5 m path, no vision failure.
+TEST(VisualOdometryTest, TwoLevelWithinOnePercentOfPath) {
+  const TrackingRun run = runWorld("two_level", 0);
+  EXPECT_LT(run.ate_m, 0.01 * run.length_m);
+  EXPECT_EQ(run.failures, 0);
+}
+
+// Measured: 0.36 deg with the gyro filling in, 1.86 deg with constant velocity.
+TEST(VisualOdometryTest, ImuFillInHalvesTheRotationError) {
+  std::vector<int64_t> blind;
+  for (int64_t k = 60; k < 90; ++k) blind.push_back(k);  // one second without vision, turning
+  OdometryConfig with_imu, without_imu;
+  without_imu.imu_fill_in = false;
+  const TrackingRun a = runWorld("loop", 200, with_imu, blind);
+  const TrackingRun b = runWorld("loop", 200, without_imu, blind);
+  EXPECT_GE(a.fill_ins, 30);  // the blind frames, and the first one after them (no tracks yet)
+  EXPECT_LE(a.fill_ins, 32);
+  EXPECT_LE(a.max_rotation_error_deg, 0.5 * b.max_rotation_error_deg);
+}
+
+}  // namespace
+}  // namespace flatland::odometry
