@@ -44,6 +44,7 @@ stereo:                           # OpenCV StereoSGBM / StereoBM (JFR 2009 secti
   fill_holes: true                # invalid pixels take the farther valid neighbour on their row
 
 odometry:
+  pose_source: visual             # visual | ground_truth (judge the map without odometry error)
   detector: fast                  # fast | orb | gftt; JFR 2009 section 4 tracks FAST-like corners
   max_features: 1000              # Flatland
   fast_threshold: 20              # Flatland

@@ -24,6 +24,8 @@ po::options_description describeOptions(ServerOptions& o) {
       "no server: replay as fast as possible, write the outputs, exit after the last frame");
   add("report", po::value<std::string>()->value_name("FILE"),
       "write per-stage timings, counters and peak memory as JSON");
+  add("trajectory", po::value<std::string>()->value_name("FILE"),
+      "write the estimated camera poses (TUM format), one per processed frame");
   add("ground-truth", po::value<std::string>()->value_name("FILE"),
       "write the source's ground-truth camera poses (TUM format), one per processed frame");
   add("save-map", po::value<std::string>()->value_name("FILE"),
@@ -56,6 +58,7 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
   if (vm.count("source")) o.source = vm["source"].as<std::string>();
   if (vm.count("report")) o.report_path = vm["report"].as<std::string>();
   if (vm.count("ground-truth")) o.ground_truth_path = vm["ground-truth"].as<std::string>();
+  if (vm.count("trajectory")) o.trajectory_path = vm["trajectory"].as<std::string>();
   if (vm.count("save-map")) o.save_map_path = vm["save-map"].as<std::string>();
   if (vm.count("load-map")) o.load_map_path = vm["load-map"].as<std::string>();
   if (vm.count("max-frames")) {

@@ -20,6 +20,7 @@ struct ServerOptions {
   std::optional<int64_t> max_frames;             // --max-frames N
   std::optional<std::string> report_path;        // --report FILE (JSON)
   std::optional<std::string> ground_truth_path;  // --ground-truth FILE (TUM)
+  std::optional<std::string> trajectory_path;    // --trajectory FILE (TUM)
   std::optional<std::string> save_map_path;      // --save-map FILE (.flmap)
   std::optional<std::string> load_map_path;      // --load-map FILE (.flmap)
 };

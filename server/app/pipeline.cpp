@@ -8,6 +8,7 @@
 
 #include "core/log.h"
 #include "mapping/map_file.h"
+#include "odometry/floor_alignment.h"
 
 namespace flatland::app {
 namespace {
@@ -15,6 +16,7 @@ using Clock = std::chrono::steady_clock;
 const metrics::Label kSourceStage{"stage", "source"};
 const metrics::Label kDepthStage{"stage", "depth"};
 const metrics::Label kMapperStage{"stage", "mapper"};
+const metrics::Label kOdometryStage{"stage", "odometry"};
 constexpr const char* kStageMetric = "stage_duration_ms";
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 }  // namespace
@@ -36,7 +38,11 @@ Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
           registry.counter("keyframes_dropped", "Keyframes dropped by the full mapper queue")),
       unposed_frames_counter_(
           registry.counter("frames_without_pose", "Frames skipped by the mapper: no pose")),
-      map_polygons_gauge_(registry.gauge("map_polygons", "Polygons in the map")) {}
+      map_polygons_gauge_(registry.gauge("map_polygons", "Polygons in the map")),
+      vo_failures_counter_(
+          registry.counter("odometry_failures", "Frames whose pose vision could not estimate")),
+      imu_fill_in_counter_(
+          registry.counter("odometry_imu_fill_ins", "Frames whose rotation came from the gyro")) {}
 
 Pipeline::~Pipeline() { stop(); }
 
@@ -45,6 +51,12 @@ Status Pipeline::open() {
   const auto& info = source_->info();
   if (info.has_right && !info.has_depth) {
     matcher_ = std::make_unique<stereo::StereoMatcher>(config_.stereo);
+  }
+  if (config_.odometry.pose_source == "visual") {
+    odometry_ = std::make_unique<odometry::VisualOdometry>(config_.odometry, info.camera);
+  } else if (!info.has_ground_truth) {
+    return failedPrecondition("odometry.pose_source is ground_truth but source " + info.kind + ":" +
+                              info.path + " has no ground truth");
   }
   log::info("source {}:{} opened: {}x{}, {} frames{}{}", info.kind, info.path, info.camera.width,
             info.camera.height, info.frame_count ? std::to_string(*info.frame_count) : "?",
@@ -101,6 +113,7 @@ void Pipeline::frontendLoop() {
   const auto& info = source_->info();
   while (auto frame = frames_.pop()) {
     sensors::Frame& f = **frame;
+    std::optional<sensors::PointCloud> cloud;
     {
       metrics::ScopedTimer t(timer);
       if (matcher_ && f.depth.empty() && !f.right_gray.empty()) {
@@ -113,26 +126,26 @@ void Pipeline::frontendLoop() {
           log::warn("frame {}: {}", f.index, disparity.status().message());
         }
       }
-      std::optional<sensors::PointCloud> cloud;
       if (!f.depth.empty()) {
         cloud = stereo::depthToCloud(f.depth, info.camera, f.color);
       } else if (!f.cloud.points_C.empty()) {
         cloud = std::move(f.cloud);
       }
-      if (cloud) {
-        size_t valid = 0;
-        for (const auto& p : cloud->points_C) valid += std::isfinite(p.z()) ? 1 : 0;
-        valid_depth_gauge_.set(static_cast<double>(valid) /
-                               std::max<size_t>(1, cloud->points_C.size()));
-        if (!f.T_W_C_true) {
-          unposed_frames_counter_.increment();
-        } else if (gate_.accept(*f.T_W_C_true)) {
-          auto item = std::make_shared<KeyframeItem>(
-              KeyframeItem{static_cast<uint64_t>(f.index), *f.T_W_C_true, std::move(*cloud)});
-          const uint64_t dropped_before = keyframes_.dropped();
-          keyframes_.push(std::move(item));
-          if (keyframes_.dropped() > dropped_before) keyframes_dropped_counter_.increment();
-        }
+    }
+    if (cloud) {
+      size_t valid = 0;
+      for (const auto& p : cloud->points_C) valid += std::isfinite(p.z()) ? 1 : 0;
+      valid_depth_gauge_.set(static_cast<double>(valid) /
+                             std::max<size_t>(1, cloud->points_C.size()));
+      const std::optional<Pose> T_W_C = estimatePose(f, *cloud);
+      if (!T_W_C) {
+        unposed_frames_counter_.increment();
+      } else if (gate_.accept(*T_W_C)) {
+        auto item = std::make_shared<KeyframeItem>(
+            KeyframeItem{static_cast<uint64_t>(f.index), *T_W_C, std::move(*cloud)});
+        const uint64_t dropped_before = keyframes_.dropped();
+        keyframes_.push(std::move(item));
+        if (keyframes_.dropped() > dropped_before) keyframes_dropped_counter_.increment();
       }
     }
     std::lock_guard lock(mutex_);
@@ -140,6 +153,36 @@ void Pipeline::frontendLoop() {
     if (f.T_W_C_true) ground_truth_.push_back({f.timestamp_s, *f.T_W_C_true});
     frames_processed_counter_.increment();
   }
+}
+
+std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
+                                           const sensors::PointCloud& cloud) {
+  std::optional<Pose> T_W_C;
+  if (!odometry_) {
+    T_W_C = f.T_W_C_true;
+  } else if (!f.gray.empty() && !f.depth.empty()) {
+    auto& timer = registry_.histogram(kStageMetric, kStageHelp, kOdometryStage);
+    metrics::ScopedTimer t(timer);
+    if (!T_W_C_) {
+      // The world frame: the source's own when it has ground truth (so trajectories compare),
+      // else the floor under the first frame (z up, floor at z = 0), else the first camera.
+      auto floor = odometry::alignToFloor(cloud.points_C, Eigen::Vector3d(0, -1, 0));
+      const Pose start = f.T_W_C_true ? *f.T_W_C_true : floor.ok() ? *floor : Pose();
+      if (!f.T_W_C_true && !floor.ok()) log::warn("world frame: {}", floor.status().message());
+      odometry_->initialise(start);
+    }
+    const odometry::VoResult r =
+        odometry_->track(f.gray, f.depth, f.timestamp_s, f.imu, source_->info().T_C_I);
+    if (!r.visual_ok) vo_failures_counter_.increment();
+    if (r.imu_fill_in) imu_fill_in_counter_.increment();
+    T_W_C = r.T_W_C;
+  }
+  if (T_W_C) {
+    T_W_C_ = T_W_C;
+    std::lock_guard lock(mutex_);
+    trajectory_.push_back({f.timestamp_s, *T_W_C});
+  }
+  return T_W_C;
 }
 
 void Pipeline::mapperLoop() {
@@ -187,6 +230,11 @@ void Pipeline::stop() {
   stopping_ = true;
   frames_.close();
   waitUntilDone();
+}
+
+std::vector<Pipeline::StampedPose> Pipeline::trajectory() const {
+  std::lock_guard lock(mutex_);
+  return trajectory_;
 }
 
 std::vector<Pipeline::StampedPose> Pipeline::groundTruth() const {

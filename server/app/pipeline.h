@@ -1,9 +1,10 @@
 // The onboard pipeline of flatland-server (DESIGN "Data flow and threads"): a source thread
 // reads frames (at the recorded rate unless headless), a frontend thread turns them into
-// depth and organized clouds and gates keyframes, a mapper thread integrates keyframes into
-// the polygon map. Every queue is bounded, drops its oldest item and counts it. Until visual
-// odometry is in, keyframes are posed with the source's ground truth; frames without one are
-// counted and skipped. Stage timings and counters go to the metrics registry.
+// depth and organized clouds, tracks the camera (visual odometry, or the source's ground truth
+// with odometry.pose_source) and gates keyframes, a mapper thread integrates keyframes into
+// the polygon map. Every queue is bounded, drops its oldest item and counts it. The world
+// frame starts at the first ground-truth pose when the source has one, else at the floor
+// found in the first frame. Stage timings and counters go to the metrics registry.
 #pragma once
 
 #include <atomic>
@@ -16,6 +17,7 @@
 #include "core/metrics.h"
 #include "mapping/polygon_map.h"
 #include "odometry/keyframe_gate.h"
+#include "odometry/visual_odometry.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_matcher.h"
 
@@ -41,6 +43,8 @@ class Pipeline {
     Pose T_W_C;
   };
   std::vector<StampedPose> groundTruth() const;
+  // The estimated T_W_C of every processed frame, for --trajectory.
+  std::vector<StampedPose> trajectory() const;
   // Where the first error occurred, if any (a corrupt frame ends the source).
   Status sourceStatus() const;
   nlohmann::json statusJson() const;
@@ -54,6 +58,8 @@ class Pipeline {
   void sourceLoop(bool realtime);
   void frontendLoop();
   void mapperLoop();
+  // The pose of frame `f` from the configured pose source, or nullopt when it has none.
+  std::optional<Pose> estimatePose(const sensors::Frame& f, const sensors::PointCloud& cloud);
 
   struct KeyframeItem {
     uint64_t id;
@@ -69,6 +75,9 @@ class Pipeline {
   BoundedQueue<std::shared_ptr<KeyframeItem>> keyframes_{8};
   std::unique_ptr<mapping::PolygonMap> map_;
   odometry::KeyframeGate gate_;
+  std::unique_ptr<odometry::VisualOdometry> odometry_;
+  std::optional<Pose> T_W_C_;  // the frontend's latest pose
+  std::vector<StampedPose> trajectory_;
   std::thread source_thread_, frontend_thread_, mapper_thread_;
   std::atomic<bool> stopping_{false};
   mutable std::mutex mutex_;
@@ -84,6 +93,8 @@ class Pipeline {
   metrics::Counter& keyframes_counter_;
   metrics::Counter& keyframes_dropped_counter_;
   metrics::Counter& unposed_frames_counter_;
+  metrics::Counter& vo_failures_counter_;
+  metrics::Counter& imu_fill_in_counter_;
   metrics::Gauge& map_polygons_gauge_;
 };
 

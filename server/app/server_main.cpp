@@ -114,6 +114,13 @@ int main(int argc, char** argv) {
       log::info("map written to {}", *options.save_map_path);
     }
   }
+  if (options.trajectory_path) {
+    if (Status status = app::writeTumTrajectory(*options.trajectory_path, pipeline.trajectory());
+        !status.ok()) {
+      log::error("{}", status.message());
+      exit_code = kExitRuntime;
+    }
+  }
   if (options.ground_truth_path) {
     if (Status status = app::writeTumTrajectory(*options.ground_truth_path, pipeline.groundTruth());
         !status.ok()) {

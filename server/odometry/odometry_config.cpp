@@ -7,7 +7,8 @@ namespace flatland::odometry {
 using namespace config;  // NOLINT: the require* checks
 
 Status OdometryConfig::validate() const {
-  return firstError({requireOneOf("detector", detector, {"fast", "orb", "gftt"}),
+  return firstError({requireOneOf("pose_source", pose_source, {"visual", "ground_truth"}),
+                     requireOneOf("detector", detector, {"fast", "orb", "gftt"}),
                      requirePositive("max_features", max_features),
                      requirePositive("fast_threshold", fast_threshold),
                      requirePositive("klt_window_px", klt_window_px),

@@ -8,7 +8,10 @@
 namespace flatland::odometry {
 
 struct OdometryConfig {
-  std::string detector = "fast";  // fast | orb | gftt
+  // Where keyframe poses come from: visual odometry, or the source's ground truth (to judge
+  // the map alone).
+  std::string pose_source = "visual";  // visual | ground_truth
+  std::string detector = "fast";       // fast | orb | gftt
   int max_features = 1000;
   int fast_threshold = 20;
   int klt_window_px = 21;
@@ -30,6 +33,7 @@ struct OdometryConfig {
 
   template <typename F>
   void fields(F& f) {
+    f("pose_source", pose_source);
     f("detector", detector);
     f("max_features", max_features);
     f("fast_threshold", fast_threshold);

@@ -4,9 +4,11 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 
 namespace flatland::app {
 namespace {
@@ -84,9 +86,10 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
   const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
   const std::string report = std::string(FLATLAND_BINARY_DIR) + "/headless_report.json";
   const std::string truth = std::string(FLATLAND_BINARY_DIR) + "/headless_truth.txt";
-  const ProcessResult run = runServer(
-      "--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
-      "/config/worlds --headless --max-frames 12 --report " + report + " --ground-truth " + truth);
+  const ProcessResult run =
+      runServer("--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
+                "/config/worlds --headless --max-frames 12 --report " + report +
+                " --ground-truth " + truth + " --trajectory " + truth + ".estimate");
   EXPECT_EQ(run.exit_code, 0) << run.output;
   std::ifstream in(report);
   ASSERT_TRUE(in.good());
@@ -100,6 +103,22 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
   int lines = 0;
   while (std::getline(poses, line)) lines += line.empty() || line[0] == '#' ? 0 : 1;
   EXPECT_EQ(lines, 12);
+  // Visual odometry's estimate starts at the first true pose and stays close to the truth.
+  std::ifstream truth_in(truth), estimate_in(truth + ".estimate");
+  std::string truth_line, estimate_line;
+  int compared = 0;
+  while (std::getline(truth_in, truth_line) && std::getline(estimate_in, estimate_line)) {
+    if (truth_line[0] == '#') continue;
+    std::istringstream a(truth_line), b(estimate_line);
+    double ta, xa, ya, za, tb, xb, yb, zb;
+    a >> ta >> xa >> ya >> za;
+    b >> tb >> xb >> yb >> zb;
+    EXPECT_DOUBLE_EQ(ta, tb);
+    EXPECT_LT(std::hypot(xa - xb, ya - yb, za - zb), 0.02);
+    ++compared;
+  }
+  EXPECT_EQ(compared, 12);
+  EXPECT_EQ(json["counters"]["odometry_failures"], 0);
 
   const std::string map = std::string(FLATLAND_BINARY_DIR) + "/headless_map.flmap";
   const ProcessResult mapped =
