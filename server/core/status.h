@@ -10,7 +10,6 @@
 #include <string>
 #include <string_view>
 #include <utility>
-#include <variant>
 
 #include "core/check.h"
 
@@ -90,28 +89,25 @@ std::ostream& operator<<(std::ostream& os, const Status& status);
 template <typename T>
 class [[nodiscard]] StatusOr {
  public:
-  StatusOr(T value) : data_(std::move(value)) {}        // NOLINT: implicit by design
-  StatusOr(Status status) : data_(std::move(status)) {  // NOLINT: implicit by design
-    FLATLAND_CHECK(!std::get<Status>(data_).ok(), "StatusOr built from an OK Status");
+  StatusOr(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
+  StatusOr(Status status) : status_(std::move(status)) {  // NOLINT: implicit by design
+    FLATLAND_CHECK(!status_.ok(), "StatusOr built from an OK Status");
   }
 
-  bool ok() const { return std::holds_alternative<T>(data_); }
-  const Status& status() const {
-    static const Status kOk;
-    return ok() ? kOk : std::get<Status>(data_);
-  }
+  bool ok() const { return value_.has_value(); }
+  const Status& status() const { return status_; }
 
   const T& value() const& {
     FLATLAND_CHECK(ok(), "value() on an error StatusOr: " + status().toString());
-    return std::get<T>(data_);
+    return *value_;
   }
   T& value() & {
     FLATLAND_CHECK(ok(), "value() on an error StatusOr: " + status().toString());
-    return std::get<T>(data_);
+    return *value_;
   }
   T&& value() && {
     FLATLAND_CHECK(ok(), "value() on an error StatusOr: " + status().toString());
-    return std::get<T>(std::move(data_));
+    return std::move(*value_);
   }
   const T& operator*() const& { return value(); }
   T& operator*() & { return value(); }
@@ -119,7 +115,8 @@ class [[nodiscard]] StatusOr {
   T* operator->() { return &value(); }
 
  private:
-  std::variant<T, Status> data_;
+  Status status_;  // OK exactly when value_ holds a value
+  std::optional<T> value_;
 };
 
 }  // namespace flatland
