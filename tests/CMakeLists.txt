@@ -48,3 +48,5 @@ flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/loc
   mapping/map_file_test.cpp
   DEPS flatland::mapping)
 flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
+flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
+  DEPS flatland::odometry)

@@ -66,6 +66,7 @@ Status Pipeline::open() {
 
 void Pipeline::start(bool realtime) {
   FLATLAND_CHECK(source_ != nullptr, "Pipeline::open() first");
+  realtime_ = realtime;
   mapper_thread_ = std::thread([this] { mapperLoop(); });
   frontend_thread_ = std::thread([this] { frontendLoop(); });
   source_thread_ = std::thread([this, realtime] { sourceLoop(realtime); });
@@ -101,9 +102,13 @@ void Pipeline::sourceLoop(bool realtime) {
       ++frames_read_;
     }
     frames_read_counter_.increment();
-    const uint64_t dropped_before = frames_.dropped();
-    frames_.push(std::move(frame));
-    if (frames_.dropped() > dropped_before) frames_dropped_counter_.increment();
+    if (realtime) {
+      const uint64_t dropped_before = frames_.dropped();
+      frames_.push(std::move(frame));
+      if (frames_.dropped() > dropped_before) frames_dropped_counter_.increment();
+    } else {
+      frames_.pushWait(std::move(frame));  // a replay as fast as possible loses no frame
+    }
   }
   frames_.close();
 }
@@ -143,9 +148,13 @@ void Pipeline::frontendLoop() {
       } else if (gate_.accept(*T_W_C)) {
         auto item = std::make_shared<KeyframeItem>(
             KeyframeItem{static_cast<uint64_t>(f.index), *T_W_C, std::move(*cloud)});
-        const uint64_t dropped_before = keyframes_.dropped();
-        keyframes_.push(std::move(item));
-        if (keyframes_.dropped() > dropped_before) keyframes_dropped_counter_.increment();
+        if (realtime_) {
+          const uint64_t dropped_before = keyframes_.dropped();
+          keyframes_.push(std::move(item));
+          if (keyframes_.dropped() > dropped_before) keyframes_dropped_counter_.increment();
+        } else {
+          keyframes_.pushWait(std::move(item));
+        }
       }
     }
     std::lock_guard lock(mutex_);

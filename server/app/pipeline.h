@@ -30,7 +30,8 @@ class Pipeline {
 
   // Opens the source; errors name the source and what is wrong with it.
   Status open();
-  // Starts the threads. `realtime`: pace frames at the source's timestamps.
+  // Starts the threads. `realtime`: pace frames at the source's timestamps, and let full
+  // queues drop their oldest item; otherwise replay as fast as possible and lose nothing.
   void start(bool realtime);
   // Blocks until the source is exhausted and every frame is processed.
   void waitUntilDone();
@@ -80,6 +81,7 @@ class Pipeline {
   std::vector<StampedPose> trajectory_;
   std::thread source_thread_, frontend_thread_, mapper_thread_;
   std::atomic<bool> stopping_{false};
+  bool realtime_ = true;  // live pacing: full queues drop; replays wait instead
   mutable std::mutex mutex_;
   std::vector<StampedPose> ground_truth_;
   Status source_status_;

@@ -1,6 +1,7 @@
-// A bounded multi-producer multi-consumer queue that never blocks its producer: when full,
+// A bounded multi-producer multi-consumer queue. Live producers never block: when full,
 // push() drops the oldest item and counts it (DESIGN: every queue has a bound, a drop policy
-// and a counter). pop() waits until an item arrives or the queue is closed.
+// and a counter). Replays that must lose nothing use pushWait(), which waits for room.
+// pop() waits until an item arrives or the queue is closed.
 #pragma once
 
 #include <condition_variable>
@@ -35,6 +36,18 @@ class BoundedQueue {
     return true;
   }
 
+  // Waits while the queue is full; returns false if it is (or gets) closed.
+  bool pushWait(T item) {
+    {
+      std::unique_lock lock(mutex_);
+      room_.wait(lock, [&] { return closed_ || items_.size() < capacity_; });
+      if (closed_) return false;
+      items_.push_back(std::move(item));
+    }
+    ready_.notify_one();
+    return true;
+  }
+
   // The oldest item, or nullopt once the queue is closed and empty.
   std::optional<T> pop() {
     std::unique_lock lock(mutex_);
@@ -42,6 +55,7 @@ class BoundedQueue {
     if (items_.empty()) return std::nullopt;
     T item = std::move(items_.front());
     items_.pop_front();
+    room_.notify_one();
     return item;
   }
 
@@ -52,6 +66,7 @@ class BoundedQueue {
       closed_ = true;
     }
     ready_.notify_all();
+    room_.notify_all();
   }
 
   uint64_t dropped() const {
@@ -66,7 +81,7 @@ class BoundedQueue {
  private:
   const size_t capacity_;
   mutable std::mutex mutex_;
-  std::condition_variable ready_;
+  std::condition_variable ready_, room_;
   std::deque<T> items_;
   uint64_t dropped_ = 0;
   bool closed_ = false;

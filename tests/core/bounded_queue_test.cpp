@@ -42,3 +42,23 @@ TEST(BoundedQueueTest, ConsumerWakesForProducer) {
 
 }  // namespace
 }  // namespace flatland
+
+namespace flatland {
+namespace {
+
+TEST(BoundedQueueTest, PushWaitLosesNothing) {
+  BoundedQueue<int> q(2);
+  int sum = 0;
+  std::thread consumer([&] {
+    while (auto v = q.pop()) sum += *v;
+  });
+  for (int i = 1; i <= 1000; ++i) ASSERT_TRUE(q.pushWait(i));
+  q.close();
+  consumer.join();
+  EXPECT_EQ(q.dropped(), 0u);
+  EXPECT_EQ(sum, 500500);
+  EXPECT_FALSE(q.pushWait(1));  // closed
+}
+
+}  // namespace
+}  // namespace flatland
