@@ -50,3 +50,6 @@ flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/loc
 flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
   DEPS flatland::odometry)
+if(TARGET opencv_rgbd)
+  flatland_bench(bench_odometry SOURCES bench/bench_odometry.cpp DEPS flatland::odometry opencv_rgbd flatland::opencv)
+endif()

@@ -1,0 +1,123 @@
+// Visual odometry on 7-Scenes dev (RGB-D, 500 frames), side by side with OpenCV contrib's
+// cv::rgbd::RgbdOdometry and cv::rgbd::RgbdICPOdometry on the same frames: ATE against the
+// ground truth and milliseconds per frame, with ratios to Flatland.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <opencv2/rgbd.hpp>
+
+#include "odometry/trajectory_evaluation.h"
+#include "odometry/visual_odometry.h"
+#include "sensors/frame_source.h"
+#include "test_data.h"
+
+namespace flatland::odometry {
+namespace {
+
+struct Frames {
+  sensors::PinholeCamera camera;
+  std::vector<sensors::Frame> frames;
+};
+
+Frames load() {
+  sensors::SourceConfig config;
+  config.uri = "7scenes:" + flatland::testing::dataPath("rgbd/7scenes-redkitchen-dev");
+  auto source = sensors::openSource(config, sensors::SyntheticNoiseConfig{});
+  FLATLAND_CHECK(source.ok(), source.status().toString());
+  Frames out{(*source)->info().camera, {}};
+  sensors::Frame frame;
+  while ((*source)->next(frame).value()) out.frames.push_back(frame);
+  return out;
+}
+
+struct Outcome {
+  double ate_m = 0, ms_per_frame = 0;
+};
+
+// `step(i)` returns T_prev_cur of frame i (i >= 1).
+Outcome run(const Frames& data, const std::function<Pose(size_t)>& step) {
+  Trajectory estimate, truth;
+  Pose T_W_C = *data.frames[0].T_W_C_true;
+  double total_ms = 0;
+  for (size_t i = 0; i < data.frames.size(); ++i) {
+    if (i > 0) {
+      const auto start = std::chrono::steady_clock::now();
+      T_W_C = T_W_C * step(i);
+      total_ms +=
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start)
+              .count();
+    }
+    estimate.push_back({data.frames[i].timestamp_s, T_W_C});
+    truth.push_back({data.frames[i].timestamp_s, *data.frames[i].T_W_C_true});
+  }
+  return {computeAte(estimate, truth, 0.001, Alignment::kSe3)->rmse_m,
+          total_ms / static_cast<double>(data.frames.size() - 1)};
+}
+
+cv::Mat grayMat(const sensors::Frame& f) {
+  return cv::Mat(f.gray.height(), f.gray.width(), CV_8UC1, const_cast<uint8_t*>(f.gray.data()));
+}
+
+cv::Mat depthMat(const sensors::Frame& f) {
+  cv::Mat d(f.depth.height(), f.depth.width(), CV_32FC1, const_cast<float*>(f.depth.data()));
+  cv::Mat out = d.clone();
+  cv::patchNaNs(out, 0);  // OpenCV's odometry treats 0 as missing
+  return out;
+}
+
+Outcome runOpenCv(const Frames& data, const cv::Ptr<cv::rgbd::Odometry>& odometry) {
+  std::vector<cv::Mat> gray, depth;
+  for (const auto& f : data.frames) gray.push_back(grayMat(f)), depth.push_back(depthMat(f));
+  return run(data, [&](size_t i) {
+    cv::Mat Rt;
+    if (!odometry->compute(gray[i - 1], depth[i - 1], cv::Mat(), gray[i], depth[i], cv::Mat(),
+                           Rt)) {
+      return Pose();  // failed: no motion
+    }
+    Eigen::Matrix4d T;
+    for (int r = 0; r < 4; ++r) {
+      for (int c = 0; c < 4; ++c) T(r, c) = Rt.at<double>(r, c);
+    }
+    return Pose::fromMatrix(T).inverse();  // Rt maps previous-frame points into this frame
+  });
+}
+
+}  // namespace
+}  // namespace flatland::odometry
+
+int main() {
+  using namespace flatland::odometry;
+  if (!std::filesystem::is_directory(flatland::testing::dataRoot())) {
+    std::printf("bench_odometry: data folder %s absent, nothing to measure\n",
+                flatland::testing::dataRoot().c_str());
+    return 0;
+  }
+  const Frames data = load();
+  VisualOdometry vo(OdometryConfig{}, data.camera);
+  vo.initialise(flatland::Pose());
+  flatland::Pose last;
+  const Outcome ours = run(data, [&](size_t i) {
+    if (i == 1) vo.track(data.frames[0].gray, data.frames[0].depth, 0, {}, std::nullopt);
+    const flatland::Pose now =
+        vo.track(data.frames[i].gray, data.frames[i].depth, 0, {}, std::nullopt).T_W_C;
+    const flatland::Pose step = last.inverse() * now;
+    last = now;
+    return step;
+  });
+  cv::Mat K = (cv::Mat_<float>(3, 3) << data.camera.fx, 0, data.camera.cx, 0, data.camera.fy,
+               data.camera.cy, 0, 0, 1);
+  const Outcome rgbd = runOpenCv(data, cv::rgbd::RgbdOdometry::create(K));
+  const Outcome icp = runOpenCv(data, cv::rgbd::RgbdICPOdometry::create(K));
+  std::printf(
+      "7-Scenes dev, %zu frames, 640x480\n\n| method | ATE (m) | ms per frame | ATE ratio | time "
+      "ratio |\n|---|---|---|---|---|\n",
+      data.frames.size());
+  for (const auto& [name, o] :
+       {std::pair{"Flatland VO", ours}, std::pair{"OpenCV RgbdOdometry", rgbd},
+        std::pair{"OpenCV RgbdICPOdometry", icp}}) {
+    std::printf("| %s | %.4f | %.1f | %.2f | %.2f |\n", name, o.ate_m, o.ms_per_frame,
+                o.ate_m / ours.ate_m, o.ms_per_frame / ours.ms_per_frame);
+  }
+  return 0;
+}
