@@ -48,10 +48,10 @@ odometry:
   detector: fast                  # fast | orb | gftt; JFR 2009 section 4 tracks FAST-like corners
   max_features: 1000              # Flatland
   fast_threshold: 20              # Flatland
-  klt_window_px: 21               # Flatland
+  klt_window_px: 21               # Flatland (15 tracks 7-Scenes better, loses Karlsruhe)
   klt_pyramid_levels: 3           # Flatland
   ransac_iterations: 200          # three-point hypotheses (JFR 2009 section 4; count: Flatland)
-  ransac_inlier_px: 1.5           # reprojection inlier threshold (Flatland)
+  ransac_inlier_px: 1.0           # reprojection inlier threshold (Flatland; measured)
   min_inliers: 15                 # below this VO has failed and the IMU fills in (Flatland)
   refine_nonlinear: true          # least squares on reprojection error (JFR 2009 section 4)
   keyframe_translation_m: 0.1     # keyframe gate (JFR 2009 section 4)

@@ -17,7 +17,7 @@ struct OdometryConfig {
   int klt_window_px = 21;
   int klt_pyramid_levels = 3;
   int ransac_iterations = 200;
-  double ransac_inlier_px = 1.5;
+  double ransac_inlier_px = 1.0;
   int min_inliers = 15;
   bool refine_nonlinear = true;
   double keyframe_translation_m = 0.1;  // JFR 2009 section 4

@@ -53,17 +53,17 @@ Result track(const std::string& uri, double max_dt) {
   return result;
 }
 
-// Measured: ATE 0.071 m over the 4.0 m of the 500-frame dev clip (RGB-D, depth and colour not
-// exactly registered), no vision failure.
+// Measured: ATE 0.056 m over the 4.0 m of the 500-frame dev clip (RGB-D, depth and colour not
+// exactly registered), no vision failure; OpenCV's RgbdOdometry gets 0.061 m (bench_odometry).
 TEST(VisualOdometryRealDataTest, SevenScenesDev) {
   FLATLAND_REQUIRE_DATA();
   const Result r =
       track("7scenes:" + flatland::testing::dataPath("rgbd/7scenes-redkitchen-dev"), 0.001);
-  EXPECT_LT(r.ate_m, 0.10);
+  EXPECT_LT(r.ate_m, 0.08);
   EXPECT_LE(r.failures, 5);
 }
 
-// Measured: ATE 0.59 m over 64 m of driving (0.93 %) against the GPS/INS positions, stereo
+// Measured: ATE 0.74 m over 64 m of driving (1.16 %) against the GPS/INS positions, stereo
 // depth from SGBM.
 TEST(VisualOdometryRealDataTest, KarlsruheStereoWithinTwoPercent) {
   FLATLAND_REQUIRE_DATA();
