@@ -61,7 +61,7 @@ TEST(ServerProcessTest, ServesStatusWhileReplayingAndStopsOnSigterm) {
   // 40 frames at the world's 30 Hz: within a few seconds all are processed, and the server
   // keeps serving after its source has ended.
   int64_t processed = 0;
-  for (int i = 0; i < 100 && processed < 40; ++i) {
+  for (int i = 0; i < 300 && processed < 40; ++i) {  // generous: sanitizer builds are slow
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     processed =
         nlohmann::json::parse(get(port, "/api/v1/status"))["frames_processed"].get<int64_t>();
