@@ -95,9 +95,9 @@ class Pipeline {
   metrics::Counter& keyframes_counter_;
   metrics::Counter& keyframes_dropped_counter_;
   metrics::Counter& unposed_frames_counter_;
+  metrics::Gauge& map_polygons_gauge_;
   metrics::Counter& vo_failures_counter_;
   metrics::Counter& imu_fill_in_counter_;
-  metrics::Gauge& map_polygons_gauge_;
 };
 
 // Writes poses as TUM lines "timestamp tx ty tz qx qy qz qw" (atomic: temp file + rename).
