@@ -201,6 +201,9 @@ int runTrajectory(const std::string& command, const CommonOptions& o) {
   return 0;
 }
 
+constexpr Label kReportedLabels[] = {Label::kGround, Label::kLevel, Label::kVertical,
+                                     Label::kStairs, Label::kUnknown};
+
 int runLabels(const CommonOptions& o) {
   const auto config = app::loadAppConfig(o.config_path, o.overrides);
   if (!config.ok()) return fail(config.status());
@@ -222,8 +225,7 @@ int runLabels(const CommonOptions& o) {
                          {"plane_rms_m", e.plane_rms_m},
                          {"unmatched_area_m2", e.unmatched_area_m2},
                          {"stair_tread_recall", e.stairTreadRecall()}};
-  for (Label label :
-       {Label::kGround, Label::kLevel, Label::kVertical, Label::kStairs, Label::kUnknown}) {
+  for (Label label : kReportedLabels) {
     const int i = static_cast<int>(label);
     json["labels"][std::string(labelName(label))] = {{"true_area_m2", e.true_area_m2[i]},
                                                      {"accuracy", e.accuracy(label)}};
@@ -238,8 +240,7 @@ int runLabels(const CommonOptions& o) {
   std::cout << std::fixed << std::setprecision(3) << "polygons            " << map->polygonCount()
             << " (refined " << map->refinedPolygons().size() << ", reduction " << reduction
             << ")\n";
-  for (Label label :
-       {Label::kGround, Label::kLevel, Label::kVertical, Label::kStairs, Label::kUnknown}) {
+  for (Label label : kReportedLabels) {
     const int i = static_cast<int>(label);
     if (e.true_area_m2[i] <= 0) continue;
     std::cout << std::left << std::setw(20) << std::string(labelName(label)) + " accuracy"

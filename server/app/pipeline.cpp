@@ -175,9 +175,15 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
     if (!T_W_C_) {
       // The world frame: the source's own when it has ground truth (so trajectories compare),
       // else the floor under the first frame (z up, floor at z = 0), else the first camera.
-      auto floor = odometry::alignToFloor(cloud.points_C, Eigen::Vector3d(0, -1, 0));
-      const Pose start = f.T_W_C_true ? *f.T_W_C_true : floor.ok() ? *floor : Pose();
-      if (!f.T_W_C_true && !floor.ok()) log::warn("world frame: {}", floor.status().message());
+      Pose start;
+      if (f.T_W_C_true) {
+        start = *f.T_W_C_true;
+      } else if (auto floor = odometry::alignToFloor(cloud.points_C, Eigen::Vector3d(0, -1, 0));
+                 floor.ok()) {
+        start = *floor;
+      } else {
+        log::warn("world frame: {}", floor.status().message());
+      }
       odometry_->initialise(start);
     }
     const odometry::VoResult r =
