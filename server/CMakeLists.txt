@@ -17,7 +17,7 @@ flatland_module(sensors
 flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
-  odometry/floor_alignment.cpp odometry/visual_odometry.cpp
+  odometry/floor_alignment.cpp odometry/rgbd_icp.cpp odometry/visual_odometry.cpp
   DEPS flatland::stereo PRIVATE_DEPS flatland::opencv)
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp

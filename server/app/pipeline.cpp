@@ -174,13 +174,21 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
     metrics::ScopedTimer t(timer);
     if (!T_W_C_) {
       // The world frame: the source's own when it has ground truth (so trajectories compare),
-      // else the floor under the first frame (z up, floor at z = 0), else the first camera.
+      // else the floor under the first frame (z up, floor at z = 0) near the accelerometer's
+      // up (a level camera's up without IMU), else gravity alone, else the first camera.
+      const std::optional<Eigen::Vector3d> up_C =
+          source_->info().T_C_I ? odometry::upFromAccelerometer(f.imu, *source_->info().T_C_I)
+                                : std::nullopt;
       Pose start;
       if (f.T_W_C_true) {
         start = *f.T_W_C_true;
-      } else if (auto floor = odometry::alignToFloor(cloud.points_C, Eigen::Vector3d(0, -1, 0));
+      } else if (auto floor = odometry::alignToFloor(cloud.points_C,
+                                                     up_C.value_or(Eigen::Vector3d(0, -1, 0)));
                  floor.ok()) {
         start = *floor;
+      } else if (up_C) {
+        start = odometry::alignToGravity(*up_C);
+        log::warn("world frame from gravity alone: {}", floor.status().message());
       } else {
         log::warn("world frame: {}", floor.status().message());
       }

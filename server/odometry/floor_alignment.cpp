@@ -85,14 +85,29 @@ StatusOr<Pose> alignToFloor(std::span<const Eigen::Vector3f> points_C, const Eig
                               std::to_string(static_cast<int>(options.max_tilt_deg)) +
                               " deg of the prior up direction");
   }
-  const Eigen::Vector3d z_C = floor->normal.cast<double>();
+  return alignToGravity(floor->normal.cast<double>(), floor->offset);
+}
+
+Pose alignToGravity(const Eigen::Vector3d& up_C, double height_m) {
+  const Eigen::Vector3d z_C = up_C.normalized();
   Eigen::Vector3d x_C = Eigen::Vector3d::UnitZ() - z_C * z_C.z();  // camera forward on the floor
   if (x_C.norm() < 1e-6) x_C = Eigen::Vector3d::UnitX() - z_C * z_C.x();
   x_C.normalize();
   const Eigen::Vector3d y_C = z_C.cross(x_C);
   Eigen::Matrix3d R_C_W;  // columns: the W axes in C
   R_C_W << x_C, y_C, z_C;
-  return Pose(Eigen::Matrix3d(R_C_W.transpose()), Eigen::Vector3d(0, 0, floor->offset));
+  return Pose(Eigen::Matrix3d(R_C_W.transpose()), Eigen::Vector3d(0, 0, height_m));
+}
+
+std::optional<Eigen::Vector3d> upFromAccelerometer(std::span<const sensors::ImuSample> imu,
+                                                   const Pose& T_C_I) {
+  constexpr double kGravity_m_s2 = 9.81, kMaxDeviation_m_s2 = 0.5;
+  if (imu.empty()) return std::nullopt;
+  Eigen::Vector3d mean_I = Eigen::Vector3d::Zero();
+  for (const auto& sample : imu) mean_I += sample.accel_m_s2;
+  mean_I /= static_cast<double>(imu.size());
+  if (std::abs(mean_I.norm() - kGravity_m_s2) > kMaxDeviation_m_s2) return std::nullopt;
+  return T_C_I.rotation() * mean_I.normalized();
 }
 
 }  // namespace flatland::odometry

@@ -1,6 +1,6 @@
-// The world frame W from the floor (DESIGN "Frames and units": when no IMU, gravity file or
-// robot mount gives gravity, it comes from the dominant floor plane): z up along the floor
-// normal, the floor at z = 0, x along the camera's forward direction projected on the floor.
+// The world frame W from gravity and the floor (DESIGN "Frames and units"): z up, along the
+// floor normal when a floor is seen (else along the accelerometer's up), the floor at z = 0,
+// x along the camera's forward direction projected on the floor.
 #pragma once
 
 #include <Eigen/Core>
@@ -9,6 +9,7 @@
 
 #include "core/pose.h"
 #include "core/status.h"
+#include "sensors/frame.h"
 
 namespace flatland::odometry {
 
@@ -25,5 +26,14 @@ struct FloorAlignmentOptions {
 // FailedPrecondition when no plane within max_tilt_deg of the prior has enough support.
 StatusOr<Pose> alignToFloor(std::span<const Eigen::Vector3f> points_C, const Eigen::Vector3d& up_C,
                             const FloorAlignmentOptions& options = {});
+
+// T_W_C with z along `up_C` and the camera `height_m` above z = 0.
+Pose alignToGravity(const Eigen::Vector3d& up_C, double height_m = 0);
+
+// Up in the camera frame from accelerometer samples taken at rest or in steady motion (their
+// mean specific force points up), rotated by T_C_I; none without samples or with a mean
+// force far from 1 g (the device was accelerating).
+std::optional<Eigen::Vector3d> upFromAccelerometer(std::span<const sensors::ImuSample> imu,
+                                                   const Pose& T_C_I);
 
 }  // namespace flatland::odometry

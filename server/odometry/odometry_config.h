@@ -25,7 +25,7 @@ struct OdometryConfig {
   bool imu_fill_in = true;              // JFR 2009 section 4
   // RGBD-ICP, Henry et al. 2010 section III-B
   double icp_alpha = 0.5;  // 0 = ICP only, 1 = RANSAC only
-  int icp_iterations = 10;
+  int icp_iterations = 5;
   double icp_downsample_m = 0.02;
   double icp_max_correspondence_m = 0.05;
   double icp_outlier_fraction = 0.1;

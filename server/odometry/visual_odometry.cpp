@@ -8,12 +8,15 @@
 #include <opencv2/video/tracking.hpp>
 #include <random>
 
+#include "odometry/rgbd_icp.h"
+
 namespace flatland::odometry {
 namespace {
 
 constexpr double kForwardBackwardMaxPx = 1.0;
 constexpr int kMinFeatureSpacingPx = 10;
 constexpr int kRefineIterations = 6;
+constexpr int kMinIcpPairs = 500;  // ICP-only tracking fails below this many dense pairs
 
 cv::Mat wrap(const GrayImage& image) {
   return cv::Mat(image.height(), image.width(), CV_8UC1, const_cast<uint8_t*>(image.data()));
@@ -38,8 +41,12 @@ Pose absoluteOrientation(const std::vector<Eigen::Vector3d>& a,
 }  // namespace
 
 struct VisualOdometry::Impl {
+  Impl(const OdometryConfig& c, const sensors::PinholeCamera& k)
+      : config(c), camera(k), icp(c, k) {}
+
   OdometryConfig config;
   sensors::PinholeCamera camera;
+  RgbdIcp icp;
   Pose T_W_C;
   Pose velocity;  // T_prev_curr of the last step
   bool has_previous = false;
@@ -94,10 +101,7 @@ struct VisualOdometry::Impl {
 };
 
 VisualOdometry::VisualOdometry(const OdometryConfig& config, const sensors::PinholeCamera& camera)
-    : impl_(std::make_unique<Impl>()) {
-  impl_->config = config;
-  impl_->camera = camera;
-}
+    : impl_(std::make_unique<Impl>(config, camera)) {}
 
 VisualOdometry::~VisualOdometry() = default;
 
@@ -118,6 +122,7 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
   if (!s.has_previous) {
     s.detect(current, depth);
     s.previous = current;
+    if (s.config.icp_alpha < 1) s.icp.setSource(depth);
     s.has_previous = true;
     result.T_W_C = s.T_W_C;
     result.visual_ok = true;
@@ -213,16 +218,37 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
     best_inliers = inliersOf(best);
   }
 
+  const size_t min_inliers = static_cast<size_t>(s.config.min_inliers);
+  bool visual_ok = best_inliers.size() >= min_inliers;
+  // RGBD-ICP: the feature inliers and dense point-to-plane pairs together (ICP alone when
+  // alpha is 0, from the constant-velocity guess).
+  const double alpha = s.config.icp_alpha;
+  if (alpha < 1 && s.icp.hasSource() && (visual_ok || alpha == 0)) {
+    FeatureMatches matches;
+    for (size_t i : best_inliers) {
+      if (alpha == 0) break;
+      matches.previous_C.push_back(X_prev[i]);
+      matches.current_px.push_back(u_cur[i]);
+    }
+    const IcpResult icp = s.icp.align(depth, matches, visual_ok ? best : s.velocity.inverse());
+    result.icp_pairs = icp.dense_pairs;
+    result.icp_rms_m = icp.dense_rms_m;
+    best = icp.T_cur_prev;
+    best_inliers = inliersOf(best);
+    if (alpha == 0) visual_ok = icp.dense_pairs >= kMinIcpPairs;
+  }
+
   Pose T_prev_cur;
-  if (best_inliers.size() >= static_cast<size_t>(s.config.min_inliers)) {
+  if (visual_ok) {
     T_prev_cur = best.inverse();
     result.visual_ok = true;
     double sum2 = 0;
     for (size_t i : best_inliers) sum2 += (s.project(best * X_prev[i]) - u_cur[i]).squaredNorm();
-    result.rms_reprojection_px = std::sqrt(sum2 / best_inliers.size());
+    result.rms_reprojection_px = best_inliers.empty() ? 0 : std::sqrt(sum2 / best_inliers.size());
   } else {
-    result.failure = "only " + std::to_string(best_inliers.size()) + " inliers of " +
-                     std::to_string(X_prev.size()) + " tracks";
+    result.failure = alpha == 0 ? "only " + std::to_string(result.icp_pairs) + " ICP pairs"
+                                : "only " + std::to_string(best_inliers.size()) + " inliers of " +
+                                      std::to_string(X_prev.size()) + " tracks";
     T_prev_cur = s.velocity;  // constant velocity
     if (s.config.imu_fill_in && T_C_I && !imu.empty()) {
       // Rotation of the IMU from the previous frame to this one, turned into the camera.
@@ -258,6 +284,7 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
   }
   s.detect(current, depth);
   s.previous = current;
+  if (alpha < 1) s.icp.setSource(depth);
   return result;
 }
 

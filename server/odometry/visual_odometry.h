@@ -1,7 +1,8 @@
 // Frame-to-frame visual odometry for frames with depth (RGB-D, or stereo after disparity),
 // after JFR 2009 section 4: corners tracked with pyramidal KLT, 3D from depth, RANSAC over
 // three-point absolute-orientation hypotheses scored by reprojection error, the winner
-// refined by Gauss-Newton on reprojection error. When vision fails (too few inliers) the
+// refined by Gauss-Newton on reprojection error, then jointly with dense point-to-plane ICP
+// (RGBD-ICP, Henry et al. 2010, weighted by icp_alpha). When vision fails (too few inliers) the
 // rotation comes from the integrated gyro and the velocity is kept (IMU fill-in).
 #pragma once
 
@@ -25,6 +26,8 @@ struct VoResult {
   int tracked = 0;           // features tracked from the previous frame
   int inliers = 0;
   double rms_reprojection_px = 0;
+  int icp_pairs = 0;  // dense RGBD-ICP correspondences (0 when alpha is 1)
+  double icp_rms_m = 0;
   std::string failure;  // why vision failed, empty if it did not
 };
 

@@ -94,17 +94,24 @@ int main() {
     return 0;
   }
   const Frames data = load();
-  VisualOdometry vo(OdometryConfig{}, data.camera);
-  vo.initialise(flatland::Pose());
-  flatland::Pose last;
-  const Outcome ours = run(data, [&](size_t i) {
-    if (i == 1) vo.track(data.frames[0].gray, data.frames[0].depth, 0, {}, std::nullopt);
-    const flatland::Pose now =
-        vo.track(data.frames[i].gray, data.frames[i].depth, 0, {}, std::nullopt).T_W_C;
-    const flatland::Pose step = last.inverse() * now;
-    last = now;
-    return step;
-  });
+  auto runFlatland = [&](double icp_alpha) {
+    OdometryConfig config;
+    config.icp_alpha = icp_alpha;
+    VisualOdometry vo(config, data.camera);
+    vo.initialise(flatland::Pose());
+    flatland::Pose last;
+    return run(data, [&](size_t i) {
+      if (i == 1) vo.track(data.frames[0].gray, data.frames[0].depth, 0, {}, std::nullopt);
+      const flatland::Pose now =
+          vo.track(data.frames[i].gray, data.frames[i].depth, 0, {}, std::nullopt).T_W_C;
+      const flatland::Pose step = last.inverse() * now;
+      last = now;
+      return step;
+    });
+  };
+  // Henry et al. 2010 experiment 2: RANSAC only, ICP only, and the joint RGBD-ICP.
+  const Outcome ours = runFlatland(OdometryConfig{}.icp_alpha);
+  const Outcome ransac_only = runFlatland(1), icp_only = runFlatland(0), joint = runFlatland(0.5);
   cv::Mat K = (cv::Mat_<float>(3, 3) << data.camera.fx, 0, data.camera.cx, 0, data.camera.fy,
                data.camera.cy, 0, 0, 1);
   const Outcome rgbd = runOpenCv(data, cv::rgbd::RgbdOdometry::create(K));
@@ -114,7 +121,10 @@ int main() {
       "ratio |\n|---|---|---|---|---|\n",
       data.frames.size());
   for (const auto& [name, o] :
-       {std::pair{"Flatland VO", ours}, std::pair{"OpenCV RgbdOdometry", rgbd},
+       {std::pair{"Flatland VO (default config)", ours},
+        std::pair{"Flatland RANSAC only (alpha 1)", ransac_only},
+        std::pair{"Flatland ICP only (alpha 0)", icp_only},
+        std::pair{"Flatland RGBD-ICP (alpha 0.5)", joint}, std::pair{"OpenCV RgbdOdometry", rgbd},
         std::pair{"OpenCV RgbdICPOdometry", icp}}) {
     std::printf("| %s | %.4f | %.1f | %.2f | %.2f |\n", name, o.ate_m, o.ms_per_frame,
                 o.ate_m / ours.ate_m, o.ms_per_frame / ours.ms_per_frame);

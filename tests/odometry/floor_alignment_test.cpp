@@ -4,6 +4,9 @@
 
 #include <random>
 
+#include "sensors/synthetic_source.h"
+#include "test_data.h"
+
 namespace flatland::odometry {
 namespace {
 
@@ -47,6 +50,38 @@ TEST(FloorAlignmentTest, NoFloorIsAnError) {
   EXPECT_EQ(alignToFloor(wall, Eigen::Vector3d(0, -1, 0)).status().code(),
             StatusCode::kFailedPrecondition);
   EXPECT_FALSE(alignToFloor({}, Eigen::Vector3d(0, -1, 0)).ok());
+}
+
+// The synthetic IMU (bias 0.03 m/s^2, noise) gives up within 1.5 degrees of the truth (the
+// walk's own accelerations tilt the mean force: measured up to 0.95 deg), every frame of a
+// walk; a mean force far from 1 g gives none.
+TEST(GravityAlignmentTest, AccelerometerUpMatchesTheTruth) {
+  auto source =
+      sensors::SyntheticSource::open(flatland::testing::sourcePath("config/worlds/two_level.yaml"),
+                                     sensors::SyntheticNoiseConfig{}, 60);
+  ASSERT_TRUE(source.ok());
+  const Pose T_C_I = *(*source)->info().T_C_I;
+  sensors::Frame frame;
+  int checked = 0;
+  while ((*source)->next(frame).value()) {
+    const auto up_C = upFromAccelerometer(frame.imu, T_C_I);
+    if (frame.imu.empty()) {
+      EXPECT_FALSE(up_C);
+      continue;
+    }
+    ASSERT_TRUE(up_C);
+    const Eigen::Vector3d up_true =
+        frame.T_W_C_true->rotation().conjugate() * Eigen::Vector3d::UnitZ();
+    EXPECT_GT(up_C->dot(up_true), std::cos(1.5 * M_PI / 180)) << "frame " << frame.index;
+    // The world from gravity alone has z up.
+    const Pose T_W_C = alignToGravity(*up_C, 1.0);
+    EXPECT_NEAR((T_W_C.rotation() * *up_C).z(), 1.0, 1e-9);
+    EXPECT_NEAR(T_W_C.translation().z(), 1.0, 1e-12);
+    ++checked;
+  }
+  EXPECT_GE(checked, 55);
+  std::vector<sensors::ImuSample> falling(10);  // free fall: no specific force
+  EXPECT_FALSE(upFromAccelerometer(falling, T_C_I));
 }
 
 }  // namespace

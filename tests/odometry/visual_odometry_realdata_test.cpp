@@ -18,13 +18,13 @@ struct Result {
 };
 
 // Tracks a dataset from its first true pose; stereo sources get SGBM depth.
-Result track(const std::string& uri, double max_dt) {
+Result track(const std::string& uri, double max_dt, const OdometryConfig& vo_config = {}) {
   sensors::SourceConfig config;
   config.uri = uri;
   auto source = sensors::openSource(config, sensors::SyntheticNoiseConfig{});
   EXPECT_TRUE(source.ok()) << source.status();
   const sensors::SourceInfo& info = (*source)->info();
-  VisualOdometry vo(OdometryConfig{}, info.camera);
+  VisualOdometry vo(vo_config, info.camera);
   const stereo::StereoMatcher matcher{stereo::StereoConfig{}};
   Trajectory estimate, truth;
   Result result;
@@ -53,14 +53,19 @@ Result track(const std::string& uri, double max_dt) {
   return result;
 }
 
-// Measured: ATE 0.056 m over the 4.0 m of the 500-frame dev clip (RGB-D, depth and colour not
-// exactly registered), no vision failure; OpenCV's RgbdOdometry gets 0.061 m (bench_odometry).
-TEST(VisualOdometryRealDataTest, SevenScenesDev) {
+// Measured: ATE 0.048 m over the 4.0 m of the 500-frame dev clip (RGB-D, depth and colour not
+// exactly registered) with RGBD-ICP, 0.056 m with RANSAC alone, no vision failure; OpenCV's
+// RgbdOdometry gets 0.061 m (bench_odometry).
+TEST(VisualOdometryRealDataTest, SevenScenesDevRgbdIcpBeatsRansacAlone) {
   FLATLAND_REQUIRE_DATA();
-  const Result r =
-      track("7scenes:" + flatland::testing::dataPath("rgbd/7scenes-redkitchen-dev"), 0.001);
-  EXPECT_LT(r.ate_m, 0.08);
-  EXPECT_LE(r.failures, 5);
+  const std::string uri = "7scenes:" + flatland::testing::dataPath("rgbd/7scenes-redkitchen-dev");
+  OdometryConfig ransac_only;
+  ransac_only.icp_alpha = 1;
+  const Result joint = track(uri, 0.001), features = track(uri, 0.001, ransac_only);
+  EXPECT_LT(joint.ate_m, 0.055);
+  EXPECT_LT(joint.ate_m, 0.95 * features.ate_m);
+  EXPECT_LT(features.ate_m, 0.07);
+  EXPECT_LE(joint.failures, 5);
 }
 
 // Measured: ATE 0.74 m over 64 m of driving (1.16 %) against the GPS/INS positions, stereo

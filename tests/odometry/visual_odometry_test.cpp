@@ -4,6 +4,7 @@
 
 #include <cstdio>
 
+#include "odometry/rgbd_icp.h"
 #include "odometry/trajectory_evaluation.h"
 #include "sensors/synthetic_source.h"
 #include "test_data.h"
@@ -19,10 +20,10 @@ struct TrackingRun {
 // Tracks a synthetic world (stereo depth noise) from its first true pose; `blind` frames get
 // a black image, as when vision fails.
 TrackingRun runWorld(const std::string& world, int64_t max_frames, OdometryConfig config = {},
-                     const std::vector<int64_t>& blind = {}) {
+                     const std::vector<int64_t>& blind = {},
+                     const sensors::SyntheticNoiseConfig& noise = {}) {
   auto source = sensors::SyntheticSource::open(
-      flatland::testing::sourcePath("config/worlds/" + world + ".yaml"),
-      sensors::SyntheticNoiseConfig{}, max_frames);
+      flatland::testing::sourcePath("config/worlds/" + world + ".yaml"), noise, max_frames);
   EXPECT_TRUE(source.ok());
   VisualOdometry vo(config, (*source)->info().camera);
   Trajectory estimate, truth;
@@ -54,7 +55,7 @@ TrackingRun runWorld(const std::string& world, int64_t max_frames, OdometryConfi
   return run;
 }
 
-// Measured: 0.19 % of the 10.5 m path; 2 frames where vision failed and the gyro filled in.
+// Measured: 0.14 % of the 10.5 m path; 1 frame where vision failed and the gyro filled in.
 TEST(VisualOdometryTest, TwoLevelWithinOnePercentOfPath) {
   const TrackingRun run = runWorld("two_level", 0);
   EXPECT_LT(run.ate_m, 0.01 * run.length_m);
@@ -72,6 +73,65 @@ TEST(VisualOdometryTest, ImuFillInHalvesTheRotationError) {
   EXPECT_GE(a.fill_ins, 30);  // the blind frames, and the first one after them (no tracks yet)
   EXPECT_LE(a.fill_ins, 32);
   EXPECT_LE(a.max_rotation_error_deg, 0.5 * b.max_rotation_error_deg);
+}
+
+}  // namespace
+}  // namespace flatland::odometry
+
+namespace flatland::odometry {
+namespace {
+
+// Two noise-free depth images of the ramp ten frames apart: ICP alone, started from the
+// identity, recovers their relative pose. (Views of a floor and one wall would not do: ICP
+// slides along them, which is why RGBD-ICP keeps the feature term.)
+TEST(RgbdIcpTest, RecoversTheMotionBetweenTwoDepthImages) {
+  sensors::SyntheticNoiseConfig noise;
+  noise.depth_model = "none";
+  auto source = sensors::SyntheticSource::open(
+      flatland::testing::sourcePath("config/worlds/ramp.yaml"), noise, 11);
+  ASSERT_TRUE(source.ok());
+  std::vector<sensors::Frame> frames;
+  sensors::Frame frame;
+  while ((*source)->next(frame).value()) frames.push_back(frame);
+  ASSERT_EQ(frames.size(), 11u);
+  OdometryConfig config;
+  config.icp_alpha = 0;
+  config.icp_iterations = 30;
+  config.icp_max_correspondence_m = 0.2;  // the frames are 7.5 cm apart
+  RgbdIcp icp(config, (*source)->info().camera);
+  icp.setSource(frames[0].depth);
+  ASSERT_TRUE(icp.hasSource());
+  const Pose truth = frames[10].T_W_C_true->inverse() * *frames[0].T_W_C_true;
+  ASSERT_GT(truth.translation().norm(), 0.05);  // a real motion to recover
+  const IcpResult result = icp.align(frames[10].depth, {}, Pose());
+  const Pose error = truth.inverse() * result.T_cur_prev;
+  EXPECT_LT(error.translation().norm(), 0.003);
+  EXPECT_LT(error.angle() * 180 / M_PI, 0.1);
+  EXPECT_GT(result.dense_pairs, 1000);
+  EXPECT_LT(result.dense_rms_m, 0.001);
+}
+
+// Measured: 0.79 % of the 2.67 m path with ICP alone on Kinect-like depth noise.
+TEST(RgbdIcpTest, IcpAloneTracksKinectDepth) {
+  sensors::SyntheticNoiseConfig noise;
+  noise.depth_model = "kinect";
+  OdometryConfig config;
+  config.icp_alpha = 0;
+  const TrackingRun run = runWorld("two_level", 200, config, {}, noise);
+  EXPECT_LT(run.ate_m, 0.015 * run.length_m);
+  EXPECT_EQ(run.failures, 0);
+}
+
+// Measured: 0.08 % (joint) against 0.19 % (RANSAC only) of the path on noise-free depth.
+TEST(RgbdIcpTest, JointOptimisationBeatsFeaturesAloneOnExactDepth) {
+  sensors::SyntheticNoiseConfig noise;
+  noise.depth_model = "none";
+  OdometryConfig joint, ransac_only;
+  joint.icp_alpha = 0.5;
+  ransac_only.icp_alpha = 1;
+  const TrackingRun a = runWorld("two_level", 200, joint, {}, noise);
+  const TrackingRun b = runWorld("two_level", 200, ransac_only, {}, noise);
+  EXPECT_LT(a.ate_m, 0.7 * b.ate_m);
 }
 
 }  // namespace
