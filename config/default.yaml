@@ -113,6 +113,8 @@ planning:                         # JFR 2009 sections 6 and 7
   robot_profile: config/robots/rhex.yaml
   grid_resolution_m: 0.05         # decomposition raster (JFR 2009 section 6.2; value: Flatland)
   astar_theta_bins: 16            # A* heading lattice (JFR 2009 section 6.3; value: Flatland)
+  astar_max_expansions: 200000    # A* budget at aggressiveness 1, a quarter at 0 (section 7)
+  line_horizon_m: 3.0             # joystick direction: virtual goal this far ahead (section 7)
   # Weights of the seven execution-cost features of JFR 2009 section 6.3: roll/tilt of the
   # plane under the robot, mean squared deviation, max deviation, normal pitch/roll, normal
   # spread, projected-area ratio (missing data), gait constant.
@@ -122,7 +124,7 @@ planning:                         # JFR 2009 sections 6 and 7
   transition_samples: 20          # transition configurations per region pair (section 6.4)
   rls_forgetting: 0.98            # recursive least squares of a_p d + b_p (section 6.4)
   default_aggressiveness: 0.5     # section 7
-  line_following_weight: 1.0      # joystick-direction penalty (section 7)
+  line_following_weight: 5.0      # joystick-direction penalty per metre off the line (section 7)
 
 streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
   position_quantisation_m: 0.01   # Draco vertex grid

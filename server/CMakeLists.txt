@@ -24,7 +24,9 @@ flatland_module(mapping
           mapping/map_refinement.cpp mapping/map_labels.cpp mapping/label_evaluation.cpp
           mapping/map_file.cpp
   DEPS flatland::odometry PRIVATE_DEPS flatland::proto Boost::headers)
-flatland_module(planning SOURCES planning/planning_config.cpp DEPS flatland::mapping)
+flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_profile.cpp
+  planning/terrain.cpp planning/execution_cost.cpp planning/astar_planner.cpp
+  DEPS flatland::core)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp
   DEPS flatland::planning flatland::mapping flatland::proto)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp

@@ -13,7 +13,9 @@ Status PlanningConfig::validate() const {
   }
   for (double w : cost_weights) RETURN_IF_ERROR(requireNonNegative("cost_weights", w));
   return firstError({requirePositive("grid_resolution_m", grid_resolution_m),
-                     requireInRange("astar_theta_bins", astar_theta_bins, 4, 360),
+                     requireInRange("astar_theta_bins", astar_theta_bins, 4, 255),
+                     requirePositive("astar_max_expansions", astar_max_expansions),
+                     requirePositive("line_horizon_m", line_horizon_m),
                      requirePositive("sbl_range_m", sbl_range_m),
                      requirePositive("max_planning_time_ms", max_planning_time_ms),
                      requirePositive("transition_samples", transition_samples),

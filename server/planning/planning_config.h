@@ -11,8 +11,10 @@ namespace flatland::planning {
 
 struct PlanningConfig {
   std::string robot_profile = "config/robots/rhex.yaml";
-  double grid_resolution_m = 0.05;  // x-y raster of the decomposition (section 6.2)
-  int astar_theta_bins = 16;        // heading discretisation of the A* lattice
+  double grid_resolution_m = 0.05;    // x-y raster of the decomposition (section 6.2)
+  int astar_theta_bins = 16;          // heading discretisation of the A* lattice
+  int astar_max_expansions = 200000;  // search budget at aggressiveness 1 (a quarter at 0)
+  double line_horizon_m = 3.0;        // joystick: the virtual goal this far along the line
   // Weights of the seven execution-cost features of section 6.3, in the paper's order:
   // roll/tilt of the plane under the robot, mean squared deviation, max deviation, mean normal
   // pitch and roll, normal spread, projected-area ratio (missing data), gait constant.
@@ -22,13 +24,15 @@ struct PlanningConfig {
   int transition_samples = 20;          // per region pair, section 6.4
   double rls_forgetting = 0.98;         // cost model a_p d + b_p, section 6.4
   double default_aggressiveness = 0.5;  // section 7
-  double line_following_weight = 1.0;   // section 7: joystick direction penalty
+  double line_following_weight = 5.0;   // section 7: joystick direction penalty
 
   template <typename F>
   void fields(F& f) {
     f("robot_profile", robot_profile);
     f("grid_resolution_m", grid_resolution_m);
     f("astar_theta_bins", astar_theta_bins);
+    f("astar_max_expansions", astar_max_expansions);
+    f("line_horizon_m", line_horizon_m);
     f("cost_weights", cost_weights);
     f("sbl_range_m", sbl_range_m);
     f("max_planning_time_ms", max_planning_time_ms);

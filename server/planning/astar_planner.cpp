@@ -1,0 +1,276 @@
+#include "planning/astar_planner.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <queue>
+#include <unordered_map>
+
+namespace flatland::planning {
+namespace {
+
+constexpr int kStepCells = 3;  // primitive length in grid cells (0.15 m at 5 cm)
+// Early-termination weight at aggressiveness 1, in units of the cheapest cost per metre: a
+// timid robot stops short of costly terrain, a bold one crosses terrain up to this costly.
+constexpr double kMaxPenaltyRatio = 20;
+constexpr double kGoalHeightTolerance_m = 0.3;
+
+struct Node {
+  int ix, iy, bin, surface;
+  float z;
+  double g;
+  int32_t parent;
+  Gait gait;
+  Label label;
+  double move_cost;
+  CostFeatures features;
+  double length;
+  bool closed = false;
+};
+
+uint64_t keyOf(int ix, int iy, int bin, int surface) {
+  return (static_cast<uint64_t>(static_cast<uint32_t>(iy)) << 40) |
+         (static_cast<uint64_t>(static_cast<uint32_t>(ix)) << 16) |
+         (static_cast<uint64_t>(bin) << 8) | static_cast<uint64_t>(surface);
+}
+
+double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+}  // namespace
+
+double earlyTerminationWeight(double aggressiveness, double cheapest_cost_per_m) {
+  return std::clamp(aggressiveness, 0.0, 1.0) * kMaxPenaltyRatio * cheapest_cost_per_m;
+}
+
+double heuristicInflation(double aggressiveness) {
+  return 1.0 + 2.0 * (1.0 - std::clamp(aggressiveness, 0.0, 1.0));
+}
+
+AStarPlanner::AStarPlanner(const Decomposition& terrain, const RobotProfile& robot,
+                           const PlanningConfig& config)
+    : terrain_(terrain),
+      robot_(robot),
+      config_(config),
+      cost_(terrain.grid, robot, config.cost_weights) {}
+
+StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
+  const auto started = std::chrono::steady_clock::now();
+  const PlanRequest& request = query.request;
+  const TerrainGrid& grid = terrain_.grid;
+  const int bins = config_.astar_theta_bins;
+  const double bin_rad = 2 * M_PI / bins;
+  if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
+    return invalidArgument("plan: the start pose is not finite");
+  const auto start_cell = grid.cellAt(request.start.position_W.head<2>());
+  const int start_surface =
+      start_cell ? grid.surfaceNear(start_cell->ix, start_cell->iy, request.start.position_W.z(),
+                                    robot_.max_stair_rise_m)
+                 : -1;
+  if (start_surface < 0 ||
+      !standable(grid.column(start_cell->ix, start_cell->iy)[start_surface], robot_)) {
+    return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
+  }
+
+  // The target: the goal point, or a virtual goal ahead along the joystick direction.
+  Eigen::Vector3d target = request.goal_W;
+  Eigen::Vector2d line_direction = Eigen::Vector2d::Zero();
+  if (request.direction) {
+    if (!(request.direction->norm() > 0))
+      return invalidArgument("plan: the joystick direction is zero");
+    line_direction = request.direction->normalized();
+    target = request.start.position_W;
+    target.head<2>() += config_.line_horizon_m * line_direction;
+  }
+  if (!target.allFinite()) return invalidArgument("plan: the goal is not finite");
+
+  double cheapest = std::numeric_limits<double>::infinity();
+  for (const auto& g : robot_.gaits) {
+    if (g.gait() != Gait::kTurnInPlace) cheapest = std::min(cheapest, g.cost_per_m);
+  }
+  const double heuristic_per_m = cost_.weight(6) * cheapest;
+  const double inflation = heuristicInflation(request.aggressiveness);
+  const double penalty_per_m = earlyTerminationWeight(request.aggressiveness, cheapest);
+  const size_t max_expansions = static_cast<size_t>(
+      config_.astar_max_expansions * (0.25 + 0.75 * std::clamp(request.aggressiveness, 0.0, 1.0)));
+  const double max_ms = config_.max_planning_time_ms;
+
+  std::vector<Eigen::Vector2i> straight(bins), arc(bins);
+  for (int b = 0; b < bins; ++b) {
+    const double a = b * bin_rad, mid = (b + 0.5) * bin_rad;
+    straight[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(a))),
+                                  static_cast<int>(std::lround(kStepCells * std::sin(a))));
+    arc[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(mid))),
+                             static_cast<int>(std::lround(kStepCells * std::sin(mid))));
+  }
+  auto positionOf = [&](const Node& n) {
+    const Eigen::Vector2d c = grid.centre(n.ix, n.iy);
+    return Eigen::Vector3d(c.x(), c.y(), n.z);
+  };
+  auto distanceToTarget = [&](const Eigen::Vector3d& p) {
+    return (target.head<2>() - p.head<2>()).norm() + std::abs(target.z() - p.z());
+  };
+  auto allowed = [&](int region) {
+    return query.allowed_regions.empty() ||
+           std::find(query.allowed_regions.begin(), query.allowed_regions.end(), region) !=
+               query.allowed_regions.end();
+  };
+
+  std::vector<Node> nodes;
+  std::unordered_map<uint64_t, int32_t> index;
+  using Entry = std::pair<double, int32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
+  const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
+  const int start_bin =
+      static_cast<int>(std::lround(wrapAngle(request.start.theta_rad) / bin_rad) + bins) % bins;
+  nodes.push_back({start_cell->ix, start_cell->iy, start_bin, start_surface, s0.z_m, 0, -1,
+                   Gait::kSlowWalk, s0.label, 0, CostFeatures{}, 0});
+  index[keyOf(start_cell->ix, start_cell->iy, start_bin, start_surface)] = 0;
+  open.push({inflation * heuristic_per_m * distanceToTarget(positionOf(nodes[0])), 0});
+
+  int32_t goal_node = -1, best_partial = 0;
+  double best_partial_score = penalty_per_m * distanceToTarget(positionOf(nodes[0]));
+  size_t expansions = 0;
+  while (!open.empty()) {
+    const int32_t current = open.top().second;
+    open.pop();
+    if (nodes[current].closed) continue;
+    nodes[current].closed = true;
+    const Node n = nodes[current];
+    const Eigen::Vector3d p = positionOf(n);
+    const double remaining = distanceToTarget(p);
+    const bool heading_ok = !query.goal_theta_rad ||
+                            std::abs(wrapAngle(n.bin * bin_rad - *query.goal_theta_rad)) <= bin_rad;
+    if ((target.head<2>() - p.head<2>()).norm() <= request.goal_tolerance_m &&
+        std::abs(target.z() - p.z()) <= kGoalHeightTolerance_m && heading_ok) {
+      goal_node = current;
+      break;
+    }
+    if (const double score = n.g + penalty_per_m * remaining; score < best_partial_score) {
+      best_partial_score = score;
+      best_partial = current;
+    }
+    if (++expansions > max_expansions) break;
+    if ((expansions & 255) == 0 &&
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
+                .count() > max_ms)
+      break;
+
+    struct Move {
+      int bin;
+      Eigen::Vector2i displacement;
+    };
+    const Move moves[5] = {{n.bin, straight[n.bin]},
+                           {(n.bin + 1) % bins, arc[n.bin]},
+                           {(n.bin + bins - 1) % bins, arc[(n.bin + bins - 1) % bins]},
+                           {(n.bin + 1) % bins, Eigen::Vector2i::Zero()},
+                           {(n.bin + bins - 1) % bins, Eigen::Vector2i::Zero()}};
+    for (const Move& move : moves) {
+      const int jx = n.ix + move.displacement.x(), jy = n.iy + move.displacement.y();
+      const bool turn = move.displacement.isZero();
+      const int j = turn ? n.surface : grid.surfaceNear(jx, jy, n.z, robot_.max_stair_rise_m);
+      if (j < 0) continue;
+      const ColumnSurface& t = grid.column(jx, jy)[j];
+      if (!standable(t, robot_) || !allowed(t.region)) continue;
+      // The cheapest gait that can make the move: walking (within a step), else climbing.
+      const double theta = move.bin * bin_rad;
+      const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};
+      if (turn) {
+        candidates[0] = robot_.find(Gait::kTurnInPlace);
+      } else {
+        if (std::abs(t.z_m - n.z) <= robot_.max_step_m) candidates[0] = robot_.cheapestOn(t.label);
+        candidates[1] = robot_.find(Gait::kStairClimb);
+        candidates[2] = robot_.find(Gait::kObstacleClimb);
+      }
+      const GaitProfile* gait = nullptr;
+      std::optional<FootprintCost> footprint;
+      for (const GaitProfile* candidate : candidates) {
+        if (!candidate || !candidate->allows(t.label)) continue;
+        footprint = cost_.evaluate(grid.centre(jx, jy), theta, t.z_m, *candidate);
+        if (footprint) {
+          gait = candidate;
+          break;
+        }
+      }
+      if (!gait) continue;
+      const Eigen::Vector3d q(grid.centre(jx, jy).x(), grid.centre(jx, jy).y(), t.z_m);
+      const double length = (q - p).norm();
+      double move_cost = length * footprint->weighted +
+                         bin_rad * gait->turn_cost_per_rad * (move.bin == n.bin ? 0 : 1);
+      if (request.direction) {
+        const Eigen::Vector2d offset = q.head<2>() - request.start.position_W.head<2>();
+        const double lateral =
+            std::abs(line_direction.x() * offset.y() - line_direction.y() * offset.x());
+        move_cost += config_.line_following_weight * lateral * std::max(length, bin_rad * 0.1);
+      }
+      const double g = n.g + move_cost;
+      const uint64_t key = keyOf(jx, jy, move.bin, j);
+      auto [it, fresh] = index.try_emplace(key, static_cast<int32_t>(nodes.size()));
+      if (!fresh) {
+        Node& old = nodes[it->second];
+        if (old.closed || old.g <= g) continue;
+        old.g = g, old.parent = current, old.gait = gait->gait(), old.label = t.label;
+        old.move_cost = move_cost, old.features = footprint->features, old.length = length;
+      } else {
+        nodes.push_back({jx, jy, move.bin, j, t.z_m, g, current, gait->gait(), t.label, move_cost,
+                         footprint->features, length});
+      }
+      open.push({g + inflation * heuristic_per_m * distanceToTarget(q), it->second});
+    }
+  }
+
+  Plan plan;
+  plan.planner = "astar";
+  plan.expansions = expansions;
+  plan.reached_goal = goal_node >= 0;
+  std::vector<int32_t> chain;
+  for (int32_t k = plan.reached_goal ? goal_node : best_partial; k >= 0; k = nodes[k].parent)
+    chain.push_back(k);
+  std::reverse(chain.begin(), chain.end());
+  std::vector<RobotState> states;
+  std::vector<Gait> gaits;
+  std::vector<Label> labels;
+  std::vector<double> costs;
+  std::vector<CostFeatures> features;
+  for (int32_t k : chain) {
+    const Node& n = nodes[k];
+    states.push_back({positionOf(n), wrapAngle(n.bin * bin_rad)});
+    gaits.push_back(n.gait);
+    labels.push_back(n.label);
+    costs.push_back(n.move_cost);
+    CostFeatures f = n.features;
+    for (double& v : f) v *= n.length;
+    features.push_back(f);
+  }
+  states.front() = request.start;
+  plan.segments = segmentsFrom(states, gaits, labels, costs, features);
+  for (const auto& s : plan.segments) plan.cost += s.cost;
+  plan.planning_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+  return plan;
+}
+
+std::vector<PlanSegment> segmentsFrom(const std::vector<RobotState>& states,
+                                      const std::vector<Gait>& gaits,
+                                      const std::vector<Label>& labels,
+                                      const std::vector<double>& costs,
+                                      const std::vector<CostFeatures>& features) {
+  std::vector<PlanSegment> segments;
+  for (size_t i = 1; i < states.size(); ++i) {
+    if (segments.empty() || segments.back().gait != gaits[i] ||
+        segments.back().terrain != labels[i]) {
+      PlanSegment segment;
+      segment.gait = gaits[i];
+      segment.terrain = labels[i];
+      segment.waypoints.push_back(states[i - 1]);
+      segments.push_back(std::move(segment));
+    }
+    PlanSegment& s = segments.back();
+    s.waypoints.push_back(states[i]);
+    s.cost += costs[i];
+    s.length_m += (states[i].position_W - states[i - 1].position_W).norm();
+    for (int k = 0; k < kCostFeatureCount; ++k) s.features[k] += features[i][k];
+  }
+  return segments;
+}
+
+}  // namespace flatland::planning

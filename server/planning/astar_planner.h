@@ -1,0 +1,57 @@
+// The primitive planner for unlabelled (or any) terrain, JFR 2009 section 6.3: A* over
+// (x, y, heading) on the decomposition's grid, successors from the gait primitives (walk
+// straight or on an arc, turn in place, climb), every pose checked against walls, ceilings and
+// steps and costed with the seven execution-cost features; straight-line heuristic.
+// Assisted teleoperation (section 7) enters through the query: when the goal cannot be reached
+// within the search budget the best partial plan is returned, judged by cost plus the
+// early-termination penalty p(q) = A * |t - x(q)|; aggressiveness sets A, the budget and how
+// greedy the search is.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "planning/execution_cost.h"
+#include "planning/plan.h"
+#include "planning/planning_config.h"
+#include "planning/terrain.h"
+
+namespace flatland::planning {
+
+struct PrimitiveQuery {
+  PlanRequest request;
+  std::vector<int> allowed_regions;      // empty: every region
+  std::optional<double> goal_theta_rad;  // heading wanted at the goal (within one lattice bin)
+};
+
+// The penalty weight A of section 7 (cost units per metre short of the target) and the
+// heuristic inflation for an aggressiveness in [0, 1].
+double earlyTerminationWeight(double aggressiveness, double cheapest_cost_per_m);
+double heuristicInflation(double aggressiveness);
+
+class AStarPlanner {
+ public:
+  AStarPlanner(const Decomposition& terrain, const RobotProfile& robot,
+               const PlanningConfig& config);
+
+  // A plan that reaches the goal (reached_goal), the best partial plan when it cannot be
+  // reached, or InvalidArgument / FailedPrecondition naming what is wrong with the request
+  // (a start off the terrain, or in a wall).
+  StatusOr<Plan> plan(const PrimitiveQuery& query) const;
+
+ private:
+  const Decomposition& terrain_;
+  const RobotProfile& robot_;
+  const PlanningConfig& config_;
+  ExecutionCost cost_;
+};
+
+// Groups a state sequence into segments of one gait and terrain label; states[i] was reached
+// with gaits[i] (gaits[0] ignored) at cost costs[i] with features features[i] x length.
+std::vector<PlanSegment> segmentsFrom(const std::vector<RobotState>& states,
+                                      const std::vector<Gait>& gaits,
+                                      const std::vector<Label>& labels,
+                                      const std::vector<double>& costs,
+                                      const std::vector<CostFeatures>& features);
+
+}  // namespace flatland::planning

@@ -1,0 +1,44 @@
+// The execution cost of JFR 2009 section 6.3: how hard it is for the robot to stand at a pose,
+// from the terrain under its footprint. Seven features, in the paper's order:
+//   0 roll + tilt of the plane fitted under the footprint (rad, in the robot's frame)
+//   1 mean squared deviation of the terrain from that plane (in units of max_step_m squared)
+//   2 maximum deviation from it (in units of max_step_m)
+//   3 mean |pitch| + |roll| of the surface normals (rad, robot frame)
+//   4 normal spread (1 - length of the mean unit normal)
+//   5 projected-area ratio of missing data (share of the footprint with no surface)
+//   6 the gait's constant (its cost per metre)
+// The cost of moving a distance d is d * sum_k w_k f_k (weights: planning.cost_weights).
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include "planning/plan.h"
+#include "planning/terrain.h"
+
+namespace flatland::planning {
+
+struct FootprintCost {
+  CostFeatures features{};
+  double weighted = 0;  // sum_k w_k f_k, per metre
+};
+
+class ExecutionCost {
+ public:
+  ExecutionCost(const TerrainGrid& grid, const RobotProfile& robot, std::vector<double> weights);
+
+  // The robot standing at `xy` with heading `theta` on terrain near height `base_z_m`, using
+  // `gait`. None when that is impossible: something between a step above its base and its
+  // height (a wall, an overhang lower than the robot), a plane under it steeper than it can
+  // walk (stairs for the stair gait), or more than half the footprint without terrain.
+  std::optional<FootprintCost> evaluate(const Eigen::Vector2d& xy, double theta, double base_z_m,
+                                        const GaitProfile& gait) const;
+  double weight(int feature) const { return weights_[feature]; }
+
+ private:
+  const TerrainGrid& grid_;
+  const RobotProfile& robot_;
+  std::vector<double> weights_;
+};
+
+}  // namespace flatland::planning

@@ -1,0 +1,384 @@
+#include "planning/terrain.h"
+
+#include <algorithm>
+#include <cmath>
+#include <queue>
+
+namespace flatland::planning {
+namespace {
+
+// Polygons steeper than this (|normal z| below it, about 78 degrees) are obstacles standing
+// in the columns they cross, not surfaces.
+constexpr double kSurfaceMinNormalZ = 0.2;
+// Surfaces of one column closer than this are one surface (overlapping map polygons).
+constexpr float kSameSurfaceM = 0.02f;
+// A grid larger than this (cells) means a corrupt or absurd map, not terrain.
+constexpr size_t kMaxGridCells = size_t{4000} * 4000;
+
+struct ColumnItems {
+  std::vector<std::pair<uint32_t, ColumnSurface>> surfaces;
+  std::vector<std::pair<uint32_t, ColumnObstacle>> obstacles;
+};
+
+double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
+
+double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                       const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double length2 = ab.squaredNorm();
+  const double t = length2 > 0 ? std::clamp((p - a).dot(ab) / length2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+}  // namespace
+
+TerrainGrid::TerrainGrid(const Eigen::Vector2d& origin_m, double resolution_m, int nx, int ny,
+                         std::vector<uint32_t> surface_offsets, std::vector<ColumnSurface> surfaces,
+                         std::vector<uint32_t> obstacle_offsets,
+                         std::vector<ColumnObstacle> obstacles)
+    : origin_m_(origin_m),
+      resolution_m_(resolution_m),
+      nx_(nx),
+      ny_(ny),
+      surface_offsets_(std::move(surface_offsets)),
+      surfaces_(std::move(surfaces)),
+      obstacle_offsets_(std::move(obstacle_offsets)),
+      obstacles_(std::move(obstacles)) {}
+
+std::optional<GridCell> TerrainGrid::cellAt(const Eigen::Vector2d& xy_m) const {
+  const Eigen::Vector2d g = (xy_m - origin_m_) / resolution_m_;
+  const GridCell cell{static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y()))};
+  if (!contains(cell.ix, cell.iy)) return std::nullopt;
+  return cell;
+}
+
+std::span<const ColumnSurface> TerrainGrid::column(int ix, int iy) const {
+  if (!contains(ix, iy)) return {};
+  const size_t c = static_cast<size_t>(iy) * nx_ + ix;
+  return {surfaces_.data() + surface_offsets_[c], surfaces_.data() + surface_offsets_[c + 1]};
+}
+
+std::span<ColumnSurface> TerrainGrid::column(int ix, int iy) {
+  if (!contains(ix, iy)) return {};
+  const size_t c = static_cast<size_t>(iy) * nx_ + ix;
+  return {surfaces_.data() + surface_offsets_[c], surfaces_.data() + surface_offsets_[c + 1]};
+}
+
+std::span<const ColumnObstacle> TerrainGrid::obstacles(int ix, int iy) const {
+  if (!contains(ix, iy)) return {};
+  const size_t c = static_cast<size_t>(iy) * nx_ + ix;
+  return {obstacles_.data() + obstacle_offsets_[c], obstacles_.data() + obstacle_offsets_[c + 1]};
+}
+
+int TerrainGrid::surfaceNear(int ix, int iy, double z_m, double tolerance_m) const {
+  const auto surfaces = column(ix, iy);
+  int best = -1;
+  double best_dz = tolerance_m;
+  for (size_t i = 0; i < surfaces.size(); ++i) {
+    const double dz = std::abs(surfaces[i].z_m - z_m);
+    if (dz <= best_dz) best = static_cast<int>(i), best_dz = dz;
+  }
+  return best;
+}
+
+int Decomposition::regionAt(const Eigen::Vector3d& p_W, double tolerance_m) const {
+  const auto cell = grid.cellAt(p_W.head<2>());
+  if (!cell) return -1;
+  const int s = grid.surfaceNear(cell->ix, cell->iy, p_W.z(), tolerance_m);
+  return s < 0 ? -1 : grid.column(cell->ix, cell->iy)[s].region;
+}
+
+double maxStep(const RobotProfile& robot, Label label) {
+  return label == Label::kStairs ? robot.max_stair_rise_m : robot.max_step_m;
+}
+
+bool standable(const ColumnSurface& s, const RobotProfile& robot) {
+  if (s.label == Label::kVertical || s.label == Label::kNone) return false;
+  if (s.normal_W.z() < std::cos(robot.max_slope_deg * M_PI / 180)) return false;
+  return s.clearance() >= robot.height_m;
+}
+
+Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotProfile& robot,
+                        double resolution_m) {
+  Decomposition out;
+  // Extent of the terrain, one cell of margin.
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector2d hi = -lo;
+  for (const auto& p : polygons) {
+    for (const auto& v : p.polygon.vertices3d()) {
+      if (!v.allFinite()) continue;
+      lo = lo.cwiseMin(v.head<2>());
+      hi = hi.cwiseMax(v.head<2>());
+    }
+  }
+  if (!(lo.x() <= hi.x())) return out;
+  lo -= Eigen::Vector2d::Constant(resolution_m);
+  hi += Eigen::Vector2d::Constant(resolution_m);
+  const Eigen::Vector2d size_cells = ((hi - lo) / resolution_m).array().ceil();
+  if (size_cells.x() * size_cells.y() > static_cast<double>(kMaxGridCells)) {
+    // Keep the part around the origin of the largest plausible size.
+    const double half = std::sqrt(static_cast<double>(kMaxGridCells)) * resolution_m / 2;
+    lo = lo.cwiseMax(Eigen::Vector2d::Constant(-half));
+    hi = hi.cwiseMin(Eigen::Vector2d::Constant(half));
+  }
+  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / resolution_m));
+  const int ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / resolution_m));
+  auto centre = [&](int ix, int iy) {
+    return Eigen::Vector2d(lo + resolution_m * Eigen::Vector2d(ix + 0.5, iy + 0.5));
+  };
+  auto cellRange = [&](const Eigen::Vector2d& a, const Eigen::Vector2d& b, int& x0, int& y0,
+                       int& x1, int& y1) {
+    x0 = std::max(0, static_cast<int>(std::floor((a.x() - lo.x()) / resolution_m)));
+    y0 = std::max(0, static_cast<int>(std::floor((a.y() - lo.y()) / resolution_m)));
+    x1 = std::min(nx - 1, static_cast<int>(std::floor((b.x() - lo.x()) / resolution_m)));
+    y1 = std::min(ny - 1, static_cast<int>(std::floor((b.y() - lo.y()) / resolution_m)));
+  };
+
+  // OVERLAP sets: which polygons cross which column, as surfaces or as obstacles.
+  ColumnItems items;
+  std::vector<Eigen::Vector2d> xy;
+  for (const auto& p : polygons) {
+    const auto& vertices = p.polygon.vertices3d();
+    if (vertices.size() < 3) continue;
+    Eigen::Vector3d n = p.polygon.plane().normal();
+    double offset = p.polygon.plane().offset();
+    if (n.z() < 0) n = -n, offset = -offset;
+    xy.clear();
+    Eigen::Vector2d a = xy.emplace_back(vertices[0].head<2>()), b = a;
+    float z_lo = static_cast<float>(vertices[0].z()), z_hi = z_lo;
+    for (size_t i = 1; i < vertices.size(); ++i) {
+      xy.emplace_back(vertices[i].head<2>());
+      a = a.cwiseMin(xy.back()), b = b.cwiseMax(xy.back());
+      z_lo = std::min(z_lo, static_cast<float>(vertices[i].z()));
+      z_hi = std::max(z_hi, static_cast<float>(vertices[i].z()));
+    }
+    int x0, y0, x1, y1;
+    if (n.z() >= kSurfaceMinNormalZ) {
+      // The x-y projection keeps the vertex order, reversed when seen from below.
+      const double orientation = p.polygon.plane().normal().z() >= 0 ? 1 : -1;
+      cellRange(a, b, x0, y0, x1, y1);
+      for (int iy = y0; iy <= y1; ++iy) {
+        for (int ix = x0; ix <= x1; ++ix) {
+          const Eigen::Vector2d c = centre(ix, iy);
+          bool inside = true;
+          for (size_t i = 0; i < xy.size() && inside; ++i) {
+            const Eigen::Vector2d& e0 = xy[i];
+            const Eigen::Vector2d& e1 = xy[(i + 1) % xy.size()];
+            inside = orientation * cross2(e1 - e0, c - e0) >= -1e-12;
+          }
+          if (!inside) continue;
+          ColumnSurface s;
+          s.z_m = static_cast<float>(-(n.x() * c.x() + n.y() * c.y() + offset) / n.z());
+          s.normal_W = n.cast<float>();
+          s.label = p.label;
+          s.polygon_id = p.id;
+          items.surfaces.emplace_back(static_cast<uint32_t>(iy * nx + ix), s);
+        }
+      }
+    } else {
+      // A wall-like polygon occupies [z_lo, z_hi] in the columns its x-y shadow touches.
+      const double reach = 0.5 * resolution_m;
+      cellRange(a - Eigen::Vector2d::Constant(reach), b + Eigen::Vector2d::Constant(reach), x0, y0,
+                x1, y1);
+      for (int iy = y0; iy <= y1; ++iy) {
+        for (int ix = x0; ix <= x1; ++ix) {
+          const Eigen::Vector2d c = centre(ix, iy);
+          double d = std::numeric_limits<double>::infinity();
+          for (size_t i = 0; i < xy.size(); ++i)
+            d = std::min(d, segmentDistance(c, xy[i], xy[(i + 1) % xy.size()]));
+          if (d <= reach) {
+            items.obstacles.emplace_back(static_cast<uint32_t>(iy * nx + ix),
+                                         ColumnObstacle{z_lo, z_hi});
+          }
+        }
+      }
+    }
+  }
+
+  // Columns: surfaces bottom to top (near-duplicates merged), each with its free range.
+  auto byColumn = [](const auto& l, const auto& r) { return l.first < r.first; };
+  std::sort(items.surfaces.begin(), items.surfaces.end(), [](const auto& l, const auto& r) {
+    return l.first != r.first ? l.first < r.first : l.second.z_m < r.second.z_m;
+  });
+  std::sort(items.obstacles.begin(), items.obstacles.end(), byColumn);
+  const size_t columns = static_cast<size_t>(nx) * ny;
+  std::vector<uint32_t> offsets(columns + 1, 0), obstacle_offsets(columns + 1, 0);
+  std::vector<ColumnSurface> surfaces;
+  std::vector<ColumnObstacle> obstacles;
+  surfaces.reserve(items.surfaces.size());
+  obstacles.reserve(items.obstacles.size());
+  size_t si = 0, oi = 0;
+  for (size_t c = 0; c < columns; ++c) {
+    offsets[c] = static_cast<uint32_t>(surfaces.size());
+    obstacle_offsets[c] = static_cast<uint32_t>(obstacles.size());
+    const size_t first = surfaces.size();
+    for (; si < items.surfaces.size() && items.surfaces[si].first == c; ++si) {
+      const ColumnSurface& s = items.surfaces[si].second;
+      if (surfaces.size() > first && s.z_m - surfaces.back().z_m < kSameSurfaceM) continue;
+      surfaces.push_back(s);
+    }
+    const size_t obstacles_begin = oi;
+    for (; oi < items.obstacles.size() && items.obstacles[oi].first == c; ++oi)
+      obstacles.push_back(items.obstacles[oi].second);
+    for (size_t k = first; k < surfaces.size(); ++k) {
+      ColumnSurface& s = surfaces[k];
+      // Anything higher than a step above the surface is an obstacle over it (a stair rise on
+      // stairs, whose risers stand under the nose of the tread above).
+      const float above = s.z_m + static_cast<float>(maxStep(robot, s.label));
+      if (k + 1 < surfaces.size()) {
+        for (size_t j = k + 1; j < surfaces.size(); ++j) {
+          if (surfaces[j].z_m > above) {
+            s.ceiling_m = surfaces[j].z_m;
+            break;
+          }
+        }
+      }
+      for (size_t o = obstacles_begin; o < oi; ++o) {
+        const ColumnObstacle& ob = items.obstacles[o].second;
+        if (ob.top_m > above) s.ceiling_m = std::min(s.ceiling_m, std::max(ob.bottom_m, s.z_m));
+      }
+    }
+  }
+  offsets[columns] = static_cast<uint32_t>(surfaces.size());
+  obstacle_offsets[columns] = static_cast<uint32_t>(obstacles.size());
+  out.grid = TerrainGrid(lo, resolution_m, nx, ny, std::move(offsets), std::move(surfaces),
+                         std::move(obstacle_offsets), std::move(obstacles));
+  TerrainGrid& grid = out.grid;
+
+  // Flood fill: neighbouring standable surfaces of one label, within a step, and of one
+  // ceiling class (open sky or not) form a region.
+  struct Node {
+    int ix, iy, s;
+  };
+  std::vector<std::vector<Node>> members;
+  auto sameClass = [](const ColumnSurface& a, const ColumnSurface& b) {
+    return a.label == b.label && std::isinf(a.ceiling_m) == std::isinf(b.ceiling_m);
+  };
+  constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+  for (int iy = 0; iy < ny; ++iy) {
+    for (int ix = 0; ix < nx; ++ix) {
+      auto column = grid.column(ix, iy);
+      for (int s = 0; s < static_cast<int>(column.size()); ++s) {
+        if (column[s].region >= 0 || !standable(column[s], robot)) continue;
+        const int id = static_cast<int>(members.size());
+        members.emplace_back();
+        std::vector<Node> stack{{ix, iy, s}};
+        column[s].region = id;
+        while (!stack.empty()) {
+          const Node node = stack.back();
+          stack.pop_back();
+          members[id].push_back(node);
+          const ColumnSurface& here = grid.column(node.ix, node.iy)[node.s];
+          for (int k = 0; k < 4; ++k) {
+            const int jx = node.ix + kDx[k], jy = node.iy + kDy[k];
+            auto next = grid.column(jx, jy);
+            const int j = grid.surfaceNear(jx, jy, here.z_m, maxStep(robot, here.label));
+            if (j < 0 || next[j].region >= 0 || !standable(next[j], robot) ||
+                !sameClass(here, next[j]))
+              continue;
+            next[j].region = id;
+            stack.push_back({jx, jy, j});
+          }
+        }
+      }
+    }
+  }
+
+  // Aggregation: regions of one label that differ only by their upper surface merge, unless
+  // the merged region would cover some column twice.
+  std::vector<int> parent(members.size());
+  for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
+  auto root = [&](int r) {
+    while (parent[r] != r) r = parent[r] = parent[parent[r]];
+    return r;
+  };
+  std::vector<std::vector<uint32_t>> columns_of(members.size());
+  for (size_t r = 0; r < members.size(); ++r) {
+    for (const Node& n : members[r]) columns_of[r].push_back(n.iy * nx + n.ix);
+    std::sort(columns_of[r].begin(), columns_of[r].end());
+  }
+  auto overlap = [&](int a, int b) {
+    const auto &ca = columns_of[a], &cb = columns_of[b];
+    size_t i = 0, j = 0;
+    while (i < ca.size() && j < cb.size()) {
+      if (ca[i] == cb[j]) return true;
+      ca[i] < cb[j] ? ++i : ++j;
+    }
+    return false;
+  };
+  for (size_t r = 0; r < members.size(); ++r) {
+    for (const Node& n : members[r]) {
+      const ColumnSurface& here = grid.column(n.ix, n.iy)[n.s];
+      for (int k = 0; k < 4; ++k) {
+        const int jx = n.ix + kDx[k], jy = n.iy + kDy[k];
+        const int j = grid.surfaceNear(jx, jy, here.z_m, maxStep(robot, here.label));
+        if (j < 0) continue;
+        const ColumnSurface& there = grid.column(jx, jy)[j];
+        if (there.region < 0 || there.label != here.label) continue;
+        const int a = root(static_cast<int>(r)), b = root(there.region);
+        if (a == b || overlap(a, b)) continue;
+        parent[b] = a;
+        columns_of[a].insert(columns_of[a].end(), columns_of[b].begin(), columns_of[b].end());
+        std::sort(columns_of[a].begin(), columns_of[a].end());
+        columns_of[b].clear();
+      }
+    }
+  }
+  // Dense ids for the aggregated regions, statistics and adjacency.
+  std::vector<int> dense(members.size(), -1);
+  for (size_t r = 0; r < members.size(); ++r) {
+    const int top = root(static_cast<int>(r));
+    if (dense[top] < 0) {
+      dense[top] = static_cast<int>(out.regions.size());
+      out.regions.emplace_back();
+      out.regions.back().id = dense[top];
+      out.regions.back().min_z_m = std::numeric_limits<double>::infinity();
+      out.regions.back().max_z_m = -std::numeric_limits<double>::infinity();
+    }
+  }
+  const double cell_area = resolution_m * resolution_m;
+  for (size_t r = 0; r < members.size(); ++r) {
+    Region& region = out.regions[dense[root(static_cast<int>(r))]];
+    for (const Node& n : members[r]) {
+      ColumnSurface& s = grid.column(n.ix, n.iy)[n.s];
+      s.region = region.id;
+      region.label = s.label;
+      region.under_ceiling = region.under_ceiling || !std::isinf(s.ceiling_m);
+      region.cells += 1;
+      region.centroid_W += Eigen::Vector3d(centre(n.ix, n.iy).x(), centre(n.ix, n.iy).y(), s.z_m);
+      region.min_z_m = std::min(region.min_z_m, static_cast<double>(s.z_m));
+      region.max_z_m = std::max(region.max_z_m, static_cast<double>(s.z_m));
+    }
+  }
+  for (Region& region : out.regions) {
+    region.area_m2 = region.cells * cell_area;
+    region.centroid_W /= static_cast<double>(std::max<size_t>(region.cells, 1));
+  }
+  for (int iy = 0; iy < ny; ++iy) {
+    for (int ix = 0; ix < nx; ++ix) {
+      for (const ColumnSurface& here : grid.column(ix, iy)) {
+        if (here.region < 0) continue;
+        for (int k = 0; k < 4; ++k) {
+          const int jx = ix + kDx[k], jy = iy + kDy[k];
+          const double step =
+              std::max(robot.max_step_m, here.label == Label::kStairs ? robot.max_stair_rise_m : 0);
+          const int j = grid.surfaceNear(jx, jy, here.z_m, step);
+          if (j < 0) continue;
+          const int other = grid.column(jx, jy)[j].region;
+          if (other < 0 || other == here.region) continue;
+          auto& list = out.regions[here.region].neighbours;
+          if (std::find(list.begin(), list.end(), other) == list.end()) list.push_back(other);
+          auto& back = out.regions[other].neighbours;
+          if (std::find(back.begin(), back.end(), here.region) == back.end())
+            back.push_back(here.region);
+        }
+      }
+    }
+  }
+  for (Region& region : out.regions) std::sort(region.neighbours.begin(), region.neighbours.end());
+  return out;
+}
+
+}  // namespace flatland::planning

@@ -1,0 +1,190 @@
+#include "planning/astar_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "terrain_maps.h"
+
+namespace flatland::planning {
+namespace {
+
+struct PlanningSetup {
+  RobotProfile robot;
+  PlanningConfig config;
+  Decomposition terrain;
+};
+
+// Terrain mapped from `world`; planning without a wall-clock limit so that the expansion
+// budget alone bounds the search (deterministic results).
+PlanningSetup setup(const std::string& world, double robot_height_m = 0) {
+  PlanningSetup s;
+  s.robot = *loadRobotProfile(flatland::testing::sourcePath("config/robots/rhex.yaml"));
+  if (robot_height_m > 0) s.robot.height_m = robot_height_m;
+  s.config.max_planning_time_ms = 1e9;
+  s.terrain = decompose(testing::mappedWorld(world), s.robot, s.config.grid_resolution_m);
+  return s;
+}
+
+StatusOr<Plan> planFor(const PlanningSetup& s, const Eigen::Vector3d& start, double theta,
+                       const Eigen::Vector3d& goal, double aggressiveness = 0.5) {
+  AStarPlanner planner(s.terrain, s.robot, s.config);
+  PrimitiveQuery query;
+  query.request.start = {start, theta};
+  query.request.goal_W = goal;
+  query.request.aggressiveness = aggressiveness;
+  return planner.plan(query);
+}
+
+std::vector<RobotState> waypoints(const Plan& plan) {
+  std::vector<RobotState> out;
+  for (const auto& s : plan.segments) out.insert(out.end(), s.waypoints.begin(), s.waypoints.end());
+  return out;
+}
+
+void print(const char* what, const Plan& plan) {
+  std::printf("%s: reached %d cost %.2f expansions %zu, %.1f ms\n", what, plan.reached_goal,
+              plan.cost, plan.expansions, plan.planning_ms);
+  for (const auto& s : plan.segments) {
+    std::printf("  %-14s on %-7s %.2f m cost %.2f, ends at (%.2f %.2f %.2f)\n",
+                std::string(gaitName(s.gait)).c_str(), std::string(labelName(s.terrain)).c_str(),
+                s.length_m, s.cost, s.waypoints.back().position_W.x(),
+                s.waypoints.back().position_W.y(), s.waypoints.back().position_W.z());
+  }
+}
+
+// Measured: 4.93 m of fast walk on ground, cost 5.5.
+TEST(AStarPlannerTest, FiveMetresOnFlatGround) {
+  const PlanningSetup s = setup("flat");
+  const auto plan = planFor(s, {1, 0, 0}, 0, {6, 0, 0});
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("flat 5 m", *plan);
+  EXPECT_TRUE(plan->reached_goal);
+  double length = 0;
+  for (const auto& segment : plan->segments) {
+    EXPECT_EQ(segment.terrain, Label::kGround);
+    if (segment.length_m > 0) {
+      EXPECT_EQ(segment.gait, Gait::kFastWalk);
+    }
+    length += segment.length_m;
+  }
+  EXPECT_GT(length, 4.7);
+  EXPECT_LT(length, 5.4);
+  const RobotState end = waypoints(*plan).back();
+  EXPECT_LT((end.position_W - Eigen::Vector3d(6, 0, 0)).norm(), 0.15 + 0.05);
+}
+
+// The box spans x 2.8-5.2, y -0.8-0.8: the robot (0.40 m wide) passes beside it.
+TEST(AStarPlannerTest, DetoursAroundTheDumpster) {
+  const PlanningSetup s = setup("dumpster");
+  const auto plan = planFor(s, {1.0, 0.8, 0}, 0, {7.5, 0, 0});
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("dumpster", *plan);
+  EXPECT_TRUE(plan->reached_goal);
+  bool passed = false;
+  for (const RobotState& w : waypoints(*plan)) {
+    const Eigen::Vector3d& p = w.position_W;
+    if (p.x() > 2.8 - 0.1 && p.x() < 5.2 + 0.1) {
+      EXPECT_GT(std::abs(p.y()), 0.8 + 0.2) << "waypoint in the box at " << p.transpose();
+      passed = true;
+    }
+  }
+  EXPECT_TRUE(passed);
+}
+
+// The overhang of two_level (x 0.5-2.5, y -4.5 to -2.5, underside 0.35 m): the 0.30 m robot
+// goes under it, a 0.50 m one never does.
+TEST(AStarPlannerTest, NoPathUnderAnOverhangLowerThanTheRobot) {
+  auto under = [](const Plan& plan) {
+    for (const RobotState& w : waypoints(plan)) {
+      const Eigen::Vector3d& p = w.position_W;
+      if (p.x() > 0.5 && p.x() < 2.5 && p.y() > -4.5 && p.y() < -2.5) return true;
+    }
+    return false;
+  };
+  const Eigen::Vector3d start(1.5, -1.2, 0), goal(1.5, -3.2, 0);
+  const PlanningSetup low = setup("two_level"), tall = setup("two_level", 0.5);
+  const auto fits = planFor(low, start, -M_PI / 2, goal);
+  const auto blocked = planFor(tall, start, -M_PI / 2, goal);
+  ASSERT_TRUE(fits.ok() && blocked.ok());
+  print("overhang, 0.30 m robot", *fits);
+  print("overhang, 0.50 m robot", *blocked);
+  EXPECT_TRUE(under(*fits));
+  EXPECT_FALSE(under(*blocked));
+  EXPECT_FALSE(blocked->reached_goal);
+}
+
+// Up the two_level stairs: the stair segment is climbed with the stair gait.
+TEST(AStarPlannerTest, ClimbsTheStairsWithTheStairGait) {
+  const PlanningSetup s = setup("two_level");
+  const auto plan = planFor(s, {3.0, -1.0, 0}, 0, {5.5, -1.0, 0.85}, 1.0);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("stairs", *plan);
+  EXPECT_TRUE(plan->reached_goal);
+  double stairs_m = 0;
+  for (const auto& segment : plan->segments) {
+    if (segment.terrain == Label::kStairs) {
+      EXPECT_EQ(segment.gait, Gait::kStairClimb);
+      stairs_m += segment.length_m;
+    }
+  }
+  EXPECT_GT(stairs_m, 1.0);
+  EXPECT_NEAR(waypoints(*plan).back().position_W.z(), 0.85, 0.03);
+}
+
+// Section 7: a bold operator (aggressiveness 1) gets a costlier plan from a longer search
+// that climbs towards the upper floor; a timid one (0.1) a cheap partial plan that stays on
+// the ground floor.
+TEST(AStarPlannerTest, AggressivenessTradesCostForProgress) {
+  PlanningSetup s = setup("two_level");
+  s.config.astar_max_expansions = 120000;
+  const Eigen::Vector3d start(3.0, -1.0, 0), target(5.5, -1.0, 0.85);
+  const auto bold = planFor(s, start, 0, target, 1.0);
+  const auto timid = planFor(s, start, 0, target, 0.1);
+  ASSERT_TRUE(bold.ok() && timid.ok());
+  print("bold", *bold);
+  print("timid", *timid);
+  EXPECT_TRUE(bold->reached_goal);
+  EXPECT_FALSE(timid->reached_goal);
+  EXPECT_GT(bold->cost, timid->cost);
+  EXPECT_GT(bold->expansions, timid->expansions);
+  EXPECT_LT(waypoints(*timid).back().position_W.z(), 0.05);
+}
+
+// A joystick direction 22 degrees left of the heading: the plan follows the line from the
+// start to the virtual goal (measured: at most 0.16 m off the line).
+TEST(AStarPlannerTest, FollowsAJoystickDirection) {
+  const PlanningSetup s = setup("flat");
+  AStarPlanner planner(s.terrain, s.robot, s.config);
+  PrimitiveQuery query;
+  query.request.start = {{1, 0, 0}, 0};
+  const Eigen::Vector2d direction = Eigen::Vector2d(1, 0.4).normalized();
+  query.request.direction = direction;
+  const auto plan = planner.plan(query);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("joystick", *plan);
+  double progress = 0, worst_lateral = 0;
+  for (const RobotState& w : waypoints(*plan)) {
+    const Eigen::Vector2d offset = w.position_W.head<2>() - Eigen::Vector2d(1, 0);
+    progress = std::max(progress, offset.dot(direction));
+    worst_lateral =
+        std::max(worst_lateral, std::abs(direction.x() * offset.y() - direction.y() * offset.x()));
+  }
+  std::printf("joystick: %.2f m along the line, at most %.2f m off it\n", progress, worst_lateral);
+  EXPECT_GT(progress, s.config.line_horizon_m - 0.2);
+  EXPECT_LT(worst_lateral, 0.25);  // the stated tolerance: a quarter of a metre
+}
+
+TEST(AStarPlannerTest, BadRequestsAreNamed) {
+  const PlanningSetup s = setup("flat");
+  const auto off_map = planFor(s, {100, 100, 0}, 0, {6, 0, 0});
+  EXPECT_EQ(off_map.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(off_map.status().message().find("start"), std::string::npos);
+  const auto nan = planFor(s, {1, 0, 0}, NAN, {6, 0, 0});
+  EXPECT_EQ(nan.status().code(), StatusCode::kInvalidArgument);
+  const auto bad_goal = planFor(s, {1, 0, 0}, 0, {NAN, 0, 0});
+  EXPECT_EQ(bad_goal.status().code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace flatland::planning

@@ -1,0 +1,48 @@
+// Terrain for planning tests: synthetic worlds mapped by the real mapping pipeline (renderer,
+// stereo depth noise, local model, merge, refinement, labels) with true poses, built once per
+// test binary.
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "mapping/polygon_map.h"
+#include "planning/terrain.h"
+#include "sensors/synthetic_source.h"
+#include "stereo/stereo_matcher.h"
+#include "test_data.h"
+
+namespace flatland::planning::testing {
+
+inline std::vector<TerrainPolygon> terrainOf(const mapping::PolygonMap& map) {
+  std::vector<TerrainPolygon> out;
+  for (const auto& [key, cell] : map.cells()) {
+    for (const auto& p : cell.polygons) out.push_back({p.id, p.label, p.polygon});
+  }
+  return out;
+}
+
+// The polygons of `world` mapped from every `stride`-th frame.
+inline const std::vector<TerrainPolygon>& mappedWorld(const std::string& world, int stride = 4) {
+  static std::map<std::string, std::vector<TerrainPolygon>> cache;
+  const std::string key = world + "/" + std::to_string(stride);
+  if (auto it = cache.find(key); it != cache.end()) return it->second;
+  auto source = sensors::SyntheticSource::open(
+      flatland::testing::sourcePath("config/worlds/" + world + ".yaml"),
+      sensors::SyntheticNoiseConfig{}, 0);
+  FLATLAND_CHECK(source.ok(), source.status().toString());
+  mapping::PolygonMap map{mapping::MappingConfig{}};
+  sensors::Frame frame;
+  for (int64_t k = 0; (*source)->next(frame).value(); k += stride) {
+    (*source)->seek(k + stride);
+    const sensors::PointCloud cloud =
+        stereo::depthToCloud(frame.depth, (*source)->info().camera, frame.color);
+    map.integrate({static_cast<uint64_t>(frame.index), *frame.T_W_C_true, cloud.points_C,
+                   cloud.colors, cloud.width});
+  }
+  return cache[key] = terrainOf(map);
+}
+
+}  // namespace flatland::planning::testing
