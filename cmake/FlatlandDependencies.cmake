@@ -19,6 +19,12 @@ target_link_libraries(flatland_pcl INTERFACE ${PCL_LIBRARIES})
 target_compile_definitions(flatland_pcl INTERFACE ${PCL_DEFINITIONS})
 add_library(flatland::pcl ALIAS flatland_pcl)
 
+find_package(ompl 1.5 REQUIRED)
+add_library(flatland_ompl INTERFACE)
+target_include_directories(flatland_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
+target_link_libraries(flatland_ompl INTERFACE ${OMPL_LIBRARIES})
+add_library(flatland::ompl ALIAS flatland_ompl)
+
 add_library(flatland_opencv INTERFACE)
 target_include_directories(flatland_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(flatland_opencv INTERFACE ${OpenCV_LIBS})

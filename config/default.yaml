@@ -120,8 +120,11 @@ planning:                         # JFR 2009 sections 6 and 7
   # spread, projected-area ratio (missing data), gait constant.
   cost_weights: [1.0, 4.0, 2.0, 1.0, 1.0, 2.0, 1.0]
   sbl_range_m: 0.5                # OMPL SBL on flat ground (JFR 2009 section 6.3; value: Flatland)
+  flat_ground_curves: reeds_shepp # car-like paths on flat ground: reeds_shepp | dubins (section 6.3)
+  ompl_seed: 7                    # OMPL random seed, set once per process (reproducible plans)
   max_planning_time_ms: 200       # Flatland
   transition_samples: 20          # transition configurations per region pair (section 6.4)
+  planning_time_weight: 0.01      # edge costs: planning time (ms) against execution (section 6.4)
   rls_forgetting: 0.98            # recursive least squares of a_p d + b_p (section 6.4)
   default_aggressiveness: 0.5     # section 7
   line_following_weight: 5.0      # joystick-direction penalty per metre off the line (section 7)

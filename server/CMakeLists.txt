@@ -26,7 +26,8 @@ flatland_module(mapping
   DEPS flatland::odometry PRIVATE_DEPS flatland::proto Boost::headers)
 flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_profile.cpp
   planning/terrain.cpp planning/execution_cost.cpp planning/astar_planner.cpp
-  DEPS flatland::core)
+  planning/ompl_planner.cpp planning/multi_region_planner.cpp
+  DEPS flatland::core PRIVATE_DEPS flatland::ompl)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp
   DEPS flatland::planning flatland::mapping flatland::proto)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp

@@ -6,6 +6,7 @@ width_m: 0.40              # footprint across
 height_m: 0.30             # clearance it needs: no path under a lower ceiling
 max_step_m: 0.08           # height change between neighbouring cells it walks over
 max_stair_rise_m: 0.22     # largest rise its stair-climbing gait takes
+turning_radius_m: 0.3      # of its car-like (Reeds-Shepp) paths on flat ground
 max_slope_deg: 25          # steepest plane it walks on
 gaits:
   - {name: fast_walk, speed_m_s: 0.5, cost_per_m: 1.0, turn_cost_per_rad: 0.2,

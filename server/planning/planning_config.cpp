@@ -12,16 +12,19 @@ Status PlanningConfig::validate() const {
                                           std::to_string(cost_weights.size()));
   }
   for (double w : cost_weights) RETURN_IF_ERROR(requireNonNegative("cost_weights", w));
-  return firstError({requirePositive("grid_resolution_m", grid_resolution_m),
-                     requireInRange("astar_theta_bins", astar_theta_bins, 4, 255),
-                     requirePositive("astar_max_expansions", astar_max_expansions),
-                     requirePositive("line_horizon_m", line_horizon_m),
-                     requirePositive("sbl_range_m", sbl_range_m),
-                     requirePositive("max_planning_time_ms", max_planning_time_ms),
-                     requirePositive("transition_samples", transition_samples),
-                     requireInRange("rls_forgetting", rls_forgetting, 0.5, 1),
-                     requireInRange("default_aggressiveness", default_aggressiveness, 0, 1),
-                     requireNonNegative("line_following_weight", line_following_weight)});
+  return firstError(
+      {requirePositive("grid_resolution_m", grid_resolution_m),
+       requireInRange("astar_theta_bins", astar_theta_bins, 4, 255),
+       requirePositive("astar_max_expansions", astar_max_expansions),
+       requirePositive("line_horizon_m", line_horizon_m),
+       requirePositive("sbl_range_m", sbl_range_m),
+       requireOneOf("flat_ground_curves", flat_ground_curves, {"reeds_shepp", "dubins"}),
+       requirePositive("max_planning_time_ms", max_planning_time_ms),
+       requirePositive("transition_samples", transition_samples),
+       requireNonNegative("planning_time_weight", planning_time_weight),
+       requireInRange("rls_forgetting", rls_forgetting, 0.5, 1),
+       requireInRange("default_aggressiveness", default_aggressiveness, 0, 1),
+       requireNonNegative("line_following_weight", line_following_weight)});
 }
 
 }  // namespace flatland::planning

@@ -19,9 +19,12 @@ struct PlanningConfig {
   // roll/tilt of the plane under the robot, mean squared deviation, max deviation, mean normal
   // pitch and roll, normal spread, projected-area ratio (missing data), gait constant.
   std::vector<double> cost_weights = {1.0, 4.0, 2.0, 1.0, 1.0, 2.0, 1.0};
-  double sbl_range_m = 0.5;  // OMPL SBL step for flat ground (section 6.3)
+  double sbl_range_m = 0.5;                        // OMPL SBL step for flat ground (section 6.3)
+  std::string flat_ground_curves = "reeds_shepp";  // reeds_shepp | dubins
+  int64_t ompl_seed = 7;                           // OMPL's random seed (set once per process)
   double max_planning_time_ms = 200;
   int transition_samples = 20;          // per region pair, section 6.4
+  double planning_time_weight = 0.01;   // cost units per ms of planning in edge costs
   double rls_forgetting = 0.98;         // cost model a_p d + b_p, section 6.4
   double default_aggressiveness = 0.5;  // section 7
   double line_following_weight = 5.0;   // section 7: joystick direction penalty
@@ -35,8 +38,11 @@ struct PlanningConfig {
     f("line_horizon_m", line_horizon_m);
     f("cost_weights", cost_weights);
     f("sbl_range_m", sbl_range_m);
+    f("flat_ground_curves", flat_ground_curves);
+    f("ompl_seed", ompl_seed);
     f("max_planning_time_ms", max_planning_time_ms);
     f("transition_samples", transition_samples);
+    f("planning_time_weight", planning_time_weight);
     f("rls_forgetting", rls_forgetting);
     f("default_aggressiveness", default_aggressiveness);
     f("line_following_weight", line_following_weight);

@@ -59,7 +59,8 @@ Status RobotProfile::validate() const {
       {requirePositive("length_m", length_m), requirePositive("width_m", width_m),
        requirePositive("height_m", height_m), requireNonNegative("max_step_m", max_step_m),
        requireNonNegative("max_stair_rise_m", max_stair_rise_m),
-       requireInRange("max_slope_deg", max_slope_deg, 0, 89)}));
+       requireInRange("max_slope_deg", max_slope_deg, 0, 89),
+       requirePositive("turning_radius_m", turning_radius_m)}));
   if (gaits.empty()) return fieldError("gaits", "a robot needs at least one gait");
   for (size_t i = 0; i < gaits.size(); ++i) {
     for (size_t j = 0; j < i; ++j) {

@@ -48,6 +48,7 @@ struct RobotProfile {
   double max_step_m = 0.08;
   double max_stair_rise_m = 0.22;
   double max_slope_deg = 25;
+  double turning_radius_m = 0.3;  // of its car-like flat-ground paths
   std::vector<GaitProfile> gaits;
 
   template <typename F>
@@ -59,6 +60,7 @@ struct RobotProfile {
     f("max_step_m", max_step_m);
     f("max_stair_rise_m", max_stair_rise_m);
     f("max_slope_deg", max_slope_deg);
+    f("turning_radius_m", turning_radius_m);
     f("gaits", gaits);
   }
   Status validate() const;

@@ -90,6 +90,18 @@ int Decomposition::regionAt(const Eigen::Vector3d& p_W, double tolerance_m) cons
   return s < 0 ? -1 : grid.column(cell->ix, cell->iy)[s].region;
 }
 
+std::optional<SurfaceRef> neighbourAcrossGap(const TerrainGrid& grid, const RobotProfile& robot,
+                                             int ix, int iy, int dx, int dy, double z_m,
+                                             double max_dz_m, int max_gap) {
+  for (int k = 1; k <= max_gap + 1; ++k) {
+    const int jx = ix + k * dx, jy = iy + k * dy;
+    if (!grid.contains(jx, jy)) return std::nullopt;
+    const int j = grid.surfaceNear(jx, jy, z_m, max_dz_m);
+    if (j >= 0 && standable(grid.column(jx, jy)[j], robot)) return SurfaceRef{{jx, jy}, j};
+  }
+  return std::nullopt;
+}
+
 double maxStep(const RobotProfile& robot, Label label) {
   return label == Label::kStairs ? robot.max_stair_rise_m : robot.max_step_m;
 }
@@ -361,12 +373,10 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
       for (const ColumnSurface& here : grid.column(ix, iy)) {
         if (here.region < 0) continue;
         for (int k = 0; k < 4; ++k) {
-          const int jx = ix + kDx[k], jy = iy + kDy[k];
-          const double step =
-              std::max(robot.max_step_m, here.label == Label::kStairs ? robot.max_stair_rise_m : 0);
-          const int j = grid.surfaceNear(jx, jy, here.z_m, step);
-          if (j < 0) continue;
-          const int other = grid.column(jx, jy)[j].region;
+          const auto next = neighbourAcrossGap(grid, robot, ix, iy, kDx[k], kDy[k], here.z_m,
+                                               robot.max_stair_rise_m, kMaxGapCells);
+          if (!next) continue;
+          const int other = grid.column(next->cell.ix, next->cell.iy)[next->index].region;
           if (other < 0 || other == here.region) continue;
           auto& list = out.regions[here.region].neighbours;
           if (std::find(list.begin(), list.end(), other) == list.end()) list.push_back(other);

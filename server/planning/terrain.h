@@ -103,6 +103,19 @@ struct Decomposition {
   int regionAt(const Eigen::Vector3d& p_W, double tolerance_m) const;
 };
 
+struct SurfaceRef {
+  GridCell cell;
+  int index = -1;  // in the column
+};
+
+// The first surface the robot may stand on going from (ix, iy) in direction (dx, dy) whose
+// height is within max_dz_m of z_m, across at most max_gap columns that have none (map
+// polygons leave gaps at stair risers and landing edges); none if there is no such surface.
+std::optional<SurfaceRef> neighbourAcrossGap(const TerrainGrid& grid, const RobotProfile& robot,
+                                             int ix, int iy, int dx, int dy, double z_m,
+                                             double max_dz_m, int max_gap);
+inline constexpr int kMaxGapCells = 3;
+
 // Largest height difference between neighbouring surfaces of one region for this label.
 double maxStep(const RobotProfile& robot, Label label);
 // True if the robot may stand on `s` (walkable label, slope, clearance).

@@ -1,0 +1,438 @@
+#include "planning/multi_region_planner.h"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+
+#include "planning/ompl_planner.h"
+
+namespace flatland::planning {
+namespace {
+
+constexpr double kTransitionMargin_m = 0.05;  // beyond half a robot length from the boundary
+constexpr double kMaxStairHeadingDeg = 20;    // stairs are climbed along their fall line
+constexpr double kFlatFallLine = 0.09;        // gradients under about 5 degrees are no slope
+constexpr int kMaxRefinements = 200;
+
+double elapsedMs(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - since)
+      .count();
+}
+
+}  // namespace
+
+RlsCostModel::RlsCostModel(double a0, double b0, double forgetting)
+    : theta_(a0, b0), P_(Eigen::Matrix2d::Identity() * 100), forgetting_(forgetting) {}
+
+void RlsCostModel::update(double distance_m, double cost) {
+  const Eigen::Vector2d x(distance_m, 1);
+  const Eigen::Vector2d k = P_ * x / (forgetting_ + x.dot(P_ * x));
+  theta_ += k * (cost - x.dot(theta_));
+  P_ = (P_ - k * x.transpose() * P_) / forgetting_;
+}
+
+struct MultiRegionPlanner::Transition {
+  int a = -1, b = -1;  // the regions it joins
+  RobotState state;    // heading from a towards b
+};
+
+MultiRegionPlanner::MultiRegionPlanner(RobotProfile robot, PlanningConfig config)
+    : robot_(std::move(robot)), config_(std::move(config)) {
+  // Initial models: the cheapest gait's cost per metre (execution), 1 ms per metre (planning).
+  for (Label label : {Label::kGround, Label::kStairs, Label::kUnknown}) {
+    const GaitProfile* gait =
+        label == Label::kStairs ? robot_.find(Gait::kStairClimb) : robot_.cheapestOn(label);
+    const double per_m = (gait ? gait->cost_per_m : 1.0) * config_.cost_weights[6];
+    cost_models_.emplace_back(per_m, 0, config_.rls_forgetting);
+    time_models_.emplace_back(1.0, 1.0, config_.rls_forgetting);
+  }
+}
+
+PrimitiveKind MultiRegionPlanner::kindOf(Label label) const {
+  if (label == Label::kGround || label == Label::kLevel) return PrimitiveKind::kFlat;
+  if (label == Label::kStairs) return PrimitiveKind::kStairs;
+  return PrimitiveKind::kAStar;
+}
+
+void MultiRegionPlanner::setTerrain(std::span<const TerrainPolygon> polygons) {
+  terrain_ = decompose(polygons, robot_, config_.grid_resolution_m);
+  // Each region's fall line from a plane z = a x + b y + c fitted to its surfaces.
+  fall_line_.assign(terrain_.regions.size(), Eigen::Vector2d::Zero());
+  std::vector<Eigen::Matrix3d> A(terrain_.regions.size(), Eigen::Matrix3d::Zero());
+  std::vector<Eigen::Vector3d> rhs(terrain_.regions.size(), Eigen::Vector3d::Zero());
+  const TerrainGrid& grid = terrain_.grid;
+  for (int iy = 0; iy < grid.ny(); ++iy) {
+    for (int ix = 0; ix < grid.nx(); ++ix) {
+      for (const ColumnSurface& s : grid.column(ix, iy)) {
+        if (s.region < 0) continue;
+        const Eigen::Vector2d c = grid.centre(ix, iy);
+        const Eigen::Vector3d x(c.x(), c.y(), 1);
+        A[s.region] += x * x.transpose();
+        rhs[s.region] += x * s.z_m;
+      }
+    }
+  }
+  for (size_t r = 0; r < terrain_.regions.size(); ++r) {
+    if (terrain_.regions[r].cells < 3) continue;
+    const Eigen::Vector3d plane = A[r].ldlt().solve(rhs[r]);
+    if (plane.allFinite() && plane.head<2>().norm() > kFlatFallLine)
+      fall_line_[r] = plane.head<2>().normalized();
+  }
+}
+
+std::vector<MultiRegionPlanner::Transition> MultiRegionPlanner::sampleTransitions() const {
+  const TerrainGrid& grid = terrain_.grid;
+  const double min_area = robot_.length_m * robot_.width_m;
+  auto usable = [&](int r) { return r >= 0 && terrain_.regions[r].area_m2 >= min_area; };
+  struct Crossing {
+    Eigen::Vector3d from, to;  // column centres on the a side and the b side
+  };
+  std::map<std::pair<int, int>, std::vector<Crossing>> crossings;
+  constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+  for (int iy = 0; iy < grid.ny(); ++iy) {
+    for (int ix = 0; ix < grid.nx(); ++ix) {
+      for (const ColumnSurface& here : grid.column(ix, iy)) {
+        if (!usable(here.region)) continue;
+        for (int k = 0; k < 4; ++k) {
+          const auto next = neighbourAcrossGap(grid, robot_, ix, iy, kDx[k], kDy[k], here.z_m,
+                                               robot_.max_stair_rise_m, kMaxGapCells);
+          if (!next) continue;
+          const ColumnSurface& there = grid.column(next->cell.ix, next->cell.iy)[next->index];
+          if (!usable(there.region) || there.region <= here.region) continue;
+          const Eigen::Vector2d c0 = grid.centre(ix, iy),
+                                c1 = grid.centre(next->cell.ix, next->cell.iy);
+          crossings[{here.region, there.region}].push_back(
+              {{c0.x(), c0.y(), here.z_m}, {c1.x(), c1.y(), there.z_m}});
+        }
+      }
+    }
+  }
+  std::vector<Transition> out;
+  const double back = 0.5 * robot_.length_m + kTransitionMargin_m;
+  const ExecutionCost cost(grid, robot_, config_.cost_weights);
+  for (auto& [pair, list] : crossings) {
+    const auto [a, b] = pair;
+    Eigen::Vector2d direction = Eigen::Vector2d::Zero();  // mean crossing direction a -> b
+    Eigen::Vector2d lo = list.front().from.head<2>(), hi = lo;
+    for (const Crossing& c : list) {
+      direction += (c.to - c.from).head<2>();
+      lo = lo.cwiseMin(c.from.head<2>()), hi = hi.cwiseMax(c.from.head<2>());
+    }
+    if (!(direction.norm() > 0)) continue;
+    direction.normalize();
+    // Spread the samples along the boundary's longer extent.
+    const int axis = (hi - lo).x() >= (hi - lo).y() ? 0 : 1;
+    std::sort(list.begin(), list.end(),
+              [axis](const Crossing& l, const Crossing& r) { return l.from[axis] < r.from[axis]; });
+    const size_t samples = std::min<size_t>(list.size(), config_.transition_samples);
+    const bool flat_a = kindOf(terrain_.regions[a].label) == PrimitiveKind::kFlat;
+    const bool flat_b = kindOf(terrain_.regions[b].label) == PrimitiveKind::kFlat;
+    for (size_t k = 0; k < samples; ++k) {
+      const Crossing& c = list[(2 * k + 1) * list.size() / (2 * samples)];
+      // On the flat side, half a robot back from the boundary, so that the flat planner can
+      // reach it with its walking gait and the other mode's planner makes the crossing.
+      Eigen::Vector2d xy = c.from.head<2>();
+      double z = c.from.z();
+      int region = a;
+      if (flat_b && !flat_a) {
+        xy = c.to.head<2>() + back * direction, z = c.to.z(), region = b;
+      } else if (flat_a && !flat_b) {
+        xy = c.from.head<2>() - back * direction;
+      }
+      const auto cell = grid.cellAt(xy);
+      if (!cell) continue;
+      const int s = grid.surfaceNear(cell->ix, cell->iy, z, robot_.max_step_m);
+      if (s < 0) continue;
+      const ColumnSurface& surface = grid.column(cell->ix, cell->iy)[s];
+      const double heading = std::atan2(direction.y(), direction.x());
+      // The robot must fit there with the gait of its side's mode.
+      const GaitProfile* gait = kindOf(surface.label) == PrimitiveKind::kStairs
+                                    ? robot_.find(Gait::kStairClimb)
+                                    : robot_.cheapestOn(surface.label);
+      if (surface.region != region || !gait || !cost.evaluate(xy, heading, surface.z_m, *gait))
+        continue;
+      out.push_back({a, b, {{xy.x(), xy.y(), surface.z_m}, heading}});
+    }
+  }
+  return out;
+}
+
+StatusOr<Plan> MultiRegionPlanner::planStairs(const RobotState& from, const RobotState& to,
+                                              const std::vector<int>& allowed) const {
+  const auto started = std::chrono::steady_clock::now();
+  Plan plan;
+  plan.planner = "stairs";
+  const GaitProfile* climb = robot_.find(Gait::kStairClimb);
+  const GaitProfile* turn = robot_.find(Gait::kTurnInPlace);
+  if (!climb) return plan;  // this robot does not climb stairs
+  const Eigen::Vector2d line = (to.position_W - from.position_W).head<2>();
+  const double length = line.norm();
+  if (!(length > 0)) return plan;
+  const Eigen::Vector2d heading_dir = line / length;
+  const double heading = std::atan2(heading_dir.y(), heading_dir.x());
+  // The heading must be up or down the fall line of the stairs crossed.
+  const double cos_max = std::cos(kMaxStairHeadingDeg * M_PI / 180);
+  for (int r : allowed) {
+    if (terrain_.regions[r].label != Label::kStairs || fall_line_[r].isZero()) continue;
+    if (std::abs(fall_line_[r].dot(heading_dir)) < cos_max) return plan;
+  }
+  const ExecutionCost cost(terrain_.grid, robot_, config_.cost_weights);
+  const TerrainGrid& grid = terrain_.grid;
+  std::vector<RobotState> states{from};
+  std::vector<Gait> gaits{Gait::kTurnInPlace};
+  std::vector<Label> labels{Label::kUnknown};
+  std::vector<double> costs{0};
+  std::vector<CostFeatures> features{CostFeatures{}};
+  // Turn in place towards the line first.
+  const double dtheta = std::remainder(heading - from.theta_rad, 2 * M_PI);
+  if (std::abs(dtheta) > 1e-3) {
+    if (!turn) return plan;
+    const int steps = static_cast<int>(std::ceil(std::abs(dtheta) / (10 * M_PI / 180)));
+    for (int k = 1; k <= steps; ++k) {
+      const double theta = from.theta_rad + dtheta * k / steps;
+      if (!cost.evaluate(from.position_W.head<2>(), theta, from.position_W.z(), *turn)) return plan;
+    }
+    states.push_back({from.position_W, heading});
+    gaits.push_back(Gait::kTurnInPlace);
+    const int region = terrain_.regionAt(from.position_W, robot_.max_step_m);
+    labels.push_back(region >= 0 ? terrain_.regions[region].label : Label::kUnknown);
+    costs.push_back(std::abs(dtheta) * turn->turn_cost_per_rad);
+    features.push_back(CostFeatures{});
+  }
+  // The 1D check along the line, following the surface height step by step.
+  const double step = grid.resolution();
+  const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
+  double z = from.position_W.z();
+  int gap = 0;  // columns in a row without terrain under the line (riser gaps)
+  for (int k = 1; k <= n; ++k) {
+    const Eigen::Vector2d xy = from.position_W.head<2>() + heading_dir * (length * k / n);
+    const auto cell = grid.cellAt(xy);
+    if (!cell) return plan;
+    const int s = grid.surfaceNear(cell->ix, cell->iy, z, robot_.max_stair_rise_m);
+    if (s < 0) {
+      if (++gap > kMaxGapCells) return plan;
+      continue;
+    }
+    gap = 0;
+    const ColumnSurface& surface = grid.column(cell->ix, cell->iy)[s];
+    if (!standable(surface, robot_) ||
+        std::find(allowed.begin(), allowed.end(), surface.region) == allowed.end())
+      return plan;
+    const auto footprint = cost.evaluate(xy, heading, surface.z_m, *climb);
+    if (!footprint) return plan;
+    z = surface.z_m;
+    const RobotState state{{xy.x(), xy.y(), z}, heading};
+    const double d = (state.position_W - states.back().position_W).norm();
+    CostFeatures f = footprint->features;
+    for (double& v : f) v *= d;
+    states.push_back(state);
+    gaits.push_back(Gait::kStairClimb);
+    labels.push_back(surface.label);
+    costs.push_back(d * footprint->weighted);
+    features.push_back(f);
+  }
+  plan.segments = segmentsFrom(states, gaits, labels, costs, features);
+  for (const auto& segment : plan.segments) plan.cost += segment.cost;
+  plan.reached_goal = true;
+  plan.expansions = static_cast<size_t>(n);
+  plan.planning_ms = elapsedMs(started);
+  return plan;
+}
+
+double MultiRegionPlanner::expectedCost(PrimitiveKind kind, double distance_m) const {
+  // Execution plus planning, divided by the chance that this primitive planner succeeds
+  // (Laplace-smoothed), so that routes through unreliable edges are tried last.
+  const int k = static_cast<int>(kind);
+  const double success = (successes_[k] + 1.0) / (attempts_[k] + 2.0);
+  return (cost_models_[k].predict(distance_m) +
+          config_.planning_time_weight * time_models_[k].predict(distance_m)) /
+         success;
+}
+
+StatusOr<Plan> MultiRegionPlanner::solveEdge(PrimitiveKind kind, const RobotState& from,
+                                             const RobotState& to, std::vector<int> allowed,
+                                             const PlanRequest& request) const {
+  PrimitiveQuery query;
+  query.request = request;
+  query.request.start = from;
+  query.request.goal_W = to.position_W;
+  query.request.direction.reset();
+  query.allowed_regions = std::move(allowed);
+  switch (kind) {
+    case PrimitiveKind::kFlat:
+      query.goal_theta_rad = to.theta_rad;
+      return OmplPlanner(terrain_, robot_, config_).plan(query);
+    case PrimitiveKind::kStairs:
+      return planStairs(from, to, query.allowed_regions);
+    case PrimitiveKind::kAStar:
+      return AStarPlanner(terrain_, robot_, config_).plan(query);
+  }
+  return invalidArgument("plan: unknown primitive planner");
+}
+
+StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionStats* stats) {
+  const auto started = std::chrono::steady_clock::now();
+  MultiRegionStats local;
+  MultiRegionStats& st = stats ? *stats : local;
+  st = {};
+  if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
+    return invalidArgument("plan: the start pose is not finite");
+  if (!request.direction && !request.goal_W.allFinite())
+    return invalidArgument("plan: the goal is not finite");
+  if (!(request.aggressiveness >= 0 && request.aggressiveness <= 1))
+    return invalidArgument("plan: aggressiveness must be within [0, 1]");
+  const double tolerance = robot_.max_stair_rise_m;
+  const int start_region = terrain_.regionAt(request.start.position_W, tolerance);
+  if (start_region < 0)
+    return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
+
+  auto fallBack = [&]() -> StatusOr<Plan> {
+    st.fell_back_to_astar = true;
+    PrimitiveQuery query;
+    query.request = request;
+    ASSIGN_OR_RETURN(Plan plan, AStarPlanner(terrain_, robot_, config_).plan(query));
+    plan.planner = "multi_region/astar";
+    plan.planning_ms = elapsedMs(started);
+    return plan;
+  };
+  const int goal_region = request.direction ? -1 : terrain_.regionAt(request.goal_W, tolerance);
+  if (goal_region < 0) return fallBack();
+
+  // Graph nodes: 0 start, 1 goal, then the transitions.
+  struct Node {
+    std::vector<int> regions;
+    RobotState state;
+    int a = -1;  // for transitions: the region its heading points away from
+  };
+  std::vector<Node> nodes{{{start_region}, request.start, -1},
+                          {{goal_region}, {request.goal_W, 0}, -1}};
+  for (const Transition& t : sampleTransitions()) nodes.push_back({{t.a, t.b}, t.state, t.a});
+  st.transitions = nodes.size() - 2;
+
+  struct Edge {
+    int from = 0, to = 0, region = 0;
+    double cost = 0;
+    bool solved = false, removed = false;
+    Plan plan;
+  };
+  std::vector<Edge> edges;
+  // Directed edges between nodes sharing a mode; the heading at a transition follows the
+  // direction of travel through it.
+  auto stateAt = [&](int node, int region, bool arriving) {
+    RobotState s = nodes[node].state;
+    if (node >= 2) {
+      const bool towards_b = arriving ? region == nodes[node].a : region != nodes[node].a;
+      if (!towards_b) s.theta_rad = std::remainder(s.theta_rad + M_PI, 2 * M_PI);
+    }
+    return s;
+  };
+  for (int u = 0; u < static_cast<int>(nodes.size()); ++u) {
+    for (int v = 0; v < static_cast<int>(nodes.size()); ++v) {
+      if (u == v || v == 0 || u == 1) continue;  // nothing leaves the goal or enters the start
+      // Moving along one boundary (two transitions of the same region pair) gets nowhere.
+      if (u >= 2 && v >= 2 && nodes[u].regions == nodes[v].regions) continue;
+      for (int m : nodes[u].regions) {
+        if (std::find(nodes[v].regions.begin(), nodes[v].regions.end(), m) ==
+            nodes[v].regions.end())
+          continue;
+        const PrimitiveKind kind = kindOf(terrain_.regions[m].label);
+        const Eigen::Vector3d line = nodes[v].state.position_W - nodes[u].state.position_W;
+        const double d = line.norm();
+        // VALID for the stairs mode: a line up or down the fall line.
+        if (kind == PrimitiveKind::kStairs && !fall_line_[m].isZero() &&
+            std::abs(fall_line_[m].dot(line.head<2>().normalized())) <
+                std::cos(kMaxStairHeadingDeg * M_PI / 180))
+          continue;
+        Edge edge;
+        edge.from = u, edge.to = v, edge.region = m;
+        edge.cost = expectedCost(kind, d);
+        edges.push_back(std::move(edge));
+      }
+    }
+  }
+  st.graph_edges = edges.size();
+
+  std::vector<std::vector<int>> out_edges(nodes.size());
+  for (int e = 0; e < static_cast<int>(edges.size()); ++e) out_edges[edges[e].from].push_back(e);
+  auto dijkstra = [&]() {
+    std::vector<double> dist(nodes.size(), std::numeric_limits<double>::infinity());
+    std::vector<int> via(nodes.size(), -1);
+    std::vector<bool> done(nodes.size(), false);
+    dist[0] = 0;
+    for (size_t iteration = 0; iteration < nodes.size(); ++iteration) {
+      int u = -1;
+      for (int k = 0; k < static_cast<int>(nodes.size()); ++k) {
+        if (!done[k] && (u < 0 || dist[k] < dist[u])) u = k;
+      }
+      if (u < 0 || std::isinf(dist[u])) break;
+      done[u] = true;
+      if (u == 1) break;
+      for (int e : out_edges[u]) {
+        if (edges[e].removed) continue;
+        if (dist[u] + edges[e].cost < dist[edges[e].to]) {
+          dist[edges[e].to] = dist[u] + edges[e].cost;
+          via[edges[e].to] = e;
+        }
+      }
+    }
+    std::vector<int> route;
+    if (via[1] < 0) return route;
+    for (int v = 1; v != 0; v = edges[via[v]].from) route.push_back(via[v]);
+    std::reverse(route.begin(), route.end());
+    return route;
+  };
+
+  // Lazy refinement: solve the cheapest route's edges until one route is solved throughout.
+  size_t expansions = 0;
+  for (int round = 0; round < kMaxRefinements; ++round) {
+    const std::vector<int> route = dijkstra();
+    if (route.empty()) break;
+    bool complete = true;
+    for (int e : route) {
+      Edge& edge = edges[e];
+      if (edge.solved) continue;
+      const PrimitiveKind kind = kindOf(terrain_.regions[edge.region].label);
+      std::vector<int> allowed = nodes[edge.from].regions;
+      allowed.insert(allowed.end(), nodes[edge.to].regions.begin(), nodes[edge.to].regions.end());
+      const RobotState from = stateAt(edge.from, edge.region, false);
+      const RobotState to = stateAt(edge.to, edge.region, true);
+      const auto solve_started = std::chrono::steady_clock::now();
+      auto solved = solveEdge(kind, from, to, std::move(allowed), request);
+      const double ms = elapsedMs(solve_started);
+      ++st.refinements;
+      const double d = (to.position_W - from.position_W).norm();
+      time_models_[int(kind)].update(d, ms);
+      attempts_[int(kind)] += 1;
+      if (!solved.ok() || !solved->reached_goal) {
+        edge.removed = true;
+        ++st.failed_edges;
+        complete = false;
+        break;
+      }
+      expansions += solved->expansions;
+      successes_[int(kind)] += 1;
+      cost_models_[int(kind)].update(d, solved->cost);
+      edge.cost = solved->cost;  // its planning time is spent
+      edge.solved = true;
+      edge.plan = std::move(*solved);
+      complete = false;  // its true cost may change the cheapest route: check again
+    }
+    if (!complete) continue;
+    Plan plan;
+    plan.planner = "multi_region";
+    plan.reached_goal = true;
+    for (int e : route) {
+      for (auto& segment : edges[e].plan.segments) plan.segments.push_back(segment);
+      plan.cost += edges[e].plan.cost;
+    }
+    plan.expansions = expansions;
+    plan.planning_ms = elapsedMs(started);
+    return plan;
+  }
+  return fallBack();
+}
+
+}  // namespace flatland::planning

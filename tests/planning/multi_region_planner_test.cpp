@@ -1,0 +1,139 @@
+#include "planning/multi_region_planner.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+
+#include "planning/ompl_planner.h"
+#include "terrain_maps.h"
+
+namespace flatland::planning {
+namespace {
+
+RobotProfile rhex() {
+  return *loadRobotProfile(flatland::testing::sourcePath("config/robots/rhex.yaml"));
+}
+
+void print(const char* what, const Plan& plan, const MultiRegionStats& stats) {
+  std::printf(
+      "%s: %s reached %d cost %.2f, %.1f ms, %zu transitions, %zu edges, %zu refinements (%zu "
+      "failed)%s\n",
+      what, plan.planner.c_str(), plan.reached_goal, plan.cost, plan.planning_ms, stats.transitions,
+      stats.graph_edges, stats.refinements, stats.failed_edges,
+      stats.fell_back_to_astar ? ", fell back to A*" : "");
+  for (const auto& s : plan.segments) {
+    std::printf("  %-14s on %-7s %.2f m cost %.2f, ends at (%.2f %.2f %.2f)\n",
+                std::string(gaitName(s.gait)).c_str(), std::string(labelName(s.terrain)).c_str(),
+                s.length_m, s.cost, s.waypoints.back().position_W.x(),
+                s.waypoints.back().position_W.y(), s.waypoints.back().position_W.z());
+  }
+}
+
+TEST(RlsCostModelTest, LearnsALine) {
+  RlsCostModel model(1.0, 0.0, 0.98);
+  for (int k = 0; k < 50; ++k)
+    model.update(0.5 + 0.1 * (k % 20), 3.0 * (0.5 + 0.1 * (k % 20)) + 0.7);
+  EXPECT_NEAR(model.a(), 3.0, 0.05);
+  EXPECT_NEAR(model.b(), 0.7, 0.05);
+  EXPECT_NEAR(model.predict(2.0), 6.7, 0.1);
+}
+
+TEST(OmplPlannerTest, FlatGroundWithSblAndRrtConnect) {
+  const RobotProfile robot = rhex();
+  PlanningConfig config;
+  config.max_planning_time_ms = 2000;
+  const Decomposition terrain =
+      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
+  PrimitiveQuery query;
+  query.request.start = {{1, 0, 0}, 0};
+  query.request.goal_W = {6, 0, 0};
+  for (SamplingPlanner algorithm : {SamplingPlanner::kSbl, SamplingPlanner::kRrtConnect}) {
+    const auto plan = OmplPlanner(terrain, robot, config, algorithm).plan(query);
+    ASSERT_TRUE(plan.ok()) << plan.status();
+    std::printf("%s: reached %d cost %.2f, %.1f ms\n", plan->planner.c_str(), plan->reached_goal,
+                plan->cost, plan->planning_ms);
+    EXPECT_TRUE(plan->reached_goal);
+    ASSERT_FALSE(plan->segments.empty());
+    const Eigen::Vector3d end = plan->segments.back().waypoints.back().position_W;
+    EXPECT_LT((end - query.request.goal_W).norm(), 0.2);
+    double length = 0;
+    for (const auto& s : plan->segments) {
+      EXPECT_EQ(s.terrain, Label::kGround);
+      length += s.length_m;
+    }
+    EXPECT_LT(length, 6.5);  // 5 m straight; car-like curves allow some slack
+  }
+  PrimitiveQuery off = query;
+  off.request.goal_W = {100, 0, 0};
+  EXPECT_EQ(OmplPlanner(terrain, robot, config).plan(off).status().code(),
+            StatusCode::kFailedPrecondition);
+}
+
+// JFR 2009's two-level problem: from the ground floor to the upper floor 1.02 m up, over the
+// stairs with the stair gait, the floors with the fast walk.
+TEST(MultiRegionPlannerTest, TwoLevelUpTheStairs) {
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(testing::mappedWorld("two_level"));
+  PlanRequest request;
+  request.start = {{2.0, -1.0, 0}, 0};
+  request.goal_W = {7.0, -0.8, 1.02};
+  MultiRegionStats stats;
+  const auto plan = planner.plan(request, &stats);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("two_level", *plan, stats);
+  EXPECT_TRUE(plan->reached_goal);
+  EXPECT_FALSE(stats.fell_back_to_astar);
+  bool climbed = false;
+  for (const auto& s : plan->segments) {
+    if (s.terrain == Label::kStairs && s.length_m > 0) {
+      EXPECT_EQ(s.gait, Gait::kStairClimb);
+      climbed = true;
+    }
+    if (s.terrain == Label::kGround && s.length_m > 0.5) {
+      EXPECT_EQ(s.gait, Gait::kFastWalk);
+    }
+  }
+  EXPECT_TRUE(climbed);
+  const Eigen::Vector3d end = plan->segments.back().waypoints.back().position_W;
+  EXPECT_LT((end - request.goal_W).norm(), 0.25);
+  // The planner learned from the edges it solved.
+  EXPECT_GT(stats.refinements, 0u);
+}
+
+TEST(MultiRegionPlannerTest, FiveMetresOnFlatGround) {
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(testing::mappedWorld("flat"));
+  PlanRequest request;
+  request.start = {{1, 0, 0}, 0};
+  request.goal_W = {6, 0, 0};
+  MultiRegionStats stats;
+  const auto plan = planner.plan(request, &stats);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("flat", *plan, stats);
+  EXPECT_TRUE(plan->reached_goal);
+  EXPECT_EQ(plan->planner, "multi_region");
+}
+
+TEST(MultiRegionPlannerTest, BadRequests) {
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(testing::mappedWorld("flat"));
+  PlanRequest request;
+  request.start = {{1, 0, 0}, 0};
+  request.goal_W = {6, 0, 0};
+  request.aggressiveness = 2;
+  EXPECT_EQ(planner.plan(request).status().code(), StatusCode::kInvalidArgument);
+  request.aggressiveness = 0.5;
+  request.start.position_W = {50, 50, 0};
+  EXPECT_EQ(planner.plan(request).status().code(), StatusCode::kFailedPrecondition);
+  // A goal off the map: the best partial plan towards it.
+  request.start.position_W = {1, 0, 0};
+  request.goal_W = {40, 0, 0};
+  MultiRegionStats stats;
+  const auto partial = planner.plan(request, &stats);
+  ASSERT_TRUE(partial.ok()) << partial.status();
+  EXPECT_FALSE(partial->reached_goal);
+  EXPECT_TRUE(stats.fell_back_to_astar);
+}
+
+}  // namespace
+}  // namespace flatland::planning
