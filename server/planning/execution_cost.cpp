@@ -31,7 +31,6 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
-  double normal_angles = 0;
   int found = 0, total = 0;
   struct Sample {
     double u, v, z;
@@ -65,8 +64,6 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
       const Eigen::Vector3d n_W = support->normal_W.cast<double>();
       const Eigen::Vector3d n_R(n_W.head<2>().dot(forward), n_W.head<2>().dot(left), n_W.z());
       normal_sum += n_R;
-      normal_angles +=
-          std::abs(std::atan2(n_R.x(), n_R.z())) + std::abs(std::atan2(n_R.y(), n_R.z()));
     }
   }
   const double missing = 1.0 - static_cast<double>(found) / total;
@@ -88,7 +85,8 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
   cost.features = {std::abs(tilt) + std::abs(roll),
                    sum2 / found / (scale * scale),
                    max_deviation / scale,
-                   normal_angles / found,
+                   std::abs(std::atan2(normal_sum.x(), normal_sum.z())) +
+                       std::abs(std::atan2(normal_sum.y(), normal_sum.z())),
                    1.0 - normal_sum.norm() / found,
                    missing,
                    gait.cost_per_m};

@@ -3,7 +3,7 @@
 //   0 roll + tilt of the plane fitted under the footprint (rad, in the robot's frame)
 //   1 mean squared deviation of the terrain from that plane (in units of max_step_m squared)
 //   2 maximum deviation from it (in units of max_step_m)
-//   3 mean |pitch| + |roll| of the surface normals (rad, robot frame)
+//   3 |pitch| + |roll| of the mean surface normal (rad, robot frame)
 //   4 normal spread (1 - length of the mean unit normal)
 //   5 projected-area ratio of missing data (share of the footprint with no surface)
 //   6 the gait's constant (its cost per metre)
