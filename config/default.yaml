@@ -123,7 +123,7 @@ planning:                         # JFR 2009 sections 6 and 7
   flat_ground_curves: reeds_shepp # car-like paths on flat ground: reeds_shepp | dubins (section 6.3)
   ompl_seed: 7                    # OMPL random seed, set once per process (reproducible plans)
   max_planning_time_ms: 200       # Flatland
-  transition_samples: 20          # transition configurations per region pair (section 6.4)
+  transition_samples: 10          # transitions per region pair (section 6.4; 10 beat 5 and 20 on two_level)
   planning_time_weight: 0.01      # edge costs: planning time (ms) against execution (section 6.4)
   rls_forgetting: 0.98            # recursive least squares of a_p d + b_p (section 6.4)
   default_aggressiveness: 0.5     # section 7

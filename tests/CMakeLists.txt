@@ -53,6 +53,8 @@ flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_r
 if(TARGET opencv_rgbd)
   flatland_bench(bench_odometry SOURCES bench/bench_odometry.cpp DEPS flatland::odometry opencv_rgbd flatland::opencv)
 endif()
+flatland_bench(bench_planning SOURCES bench/bench_planning.cpp
+  DEPS flatland::planning flatland::mapping)
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
   planning/multi_region_planner_test.cpp
   DEPS flatland::planning flatland::mapping)

@@ -83,10 +83,22 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   }
   if (!target.allFinite()) return invalidArgument("plan: the goal is not finite");
 
+  auto allowed = [&](int region) {
+    return query.allowed_regions.empty() ||
+           std::find(query.allowed_regions.begin(), query.allowed_regions.end(), region) !=
+               query.allowed_regions.end();
+  };
+  // The cheapest cost per metre on any terrain the search may use keeps the straight-line
+  // heuristic admissible (on unlabelled terrain: the slow walk, not the fast one).
   double cheapest = std::numeric_limits<double>::infinity();
-  for (const auto& g : robot_.gaits) {
-    if (g.gait() != Gait::kTurnInPlace) cheapest = std::min(cheapest, g.cost_per_m);
+  for (const Region& region : terrain_.regions) {
+    if (!allowed(region.id)) continue;
+    for (const auto& g : robot_.gaits) {
+      if (g.gait() != Gait::kTurnInPlace && g.allows(region.label))
+        cheapest = std::min(cheapest, g.cost_per_m);
+    }
   }
+  if (!std::isfinite(cheapest)) cheapest = 1;
   const double heuristic_per_m = cost_.weight(6) * cheapest;
   const double inflation = heuristicInflation(request.aggressiveness);
   const double penalty_per_m = earlyTerminationWeight(request.aggressiveness, cheapest);
@@ -108,11 +120,6 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   };
   auto distanceToTarget = [&](const Eigen::Vector3d& p) {
     return (target.head<2>() - p.head<2>()).norm() + std::abs(target.z() - p.z());
-  };
-  auto allowed = [&](int region) {
-    return query.allowed_regions.empty() ||
-           std::find(query.allowed_regions.begin(), query.allowed_regions.end(), region) !=
-               query.allowed_regions.end();
   };
 
   std::vector<Node> nodes;

@@ -23,7 +23,7 @@ struct PlanningConfig {
   std::string flat_ground_curves = "reeds_shepp";  // reeds_shepp | dubins
   int64_t ompl_seed = 7;                           // OMPL's random seed (set once per process)
   double max_planning_time_ms = 200;
-  int transition_samples = 20;          // per region pair, section 6.4
+  int transition_samples = 10;          // per region pair, section 6.4
   double planning_time_weight = 0.01;   // cost units per ms of planning in edge costs
   double rls_forgetting = 0.98;         // cost model a_p d + b_p, section 6.4
   double default_aggressiveness = 0.5;  // section 7
