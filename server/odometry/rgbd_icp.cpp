@@ -33,6 +33,7 @@ RgbdIcp::RgbdIcp(const OdometryConfig& config, const sensors::PinholeCamera& cam
 void RgbdIcp::setSource(const DepthImage& depth) {
   source_C_.clear();
   std::unordered_set<uint64_t> voxels;
+  voxels.reserve(source_C_.capacity() + 1024);  // about last frame's count: no rehashing
   const double inverse_voxel = 1.0 / config_.icp_downsample_m;
   for (int y = 0; y < depth.height(); y += kSourcePixelStride) {
     for (int x = 0; x < depth.width(); x += kSourcePixelStride) {

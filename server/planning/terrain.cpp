@@ -102,6 +102,20 @@ std::optional<SurfaceRef> neighbourAcrossGap(const TerrainGrid& grid, const Robo
   return std::nullopt;
 }
 
+TerrainPolygon footprintPolygon(const Eigen::Vector3d& base_W, double theta_rad,
+                                const RobotProfile& robot, uint64_t id) {
+  constexpr double kGroundHeight_m = 0.02;  // the ground seed tolerance of section 5.4
+  const Eigen::Vector3d forward(std::cos(theta_rad), std::sin(theta_rad), 0);
+  const Eigen::Vector3d left(-forward.y(), forward.x(), 0);
+  const double l = 0.5 * robot.length_m, w = 0.5 * robot.width_m;
+  const std::vector<Eigen::Vector3d> corners = {
+      base_W + l * forward + w * left, base_W - l * forward + w * left,
+      base_W - l * forward - w * left, base_W + l * forward - w * left};
+  return {
+      id, std::abs(base_W.z()) <= kGroundHeight_m ? Label::kGround : Label::kLevel,
+      *ConvexPolygon::fromPoints(Plane::throughPoint(Eigen::Vector3d::UnitZ(), base_W), corners)};
+}
+
 double maxStep(const RobotProfile& robot, Label label) {
   return label == Label::kStairs ? robot.max_stair_rise_m : robot.max_step_m;
 }

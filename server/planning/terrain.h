@@ -124,4 +124,10 @@ bool standable(const ColumnSurface& s, const RobotProfile& robot);
 Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotProfile& robot,
                         double resolution_m);
 
+// The ground under the robot itself, which its own cameras never see: a level rectangle of
+// its footprint at its base height, labelled ground near z = 0 and level elsewhere. Added to
+// the map's polygons for the poses the robot has stood on.
+TerrainPolygon footprintPolygon(const Eigen::Vector3d& base_W, double theta_rad,
+                                const RobotProfile& robot, uint64_t id);
+
 }  // namespace flatland::planning

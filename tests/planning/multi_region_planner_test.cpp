@@ -114,6 +114,28 @@ TEST(MultiRegionPlannerTest, FiveMetresOnFlatGround) {
   EXPECT_EQ(plan->planner, "multi_region");
 }
 
+// The robot's own cameras never see the ground it stands on, nor the first half metre ahead
+// (the flat world's camera: 0.6 m high, pitched 25 degrees down): planning from the start of
+// the run needs the footprints of the poses it has stood on (here, its first metre).
+TEST(MultiRegionPlannerTest, PlansFromTheUnseenGroundUnderTheRobot) {
+  const RobotProfile robot = rhex();
+  MultiRegionPlanner planner(robot, PlanningConfig{});
+  std::vector<TerrainPolygon> terrain = testing::mappedWorld("flat");
+  planner.setTerrain(terrain);
+  PlanRequest request;
+  request.start = {{0, 0, 0}, 0};  // where the flat world's trajectory starts
+  request.goal_W = {5, 0, 0};
+  EXPECT_EQ(planner.plan(request).status().code(), StatusCode::kFailedPrecondition);
+  for (int k = 0; k <= 5; ++k) {
+    terrain.push_back(footprintPolygon({0.2 * k, 0.012 * k, 0}, 0.12, robot, (1u << 30) + k));
+    EXPECT_EQ(terrain.back().label, Label::kGround);
+  }
+  planner.setTerrain(terrain);
+  const auto plan = planner.plan(request);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_TRUE(plan->reached_goal);
+}
+
 TEST(MultiRegionPlannerTest, BadRequests) {
   MultiRegionPlanner planner(rhex(), PlanningConfig{});
   planner.setTerrain(testing::mappedWorld("flat"));
