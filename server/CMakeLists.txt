@@ -31,10 +31,12 @@ flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_pro
 flatland_module(streaming SOURCES streaming/streaming_config.cpp
   DEPS flatland::planning flatland::mapping flatland::proto)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
+  service/plan_json.cpp
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers)
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp app/pipeline.cpp
+  app/planner_service.cpp app/terrain_snapshot.cpp
   DEPS flatland::service Boost::program_options)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 

@@ -20,7 +20,8 @@ flatland_test(core_test unit
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto)
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/command_line_test.cpp
   DEPS flatland::app)
-flatland_test(service_test integration SOURCES service/http_server_test.cpp DEPS flatland::service)
+flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
+  DEPS flatland::service)
 add_dependencies(app_test flatland-server)
 flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp DEPS flatland::sensors)
 flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
@@ -53,8 +54,7 @@ flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_r
 if(TARGET opencv_rgbd)
   flatland_bench(bench_odometry SOURCES bench/bench_odometry.cpp DEPS flatland::odometry opencv_rgbd flatland::opencv)
 endif()
-flatland_bench(bench_planning SOURCES bench/bench_planning.cpp
-  DEPS flatland::planning flatland::mapping)
+flatland_bench(bench_planning SOURCES bench/bench_planning.cpp DEPS flatland::app)
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
   planning/multi_region_planner_test.cpp
-  DEPS flatland::planning flatland::mapping)
+  DEPS flatland::app)

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "app/terrain_snapshot.h"
 #include "core/log.h"
 #include "mapping/map_file.h"
 #include "odometry/floor_alignment.h"
@@ -202,14 +203,29 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
   }
   if (T_W_C) {
     T_W_C_ = T_W_C;
+    if (robot_listener_ && source_->info().T_B_C)
+      robot_listener_(*T_W_C * source_->info().T_B_C->inverse());
     std::lock_guard lock(mutex_);
     trajectory_.push_back({f.timestamp_s, *T_W_C});
   }
   return T_W_C;
 }
 
+void Pipeline::setListeners(TerrainListener terrain, RobotListener robot) {
+  terrain_listener_ = std::move(terrain);
+  robot_listener_ = std::move(robot);
+}
+
 void Pipeline::mapperLoop() {
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
+  auto publish = [&] {
+    if (terrain_listener_) {
+      terrain_listener_(
+          std::make_shared<const std::vector<planning::TerrainPolygon>>(terrainOf(*map_)),
+          map_->version());
+    }
+  };
+  if (map_->version() > 0) publish();  // a loaded map
   while (auto item = keyframes_.pop()) {
     const KeyframeItem& kf = **item;
     {
@@ -219,6 +235,7 @@ void Pipeline::mapperLoop() {
     }
     keyframes_counter_.increment();
     map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
+    publish();
     std::lock_guard lock(mutex_);
     ++keyframes_mapped_;
     map_version_ = map_->version();

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -18,6 +19,7 @@
 #include "mapping/polygon_map.h"
 #include "odometry/keyframe_gate.h"
 #include "odometry/visual_odometry.h"
+#include "planning/terrain.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_matcher.h"
 
@@ -50,6 +52,13 @@ class Pipeline {
   Status sourceStatus() const;
   nlohmann::json statusJson() const;
   const sensors::SourceInfo& sourceInfo() const { return source_->info(); }
+  // Before start(): `terrain` gets the map's polygons after every keyframe (mapper thread),
+  // `robot` the robot base's pose T_W_B after every frame when the source knows the camera
+  // mount (frontend thread).
+  using TerrainListener = std::function<void(
+      std::shared_ptr<const std::vector<planning::TerrainPolygon>>, uint64_t version)>;
+  using RobotListener = std::function<void(const Pose& T_W_B)>;
+  void setListeners(TerrainListener terrain, RobotListener robot);
   // Starts from a stored map instead of an empty one (before start()).
   Status loadMap(const std::string& path);
   // Writes the current map (after waitUntilDone() or stop()).
@@ -78,6 +87,8 @@ class Pipeline {
   odometry::KeyframeGate gate_;
   std::unique_ptr<odometry::VisualOdometry> odometry_;
   std::optional<Pose> T_W_C_;  // the frontend's latest pose
+  TerrainListener terrain_listener_;
+  RobotListener robot_listener_;
   std::vector<StampedPose> trajectory_;
   std::thread source_thread_, frontend_thread_, mapper_thread_;
   std::atomic<bool> stopping_{false};

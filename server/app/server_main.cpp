@@ -12,11 +12,13 @@
 #include "app/app_config.h"
 #include "app/command_line.h"
 #include "app/pipeline.h"
+#include "app/planner_service.h"
 #include "app/version.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "core/metrics.h"
 #include "service/http_server.h"
+#include "service/plan_json.h"
 
 namespace {
 
@@ -91,8 +93,33 @@ int main(int argc, char** argv) {
     if (!pipeline.sourceStatus().ok()) exit_code = kExitRuntime;
     log::info("replay finished: {}", pipeline.statusJson().dump());
   } else {
-    service::HttpServer server(config->service, metrics::Registry::global(),
-                               [&pipeline] { return pipeline.statusJson(); });
+    auto robot = planning::loadRobotProfile(config->planning.robot_profile);
+    if (!robot.ok()) {
+      log::error("planning.robot_profile: {}", robot.status().message());
+      return kExitUsage;
+    }
+    app::PlannerService planner(*robot, config->planning, metrics::Registry::global());
+    pipeline.setListeners(
+        [&planner](auto terrain, uint64_t version) {
+          planner.setTerrain(std::move(terrain), version);
+        },
+        [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); });
+    planner.start();
+    const double default_aggressiveness = config->planning.default_aggressiveness;
+    service::HttpServer server(
+        config->service, metrics::Registry::global(), [&pipeline] { return pipeline.statusJson(); },
+        [&planner, default_aggressiveness](nlohmann::json body, auto reply) {
+          auto request =
+              service::planRequestFromJson(body, planner.robot(), default_aggressiveness);
+          if (!request.ok()) return reply(request.status());
+          if (Status queued = planner.submit(*request,
+                                             [reply](StatusOr<planning::Plan> plan) {
+                                               if (!plan.ok()) return reply(plan.status());
+                                               reply(service::planToJson(*plan));
+                                             });
+              !queued.ok())
+            reply(queued);
+        });
     if (Status status = server.start(); !status.ok()) {
       log::error("{}", status.message());
       return kExitRuntime;
@@ -105,6 +132,7 @@ int main(int argc, char** argv) {
     log::info("signal {} received, shutting down", received);
     pipeline.stop();
     server.stop();
+    planner.stop();
   }
   if (options.save_map_path) {
     if (Status status = pipeline.saveMap(*options.save_map_path); !status.ok()) {

@@ -37,6 +37,7 @@ struct Shared {
   ServiceConfig config;
   metrics::Registry& registry;
   HttpServer::StatusProvider status_provider;
+  HttpServer::PlanHandler plan_handler;
   metrics::Counter& requests;
   metrics::Counter& errors;
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
@@ -116,17 +117,63 @@ class Session : public std::enable_shared_from_this<Session> {
     }
     shared_.requests.increment();
     if (ec) {
-      shared_.errors.increment();
       http::request<http::string_body> empty;
       const bool too_big = ec == http::error::body_limit || ec == http::error::header_limit;
       response_ = errorResponse(
           empty, too_big ? http::status::payload_too_large : http::status::bad_request,
           "malformed HTTP request: " + ec.message());
       response_.keep_alive(false);
+    } else if (const auto& request = parser_->get();
+               request.target() == "/api/v1/plan" && request.method() == http::verb::post) {
+      return plan(request);
     } else {
-      response_ = route(shared_, parser_->get());
-      if (response_.result_int() >= 400) shared_.errors.increment();
+      response_ = route(shared_, request);
     }
+    write();
+  }
+
+  // Answered asynchronously: the planner runs on its own thread and replies onto our strand.
+  void plan(const http::request<http::string_body>& request) {
+    const nlohmann::json body = nlohmann::json::parse(request.body(), nullptr, false);
+    if (body.is_discarded()) {
+      response_ = errorResponse(request, http::status::bad_request,
+                                "plan request: the body is not valid JSON");
+      return write();
+    }
+    if (!shared_.plan_handler) {
+      response_ = errorResponse(request, http::status::service_unavailable,
+                                "planning is not available on this server");
+      return write();
+    }
+    const unsigned version = request.version();
+    const bool keep_alive = request.keep_alive();
+    shared_.plan_handler(
+        body, [self = shared_from_this(), version, keep_alive](StatusOr<nlohmann::json> result) {
+          net::post(self->stream_.get_executor(), [self, version, keep_alive,
+                                                   result = std::move(result)]() mutable {
+            http::request<http::string_body> original;
+            original.version(version);
+            original.keep_alive(keep_alive);
+            if (result.ok()) {
+              self->response_ = textResponse(original, http::status::ok, result->dump() + "\n",
+                                             "application/json");
+            } else {
+              const StatusCode code = result.status().code();
+              const http::status status =
+                  code == StatusCode::kInvalidArgument      ? http::status::bad_request
+                  : code == StatusCode::kFailedPrecondition ? http::status::unprocessable_entity
+                  : code == StatusCode::kUnavailable || code == StatusCode::kResourceExhausted
+                      ? http::status::service_unavailable
+                      : http::status::internal_server_error;
+              self->response_ = errorResponse(original, status, result.status().message());
+            }
+            self->write();
+          });
+        });
+  }
+
+  void write() {
+    if (response_.result_int() >= 400) shared_.errors.increment();
     http::async_write(stream_, response_,
                       [self = shared_from_this()](beast::error_code write_ec, size_t) {
                         if (write_ec || !self->response_.keep_alive()) return self->close();
@@ -149,8 +196,12 @@ class Session : public std::enable_shared_from_this<Session> {
 }  // namespace
 
 struct HttpServer::Impl {
-  Impl(ServiceConfig config, metrics::Registry& registry, StatusProvider provider)
-      : shared{std::move(config), registry, std::move(provider),
+  Impl(ServiceConfig config, metrics::Registry& registry, StatusProvider provider,
+       PlanHandler plan_handler)
+      : shared{std::move(config),
+               registry,
+               std::move(provider),
+               std::move(plan_handler),
                registry.counter("http_requests", "HTTP requests received"),
                registry.counter("http_errors", "HTTP requests answered with an error")},
         acceptor(io) {}
@@ -174,8 +225,9 @@ struct HttpServer::Impl {
 };
 
 HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry,
-                       StatusProvider status_provider)
-    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(status_provider))) {}
+                       StatusProvider status_provider, PlanHandler plan_handler)
+    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(status_provider),
+                                   std::move(plan_handler))) {}
 
 HttpServer::~HttpServer() { stop(); }
 

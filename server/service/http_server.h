@@ -1,6 +1,7 @@
 // The HTTP front end of flatland-server (Boost.Beast): GET /api/v1/status (JSON),
-// GET /metrics (Prometheus text) and the built web UI from `static_dir`.
-// It runs its own io_context thread; handlers never block on the pipeline.
+// POST /api/v1/plan (JSON in and out, see plan_json.h), GET /metrics (Prometheus text) and the
+// built web UI from `static_dir`. It runs its own io_context thread; handlers never block on
+// the pipeline: plans are computed elsewhere and answered when they are done.
 #pragma once
 
 #include <functional>
@@ -18,9 +19,14 @@ class HttpServer {
  public:
   // `status_provider` fills the body of GET /api/v1/status; it is called on the server thread.
   using StatusProvider = std::function<nlohmann::json()>;
+  // Takes a parsed POST /api/v1/plan body and calls `reply` exactly once, from any thread,
+  // with the plan JSON or the Status naming what was wrong (InvalidArgument: 400,
+  // FailedPrecondition: 422, Unavailable / ResourceExhausted: 503).
+  using PlanHandler =
+      std::function<void(nlohmann::json body, std::function<void(StatusOr<nlohmann::json>)> reply)>;
 
-  HttpServer(ServiceConfig config, metrics::Registry& registry,
-             StatusProvider status_provider = {});
+  HttpServer(ServiceConfig config, metrics::Registry& registry, StatusProvider status_provider = {},
+             PlanHandler plan_handler = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "app/terrain_snapshot.h"
 #include "mapping/polygon_map.h"
 #include "planning/terrain.h"
 #include "sensors/synthetic_source.h"
@@ -15,14 +16,6 @@
 #include "test_data.h"
 
 namespace flatland::planning::testing {
-
-inline std::vector<TerrainPolygon> terrainOf(const mapping::PolygonMap& map) {
-  std::vector<TerrainPolygon> out;
-  for (const auto& [key, cell] : map.cells()) {
-    for (const auto& p : cell.polygons) out.push_back({p.id, p.label, p.polygon});
-  }
-  return out;
-}
 
 // The polygons of `world` mapped from every `stride`-th frame.
 inline const std::vector<TerrainPolygon>& mappedWorld(const std::string& world, int stride = 4) {
@@ -42,7 +35,7 @@ inline const std::vector<TerrainPolygon>& mappedWorld(const std::string& world, 
     map.integrate({static_cast<uint64_t>(frame.index), *frame.T_W_C_true, cloud.points_C,
                    cloud.colors, cloud.width});
   }
-  return cache[key] = terrainOf(map);
+  return cache[key] = app::terrainOf(map);
 }
 
 }  // namespace flatland::planning::testing

@@ -1,0 +1,108 @@
+#include "app/planner_service.h"
+
+#include <cmath>
+
+#include "core/log.h"
+
+namespace flatland::app {
+namespace {
+
+constexpr size_t kMaxQueuedPlans = 8;
+constexpr double kFootprintSpacing_m = 0.1;               // poses stood on, decimated
+constexpr uint64_t kFootprintIdBase = uint64_t{1} << 62;  // apart from map polygon ids
+
+}  // namespace
+
+PlannerService::PlannerService(planning::RobotProfile robot, planning::PlanningConfig config,
+                               metrics::Registry& registry)
+    : robot_(robot),
+      planner_(std::move(robot), std::move(config)),
+      plans_counter_(registry.counter("plans", "plans computed")),
+      failures_counter_(registry.counter("plan_failures", "plan requests that failed")),
+      plan_ms_(registry.histogram("plan_ms", "planning time per request (ms)")) {}
+
+PlannerService::~PlannerService() { stop(); }
+
+void PlannerService::start() {
+  thread_ = std::thread([this] { loop(); });
+}
+
+void PlannerService::stop() {
+  jobs_.close();
+  if (thread_.joinable()) thread_.join();
+  while (auto job = jobs_.pop()) (*job)->done(unavailable("the planner stopped"));
+}
+
+void PlannerService::setTerrain(Terrain terrain, uint64_t version) {
+  std::lock_guard lock(mutex_);
+  terrain_ = std::move(terrain);
+  terrain_version_ = version;
+}
+
+void PlannerService::setRobotPose(const Pose& T_W_B) {
+  const Eigen::Vector3d x_W = T_W_B.rotation() * Eigen::Vector3d::UnitX();
+  const planning::RobotState state{T_W_B.translation(), std::atan2(x_W.y(), x_W.x())};
+  std::lock_guard lock(mutex_);
+  robot_state_ = state;
+  if (stood_on_.empty() ||
+      (stood_on_.back().position_W - state.position_W).norm() >= kFootprintSpacing_m)
+    stood_on_.push_back(state);
+}
+
+std::optional<planning::RobotState> PlannerService::robot() const {
+  std::lock_guard lock(mutex_);
+  return robot_state_;
+}
+
+Status PlannerService::submit(const planning::PlanRequest& request, Done done) {
+  std::lock_guard lock(mutex_);
+  if (jobs_.size() >= kMaxQueuedPlans)
+    return unavailable("the planner is busy (" + std::to_string(kMaxQueuedPlans) +
+                       " plans queued); try again");
+  if (!jobs_.push(std::make_shared<Job>(Job{request, std::move(done)})))
+    return unavailable("the planner is stopped");
+  return okStatus();
+}
+
+void PlannerService::loop() {
+  while (auto job = jobs_.pop()) {
+    const planning::PlanRequest& request = (*job)->request;
+    Terrain terrain;
+    uint64_t version = 0;
+    std::vector<planning::RobotState> stood_on;
+    {
+      std::lock_guard lock(mutex_);
+      terrain = terrain_;
+      version = terrain_version_;
+      stood_on = stood_on_;
+    }
+    if (!terrain) {
+      failures_counter_.increment();
+      (*job)->done(failedPrecondition("plan: there is no map yet"));
+      continue;
+    }
+    // Re-decompose when the map or the ground stood on changed.
+    if (version != planned_version_ || stood_on.size() != planned_footprints_ || !decomposed_) {
+      std::vector<planning::TerrainPolygon> polygons = *terrain;
+      for (size_t k = 0; k < stood_on.size(); ++k) {
+        polygons.push_back(planning::footprintPolygon(stood_on[k].position_W, stood_on[k].theta_rad,
+                                                      robot_, kFootprintIdBase + k));
+      }
+      planner_.setTerrain(polygons);
+      planned_version_ = version;
+      planned_footprints_ = stood_on.size();
+      decomposed_ = true;
+    }
+    StatusOr<planning::Plan> plan = planner_.plan(request);
+    if (plan.ok()) {
+      plans_counter_.increment();
+      plan_ms_.record(plan->planning_ms);
+    } else {
+      failures_counter_.increment();
+      log::info("plan request refused: {}", plan.status().message());
+    }
+    (*job)->done(std::move(plan));
+  }
+}
+
+}  // namespace flatland::app

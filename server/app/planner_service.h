@@ -1,0 +1,66 @@
+// The planner thread of flatland-server (DESIGN "Data flow and threads"): plans requests from
+// the HTTP API (and later the WebSocket teleop) on the newest map the mapper published, from
+// the robot's pose. The terrain includes the footprints of the poses the robot has stood on,
+// which its own cameras never see; it is decomposed again only when the map or those poses
+// changed. Requests queue (bounded); a full queue is refused.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <mutex>
+#include <thread>
+#include <vector>
+
+#include "core/bounded_queue.h"
+#include "core/metrics.h"
+#include "core/pose.h"
+#include "planning/multi_region_planner.h"
+
+namespace flatland::app {
+
+class PlannerService {
+ public:
+  using Terrain = std::shared_ptr<const std::vector<planning::TerrainPolygon>>;
+  using Done = std::function<void(StatusOr<planning::Plan>)>;
+
+  PlannerService(planning::RobotProfile robot, planning::PlanningConfig config,
+                 metrics::Registry& registry);
+  ~PlannerService();
+
+  void start();
+  void stop();  // idempotent; pending requests get Unavailable
+
+  // A new map version (from the mapper thread).
+  void setTerrain(Terrain terrain, uint64_t version);
+  // The robot base's pose T_W_B (from the frontend thread).
+  void setRobotPose(const Pose& T_W_B);
+  std::optional<planning::RobotState> robot() const;
+
+  // Queues `request`; `done` runs on the planner thread. Unavailable when the queue is full
+  // or the service is stopped.
+  Status submit(const planning::PlanRequest& request, Done done);
+
+ private:
+  struct Job {
+    planning::PlanRequest request;
+    Done done;
+  };
+  void loop();
+
+  planning::RobotProfile robot_;
+  planning::MultiRegionPlanner planner_;  // planner thread only
+  BoundedQueue<std::shared_ptr<Job>> jobs_{8};
+  std::thread thread_;
+  mutable std::mutex mutex_;
+  Terrain terrain_;
+  uint64_t terrain_version_ = 0, planned_version_ = 0;
+  size_t planned_footprints_ = 0;
+  bool decomposed_ = false;
+  std::optional<planning::RobotState> robot_state_;
+  std::vector<planning::RobotState> stood_on_;  // decimated base poses
+  metrics::Counter& plans_counter_;
+  metrics::Counter& failures_counter_;
+  metrics::Histogram& plan_ms_;
+};
+
+}  // namespace flatland::app
