@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <unordered_set>
 
 namespace flatland::odometry {
 namespace {
@@ -31,9 +30,21 @@ RgbdIcp::RgbdIcp(const OdometryConfig& config, const sensors::PinholeCamera& cam
     : config_(config), camera_(camera) {}
 
 void RgbdIcp::setSource(const DepthImage& depth) {
+  // An open-addressing set of voxel keys (key + 1; 0 is empty), reused across frames: an
+  // std::unordered_set allocating a node per voxel took half the time of the alignment.
+  constexpr size_t kTableSize = size_t{1} << 16;  // > 3 x the voxels of a VGA frame
+  voxel_table_.assign(kTableSize, 0);
+  auto insert = [&](uint64_t key) {
+    const uint64_t stored = key + 1;
+    for (size_t slot = (key * 0x9E3779B97F4A7C15ull) >> 48;; slot = (slot + 1) & (kTableSize - 1)) {
+      if (voxel_table_[slot] == stored) return false;
+      if (voxel_table_[slot] == 0) {
+        voxel_table_[slot] = stored;
+        return true;
+      }
+    }
+  };
   source_C_.clear();
-  std::unordered_set<uint64_t> voxels;
-  voxels.reserve(source_C_.capacity() + 1024);  // about last frame's count: no rehashing
   const double inverse_voxel = 1.0 / config_.icp_downsample_m;
   for (int y = 0; y < depth.height(); y += kSourcePixelStride) {
     for (int x = 0; x < depth.width(); x += kSourcePixelStride) {
@@ -45,13 +56,12 @@ void RgbdIcp::setSource(const DepthImage& depth) {
       const uint64_t key = (static_cast<uint64_t>(static_cast<int64_t>(v.x()) & 0x1FFFFF) << 42) |
                            (static_cast<uint64_t>(static_cast<int64_t>(v.y()) & 0x1FFFFF) << 21) |
                            (static_cast<uint64_t>(static_cast<int64_t>(v.z()) & 0x1FFFFF));
-      if (voxels.insert(key).second) source_C_.push_back(p);
+      if (source_C_.size() < kTableSize / 2 && insert(key)) source_C_.push_back(p);
     }
   }
 }
 
-IcpResult RgbdIcp::align(const DepthImage& depth, const FeatureMatches& features,
-                         Pose T_cur_prev) const {
+IcpResult RgbdIcp::align(const DepthImage& depth, const FeatureMatches& features, Pose T_cur_prev) {
   const double alpha = config_.icp_alpha;
   // The surface point and normal seen at a pixel, or false on a depth boundary or hole.
   auto surfaceAt = [&](int x, int y, Eigen::Vector3d& point, Eigen::Vector3d& normal) {
@@ -77,11 +87,7 @@ IcpResult RgbdIcp::align(const DepthImage& depth, const FeatureMatches& features
     return true;
   };
 
-  struct Pair {
-    Eigen::Vector3d q, p, n;  // transformed source, target point, target normal
-    double residual;
-  };
-  std::vector<Pair> pairs;
+  std::vector<Pair>& pairs = pairs_;
   IcpResult result;
   double dense_scale2 = 1, feature_scale2 = 1;  // squared RMS of each term at the guess
   const double max_distance2 = config_.icp_max_correspondence_m * config_.icp_max_correspondence_m;

@@ -11,6 +11,7 @@
 // against metres.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "core/image.h"
@@ -41,13 +42,18 @@ class RgbdIcp {
   void setSource(const DepthImage& previous_depth);
   bool hasSource() const { return !source_C_.empty(); }
   // Refines `T_cur_prev` (the initial guess) against `current_depth` and `features`.
-  IcpResult align(const DepthImage& current_depth, const FeatureMatches& features,
-                  Pose T_cur_prev) const;
+  IcpResult align(const DepthImage& current_depth, const FeatureMatches& features, Pose T_cur_prev);
 
  private:
   OdometryConfig config_;
   sensors::PinholeCamera camera_;
+  struct Pair {
+    Eigen::Vector3d q, p, n;  // transformed source, target point, target normal
+    double residual;
+  };
   std::vector<Eigen::Vector3d> source_C_;
+  std::vector<uint64_t> voxel_table_;  // scratch of setSource
+  std::vector<Pair> pairs_;            // scratch of align
 };
 
 }  // namespace flatland::odometry

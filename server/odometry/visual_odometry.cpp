@@ -50,7 +50,10 @@ struct VisualOdometry::Impl {
   Pose T_W_C;
   Pose velocity;  // T_prev_curr of the last step
   bool has_previous = false;
-  cv::Mat previous;
+  // Image pyramids (with derivatives) of the previous and current image, built once per frame
+  // and reused by the forward and backward tracking; buffers live across frames.
+  std::vector<cv::Mat> pyramid_previous, pyramid_current;
+  cv::Mat mask, taken;                    // scratch of detect()
   std::vector<cv::Point2f> points;        // features in the previous image
   std::vector<Eigen::Vector3d> points_C;  // their 3D points in the previous camera frame
   std::mt19937 rng{17};
@@ -60,7 +63,8 @@ struct VisualOdometry::Impl {
   void detect(const cv::Mat& image, const DepthImage& depth) {
     const int wanted = config.max_features - static_cast<int>(points.size());
     if (wanted <= config.max_features / 4) return;
-    cv::Mat mask(image.size(), CV_8UC1, cv::Scalar(255));
+    mask.create(image.size(), CV_8UC1);
+    mask.setTo(cv::Scalar(255));
     for (const auto& p : points) cv::circle(mask, p, kMinFeatureSpacingPx, cv::Scalar(0), -1);
     std::vector<cv::Point2f> fresh;
     if (config.detector == "gftt") {
@@ -83,7 +87,8 @@ struct VisualOdometry::Impl {
       std::sort(
           keypoints.begin(), keypoints.end(),
           [](const cv::KeyPoint& a, const cv::KeyPoint& b) { return a.response > b.response; });
-      cv::Mat taken(image.size(), CV_8UC1, cv::Scalar(0));
+      taken.create(image.size(), CV_8UC1);
+      taken.setTo(cv::Scalar(0));
       for (const auto& k : keypoints) {
         if (static_cast<int>(fresh.size()) >= wanted) break;
         if (taken.at<uint8_t>(cvRound(k.pt.y), cvRound(k.pt.x))) continue;
@@ -117,11 +122,16 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
                                const std::vector<sensors::ImuSample>& imu,
                                const std::optional<Pose>& T_C_I) {
   Impl& s = *impl_;
-  const cv::Mat current = wrap(gray).clone();
+  const cv::Mat current = wrap(gray);  // only used during this call
+  const cv::Size window(s.config.klt_window_px, s.config.klt_window_px);
+  // A copy (tryReuseInputImage false): the caller's image does not outlive this call.
+  cv::buildOpticalFlowPyramid(current, s.pyramid_current, window, s.config.klt_pyramid_levels - 1,
+                              /*withDerivatives=*/true, cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT,
+                              /*tryReuseInputImage=*/false);
   VoResult result;
   if (!s.has_previous) {
     s.detect(current, depth);
-    s.previous = current;
+    std::swap(s.pyramid_previous, s.pyramid_current);
     if (s.config.icp_alpha < 1) s.icp.setSource(depth);
     s.has_previous = true;
     result.T_W_C = s.T_W_C;
@@ -133,12 +143,11 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
   std::vector<cv::Point2f> forward, backward;
   std::vector<uint8_t> ok_f, ok_b;
   std::vector<float> err;
-  const cv::Size window(s.config.klt_window_px, s.config.klt_window_px);
   if (!s.points.empty()) {
-    cv::calcOpticalFlowPyrLK(s.previous, current, s.points, forward, ok_f, err, window,
-                             s.config.klt_pyramid_levels - 1);
-    cv::calcOpticalFlowPyrLK(current, s.previous, forward, backward, ok_b, err, window,
-                             s.config.klt_pyramid_levels - 1);
+    cv::calcOpticalFlowPyrLK(s.pyramid_previous, s.pyramid_current, s.points, forward, ok_f, err,
+                             window, s.config.klt_pyramid_levels - 1);
+    cv::calcOpticalFlowPyrLK(s.pyramid_current, s.pyramid_previous, forward, backward, ok_b, err,
+                             window, s.config.klt_pyramid_levels - 1);
   }
   std::vector<Eigen::Vector3d> X_prev, Y_cur;  // 3D in the previous and current camera
   std::vector<Eigen::Vector2d> u_cur;
@@ -283,7 +292,7 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
     }
   }
   s.detect(current, depth);
-  s.previous = current;
+  std::swap(s.pyramid_previous, s.pyramid_current);
   if (alpha < 1) s.icp.setSource(depth);
   return result;
 }
