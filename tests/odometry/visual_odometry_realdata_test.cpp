@@ -68,7 +68,7 @@ TEST(VisualOdometryRealDataTest, SevenScenesDevRgbdIcpBeatsRansacAlone) {
   EXPECT_LE(joint.failures, 5);
 }
 
-// Measured: ATE 0.74 m over 64 m of driving (1.16 %) against the GPS/INS positions, stereo
+// Measured: ATE 0.62 m over 64 m of driving (0.97 %) against the GPS/INS positions, stereo
 // depth from SGBM.
 TEST(VisualOdometryRealDataTest, KarlsruheStereoWithinTwoPercent) {
   FLATLAND_REQUIRE_DATA();
