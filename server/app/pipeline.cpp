@@ -242,6 +242,7 @@ void Pipeline::mapperLoop() {
     map_cells_ = map_->cells().size();
     map_polygons_ = map_->polygonCount();
     map_stairs_ = map_->stairs().size();
+    map_bytes_ = map_->memoryBytes();
   }
 }
 
@@ -301,6 +302,7 @@ nlohmann::json Pipeline::statusJson() const {
             {"cells", map_cells_},
             {"polygons", map_polygons_},
             {"stairs_flights", map_stairs_},
+            {"memory_bytes", map_bytes_},
             {"keyframes", keyframes_mapped_}}},
           {"frames_dropped", frames_.dropped()},
           {"source_error", source_status_.ok() ? "" : source_status_.message()}};

@@ -206,6 +206,24 @@ size_t PolygonMap::surfelCount() const {
   return n;
 }
 
+size_t PolygonMap::memoryBytes() const {
+  // A hash node holds the key, the cell and a next pointer (plus the cached hash).
+  constexpr size_t kNodeOverhead = 2 * sizeof(void*);
+  size_t bytes = cells_.bucket_count() * sizeof(void*) +
+                 change_log_.capacity() * sizeof(change_log_[0]) +
+                 stairs_.capacity() * sizeof(StairsFlight);
+  for (const auto& [key, cell] : cells_) {
+    bytes += sizeof(std::pair<const CellKey, MapCell>) + kNodeOverhead;
+    bytes +=
+        cell.polygons.capacity() * sizeof(MapPolygon) + cell.surfels.capacity() * sizeof(Surfel);
+    for (const auto& p : cell.polygons) {
+      bytes += p.polygon.vertices2d().capacity() * sizeof(Eigen::Vector2d) +
+               p.polygon.vertices3d().capacity() * sizeof(Eigen::Vector3d);
+    }
+  }
+  return bytes;
+}
+
 void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells,
                          uint64_t version) {
   cells_ = std::move(cells);

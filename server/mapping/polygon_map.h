@@ -85,6 +85,9 @@ class PolygonMap {
   std::vector<CellKey> changedSince(uint64_t since) const;
   size_t polygonCount() const;
   size_t surfelCount() const;
+  // Heap bytes the map holds (cells, polygons with their vertices, surfels, change log), for
+  // the memory figures of JFR 2009 (about 50 MB per 3000 frames).
+  size_t memoryBytes() const;
   const std::vector<StairsFlight>& stairs() const { return stairs_; }
 
   // The refined view of section 5.3: every 2x2x2 block of cells whose polygons are mutually

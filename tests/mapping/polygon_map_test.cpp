@@ -145,3 +145,25 @@ TEST(PolygonMapTest, StaticSceneConverges) {
 
 }  // namespace
 }  // namespace flatland::mapping
+
+namespace flatland::mapping {
+namespace {
+
+// The memory figure counts at least every polygon, vertex and surfel, and not wildly more.
+TEST(PolygonMapTest, MemoryBytesCoversTheContent) {
+  const auto built = buildWorld("flat", 10, 60);
+  const PolygonMap& map = built->map;
+  size_t content = map.surfelCount() * sizeof(Surfel);
+  for (const auto& [key, cell] : map.cells()) {
+    for (const auto& p : cell.polygons) {
+      content += sizeof(MapPolygon) + p.polygon.vertices2d().size() * sizeof(Eigen::Vector2d) +
+                 p.polygon.vertices3d().size() * sizeof(Eigen::Vector3d);
+    }
+  }
+  ASSERT_GT(map.polygonCount(), 100u);
+  EXPECT_GE(map.memoryBytes(), content);
+  EXPECT_LT(map.memoryBytes(), 4 * content);
+}
+
+}  // namespace
+}  // namespace flatland::mapping
