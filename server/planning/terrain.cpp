@@ -47,29 +47,10 @@ TerrainGrid::TerrainGrid(const Eigen::Vector2d& origin_m, double resolution_m, i
       obstacle_offsets_(std::move(obstacle_offsets)),
       obstacles_(std::move(obstacles)) {}
 
-std::optional<GridCell> TerrainGrid::cellAt(const Eigen::Vector2d& xy_m) const {
-  const Eigen::Vector2d g = (xy_m - origin_m_) / resolution_m_;
-  const GridCell cell{static_cast<int>(std::floor(g.x())), static_cast<int>(std::floor(g.y()))};
-  if (!contains(cell.ix, cell.iy)) return std::nullopt;
-  return cell;
-}
-
-std::span<const ColumnSurface> TerrainGrid::column(int ix, int iy) const {
-  if (!contains(ix, iy)) return {};
-  const size_t c = static_cast<size_t>(iy) * nx_ + ix;
-  return {surfaces_.data() + surface_offsets_[c], surfaces_.data() + surface_offsets_[c + 1]};
-}
-
 std::span<ColumnSurface> TerrainGrid::column(int ix, int iy) {
   if (!contains(ix, iy)) return {};
   const size_t c = static_cast<size_t>(iy) * nx_ + ix;
   return {surfaces_.data() + surface_offsets_[c], surfaces_.data() + surface_offsets_[c + 1]};
-}
-
-std::span<const ColumnObstacle> TerrainGrid::obstacles(int ix, int iy) const {
-  if (!contains(ix, iy)) return {};
-  const size_t c = static_cast<size_t>(iy) * nx_ + ix;
-  return {obstacles_.data() + obstacle_offsets_[c], obstacles_.data() + obstacle_offsets_[c + 1]};
 }
 
 int TerrainGrid::surfaceNear(int ix, int iy, double z_m, double tolerance_m) const {

@@ -61,14 +61,28 @@ class TerrainGrid {
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   bool contains(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < nx_ && iy < ny_; }
-  std::optional<GridCell> cellAt(const Eigen::Vector2d& xy_m) const;
+  // Inline: the execution cost asks for every footprint sample of every pose.
+  std::optional<GridCell> cellAt(const Eigen::Vector2d& xy_m) const {
+    const double gx = (xy_m.x() - origin_m_.x()) / resolution_m_;
+    const double gy = (xy_m.y() - origin_m_.y()) / resolution_m_;
+    if (!(gx >= 0 && gy >= 0 && gx < nx_ && gy < ny_)) return std::nullopt;
+    return GridCell{static_cast<int>(gx), static_cast<int>(gy)};  // truncation: floor here
+  }
   Eigen::Vector2d centre(int ix, int iy) const {
     return origin_m_ + resolution_m_ * Eigen::Vector2d(ix + 0.5, iy + 0.5);
   }
   // The column's surfaces, bottom to top (empty outside the grid).
-  std::span<const ColumnSurface> column(int ix, int iy) const;
+  std::span<const ColumnSurface> column(int ix, int iy) const {
+    if (!contains(ix, iy)) return {};
+    const size_t c = static_cast<size_t>(iy) * nx_ + ix;
+    return {surfaces_.data() + surface_offsets_[c], surfaces_.data() + surface_offsets_[c + 1]};
+  }
   std::span<ColumnSurface> column(int ix, int iy);
-  std::span<const ColumnObstacle> obstacles(int ix, int iy) const;
+  std::span<const ColumnObstacle> obstacles(int ix, int iy) const {
+    if (!contains(ix, iy)) return {};
+    const size_t c = static_cast<size_t>(iy) * nx_ + ix;
+    return {obstacles_.data() + obstacle_offsets_[c], obstacles_.data() + obstacle_offsets_[c + 1]};
+  }
   // Index in column(ix, iy) of the surface nearest to height z within `tolerance_m`, or -1.
   int surfaceNear(int ix, int iy, double z_m, double tolerance_m) const;
   size_t surfaceCount() const { return surfaces_.size(); }
