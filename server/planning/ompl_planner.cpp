@@ -118,7 +118,11 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
     const ColumnSurface* surface = surfaceUnder(s->getX(), s->getY(), z0);
     return surface && cost_.evaluate({s->getX(), s->getY()}, s->getYaw(), surface->z_m, *walk);
   });
-  setup.getSpaceInformation()->setStateValidityCheckingResolution(grid.resolution() /
+  // Motions are checked every quarter of the footprint's smaller side: nothing the footprint
+  // could hit fits between two checks.
+  const double check_step_m =
+      std::max(grid.resolution(), 0.25 * std::min(robot_.length_m, robot_.width_m));
+  setup.getSpaceInformation()->setStateValidityCheckingResolution(check_step_m /
                                                                   space->getMaximumExtent());
   ob::ScopedState<ob::SE2StateSpace> start(space), goal(space);
   start->setXY(request.start.position_W.x(), request.start.position_W.y());
