@@ -70,6 +70,10 @@ http::response<http::string_body> route(Shared& shared,
         request, http::status::method_not_allowed,
         "method " + std::string(request.method_string()) + " not allowed on " + path);
   }
+  if (path == "/api/v1/plan") {
+    return errorResponse(request, http::status::method_not_allowed,
+                         "POST a JSON plan request to /api/v1/plan");
+  }
   if (path == "/api/v1/status") {
     nlohmann::json body =
         shared.status_provider ? shared.status_provider() : nlohmann::json::object();

@@ -90,6 +90,19 @@ TEST_F(HttpServerTest, ServesStaticFilesAndRejectsTraversal) {
             http::status::not_found);
 }
 
+// This server has no planner: the plan API answers, and says so.
+TEST_F(HttpServerTest, PlanApiWithoutAPlanner) {
+  auto res = request(server_->port(), http::verb::get, "/api/v1/plan");
+  EXPECT_EQ(res.result(), http::status::method_not_allowed);
+  EXPECT_NE(res.body().find("POST"), std::string::npos);
+  res = request(server_->port(), http::verb::post, "/api/v1/plan", "{\"goal\": [1,");
+  EXPECT_EQ(res.result(), http::status::bad_request);
+  EXPECT_NE(res.body().find("not valid JSON"), std::string::npos);
+  res = request(server_->port(), http::verb::post, "/api/v1/plan", R"({"goal": [1, 2, 0]})");
+  EXPECT_EQ(res.result(), http::status::service_unavailable);
+  EXPECT_NE(res.body().find("planning is not available"), std::string::npos);
+}
+
 TEST_F(HttpServerTest, WrongMethodAndOversizedBody) {
   EXPECT_EQ(request(server_->port(), http::verb::delete_, "/api/v1/status").result(),
             http::status::method_not_allowed);
