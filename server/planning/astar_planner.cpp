@@ -83,16 +83,11 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   }
   if (!target.allFinite()) return invalidArgument("plan: the goal is not finite");
 
-  auto allowed = [&](int region) {
-    return query.allowed_regions.empty() ||
-           std::find(query.allowed_regions.begin(), query.allowed_regions.end(), region) !=
-               query.allowed_regions.end();
-  };
   // The cheapest cost per metre on any terrain the search may use keeps the straight-line
   // heuristic admissible (on unlabelled terrain: the slow walk, not the fast one).
   double cheapest = std::numeric_limits<double>::infinity();
   for (const Region& region : terrain_.regions) {
-    if (!allowed(region.id)) continue;
+    if (!query.allows(region.id)) continue;
     for (const auto& g : robot_.gaits) {
       if (g.gait() != Gait::kTurnInPlace && g.allows(region.label))
         cheapest = std::min(cheapest, g.cost_per_m);
@@ -177,7 +172,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       const int j = turn ? n.surface : grid.surfaceNear(jx, jy, n.z, robot_.max_stair_rise_m);
       if (j < 0) continue;
       const ColumnSurface& t = grid.column(jx, jy)[j];
-      if (!standable(t, robot_) || !allowed(t.region)) continue;
+      if (!standable(t, robot_) || !query.allows(t.region)) continue;
       // The cheapest gait that can make the move: walking (within a step), else climbing.
       const double theta = move.bin * bin_rad;
       const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};

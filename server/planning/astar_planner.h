@@ -8,6 +8,7 @@
 // greedy the search is.
 #pragma once
 
+#include <algorithm>
 #include <optional>
 #include <vector>
 
@@ -22,6 +23,13 @@ struct PrimitiveQuery {
   PlanRequest request;
   std::vector<int> allowed_regions;      // empty: every region
   std::optional<double> goal_theta_rad;  // heading wanted at the goal (within one lattice bin)
+
+  // A surface of `region` may be used (a region id; -1, no region, never may).
+  bool allows(int region) const {
+    return region >= 0 &&
+           (allowed_regions.empty() || std::find(allowed_regions.begin(), allowed_regions.end(),
+                                                 region) != allowed_regions.end());
+  }
 };
 
 // The penalty weight A of section 7 (cost units per metre short of the target) and the

@@ -68,11 +68,6 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
   if (!walk) walk = robot_.cheapestOn(Label::kGround);
   if (!walk) return failedPrecondition("plan: the robot has no gait for flat ground");
 
-  auto allowed = [&](int region) {
-    return region >= 0 && (query.allowed_regions.empty() ||
-                           std::find(query.allowed_regions.begin(), query.allowed_regions.end(),
-                                     region) != query.allowed_regions.end());
-  };
   // The allowed surface under (x, y) near height z, or none.
   auto surfaceUnder = [&](double x, double y, double z) -> const ColumnSurface* {
     const auto cell = grid.cellAt({x, y});
@@ -80,7 +75,7 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
     const int s = grid.surfaceNear(cell->ix, cell->iy, z, robot_.max_step_m);
     if (s < 0) return nullptr;
     const ColumnSurface& surface = grid.column(cell->ix, cell->iy)[s];
-    return allowed(surface.region) && walk->allows(surface.label) ? &surface : nullptr;
+    return query.allows(surface.region) && walk->allows(surface.label) ? &surface : nullptr;
   };
   const double z0 = request.start.position_W.z();
   if (!surfaceUnder(request.start.position_W.x(), request.start.position_W.y(), z0))
