@@ -15,8 +15,7 @@ constexpr uint64_t kFootprintIdBase = uint64_t{1} << 62;  // apart from map poly
 
 PlannerService::PlannerService(planning::RobotProfile robot, planning::PlanningConfig config,
                                metrics::Registry& registry)
-    : robot_(robot),
-      planner_(std::move(robot), std::move(config)),
+    : planner_(std::move(robot), std::move(config)),
       plans_counter_(registry.counter("plans", "plans computed")),
       failures_counter_(registry.counter("plan_failures", "plan requests that failed")),
       plan_ms_(registry.histogram("plan_ms", "planning time per request (ms)")) {}
@@ -86,7 +85,7 @@ void PlannerService::loop() {
       std::vector<planning::TerrainPolygon> polygons = *terrain;
       for (size_t k = 0; k < stood_on.size(); ++k) {
         polygons.push_back(planning::footprintPolygon(stood_on[k].position_W, stood_on[k].theta_rad,
-                                                      robot_, kFootprintIdBase + k));
+                                                      planner_.robot(), kFootprintIdBase + k));
       }
       planner_.setTerrain(polygons);
       planned_version_ = version;

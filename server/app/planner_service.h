@@ -47,7 +47,6 @@ class PlannerService {
   };
   void loop();
 
-  planning::RobotProfile robot_;
   planning::MultiRegionPlanner planner_;  // planner thread only
   BoundedQueue<std::shared_ptr<Job>> jobs_{8};
   std::thread thread_;

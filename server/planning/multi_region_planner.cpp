@@ -161,7 +161,7 @@ std::vector<MultiRegionPlanner::Transition> MultiRegionPlanner::sampleTransition
 }
 
 StatusOr<Plan> MultiRegionPlanner::planStairs(const RobotState& from, const RobotState& to,
-                                              const std::vector<int>& allowed) const {
+                                              const PrimitiveQuery& query) const {
   const auto started = std::chrono::steady_clock::now();
   Plan plan;
   plan.planner = "stairs";
@@ -175,7 +175,7 @@ StatusOr<Plan> MultiRegionPlanner::planStairs(const RobotState& from, const Robo
   const double heading = std::atan2(heading_dir.y(), heading_dir.x());
   // The heading must be up or down the fall line of the stairs crossed.
   const double cos_max = std::cos(kMaxStairHeadingDeg * M_PI / 180);
-  for (int r : allowed) {
+  for (int r : query.allowed_regions) {
     if (terrain_.regions[r].label != Label::kStairs || fall_line_[r].isZero()) continue;
     if (std::abs(fall_line_[r].dot(heading_dir)) < cos_max) return plan;
   }
@@ -218,9 +218,7 @@ StatusOr<Plan> MultiRegionPlanner::planStairs(const RobotState& from, const Robo
     }
     gap = 0;
     const ColumnSurface& surface = grid.column(cell->ix, cell->iy)[s];
-    if (!standable(surface, robot_) ||
-        std::find(allowed.begin(), allowed.end(), surface.region) == allowed.end())
-      return plan;
+    if (!standable(surface, robot_) || !query.allows(surface.region)) return plan;
     const auto footprint = cost.evaluate(xy, heading, surface.z_m, *climb);
     if (!footprint) return plan;
     z = surface.z_m;
@@ -266,7 +264,7 @@ StatusOr<Plan> MultiRegionPlanner::solveEdge(PrimitiveKind kind, const RobotStat
       query.goal_theta_rad = to.theta_rad;
       return OmplPlanner(terrain_, robot_, config_).plan(query);
     case PrimitiveKind::kStairs:
-      return planStairs(from, to, query.allowed_regions);
+      return planStairs(from, to, query);
     case PrimitiveKind::kAStar:
       return AStarPlanner(terrain_, robot_, config_).plan(query);
   }

@@ -55,6 +55,7 @@ class MultiRegionPlanner {
   // Decomposes new terrain (the map changed). The cost models are kept.
   void setTerrain(std::span<const TerrainPolygon> polygons);
   const Decomposition& terrain() const { return terrain_; }
+  const RobotProfile& robot() const { return robot_; }
 
   // Plans for `request`; InvalidArgument for a malformed request, FailedPrecondition when
   // the start is off the terrain. Not thread-safe: the cost models learn from every plan.
@@ -68,7 +69,7 @@ class MultiRegionPlanner {
   StatusOr<Plan> solveEdge(PrimitiveKind kind, const RobotState& from, const RobotState& to,
                            std::vector<int> allowed, const PlanRequest& request) const;
   StatusOr<Plan> planStairs(const RobotState& from, const RobotState& to,
-                            const std::vector<int>& allowed) const;
+                            const PrimitiveQuery& query) const;
   std::vector<Transition> sampleTransitions() const;
   double expectedCost(PrimitiveKind kind, double distance_m) const;
 

@@ -45,12 +45,7 @@ std::vector<RobotState> waypoints(const Plan& plan) {
 void print(const char* what, const Plan& plan) {
   std::printf("%s: reached %d cost %.2f expansions %zu, %.1f ms\n", what, plan.reached_goal,
               plan.cost, plan.expansions, plan.planning_ms);
-  for (const auto& s : plan.segments) {
-    std::printf("  %-14s on %-7s %.2f m cost %.2f, ends at (%.2f %.2f %.2f)\n",
-                std::string(gaitName(s.gait)).c_str(), std::string(labelName(s.terrain)).c_str(),
-                s.length_m, s.cost, s.waypoints.back().position_W.x(),
-                s.waypoints.back().position_W.y(), s.waypoints.back().position_W.z());
-  }
+  testing::printSegments(plan);
 }
 
 // Measured: 4.93 m of fast walk on ground, cost 5.5.

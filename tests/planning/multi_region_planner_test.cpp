@@ -21,12 +21,7 @@ void print(const char* what, const Plan& plan, const MultiRegionStats& stats) {
       what, plan.planner.c_str(), plan.reached_goal, plan.cost, plan.planning_ms, stats.transitions,
       stats.graph_edges, stats.refinements, stats.failed_edges,
       stats.fell_back_to_astar ? ", fell back to A*" : "");
-  for (const auto& s : plan.segments) {
-    std::printf("  %-14s on %-7s %.2f m cost %.2f, ends at (%.2f %.2f %.2f)\n",
-                std::string(gaitName(s.gait)).c_str(), std::string(labelName(s.terrain)).c_str(),
-                s.length_m, s.cost, s.waypoints.back().position_W.x(),
-                s.waypoints.back().position_W.y(), s.waypoints.back().position_W.z());
-  }
+  testing::printSegments(plan);
 }
 
 TEST(RlsCostModelTest, LearnsALine) {

@@ -3,6 +3,7 @@
 // test binary.
 #pragma once
 
+#include <cstdio>
 #include <map>
 #include <memory>
 #include <string>
@@ -10,6 +11,7 @@
 
 #include "app/terrain_snapshot.h"
 #include "mapping/polygon_map.h"
+#include "planning/plan.h"
 #include "planning/terrain.h"
 #include "sensors/synthetic_source.h"
 #include "stereo/stereo_matcher.h"
@@ -36,6 +38,16 @@ inline const std::vector<TerrainPolygon>& mappedWorld(const std::string& world, 
                    cloud.colors, cloud.width});
   }
   return cache[key] = app::terrainOf(map);
+}
+
+// Prints a plan's segments (gait, terrain, length, cost, end) for the test log.
+inline void printSegments(const Plan& plan) {
+  for (const auto& s : plan.segments) {
+    std::printf("  %-14s on %-7s %.2f m cost %.2f, ends at (%.2f %.2f %.2f)\n",
+                std::string(gaitName(s.gait)).c_str(), std::string(labelName(s.terrain)).c_str(),
+                s.length_m, s.cost, s.waypoints.back().position_W.x(),
+                s.waypoints.back().position_W.y(), s.waypoints.back().position_W.z());
+  }
 }
 
 }  // namespace flatland::planning::testing
