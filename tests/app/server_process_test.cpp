@@ -62,15 +62,17 @@ class ServerProcess {
     if (pid_ > 0 && !stopped_) stop();
   }
   int port() const { return port_; }
-  // Waits (generously: sanitizer builds are slow) until `frames` frames are processed.
-  int64_t waitForFrames(int64_t frames) const {
-    int64_t processed = 0;
-    for (int i = 0; i < 300 && processed < frames; ++i) {
+  // Waits (generously: sanitizer builds are slow) until `frames` frames are processed, or
+  // processed and dropped when `count_dropped` (a live source drops under load).
+  int64_t waitForFrames(int64_t frames, bool count_dropped = false) const {
+    int64_t done = 0;
+    for (int i = 0; i < 300 && done < frames; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      processed =
-          nlohmann::json::parse(get(port_, "/api/v1/status"))["frames_processed"].get<int64_t>();
+      const auto status = nlohmann::json::parse(get(port_, "/api/v1/status"));
+      done = status["frames_processed"].get<int64_t>() +
+             (count_dropped ? status["frames_dropped"].get<int64_t>() : 0);
     }
-    return processed;
+    return done;
   }
   // SIGTERM; the exit status.
   int stop() {
@@ -103,7 +105,7 @@ TEST(ServerProcessTest, ServesStatusWhileReplayingAndStopsOnSigterm) {
 TEST(ServerProcessTest, PlansThroughTheRestApi) {
   ServerProcess server("flat", 120);
   ASSERT_GT(server.port(), 0) << "the server did not start";
-  ASSERT_EQ(server.waitForFrames(120), 120);
+  ASSERT_EQ(server.waitForFrames(120, /*count_dropped=*/true), 120);
   // The robot ended its 120 frames near x = 1.9 m, facing +x.
   auto [code, body] = post(server.port(), "/api/v1/plan", R"({"goal": [4, 0, 0]})");
   ASSERT_EQ(code, 200) << body;
