@@ -95,7 +95,7 @@ TEST(ServerProcessTest, ServesStatusWhileReplayingAndStopsOnSigterm) {
   ASSERT_GT(server.port(), 0) << "the server did not start";
   // 40 frames at the world's 30 Hz: within a few seconds all are processed, and the server
   // keeps serving after its source has ended.
-  EXPECT_EQ(server.waitForFrames(40), 40);
+  EXPECT_EQ(server.waitForFrames(40, /*count_dropped=*/true), 40);
   EXPECT_NE(get(server.port(), "/metrics").find("flatland_frames_read_total 40"),
             std::string::npos);
   EXPECT_EQ(server.stop(), 0);
