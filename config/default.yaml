@@ -132,7 +132,7 @@ planning:                         # JFR 2009 sections 6 and 7
 streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
   position_quantisation_m: 0.01   # Draco vertex grid
   draco_compression_level: 7      # 0 fast .. 10 small
-  max_chunk_cells: 64             # cells per geometry chunk
+  chunk_block_cells: 4            # a geometry chunk covers 4 x 4 x 4 cells
   default_budget_bytes_per_s: 0   # 0 = unlimited until the client subscribes with a budget
   max_budget_bytes_per_s: 0       # 0 = no server cap
   pose_rate_hz: 10                # robot state messages

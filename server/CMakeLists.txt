@@ -1,5 +1,6 @@
 # One library target per module; dependencies point one way:
-# app -> service -> streaming -> {planning, mapping} -> odometry -> stereo -> sensors -> core.
+# app -> service -> streaming -> {planning, mapping} -> odometry -> stereo -> sensors -> core;
+# streaming -> protocol (the wire codec and map replica, shared with the client library) -> core.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
           core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp core/rmsac.cpp
@@ -28,8 +29,10 @@ flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_pro
   planning/terrain.cpp planning/execution_cost.cpp planning/astar_planner.cpp
   planning/ompl_planner.cpp planning/multi_region_planner.cpp
   DEPS flatland::core PRIVATE_DEPS flatland::ompl)
-flatland_module(streaming SOURCES streaming/streaming_config.cpp
-  DEPS flatland::planning flatland::mapping flatland::proto)
+flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replica.cpp
+  DEPS flatland::core flatland::proto PRIVATE_DEPS draco::draco)
+flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
+  DEPS flatland::planning flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
   service/plan_json.cpp
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers)

@@ -58,3 +58,4 @@ flatland_bench(bench_planning SOURCES bench/bench_planning.cpp DEPS flatland::ap
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
   planning/multi_region_planner_test.cpp
   DEPS flatland::app)
+flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp DEPS flatland::streaming)

@@ -1,6 +1,7 @@
 #include "streaming/streaming_config.h"
 
 #include "core/config.h"
+#include "protocol/geometry_codec.h"
 
 namespace flatland::streaming {
 
@@ -10,7 +11,7 @@ Status StreamingConfig::validate() const {
   return firstError(
       {requireInRange("position_quantisation_m", position_quantisation_m, 1e-4, 1),
        requireInRange("draco_compression_level", draco_compression_level, 0, 10),
-       requirePositive("max_chunk_cells", max_chunk_cells),
+       requireInRange("chunk_block_cells", chunk_block_cells, 1, protocol::kMaxBlockCells),
        requireNonNegative("default_budget_bytes_per_s",
                           static_cast<double>(default_budget_bytes_per_s)),
        requireNonNegative("max_budget_bytes_per_s", static_cast<double>(max_budget_bytes_per_s)),

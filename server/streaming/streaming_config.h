@@ -8,7 +8,7 @@ namespace flatland::streaming {
 struct StreamingConfig {
   double position_quantisation_m = 0.01;  // vertex grid of the Draco geometry
   int draco_compression_level = 7;        // 0 (fast) .. 10 (small)
-  int max_chunk_cells = 64;
+  int chunk_block_cells = 4;  // a geometry chunk covers a cube of this many cells per side
   int64_t default_budget_bytes_per_s = 0;  // 0 = unlimited
   int64_t max_budget_bytes_per_s = 0;      // 0 = no cap
   double pose_rate_hz = 10;
@@ -18,7 +18,7 @@ struct StreamingConfig {
   void fields(F& f) {
     f("position_quantisation_m", position_quantisation_m);
     f("draco_compression_level", draco_compression_level);
-    f("max_chunk_cells", max_chunk_cells);
+    f("chunk_block_cells", chunk_block_cells);
     f("default_budget_bytes_per_s", default_budget_bytes_per_s);
     f("max_budget_bytes_per_s", max_budget_bytes_per_s);
     f("pose_rate_hz", pose_rate_hz);

@@ -23,16 +23,18 @@ TEST(ProtoTest, ServerEnvelopeRoundTrips) {
   delta->set_to_version(9);
   auto* chunk = delta->add_chunks();
   chunk->set_kind(v1::GeometryChunk::KIND_POLYGON_MESH);
-  auto* cell = chunk->add_cells();
-  cell->set_x(-5);
-  cell->set_y(7);
-  cell->set_z(-1);
+  auto* block = chunk->mutable_block();
+  block->set_x(-5);
+  block->set_y(7);
+  block->set_z(-1);
+  chunk->set_cell_mask(0x8000000000000001);
   chunk->set_draco(std::string("\x00\x01\x02\xff", 4));
   const auto out = roundTrip(msg);
   ASSERT_EQ(out.body_case(), v1::ServerMessage::kMapDelta);
   EXPECT_EQ(out.header().seq(), 42u);
   EXPECT_EQ(out.map_delta().to_version(), 9u);
-  EXPECT_EQ(out.map_delta().chunks(0).cells(0).x(), -5);
+  EXPECT_EQ(out.map_delta().chunks(0).block().x(), -5);
+  EXPECT_EQ(out.map_delta().chunks(0).cell_mask(), 0x8000000000000001);
   EXPECT_EQ(out.map_delta().chunks(0).draco(), std::string("\x00\x01\x02\xff", 4));
 }
 

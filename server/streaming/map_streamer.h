@@ -1,0 +1,128 @@
+// Map streaming (DESIGN "Data flow and threads"): the mapper publishes the cells each keyframe
+// changed; every client pulls deltas from the version it has, block by block (cubes of
+// `chunk_block_cells` cells, the unit of a geometry chunk), nearest to the robot and its
+// planned path first, under its byte budget. Encoded blocks are cached per view mode, so
+// viewers at the same version share the Draco work. Applying the deltas in order with
+// protocol::MapReplica reproduces the map.
+#pragma once
+
+#include <Eigen/Core>
+#include <array>
+#include <chrono>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "core/cell_key.h"
+#include "core/label.h"
+#include "flatland/v1/flatland.pb.h"
+#include "mapping/polygon_map.h"
+#include "protocol/geometry_codec.h"
+#include "streaming/streaming_config.h"
+
+namespace flatland::streaming {
+
+using Clock = std::chrono::steady_clock;
+using CellChange = std::pair<CellKey, std::shared_ptr<const mapping::MapCell>>;  // null: gone
+
+// What a cell shows in a view mode: schematic = its polygons, actual = its surfels, hybrid =
+// polygons of `polygon_labels` or else surfels (JFR 2009 section 5.5). Points take the label
+// of the cell's best-supported polygon.
+protocol::CellContent cellContent(const CellKey& key, const mapping::MapCell& cell,
+                                  v1::ViewMode mode, const std::vector<Label>& polygon_labels);
+
+class MapStreamer {
+ public:
+  MapStreamer(StreamingConfig config, double cell_size_m, std::vector<Label> polygon_labels);
+
+  // The cells map version `version` changed (mapper thread). Versions only increase.
+  void publish(uint64_t version, std::vector<CellChange> changed);
+  uint64_t version() const;
+  double cellSizeM() const { return cell_size_m_; }
+  const StreamingConfig& config() const { return config_; }
+
+  // The blocks changed after `since` (every block when since is 0), at version() then.
+  struct Changes {
+    uint64_t version = 0;
+    std::vector<CellKey> blocks;
+  };
+  Changes changedBlocks(uint64_t since) const;
+
+  // One block in one view mode at the current version: its chunks and the cells that are
+  // empty now, each with the version it became empty at.
+  struct EncodedBlock {
+    std::vector<v1::GeometryChunk> chunks;
+    std::vector<std::pair<CellKey, uint64_t>> empty_cells;
+    size_t bytes = 0;  // serialized size of the chunks
+    uint32_t polygons = 0, points = 0;
+  };
+  // Encodes or returns the cached encoding. Internal when Draco fails.
+  StatusOr<std::shared_ptr<const EncodedBlock>> block(const CellKey& block, v1::ViewMode mode);
+
+  CellKey blockOf(const CellKey& cell) const;
+  Eigen::Vector3d blockCenterW(const CellKey& block) const;
+
+ private:
+  struct CellEntry {
+    std::shared_ptr<const mapping::MapCell> cell;  // null: empty since `version`
+    uint64_t version = 0;
+  };
+  struct BlockEntry {
+    uint64_t version = 0;
+    std::vector<CellKey> cells;  // every cell ever seen in the block
+  };
+  struct CacheEntry {
+    uint64_t version = 0;
+    std::shared_ptr<const EncodedBlock> encoded;
+  };
+
+  StreamingConfig config_;
+  double cell_size_m_;
+  std::vector<Label> polygon_labels_;
+  mutable std::mutex mutex_;
+  uint64_t version_ = 0;
+  std::unordered_map<CellKey, CellEntry, CellKeyHash> cells_;
+  std::unordered_map<CellKey, BlockEntry, CellKeyHash> blocks_;
+  std::array<std::unordered_map<CellKey, CacheEntry, CellKeyHash>, 4> cache_;  // by view mode
+};
+
+// One client's stream (used from that client's strand only): which blocks it still lacks,
+// its byte budget as a token bucket, and the version it is complete at.
+class ClientStream {
+ public:
+  // `have_version` 0 or newer than the streamer's: a full snapshot. `budget_bytes_per_s` 0:
+  // unlimited (bounded only by `max_delta_bytes` per message and the caller's send queue).
+  ClientStream(MapStreamer& streamer, v1::ViewMode mode, uint64_t budget_bytes_per_s,
+               uint64_t have_version, size_t max_delta_bytes, Clock::time_point now);
+
+  // The next delta to send at `now`, if the budget allows one and anything is pending:
+  // whole blocks, nearest to `focus_W` (robot, plan waypoints) first. Internal when encoding
+  // fails.
+  StatusOr<std::optional<v1::MapDelta>> next(Clock::time_point now,
+                                             const std::vector<Eigen::Vector3d>& focus_W);
+  // Every byte sent to the client counts against its budget (poses, plans, stats too).
+  void onSent(size_t bytes, Clock::time_point now);
+
+  uint64_t completeVersion() const { return complete_version_; }
+  uint64_t budgetBytesPerS() const { return budget_bytes_per_s_; }
+  v1::ViewMode mode() const { return mode_; }
+
+ private:
+  void refill(Clock::time_point now);
+
+  MapStreamer& streamer_;
+  v1::ViewMode mode_;
+  uint64_t budget_bytes_per_s_;
+  size_t max_delta_bytes_;
+  double tokens_bytes_ = 0;
+  Clock::time_point refilled_;
+  uint64_t complete_version_ = 0;  // the client holds this version in full
+  uint64_t target_version_ = 0;    // pending brings it to this version
+  bool full_snapshot_pending_ = false;
+  std::unordered_set<CellKey, CellKeyHash> pending_;
+};
+
+}  // namespace flatland::streaming
