@@ -34,7 +34,7 @@ flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replic
 flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
   DEPS flatland::planning flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
-  service/plan_json.cpp
+  service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/ws_session.cpp
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers)
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)

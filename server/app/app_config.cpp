@@ -1,5 +1,7 @@
 #include "app/app_config.h"
 
+#include <cstdlib>
+
 #include "core/config.h"
 #include "core/log.h"
 
@@ -14,6 +16,16 @@ StatusOr<AppConfig> loadAppConfig(const std::string& path,
   AppConfig config;
   RETURN_IF_ERROR(config::loadConfig(path, overrides, config));
   return config;
+}
+
+service::ServiceConfig withTokensFromEnvironment(service::ServiceConfig service) {
+  auto fill = [](std::string& token, const char* variable) {
+    const char* value = std::getenv(variable);
+    if (token.empty() && value != nullptr) token = value;
+  };
+  fill(service.view_token, "FLATLAND_VIEW_TOKEN");
+  fill(service.control_token, "FLATLAND_CONTROL_TOKEN");
+  return service;
 }
 
 }  // namespace flatland::app

@@ -57,4 +57,8 @@ struct AppConfig {
 StatusOr<AppConfig> loadAppConfig(const std::string& path,
                                   const std::vector<std::string>& overrides);
 
+// `service` with the tokens of FLATLAND_VIEW_TOKEN / FLATLAND_CONTROL_TOKEN where the
+// configuration leaves them empty (secrets stay out of files and command lines).
+service::ServiceConfig withTokensFromEnvironment(service::ServiceConfig service);
+
 }  // namespace flatland::app

@@ -203,27 +203,34 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
   }
   if (T_W_C) {
     T_W_C_ = T_W_C;
-    if (robot_listener_ && source_->info().T_B_C)
-      robot_listener_(*T_W_C * source_->info().T_B_C->inverse());
+    if (listeners_.robot && source_->info().T_B_C)
+      listeners_.robot(*T_W_C * source_->info().T_B_C->inverse());
     std::lock_guard lock(mutex_);
     trajectory_.push_back({f.timestamp_s, *T_W_C});
   }
   return T_W_C;
 }
 
-void Pipeline::setListeners(TerrainListener terrain, RobotListener robot) {
-  terrain_listener_ = std::move(terrain);
-  robot_listener_ = std::move(robot);
-}
+void Pipeline::setListeners(Listeners listeners) { listeners_ = std::move(listeners); }
 
 void Pipeline::mapperLoop() {
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
+  uint64_t published_version = 0;
   auto publish = [&] {
-    if (terrain_listener_) {
-      terrain_listener_(
+    if (listeners_.terrain) {
+      listeners_.terrain(
           std::make_shared<const std::vector<planning::TerrainPolygon>>(terrainOf(*map_)),
           map_->version());
     }
+    if (listeners_.map) {
+      std::vector<streaming::CellChange> changed;
+      for (const CellKey& key : map_->changedSince(published_version)) {
+        const mapping::MapCell* cell = map_->cell(key);
+        changed.emplace_back(key, cell ? std::make_shared<const mapping::MapCell>(*cell) : nullptr);
+      }
+      listeners_.map(map_->version(), std::move(changed));
+    }
+    published_version = map_->version();
   };
   if (map_->version() > 0) publish();  // a loaded map
   while (auto item = keyframes_.pop()) {

@@ -22,6 +22,7 @@
 #include "planning/terrain.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_matcher.h"
+#include "streaming/map_streamer.h"
 
 namespace flatland::app {
 
@@ -52,13 +53,17 @@ class Pipeline {
   Status sourceStatus() const;
   nlohmann::json statusJson() const;
   const sensors::SourceInfo& sourceInfo() const { return source_->info(); }
-  // Before start(): `terrain` gets the map's polygons after every keyframe (mapper thread),
-  // `robot` the robot base's pose T_W_B after every frame when the source knows the camera
-  // mount (frontend thread).
-  using TerrainListener = std::function<void(
-      std::shared_ptr<const std::vector<planning::TerrainPolygon>>, uint64_t version)>;
-  using RobotListener = std::function<void(const Pose& T_W_B)>;
-  void setListeners(TerrainListener terrain, RobotListener robot);
+  // Before start(): `terrain` gets the map's polygons after every keyframe and `map` the cells
+  // it changed (mapper thread); `robot` gets the robot base's pose T_W_B after every frame
+  // when the source knows the camera mount (frontend thread). Any may be empty.
+  struct Listeners {
+    std::function<void(std::shared_ptr<const std::vector<planning::TerrainPolygon>>,
+                       uint64_t version)>
+        terrain;
+    std::function<void(uint64_t version, std::vector<streaming::CellChange> changed)> map;
+    std::function<void(const Pose& T_W_B)> robot;
+  };
+  void setListeners(Listeners listeners);
   // Starts from a stored map instead of an empty one (before start()).
   Status loadMap(const std::string& path);
   // Writes the current map (after waitUntilDone() or stop()).
@@ -87,8 +92,7 @@ class Pipeline {
   odometry::KeyframeGate gate_;
   std::unique_ptr<odometry::VisualOdometry> odometry_;
   std::optional<Pose> T_W_C_;  // the frontend's latest pose
-  TerrainListener terrain_listener_;
-  RobotListener robot_listener_;
+  Listeners listeners_;
   std::vector<StampedPose> trajectory_;
   std::thread source_thread_, frontend_thread_, mapper_thread_;
   std::atomic<bool> stopping_{false};

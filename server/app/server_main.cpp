@@ -18,7 +18,7 @@
 #include "core/log.h"
 #include "core/metrics.h"
 #include "service/http_server.h"
-#include "service/plan_json.h"
+#include "streaming/map_streamer.h"
 
 namespace {
 
@@ -99,27 +99,33 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
     app::PlannerService planner(*robot, config->planning, metrics::Registry::global());
-    pipeline.setListeners(
-        [&planner](auto terrain, uint64_t version) {
-          planner.setTerrain(std::move(terrain), version);
-        },
-        [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); });
+    std::vector<Label> polygon_labels;
+    for (const std::string& name : config->mapping.hybrid.polygon_labels)
+      polygon_labels.push_back(*parseLabel(name));
+    streaming::MapStreamer streamer(config->streaming, config->mapping.cell_size_m,
+                                    std::move(polygon_labels));
+    pipeline.setListeners({
+        .terrain = [&planner](
+                       auto terrain,
+                       uint64_t version) { planner.setTerrain(std::move(terrain), version); },
+        .map = [&streamer](uint64_t version,
+                           auto changed) { streamer.publish(version, std::move(changed)); },
+        .robot = [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); },
+    });
     planner.start();
-    const double default_aggressiveness = config->planning.default_aggressiveness;
-    service::HttpServer server(
-        config->service, metrics::Registry::global(), [&pipeline] { return pipeline.statusJson(); },
-        [&planner, default_aggressiveness](nlohmann::json body, auto reply) {
-          auto request =
-              service::planRequestFromJson(body, planner.robot(), default_aggressiveness);
-          if (!request.ok()) return reply(request.status());
-          if (Status queued = planner.submit(*request,
-                                             [reply](StatusOr<planning::Plan> plan) {
-                                               if (!plan.ok()) return reply(plan.status());
-                                               reply(service::planToJson(*plan));
-                                             });
-              !queued.ok())
-            reply(queued);
-        });
+    service::Backend backend{
+        .server_version = app::kVersion,
+        .status = [&pipeline] { return pipeline.statusJson(); },
+        .plan =
+            [&planner](const planning::PlanRequest& request, service::Backend::PlanDone done) {
+              return planner.submit(request, std::move(done));
+            },
+        .robot = [&planner] { return planner.robot(); },
+        .default_aggressiveness = config->planning.default_aggressiveness,
+        .streamer = &streamer,
+    };
+    service::HttpServer server(app::withTokensFromEnvironment(config->service),
+                               metrics::Registry::global(), std::move(backend));
     if (Status status = server.start(); !status.ok()) {
       log::error("{}", status.message());
       return kExitRuntime;
@@ -131,8 +137,8 @@ int main(int argc, char** argv) {
     sigwait(&signals, &received);
     log::info("signal {} received, shutting down", received);
     pipeline.stop();
-    server.stop();
     planner.stop();
+    server.stop();
   }
   if (options.save_map_path) {
     if (Status status = pipeline.saveMap(*options.save_map_path); !status.ok()) {

@@ -164,6 +164,17 @@ std::string Registry::renderPrometheus() const {
   return out.str();
 }
 
+std::vector<std::pair<std::string, HistogramSummary>> Registry::histogramSummaries(
+    std::string_view name) const {
+  std::lock_guard lock(mutex_);
+  std::vector<std::pair<std::string, HistogramSummary>> summaries;
+  const auto f = families_.find(std::string(name));
+  if (f == families_.end()) return summaries;
+  for (const auto& [label, histogram] : f->second.histograms)
+    summaries.emplace_back(label, histogram->summary());
+  return summaries;
+}
+
 std::string Registry::renderJson() const {
   std::lock_guard lock(mutex_);
   nlohmann::json counters = nlohmann::json::object();

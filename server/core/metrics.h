@@ -80,6 +80,9 @@ class Registry {
   // {"counters": {name: value | {label: value}}, "gauges": ..., "histograms": {name:
   //  {count, mean, median, p95, p99, max} | {label: {...}}}}
   std::string renderJson() const;
+  // The summaries of histogram `name` by label value (empty when there is no such histogram).
+  std::vector<std::pair<std::string, HistogramSummary>> histogramSummaries(
+      std::string_view name) const;
 
  private:
   enum class Type { kCounter, kGauge, kHistogram };

@@ -1,8 +1,10 @@
 #include "service/http_server.h"
 
+#include <algorithm>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -10,6 +12,9 @@
 #include <sstream>
 
 #include "core/log.h"
+#include "service/internal/server_state.h"
+#include "service/internal/ws_session.h"
+#include "service/plan_json.h"
 
 namespace flatland::service {
 namespace beast = boost::beast;
@@ -33,15 +38,7 @@ beast::string_view mimeType(const std::string& path) {
   return "application/octet-stream";
 }
 
-struct Shared {
-  ServiceConfig config;
-  metrics::Registry& registry;
-  HttpServer::StatusProvider status_provider;
-  HttpServer::PlanHandler plan_handler;
-  metrics::Counter& requests;
-  metrics::Counter& errors;
-  std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
-};
+using internal::ServerState;
 
 http::response<http::string_body> textResponse(const http::request<http::string_body>& request,
                                                http::status status, std::string body,
@@ -61,7 +58,7 @@ http::response<http::string_body> errorResponse(const http::request<http::string
                       "application/json");
 }
 
-http::response<http::string_body> route(Shared& shared,
+http::response<http::string_body> route(ServerState& shared,
                                         const http::request<http::string_body>& request) {
   const std::string target(request.target());
   const std::string path = target.substr(0, target.find('?'));
@@ -76,7 +73,7 @@ http::response<http::string_body> route(Shared& shared,
   }
   if (path == "/api/v1/status") {
     nlohmann::json body =
-        shared.status_provider ? shared.status_provider() : nlohmann::json::object();
+        shared.backend.status ? shared.backend.status() : nlohmann::json::object();
     body["uptime_s"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - shared.started).count();
     return textResponse(request, http::status::ok, body.dump(2) + "\n", "application/json");
@@ -97,9 +94,45 @@ http::response<http::string_body> route(Shared& shared,
   return textResponse(request, http::status::ok, content.str(), mimeType(*file));
 }
 
+bool offersSubprotocol(beast::string_view header, std::string_view wanted) {
+  std::stringstream list{std::string(header)};
+  for (std::string item; std::getline(list, item, ',');) {
+    const auto first = item.find_first_not_of(' ');
+    const auto last = item.find_last_not_of(' ');
+    if (first != std::string::npos && item.substr(first, last - first + 1) == wanted) return true;
+  }
+  return false;
+}
+
+// The token of `?token=T` or of `Authorization: Bearer T`.
+std::string viewToken(const http::request<http::string_body>& request) {
+  const beast::string_view authorization = request[http::field::authorization];
+  if (authorization.starts_with("Bearer ")) return std::string(authorization.substr(7));
+  const std::string target(request.target());
+  const auto query = target.find('?');
+  if (query == std::string::npos) return {};
+  std::stringstream params{target.substr(query + 1)};
+  for (std::string param; std::getline(params, param, '&');)
+    if (param.starts_with("token=")) return param.substr(6);
+  return {};
+}
+
+// Browsers send Origin; other clients need not. With no allow-list only the server's own
+// host (the page it served) may connect.
+bool originAllowed(const http::request<http::string_body>& request,
+                   const std::vector<std::string>& allowed) {
+  const std::string origin(request[http::field::origin]);
+  if (origin.empty()) return true;
+  if (!allowed.empty()) return std::find(allowed.begin(), allowed.end(), origin) != allowed.end();
+  const auto scheme = origin.find("://");
+  const std::string host = scheme == std::string::npos ? origin : origin.substr(scheme + 3);
+  return host == request[http::field::host];
+}
+
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket&& socket, Shared& shared) : stream_(std::move(socket)), shared_(shared) {}
+  Session(tcp::socket&& socket, ServerState& shared)
+      : stream_(std::move(socket)), shared_(shared) {}
   void run() {
     net::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->read(); });
   }
@@ -130,6 +163,8 @@ class Session : public std::enable_shared_from_this<Session> {
     } else if (const auto& request = parser_->get();
                request.target() == "/api/v1/plan" && request.method() == http::verb::post) {
       return plan(request);
+    } else if (beast::websocket::is_upgrade(request)) {
+      return upgrade();
     } else {
       response_ = route(shared_, request);
     }
@@ -144,36 +179,76 @@ class Session : public std::enable_shared_from_this<Session> {
                                 "plan request: the body is not valid JSON");
       return write();
     }
-    if (!shared_.plan_handler) {
+    if (!shared_.backend.plan) {
       response_ = errorResponse(request, http::status::service_unavailable,
                                 "planning is not available on this server");
       return write();
     }
+    const auto& backend = shared_.backend;
+    auto plan_request = planRequestFromJson(body, backend.robot ? backend.robot() : std::nullopt,
+                                            backend.default_aggressiveness);
+    if (!plan_request.ok())
+      return answer(request.version(), request.keep_alive(), plan_request.status());
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
-    shared_.plan_handler(
-        body, [self = shared_from_this(), version, keep_alive](StatusOr<nlohmann::json> result) {
-          net::post(self->stream_.get_executor(), [self, version, keep_alive,
-                                                   result = std::move(result)]() mutable {
-            http::request<http::string_body> original;
-            original.version(version);
-            original.keep_alive(keep_alive);
-            if (result.ok()) {
-              self->response_ = textResponse(original, http::status::ok, result->dump() + "\n",
-                                             "application/json");
-            } else {
-              const StatusCode code = result.status().code();
-              const http::status status =
-                  code == StatusCode::kInvalidArgument      ? http::status::bad_request
-                  : code == StatusCode::kFailedPrecondition ? http::status::unprocessable_entity
-                  : code == StatusCode::kUnavailable || code == StatusCode::kResourceExhausted
-                      ? http::status::service_unavailable
-                      : http::status::internal_server_error;
-              self->response_ = errorResponse(original, status, result.status().message());
-            }
-            self->write();
-          });
-        });
+    const Status queued = backend.plan(*plan_request, [self = shared_from_this(), version,
+                                                       keep_alive](StatusOr<planning::Plan> plan) {
+      StatusOr<nlohmann::json> result =
+          plan.ok() ? StatusOr<nlohmann::json>(planToJson(*plan)) : plan.status();
+      net::post(self->stream_.get_executor(),
+                [self, version, keep_alive, result = std::move(result)]() mutable {
+                  self->answer(version, keep_alive, std::move(result));
+                });
+    });
+    if (!queued.ok()) answer(version, keep_alive, queued);
+  }
+
+  void answer(unsigned version, bool keep_alive, StatusOr<nlohmann::json> result) {
+    http::request<http::string_body> original;
+    original.version(version);
+    original.keep_alive(keep_alive);
+    if (result.ok()) {
+      response_ =
+          textResponse(original, http::status::ok, result->dump() + "\n", "application/json");
+    } else {
+      const StatusCode code = result.status().code();
+      const http::status status =
+          code == StatusCode::kInvalidArgument      ? http::status::bad_request
+          : code == StatusCode::kFailedPrecondition ? http::status::unprocessable_entity
+          : code == StatusCode::kUnavailable || code == StatusCode::kResourceExhausted
+              ? http::status::service_unavailable
+              : http::status::internal_server_error;
+      response_ = errorResponse(original, status, result.status().message());
+    }
+    write();
+  }
+
+  // /ws: checks the subprotocol, the view token and the origin, then hands the connection to
+  // a WebSocket session.
+  void upgrade() {
+    http::request<http::string_body> request = parser_->release();
+    const std::string target(request.target());
+    const std::string path = target.substr(0, target.find('?'));
+    auto refuse = [&](http::status status, const std::string& message) {
+      response_ = errorResponse(request, status, message);
+      response_.keep_alive(false);
+      write();
+    };
+    if (path != "/ws") return refuse(http::status::not_found, "WebSocket endpoint is /ws");
+    if (!shared_.backend.streamer)
+      return refuse(http::status::service_unavailable, "this server streams no map");
+    if (!offersSubprotocol(request[http::field::sec_websocket_protocol], "flatland.v1"))
+      return refuse(http::status::bad_request,
+                    "WebSocket subprotocol must be flatland.v1 (Sec-WebSocket-Protocol)");
+    const ServiceConfig& config = shared_.config;
+    if (!config.view_token.empty() && !tokensEqual(viewToken(request), config.view_token))
+      return refuse(http::status::unauthorized,
+                    "a view token is required: ?token=T or Authorization: Bearer T");
+    if (!originAllowed(request, config.allowed_origins))
+      return refuse(http::status::forbidden,
+                    "origin " + std::string(request[http::field::origin]) + " is not allowed");
+    std::make_shared<internal::WsSession>(stream_.release_socket(), shared_)
+        ->run(std::move(request));
   }
 
   void write() {
@@ -192,7 +267,7 @@ class Session : public std::enable_shared_from_this<Session> {
 
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
-  Shared& shared_;
+  ServerState& shared_;
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
 };
@@ -200,15 +275,8 @@ class Session : public std::enable_shared_from_this<Session> {
 }  // namespace
 
 struct HttpServer::Impl {
-  Impl(ServiceConfig config, metrics::Registry& registry, StatusProvider provider,
-       PlanHandler plan_handler)
-      : shared{std::move(config),
-               registry,
-               std::move(provider),
-               std::move(plan_handler),
-               registry.counter("http_requests", "HTTP requests received"),
-               registry.counter("http_errors", "HTTP requests answered with an error")},
-        acceptor(io) {}
+  Impl(ServiceConfig config, metrics::Registry& registry, Backend backend)
+      : shared(std::move(config), registry, std::move(backend)), acceptor(io) {}
 
   void accept() {
     acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket socket) {
@@ -222,16 +290,14 @@ struct HttpServer::Impl {
     });
   }
 
-  Shared shared;
+  ServerState shared;
   net::io_context io;
   tcp::acceptor acceptor;
   std::thread thread;
 };
 
-HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry,
-                       StatusProvider status_provider, PlanHandler plan_handler)
-    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(status_provider),
-                                   std::move(plan_handler))) {}
+HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry, Backend backend)
+    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(backend))) {}
 
 HttpServer::~HttpServer() { stop(); }
 

@@ -1,32 +1,45 @@
-// The HTTP front end of flatland-server (Boost.Beast): GET /api/v1/status (JSON),
-// POST /api/v1/plan (JSON in and out, see plan_json.h), GET /metrics (Prometheus text) and the
-// built web UI from `static_dir`. It runs its own io_context thread; handlers never block on
-// the pipeline: plans are computed elsewhere and answered when they are done.
+// The network front end of flatland-server (Boost.Beast, DESIGN "Protocol"): HTTP
+// (GET /api/v1/status, POST /api/v1/plan, GET /metrics, the built web UI from `static_dir`)
+// and the WebSocket at /ws (subprotocol flatland.v1: Hello, Subscribe, budgeted map deltas,
+// robot state, plans, stats, teleop under the control lease). It runs its own io_context
+// thread, one strand per connection, one write in flight; handlers never block on the
+// pipeline: plans are computed elsewhere and answered when they are done.
 #pragma once
 
 #include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
-#include <thread>
+#include <optional>
+#include <string>
 
 #include "core/metrics.h"
 #include "core/status.h"
+#include "planning/plan.h"
 #include "service/service_config.h"
+#include "streaming/map_streamer.h"
 
 namespace flatland::service {
 
+// What the service needs from the rest of the server (the app provides it). Every function
+// may be empty: the matching API then answers "not available".
+struct Backend {
+  std::string server_version;
+  // Fills the body of GET /api/v1/status; called on the server thread.
+  std::function<nlohmann::json()> status;
+  // Queues a plan; `done` is called exactly once, from any thread. Unavailable or
+  // ResourceExhausted when it cannot be queued.
+  using PlanDone = std::function<void(StatusOr<planning::Plan>)>;
+  std::function<Status(const planning::PlanRequest&, PlanDone)> plan;
+  // The robot's current state on the terrain, if known.
+  std::function<std::optional<planning::RobotState>()> robot;
+  double default_aggressiveness = 0.5;
+  // The map streams to WebSocket clients from here (null: /ws answers 503).
+  streaming::MapStreamer* streamer = nullptr;
+};
+
 class HttpServer {
  public:
-  // `status_provider` fills the body of GET /api/v1/status; it is called on the server thread.
-  using StatusProvider = std::function<nlohmann::json()>;
-  // Takes a parsed POST /api/v1/plan body and calls `reply` exactly once, from any thread,
-  // with the plan JSON or the Status naming what was wrong (InvalidArgument: 400,
-  // FailedPrecondition: 422, Unavailable / ResourceExhausted: 503).
-  using PlanHandler =
-      std::function<void(nlohmann::json body, std::function<void(StatusOr<nlohmann::json>)> reply)>;
-
-  HttpServer(ServiceConfig config, metrics::Registry& registry, StatusProvider status_provider = {},
-             PlanHandler plan_handler = {});
+  HttpServer(ServiceConfig config, metrics::Registry& registry, Backend backend = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;

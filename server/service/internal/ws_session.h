@@ -1,0 +1,66 @@
+// One WebSocket client of /ws (flatland.v1): after the upgrade it sends Hello, then serves
+// the client's messages and, on a 50 ms tick, its map stream under the byte budget, the robot
+// state at streaming.pose_rate_hz and stats at stats_rate_hz. Everything runs on the
+// connection's strand; one write is in flight, robot states and stats waiting to be written
+// are coalesced, and a client whose queue outgrows max_send_queue_bytes is dropped.
+#pragma once
+
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <memory>
+#include <optional>
+#include <utility>  // boost/asio/awaitable.hpp uses std::exchange without it
+
+#include "service/internal/server_state.h"
+#include "streaming/map_streamer.h"
+
+namespace flatland::service::internal {
+
+class WsSession : public std::enable_shared_from_this<WsSession> {
+ public:
+  WsSession(boost::asio::ip::tcp::socket&& socket, ServerState& state);
+  ~WsSession();
+
+  // Completes the upgrade `request` (already checked: path, subprotocol, token, origin).
+  void run(boost::beast::http::request<boost::beast::http::string_body> request);
+  // Queues `message` from any thread.
+  void post(std::shared_ptr<const v1::ServerMessage> message);
+  uint64_t id() const { return id_; }
+
+ private:
+  void onAccept(boost::beast::error_code ec);
+  void read();
+  void onRead(boost::beast::error_code ec, size_t bytes);
+  void handle(const v1::ClientMessage& message);
+  void subscribe(const v1::Subscribe& subscribe, uint64_t seq);
+  void sendError(v1::Error::Code code, const std::string& text, uint64_t request_seq);
+  void tick();
+  void pumpMap();
+  void send(const v1::ServerMessage& message);
+  void write();
+  void close(boost::beast::websocket::close_code code, const std::string& reason);
+  void shutdown();  // leaves the hub once
+
+  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  ServerState& state_;
+  const uint64_t id_;
+  boost::beast::flat_buffer buffer_;
+  boost::asio::steady_timer timer_;
+  uint64_t seq_ = 0;
+  struct Outgoing {
+    std::shared_ptr<const std::string> bytes;
+    v1::ServerMessage::BodyCase body;
+  };
+  std::deque<Outgoing> queue_;
+  size_t queued_bytes_ = 0;
+  bool writing_ = false, open_ = false;
+  std::optional<streaming::ClientStream> stream_;
+  std::vector<Eigen::Vector3d> focus_W_;  // the robot and the latest plan's waypoints
+  streaming::Clock::time_point next_pose_, next_stats_;
+  uint64_t bytes_sent_ = 0;
+};
+
+}  // namespace flatland::service::internal

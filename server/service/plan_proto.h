@@ -1,0 +1,31 @@
+// The plan API over WebSocket: flatland.v1.PlanRequest / TeleopCommand in, flatland.v1.Plan
+// out, with the same checks and fields as the JSON of plan_json.h.
+#pragma once
+
+#include <optional>
+
+#include "core/status.h"
+#include "flatland/v1/flatland.pb.h"
+#include "planning/plan.h"
+
+namespace flatland::service {
+
+// The names of the seven execution-cost features in Plan.segments.cost_breakdown, in the order
+// of planning::CostFeatures.
+inline constexpr const char* kCostFeatureNames[planning::kCostFeatureCount] = {
+    "roll_tilt",     "mean_sq_deviation", "max_deviation", "normal_pitch_roll",
+    "normal_spread", "missing_data",      "gait"};
+
+// InvalidArgument naming the bad field (non-finite goal, aggressiveness outside [0, 1]);
+// FailedPrecondition when the robot has no pose yet.
+StatusOr<planning::PlanRequest> planRequestFromProto(
+    const v1::PlanRequest& request, const std::optional<planning::RobotState>& robot);
+// A teleop intent as a plan request (JFR 2009 section 7): a joystick direction in the robot's
+// frame becomes a line to follow in W, a point target a goal. InvalidArgument for a stop
+// command (it plans nothing), a missing intent or bad numbers.
+StatusOr<planning::PlanRequest> planRequestFromTeleop(
+    const v1::TeleopCommand& command, const std::optional<planning::RobotState>& robot);
+
+v1::Plan planToProto(const planning::Plan& plan);
+
+}  // namespace flatland::service

@@ -1,0 +1,535 @@
+#include "service/internal/ws_session.h"
+
+#include <cmath>
+
+#include "core/log.h"
+#include "service/plan_proto.h"
+
+namespace flatland::service::internal {
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+constexpr auto kTick = std::chrono::milliseconds(50);
+constexpr size_t kMaxDeltaBytes = 256 << 10;
+constexpr const char* kStageMetric = "stage_duration_ms";
+
+v1::Error::Code errorCode(StatusCode code) {
+  switch (code) {
+    case StatusCode::kInvalidArgument:
+    case StatusCode::kOutOfRange:
+      return v1::Error::CODE_INVALID_ARGUMENT;
+    case StatusCode::kPermissionDenied:
+      return v1::Error::CODE_PERMISSION_DENIED;
+    case StatusCode::kResourceExhausted:
+      return v1::Error::CODE_RESOURCE_EXHAUSTED;
+    case StatusCode::kFailedPrecondition:
+    case StatusCode::kNotFound:
+      return v1::Error::CODE_FAILED_PRECONDITION;
+    case StatusCode::kUnavailable:
+      return v1::Error::CODE_UNAVAILABLE;
+    default:
+      return v1::Error::CODE_INTERNAL;
+  }
+}
+
+std::shared_ptr<v1::ServerMessage> errorMessage(const Status& status, uint64_t seq) {
+  auto message = std::make_shared<v1::ServerMessage>();
+  v1::Error* error = message->mutable_error();
+  error->set_code(errorCode(status.code()));
+  error->set_message(status.message());
+  error->set_request_seq(seq);
+  return message;
+}
+
+int64_t unixMicros() {
+  return std::chrono::duration_cast<std::chrono::microseconds>(
+             std::chrono::system_clock::now().time_since_epoch())
+      .count();
+}
+
+}  // namespace
+
+std::shared_ptr<v1::ServerMessage> planFailureMessage(const Status& status, uint64_t seq) {
+  const StatusCode code = status.code();
+  if (code == StatusCode::kUnavailable || code == StatusCode::kResourceExhausted ||
+      code == StatusCode::kInternal)
+    return errorMessage(status, seq);
+  auto message = std::make_shared<v1::ServerMessage>();
+  v1::Plan* plan = message->mutable_plan();
+  plan->set_status(code == StatusCode::kInvalidArgument ? v1::PLAN_STATUS_INVALID_REQUEST
+                                                        : v1::PLAN_STATUS_NO_PATH);
+  plan->set_message(status.message());
+  plan->set_request_seq(seq);
+  return message;
+}
+
+// ------------------------------------------------------------------------------------ Hub
+
+Hub::Hub(const ServiceConfig& config, Backend& backend, metrics::Registry& registry)
+    : backend_(backend),
+      plan_rate_limit_per_s_(config.plan_rate_limit_per_s),
+      lease_(config.control_token, std::chrono::milliseconds(config.deadman_timeout_ms),
+             std::chrono::milliseconds(config.lease_timeout_ms)),
+      plan_tokens_(config.plan_rate_limit_per_s),
+      teleop_commands_(registry.counter("teleop_commands", "Teleop commands accepted")),
+      teleop_refused_(registry.counter("teleop_refused", "Teleop commands refused (token, lease)")),
+      deadman_stops_(registry.counter("deadman_stops", "Robot stops by the deadman timeout")),
+      plans_broadcast_(registry.counter("plans_broadcast", "Plans sent to every viewer")) {}
+
+void Hub::join(uint64_t id, const std::shared_ptr<WsSession>& session) {
+  std::lock_guard lock(mutex_);
+  sessions_[id] = session;
+}
+
+void Hub::leave(uint64_t id) {
+  std::shared_ptr<const v1::ServerMessage> stopped;
+  {
+    std::lock_guard lock(mutex_);
+    sessions_.erase(id);
+    const bool was_driving = lease_.holder() == id && !lease_.stopped();
+    lease_.disconnect(id);
+    if (was_driving) stopped = robotStateMessage();
+  }
+  if (stopped) broadcast(stopped);
+}
+
+void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message) {
+  std::vector<std::shared_ptr<WsSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, weak] : sessions_)
+      if (auto session = weak.lock()) sessions.push_back(std::move(session));
+  }
+  for (const auto& session : sessions) session->post(message);
+}
+
+v1::RobotState Hub::robotState() const {
+  v1::RobotState state;
+  if (const auto robot = backend_.robot ? backend_.robot() : std::nullopt) {
+    v1::PoseMsg* pose = state.mutable_t_w_b();
+    pose->mutable_translation()->set_x(robot->position_W.x());
+    pose->mutable_translation()->set_y(robot->position_W.y());
+    pose->mutable_translation()->set_z(robot->position_W.z());
+    pose->mutable_rotation()->set_w(std::cos(robot->theta_rad / 2));
+    pose->mutable_rotation()->set_z(std::sin(robot->theta_rad / 2));
+    state.set_tracking("ok");
+  } else {
+    state.set_tracking("unknown");
+  }
+  state.set_stamp_s(std::chrono::duration<double>(Clock::now().time_since_epoch()).count());
+  state.set_stopped(lease_.stopped());
+  state.set_stop_reason(lease_.stopReason());
+  return state;
+}
+
+std::shared_ptr<const v1::ServerMessage> Hub::robotStateMessage() const {
+  auto message = std::make_shared<v1::ServerMessage>();
+  *message->mutable_robot_state() = robotState();
+  return message;
+}
+
+void Hub::expire(Clock::time_point now) {
+  std::shared_ptr<const v1::ServerMessage> stopped;
+  {
+    std::lock_guard lock(mutex_);
+    if (lease_.expire(now)) {
+      deadman_stops_.increment();
+      stopped = robotStateMessage();
+    }
+  }
+  if (stopped) broadcast(stopped);
+}
+
+Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
+  {
+    std::lock_guard lock(mutex_);
+    if (Status granted = lease_.command(id, command.control_token(), Clock::now()); !granted.ok()) {
+      teleop_refused_.increment();
+      return granted;
+    }
+    teleop_commands_.increment();
+  }
+  if (command.has_stop()) {
+    std::shared_ptr<const v1::ServerMessage> stopped;
+    {
+      std::lock_guard lock(mutex_);
+      lease_.stop(id, "operator stop");
+      stopped = robotStateMessage();
+    }
+    broadcast(stopped);
+    return okStatus();
+  }
+  if (!backend_.plan) return unavailable("planning is not available on this server");
+  auto request = planRequestFromTeleop(command, backend_.robot ? backend_.robot() : std::nullopt);
+  if (!request.ok()) return request.status();
+  submitTeleopPlan(id, std::move(*request), seq);
+  return okStatus();
+}
+
+// One teleop plan in flight; a newer command replaces the one waiting, so the planner always
+// works on the operator's latest intent.
+void Hub::submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t seq) {
+  {
+    std::lock_guard lock(mutex_);
+    if (teleop_plan_in_flight_) {
+      teleop_waiting_ = TeleopJob{id, std::move(request), seq};
+      return;
+    }
+    teleop_plan_in_flight_ = true;
+  }
+  auto done = [this, id, seq](StatusOr<planning::Plan> plan) {
+    deliver(id, seq, std::move(plan));
+    std::optional<TeleopJob> next;
+    {
+      std::lock_guard lock(mutex_);
+      teleop_plan_in_flight_ = false;
+      next.swap(teleop_waiting_);
+    }
+    if (next) submitTeleopPlan(next->session, std::move(next->request), next->seq);
+  };
+  if (Status queued = backend_.plan(request, done); !queued.ok()) {
+    {
+      std::lock_guard lock(mutex_);
+      teleop_plan_in_flight_ = false;
+    }
+    deliver(id, seq, queued);
+  }
+}
+
+// A plan goes to every viewer; a failure only to the client that asked.
+void Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
+  if (plan.ok()) {
+    auto message = std::make_shared<v1::ServerMessage>();
+    *message->mutable_plan() = planToProto(*plan);
+    message->mutable_plan()->set_request_seq(seq);
+    {
+      std::lock_guard lock(mutex_);
+      message->mutable_plan()->set_plan_id(++plans_sent_);
+    }
+    plans_broadcast_.increment();
+    broadcast(message);
+    return;
+  }
+  std::shared_ptr<WsSession> session;
+  {
+    std::lock_guard lock(mutex_);
+    if (const auto it = sessions_.find(id); it != sessions_.end()) session = it->second.lock();
+  }
+  if (session) session->post(planFailureMessage(plan.status(), seq));
+}
+
+Status Hub::plan(uint64_t id, const v1::PlanRequest& request, uint64_t seq) {
+  {
+    std::lock_guard lock(mutex_);
+    const auto now = Clock::now();
+    plan_tokens_ =
+        std::min(plan_rate_limit_per_s_,
+                 plan_tokens_ + plan_rate_limit_per_s_ *
+                                    std::chrono::duration<double>(now - plan_tokens_at_).count());
+    plan_tokens_at_ = now;
+    if (plan_tokens_ < 1)
+      return resourceExhausted("plan requests are limited to " +
+                               std::to_string(plan_rate_limit_per_s_) + " per second");
+    plan_tokens_ -= 1;
+  }
+  if (!backend_.plan) return unavailable("planning is not available on this server");
+  auto converted = planRequestFromProto(request, backend_.robot ? backend_.robot() : std::nullopt);
+  if (!converted.ok()) return converted.status();
+  const Status queued = backend_.plan(*converted, [this, id, seq](StatusOr<planning::Plan> plan) {
+    deliver(id, seq, std::move(plan));
+  });
+  return queued;
+}
+
+ServerState::ServerState(ServiceConfig config_in, metrics::Registry& registry_in,
+                         Backend backend_in)
+    : config(std::move(config_in)),
+      registry(registry_in),
+      backend(std::move(backend_in)),
+      requests(registry.counter("http_requests", "HTTP requests received")),
+      errors(registry.counter("http_errors", "HTTP requests answered with an error")),
+      ws_messages_in(registry.counter("ws_messages_received", "WebSocket messages received")),
+      ws_bad_messages(
+          registry.counter("ws_bad_messages", "WebSocket messages refused as malformed")),
+      ws_bytes_out(registry.counter("ws_bytes_sent", "WebSocket bytes sent")),
+      ws_slow_clients_dropped(
+          registry.counter("ws_slow_clients_dropped", "WebSocket clients dropped as too slow")),
+      ws_clients(registry.gauge("ws_clients", "Connected WebSocket clients")),
+      hub(config, backend, registry) {}
+
+// ------------------------------------------------------------------------------ WsSession
+
+WsSession::WsSession(net::ip::tcp::socket&& socket, ServerState& state)
+    : ws_(std::move(socket)),
+      state_(state),
+      id_(state.next_session_id++),
+      timer_(ws_.get_executor()) {}
+
+WsSession::~WsSession() { shutdown(); }
+
+void WsSession::shutdown() {
+  if (!open_) return;
+  open_ = false;
+  timer_.cancel();
+  state_.hub.leave(id_);
+  state_.ws_clients.set(state_.ws_clients.value() - 1);
+}
+
+void WsSession::run(beast::http::request<beast::http::string_body> request) {
+  ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+  ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& response) {
+    response.set(beast::http::field::server, "flatland");
+    response.set(beast::http::field::sec_websocket_protocol, "flatland.v1");
+  }));
+  ws_.read_message_max(static_cast<size_t>(state_.config.max_message_bytes));
+  ws_.binary(true);
+  auto shared_request =
+      std::make_shared<beast::http::request<beast::http::string_body>>(std::move(request));
+  ws_.async_accept(*shared_request, [self = shared_from_this(),
+                                     shared_request](beast::error_code ec) { self->onAccept(ec); });
+}
+
+void WsSession::onAccept(beast::error_code ec) {
+  if (ec) {
+    log::warn("WebSocket handshake failed: {}", ec.message());
+    return;
+  }
+  open_ = true;
+  state_.ws_clients.set(state_.ws_clients.value() + 1);
+  state_.hub.join(id_, shared_from_this());
+  v1::ServerMessage hello;
+  v1::Hello* h = hello.mutable_hello();
+  h->set_server_version(state_.backend.server_version);
+  h->set_protocol("flatland.v1");
+  h->add_capabilities("map_stream");
+  if (state_.backend.plan) h->add_capabilities("plan");
+  if (!state_.config.control_token.empty()) h->add_capabilities("teleop");
+  const streaming::MapStreamer* streamer = state_.backend.streamer;
+  h->set_map_version(streamer->version());
+  h->set_cell_size_m(streamer->cellSizeM());
+  h->set_block_cells(static_cast<uint32_t>(streamer->config().chunk_block_cells));
+  v1::Limits* limits = h->mutable_limits();
+  limits->set_max_message_bytes(static_cast<uint32_t>(state_.config.max_message_bytes));
+  limits->set_max_budget_bytes_per_s(
+      static_cast<uint64_t>(streamer->config().max_budget_bytes_per_s));
+  limits->set_deadman_timeout_ms(static_cast<uint32_t>(state_.config.deadman_timeout_ms));
+  limits->set_lease_heartbeat_ms(static_cast<uint32_t>(state_.config.deadman_timeout_ms / 2));
+  send(hello);
+  const auto now = Clock::now();
+  next_pose_ = next_stats_ = now;
+  read();
+  tick();
+}
+
+void WsSession::read() {
+  ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, size_t bytes) {
+    self->onRead(ec, bytes);
+  });
+}
+
+void WsSession::onRead(beast::error_code ec, size_t bytes) {
+  if (ec) {
+    if (ec == websocket::error::message_too_big) {
+      state_.ws_bad_messages.increment();
+      log::warn("WebSocket client {}: message over {} bytes, closing", id_,
+                state_.config.max_message_bytes);
+    }
+    return shutdown();
+  }
+  state_.ws_messages_in.increment();
+  v1::ClientMessage message;
+  if (!ws_.got_binary()) {
+    state_.ws_bad_messages.increment();
+    sendError(v1::Error::CODE_INVALID_ARGUMENT,
+              "flatland.v1 frames are binary protobuf ClientMessages, not text", 0);
+  } else if (!message.ParseFromArray(buffer_.data().data(), static_cast<int>(bytes))) {
+    state_.ws_bad_messages.increment();
+    sendError(v1::Error::CODE_INVALID_ARGUMENT, "malformed ClientMessage (not protobuf)", 0);
+  } else {
+    handle(message);
+  }
+  buffer_.consume(buffer_.size());
+  read();
+}
+
+void WsSession::sendError(v1::Error::Code code, const std::string& text, uint64_t request_seq) {
+  v1::ServerMessage message;
+  v1::Error* error = message.mutable_error();
+  error->set_code(code);
+  error->set_message(text);
+  error->set_request_seq(request_seq);
+  send(message);
+}
+
+void WsSession::handle(const v1::ClientMessage& message) {
+  const uint64_t seq = message.header().seq();
+  Status status;
+  switch (message.body_case()) {
+    case v1::ClientMessage::kSubscribe:
+      return subscribe(message.subscribe(), seq);
+    case v1::ClientMessage::kPlanRequest:
+      status = state_.hub.plan(id_, message.plan_request(), seq);
+      break;
+    case v1::ClientMessage::kTeleop:
+      status = state_.hub.teleop(id_, message.teleop(), seq);
+      break;
+    case v1::ClientMessage::BODY_NOT_SET:
+      status = invalidArgument("ClientMessage has no body this server knows");
+      break;
+  }
+  if (!status.ok()) {
+    state_.ws_bad_messages.increment();
+    post(errorMessage(status, seq));
+  }
+}
+
+void WsSession::subscribe(const v1::Subscribe& subscribe, uint64_t seq) {
+  if (!v1::ViewMode_IsValid(subscribe.view_mode())) {
+    state_.ws_bad_messages.increment();
+    return sendError(v1::Error::CODE_INVALID_ARGUMENT,
+                     "subscribe: unknown view mode " + std::to_string(subscribe.view_mode()), seq);
+  }
+  streaming::MapStreamer& streamer = *state_.backend.streamer;
+  const v1::ViewMode mode = subscribe.view_mode() == v1::VIEW_MODE_UNSPECIFIED
+                                ? v1::VIEW_MODE_HYBRID
+                                : subscribe.view_mode();
+  uint64_t budget = subscribe.budget_bytes_per_s();
+  if (budget == 0) budget = static_cast<uint64_t>(streamer.config().default_budget_bytes_per_s);
+  const auto cap = static_cast<uint64_t>(streamer.config().max_budget_bytes_per_s);
+  if (cap > 0 && (budget == 0 || budget > cap)) budget = cap;
+  const size_t max_delta =
+      std::min(kMaxDeltaBytes, static_cast<size_t>(state_.config.max_message_bytes));
+  stream_.emplace(streamer, mode, budget, subscribe.have_version(), max_delta, Clock::now());
+  pumpMap();
+}
+
+void WsSession::post(std::shared_ptr<const v1::ServerMessage> message) {
+  net::post(ws_.get_executor(), [self = shared_from_this(), message = std::move(message)] {
+    if (!self->open_) return;
+    if (message->has_plan()) {
+      self->focus_W_.clear();
+      for (const auto& segment : message->plan().segments())
+        for (const auto& w : segment.waypoints()) self->focus_W_.emplace_back(w.x(), w.y(), w.z());
+    }
+    self->send(*message);
+  });
+}
+
+void WsSession::tick() {
+  if (!open_) return;
+  const auto now = Clock::now();
+  state_.hub.expire(now);
+  const streaming::StreamingConfig& streaming = state_.backend.streamer->config();
+  if (now >= next_pose_) {
+    v1::ServerMessage message;
+    *message.mutable_robot_state() = state_.hub.robotState();
+    send(message);
+    next_pose_ = now + std::chrono::duration_cast<Clock::duration>(
+                           std::chrono::duration<double>(1.0 / streaming.pose_rate_hz));
+  }
+  if (now >= next_stats_) {
+    v1::ServerMessage message;
+    v1::Stats* stats = message.mutable_stats();
+    stats->set_map_version(state_.backend.streamer->version());
+    if (state_.backend.status) {
+      const nlohmann::json status = state_.backend.status();
+      if (status.contains("map")) {
+        stats->set_cells(status["map"].value("cells", 0u));
+        stats->set_polygons(status["map"].value("polygons", 0u));
+      }
+    }
+    for (const auto& [stage, summary] : state_.registry.histogramSummaries(kStageMetric)) {
+      v1::StageTiming* timing = stats->add_stages();
+      timing->set_stage(stage);
+      timing->set_median_ms(summary.median);
+      timing->set_p95_ms(summary.p95);
+      timing->set_max_ms(summary.max);
+    }
+    stats->set_bytes_sent(bytes_sent_);
+    send(message);
+    next_stats_ = now + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(1.0 / streaming.stats_rate_hz));
+  }
+  pumpMap();
+  timer_.expires_after(kTick);
+  timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+    if (!ec) self->tick();
+  });
+}
+
+// Map deltas go out only when nothing else waits: a slow link keeps its blocks pending
+// (coalesced by version) instead of queueing stale geometry.
+void WsSession::pumpMap() {
+  if (!stream_ || !queue_.empty()) return;
+  std::vector<Eigen::Vector3d> focus = focus_W_;
+  const v1::RobotState robot = state_.hub.robotState();
+  if (robot.has_t_w_b()) {
+    const auto& t = robot.t_w_b().translation();
+    focus.emplace_back(t.x(), t.y(), t.z());
+  }
+  auto delta = stream_->next(Clock::now(), focus);
+  if (!delta.ok()) {
+    log::error("map stream to client {}: {}", id_, delta.status().message());
+    return sendError(v1::Error::CODE_INTERNAL, delta.status().message(), 0);
+  }
+  if (!delta->has_value()) return;
+  v1::ServerMessage message;
+  *message.mutable_map_delta() = std::move(**delta);
+  send(message);
+}
+
+void WsSession::send(const v1::ServerMessage& message) {
+  if (!open_) return;
+  v1::ServerMessage stamped = message;
+  stamped.mutable_header()->set_seq(++seq_);
+  stamped.mutable_header()->set_sent_unix_us(unixMicros());
+  auto bytes = std::make_shared<std::string>();
+  stamped.SerializeToString(bytes.get());
+  const auto body = stamped.body_case();
+  // Coalesce: a newer robot state or stats replaces one still waiting (not in flight).
+  if (body == v1::ServerMessage::kRobotState || body == v1::ServerMessage::kStats) {
+    for (size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
+      if (queue_[i].body != body) continue;
+      queued_bytes_ -= queue_[i].bytes->size();
+      queue_.erase(queue_.begin() + static_cast<std::ptrdiff_t>(i));
+      break;
+    }
+  }
+  queued_bytes_ += bytes->size();
+  queue_.push_back({std::move(bytes), body});
+  if (queued_bytes_ > static_cast<size_t>(state_.config.max_send_queue_bytes)) {
+    state_.ws_slow_clients_dropped.increment();
+    log::warn("WebSocket client {}: {} bytes queued, dropping it as too slow", id_, queued_bytes_);
+    return close(websocket::close_code::policy_error, "send queue over its limit");
+  }
+  write();
+}
+
+void WsSession::write() {
+  if (writing_ || queue_.empty()) return;
+  writing_ = true;
+  ws_.async_write(net::buffer(*queue_.front().bytes),
+                  [self = shared_from_this()](beast::error_code ec, size_t bytes) {
+                    self->writing_ = false;
+                    if (ec) return;  // the read side sees the failure and cleans up
+                    self->state_.ws_bytes_out.increment(static_cast<int64_t>(bytes));
+                    self->bytes_sent_ += bytes;
+                    if (self->stream_) self->stream_->onSent(bytes, Clock::now());
+                    self->queued_bytes_ -= self->queue_.front().bytes->size();
+                    self->queue_.pop_front();
+                    self->write();
+                    self->pumpMap();
+                  });
+}
+
+void WsSession::close(websocket::close_code code, const std::string& reason) {
+  if (!open_) return;
+  shutdown();
+  ws_.async_close({code, reason}, [self = shared_from_this()](beast::error_code) {});
+}
+
+}  // namespace flatland::service::internal
