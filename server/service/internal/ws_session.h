@@ -5,6 +5,9 @@
 // are coalesced, and a client whose queue outgrows max_send_queue_bytes is dropped.
 #pragma once
 
+// clang-format off
+#include <utility>  // before Boost.Asio: its awaitable.hpp uses std::exchange without it
+// clang-format on
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -12,7 +15,6 @@
 #include <deque>
 #include <memory>
 #include <optional>
-#include <utility>  // boost/asio/awaitable.hpp uses std::exchange without it
 
 #include "service/internal/server_state.h"
 #include "streaming/map_streamer.h"
