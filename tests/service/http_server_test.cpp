@@ -32,9 +32,9 @@ class HttpServerTest : public ::testing::Test {
     config.port = 0;
     config.static_dir = root_.string();
     config.max_http_body_bytes = 1024;
-    server_ = std::make_unique<HttpServer>(config, registry_, Backend{.status = [] {
-                                             return nlohmann::json{{"map_version", 7}};
-                                           }});
+    Backend backend;
+    backend.status = [] { return nlohmann::json{{"map_version", 7}}; };
+    server_ = std::make_unique<HttpServer>(config, registry_, std::move(backend));
     ASSERT_TRUE(server_->start().ok());
   }
   void TearDown() override {
