@@ -20,6 +20,7 @@ enable_testing()
 
 add_subdirectory(proto)
 add_subdirectory(server)
+add_subdirectory(client-lib)
 if(FLATLAND_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

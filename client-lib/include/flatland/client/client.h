@@ -1,0 +1,101 @@
+// flatland::client: a C++ client of flatland-server's WebSocket API (flatland.v1) for scripts,
+// tools and remote viewers. It keeps a local copy of the map that applies the server's deltas
+// (protocol::MapReplica), the latest robot state, stats and plan, and asks for plans and
+// drives the robot. Synchronous and single-threaded: every call reads and handles the
+// messages that arrive meanwhile.
+//
+//   auto client = flatland::client::Client::connect({.url = "ws://127.0.0.1:8080/ws"});
+//   (*client)->subscribe(0, flatland::v1::VIEW_MODE_HYBRID);
+//   (*client)->syncMap((*client)->hello().map_version(), std::chrono::seconds(10));
+//   auto plan = (*client)->requestPlan({3, 0, 0}, 0.5, std::chrono::seconds(5));
+#pragma once
+
+#include <Eigen/Core>
+#include <chrono>
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "core/status.h"
+#include "flatland/v1/flatland.pb.h"
+#include "protocol/map_replica.h"
+
+namespace flatland::client {
+
+struct ConnectOptions {
+  std::string url = "ws://127.0.0.1:8080/ws";
+  std::string token;  // the view token, when the server needs one
+  std::chrono::milliseconds timeout{5000};
+};
+
+// The parts of a ws:// or http:// URL.
+struct Url {
+  std::string scheme, host, port, target;  // target: path and query
+};
+// InvalidArgument naming what is wrong (scheme, host, port).
+StatusOr<Url> parseUrl(const std::string& url);
+
+class Client {
+ public:
+  // Connects and reads Hello. Unavailable when the server cannot be reached or times out,
+  // PermissionDenied / InvalidArgument with the server's reason when it refuses the upgrade.
+  static StatusOr<std::unique_ptr<Client>> connect(const ConnectOptions& options);
+  ~Client();
+  Client(const Client&) = delete;
+  Client& operator=(const Client&) = delete;
+
+  const v1::Hello& hello() const { return hello_; }
+
+  // Asks for the map at `budget_bytes_per_s` (0: unlimited) in `mode`, from `have_version`
+  // (default: the version the local map is complete at, so a reconnect resumes).
+  Status subscribe(uint64_t budget_bytes_per_s, v1::ViewMode mode,
+                   std::optional<uint64_t> have_version = std::nullopt);
+  // Reads one message and handles it (map deltas are applied to map()). Unavailable when
+  // none arrives within `timeout` or the connection is gone; DataLoss for a bad delta.
+  StatusOr<v1::ServerMessage> poll(std::chrono::milliseconds timeout);
+  // Polls until the local map is complete at `version` or later.
+  Status syncMap(uint64_t version, std::chrono::milliseconds timeout);
+
+  // A plan to `goal_W` from the robot's pose; the server's refusal as a Status (its Error),
+  // a plan that found no path as a Plan with that status.
+  StatusOr<v1::Plan> requestPlan(const Eigen::Vector3d& goal_W, double aggressiveness,
+                                 std::chrono::milliseconds timeout);
+  // Sends a teleop command and waits for the plan answering it (or the refusal). A stop
+  // command is answered by no plan: it returns once sent.
+  StatusOr<std::optional<v1::Plan>> teleop(v1::TeleopCommand command,
+                                           std::chrono::milliseconds timeout);
+
+  const protocol::MapReplica& map() const { return map_; }
+  const std::optional<v1::RobotState>& robotState() const { return robot_state_; }
+  const std::optional<v1::Stats>& stats() const { return stats_; }
+  const std::optional<v1::Plan>& lastPlan() const { return last_plan_; }
+  uint64_t bytesReceived() const { return bytes_received_; }
+
+  void close();
+
+ private:
+  struct Connection;
+  explicit Client(std::unique_ptr<Connection> connection);
+  Status send(v1::ClientMessage message, uint64_t* seq = nullptr);
+  // Polls until a message answering `seq` (Plan or Error) arrives.
+  StatusOr<v1::ServerMessage> awaitAnswer(uint64_t seq, std::chrono::milliseconds timeout);
+
+  std::unique_ptr<Connection> connection_;
+  v1::Hello hello_;
+  protocol::MapReplica map_;
+  std::optional<v1::RobotState> robot_state_;
+  std::optional<v1::Stats> stats_;
+  std::optional<v1::Plan> last_plan_;
+  uint64_t seq_ = 0;
+  uint64_t bytes_received_ = 0;
+};
+
+// The Status a server Error stands for (same codes as the server's Status).
+Status statusOf(const v1::Error& error);
+
+// HTTP GET of `url` (http://host:port/path): the body of a 200 answer, else the server's
+// error as a Status.
+StatusOr<std::string> httpGet(const std::string& url, std::chrono::milliseconds timeout);
+
+}  // namespace flatland::client

@@ -1,0 +1,340 @@
+#include "flatland/client/client.h"
+
+// clang-format off
+#include <utility>  // before Boost.Asio: its awaitable.hpp uses std::exchange without it
+// clang-format on
+#include <boost/asio.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+#include <boost/beast/websocket.hpp>
+#include <deque>
+#include <limits>
+#include <nlohmann/json.hpp>
+
+namespace flatland::client {
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+StatusOr<Url> parseUrl(const std::string& url) {
+  Url parts;
+  const auto scheme_end = url.find("://");
+  if (scheme_end == std::string::npos)
+    return invalidArgument("URL '" + url + "' has no scheme (ws://host:port/path)");
+  parts.scheme = url.substr(0, scheme_end);
+  if (parts.scheme != "ws" && parts.scheme != "http")
+    return invalidArgument("URL '" + url + "': scheme must be ws or http");
+  const std::string rest = url.substr(scheme_end + 3);
+  const auto path_start = rest.find_first_of("/?");
+  const std::string authority = rest.substr(0, path_start);
+  parts.target = path_start == std::string::npos ? "/" : rest.substr(path_start);
+  if (parts.target.front() == '?') parts.target = "/" + parts.target;
+  const auto colon = authority.rfind(':');
+  parts.host = authority.substr(0, colon);
+  parts.port = colon == std::string::npos ? "80" : authority.substr(colon + 1);
+  if (parts.host.empty()) return invalidArgument("URL '" + url + "' has no host");
+  if (parts.port.empty() || parts.port.find_first_not_of("0123456789") != std::string::npos)
+    return invalidArgument("URL '" + url + "' has a bad port '" + parts.port + "'");
+  return parts;
+}
+
+Status statusOf(const v1::Error& error) {
+  const std::string& m = error.message();
+  switch (error.code()) {
+    case v1::Error::CODE_INVALID_ARGUMENT:
+      return invalidArgument(m);
+    case v1::Error::CODE_PERMISSION_DENIED:
+      return permissionDenied(m);
+    case v1::Error::CODE_RESOURCE_EXHAUSTED:
+      return resourceExhausted(m);
+    case v1::Error::CODE_FAILED_PRECONDITION:
+      return failedPrecondition(m);
+    case v1::Error::CODE_UNAVAILABLE:
+      return unavailable(m);
+    default:
+      return internalError(m);
+  }
+}
+
+namespace {
+
+// The message of the server's JSON error body, or the HTTP reason.
+std::string reasonOf(const http::response<http::string_body>& response) {
+  const auto body = nlohmann::json::parse(response.body(), nullptr, false);
+  if (body.is_object() && body.contains("error") && body["error"].is_string())
+    return body["error"].get<std::string>();
+  return std::to_string(response.result_int()) + " " + std::string(response.reason());
+}
+
+Status refusal(const http::response<http::string_body>& response) {
+  const std::string reason = "server refused: " + reasonOf(response);
+  switch (response.result()) {
+    case http::status::unauthorized:
+    case http::status::forbidden:
+      return permissionDenied(reason);
+    case http::status::bad_request:
+    case http::status::not_found:
+      return invalidArgument(reason);
+    default:
+      return unavailable(reason);
+  }
+}
+
+// Runs `io` until `done()` or the deadline; false on timeout.
+template <typename Done>
+bool runUntil(net::io_context& io, Done done, std::chrono::steady_clock::time_point deadline) {
+  while (!done()) {
+    io.restart();
+    if (std::chrono::steady_clock::now() >= deadline) return false;
+    io.run_one_until(deadline);
+  }
+  return true;
+}
+
+}  // namespace
+
+struct Client::Connection {
+  net::io_context io;
+  websocket::stream<beast::tcp_stream> ws{io};
+  beast::flat_buffer buffer;
+  std::deque<std::string> inbox;
+  bool reading = false;
+  beast::error_code error;
+
+  // Keeps one read outstanding across polls; received frames queue in `inbox`.
+  void read() {
+    if (reading || error) return;
+    reading = true;
+    ws.async_read(buffer, [this](beast::error_code ec, size_t) {
+      reading = false;
+      if (ec) {
+        error = ec;
+        return;
+      }
+      inbox.push_back(beast::buffers_to_string(buffer.data()));
+      buffer.consume(buffer.size());
+      read();
+    });
+  }
+};
+
+Client::Client(std::unique_ptr<Connection> connection) : connection_(std::move(connection)) {}
+
+Client::~Client() { close(); }
+
+StatusOr<std::unique_ptr<Client>> Client::connect(const ConnectOptions& options) {
+  ASSIGN_OR_RETURN(Url url, parseUrl(options.url));
+  if (url.scheme != "ws") return invalidArgument("WebSocket URL must start with ws://");
+  if (!options.token.empty())
+    url.target += (url.target.find('?') == std::string::npos ? "?token=" : "&token=") + options.token;
+  auto connection = std::make_unique<Connection>();
+  const auto deadline = std::chrono::steady_clock::now() + options.timeout;
+  beast::error_code ec;
+  tcp::resolver resolver(connection->io);
+  const auto endpoints = resolver.resolve(url.host, url.port, ec);
+  if (ec) return unavailable("cannot resolve " + url.host + ": " + ec.message());
+  auto& socket = beast::get_lowest_layer(connection->ws);
+  bool done = false;
+  socket.expires_at(deadline);
+  socket.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) {
+    ec = e;
+    done = true;
+  });
+  if (!runUntil(connection->io, [&] { return done; }, deadline) || ec)
+    return unavailable("cannot connect to " + url.host + ":" + url.port + ": " +
+                       (ec ? ec.message() : "timed out"));
+  connection->ws.set_option(websocket::stream_base::decorator([](websocket::request_type& request) {
+    request.set(http::field::sec_websocket_protocol, "flatland.v1");
+  }));
+  websocket::response_type response;
+  done = false;
+  connection->ws.async_handshake(response, url.host + ":" + url.port, url.target,
+                                 [&](beast::error_code e) {
+                                   ec = e;
+                                   done = true;
+                                 });
+  if (!runUntil(connection->io, [&] { return done; }, deadline))
+    return unavailable("WebSocket handshake with " + options.url + " timed out");
+  if (ec) {
+    if (response.result_int() != 0 && response.result() != http::status::switching_protocols)
+      return refusal(response);
+    return unavailable("WebSocket handshake with " + options.url + ": " + ec.message());
+  }
+  socket.expires_never();
+  connection->ws.binary(true);
+  std::unique_ptr<Client> client(new Client(std::move(connection)));
+  auto hello = client->poll(options.timeout);
+  if (!hello.ok()) return hello.status();
+  if (!hello->has_hello()) return dataLoss("the server's first message is not Hello");
+  if (client->hello_.protocol() != "flatland.v1")
+    return failedPrecondition("server speaks '" + client->hello_.protocol() + "', not flatland.v1");
+  return client;
+}
+
+Status Client::send(v1::ClientMessage message, uint64_t* seq) {
+  Connection& c = *connection_;
+  if (c.error) return unavailable("connection lost: " + c.error.message());
+  message.mutable_header()->set_seq(++seq_);
+  message.mutable_header()->set_sent_unix_us(
+      std::chrono::duration_cast<std::chrono::microseconds>(
+          std::chrono::system_clock::now().time_since_epoch())
+          .count());
+  if (seq) *seq = seq_;
+  const std::string bytes = message.SerializeAsString();
+  bool done = false;
+  beast::error_code ec;
+  c.ws.async_write(net::buffer(bytes), [&](beast::error_code e, size_t) {
+    ec = e;
+    done = true;
+  });
+  runUntil(c.io, [&] { return done; }, std::chrono::steady_clock::time_point::max());
+  if (ec) return unavailable("sending to the server failed: " + ec.message());
+  return okStatus();
+}
+
+StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
+  Connection& c = *connection_;
+  c.read();
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  if (!runUntil(c.io, [&] { return !c.inbox.empty() || c.error; }, deadline))
+    return unavailable("no message from the server within " + std::to_string(timeout.count()) +
+                       " ms");
+  if (c.inbox.empty()) return unavailable("connection lost: " + c.error.message());
+  const std::string bytes = std::move(c.inbox.front());
+  c.inbox.pop_front();
+  bytes_received_ += bytes.size();
+  v1::ServerMessage message;
+  if (!message.ParseFromString(bytes)) return dataLoss("the server sent a malformed message");
+  switch (message.body_case()) {
+    case v1::ServerMessage::kHello:
+      hello_ = message.hello();
+      break;
+    case v1::ServerMessage::kMapDelta:
+      RETURN_IF_ERROR(map_.apply(message.map_delta()));
+      break;
+    case v1::ServerMessage::kRobotState:
+      robot_state_ = message.robot_state();
+      break;
+    case v1::ServerMessage::kStats:
+      stats_ = message.stats();
+      break;
+    case v1::ServerMessage::kPlan:
+      if (!message.plan().segments().empty()) last_plan_ = message.plan();
+      break;
+    default:
+      break;
+  }
+  return message;
+}
+
+Status Client::subscribe(uint64_t budget_bytes_per_s, v1::ViewMode mode,
+                         std::optional<uint64_t> have_version) {
+  v1::ClientMessage message;
+  v1::Subscribe* subscribe = message.mutable_subscribe();
+  subscribe->set_budget_bytes_per_s(budget_bytes_per_s);
+  subscribe->set_view_mode(mode);
+  subscribe->set_have_version(have_version.value_or(map_.complete() ? map_.version() : 0));
+  return send(std::move(message));
+}
+
+Status Client::syncMap(uint64_t version, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!(map_.complete() && map_.version() >= version)) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0)
+      return unavailable("map not at version " + std::to_string(version) + " within " +
+                         std::to_string(timeout.count()) + " ms (at " +
+                         std::to_string(map_.version()) + ")");
+    auto message = poll(left);
+    if (!message.ok()) return message.status();
+    if (message->has_error()) return statusOf(message->error());
+  }
+  return okStatus();
+}
+
+StatusOr<v1::ServerMessage> Client::awaitAnswer(uint64_t seq, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  for (;;) {
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        deadline - std::chrono::steady_clock::now());
+    if (left.count() <= 0)
+      return unavailable("no answer to request " + std::to_string(seq) + " within " +
+                         std::to_string(timeout.count()) + " ms");
+    ASSIGN_OR_RETURN(v1::ServerMessage message, poll(left));
+    if (message.has_error() && message.error().request_seq() == seq)
+      return statusOf(message.error());
+    if (message.has_plan() && message.plan().request_seq() == seq) return message;
+  }
+}
+
+StatusOr<v1::Plan> Client::requestPlan(const Eigen::Vector3d& goal_W, double aggressiveness,
+                                       std::chrono::milliseconds timeout) {
+  v1::ClientMessage message;
+  v1::PlanRequest* request = message.mutable_plan_request();
+  request->mutable_goal()->set_x(goal_W.x());
+  request->mutable_goal()->set_y(goal_W.y());
+  request->mutable_goal()->set_z(goal_W.z());
+  request->set_aggressiveness(aggressiveness);
+  uint64_t seq = 0;
+  RETURN_IF_ERROR(send(std::move(message), &seq));
+  ASSIGN_OR_RETURN(v1::ServerMessage answer, awaitAnswer(seq, timeout));
+  return answer.plan();
+}
+
+StatusOr<std::optional<v1::Plan>> Client::teleop(v1::TeleopCommand command,
+                                                 std::chrono::milliseconds timeout) {
+  const bool stop = command.has_stop();
+  v1::ClientMessage message;
+  *message.mutable_teleop() = std::move(command);
+  uint64_t seq = 0;
+  RETURN_IF_ERROR(send(std::move(message), &seq));
+  if (stop) return std::optional<v1::Plan>();
+  ASSIGN_OR_RETURN(v1::ServerMessage answer, awaitAnswer(seq, timeout));
+  return std::optional<v1::Plan>(answer.plan());
+}
+
+void Client::close() {
+  if (!connection_) return;
+  Connection& c = *connection_;
+  if (!c.error && c.ws.is_open()) {
+    bool done = false;
+    c.ws.async_close(websocket::close_code::normal, [&](beast::error_code) { done = true; });
+    runUntil(c.io, [&] { return done; },
+             std::chrono::steady_clock::now() + std::chrono::seconds(1));
+  }
+  connection_.reset();
+}
+
+StatusOr<std::string> httpGet(const std::string& url_text, std::chrono::milliseconds timeout) {
+  ASSIGN_OR_RETURN(const Url url, parseUrl(url_text));
+  if (url.scheme != "http") return invalidArgument("HTTP URL must start with http://");
+  net::io_context io;
+  beast::tcp_stream stream(io);
+  beast::error_code ec;
+  tcp::resolver resolver(io);
+  const auto endpoints = resolver.resolve(url.host, url.port, ec);
+  if (ec) return unavailable("cannot resolve " + url.host + ": " + ec.message());
+  stream.expires_after(timeout);
+  http::request<http::string_body> request{http::verb::get, url.target, 11};
+  request.set(http::field::host, url.host + ":" + url.port);
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(std::numeric_limits<uint64_t>::max());  // map exports can be large
+  beast::flat_buffer buffer;
+  stream.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) {
+    if ((ec = e)) return;
+    http::async_write(stream, request, [&](beast::error_code e2, size_t) {
+      if ((ec = e2)) return;
+      http::async_read(stream, buffer, parser, [&](beast::error_code e3, size_t) { ec = e3; });
+    });
+  });
+  io.run();
+  if (ec) return unavailable("GET " + url_text + ": " + ec.message());
+  http::response<http::string_body> response = parser.release();
+  if (response.result() != http::status::ok) return refusal(response);
+  return std::move(response.body());
+}
+
+}  // namespace flatland::client
