@@ -87,9 +87,9 @@ int watch(client::Client& c, uint64_t budget, v1::ViewMode mode, double seconds)
     if (message.ok() && message->has_error()) std::cerr << message->error().message() << "\n";
     if (now >= next_print) {
       const auto& robot = c.robotState();
-      std::printf("map v%lu%s  cells %zu  polygons %zu  points %zu  %.1f kB/s",
-                  c.map().version(), c.map().complete() ? "" : "+", c.map().cellCount(),
-                  c.map().polygons().size(), c.map().points().size(),
+      std::printf("map v%lu%s  cells %zu  polygons %zu  points %zu  %.1f kB/s", c.map().version(),
+                  c.map().complete() ? "" : "+", c.map().cellCount(), c.map().polygons().size(),
+                  c.map().points().size(),
                   static_cast<double>(c.bytesReceived() - bytes_at_print) / 1000.0);
       if (robot && robot->has_t_w_b()) {
         const auto& t = robot->t_w_b().translation();

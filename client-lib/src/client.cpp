@@ -120,17 +120,25 @@ struct Client::Connection {
   }
 };
 
-Client::Client(std::unique_ptr<Connection> connection) : connection_(std::move(connection)) {}
+Client::Client(ConnectOptions options) : options_(std::move(options)) {}
 
 Client::~Client() { close(); }
 
 StatusOr<std::unique_ptr<Client>> Client::connect(const ConnectOptions& options) {
-  ASSIGN_OR_RETURN(Url url, parseUrl(options.url));
+  std::unique_ptr<Client> client(new Client(options));
+  RETURN_IF_ERROR(client->reconnect());
+  return client;
+}
+
+Status Client::reconnect() {
+  close();
+  ASSIGN_OR_RETURN(Url url, parseUrl(options_.url));
   if (url.scheme != "ws") return invalidArgument("WebSocket URL must start with ws://");
-  if (!options.token.empty())
-    url.target += (url.target.find('?') == std::string::npos ? "?token=" : "&token=") + options.token;
+  if (!options_.token.empty())
+    url.target +=
+        (url.target.find('?') == std::string::npos ? "?token=" : "&token=") + options_.token;
   auto connection = std::make_unique<Connection>();
-  const auto deadline = std::chrono::steady_clock::now() + options.timeout;
+  const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
   beast::error_code ec;
   tcp::resolver resolver(connection->io);
   const auto endpoints = resolver.resolve(url.host, url.port, ec);
@@ -142,7 +150,9 @@ StatusOr<std::unique_ptr<Client>> Client::connect(const ConnectOptions& options)
     ec = e;
     done = true;
   });
-  if (!runUntil(connection->io, [&] { return done; }, deadline) || ec)
+  if (!runUntil(
+          connection->io, [&] { return done; }, deadline) ||
+      ec)
     return unavailable("cannot connect to " + url.host + ":" + url.port + ": " +
                        (ec ? ec.message() : "timed out"));
   connection->ws.set_option(websocket::stream_base::decorator([](websocket::request_type& request) {
@@ -155,25 +165,27 @@ StatusOr<std::unique_ptr<Client>> Client::connect(const ConnectOptions& options)
                                    ec = e;
                                    done = true;
                                  });
-  if (!runUntil(connection->io, [&] { return done; }, deadline))
-    return unavailable("WebSocket handshake with " + options.url + " timed out");
+  if (!runUntil(
+          connection->io, [&] { return done; }, deadline))
+    return unavailable("WebSocket handshake with " + options_.url + " timed out");
   if (ec) {
     if (response.result_int() != 0 && response.result() != http::status::switching_protocols)
       return refusal(response);
-    return unavailable("WebSocket handshake with " + options.url + ": " + ec.message());
+    return unavailable("WebSocket handshake with " + options_.url + ": " + ec.message());
   }
   socket.expires_never();
   connection->ws.binary(true);
-  std::unique_ptr<Client> client(new Client(std::move(connection)));
-  auto hello = client->poll(options.timeout);
+  connection_ = std::move(connection);
+  auto hello = poll(options_.timeout);
   if (!hello.ok()) return hello.status();
   if (!hello->has_hello()) return dataLoss("the server's first message is not Hello");
-  if (client->hello_.protocol() != "flatland.v1")
-    return failedPrecondition("server speaks '" + client->hello_.protocol() + "', not flatland.v1");
-  return client;
+  if (hello_.protocol() != "flatland.v1")
+    return failedPrecondition("server speaks '" + hello_.protocol() + "', not flatland.v1");
+  return okStatus();
 }
 
 Status Client::send(v1::ClientMessage message, uint64_t* seq) {
+  if (!connection_) return unavailable("not connected");
   Connection& c = *connection_;
   if (c.error) return unavailable("connection lost: " + c.error.message());
   message.mutable_header()->set_seq(++seq_);
@@ -189,16 +201,19 @@ Status Client::send(v1::ClientMessage message, uint64_t* seq) {
     ec = e;
     done = true;
   });
-  runUntil(c.io, [&] { return done; }, std::chrono::steady_clock::time_point::max());
+  runUntil(
+      c.io, [&] { return done; }, std::chrono::steady_clock::time_point::max());
   if (ec) return unavailable("sending to the server failed: " + ec.message());
   return okStatus();
 }
 
 StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
+  if (!connection_) return unavailable("not connected");
   Connection& c = *connection_;
   c.read();
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  if (!runUntil(c.io, [&] { return !c.inbox.empty() || c.error; }, deadline))
+  if (!runUntil(
+          c.io, [&] { return !c.inbox.empty() || c.error; }, deadline))
     return unavailable("no message from the server within " + std::to_string(timeout.count()) +
                        " ms");
   if (c.inbox.empty()) return unavailable("connection lost: " + c.error.message());
@@ -296,14 +311,20 @@ StatusOr<std::optional<v1::Plan>> Client::teleop(v1::TeleopCommand command,
   return std::optional<v1::Plan>(answer.plan());
 }
 
+Status Client::sendTeleop(v1::TeleopCommand command) {
+  v1::ClientMessage message;
+  *message.mutable_teleop() = std::move(command);
+  return send(std::move(message));
+}
+
 void Client::close() {
   if (!connection_) return;
   Connection& c = *connection_;
   if (!c.error && c.ws.is_open()) {
     bool done = false;
     c.ws.async_close(websocket::close_code::normal, [&](beast::error_code) { done = true; });
-    runUntil(c.io, [&] { return done; },
-             std::chrono::steady_clock::now() + std::chrono::seconds(1));
+    runUntil(
+        c.io, [&] { return done; }, std::chrono::steady_clock::now() + std::chrono::seconds(1));
   }
   connection_.reset();
 }

@@ -1,5 +1,6 @@
 #include "app/planner_service.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/log.h"
@@ -18,6 +19,8 @@ PlannerService::PlannerService(planning::RobotProfile robot, planning::PlanningC
     : planner_(std::move(robot), std::move(config)),
       plans_counter_(registry.counter("plans", "plans computed")),
       failures_counter_(registry.counter("plan_failures", "plan requests that failed")),
+      cache_hits_counter_(
+          registry.counter("plan_cache_hits", "plan requests answered by an identical one")),
       plan_ms_(registry.histogram("plan_ms", "planning time per request (ms)")) {}
 
 PlannerService::~PlannerService() { stop(); }
@@ -63,6 +66,16 @@ Status PlannerService::submit(const planning::PlanRequest& request, Done done) {
   return okStatus();
 }
 
+namespace {
+
+bool sameRequest(const planning::PlanRequest& a, const planning::PlanRequest& b) {
+  return a.start.position_W == b.start.position_W && a.start.theta_rad == b.start.theta_rad &&
+         a.goal_W == b.goal_W && a.direction == b.direction &&
+         a.goal_tolerance_m == b.goal_tolerance_m && a.aggressiveness == b.aggressiveness;
+}
+
+}  // namespace
+
 void PlannerService::loop() {
   while (auto job = jobs_.pop()) {
     const planning::PlanRequest& request = (*job)->request;
@@ -91,8 +104,19 @@ void PlannerService::loop() {
       planned_version_ = version;
       planned_footprints_ = stood_on.size();
       decomposed_ = true;
+      recent_.clear();
+    }
+    const auto cached = std::find_if(recent_.begin(), recent_.end(), [&](const auto& entry) {
+      return sameRequest(entry.first, request);
+    });
+    if (cached != recent_.end()) {
+      cache_hits_counter_.increment();
+      (*job)->done(cached->second);
+      continue;
     }
     StatusOr<planning::Plan> plan = planner_.plan(request);
+    recent_.emplace_back(request, plan);
+    if (recent_.size() > kRecentPlans) recent_.erase(recent_.begin());
     if (plan.ok()) {
       plans_counter_.increment();
       plan_ms_.record(plan->planning_ms);

@@ -2,7 +2,9 @@
 // the HTTP API (and later the WebSocket teleop) on the newest map the mapper published, from
 // the robot's pose. The terrain includes the footprints of the poses the robot has stood on,
 // which its own cameras never see; it is decomposed again only when the map or those poses
-// changed. Requests queue (bounded); a full queue is refused.
+// changed. Requests queue (bounded); a full queue is refused. An identical request on the same
+// terrain gets the same answer (the last few plans are kept), so every client asking the same
+// question, over REST or WebSocket, sees the same plan.
 #pragma once
 
 #include <functional>
@@ -57,8 +59,12 @@ class PlannerService {
   bool decomposed_ = false;
   std::optional<planning::RobotState> robot_state_;
   std::vector<planning::RobotState> stood_on_;  // decimated base poses
+  static constexpr size_t kRecentPlans = 8;
+  std::vector<std::pair<planning::PlanRequest, StatusOr<planning::Plan>>>
+      recent_;  // planner thread
   metrics::Counter& plans_counter_;
   metrics::Counter& failures_counter_;
+  metrics::Counter& cache_hits_counter_;
   metrics::Histogram& plan_ms_;
 };
 

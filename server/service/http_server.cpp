@@ -160,13 +160,21 @@ class Session : public std::enable_shared_from_this<Session> {
           empty, too_big ? http::status::payload_too_large : http::status::bad_request,
           "malformed HTTP request: " + ec.message());
       response_.keep_alive(false);
-    } else if (const auto& request = parser_->get();
-               request.target() == "/api/v1/plan" && request.method() == http::verb::post) {
-      return plan(request);
-    } else if (beast::websocket::is_upgrade(request)) {
-      return upgrade();
     } else {
-      response_ = route(shared_, request);
+      const auto& request = parser_->get();
+      const std::string target(request.target());
+      const std::string path = target.substr(0, target.find('?'));
+      const std::string& view_token = shared_.config.view_token;
+      const bool needs_token = path.starts_with("/api/") || path == "/metrics";
+      if (beast::websocket::is_upgrade(request)) return upgrade();
+      if (needs_token && !view_token.empty() && !tokensEqual(viewToken(request), view_token)) {
+        response_ = errorResponse(request, http::status::unauthorized,
+                                  "a view token is required: ?token=T or Authorization: Bearer T");
+      } else if (path == "/api/v1/plan" && request.method() == http::verb::post) {
+        return plan(request);
+      } else {
+        response_ = route(shared_, request);
+      }
     }
     write();
   }

@@ -97,14 +97,21 @@ void Hub::leave(uint64_t id) {
   if (stopped) broadcast(stopped);
 }
 
-void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message) {
+void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uint64_t requester) {
   std::vector<std::shared_ptr<WsSession>> sessions;
   {
     std::lock_guard lock(mutex_);
     for (const auto& [id, weak] : sessions_)
       if (auto session = weak.lock()) sessions.push_back(std::move(session));
   }
-  for (const auto& session : sessions) session->post(message);
+  // request_seq numbers the requester's messages: other viewers get the plan without it.
+  std::shared_ptr<v1::ServerMessage> anonymous;
+  if (message->has_plan() && message->plan().request_seq() != 0) {
+    anonymous = std::make_shared<v1::ServerMessage>(*message);
+    anonymous->mutable_plan()->set_request_seq(0);
+  }
+  for (const auto& session : sessions)
+    session->post(anonymous && session->id() != requester ? anonymous : message);
 }
 
 v1::RobotState Hub::robotState() const {
@@ -211,7 +218,7 @@ void Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
       message->mutable_plan()->set_plan_id(++plans_sent_);
     }
     plans_broadcast_.increment();
-    broadcast(message);
+    broadcast(message, id);
     return;
   }
   std::shared_ptr<WsSession> session;

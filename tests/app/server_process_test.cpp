@@ -1,20 +1,15 @@
 // Runs the real flatland-server as a process (as ./flatland demo does), talks to it over
 // loopback, and stops it with SIGTERM.
-#include <fcntl.h>
-#include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include "server_process.h"
 
-#include <chrono>
-#include <fstream>
+#include <gtest/gtest.h>
+
 #include <nlohmann/json.hpp>
-#include <regex>
-#include <thread>
 
 #include "http_test_client.h"
 
 namespace {
+using flatland::testing::ServerProcess;
 namespace beast = boost::beast;
 namespace http = beast::http;
 
@@ -26,69 +21,6 @@ std::pair<int, std::string> post(int port, const std::string& target, const std:
   const auto res = flatland::testing::httpRequest(port, http::verb::post, target, body);
   return {res.result_int(), res.body()};
 }
-
-// flatland-server on a synthetic world, serving on a free port; stopped with SIGTERM.
-class ServerProcess {
- public:
-  ServerProcess(const std::string& world, int max_frames) {
-    log_ = std::string(FLATLAND_BINARY_DIR) + "/server_process_test_" + world + ".log";
-    pid_ = fork();
-    if (pid_ == 0) {
-      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(fd, 2);
-      const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
-      const std::string root = FLATLAND_SOURCE_DIR;
-      const std::string config = root + "/config/default.yaml";
-      const std::string worlds = "source.worlds_dir=" + root + "/config/worlds";
-      const std::string robot = "planning.robot_profile=" + root + "/config/robots/rhex.yaml";
-      const std::string source = "source.uri=synthetic:" + world;
-      const std::string frames = std::to_string(max_frames);
-      execl(server.c_str(), server.c_str(), "--config", config.c_str(), "--set", "service.port=0",
-            "--set", worlds.c_str(), "--set", robot.c_str(), "--set", source.c_str(),
-            "--max-frames", frames.c_str(), nullptr);
-      _exit(127);
-    }
-    // The port is in the log line "serving on http://127.0.0.1:PORT/".
-    const std::regex serving(R"(serving on http://127\.0\.0\.1:(\d+)/)");
-    for (int i = 0; i < 200 && port_ == 0; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-      std::ifstream in(log_);
-      std::string text((std::istreambuf_iterator<char>(in)), {});
-      std::smatch m;
-      if (std::regex_search(text, m, serving)) port_ = std::stoi(m[1]);
-    }
-  }
-  ~ServerProcess() {
-    if (pid_ > 0 && !stopped_) stop();
-  }
-  int port() const { return port_; }
-  // Waits (generously: sanitizer builds are slow) until `frames` frames are processed, or
-  // processed and dropped when `count_dropped` (a live source drops under load).
-  int64_t waitForFrames(int64_t frames, bool count_dropped = false) const {
-    int64_t done = 0;
-    for (int i = 0; i < 300 && done < frames; ++i) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      const auto status = nlohmann::json::parse(get(port_, "/api/v1/status"));
-      done = status["frames_processed"].get<int64_t>() +
-             (count_dropped ? status["frames_dropped"].get<int64_t>() : 0);
-    }
-    return done;
-  }
-  // SIGTERM; the exit status.
-  int stop() {
-    stopped_ = true;
-    kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  }
-
- private:
-  std::string log_;
-  pid_t pid_ = -1;
-  int port_ = 0;
-  bool stopped_ = false;
-};
 
 TEST(ServerProcessTest, ServesStatusWhileReplayingAndStopsOnSigterm) {
   ServerProcess server("two_level", 40);

@@ -12,6 +12,7 @@
 #include "mapping/polygon_map.h"
 #include "protocol/geometry_codec.h"
 #include "protocol/map_replica.h"
+#include "replica_compare.h"
 #include "sensors/synthetic_source.h"
 #include "stereo/stereo_matcher.h"
 #include "streaming/map_streamer.h"
@@ -21,15 +22,8 @@ namespace flatland::streaming {
 namespace {
 
 constexpr double kStep = 0.01;  // streaming.position_quantisation_m
-
-// Half a lattice step per axis, plus float rounding.
-bool withinHalfStep(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
-  return ((a - b).cwiseAbs().array() <= 0.5 * kStep + 1e-4).all();
-}
-
-bool nearSome(const Eigen::Vector3f& v, const std::vector<Eigen::Vector3f>& set) {
-  return std::any_of(set.begin(), set.end(), [&](const auto& w) { return withinHalfStep(v, w); });
-}
+using flatland::testing::expectReplicaEqualsMap;
+using flatland::testing::nearSome;
 
 TEST(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
   std::mt19937 rng(3);
@@ -72,7 +66,7 @@ TEST(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
     EXPECT_EQ(got.id, original.id);
     EXPECT_EQ(got.label, original.label);
     ASSERT_EQ(got.vertices_W.size(), original.vertices_W.size());
-    for (const auto& v : original.vertices_W) EXPECT_TRUE(nearSome(v, got.vertices_W));
+    for (const auto& v : original.vertices_W) EXPECT_TRUE(nearSome(v, got.vertices_W, kStep));
     EXPECT_EQ(decoded->cells[i], cells[i].key);
   }
 
@@ -91,7 +85,7 @@ TEST(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
       const auto [begin, end] = by_attributes.equal_range(
           std::tuple{p.color.r, p.color.g, p.color.b, static_cast<int>(p.label)});
       EXPECT_TRUE(std::any_of(begin, end, [&](const auto& e) {
-        return withinHalfStep(e.second, p.position_W);
+        return flatland::testing::withinHalfStep(e.second, p.position_W, kStep);
       })) << "point lost or moved by more than half a step";
     }
   }
@@ -197,27 +191,6 @@ size_t drain(ClientStream& client, protocol::MapReplica& replica, std::set<CellK
   }
 }
 
-void expectReplicaEqualsMap(const protocol::MapReplica& replica, const mapping::PolygonMap& map) {
-  std::map<uint32_t, const protocol::WirePolygon*> got;
-  for (const auto* polygon : replica.polygons()) got[polygon->id] = polygon;
-  size_t expected = 0, cells_with_polygons = 0;
-  for (const auto& [key, cell] : map.cells()) {
-    if (!cell.polygons.empty()) ++cells_with_polygons;
-    for (const auto& polygon : cell.polygons) {
-      ++expected;
-      const auto it = got.find(static_cast<uint32_t>(polygon.id));
-      ASSERT_NE(it, got.end()) << "polygon " << polygon.id << " missing from the replica";
-      EXPECT_EQ(it->second->label, polygon.label);
-      std::vector<Eigen::Vector3f> original;
-      for (const auto& v : polygon.polygon.vertices3d()) original.push_back(v.cast<float>());
-      for (const auto& v : original) EXPECT_TRUE(nearSome(v, it->second->vertices_W));
-      for (const auto& v : it->second->vertices_W) EXPECT_TRUE(nearSome(v, original));
-    }
-  }
-  EXPECT_EQ(got.size(), expected);
-  EXPECT_EQ(replica.cellCount(), cells_with_polygons);
-}
-
 TEST(MapStreamerTest, ReplicaEqualsTheMapCellByCellAndResumesFromAVersion) {
   MappedStream mapped;
   protocol::MapReplica replica, resumed;
@@ -229,7 +202,7 @@ TEST(MapStreamerTest, ReplicaEqualsTheMapCellByCellAndResumesFromAVersion) {
     ASSERT_TRUE(replica.complete());
     EXPECT_EQ(replica.version(), mapped.map.version());
   }
-  expectReplicaEqualsMap(replica, mapped.map);
+  expectReplicaEqualsMap(replica, mapped.map, kStep);
   const uint64_t resume_version = replica.version();
   resumed = replica;
 
@@ -237,7 +210,7 @@ TEST(MapStreamerTest, ReplicaEqualsTheMapCellByCellAndResumesFromAVersion) {
   ClientStream full(mapped.streamer, v1::VIEW_MODE_SCHEMATIC, 0, 0, 1 << 20, Clock::now());
   protocol::MapReplica from_scratch;
   snapshot_bytes = drain(full, from_scratch, nullptr);
-  expectReplicaEqualsMap(from_scratch, mapped.map);
+  expectReplicaEqualsMap(from_scratch, mapped.map, kStep);
 
   // Resuming sends only the blocks changed after resume_version.
   std::set<CellKey> changed_blocks;
@@ -248,7 +221,7 @@ TEST(MapStreamerTest, ReplicaEqualsTheMapCellByCellAndResumesFromAVersion) {
   std::set<CellKey> sent;
   const size_t resume_bytes = drain(resuming, resumed, &sent);
   for (const CellKey& block : sent) EXPECT_TRUE(changed_blocks.count(block));
-  expectReplicaEqualsMap(resumed, mapped.map);
+  expectReplicaEqualsMap(resumed, mapped.map, kStep);
   std::printf("full snapshot %zu bytes (%zu polygons), resume from version %lu: %zu bytes\n",
               snapshot_bytes, mapped.map.polygonCount(), resume_version, resume_bytes);
   EXPECT_LT(resume_bytes, snapshot_bytes);

@@ -23,8 +23,8 @@ class Hub {
 
   void join(uint64_t id, const std::shared_ptr<WsSession>& session);
   void leave(uint64_t id);
-  // Posts `message` to every session's strand.
-  void broadcast(const std::shared_ptr<const v1::ServerMessage>& message);
+  // Posts `message` to every session's strand (a plan's request_seq only to `requester`).
+  void broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uint64_t requester = 0);
 
   // A teleop command from session `id` (request sequence `seq`): the lease decides, then its
   // intent is planned; teleop plans are coalesced (one in flight, the newest waits) and

@@ -46,6 +46,9 @@ class Client {
   Client& operator=(const Client&) = delete;
 
   const v1::Hello& hello() const { return hello_; }
+  // Connects again (after the server restarted or the link dropped), keeping the local map:
+  // subscribe() then resumes from the version it is complete at.
+  Status reconnect();
 
   // Asks for the map at `budget_bytes_per_s` (0: unlimited) in `mode`, from `have_version`
   // (default: the version the local map is complete at, so a reconnect resumes).
@@ -65,6 +68,9 @@ class Client {
   // command is answered by no plan: it returns once sent.
   StatusOr<std::optional<v1::Plan>> teleop(v1::TeleopCommand command,
                                            std::chrono::milliseconds timeout);
+  // Sends a teleop command without waiting (a joystick's stream of commands, which also keeps
+  // the lease and the deadman alive). Plans and refusals arrive through poll().
+  Status sendTeleop(v1::TeleopCommand command);
 
   const protocol::MapReplica& map() const { return map_; }
   const std::optional<v1::RobotState>& robotState() const { return robot_state_; }
@@ -76,11 +82,12 @@ class Client {
 
  private:
   struct Connection;
-  explicit Client(std::unique_ptr<Connection> connection);
+  explicit Client(ConnectOptions options);
   Status send(v1::ClientMessage message, uint64_t* seq = nullptr);
   // Polls until a message answering `seq` (Plan or Error) arrives.
   StatusOr<v1::ServerMessage> awaitAnswer(uint64_t seq, std::chrono::milliseconds timeout);
 
+  ConnectOptions options_;
   std::unique_ptr<Connection> connection_;
   v1::Hello hello_;
   protocol::MapReplica map_;

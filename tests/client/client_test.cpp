@@ -1,0 +1,170 @@
+// The client library against the real flatland-server over loopback: the streamed map
+// equals the server's own (its saved map) cell by cell and resumes from a version, the byte
+// budget holds, a plan over WebSocket equals the plan over REST, and teleop obeys the token,
+// the lease and the deadman.
+#include "flatland/client/client.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "mapping/map_file.h"
+#include "replica_compare.h"
+#include "server_process.h"
+
+namespace flatland::client {
+namespace {
+
+using flatland::testing::ServerProcess;
+using namespace std::chrono_literals;
+namespace http = boost::beast::http;
+
+nlohmann::json status(const ServerProcess& server) {
+  return nlohmann::json::parse(server.get("/api/v1/status"));
+}
+
+std::unique_ptr<Client> connectTo(const ServerProcess& server, const std::string& token = "") {
+  auto client = Client::connect({server.wsUrl(), token, 10s});
+  EXPECT_TRUE(client.ok()) << client.status().toString();
+  return client.ok() ? std::move(*client) : nullptr;
+}
+
+TEST(ClientTest, StreamedMapEqualsTheServersMapAndResumesFromAVersion) {
+  const std::string saved = std::string(FLATLAND_BINARY_DIR) + "/client_test_two_level.flmap";
+  ServerProcess server("two_level", 150, {"--set", "source.realtime=false", "--save-map", saved});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  auto full = connectTo(server);
+  auto resumed = connectTo(server);
+  ASSERT_TRUE(full && resumed);
+  ASSERT_TRUE(full->subscribe(0, v1::VIEW_MODE_SCHEMATIC).ok());
+  ASSERT_TRUE(resumed->subscribe(0, v1::VIEW_MODE_SCHEMATIC).ok());
+  ASSERT_TRUE(resumed->syncMap(5, 60s).ok());
+  const uint64_t resume_from = resumed->map().version();
+  resumed->close();
+
+  ASSERT_EQ(server.waitForFrames(150), 150);
+  const uint64_t final_version = status(server)["map"]["version"].get<uint64_t>();
+  ASSERT_GT(final_version, resume_from);
+  const Status synced = full->syncMap(final_version, 60s);
+  ASSERT_TRUE(synced.ok()) << synced.toString();
+
+  ASSERT_TRUE(resumed->reconnect().ok());
+  const uint64_t before = resumed->bytesReceived();
+  ASSERT_TRUE(resumed->subscribe(0, v1::VIEW_MODE_SCHEMATIC).ok());  // from resume_from
+  ASSERT_TRUE(resumed->syncMap(final_version, 60s).ok());
+  const uint64_t resume_bytes = resumed->bytesReceived() - before;
+  std::printf("full stream %lu bytes to version %lu; resuming from version %lu: %lu bytes\n",
+              full->bytesReceived(), final_version, resume_from, resume_bytes);
+  EXPECT_LT(resume_bytes, full->bytesReceived());
+
+  ASSERT_EQ(server.stop(), 0);
+  auto map = mapping::loadMap(saved, mapping::MappingConfig{});
+  ASSERT_TRUE(map.ok()) << map.status().toString();
+  ASSERT_EQ(map->version(), final_version);
+  ASSERT_GT(map->polygonCount(), 500u);
+  const double step = full->hello().cell_size_m() > 0 ? 0.01 : 0;  // streaming default
+  flatland::testing::expectReplicaEqualsMap(full->map(), *map, step);
+  flatland::testing::expectReplicaEqualsMap(resumed->map(), *map, step);
+  std::filesystem::remove(saved);
+}
+
+TEST(ClientTest, ByteBudgetIsHonouredWithinTenPercentOverTenSeconds) {
+  ServerProcess server("two_level", 200, {"--set", "source.realtime=false"});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  ASSERT_EQ(server.waitForFrames(200), 200);
+  auto client = connectTo(server);
+  ASSERT_TRUE(client);
+  constexpr uint64_t kBudget = 8000;
+  ASSERT_TRUE(client->subscribe(kBudget, v1::VIEW_MODE_HYBRID).ok());
+  const uint64_t before = client->bytesReceived();
+  const auto start = std::chrono::steady_clock::now();
+  while (std::chrono::steady_clock::now() - start < 10s) (void)client->poll(100ms);
+  const double seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double rate = static_cast<double>(client->bytesReceived() - before) / seconds;
+  std::printf("budget %lu B/s: received %.0f B/s over %.1f s, map %s at version %lu\n", kBudget,
+              rate, seconds, client->map().complete() ? "complete" : "still arriving",
+              client->map().version());
+  EXPECT_FALSE(client->map().complete()) << "the map must outlast the measurement";
+  EXPECT_LE(rate, 1.1 * kBudget);
+  EXPECT_GE(rate, 0.9 * kBudget);
+}
+
+TEST(ClientTest, PlansTeleopLeaseAndDeadman) {
+  ServerProcess server("flat", 120,
+                       {"--set", "source.realtime=false", "--set", "service.view_token=viewer",
+                        "--set", "service.control_token=driver"});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  ASSERT_EQ(server.waitForFrames(120), 120);
+
+  auto refused = Client::connect({server.wsUrl(), "", 10s});
+  ASSERT_FALSE(refused.ok());
+  EXPECT_EQ(refused.status().code(), StatusCode::kPermissionDenied);
+  EXPECT_NE(refused.status().message().find("view token"), std::string::npos);
+
+  auto driver = connectTo(server, "viewer");
+  auto viewer = connectTo(server, "viewer");
+  ASSERT_TRUE(driver && viewer);
+
+  // The same question over REST and WebSocket gets the same plan.
+  const auto rest =
+      flatland::testing::httpRequest(server.port(), http::verb::post, "/api/v1/plan?token=viewer",
+                                     R"({"goal": [4, 0, 0], "aggressiveness": 0.5})");
+  ASSERT_EQ(rest.result_int(), 200) << rest.body();
+  const auto rest_plan = nlohmann::json::parse(rest.body());
+  auto ws_plan = driver->requestPlan({4, 0, 0}, 0.5, 30s);
+  ASSERT_TRUE(ws_plan.ok()) << ws_plan.status().toString();
+  ASSERT_EQ(ws_plan->status(), v1::PLAN_STATUS_SOLVED);
+  ASSERT_EQ(static_cast<size_t>(ws_plan->segments_size()), rest_plan["segments"].size());
+  for (int i = 0; i < ws_plan->segments_size(); ++i) {
+    const auto& ws = ws_plan->segments(i);
+    const auto& json = rest_plan["segments"][i];
+    EXPECT_NEAR(ws.cost(), json["cost"].get<double>(), 1e-9);
+    ASSERT_EQ(static_cast<size_t>(ws.waypoints_size()), json["waypoints"].size());
+    for (int k = 0; k < ws.waypoints_size(); ++k) {
+      EXPECT_NEAR(ws.waypoints(k).x(), json["waypoints"][k][0].get<double>(), 1e-9);
+      EXPECT_NEAR(ws.waypoints(k).y(), json["waypoints"][k][1].get<double>(), 1e-9);
+    }
+  }
+
+  // Teleop needs the control token, then the lease is the driver's alone.
+  v1::TeleopCommand command;
+  command.set_aggressiveness(0.5);
+  command.set_direction_rad(0);
+  command.set_control_token("wrong");
+  auto no_token = driver->teleop(command, 10s);
+  ASSERT_FALSE(no_token.ok());
+  EXPECT_EQ(no_token.status().code(), StatusCode::kPermissionDenied);
+  command.set_control_token("driver");
+  auto driven = driver->teleop(command, 30s);
+  ASSERT_TRUE(driven.ok()) << driven.status().toString();
+  ASSERT_TRUE(driven->has_value());
+  EXPECT_FALSE((*driven)->segments().empty());
+  std::printf("teleop plan: %d segments in %.1f ms\n", (*driven)->segments_size(),
+              (*driven)->planning_time_ms());
+  ASSERT_TRUE(driver->sendTeleop(command).ok());  // the joystick keeps commanding
+  auto second = viewer->teleop(command, 10s);
+  ASSERT_FALSE(second.ok());
+  EXPECT_EQ(second.status().code(), StatusCode::kFailedPrecondition);
+  EXPECT_NE(second.status().message().find("another client holds the control lease"),
+            std::string::npos);
+  EXPECT_TRUE(viewer->lastPlan().has_value()) << "every plan is broadcast to every viewer";
+
+  // The driver falls silent: the deadman (500 ms) stops the robot, and viewers see why.
+  const auto start = std::chrono::steady_clock::now();
+  bool stopped = false;
+  while (!stopped && std::chrono::steady_clock::now() - start < 5s) {
+    (void)viewer->poll(100ms);
+    const auto& robot = viewer->robotState();
+    stopped = robot && robot->stopped() && robot->stop_reason().find("deadman") == 0;
+  }
+  EXPECT_TRUE(stopped);
+  const std::string text = server.get("/metrics");
+  EXPECT_NE(text.find("flatland_teleop_commands_total 2"), std::string::npos);
+  EXPECT_NE(text.find("flatland_teleop_refused_total 2"), std::string::npos);
+  EXPECT_NE(text.find("flatland_deadman_stops_total 1"), std::string::npos);
+  EXPECT_EQ(server.stop(), 0);
+}
+
+}  // namespace
+}  // namespace flatland::client
