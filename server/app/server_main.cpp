@@ -17,6 +17,7 @@
 #include "core/config.h"
 #include "core/log.h"
 #include "core/metrics.h"
+#include "mapping/map_file.h"
 #include "service/http_server.h"
 #include "streaming/map_streamer.h"
 
@@ -34,6 +35,19 @@ flatland::Status writeReport(const std::string& path, const flatland::app::AppCo
   if (!out) return flatland::notFound("cannot write report '" + path + "'");
   out << report.dump(2) << "\n";
   return out ? flatland::okStatus() : flatland::dataLoss("writing report '" + path + "' failed");
+}
+
+// The map as the streamer holds it (the mapper's latest published version) as a file.
+flatland::StatusOr<std::string> exportMap(const flatland::streaming::MapStreamer& streamer,
+                                          const flatland::mapping::MappingConfig& config,
+                                          const std::string& format) {
+  using namespace flatland;
+  auto [version, cells] = streamer.snapshot();
+  std::unordered_map<CellKey, mapping::MapCell, CellKeyHash> copy;
+  for (auto& [key, cell] : cells) copy.emplace(key, *cell);
+  mapping::PolygonMap map(config);
+  map.restore(std::move(copy), version);
+  return mapping::mapBytes(map, format);
 }
 
 }  // namespace
@@ -123,6 +137,10 @@ int main(int argc, char** argv) {
         .robot = [&planner] { return planner.robot(); },
         .default_aggressiveness = config->planning.default_aggressiveness,
         .streamer = &streamer,
+        .export_map =
+            [&streamer, &config](const std::string& format) {
+              return exportMap(streamer, config->mapping, format);
+            },
     };
     service::HttpServer server(app::withTokensFromEnvironment(config->service),
                                metrics::Registry::global(), std::move(backend));

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "core/status.h"
 #include "mapping/polygon_map.h"
@@ -23,6 +24,11 @@ StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& confi
 // Binary little-endian PLY: one face per polygon, vertices with position, colour (the
 // paper's label colours) and a `label` property (flatland.v1.Label numbers).
 Status exportPly(const PolygonMap& map, const std::string& path);
+
+// The map as the bytes of a file: "flmap" (what saveMap writes), "ply" (what exportPly
+// writes) or "glb" (glTF 2.0 binary: the polygons as a triangle mesh in the label colours, y
+// up, for three.js and Blender). InvalidArgument for another format.
+StatusOr<std::string> mapBytes(const PolygonMap& map, std::string_view format);
 
 // Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder).
 Status writeFileAtomically(const std::string& path, const std::string& bytes);

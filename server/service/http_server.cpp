@@ -104,17 +104,21 @@ bool offersSubprotocol(beast::string_view header, std::string_view wanted) {
   return false;
 }
 
-// The token of `?token=T` or of `Authorization: Bearer T`.
-std::string viewToken(const http::request<http::string_body>& request) {
-  const beast::string_view authorization = request[http::field::authorization];
-  if (authorization.starts_with("Bearer ")) return std::string(authorization.substr(7));
-  const std::string target(request.target());
+// The value of `name` in the target's query string, or empty.
+std::string queryParam(const std::string& target, const std::string& name) {
   const auto query = target.find('?');
   if (query == std::string::npos) return {};
   std::stringstream params{target.substr(query + 1)};
   for (std::string param; std::getline(params, param, '&');)
-    if (param.starts_with("token=")) return param.substr(6);
+    if (param.starts_with(name + "=")) return param.substr(name.size() + 1);
   return {};
+}
+
+// The token of `?token=T` or of `Authorization: Bearer T`.
+std::string viewToken(const http::request<http::string_body>& request) {
+  const beast::string_view authorization = request[http::field::authorization];
+  if (authorization.starts_with("Bearer ")) return std::string(authorization.substr(7));
+  return queryParam(std::string(request.target()), "token");
 }
 
 // Browsers send Origin; other clients need not. With no allow-list only the server's own
@@ -172,6 +176,8 @@ class Session : public std::enable_shared_from_this<Session> {
                                   "a view token is required: ?token=T or Authorization: Bearer T");
       } else if (path == "/api/v1/plan" && request.method() == http::verb::post) {
         return plan(request);
+      } else if (path == "/api/v1/map" && request.method() == http::verb::get) {
+        return exportMap(request);
       } else {
         response_ = route(shared_, request);
       }
@@ -209,6 +215,43 @@ class Session : public std::enable_shared_from_this<Session> {
                 });
     });
     if (!queued.ok()) answer(version, keep_alive, queued);
+  }
+
+  // Exports take a while on a large map: they run on the worker pool.
+  void exportMap(const http::request<http::string_body>& request) {
+    const std::string format = queryParam(std::string(request.target()), "format");
+    if (format != "flmap" && format != "ply" && format != "glb") {
+      response_ = errorResponse(request, http::status::bad_request,
+                                "map export: give ?format=flmap, ply or glb");
+      return write();
+    }
+    if (!shared_.backend.export_map) {
+      response_ = errorResponse(request, http::status::service_unavailable,
+                                "map export is not available on this server");
+      return write();
+    }
+    const unsigned version = request.version();
+    const bool keep_alive = request.keep_alive();
+    net::post(shared_.workers, [self = shared_from_this(), format, version, keep_alive] {
+      StatusOr<std::string> bytes = self->shared_.backend.export_map(format);
+      net::post(self->stream_.get_executor(),
+                [self, format, version, keep_alive, bytes = std::move(bytes)]() mutable {
+                  http::request<http::string_body> original;
+                  original.version(version);
+                  original.keep_alive(keep_alive);
+                  if (!bytes.ok()) {
+                    self->response_ = errorResponse(original, http::status::internal_server_error,
+                                                    bytes.status().message());
+                  } else {
+                    self->response_ = textResponse(
+                        original, http::status::ok, std::move(*bytes),
+                        format == "glb" ? "model/gltf-binary" : "application/octet-stream");
+                    self->response_.set(http::field::content_disposition,
+                                        "attachment; filename=\"map." + format + "\"");
+                  }
+                  self->write();
+                });
+    });
   }
 
   void answer(unsigned version, bool keep_alive, StatusOr<nlohmann::json> result) {
@@ -332,6 +375,7 @@ Status HttpServer::start() {
 
 void HttpServer::stop() {
   if (!impl_->thread.joinable()) return;
+  impl_->shared.workers.join();
   net::post(impl_->io, [this] {
     beast::error_code ignored;
     impl_->acceptor.close(ignored);

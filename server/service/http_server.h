@@ -1,5 +1,6 @@
 // The network front end of flatland-server (Boost.Beast, DESIGN "Protocol"): HTTP
-// (GET /api/v1/status, POST /api/v1/plan, GET /metrics, the built web UI from `static_dir`)
+// (GET /api/v1/status, POST /api/v1/plan, GET /api/v1/map?format=flmap|ply|glb, GET /metrics,
+// the built web UI from `static_dir`)
 // and the WebSocket at /ws (subprotocol flatland.v1: Hello, Subscribe, budgeted map deltas,
 // robot state, plans, stats, teleop under the control lease). It runs its own io_context
 // thread, one strand per connection, one write in flight; handlers never block on the
@@ -35,6 +36,9 @@ struct Backend {
   double default_aggressiveness = 0.5;
   // The map streams to WebSocket clients from here (null: /ws answers 503).
   streaming::MapStreamer* streamer = nullptr;
+  // The current map as a file of `format` (flmap, ply, glb) for GET /api/v1/map; runs on a
+  // worker thread, never on the network thread.
+  std::function<StatusOr<std::string>(const std::string& format)> export_map;
 };
 
 class HttpServer {

@@ -88,6 +88,15 @@ uint64_t MapStreamer::version() const {
   return version_;
 }
 
+std::pair<uint64_t, std::vector<CellChange>> MapStreamer::snapshot() const {
+  std::lock_guard lock(mutex_);
+  std::vector<CellChange> cells;
+  cells.reserve(cells_.size());
+  for (const auto& [key, entry] : cells_)
+    if (entry.cell) cells.emplace_back(key, entry.cell);
+  return {version_, std::move(cells)};
+}
+
 MapStreamer::Changes MapStreamer::changedBlocks(uint64_t since) const {
   std::lock_guard lock(mutex_);
   Changes changes;

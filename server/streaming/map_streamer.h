@@ -44,6 +44,9 @@ class MapStreamer {
   double cellSizeM() const { return cell_size_m_; }
   const StreamingConfig& config() const { return config_; }
 
+  // Every cell with content at version() (for exports), and that version.
+  std::pair<uint64_t, std::vector<CellChange>> snapshot() const;
+
   // The blocks changed after `since` (every block when since is 0), at version() then.
   struct Changes {
     uint64_t version = 0;

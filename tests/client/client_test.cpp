@@ -57,14 +57,35 @@ TEST(ClientTest, StreamedMapEqualsTheServersMapAndResumesFromAVersion) {
               full->bytesReceived(), final_version, resume_from, resume_bytes);
   EXPECT_LT(resume_bytes, full->bytesReceived());
 
+  // GET /api/v1/map exports the same map.
+  const std::string http = "http://127.0.0.1:" + std::to_string(server.port());
+  auto flmap = httpGet(http + "/api/v1/map?format=flmap", 10s);
+  ASSERT_TRUE(flmap.ok()) << flmap.status().toString();
+  auto glb = httpGet(http + "/api/v1/map?format=glb", 10s);
+  ASSERT_TRUE(glb.ok()) << glb.status().toString();
+  EXPECT_EQ(glb->substr(0, 4), "glTF");
+  auto ply = httpGet(http + "/api/v1/map?format=ply", 10s);
+  ASSERT_TRUE(ply.ok()) << ply.status().toString();
+  EXPECT_EQ(ply->substr(0, 4), "ply\n");
+  auto bad = httpGet(http + "/api/v1/map?format=obj", 10s);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("format=flmap, ply or glb"), std::string::npos);
+
   ASSERT_EQ(server.stop(), 0);
+  const std::string exported = saved + ".exported";
+  ASSERT_TRUE(mapping::writeFileAtomically(exported, *flmap).ok());
+  auto exported_map = mapping::loadMap(exported, mapping::MappingConfig{});
+  ASSERT_TRUE(exported_map.ok()) << exported_map.status().toString();
+  EXPECT_EQ(exported_map->version(), final_version);
+  flatland::testing::expectReplicaEqualsMap(full->map(), *exported_map, 0.01);  // the step
+  std::filesystem::remove(exported);
   auto map = mapping::loadMap(saved, mapping::MappingConfig{});
   ASSERT_TRUE(map.ok()) << map.status().toString();
   ASSERT_EQ(map->version(), final_version);
   ASSERT_GT(map->polygonCount(), 500u);
-  const double step = full->hello().cell_size_m() > 0 ? 0.01 : 0;  // streaming default
-  flatland::testing::expectReplicaEqualsMap(full->map(), *map, step);
-  flatland::testing::expectReplicaEqualsMap(resumed->map(), *map, step);
+  constexpr double kStep = 0.01;  // streaming.position_quantisation_m
+  flatland::testing::expectReplicaEqualsMap(full->map(), *map, kStep);
+  flatland::testing::expectReplicaEqualsMap(resumed->map(), *map, kStep);
   std::filesystem::remove(saved);
 }
 

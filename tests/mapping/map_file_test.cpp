@@ -3,8 +3,10 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <random>
 
 namespace flatland::mapping {
@@ -136,6 +138,39 @@ TEST(MapFileTest, PlyExportHasLabelledFaces) {
   EXPECT_GE(vertex[15], 1);
   EXPECT_LE(vertex[15], 6);
   fs::remove(path);
+}
+
+// glTF 2.0 binary as three.js and Blender read it: header, a JSON chunk whose accessors count
+// the polygons' fan triangles, and a BIN chunk holding them.
+TEST(MapFileTest, GlbExportIsAValidGltfMesh) {
+  const PolygonMap map = sampleMap();
+  auto glb = mapBytes(map, "glb");
+  ASSERT_TRUE(glb.ok()) << glb.status().toString();
+  auto u32 = [&](size_t at) {
+    uint32_t v = 0;
+    std::memcpy(&v, glb->data() + at, 4);
+    return v;
+  };
+  ASSERT_GE(glb->size(), 20u);
+  EXPECT_EQ(glb->substr(0, 4), "glTF");
+  EXPECT_EQ(u32(4), 2u);
+  EXPECT_EQ(u32(8), glb->size());
+  const uint32_t json_bytes = u32(12);
+  EXPECT_EQ(u32(16), 0x4E4F534Au);
+  const auto json = nlohmann::json::parse(glb->substr(20, json_bytes));
+  size_t vertices = 0, triangles = 0;
+  for (const auto& [key, cell] : map.cells()) {
+    for (const auto& p : cell.polygons) {
+      vertices += p.polygon.vertices3d().size();
+      triangles += p.polygon.vertices3d().size() - 2;
+    }
+  }
+  EXPECT_EQ(json["accessors"][0]["count"].get<size_t>(), vertices);
+  EXPECT_EQ(json["accessors"][2]["count"].get<size_t>(), 3 * triangles);
+  const size_t bin_at = 20 + json_bytes;
+  EXPECT_EQ(u32(bin_at), json["buffers"][0]["byteLength"].get<uint32_t>());
+  EXPECT_EQ(glb->size(), bin_at + 8 + u32(bin_at));
+  EXPECT_FALSE(mapBytes(map, "obj").ok());
 }
 
 }  // namespace

@@ -2,6 +2,7 @@
 // and the hub of WebSocket sessions (broadcasts, the teleop lease, plan coalescing).
 #pragma once
 
+#include <boost/asio/thread_pool.hpp>
 #include <chrono>
 #include <memory>
 #include <mutex>
@@ -78,6 +79,7 @@ struct ServerState {
   metrics::Counter& ws_slow_clients_dropped;
   metrics::Gauge& ws_clients;
   Hub hub;
+  boost::asio::thread_pool workers{1};  // slow jobs (map exports) off the network thread
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   std::atomic<uint64_t> next_session_id{1};
 };
