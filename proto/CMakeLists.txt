@@ -20,3 +20,4 @@ add_library(flatland_proto ${FLATLAND_PROTO_SOURCES})
 add_library(flatland::proto ALIAS flatland_proto)
 target_include_directories(flatland_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${FLATLAND_PROTO_OUT}>)
 target_link_libraries(flatland_proto PUBLIC protobuf::libprotobuf)
+set(FLATLAND_PROTO_HEADERS ${FLATLAND_PROTO_HEADERS} PARENT_SCOPE)  # installed with the client

@@ -62,3 +62,8 @@ flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp DEPS flat
 flatland_test(client_test integration SOURCES client/client_test.cpp
   DEPS flatland::client flatland::mapping Boost::headers)
 add_dependencies(client_test flatland-server)
+add_test(NAME client_package_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/client/consumer
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/client/consumer_test.cmake)
+set_tests_properties(client_package_consumer PROPERTIES LABELS integration TIMEOUT 300)
