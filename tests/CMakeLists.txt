@@ -67,3 +67,5 @@ add_test(NAME client_package_consumer
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/client/consumer
           -P ${CMAKE_CURRENT_SOURCE_DIR}/client/consumer_test.cmake)
 set_tests_properties(client_package_consumer PROPERTIES LABELS integration TIMEOUT 300)
+flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
+  DEPS flatland::app flatland::client draco::draco zstd Boost::headers)
