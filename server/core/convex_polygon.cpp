@@ -70,16 +70,51 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
                            std::to_string(polygon.vertices_2d_.size()));
   }
-  polygon.vertices_3d_.reserve(polygon.vertices_2d_.size());
-  double twice_area = 0;
-  for (size_t i = 0, n = polygon.vertices_2d_.size(); i < n; ++i) {
-    const auto& a = polygon.vertices_2d_[i];
-    const auto& b = polygon.vertices_2d_[(i + 1) % n];
-    twice_area += a.x() * b.y() - b.x() * a.y();
-    polygon.vertices_3d_.push_back(polygon.toWorld(a));
-  }
-  polygon.area_ = 0.5 * twice_area;
+  polygon.liftVertices();
   return polygon;
+}
+
+void ConvexPolygon::liftVertices() {
+  vertices_3d_.clear();
+  vertices_3d_.reserve(vertices_2d_.size());
+  double twice_area = 0;
+  for (size_t i = 0, n = vertices_2d_.size(); i < n; ++i) {
+    const auto& a = vertices_2d_[i];
+    const auto& b = vertices_2d_[(i + 1) % n];
+    twice_area += a.x() * b.y() - b.x() * a.y();
+    vertices_3d_.push_back(toWorld(a));
+  }
+  area_ = 0.5 * twice_area;
+}
+
+ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const {
+  ConvexPolygon out = *this;
+  auto& v = out.vertices_2d_;
+  // Distance of vertex i from the chord of its neighbours: what dropping it cuts off.
+  auto cut = [&v](size_t i) {
+    const size_t n = v.size();
+    const Eigen::Vector2d& a = v[(i + n - 1) % n];
+    const Eigen::Vector2d& b = v[(i + 1) % n];
+    const Eigen::Vector2d chord = b - a;
+    const double length = chord.norm();
+    if (length == 0) return 0.0;
+    const Eigen::Vector2d d = v[i] - a;
+    return std::abs(chord.x() * d.y() - chord.y() * d.x()) / length;
+  };
+  while (v.size() > 3) {
+    size_t best = 0;
+    double best_cut = cut(0);
+    for (size_t i = 1; i < v.size(); ++i) {
+      if (const double c = cut(i); c < best_cut) {
+        best = i;
+        best_cut = c;
+      }
+    }
+    if (best_cut >= tolerance_m) break;
+    v.erase(v.begin() + static_cast<std::ptrdiff_t>(best));
+  }
+  out.liftVertices();
+  return out;
 }
 
 Eigen::Vector2d ConvexPolygon::toPlane(const Eigen::Vector3d& point) const {

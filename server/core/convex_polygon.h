@@ -32,6 +32,11 @@ class ConvexPolygon {
   }
   Eigen::Vector2d toPlane(const Eigen::Vector3d& point) const;
 
+  // Drops, smallest first, the vertices that lie closer than `tolerance_m` to the chord of
+  // their neighbours (keeping at least 3): the result stays convex, lies inside this polygon
+  // and within `tolerance_m` of its outline. Hulls of dense inliers carry many such vertices.
+  ConvexPolygon simplified(double tolerance_m) const;
+
   double area() const { return area_; }
   double perimeter() const;
   Eigen::Vector3d centroid() const;
@@ -44,6 +49,7 @@ class ConvexPolygon {
 
  private:
   ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d);
+  void liftVertices();  // vertices_3d_ and area_ from vertices_2d_
 
   Plane plane_;
   Eigen::Vector3d origin_, u_, v_;

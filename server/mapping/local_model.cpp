@@ -58,8 +58,8 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
       for (uint32_t i : fit.inliers) inlier_points.push_back(remaining[i].cast<double>());
       auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), inlier_points);
       if (polygon.ok()) {
-        out.push_back(
-            {cells.cells[c], std::move(polygon).value(), static_cast<int64_t>(fit.inliers.size())});
+        out.push_back({cells.cells[c], polygon->simplified(config_.hull_tolerance_m),
+                       static_cast<int64_t>(fit.inliers.size())});
       }
       // Drop the inliers and look for the next plane in what is left.
       std::vector<bool> used(remaining.size(), false);

@@ -48,6 +48,7 @@ Status MappingConfig::validate() const {
        requirePositive("rmsac_iterations", rmsac_iterations),
        requirePositive("rmsac_inlier_m", rmsac_inlier_m),
        requireNonNegative("min_polygon_width_m", min_polygon_width_m),
+       requireNonNegative("hull_tolerance_m", hull_tolerance_m),
        requireInRange("merge_angle_deg", merge_angle_deg, 0, 90),
        requireNonNegative("merge_distance_m", merge_distance_m)});
 }

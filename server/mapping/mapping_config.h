@@ -70,6 +70,7 @@ struct MappingConfig {
   double rmsac_inlier_m = 0.02;          // Algorithm 1: inlier distance
   bool rmsac_pretest = true;             // T(d,d) pre-test (Chum and Matas 2002)
   double min_polygon_width_m = 0.01;     // inlier spread across a polygon's short axis
+  double hull_tolerance_m = 0.005;       // hull vertices this close to a chord are dropped
   double merge_angle_deg = 15.0;         // section 5.3
   double merge_distance_m = 0.02;        // section 5.3
   bool refine_remove_lone = true;        // section 5.3
@@ -89,6 +90,7 @@ struct MappingConfig {
     f("rmsac_inlier_m", rmsac_inlier_m);
     f("rmsac_pretest", rmsac_pretest);
     f("min_polygon_width_m", min_polygon_width_m);
+    f("hull_tolerance_m", hull_tolerance_m);
     f("merge_angle_deg", merge_angle_deg);
     f("merge_distance_m", merge_distance_m);
     f("refine_remove_lone", refine_remove_lone);

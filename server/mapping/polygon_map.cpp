@@ -12,7 +12,8 @@ constexpr double kDegToRad = M_PI / 180.0;
 // Support-weighted average of two polygons (section 5.3): the plane re-fitted to the vertices
 // of both, weighted by their supports, and the hull of all vertices projected onto it.
 std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t support_a,
-                                             const ConvexPolygon& b, int64_t support_b) {
+                                             const ConvexPolygon& b, int64_t support_b,
+                                             double hull_tolerance_m) {
   std::vector<Eigen::Vector3d> vertices = a.vertices3d();
   std::vector<double> weights(vertices.size(), static_cast<double>(support_a));
   for (const auto& v : b.vertices3d()) {
@@ -23,7 +24,7 @@ std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t sup
   if (!plane.ok()) return std::nullopt;
   auto merged = ConvexPolygon::fromPoints(plane->orientedTowards(a.plane().normal()), vertices);
   if (!merged.ok()) return std::nullopt;
-  return std::move(merged).value();
+  return merged->simplified(hull_tolerance_m);
 }
 
 }  // namespace
@@ -99,7 +100,8 @@ void PolygonMap::merge(const LocalPolygon& local, uint64_t keyframe_id, UpdateSt
   MapCell& cell = cells_[local.cell];
   for (MapPolygon& global : cell.polygons) {
     if (!similar(global.polygon, local.polygon)) continue;
-    auto merged = weightedAverage(global.polygon, global.support, local.polygon, local.support);
+    auto merged = weightedAverage(global.polygon, global.support, local.polygon, local.support,
+                                  config_.hull_tolerance_m);
     if (!merged) continue;
     global.polygon = std::move(*merged);
     global.support += local.support;

@@ -96,5 +96,28 @@ TEST(PolygonDistanceTest, CrossingPlanesIntegrateAbsoluteDistance) {
   EXPECT_NEAR(polygonDistance(*square, *other), 1.5 / std::sqrt(2.0) / 4.0, 1e-12);
 }
 
+// The hull of dense noisy inliers of a 10 cm square has many vertices a few millimetres off
+// the square's outline; simplifying at 5 mm keeps its shape with far fewer.
+TEST(ConvexPolygonTest, SimplifiedDropsNearlyCollinearVerticesOnly) {
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(0.0, 0.1);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < 2000; ++i) points.emplace_back(u(rng), u(rng), 0);
+  const auto hull = ConvexPolygon::fromPoints(kGround, points);
+  ASSERT_TRUE(hull.ok());
+  const ConvexPolygon simple = hull->simplified(0.005);
+  std::printf("hull %zu vertices -> %zu, area %.5f -> %.5f m^2\n", hull->vertices3d().size(),
+              simple.vertices3d().size(), hull->area(), simple.area());
+  EXPECT_GT(hull->vertices3d().size(), 10u);
+  EXPECT_LE(simple.vertices3d().size(), 8u);
+  EXPECT_GE(simple.vertices3d().size(), 4u);
+  // Inside the hull, and the area lost is at most a tolerance-wide strip along the outline.
+  for (const auto& v : simple.vertices3d()) EXPECT_TRUE(hull->containsProjection(v));
+  EXPECT_LE(simple.area(), hull->area() + 1e-12);
+  EXPECT_GE(simple.area(), hull->area() - 0.005 * hull->perimeter());
+  // A triangle has nothing to drop; zero tolerance changes nothing.
+  EXPECT_EQ(hull->simplified(0).vertices3d().size(), hull->vertices3d().size());
+}
+
 }  // namespace
 }  // namespace flatland
