@@ -69,3 +69,17 @@ add_test(NAME client_package_consumer
 set_tests_properties(client_package_consumer PROPERTIES LABELS integration TIMEOUT 300)
 flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
   DEPS flatland::app flatland::client draco::draco zstd Boost::headers)
+
+# The browser UI (web/, built by ./flatland build): Vitest unit tests, and the end-to-end test
+# in Debian's Chromium against a real flatland-server (screenshots in build/<type>/e2e/).
+find_program(FLATLAND_NODE node)
+if(FLATLAND_NODE AND EXISTS ${PROJECT_SOURCE_DIR}/web/package.json)
+  add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web run --silent test)
+  set_tests_properties(web_unit PROPERTIES LABELS unit TIMEOUT 300)
+  add_test(NAME web_e2e
+    COMMAND ${FLATLAND_NODE} ${PROJECT_SOURCE_DIR}/web/e2e/run.js
+            --server ${PROJECT_BINARY_DIR}/bin/flatland-server --root ${PROJECT_SOURCE_DIR}
+            --out ${PROJECT_BINARY_DIR}/e2e
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
+  set_tests_properties(web_e2e PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+endif()

@@ -1,0 +1,184 @@
+// End-to-end test of the UI: a real flatland-server on synthetic:two_level serving web/dist,
+// driven in Debian's Chromium (WebGL through SwiftShader) with playwright-core.
+//   node e2e/run.js --server BUILD/bin/flatland-server --root SOURCE_DIR --out DIR
+// Checks: no console errors; the canvas shows the label colours and the HUD polygons > 0;
+// dragging the joystick sends teleop commands (the server counts them) and a path appears;
+// the aggressiveness slider changes the plan; the page reconnects and resumes after the
+// server restarts. Screenshots go to --out.
+import { spawn } from "node:child_process";
+import { mkdirSync } from "node:fs";
+import { join } from "node:path";
+import { chromium } from "playwright-core";
+
+const args = Object.fromEntries(
+  process.argv.slice(2).reduce((pairs, a, i, all) => (a.startsWith("--") ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []),
+);
+const root = args.root;
+const out = args.out ?? "e2e-artifacts";
+mkdirSync(out, { recursive: true });
+const CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+  "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"];
+
+function fail(message) {
+  throw new Error(message);
+}
+
+function startServer(port) {
+  const server = spawn(args.server, [
+    "--config", join(root, "config/default.yaml"),
+    "--set", `service.port=${port}`,
+    "--set", `source.worlds_dir=${join(root, "config/worlds")}`,
+    "--set", `planning.robot_profile=${join(root, "config/robots/rhex.yaml")}`,
+    "--set", `service.static_dir=${join(root, "web/dist")}`,
+    "--set", "service.control_token=e2e",
+    "--source", "synthetic:two_level",
+  ], { stdio: ["ignore", "ignore", "pipe"] });
+  return new Promise((resolve, reject) => {
+    let log = "";
+    const timer = setTimeout(() => reject(new Error(`server did not start:\n${log}`)), 20000);
+    server.stderr.on("data", (data) => {
+      log += data;
+      const m = /serving on http:\/\/127\.0\.0\.1:(\d+)\//.exec(log);
+      if (m) {
+        clearTimeout(timer);
+        resolve({ server, port: Number(m[1]) });
+      }
+    });
+    server.on("exit", (code) => reject(new Error(`server exited with ${code}:\n${log}`)));
+  });
+}
+
+async function stopServer(server) {
+  server.removeAllListeners("exit");
+  if (server.exitCode !== null) return;
+  const exited = new Promise((resolve) => server.once("exit", resolve));
+  server.kill("SIGTERM");
+  await exited;
+}
+
+async function waitFor(what, check, timeoutMs = 30000) {
+  const start = Date.now();
+  for (;;) {
+    const value = await check();
+    if (value) return value;
+    if (Date.now() - start > timeoutMs) fail(`timed out waiting for ${what}`);
+    await new Promise((r) => setTimeout(r, 200));
+  }
+}
+
+const hudNumber = (page, id) => page.$eval(`#${id}`, (e) => Number(e.textContent));
+
+// Pixels of the WebGL canvas whose colour is the label's hue (lit, so only the hue counts).
+function countLabelPixels(page) {
+  return page.evaluate(() => {
+    const canvas = document.getElementById("view");
+    const copy = document.createElement("canvas");
+    copy.width = canvas.width;
+    copy.height = canvas.height;
+    const g = copy.getContext("2d");
+    g.drawImage(canvas, 0, 0);
+    const data = g.getImageData(0, 0, copy.width, copy.height).data;
+    let ground = 0, level = 0, vertical = 0;
+    for (let i = 0; i < data.length; i += 4) {
+      const [r, gr, b] = [data[i], data[i + 1], data[i + 2]];
+      if (gr > r + 50 && gr > b + 50) ground++;
+      if (r > 120 && gr > 110 && b < 0.5 * gr && Math.abs(r - gr) < 60) level++;
+      if (r > gr + 60 && r > b + 60) vertical++;
+    }
+    return { ground, level, vertical };
+  });
+}
+
+async function metric(port, name) {
+  const text = await (await fetch(`http://127.0.0.1:${port}/metrics`)).text();
+  const m = new RegExp(`^${name} (\\S+)$`, "m").exec(text);
+  return m ? Number(m[1]) : 0;
+}
+
+async function setAggressiveness(page, value) {
+  await page.$eval("#aggressiveness", (e, v) => {
+    e.value = String(v);
+    e.dispatchEvent(new Event("input"));
+  }, value);
+}
+
+// The newest plan after `settleMs` of commanding.
+async function planAfter(page, settleMs) {
+  await page.waitForTimeout(settleMs);
+  return page.evaluate(() => {
+    const p = window.flatland.lastPlan;
+    return p && { id: Number(p.planId), cost: p.totalCost, waypoints: p.segments.flatMap((s) => s.waypoints.map((w) => [w.x, w.y])) };
+  });
+}
+
+let { server, port } = await startServer(0);
+const browser = await chromium.launch({ executablePath: "/usr/bin/chromium", args: CHROMIUM_FLAGS });
+let exitCode = 0;
+try {
+  const page = await browser.newPage({ viewport: { width: 1280, height: 800 } });
+  const errors = [];
+  page.on("console", (m) => m.type() === "error" && errors.push(m.text()));
+  page.on("pageerror", (e) => errors.push(String(e)));
+  await page.goto(`http://127.0.0.1:${port}/`);
+
+  await waitFor("polygons in the HUD", async () => (await hudNumber(page, "hud-polygons")) > 0);
+  await page.waitForTimeout(3000); // let more of the map arrive and render
+  const pixels = await countLabelPixels(page);
+  await page.screenshot({ path: join(out, "ui-map.png") });
+  console.log(`map: ${await hudNumber(page, "hud-polygons")} polygons, label pixels ${JSON.stringify(pixels)}`);
+  if (pixels.ground < 2000) fail(`the canvas shows too little ground colour (${pixels.ground} pixels)`);
+  // The schematic view draws every polygon in its label's colour: the walls turn red.
+  await page.selectOption("#view-mode", "1");
+  await waitFor("schematic polygons", async () => (await hudNumber(page, "hud-polygons")) > 0);
+  await page.waitForTimeout(2000);
+  const schematic = await countLabelPixels(page);
+  await page.screenshot({ path: join(out, "ui-schematic.png") });
+  console.log(`schematic view: label pixels ${JSON.stringify(schematic)}`);
+  if (schematic.ground < 2000 || schematic.vertical < 200)
+    fail(`the schematic view lacks the ground or vertical colour: ${JSON.stringify(schematic)}`);
+  await page.selectOption("#view-mode", "3");
+
+  // Drive: take control, hold the joystick forward.
+  await page.fill("#token", "e2e");
+  await page.click("#take-control");
+  const stick = await page.$("#joystick");
+  const box = await stick.boundingBox();
+  const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+  await page.mouse.move(cx, cy);
+  await page.mouse.down();
+  await page.mouse.move(cx, cy - 55, { steps: 5 });
+  await waitFor("a planned path", () => page.evaluate(() => window.flatland.lastPlan !== null), 20000);
+  const commands = await metric(port, "flatland_teleop_commands_total");
+  console.log(`teleop commands counted by the server: ${commands}`);
+  if (!(commands > 0)) fail("the server counted no teleop commands");
+  await page.screenshot({ path: join(out, "ui-plan.png") });
+
+  // Aggressiveness: low and high give different plans for the same joystick.
+  await setAggressiveness(page, 0.05);
+  const low = await planAfter(page, 2000);
+  await setAggressiveness(page, 0.95);
+  const high = await planAfter(page, 2000);
+  console.log(`plans: aggressiveness 0.05 cost ${low?.cost}, 0.95 cost ${high?.cost}`);
+  if (!low || !high || low.id === high.id) fail("no new plan after moving the aggressiveness slider");
+  if (JSON.stringify(low.waypoints) === JSON.stringify(high.waypoints) && low.cost === high.cost)
+    fail("the aggressiveness slider did not change the plan");
+  await page.mouse.up();
+  await page.click("#release-control");
+  if (errors.length > 0) fail(`console errors: ${errors.join("\n")}`);
+
+  // Restart the server on the same port: the page reconnects and streams the map again.
+  await stopServer(server);
+  await waitFor("the page to notice", async () => (await page.textContent("#hud-connection")) !== "connected", 10000);
+  ({ server } = await startServer(port));
+  await waitFor("reconnection", async () => (await page.textContent("#hud-connection")) === "connected", 20000);
+  await waitFor("polygons after reconnecting", async () => (await hudNumber(page, "hud-polygons")) > 0);
+  await page.screenshot({ path: join(out, "ui-reconnected.png") });
+  console.log("reconnected and streaming again");
+} catch (error) {
+  console.error(`e2e: ${error.message}`);
+  exitCode = 1;
+} finally {
+  await browser.close();
+  await stopServer(server);
+}
+process.exit(exitCode);
