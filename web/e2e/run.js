@@ -166,6 +166,19 @@ try {
   await page.click("#release-control");
   if (errors.length > 0) fail(`console errors: ${errors.join("\n")}`);
 
+  // A phone-sized viewport keeps the HUD, the panel and the joystick on screen, apart.
+  await page.setViewportSize({ width: 390, height: 844 });
+  await page.waitForTimeout(500);
+  const boxes = {};
+  for (const id of ["hud", "panel", "joystick"]) boxes[id] = await (await page.$(`#${id}`)).boundingBox();
+  await page.screenshot({ path: join(out, "ui-phone.png") });
+  const inside = (b) => b.x >= 0 && b.y >= 0 && b.x + b.width <= 390 && b.y + b.height <= 844;
+  const apart = (a, b) => a.x + a.width <= b.x || b.x + b.width <= a.x || a.y + a.height <= b.y || b.y + b.height <= a.y;
+  if (!Object.values(boxes).every(inside)) fail(`on a phone viewport a control is off screen: ${JSON.stringify(boxes)}`);
+  if (!apart(boxes.hud, boxes.panel) || !apart(boxes.panel, boxes.joystick) || !apart(boxes.hud, boxes.joystick))
+    fail(`on a phone viewport controls overlap: ${JSON.stringify(boxes)}`);
+  await page.setViewportSize({ width: 1280, height: 800 });
+
   // Restart the server on the same port: the page reconnects and streams the map again.
   await stopServer(server);
   await waitFor("the page to notice", async () => (await page.textContent("#hud-connection")) !== "connected", 10000);
