@@ -83,3 +83,5 @@ if(FLATLAND_NODE AND EXISTS ${PROJECT_SOURCE_DIR}/web/package.json)
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
   set_tests_properties(web_e2e PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
+flatland_test(map_service_test integration SOURCES client/map_service_contract_test.cpp
+  DEPS flatland::app flatland::client)

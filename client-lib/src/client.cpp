@@ -225,6 +225,7 @@ StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
   switch (message.body_case()) {
     case v1::ServerMessage::kHello:
       hello_ = message.hello();
+      announced_version_ = std::max(announced_version_, hello_.map_version());
       break;
     case v1::ServerMessage::kMapDelta:
       RETURN_IF_ERROR(map_.apply(message.map_delta()));
@@ -234,6 +235,7 @@ StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
       break;
     case v1::ServerMessage::kStats:
       stats_ = message.stats();
+      announced_version_ = std::max(announced_version_, stats_->map_version());
       break;
     case v1::ServerMessage::kPlan:
       if (!message.plan().segments().empty()) last_plan_ = message.plan();
@@ -268,6 +270,34 @@ Status Client::syncMap(uint64_t version, std::chrono::milliseconds timeout) {
     if (message->has_error()) return statusOf(message->error());
   }
   return okStatus();
+}
+
+Status Client::syncMap(v1::ViewMode mode, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  if (subscribed_mode_ != mode) {
+    // Another mode shows other content: start from a full snapshot, and wait for it.
+    map_ = protocol::MapReplica();
+    RETURN_IF_ERROR(subscribe(0, mode, 0));
+    subscribed_mode_ = mode;
+    for (bool snapshot = false; !snapshot;) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+          deadline - std::chrono::steady_clock::now());
+      if (left.count() <= 0)
+        return unavailable("no map snapshot within " + std::to_string(timeout.count()) + " ms");
+      ASSIGN_OR_RETURN(const v1::ServerMessage message, poll(left));
+      if (message.has_error()) return statusOf(message.error());
+      snapshot = message.has_map_delta() && message.map_delta().full_snapshot();
+    }
+  }
+  return syncMap(announced_version_, std::chrono::duration_cast<std::chrono::milliseconds>(
+                                         deadline - std::chrono::steady_clock::now()));
+}
+
+StatusOr<std::string> Client::status() {
+  ASSIGN_OR_RETURN(const Url url, parseUrl(options_.url));
+  return httpGet("http://" + url.host + ":" + url.port + "/api/v1/status" +
+                     (options_.token.empty() ? "" : "?token=" + options_.token),
+                 options_.timeout);
 }
 
 StatusOr<v1::ServerMessage> Client::awaitAnswer(uint64_t seq, std::chrono::milliseconds timeout) {

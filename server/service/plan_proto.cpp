@@ -64,6 +64,19 @@ StatusOr<planning::PlanRequest> planRequestFromTeleop(
   return invalidArgument("teleop: give one of direction_rad, point_target or stop");
 }
 
+StatusOr<v1::Plan> planOutcomeToProto(const StatusOr<planning::Plan>& outcome) {
+  if (outcome.ok()) return planToProto(*outcome);
+  const StatusCode code = outcome.status().code();
+  if (code == StatusCode::kUnavailable || code == StatusCode::kResourceExhausted ||
+      code == StatusCode::kInternal)
+    return outcome.status();
+  v1::Plan plan;
+  plan.set_status(code == StatusCode::kInvalidArgument ? v1::PLAN_STATUS_INVALID_REQUEST
+                                                       : v1::PLAN_STATUS_NO_PATH);
+  plan.set_message(outcome.status().message());
+  return plan;
+}
+
 v1::Plan planToProto(const planning::Plan& plan) {
   v1::Plan out;
   out.set_status(plan.reached_goal ? v1::PLAN_STATUS_SOLVED : v1::PLAN_STATUS_PARTIAL);

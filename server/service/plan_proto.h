@@ -27,5 +27,9 @@ StatusOr<planning::PlanRequest> planRequestFromTeleop(
     const v1::TeleopCommand& command, const std::optional<planning::RobotState>& robot);
 
 v1::Plan planToProto(const planning::Plan& plan);
+// What a client receives for a planning outcome: the plan; a failure about the request as a
+// Plan with status INVALID_REQUEST (InvalidArgument) or NO_PATH (the rest); a failure of the
+// service itself (Unavailable, ResourceExhausted, Internal) as that Status.
+StatusOr<v1::Plan> planOutcomeToProto(const StatusOr<planning::Plan>& outcome);
 
 }  // namespace flatland::service

@@ -54,16 +54,11 @@ int64_t unixMicros() {
 }  // namespace
 
 std::shared_ptr<v1::ServerMessage> planFailureMessage(const Status& status, uint64_t seq) {
-  const StatusCode code = status.code();
-  if (code == StatusCode::kUnavailable || code == StatusCode::kResourceExhausted ||
-      code == StatusCode::kInternal)
-    return errorMessage(status, seq);
+  const StatusOr<v1::Plan> outcome = planOutcomeToProto(status);
+  if (!outcome.ok()) return errorMessage(outcome.status(), seq);
   auto message = std::make_shared<v1::ServerMessage>();
-  v1::Plan* plan = message->mutable_plan();
-  plan->set_status(code == StatusCode::kInvalidArgument ? v1::PLAN_STATUS_INVALID_REQUEST
-                                                        : v1::PLAN_STATUS_NO_PATH);
-  plan->set_message(status.message());
-  plan->set_request_seq(seq);
+  *message->mutable_plan() = *outcome;
+  message->mutable_plan()->set_request_seq(seq);
   return message;
 }
 

@@ -20,6 +20,7 @@
 #include "core/status.h"
 #include "flatland/v1/flatland.pb.h"
 #include "protocol/map_replica.h"
+#include "protocol/map_service.h"
 
 namespace flatland::client {
 
@@ -36,12 +37,12 @@ struct Url {
 // InvalidArgument naming what is wrong (scheme, host, port).
 StatusOr<Url> parseUrl(const std::string& url);
 
-class Client {
+class Client : public protocol::MapService {
  public:
   // Connects and reads Hello. Unavailable when the server cannot be reached or times out,
   // PermissionDenied / InvalidArgument with the server's reason when it refuses the upgrade.
   static StatusOr<std::unique_ptr<Client>> connect(const ConnectOptions& options);
-  ~Client();
+  ~Client() override;
   Client(const Client&) = delete;
   Client& operator=(const Client&) = delete;
 
@@ -59,11 +60,17 @@ class Client {
   StatusOr<v1::ServerMessage> poll(std::chrono::milliseconds timeout);
   // Polls until the local map is complete at `version` or later.
   Status syncMap(uint64_t version, std::chrono::milliseconds timeout);
+  // MapService: subscribes in `mode` (unlimited budget; resubscribes from scratch when the
+  // mode changes) and polls until the local map holds the newest version the server has
+  // announced (Hello, then Stats every second).
+  Status syncMap(v1::ViewMode mode, std::chrono::milliseconds timeout) override;
 
   // A plan to `goal_W` from the robot's pose; the server's refusal as a Status (its Error),
   // a plan that found no path as a Plan with that status.
   StatusOr<v1::Plan> requestPlan(const Eigen::Vector3d& goal_W, double aggressiveness,
-                                 std::chrono::milliseconds timeout);
+                                 std::chrono::milliseconds timeout) override;
+  // GET /api/v1/status of the server this client is connected to.
+  StatusOr<std::string> status() override;
   // Sends a teleop command and waits for the plan answering it (or the refusal). A stop
   // command is answered by no plan: it returns once sent.
   StatusOr<std::optional<v1::Plan>> teleop(v1::TeleopCommand command,
@@ -72,7 +79,7 @@ class Client {
   // the lease and the deadman alive). Plans and refusals arrive through poll().
   Status sendTeleop(v1::TeleopCommand command);
 
-  const protocol::MapReplica& map() const { return map_; }
+  const protocol::MapReplica& map() const override { return map_; }
   const std::optional<v1::RobotState>& robotState() const { return robot_state_; }
   const std::optional<v1::Stats>& stats() const { return stats_; }
   const std::optional<v1::Plan>& lastPlan() const { return last_plan_; }
@@ -95,6 +102,8 @@ class Client {
   std::optional<v1::Stats> stats_;
   std::optional<v1::Plan> last_plan_;
   uint64_t seq_ = 0;
+  uint64_t announced_version_ = 0;  // the newest map version Hello or Stats named
+  std::optional<v1::ViewMode> subscribed_mode_;
   uint64_t bytes_received_ = 0;
 };
 
