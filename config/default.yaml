@@ -133,7 +133,7 @@ planning:                         # JFR 2009 sections 6 and 7
 streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
   position_quantisation_m: 0.01   # Draco vertex grid
   draco_compression_level: 7      # 0 fast .. 10 small
-  chunk_block_cells: 4            # a geometry chunk covers 4 x 4 x 4 cells
+  chunk_block_cells: 4            # a geometry chunk covers 4 x 4 x 4 cells (1 to 8)
   default_budget_bytes_per_s: 0   # 0 = unlimited until the client subscribes with a budget
   max_budget_bytes_per_s: 0       # 0 = no server cap
   pose_rate_hz: 10                # robot state messages

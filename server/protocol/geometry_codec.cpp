@@ -70,7 +70,7 @@ Status nameCells(const CellKey& block, int block_cells, std::span<const CellCont
                  v1::GeometryChunk& chunk) {
   if (block_cells < 1 || block_cells > kMaxBlockCells)
     return invalidArgument("block_cells must be in [1, " + std::to_string(kMaxBlockCells) + "]");
-  uint64_t mask = 0;
+  std::string mask((block_cells * block_cells * block_cells + 7) / 8, '\0');
   for (const CellContent& cell : cells) {
     if (blockOf(cell.key, block_cells) != block)
       return invalidArgument("cell (" + std::to_string(cell.key.x) + ", " +
@@ -78,13 +78,14 @@ Status nameCells(const CellKey& block, int block_cells, std::span<const CellCont
                              ") is outside the chunk's block");
     const int x = cell.key.x - block.x * block_cells, y = cell.key.y - block.y * block_cells,
               z = cell.key.z - block.z * block_cells;
-    mask |= uint64_t{1} << (x + block_cells * (y + block_cells * z));
+    const int bit = x + block_cells * (y + block_cells * z);
+    mask[bit / 8] = static_cast<char>(mask[bit / 8] | (1 << (bit % 8)));
   }
   chunk.mutable_block()->set_x(block.x);
   chunk.mutable_block()->set_y(block.y);
   chunk.mutable_block()->set_z(block.z);
   chunk.set_block_cells(static_cast<uint32_t>(block_cells));
-  chunk.set_cell_mask(mask);
+  chunk.set_cell_mask(std::move(mask));
   return okStatus();
 }
 
@@ -94,13 +95,18 @@ StatusOr<std::vector<CellKey>> namedCells(const v1::GeometryChunk& chunk) {
     return dataLoss("geometry chunk has block_cells " + std::to_string(chunk.block_cells()) +
                     ", outside [1, " + std::to_string(kMaxBlockCells) + "]");
   const int cells_in_block = n * n * n;
-  if (cells_in_block < 64 && (chunk.cell_mask() >> cells_in_block) != 0)
-    return dataLoss("geometry chunk's cell mask names cells outside its block");
+  const std::string& mask = chunk.cell_mask();
+  if (mask.size() != static_cast<size_t>((cells_in_block + 7) / 8))
+    return dataLoss("geometry chunk's cell mask has " + std::to_string(mask.size()) +
+                    " bytes, not " + std::to_string((cells_in_block + 7) / 8));
+  const auto bit = [&](int i) { return (static_cast<uint8_t>(mask[i / 8]) >> (i % 8)) & 1; };
+  for (int i = cells_in_block; i < 8 * static_cast<int>(mask.size()); ++i)
+    if (bit(i)) return dataLoss("geometry chunk's cell mask names cells outside its block");
   const CellKey base{chunk.block().x() * n, chunk.block().y() * n, chunk.block().z() * n};
   if (!base.inPackableRange()) return dataLoss("geometry chunk's block is out of range");
   std::vector<CellKey> cells;
   for (int i = 0; i < cells_in_block; ++i)
-    if ((chunk.cell_mask() >> i) & 1) cells.push_back(base.offset(i % n, (i / n) % n, i / (n * n)));
+    if (bit(i)) cells.push_back(base.offset(i % n, (i / n) % n, i / (n * n)));
   return cells;
 }
 

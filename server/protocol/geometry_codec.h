@@ -21,8 +21,9 @@
 
 namespace flatland::protocol {
 
-// Geometry chunks cover blocks of `block_cells`^3 cells (1 to 4, so a 64-bit mask names them).
-inline constexpr int kMaxBlockCells = 4;
+// Geometry chunks cover blocks of `block_cells`^3 cells, 1 to 8 (a mask of up to 512 bits names
+// the cells a chunk carries).
+inline constexpr int kMaxBlockCells = 8;
 // The block containing `cell`: its key divided by `block_cells`, rounding down.
 CellKey blockOf(const CellKey& cell, int block_cells);
 

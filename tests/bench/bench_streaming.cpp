@@ -172,9 +172,10 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
   start = Clock::now();
   const size_t draco_default = dracoDefaultBytes(blocks);
   row("Draco, default settings (per block)", draco_default, msSince(start));
-  for (int block_cells : {2, 4}) {
+  for (auto [block_cells, level] : {std::pair{2, 7}, {4, 7}, {4, 10}, {8, 7}}) {
     streaming::StreamingConfig config;
     config.chunk_block_cells = block_cells;
+    config.draco_compression_level = level;
     streaming::MapStreamer streamer(config, map.config().cell_size_m, {});
     std::vector<streaming::CellChange> cells;
     for (const auto& [key, cell] : map.cells())
@@ -184,10 +185,10 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
     start = Clock::now();
     auto delta = client.next(Clock::now(), {});
     const double ms = msSince(start);
-    const std::string label =
-        "Flatland chunks, 1 cm, " + std::to_string(block_cells) + "^3-cell blocks";
+    const std::string label = "Flatland chunks, 1 cm, " + std::to_string(block_cells) +
+                              "^3 blocks, level " + std::to_string(level);
     if (delta.ok() && delta->has_value()) row(label.c_str(), (*delta)->ByteSizeLong(), ms);
-    if (block_cells == 4) {
+    if (block_cells == 4 && level == 7) {
       streaming::ClientStream hybrid(streamer, v1::VIEW_MODE_ACTUAL, 0, 0, 1 << 30, Clock::now());
       start = Clock::now();
       auto points = hybrid.next(Clock::now(), {});

@@ -27,14 +27,15 @@ TEST(ProtoTest, ServerEnvelopeRoundTrips) {
   block->set_x(-5);
   block->set_y(7);
   block->set_z(-1);
-  chunk->set_cell_mask(0x8000000000000001);
+  chunk->set_cell_mask(std::string("\x01\x00\x00\x00\x00\x00\x00\x80", 8));
   chunk->set_draco(std::string("\x00\x01\x02\xff", 4));
   const auto out = roundTrip(msg);
   ASSERT_EQ(out.body_case(), v1::ServerMessage::kMapDelta);
   EXPECT_EQ(out.header().seq(), 42u);
   EXPECT_EQ(out.map_delta().to_version(), 9u);
   EXPECT_EQ(out.map_delta().chunks(0).block().x(), -5);
-  EXPECT_EQ(out.map_delta().chunks(0).cell_mask(), 0x8000000000000001);
+  EXPECT_EQ(out.map_delta().chunks(0).cell_mask(),
+            std::string("\x01\x00\x00\x00\x00\x00\x00\x80", 8));
   EXPECT_EQ(out.map_delta().chunks(0).draco(), std::string("\x00\x01\x02\xff", 4));
 }
 

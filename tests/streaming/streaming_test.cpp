@@ -126,9 +126,13 @@ TEST(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
   big_block.set_block_cells(9);
   EXPECT_NE(protocol::decodeChunk(big_block).status().message().find("block_cells 9"),
             std::string::npos);
+  v1::GeometryChunk short_mask = *chunk;
+  short_mask.set_cell_mask("\x01");
+  EXPECT_NE(protocol::decodeChunk(short_mask).status().message().find("1 bytes, not 8"),
+            std::string::npos);
   v1::GeometryChunk stray_mask = *chunk;
-  stray_mask.set_block_cells(2);
-  stray_mask.set_cell_mask(uint64_t{1} << 20);
+  stray_mask.set_block_cells(3);
+  stray_mask.set_cell_mask(std::string("\0\0\0\x80", 4));  // bit 31: outside a 3x3x3 block
   EXPECT_NE(protocol::decodeChunk(stray_mask).status().message().find("outside its block"),
             std::string::npos);
   cell.key = {5, 0, 0};

@@ -70,15 +70,17 @@ export function decodeServerMessage(bytes) {
   return fromBinary(ServerMessageSchema, bytes);
 }
 
-// Cell keys of a chunk: its block and the bits of cell_mask (x + n (y + n z)).
+// Cell keys of a chunk: its block and the bits of cell_mask (bit i = x + n (y + n z) is bit
+// i % 8 of byte i / 8).
 export function chunkCells(chunk) {
   const n = chunk.blockCells;
-  if (n < 1 || n > 4) throw new Error(`geometry chunk has block_cells ${n}, outside [1, 4]`);
+  if (n < 1 || n > 8) throw new Error(`geometry chunk has block_cells ${n}, outside [1, 8]`);
+  const mask = chunk.cellMask;
+  if (mask.length !== Math.ceil((n * n * n) / 8)) throw new Error(`geometry chunk's cell mask has ${mask.length} bytes`);
   const cells = [];
-  const mask = BigInt.asUintN(64, BigInt(chunk.cellMask));
   const base = chunk.block ?? { x: 0, y: 0, z: 0 };
   for (let i = 0; i < n * n * n; ++i) {
-    if ((mask >> BigInt(i)) & 1n) {
+    if ((mask[i >> 3] >> (i & 7)) & 1) {
       const x = base.x * n + (i % n);
       const y = base.y * n + (Math.floor(i / n) % n);
       const z = base.z * n + Math.floor(i / (n * n));

@@ -41,7 +41,8 @@ function dracoMesh(polygons) {
 
 // A chunk of block (0,0,0) naming cells by bit; polygons as above.
 function chunk(bits, polygons) {
-  const cellMask = bits.reduce((m, b) => m | (1n << BigInt(b)), 0n);
+  const cellMask = new Uint8Array(8);
+  for (const b of bits) cellMask[b >> 3] |= 1 << (b & 7);
   return { kind: 1, blockCells: 4, cellMask, block: { x: 0, y: 0, z: 0 }, draco: dracoMesh(polygons), polygonCount: polygons.length, pointCount: 0 };
 }
 

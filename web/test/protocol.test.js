@@ -31,12 +31,16 @@ describe("Envelope", () => {
 
 describe("chunkCells", () => {
   it("expands the cell mask of a block, negative blocks included", () => {
-    const cells = chunkCells({ blockCells: 4, cellMask: (1n << 0n) | (1n << 5n) | (1n << 63n), block: { x: -1, y: 2, z: 0 } });
+    const cellMask = new Uint8Array(8);
+    cellMask[0] = 0b100001; // bits 0 and 5
+    cellMask[7] = 0x80; // bit 63
+    const cells = chunkCells({ blockCells: 4, cellMask, block: { x: -1, y: 2, z: 0 } });
     // bit 0: offset (0,0,0); bit 5: (1,1,0); bit 63: (3,3,3); block (-1,2,0) starts at cell (-4,8,0)
     expect(cells).toEqual(["-4,8,0", "-3,9,0", "-1,11,3"]);
   });
 
   it("refuses a block edge outside [1, 4]", () => {
-    expect(() => chunkCells({ blockCells: 9, cellMask: 1n, block: { x: 0, y: 0, z: 0 } })).toThrow(/block_cells 9/);
+    expect(() => chunkCells({ blockCells: 9, cellMask: new Uint8Array(92), block: { x: 0, y: 0, z: 0 } })).toThrow(/block_cells 9/);
+    expect(() => chunkCells({ blockCells: 4, cellMask: new Uint8Array(2), block: { x: 0, y: 0, z: 0 } })).toThrow(/2 bytes/);
   });
 });
