@@ -250,6 +250,7 @@ void Pipeline::mapperLoop() {
     map_polygons_ = map_->polygonCount();
     map_stairs_ = map_->stairs().size();
     map_bytes_ = map_->memoryBytes();
+    map_points_ = map_->surfelCount();
   }
 }
 
@@ -310,6 +311,7 @@ nlohmann::json Pipeline::statusJson() const {
             {"polygons", map_polygons_},
             {"stairs_flights", map_stairs_},
             {"memory_bytes", map_bytes_},
+            {"points", map_points_},
             {"keyframes", keyframes_mapped_}}},
           {"frames_dropped", frames_.dropped()},
           {"source_error", source_status_.ok() ? "" : source_status_.message()}};

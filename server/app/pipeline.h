@@ -102,7 +102,7 @@ class Pipeline {
   Status source_status_;
   int64_t frames_read_ = 0, frames_processed_ = 0, keyframes_mapped_ = 0;
   uint64_t map_version_ = 0;
-  size_t map_cells_ = 0, map_polygons_ = 0, map_stairs_ = 0, map_bytes_ = 0;
+  size_t map_cells_ = 0, map_polygons_ = 0, map_stairs_ = 0, map_bytes_ = 0, map_points_ = 0;
   metrics::Counter& frames_read_counter_;
   metrics::Counter& frames_processed_counter_;
   metrics::Counter& frames_dropped_counter_;

@@ -442,7 +442,15 @@ void WsSession::tick() {
       if (status.contains("map")) {
         stats->set_cells(status["map"].value("cells", 0u));
         stats->set_polygons(status["map"].value("polygons", 0u));
+        stats->set_points(status["map"].value("points", uint64_t{0}));
       }
+      // Frames per second since the previous Stats message.
+      const int64_t frames = status.value("frames_processed", int64_t{0});
+      const double elapsed_s = std::chrono::duration<double>(now - stats_at_).count();
+      if (elapsed_s > 0 && frames >= frames_at_stats_)
+        stats->set_frame_rate_hz(static_cast<double>(frames - frames_at_stats_) / elapsed_s);
+      frames_at_stats_ = frames;
+      stats_at_ = now;
     }
     for (const auto& [stage, summary] : state_.registry.histogramSummaries(kStageMetric)) {
       v1::StageTiming* timing = stats->add_stages();

@@ -48,6 +48,12 @@ TEST(ClientTest, StreamedMapEqualsTheServersMapAndResumesFromAVersion) {
   const Status synced = full->syncMap(final_version, 60s);
   ASSERT_TRUE(synced.ok()) << synced.toString();
 
+  // Stats (1 Hz) describe the server's map and pipeline.
+  ASSERT_TRUE(full->stats().has_value());
+  EXPECT_GT(full->stats()->polygons(), 500u);
+  EXPECT_GT(full->stats()->points(), 10000u);
+  EXPECT_FALSE(full->stats()->stages().empty());
+
   ASSERT_TRUE(resumed->reconnect().ok());
   const uint64_t before = resumed->bytesReceived();
   ASSERT_TRUE(resumed->subscribe(0, v1::VIEW_MODE_SCHEMATIC).ok());  // from resume_from

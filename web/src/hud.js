@@ -29,7 +29,8 @@ export class Hud {
 
   stats(stats) {
     const stages = stats.stages.map((s) => `${s.stage} ${s.medianMs.toFixed(1)}`).join(" · ");
-    $("hud-stages").textContent = stages ? `${stages} ms` : "";
+    $("hud-stages").textContent =
+      `server ${stats.frameRateHz.toFixed(1)} frames/s` + (stages ? ` · ${stages} ms` : "");
     const total = stats.stages.reduce((sum, s) => sum + s.medianMs, 0);
     this.history.push(total);
     if (this.history.length > 60) this.history.shift();

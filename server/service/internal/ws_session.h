@@ -63,6 +63,8 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   std::vector<Eigen::Vector3d> focus_W_;  // the robot and the latest plan's waypoints
   streaming::Clock::time_point next_pose_, next_stats_;
   uint64_t bytes_sent_ = 0;
+  int64_t frames_at_stats_ = 0;  // frames processed at the last Stats message
+  streaming::Clock::time_point stats_at_ = streaming::Clock::now();
 };
 
 }  // namespace flatland::service::internal
