@@ -18,7 +18,7 @@ const metrics::Label kSourceStage{"stage", "source"};
 const metrics::Label kDepthStage{"stage", "depth"};
 const metrics::Label kMapperStage{"stage", "mapper"};
 const metrics::Label kOdometryStage{"stage", "odometry"};
-constexpr const char* kStageMetric = "stage_duration_ms";
+using metrics::kStageMetric;
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 }  // namespace
 
@@ -222,14 +222,8 @@ void Pipeline::mapperLoop() {
           std::make_shared<const std::vector<planning::TerrainPolygon>>(terrainOf(*map_)),
           map_->version());
     }
-    if (listeners_.map) {
-      std::vector<streaming::CellChange> changed;
-      for (const CellKey& key : map_->changedSince(published_version)) {
-        const mapping::MapCell* cell = map_->cell(key);
-        changed.emplace_back(key, cell ? std::make_shared<const mapping::MapCell>(*cell) : nullptr);
-      }
-      listeners_.map(map_->version(), std::move(changed));
-    }
+    if (listeners_.map)
+      listeners_.map(map_->version(), streaming::changedCells(*map_, published_version));
     published_version = map_->version();
   };
   if (map_->version() > 0) publish();  // a loaded map

@@ -21,6 +21,9 @@
 
 namespace flatland::metrics {
 
+// The histogram of per-stage wall time the pipeline records and the WebSocket Stats report.
+inline constexpr const char* kStageMetric = "stage_duration_ms";
+
 struct Label {
   std::string key;    // e.g. "stage"; empty for an unlabelled metric
   std::string value;  // e.g. "visual_odometry"

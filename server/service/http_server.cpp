@@ -236,28 +236,27 @@ class Session : public std::enable_shared_from_this<Session> {
       StatusOr<std::string> bytes = self->shared_.backend.export_map(format);
       net::post(self->stream_.get_executor(),
                 [self, format, version, keep_alive, bytes = std::move(bytes)]() mutable {
-                  http::request<http::string_body> original;
-                  original.version(version);
-                  original.keep_alive(keep_alive);
-                  if (!bytes.ok()) {
-                    self->response_ = errorResponse(original, http::status::internal_server_error,
-                                                    bytes.status().message());
-                  } else {
-                    self->response_ = textResponse(
-                        original, http::status::ok, std::move(*bytes),
-                        format == "glb" ? "model/gltf-binary" : "application/octet-stream");
-                    self->response_.set(http::field::content_disposition,
-                                        "attachment; filename=\"map." + format + "\"");
-                  }
+                  if (!bytes.ok()) return self->answer(version, keep_alive, bytes.status());
+                  self->response_ = textResponse(
+                      originalRequest(version, keep_alive), http::status::ok, std::move(*bytes),
+                      format == "glb" ? "model/gltf-binary" : "application/octet-stream");
+                  self->response_.set(http::field::content_disposition,
+                                      "attachment; filename=\"map." + format + "\"");
                   self->write();
                 });
     });
   }
 
-  void answer(unsigned version, bool keep_alive, StatusOr<nlohmann::json> result) {
+  // What an asynchronous answer needs of the request it answers (which is gone by then).
+  static http::request<http::string_body> originalRequest(unsigned version, bool keep_alive) {
     http::request<http::string_body> original;
     original.version(version);
     original.keep_alive(keep_alive);
+    return original;
+  }
+
+  void answer(unsigned version, bool keep_alive, StatusOr<nlohmann::json> result) {
+    const auto original = originalRequest(version, keep_alive);
     if (result.ok()) {
       response_ =
           textResponse(original, http::status::ok, result->dump() + "\n", "application/json");

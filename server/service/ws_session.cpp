@@ -15,7 +15,6 @@ namespace {
 
 constexpr auto kTick = std::chrono::milliseconds(50);
 constexpr size_t kMaxDeltaBytes = 256 << 10;
-constexpr const char* kStageMetric = "stage_duration_ms";
 
 v1::Error::Code errorCode(StatusCode code) {
   switch (code) {
@@ -452,7 +451,7 @@ void WsSession::tick() {
       frames_at_stats_ = frames;
       stats_at_ = now;
     }
-    for (const auto& [stage, summary] : state_.registry.histogramSummaries(kStageMetric)) {
+    for (const auto& [stage, summary] : state_.registry.histogramSummaries(metrics::kStageMetric)) {
       v1::StageTiming* timing = stats->add_stages();
       timing->set_stage(stage);
       timing->set_median_ms(summary.median);

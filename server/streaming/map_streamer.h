@@ -28,6 +28,10 @@ namespace flatland::streaming {
 using Clock = std::chrono::steady_clock;
 using CellChange = std::pair<CellKey, std::shared_ptr<const mapping::MapCell>>;  // null: gone
 
+// Copies of the cells `map` changed after version `since` (all of them for 0), as the mapper
+// publishes them to the streamer.
+std::vector<CellChange> changedCells(const mapping::PolygonMap& map, uint64_t since);
+
 // What a cell shows in a view mode: schematic = its polygons, actual = its surfels, hybrid =
 // polygons of `polygon_labels` or else surfels (JFR 2009 section 5.5). Points take the label
 // of the cell's best-supported polygon.
@@ -109,8 +113,6 @@ class ClientStream {
   // Every byte sent to the client counts against its budget (poses, plans, stats too).
   void onSent(size_t bytes, Clock::time_point now);
 
-  uint64_t completeVersion() const { return complete_version_; }
-  uint64_t budgetBytesPerS() const { return budget_bytes_per_s_; }
   v1::ViewMode mode() const { return mode_; }
 
  private:

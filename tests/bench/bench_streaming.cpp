@@ -65,12 +65,7 @@ Mapped mapSource(const std::string& uri, int stride, double frame_rate_hz) {
     const uint64_t before = out.map->version();
     out.map->integrate({static_cast<uint64_t>(frame.index), *frame.T_W_C_true, cloud.points_C,
                         cloud.colors, cloud.width});
-    std::vector<streaming::CellChange> changed;
-    for (const CellKey& key : out.map->changedSince(before)) {
-      const mapping::MapCell* cell = out.map->cell(key);
-      changed.emplace_back(key, cell ? std::make_shared<mapping::MapCell>(*cell) : nullptr);
-    }
-    streamer.publish(out.map->version(), std::move(changed));
+    streamer.publish(out.map->version(), streaming::changedCells(*out.map, before));
     size_t bytes = 0;
     for (;;) {
       auto delta = client.next(Clock::now(), {});
@@ -177,10 +172,7 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
     config.chunk_block_cells = block_cells;
     config.draco_compression_level = level;
     streaming::MapStreamer streamer(config, map.config().cell_size_m, {});
-    std::vector<streaming::CellChange> cells;
-    for (const auto& [key, cell] : map.cells())
-      cells.emplace_back(key, std::make_shared<mapping::MapCell>(cell));
-    streamer.publish(map.version(), std::move(cells));
+    streamer.publish(map.version(), streaming::changedCells(map, 0));
     streaming::ClientStream client(streamer, v1::VIEW_MODE_SCHEMATIC, 0, 0, 1 << 30, Clock::now());
     start = Clock::now();
     auto delta = client.next(Clock::now(), {});

@@ -40,10 +40,7 @@ struct Served {
       map.integrate({static_cast<uint64_t>(frame.index), *frame.T_W_C_true, cloud.points_C,
                      cloud.colors, cloud.width});
     }
-    std::vector<streaming::CellChange> cells;
-    for (const auto& [key, cell] : map.cells())
-      cells.emplace_back(key, std::make_shared<mapping::MapCell>(cell));
-    streamer.publish(map.version(), std::move(cells));
+    streamer.publish(map.version(), streaming::changedCells(map, 0));
     auto robot =
         planning::loadRobotProfile(flatland::testing::sourcePath("config/robots/rhex.yaml"));
     FLATLAND_CHECK(robot.ok(), robot.status().toString());

@@ -169,12 +169,7 @@ struct MappedStream {
       const uint64_t before = map.version();
       map.integrate({static_cast<uint64_t>(frame.index), *frame.T_W_C_true, cloud.points_C,
                      cloud.colors, cloud.width});
-      std::vector<CellChange> changed;
-      for (const CellKey& key : map.changedSince(before)) {
-        const mapping::MapCell* cell = map.cell(key);
-        changed.emplace_back(key, cell ? std::make_shared<mapping::MapCell>(*cell) : nullptr);
-      }
-      streamer.publish(map.version(), std::move(changed));
+      streamer.publish(map.version(), changedCells(map, before));
     }
   }
 };
