@@ -59,7 +59,8 @@ flatland_bench(bench_planning SOURCES bench/bench_planning.cpp DEPS flatland::ap
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
   planning/multi_region_planner_test.cpp
   DEPS flatland::app)
-flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp DEPS flatland::streaming)
+flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp
+  DEPS flatland::streaming nlohmann_json::nlohmann_json)
 flatland_test(client_test integration SOURCES client/client_test.cpp
   DEPS flatland::client flatland::mapping Boost::headers)
 add_dependencies(client_test flatland-server)

@@ -11,6 +11,8 @@
 #include <map>
 #include <string>
 
+#include "protocol/lattice_polygon_code.h"
+
 namespace flatland::protocol {
 namespace {
 
@@ -45,6 +47,10 @@ Status checkOptions(const CodecOptions& options) {
     return invalidArgument("position quantisation must be a positive number of metres");
   if (options.compression_level < 0 || options.compression_level > 10)
     return invalidArgument("compression level must be in [0, 10]");
+  if (!(options.cell_size_m >= options.position_quantisation_m) ||
+      !std::isfinite(options.cell_size_m))
+    return invalidArgument(
+        "cell size must be a number of metres of at least one quantisation step");
   return okStatus();
 }
 
@@ -66,6 +72,13 @@ StatusOr<std::string> encodeWith(const draco::PointCloud* cloud, const draco::Me
 
 int64_t floorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
+// The bit naming `cell` in the mask of `block`.
+int maskBit(const CellKey& block, int block_cells, const CellKey& cell) {
+  const int x = cell.x - block.x * block_cells, y = cell.y - block.y * block_cells,
+            z = cell.z - block.z * block_cells;
+  return x + block_cells * (y + block_cells * z);
+}
+
 Status nameCells(const CellKey& block, int block_cells, std::span<const CellContent> cells,
                  v1::GeometryChunk& chunk) {
   if (block_cells < 1 || block_cells > kMaxBlockCells)
@@ -76,9 +89,7 @@ Status nameCells(const CellKey& block, int block_cells, std::span<const CellCont
       return invalidArgument("cell (" + std::to_string(cell.key.x) + ", " +
                              std::to_string(cell.key.y) + ", " + std::to_string(cell.key.z) +
                              ") is outside the chunk's block");
-    const int x = cell.key.x - block.x * block_cells, y = cell.key.y - block.y * block_cells,
-              z = cell.key.z - block.z * block_cells;
-    const int bit = x + block_cells * (y + block_cells * z);
+    const int bit = maskBit(block, block_cells, cell.key);
     mask[bit / 8] = static_cast<char>(mask[bit / 8] | (1 << (bit % 8)));
   }
   chunk.mutable_block()->set_x(block.x);
@@ -89,11 +100,19 @@ Status nameCells(const CellKey& block, int block_cells, std::span<const CellCont
   return okStatus();
 }
 
-StatusOr<std::vector<CellKey>> namedCells(const v1::GeometryChunk& chunk) {
+// The first cell of the chunk's block, after checking its size and range.
+StatusOr<CellKey> blockOrigin(const v1::GeometryChunk& chunk) {
   const int n = static_cast<int>(chunk.block_cells());
   if (n < 1 || n > kMaxBlockCells)
     return dataLoss("geometry chunk has block_cells " + std::to_string(chunk.block_cells()) +
                     ", outside [1, " + std::to_string(kMaxBlockCells) + "]");
+  const CellKey origin{chunk.block().x() * n, chunk.block().y() * n, chunk.block().z() * n};
+  if (!origin.inPackableRange()) return dataLoss("geometry chunk's block is out of range");
+  return origin;
+}
+
+StatusOr<std::vector<CellKey>> maskedCells(const v1::GeometryChunk& chunk, const CellKey& origin) {
+  const int n = static_cast<int>(chunk.block_cells());
   const int cells_in_block = n * n * n;
   const std::string& mask = chunk.cell_mask();
   if (mask.size() != static_cast<size_t>((cells_in_block + 7) / 8))
@@ -102,11 +121,9 @@ StatusOr<std::vector<CellKey>> namedCells(const v1::GeometryChunk& chunk) {
   const auto bit = [&](int i) { return (static_cast<uint8_t>(mask[i / 8]) >> (i % 8)) & 1; };
   for (int i = cells_in_block; i < 8 * static_cast<int>(mask.size()); ++i)
     if (bit(i)) return dataLoss("geometry chunk's cell mask names cells outside its block");
-  const CellKey base{chunk.block().x() * n, chunk.block().y() * n, chunk.block().z() * n};
-  if (!base.inPackableRange()) return dataLoss("geometry chunk's block is out of range");
   std::vector<CellKey> cells;
   for (int i = 0; i < cells_in_block; ++i)
-    if (bit(i)) cells.push_back(base.offset(i % n, (i / n) % n, i / (n * n)));
+    if (bit(i)) cells.push_back(origin.offset(i % n, (i / n) % n, i / (n * n)));
   return cells;
 }
 
@@ -145,6 +162,28 @@ const draco::PointAttribute* attribute(const draco::PointCloud& cloud, uint32_t 
   return att;
 }
 
+// The lattice code names its cells itself: the chunk keeps the block and drops the mask.
+StatusOr<v1::GeometryChunk> encodeLatticeChunk(const CellKey& block, int block_cells,
+                                               std::span<const CellContent> cells,
+                                               const CodecOptions& options,
+                                               v1::GeometryChunk chunk) {
+  uint32_t polygons = 0;
+  for (const CellContent& cell : cells) polygons += static_cast<uint32_t>(cell.polygons.size());
+  const auto cell_steps =
+      static_cast<uint32_t>(std::lround(options.cell_size_m / options.position_quantisation_m));
+  const CellKey origin{block.x * block_cells, block.y * block_cells, block.z * block_cells};
+  auto code = encodeLatticePolygons(origin, block_cells, cells, options.position_quantisation_m,
+                                    cell_steps);
+  if (!code.ok()) return code.status();
+  chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_LATTICE);
+  chunk.clear_cell_mask();
+  chunk.set_data(std::move(*code));
+  chunk.set_quantisation_m(static_cast<float>(options.position_quantisation_m));
+  chunk.set_cell_steps(cell_steps);
+  chunk.set_polygon_count(polygons);
+  return chunk;
+}
+
 }  // namespace
 
 CellKey blockOf(const CellKey& cell, int block_cells) {
@@ -173,8 +212,10 @@ StatusOr<v1::GeometryChunk> encodePolygonChunk(const CellKey& block, int block_c
     }
   }
   v1::GeometryChunk chunk;
-  chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_MESH);
   if (Status status = nameCells(block, block_cells, cells, chunk); !status.ok()) return status;
+  if (options.polygon_codec == PolygonCodec::kLattice)
+    return encodeLatticeChunk(block, block_cells, cells, options, std::move(chunk));
+  chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_MESH);
   if (faces == 0) return chunk;
 
   draco::TriangleSoupMeshBuilder builder;
@@ -203,7 +244,7 @@ StatusOr<v1::GeometryChunk> encodePolygonChunk(const CellKey& block, int block_c
   auto encoded = encodeWith(nullptr, mesh.get(),
                             latticeOf(min_W, max_W, options.position_quantisation_m), options);
   if (!encoded.ok()) return encoded.status();
-  chunk.set_draco(std::move(*encoded));
+  chunk.set_data(std::move(*encoded));
   chunk.set_polygon_count(static_cast<uint32_t>(polygons));
   return chunk;
 }
@@ -249,7 +290,7 @@ StatusOr<v1::GeometryChunk> encodePointChunk(const CellKey& block, int block_cel
   auto encoded = encodeWith(cloud.get(), nullptr,
                             latticeOf(min_W, max_W, options.position_quantisation_m), options);
   if (!encoded.ok()) return encoded.status();
-  chunk.set_draco(std::move(*encoded));
+  chunk.set_data(std::move(*encoded));
   chunk.set_point_count(static_cast<uint32_t>(count));
   return chunk;
 }
@@ -257,19 +298,33 @@ StatusOr<v1::GeometryChunk> encodePointChunk(const CellKey& block, int block_cel
 StatusOr<DecodedChunk> decodeChunk(const v1::GeometryChunk& chunk) {
   DecodedChunk decoded;
   decoded.kind = chunk.kind();
-  auto cells = namedCells(chunk);
+  if (!v1::GeometryChunk::Kind_IsValid(chunk.kind()) ||
+      chunk.kind() == v1::GeometryChunk::KIND_UNSPECIFIED)
+    return dataLoss("geometry chunk has an unknown kind " + std::to_string(chunk.kind()));
+  auto origin = blockOrigin(chunk);
+  if (!origin.ok()) return origin.status();
+  if (chunk.kind() == v1::GeometryChunk::KIND_POLYGON_LATTICE) {
+    if (!chunk.cell_mask().empty() || chunk.point_count() != 0)
+      return dataLoss("lattice polygon chunk carries a cell mask or points");
+    auto lattice =
+        decodeLatticePolygons(chunk.data(), *origin, static_cast<int>(chunk.block_cells()),
+                              chunk.quantisation_m(), chunk.cell_steps(), chunk.polygon_count());
+    if (!lattice.ok()) return lattice.status();
+    decoded.cells = std::move(lattice->cells);
+    decoded.polygons = std::move(lattice->polygons);
+    return decoded;
+  }
+  auto cells = maskedCells(chunk, *origin);
   if (!cells.ok()) return cells.status();
   decoded.cells = std::move(*cells);
   const bool is_mesh = chunk.kind() == v1::GeometryChunk::KIND_POLYGON_MESH;
-  if (!is_mesh && chunk.kind() != v1::GeometryChunk::KIND_POINT_CLOUD)
-    return dataLoss("geometry chunk has an unknown kind " + std::to_string(chunk.kind()));
-  if (chunk.draco().empty()) {
+  if (chunk.data().empty()) {
     if (chunk.polygon_count() != 0 || chunk.point_count() != 0)
       return dataLoss("geometry chunk declares geometry but carries no Draco data");
     return decoded;
   }
   draco::DecoderBuffer buffer;
-  buffer.Init(chunk.draco().data(), chunk.draco().size());
+  buffer.Init(chunk.data().data(), chunk.data().size());
   draco::Decoder decoder;
   if (is_mesh) {
     auto mesh = decoder.DecodeMeshFromBuffer(&buffer);

@@ -1,8 +1,9 @@
-// Draco geometry chunks of the wire protocol (flatland.v1.GeometryChunk): the polygons of a
-// set of map cells as one triangle mesh, their sampled points as one point cloud. Vertices
-// are quantised to a global lattice of `position_quantisation_m`, so a decoded vertex lies
-// within half a step of the original on each axis. Attribute unique ids, for every decoder
-// (C++ here, draco3d in the browser):
+// Geometry chunks of the wire protocol (flatland.v1.GeometryChunk): the polygons of a set of
+// map cells in the lattice polygon code (lattice_polygon_code.h) or as one Draco triangle
+// mesh, their sampled points as one Draco point cloud. Vertices are quantised to a global
+// lattice of `position_quantisation_m`, so a decoded vertex lies within half a step of the
+// original on each axis. Draco attribute unique ids, for every decoder (C++ here, draco3d in
+// the browser):
 //   mesh:        0 POSITION float32 x3, 1 label uint8 (flatland.v1.Label), 2 polygon id uint32
 //   point cloud: 0 POSITION float32 x3, 1 COLOR uint8 x3 (RGB), 2 label uint8
 // Both attributes after POSITION are constant over a polygon's triangles (triangle fans).
@@ -47,14 +48,19 @@ struct CellContent {
   std::vector<WirePoint> points;
 };
 
+enum class PolygonCodec { kLattice, kDraco };
+
 struct CodecOptions {
   double position_quantisation_m = 0.01;
-  int compression_level = 7;  // 0 (fastest) .. 10 (smallest): Draco speed 10 - level
+  int compression_level = 7;  // Draco: 0 (fastest) .. 10 (smallest), speed 10 - level
+  PolygonCodec polygon_codec = PolygonCodec::kLattice;
+  double cell_size_m = 0.1;  // the map's cells: the lattice code's reference corners
 };
 
-// The polygons of `cells`, all inside `block`, as one KIND_POLYGON_MESH chunk naming every
-// one of them (also those with no polygons). InvalidArgument for a cell outside the block, a
-// non-finite vertex or a polygon of fewer than 3 vertices; Internal when Draco fails.
+// The polygons of `cells`, all inside `block`, as one KIND_POLYGON_LATTICE (or, with
+// PolygonCodec::kDraco, KIND_POLYGON_MESH) chunk naming every one of them (also those with no
+// polygons). InvalidArgument for a cell outside the block, a non-finite vertex or a polygon of
+// fewer than 3 vertices; Internal when Draco fails.
 StatusOr<v1::GeometryChunk> encodePolygonChunk(const CellKey& block, int block_cells,
                                                std::span<const CellContent> cells,
                                                const CodecOptions& options);
@@ -70,8 +76,9 @@ struct DecodedChunk {
   std::vector<WirePoint> points;
 };
 
-// DataLoss naming what is wrong when the block or mask is invalid, the chunk is not valid Draco of
-// the declared kind with the attributes above, or its counts disagree with the header.
+// DataLoss naming what is wrong when the block or mask is invalid, the chunk's data does not
+// decode as its kind (Draco with the attributes above, or the lattice code), or its counts
+// disagree with the header.
 StatusOr<DecodedChunk> decodeChunk(const v1::GeometryChunk& chunk);
 
 }  // namespace flatland::protocol

@@ -19,6 +19,24 @@ protocol::WirePolygon wirePolygon(const mapping::MapPolygon& polygon) {
   return wire;
 }
 
+bool polygonShown(const mapping::MapPolygon& polygon, v1::ViewMode mode,
+                  const std::vector<Label>& polygon_labels) {
+  if (mode == v1::VIEW_MODE_ACTUAL) return false;
+  return mode == v1::VIEW_MODE_SCHEMATIC || std::find(polygon_labels.begin(), polygon_labels.end(),
+                                                      polygon.label) != polygon_labels.end();
+}
+
+// Whether cellContent() of the cell in `mode` has anything.
+bool shows(const mapping::MapCell& cell, v1::ViewMode mode,
+           const std::vector<Label>& polygon_labels) {
+  for (const mapping::MapPolygon& polygon : cell.polygons)
+    if (polygonShown(polygon, mode, polygon_labels)) return true;
+  return mode != v1::VIEW_MODE_SCHEMATIC && !cell.surfels.empty();
+}
+
+constexpr std::array<v1::ViewMode, 3> kViewModes = {v1::VIEW_MODE_SCHEMATIC, v1::VIEW_MODE_ACTUAL,
+                                                    v1::VIEW_MODE_HYBRID};
+
 }  // namespace
 
 std::vector<CellChange> changedCells(const mapping::PolygonMap& map, uint64_t since) {
@@ -34,16 +52,10 @@ protocol::CellContent cellContent(const CellKey& key, const mapping::MapCell& ce
                                   v1::ViewMode mode, const std::vector<Label>& polygon_labels) {
   protocol::CellContent content;
   content.key = key;
-  const bool polygons_only = mode == v1::VIEW_MODE_SCHEMATIC;
-  const bool points_only = mode == v1::VIEW_MODE_ACTUAL;
-  if (!points_only) {
-    for (const mapping::MapPolygon& polygon : cell.polygons) {
-      const bool shown = polygons_only || std::find(polygon_labels.begin(), polygon_labels.end(),
-                                                    polygon.label) != polygon_labels.end();
-      if (shown) content.polygons.push_back(wirePolygon(polygon));
-    }
-  }
-  if (polygons_only || !content.polygons.empty()) return content;
+  for (const mapping::MapPolygon& polygon : cell.polygons)
+    if (polygonShown(polygon, mode, polygon_labels))
+      content.polygons.push_back(wirePolygon(polygon));
+  if (mode == v1::VIEW_MODE_SCHEMATIC || !content.polygons.empty()) return content;
   Label label = Label::kUnknown;
   int64_t best_support = -1;
   for (const mapping::MapPolygon& polygon : cell.polygons) {
@@ -86,6 +98,11 @@ void MapStreamer::publish(uint64_t version, std::vector<CellChange> changed) {
     const bool is_new = entry.version == 0;
     entry.cell = cell && !cell->empty() ? std::move(cell) : nullptr;
     entry.version = version;
+    for (const v1::ViewMode mode : kViewModes) {
+      const bool shown = entry.cell && shows(*entry.cell, mode, polygon_labels_);
+      if (entry.shown[mode] && !shown) entry.hidden_since[mode] = version;
+      entry.shown[mode] = shown;
+    }
     BlockEntry& block = blocks_[blockOf(key)];
     block.version = version;
     if (is_new) block.cells.push_back(key);
@@ -132,7 +149,7 @@ StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
     keys = block->second.cells;
     for (const CellKey& key : keys) cells.push_back(cells_.at(key));
   }
-  // Encode outside the lock: the mapper never waits on a client's Draco work.
+  // Encode outside the lock: the mapper never waits on a client's encoding work.
   auto encoded = std::make_shared<EncodedBlock>();
   std::vector<protocol::CellContent> with_polygons, with_points;
   for (size_t i = 0; i < keys.size(); ++i) {
@@ -143,11 +160,10 @@ StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
     } else if (!content.points.empty()) {
       with_points.push_back(std::move(content));
     } else {
-      encoded->empty_cells.emplace_back(keys[i], cells[i].version);
+      encoded->empty_cells.emplace_back(keys[i], cells[i].hidden_since[mode_index]);
     }
   }
-  const protocol::CodecOptions options{config_.position_quantisation_m,
-                                       config_.draco_compression_level};
+  const protocol::CodecOptions options = config_.codecOptions(cell_size_m_);
   if (!with_polygons.empty()) {
     auto chunk =
         protocol::encodePolygonChunk(block_key, config_.chunk_block_cells, with_polygons, options);

@@ -2,7 +2,7 @@
 // changed; every client pulls deltas from the version it has, block by block (cubes of
 // `chunk_block_cells` cells, the unit of a geometry chunk), nearest to the robot and its
 // planned path first, under its byte budget. Encoded blocks are cached per view mode, so
-// viewers at the same version share the Draco work. Applying the deltas in order with
+// viewers at the same version share the encoding work. Applying the deltas in order with
 // protocol::MapReplica reproduces the map.
 #pragma once
 
@@ -58,15 +58,16 @@ class MapStreamer {
   };
   Changes changedBlocks(uint64_t since) const;
 
-  // One block in one view mode at the current version: its chunks and the cells that are
-  // empty now, each with the version it became empty at.
+  // One block in one view mode at the current version: its chunks and the cells that show
+  // nothing in that mode now, each with the version it stopped showing anything at (0: never
+  // shown).
   struct EncodedBlock {
     std::vector<v1::GeometryChunk> chunks;
     std::vector<std::pair<CellKey, uint64_t>> empty_cells;
     size_t bytes = 0;  // serialized size of the chunks
     uint32_t polygons = 0, points = 0;
   };
-  // Encodes or returns the cached encoding. Internal when Draco fails.
+  // Encodes or returns the cached encoding. Internal when encoding fails.
   StatusOr<std::shared_ptr<const EncodedBlock>> block(const CellKey& block, v1::ViewMode mode);
 
   CellKey blockOf(const CellKey& cell) const;
@@ -76,6 +77,10 @@ class MapStreamer {
   struct CellEntry {
     std::shared_ptr<const mapping::MapCell> cell;  // null: empty since `version`
     uint64_t version = 0;
+    // By view mode: whether the cell shows anything, and since which version it has not
+    // (0: never shown, so no client holds it).
+    std::array<bool, 4> shown{};
+    std::array<uint64_t, 4> hidden_since{};
   };
   struct BlockEntry {
     uint64_t version = 0;

@@ -1,7 +1,6 @@
 #include "streaming/streaming_config.h"
 
 #include "core/config.h"
-#include "protocol/geometry_codec.h"
 
 namespace flatland::streaming {
 
@@ -10,6 +9,7 @@ using namespace config;  // NOLINT: the require* checks
 Status StreamingConfig::validate() const {
   return firstError(
       {requireInRange("position_quantisation_m", position_quantisation_m, 1e-4, 1),
+       requireOneOf("polygon_codec", polygon_codec, {"lattice", "draco"}),
        requireInRange("draco_compression_level", draco_compression_level, 0, 10),
        requireInRange("chunk_block_cells", chunk_block_cells, 1, protocol::kMaxBlockCells),
        requireNonNegative("default_budget_bytes_per_s",
@@ -17,6 +17,13 @@ Status StreamingConfig::validate() const {
        requireNonNegative("max_budget_bytes_per_s", static_cast<double>(max_budget_bytes_per_s)),
        requirePositive("pose_rate_hz", pose_rate_hz),
        requirePositive("stats_rate_hz", stats_rate_hz)});
+}
+
+protocol::CodecOptions StreamingConfig::codecOptions(double cell_size_m) const {
+  return {
+      position_quantisation_m, draco_compression_level,
+      polygon_codec == "draco" ? protocol::PolygonCodec::kDraco : protocol::PolygonCodec::kLattice,
+      cell_size_m};
 }
 
 }  // namespace flatland::streaming

@@ -1,14 +1,18 @@
-// Configuration of map streaming: Draco quantisation, chunking and per-client budgets.
+// Configuration of map streaming: geometry coding, chunking and per-client budgets.
 #pragma once
 
+#include <string>
+
 #include "core/status.h"
+#include "protocol/geometry_codec.h"
 
 namespace flatland::streaming {
 
 struct StreamingConfig {
-  double position_quantisation_m = 0.01;  // vertex grid of the Draco geometry
+  double position_quantisation_m = 0.01;  // vertex lattice of the geometry chunks
+  std::string polygon_codec = "lattice";  // "lattice" or "draco"
   int draco_compression_level = 7;        // 0 (fast) .. 10 (small)
-  int chunk_block_cells = 4;  // a geometry chunk covers a cube of this many cells per side
+  int chunk_block_cells = 8;  // a geometry chunk covers a cube of this many cells per side
   int64_t default_budget_bytes_per_s = 0;  // 0 = unlimited
   int64_t max_budget_bytes_per_s = 0;      // 0 = no cap
   double pose_rate_hz = 10;
@@ -17,6 +21,7 @@ struct StreamingConfig {
   template <typename F>
   void fields(F& f) {
     f("position_quantisation_m", position_quantisation_m);
+    f("polygon_codec", polygon_codec);
     f("draco_compression_level", draco_compression_level);
     f("chunk_block_cells", chunk_block_cells);
     f("default_budget_bytes_per_s", default_budget_bytes_per_s);
@@ -25,6 +30,8 @@ struct StreamingConfig {
     f("stats_rate_hz", stats_rate_hz);
   }
   Status validate() const;
+  // The codec options of chunks for a map of `cell_size_m` cells.
+  protocol::CodecOptions codecOptions(double cell_size_m) const;
 };
 
 }  // namespace flatland::streaming

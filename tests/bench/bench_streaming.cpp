@@ -167,8 +167,20 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
   start = Clock::now();
   const size_t draco_default = dracoDefaultBytes(blocks);
   row("Draco, default settings (per block)", draco_default, msSince(start));
-  for (auto [block_cells, level] : {std::pair{2, 7}, {4, 7}, {4, 10}, {8, 7}}) {
+  struct Variant {
+    const char* codec;
+    int block_cells, level;
+  };
+  for (const Variant& v : {Variant{"draco", 2, 7},
+                           {"draco", 4, 7},
+                           {"draco", 4, 10},
+                           {"draco", 8, 7},
+                           {"lattice", 2, 7},
+                           {"lattice", 4, 7},
+                           {"lattice", 8, 7}}) {
+    const auto [codec, block_cells, level] = v;
     streaming::StreamingConfig config;
+    config.polygon_codec = codec;
     config.chunk_block_cells = block_cells;
     config.draco_compression_level = level;
     streaming::MapStreamer streamer(config, map.config().cell_size_m, {});
@@ -177,10 +189,18 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
     start = Clock::now();
     auto delta = client.next(Clock::now(), {});
     const double ms = msSince(start);
-    const std::string label = "Flatland chunks, 1 cm, " + std::to_string(block_cells) +
-                              "^3 blocks, level " + std::to_string(level);
-    if (delta.ok() && delta->has_value()) row(label.c_str(), (*delta)->ByteSizeLong(), ms);
-    if (block_cells == 4 && level == 7) {
+    const std::string label =
+        std::string(codec == std::string("draco") ? "Draco" : "Lattice") + " chunks, 1 cm, " +
+        std::to_string(block_cells) + "^3 blocks" +
+        (codec == std::string("draco") ? ", level " + std::to_string(level) : std::string());
+    if (delta.ok() && delta->has_value()) {
+      size_t payload = 0;
+      for (const auto& chunk : (*delta)->chunks()) payload += chunk.data().size();
+      row(label.c_str(), (*delta)->ByteSizeLong(), ms);
+      std::printf("  %-40s %10zu %8.1f  (%d chunks)\n", "  of which geometry payload", payload,
+                  static_cast<double>(payload) / n, (*delta)->chunks_size());
+    }
+    if (codec == std::string("lattice") && block_cells == 4) {
       streaming::ClientStream hybrid(streamer, v1::VIEW_MODE_ACTUAL, 0, 0, 1 << 30, Clock::now());
       start = Clock::now();
       auto points = hybrid.next(Clock::now(), {});

@@ -28,7 +28,7 @@ TEST(ProtoTest, ServerEnvelopeRoundTrips) {
   block->set_y(7);
   block->set_z(-1);
   chunk->set_cell_mask(std::string("\x01\x00\x00\x00\x00\x00\x00\x80", 8));
-  chunk->set_draco(std::string("\x00\x01\x02\xff", 4));
+  chunk->set_data(std::string("\x00\x01\x02\xff", 4));
   const auto out = roundTrip(msg);
   ASSERT_EQ(out.body_case(), v1::ServerMessage::kMapDelta);
   EXPECT_EQ(out.header().seq(), 42u);
@@ -36,7 +36,7 @@ TEST(ProtoTest, ServerEnvelopeRoundTrips) {
   EXPECT_EQ(out.map_delta().chunks(0).block().x(), -5);
   EXPECT_EQ(out.map_delta().chunks(0).cell_mask(),
             std::string("\x01\x00\x00\x00\x00\x00\x00\x80", 8));
-  EXPECT_EQ(out.map_delta().chunks(0).draco(), std::string("\x00\x01\x02\xff", 4));
+  EXPECT_EQ(out.map_delta().chunks(0).data(), std::string("\x00\x01\x02\xff", 4));
 }
 
 TEST(ProtoTest, EveryServerBodyRoundTrips) {

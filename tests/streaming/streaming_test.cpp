@@ -1,11 +1,14 @@
-// Map streaming against the real mapper: the Draco codec round trip, and clients whose
+// Map streaming against the real mapper: the codecs' round trips, and clients whose
 // replicas, fed the deltas, equal the map cell by cell (within the quantisation step), resume
 // from a version, and stay within their byte budget.
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
+#include <fstream>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <set>
 
@@ -25,7 +28,20 @@ constexpr double kStep = 0.01;  // streaming.position_quantisation_m
 using flatland::testing::expectReplicaEqualsMap;
 using flatland::testing::nearSome;
 
-TEST(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
+// Every polygon test runs with both polygon codecs.
+class GeometryCodecTest : public ::testing::TestWithParam<protocol::PolygonCodec> {
+ protected:
+  protocol::CodecOptions options() const { return {kStep, 7, GetParam(), 0.1}; }
+};
+INSTANTIATE_TEST_SUITE_P(Codecs, GeometryCodecTest,
+                         ::testing::Values(protocol::PolygonCodec::kLattice,
+                                           protocol::PolygonCodec::kDraco),
+                         [](const auto& info) {
+                           return info.param == protocol::PolygonCodec::kLattice ? "Lattice"
+                                                                                 : "Draco";
+                         });
+
+TEST_P(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
   std::mt19937 rng(3);
   std::uniform_real_distribution<float> offset(0.f, 0.1f);
   std::vector<protocol::CellContent> cells;
@@ -49,13 +65,16 @@ TEST(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
     }
     cells.push_back(cell);
   }
-  const protocol::CodecOptions options{kStep, 7};
+  const protocol::CodecOptions options = this->options();
 
   auto mesh = protocol::encodePolygonChunk({0, 0, 0}, 4, cells, options);
   ASSERT_TRUE(mesh.ok()) << mesh.status().toString();
   EXPECT_EQ(mesh->polygon_count(), 20u);
-  std::printf("20 hexagons: %zu bytes of Draco (%.1f B per polygon)\n", mesh->draco().size(),
-              static_cast<double>(mesh->draco().size()) / 20);
+  EXPECT_EQ(mesh->kind(), GetParam() == protocol::PolygonCodec::kLattice
+                              ? v1::GeometryChunk::KIND_POLYGON_LATTICE
+                              : v1::GeometryChunk::KIND_POLYGON_MESH);
+  std::printf("20 hexagons: %zu bytes (%.1f B per polygon)\n", mesh->data().size(),
+              static_cast<double>(mesh->data().size()) / 20);
   auto decoded = protocol::decodeChunk(*mesh);
   ASSERT_TRUE(decoded.ok()) << decoded.status().toString();
   ASSERT_EQ(decoded->polygons.size(), 20u);
@@ -91,8 +110,8 @@ TEST(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
   }
 }
 
-TEST(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
-  const protocol::CodecOptions options{kStep, 7};
+TEST_P(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
+  const protocol::CodecOptions options = this->options();
   protocol::CellContent cell;
   cell.polygons.push_back({1, Label::kGround, {{0, 0, 0}, {0.1f, 0, 0}}});
   auto two_vertices = protocol::encodePolygonChunk({0, 0, 0}, 4, {&cell, 1}, options);
@@ -109,7 +128,7 @@ TEST(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
   auto chunk = protocol::encodePolygonChunk({0, 0, 0}, 4, {&cell, 1}, options);
   ASSERT_TRUE(chunk.ok());
   v1::GeometryChunk truncated = *chunk;
-  truncated.set_draco(chunk->draco().substr(0, chunk->draco().size() / 2));
+  truncated.set_data(chunk->data().substr(0, chunk->data().size() / 2));
   auto bad = protocol::decodeChunk(truncated);
   ASSERT_FALSE(bad.ok());
   EXPECT_EQ(bad.status().code(), StatusCode::kDataLoss);
@@ -126,15 +145,22 @@ TEST(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
   big_block.set_block_cells(9);
   EXPECT_NE(protocol::decodeChunk(big_block).status().message().find("block_cells 9"),
             std::string::npos);
-  v1::GeometryChunk short_mask = *chunk;
-  short_mask.set_cell_mask("\x01");
-  EXPECT_NE(protocol::decodeChunk(short_mask).status().message().find("1 bytes, not 8"),
-            std::string::npos);
-  v1::GeometryChunk stray_mask = *chunk;
-  stray_mask.set_block_cells(3);
-  stray_mask.set_cell_mask(std::string("\0\0\0\x80", 4));  // bit 31: outside a 3x3x3 block
-  EXPECT_NE(protocol::decodeChunk(stray_mask).status().message().find("outside its block"),
-            std::string::npos);
+  if (GetParam() == protocol::PolygonCodec::kDraco) {
+    v1::GeometryChunk short_mask = *chunk;
+    short_mask.set_cell_mask("\x01");
+    EXPECT_NE(protocol::decodeChunk(short_mask).status().message().find("1 bytes, not 8"),
+              std::string::npos);
+    v1::GeometryChunk stray_mask = *chunk;
+    stray_mask.set_block_cells(3);
+    stray_mask.set_cell_mask(std::string("\0\0\0\x80", 4));  // bit 31: outside a 3x3x3 block
+    EXPECT_NE(protocol::decodeChunk(stray_mask).status().message().find("outside its block"),
+              std::string::npos);
+  } else {  // the lattice code names its cells itself
+    v1::GeometryChunk masked = *chunk;
+    masked.set_cell_mask("\x01");
+    EXPECT_NE(protocol::decodeChunk(masked).status().message().find("carries a cell mask"),
+              std::string::npos);
+  }
   cell.key = {5, 0, 0};
   EXPECT_NE(protocol::encodePolygonChunk({0, 0, 0}, 4, {&cell, 1}, options)
                 .status()
@@ -145,6 +171,196 @@ TEST(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
   unknown_kind.set_kind(static_cast<v1::GeometryChunk::Kind>(9));
   EXPECT_NE(protocol::decodeChunk(unknown_kind).status().message().find("unknown kind"),
             std::string::npos);
+}
+
+TEST(LatticeCodeTest, FarCellsSlopesAndCoincidentVerticesRoundTrip) {
+  // Negative keys far from the origin, a steep slope (normal axis x), a polygon with two
+  // vertices on one lattice point and a huge one beyond the plane prediction's span.
+  std::vector<protocol::CellContent> cells(3);
+  cells[0].key = {-80001, 40000, -3};
+  const Eigen::Vector3f a = Eigen::Vector3f(-80001, 40000, -3) * 0.1f;
+  cells[0].polygons.push_back(
+      {7,
+       Label::kVertical,
+       {a + Eigen::Vector3f(0.05f, 0, 0), a + Eigen::Vector3f(0.06f, 0.1f, 0),
+        a + Eigen::Vector3f(0.061f, 0.1f, 0.1f),
+        a + Eigen::Vector3f(0.0604f, 0.1f, 0.1f),  // same lattice point
+        a + Eigen::Vector3f(0.05f, 0, 0.1f)}});
+  cells[0].polygons.push_back(
+      {3,
+       Label::kStairs,
+       {a + Eigen::Vector3f(0, 0, 0.02f), a + Eigen::Vector3f(0.1f, 0, 0.03f),
+        a + Eigen::Vector3f(0.1f, 0.1f, 0.04f), a + Eigen::Vector3f(0, 0.1f, 0.03f)}});
+  cells[1].key = {-80001, 40001, -3};  // named, no polygons
+  cells[2].key = {-80004, 40002, -4};
+  const Eigen::Vector3f b = Eigen::Vector3f(-80004, 40002, -4) * 0.1f;
+  cells[2].polygons.push_back(
+      {4000000000u,
+       Label::kGround,
+       {b, b + Eigen::Vector3f(60, 0, 0.01f), b + Eigen::Vector3f(60, 70, 0),
+        b + Eigen::Vector3f(0, 70, 0.02f), b + Eigen::Vector3f(-1, 35, 0)}});
+  const CellKey block = protocol::blockOf(cells[2].key, 4);
+  ASSERT_EQ(protocol::blockOf(cells[0].key, 4), block);
+  auto chunk = protocol::encodePolygonChunk(block, 4, cells,
+                                            {kStep, 7, protocol::PolygonCodec::kLattice, 0.1});
+  ASSERT_TRUE(chunk.ok()) << chunk.status().toString();
+  auto decoded = protocol::decodeChunk(*chunk);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().toString();
+  ASSERT_EQ(decoded->cells.size(), 3u);
+  std::map<uint32_t, const protocol::WirePolygon*> by_id;
+  for (const auto& p : decoded->polygons) by_id[p.id] = &p;
+  ASSERT_EQ(by_id.size(), 3u);
+  for (const auto& cell : cells) {
+    for (const auto& original : cell.polygons) {
+      const auto* got = by_id.at(original.id);
+      EXPECT_EQ(got->label, original.label);
+      for (const auto& v : original.vertices_W) EXPECT_TRUE(nearSome(v, got->vertices_W, kStep));
+      for (const auto& v : got->vertices_W) EXPECT_TRUE(nearSome(v, original.vertices_W, kStep));
+    }
+  }
+  EXPECT_EQ(by_id.at(7)->vertices_W.size(), 4u);  // the coincident pair sent once
+}
+
+TEST(LatticeCodeTest, EveryTruncationAndByteFlipIsRejectedOrDecodesWithoutCrashing) {
+  std::vector<protocol::CellContent> cells(8);
+  for (int c = 0; c < 8; ++c) {
+    cells[c].key = {c % 2, (c / 2) % 2, c / 4};
+    const Eigen::Vector3f base = Eigen::Vector3f(c % 2, (c / 2) % 2, c / 4) * 0.1f;
+    cells[c].polygons.push_back(
+        {static_cast<uint32_t>(10 + c),
+         Label::kGround,
+         {base, base + Eigen::Vector3f(0.08f, 0.01f, 0),
+          base + Eigen::Vector3f(0.09f, 0.09f, 0.01f), base + Eigen::Vector3f(0, 0.07f, 0)}});
+  }
+  auto chunk = protocol::encodePolygonChunk({0, 0, 0}, 2, cells, {});
+  ASSERT_TRUE(chunk.ok()) << chunk.status().toString();
+  const std::string code = chunk->data();
+  int rejected = 0;
+  for (size_t length = 0; length < code.size(); ++length) {
+    v1::GeometryChunk truncated = *chunk;
+    truncated.set_data(code.substr(0, length));
+    auto result = protocol::decodeChunk(truncated);
+    ASSERT_FALSE(result.ok()) << "truncated to " << length << " of " << code.size() << " bytes";
+    EXPECT_EQ(result.status().code(), StatusCode::kDataLoss);
+    ++rejected;
+  }
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 2000; ++trial) {
+    v1::GeometryChunk flipped = *chunk;
+    std::string bytes = code;
+    bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
+    flipped.set_data(bytes);
+    auto result = protocol::decodeChunk(flipped);  // must not crash; DataLoss or some polygons
+    if (!result.ok()) {
+      EXPECT_EQ(result.status().code(), StatusCode::kDataLoss);
+      ++rejected;
+    } else {
+      EXPECT_EQ(result->polygons.size(), 8u);
+    }
+  }
+  EXPECT_GT(rejected, static_cast<int>(code.size()));
+}
+
+// The browser decodes the lattice code with web/src/lattice_decode.js: web/test/lattice.test.js
+// decodes the chunks of web/test/fixtures/lattice_chunks.json and checks them against the
+// polygons stored beside them. This test checks the stored codes are what the encoder writes
+// for those polygons today; FLATLAND_UPDATE_FIXTURES=1 makes new polygons and rewrites the file.
+nlohmann::json fixturePolygons(std::mt19937& rng, const CellKey& block, int n, int cells) {
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  nlohmann::json out = nlohmann::json::array();
+  uint32_t id = 1000 + rng() % 5000;
+  for (int c = 0; c < cells; ++c) {
+    const CellKey key{block.x * n + static_cast<int>(rng() % n),
+                      block.y * n + static_cast<int>(rng() % n),
+                      block.z * n + static_cast<int>(rng() % n)};
+    if (std::any_of(out.begin(), out.end(), [&](const auto& cell) {
+          return cell["key"] == nlohmann::json::array({key.x, key.y, key.z});
+        }))
+      continue;
+    nlohmann::json polygons = nlohmann::json::array();
+    for (int p = 0; p < 1 + static_cast<int>(rng() % 2); ++p) {
+      const int axis = static_cast<int>(rng() % 3);        // the normal's axis
+      const float size = (rng() % 10 == 0) ? 30.f : 0.1f;  // now and then far beyond the cell
+      const Eigen::Vector3f corner = Eigen::Vector3f(key.x, key.y, key.z) * 0.1f;
+      const float tilt_u = 0.4f * (unit(rng) - 0.5f), tilt_v = 0.4f * (unit(rng) - 0.5f);
+      const float height = 0.1f * unit(rng);
+      const int vertices = 3 + static_cast<int>(rng() % 6);
+      nlohmann::json vs = nlohmann::json::array();
+      for (int k = 0; k < vertices; ++k) {  // an ellipse-like convex outline around the cell
+        const float angle = 6.2831853f * static_cast<float>(k) / static_cast<float>(vertices);
+        const float u = size * (0.5f + 0.55f * std::cos(angle)),
+                    v = size * (0.5f + 0.55f * std::sin(angle));
+        Eigen::Vector3f p3;
+        p3[(axis + 1) % 3] = u;
+        p3[(axis + 2) % 3] = v;
+        p3[axis] = height + tilt_u * u + tilt_v * v;
+        p3 += corner;
+        vs.push_back({p3.x(), p3.y(), p3.z()});
+      }
+      id += static_cast<uint32_t>(rng() % 700) - 300;
+      polygons.push_back({{"id", id}, {"label", 1 + rng() % 6}, {"vertices", vs}});
+    }
+    out.push_back({{"key", {key.x, key.y, key.z}}, {"polygons", polygons}});
+  }
+  return out;
+}
+
+std::string hex(const std::string& bytes) {
+  static const char* digits = "0123456789abcdef";
+  std::string out;
+  for (unsigned char b : bytes) {
+    out += digits[b >> 4];
+    out += digits[b & 15];
+  }
+  return out;
+}
+
+TEST(LatticeCodeTest, BrowserFixtureHoldsWhatTheEncoderWrites) {
+  const std::string path = flatland::testing::sourcePath("web/test/fixtures/lattice_chunks.json");
+  const bool update = std::getenv("FLATLAND_UPDATE_FIXTURES") != nullptr;
+  nlohmann::json fixture;
+  if (update) {
+    std::mt19937 rng(5);
+    for (const auto& [block, n, cells] : {std::tuple{CellKey{0, 0, 0}, 8, 40},
+                                          {CellKey{-3, 2, -1}, 4, 12},
+                                          {CellKey{7, -5, 0}, 2, 6}})
+      fixture["chunks"].push_back({{"block", {block.x, block.y, block.z}},
+                                   {"block_cells", n},
+                                   {"cells", fixturePolygons(rng, block, n, cells)}});
+  } else {
+    std::ifstream in(path);
+    ASSERT_TRUE(in) << path;
+    fixture = nlohmann::json::parse(in);
+  }
+  ASSERT_EQ(fixture["chunks"].size(), 3u);
+  for (auto& stored : fixture["chunks"]) {
+    std::vector<protocol::CellContent> cells;
+    for (const auto& cell : stored["cells"]) {
+      protocol::CellContent content;
+      content.key = {cell["key"][0], cell["key"][1], cell["key"][2]};
+      for (const auto& polygon : cell["polygons"]) {
+        protocol::WirePolygon wire{
+            polygon["id"], static_cast<Label>(polygon["label"].get<int>()), {}};
+        for (const auto& v : polygon["vertices"]) wire.vertices_W.emplace_back(v[0], v[1], v[2]);
+        content.polygons.push_back(std::move(wire));
+      }
+      cells.push_back(std::move(content));
+    }
+    const CellKey block{stored["block"][0], stored["block"][1], stored["block"][2]};
+    auto chunk = protocol::encodePolygonChunk(block, stored["block_cells"], cells, {});
+    ASSERT_TRUE(chunk.ok()) << chunk.status().toString();
+    ASSERT_TRUE(protocol::decodeChunk(*chunk).ok());
+    if (update) {
+      stored["data_hex"] = hex(chunk->data());
+      stored["quantisation_m"] = chunk->quantisation_m();
+      stored["cell_steps"] = chunk->cell_steps();
+      stored["polygon_count"] = chunk->polygon_count();
+    }
+    EXPECT_EQ(hex(chunk->data()), stored["data_hex"].get<std::string>())
+        << "the lattice code changed: update web/src/lattice_decode.js to match, then rerun "
+           "with FLATLAND_UPDATE_FIXTURES=1";
+  }
+  if (update) std::ofstream(path) << fixture.dump() << "\n";
 }
 
 // two_level mapped with true poses; after every keyframe the mapper's changed cells go to the

@@ -1,4 +1,4 @@
-// The main thread's side of the Draco worker: decode(chunk) -> Promise<geometry>.
+// The main thread's side of the decoding worker: decode(chunk) -> Promise<geometry>.
 export function createDecoder() {
   const worker = new Worker(new URL("./decoder_worker.js", import.meta.url));
   const waiting = new Map();
@@ -13,7 +13,9 @@ export function createDecoder() {
     new Promise((resolve, reject) => {
       const id = next++;
       waiting.set(id, { resolve, reject });
-      const bytes = chunk.draco.slice().buffer;
-      worker.postMessage({ id, bytes }, [bytes]);
+      const data = chunk.data.slice();
+      const { kind, block, blockCells, quantisationM, cellSteps, polygonCount } = chunk;
+      const job = { kind, block: block && { x: block.x, y: block.y, z: block.z }, blockCells, data, quantisationM, cellSteps, polygonCount };
+      worker.postMessage({ id, chunk: job }, [data.buffer]);
     });
 }

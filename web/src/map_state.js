@@ -1,8 +1,9 @@
 // The browser's copy of the server's map: MapDelta messages applied in order, with the rule
 // of protocol::MapReplica (server/protocol/map_replica.h): each chunk replaces everything held
 // for the cells it names, removed cells lose their content; a delta that does not follow the
-// version held is refused. Chunks are decoded (Draco, off the main thread) by the injected
-// `decode(chunk)`, which resolves to the chunk's geometry; deltas are applied one at a time,
+// version held is refused. Chunks are decoded (off the main thread) by the injected
+// `decode(chunk)`, which resolves to the chunk's geometry (with `cells` for lattice chunks,
+// which name their cells inside the code); deltas are applied one at a time,
 // in arrival order, however long their decoding takes.
 import { chunkCells } from "./protocol.js";
 
@@ -32,13 +33,16 @@ export class MapState {
       throw new Error(`map delta from version ${from} does not follow version ${this.version}`);
     }
     const decoded = await Promise.all(
-      delta.chunks.map(async (chunk) => ({
-        cells: chunkCells(chunk),
-        kind: chunk.kind,
-        polygons: chunk.polygonCount,
-        points: chunk.pointCount,
-        geometry: chunk.draco.length > 0 ? await this.decode(chunk) : null,
-      })),
+      delta.chunks.map(async (chunk) => {
+        const geometry = chunk.data.length > 0 ? await this.decode(chunk) : null;
+        return {
+          cells: geometry?.cells ?? chunkCells(chunk),
+          kind: chunk.kind,
+          polygons: chunk.polygonCount,
+          points: chunk.pointCount,
+          geometry,
+        };
+      }),
     );
     const removed = [];
     if (delta.fullSnapshot) {

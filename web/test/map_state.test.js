@@ -43,10 +43,10 @@ function dracoMesh(polygons) {
 function chunk(bits, polygons) {
   const cellMask = new Uint8Array(8);
   for (const b of bits) cellMask[b >> 3] |= 1 << (b & 7);
-  return { kind: 1, blockCells: 4, cellMask, block: { x: 0, y: 0, z: 0 }, draco: dracoMesh(polygons), polygonCount: polygons.length, pointCount: 0 };
+  return { kind: 1, blockCells: 4, cellMask, block: { x: 0, y: 0, z: 0 }, data: dracoMesh(polygons), polygonCount: polygons.length, pointCount: 0 };
 }
 
-const decode = async (c) => decodeDraco(decoder, new Int8Array(c.draco.buffer, c.draco.byteOffset, c.draco.byteLength));
+const decode = async (c) => decodeDraco(decoder, new Int8Array(c.data.buffer, c.data.byteOffset, c.data.byteLength));
 
 describe("decodeDraco", () => {
   it("reads positions, labels, polygon ids and triangles by unique id", async () => {

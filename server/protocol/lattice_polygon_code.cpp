@@ -1,0 +1,360 @@
+#include "protocol/lattice_polygon_code.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <optional>
+
+#include "protocol/range_coder.h"
+
+namespace flatland::protocol {
+namespace {
+
+constexpr uint32_t kMaxPolygonsPerCell = 64;
+constexpr uint32_t kMaxVertices = 256;  // convex hulls in a cell have a few dozen at most
+constexpr uint32_t kMaxCellSteps = 1024;
+// Lattice steps within which the plane prediction is used: its products stay below 2^40, exact
+// in the browser's doubles as in int64.
+constexpr int64_t kPlaneSpan = 4096;
+constexpr int64_t kMaxLattice = int64_t{1} << 31;
+// Positions along u and v relative to the cell corner as 5-bit symbols: offset + 4, 31 = escape.
+constexpr int64_t kSymbolLow = -4;
+constexpr uint32_t kEscape = 31;
+
+using Lattice3 = std::array<int64_t, 3>;
+
+static_assert(kLabelCount <= 8, "labels are coded as 3-bit symbols");
+
+// The axis closest to the polygon's normal (a) and the two in-plane axes after it, cyclically.
+struct Axes {
+  int u, v, a;
+};
+Axes axesAround(int a) { return {(a + 1) % 3, (a + 2) % 3, a}; }
+
+struct Models {
+  std::array<BitModel, 8> named_cell{};  // by the named bits of the cells before along x, y, z
+  UnsignedModel polygon_count, vertex_count;
+  std::array<SymbolModel<3>, 8> label{};  // by the previous polygon's label
+  SignedModel id_delta;
+  BitModel normal_is_z, normal_is_y;
+  std::array<SymbolModel<5>, 2> first_position{};  // u, v of the first vertex
+  SignedModel first_a;
+  // Later vertices, u then v: "as before", by (axis, where the previous vertex lies: below,
+  // inside or above the cell, whether u stayed (for v), vertex 1, 2 or later).
+  std::array<BitModel, 2 * 3 * 2 * 3> same{};
+  std::array<SymbolModel<5>, 2 * 3> position{};  // by (axis, where the previous vertex lies)
+  std::array<SignedModel, 2> escape;             // by axis
+  SignedModel da_from_previous, da_from_plane;
+};
+
+// Writer and Reader run the same coding routines: the encoder's values go out, the decoder's
+// come in, so both sides share every prediction and context.
+struct Writer {
+  RangeEncoder& encoder;
+  bool bit(BitModel& model, int& bit) {
+    encoder.encode(model, bit);
+    return true;
+  }
+  bool value(UnsignedModel& model, uint32_t& value) {
+    model.encode(encoder, value);
+    return true;
+  }
+  bool value(SignedModel& model, int64_t& value) {
+    model.encode(encoder, value);
+    return true;
+  }
+  template <int Bits>
+  bool symbol(SymbolModel<Bits>& model, uint32_t& symbol) {
+    model.encode(encoder, symbol);
+    return true;
+  }
+};
+
+struct Reader {
+  RangeDecoder& decoder;
+  bool bit(BitModel& model, int& bit) {
+    bit = decoder.decode(model);
+    return true;
+  }
+  bool value(UnsignedModel& model, uint32_t& value) { return model.decode(decoder, value); }
+  bool value(SignedModel& model, int64_t& value) { return model.decode(decoder, value); }
+  template <int Bits>
+  bool symbol(SymbolModel<Bits>& model, uint32_t& symbol) {
+    symbol = model.decode(decoder);
+    return true;
+  }
+};
+
+int64_t floorDiv(int64_t a, int64_t b) {  // b > 0
+  return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+// Where vertex i (of which u and v are known) meets the plane of vertices 0..2 along axis a,
+// rounded half up; nullopt for i < 3, a plane parallel to a, or vertices beyond kPlaneSpan.
+std::optional<int64_t> onPlane(const std::vector<Lattice3>& q, size_t i, const Axes& axes) {
+  if (i < 3) return std::nullopt;
+  const auto within = [](int64_t d) { return d >= -kPlaneSpan && d <= kPlaneSpan; };
+  Lattice3 d1, d2;
+  for (int k = 0; k < 3; ++k) {
+    d1[k] = q[1][k] - q[0][k];
+    d2[k] = q[2][k] - q[0][k];
+    if (!within(d1[k]) || !within(d2[k])) return std::nullopt;
+  }
+  const int64_t du = q[i][axes.u] - q[0][axes.u], dv = q[i][axes.v] - q[0][axes.v];
+  if (!within(du) || !within(dv)) return std::nullopt;
+  const auto normal = [&](int k) {
+    const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+    return d1[k1] * d2[k2] - d1[k2] * d2[k1];
+  };
+  int64_t num = -(normal(axes.u) * du + normal(axes.v) * dv), den = normal(axes.a);
+  if (den == 0) return std::nullopt;
+  if (den < 0) {
+    num = -num;
+    den = -den;
+  }
+  const int64_t offset = floorDiv(2 * num + den, 2 * den);
+  if (!within(offset)) return std::nullopt;
+  return q[0][axes.a] + offset;
+}
+
+template <typename IO>
+bool cornerOffset(IO& io, SymbolModel<5>& symbols, SignedModel& escape, int64_t& offset) {
+  uint32_t symbol = offset >= kSymbolLow && offset < kSymbolLow + kEscape
+                        ? static_cast<uint32_t>(offset - kSymbolLow)
+                        : kEscape;
+  if (!io.symbol(symbols, symbol)) return false;
+  if (symbol == kEscape) return io.value(escape, offset);
+  offset = static_cast<int64_t>(symbol) + kSymbolLow;
+  return true;
+}
+
+int where(int64_t offset, uint32_t cell_steps) {
+  return offset <= 0 ? 0 : (offset >= static_cast<int64_t>(cell_steps) ? 2 : 1);
+}
+
+// The vertices after the header; `q` holds vertex-count entries (the decoder's are filled in).
+template <typename IO>
+bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps, const Axes& axes,
+                  std::vector<Lattice3>& q) {
+  for (int r = 0; r < 2; ++r) {
+    const int k = r == 0 ? axes.u : axes.v;
+    int64_t offset = q[0][k] - corner[k];
+    if (!cornerOffset(io, m.first_position[r], m.escape[r], offset)) return false;
+    q[0][k] = corner[k] + offset;
+  }
+  int64_t first_a = q[0][axes.a] - corner[axes.a];
+  if (!io.value(m.first_a, first_a)) return false;
+  q[0][axes.a] = corner[axes.a] + first_a;
+  for (size_t i = 1; i < q.size(); ++i) {
+    int u_stayed = 0;
+    for (int r = 0; r < 2; ++r) {
+      const int k = r == 0 ? axes.u : axes.v;
+      const int previous = where(q[i - 1][k] - corner[k], cell_steps);
+      const size_t context =
+          ((static_cast<size_t>(r) * 3 + previous) * 2 + (r == 1 ? u_stayed : 0)) * 3 +
+          std::min<size_t>(i, 3) - 1;
+      int same = q[i][k] == q[i - 1][k];
+      if (!io.bit(m.same[context], same)) return false;
+      if (same) {
+        q[i][k] = q[i - 1][k];
+      } else {
+        int64_t offset = q[i][k] - corner[k];
+        if (!cornerOffset(io, m.position[r * 3 + previous], m.escape[r], offset)) return false;
+        q[i][k] = corner[k] + offset;
+      }
+      if (r == 0) u_stayed = same;
+    }
+    const std::optional<int64_t> predicted = onPlane(q, i, axes);
+    const int64_t base = predicted ? *predicted : q[i - 1][axes.a];
+    int64_t residual = q[i][axes.a] - base;
+    if (!io.value(predicted ? m.da_from_plane : m.da_from_previous, residual)) return false;
+    q[i][axes.a] = base + residual;
+  }
+  return true;
+}
+
+template <typename IO>
+bool codeNamedCells(IO& io, Models& m, int n, std::vector<int>& named) {
+  for (int i = 0; i < n * n * n; ++i) {
+    const int x = i % n, y = (i / n) % n, z = i / (n * n);
+    const int context =
+        (x > 0 && named[i - 1]) | (y > 0 && named[i - n]) << 1 | (z > 0 && named[i - n * n]) << 2;
+    if (!io.bit(m.named_cell[context], named[i])) return false;
+  }
+  return true;
+}
+
+int normalAxis(const std::vector<Eigen::Vector3f>& vertices) {
+  Eigen::Vector3d newell = Eigen::Vector3d::Zero();
+  for (size_t i = 0; i < vertices.size(); ++i)
+    newell += vertices[i].cast<double>().cross(vertices[(i + 1) % vertices.size()].cast<double>());
+  int axis = 2;
+  newell.cwiseAbs().maxCoeff(&axis);
+  return axis;
+}
+
+Lattice3 cellCorner(const CellKey& key, uint32_t cell_steps) {
+  return {int64_t{key.x} * cell_steps, int64_t{key.y} * cell_steps, int64_t{key.z} * cell_steps};
+}
+
+int cellIndex(const CellKey& origin, int n, const CellKey& key) {
+  return (key.x - origin.x) + n * ((key.y - origin.y) + n * (key.z - origin.z));
+}
+
+// The polygon's vertices on the lattice, consecutive duplicates dropped, starting with the one
+// nearest the cell corner in the plane (u, v).
+StatusOr<std::vector<Lattice3>> latticeVertices(const WirePolygon& polygon, double step_m,
+                                                const Lattice3& corner, const Axes& axes) {
+  std::vector<Lattice3> q;
+  for (const Eigen::Vector3f& v : polygon.vertices_W) {
+    Lattice3 point;
+    for (int k = 0; k < 3; ++k) {
+      const double steps = std::round(static_cast<double>(v[k]) / step_m);
+      if (!(std::abs(steps) < static_cast<double>(kMaxLattice)))
+        return invalidArgument("polygon " + std::to_string(polygon.id) +
+                               " has a vertex off the lattice");
+      point[k] = static_cast<int64_t>(steps);
+    }
+    if (q.empty() || point != q.back()) q.push_back(point);
+  }
+  while (q.size() > 1 && q.back() == q.front()) q.pop_back();
+  if (q.size() > kMaxVertices)
+    return invalidArgument("polygon " + std::to_string(polygon.id) + " has more than " +
+                           std::to_string(kMaxVertices) + " vertices");
+  const auto from_corner = [&](const Lattice3& p) {
+    return (p[axes.u] - corner[axes.u]) + (p[axes.v] - corner[axes.v]);
+  };
+  std::rotate(q.begin(),
+              std::min_element(
+                  q.begin(), q.end(),
+                  [&](const auto& a, const auto& b) { return from_corner(a) < from_corner(b); }),
+              q.end());
+  return q;
+}
+
+}  // namespace
+
+StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int block_cells,
+                                            std::span<const CellContent> cells, double step_m,
+                                            uint32_t cell_steps) {
+  if (cell_steps < 1 || cell_steps > kMaxCellSteps)
+    return invalidArgument("cell_steps must be in [1, " + std::to_string(kMaxCellSteps) + "]");
+  const int n = block_cells;
+  std::vector<int> named(static_cast<size_t>(n * n * n), 0);
+  std::vector<const CellContent*> by_index(named.size(), nullptr);
+  for (const CellContent& cell : cells) {
+    const int index = cellIndex(block_origin, n, cell.key);
+    if (by_index[index] != nullptr) return invalidArgument("a cell is named twice");
+    if (cell.polygons.size() > kMaxPolygonsPerCell)
+      return invalidArgument("a cell holds more than " + std::to_string(kMaxPolygonsPerCell) +
+                             " polygons");
+    by_index[index] = &cell;
+    named[index] = 1;
+  }
+  RangeEncoder encoder;
+  Writer io{encoder};
+  Models m;
+  codeNamedCells(io, m, n, named);
+  uint32_t previous_label = 0;
+  int64_t previous_id = 0;
+  for (const CellContent* cell : by_index) {
+    if (cell == nullptr) continue;
+    auto count = static_cast<uint32_t>(cell->polygons.size());
+    io.value(m.polygon_count, count);
+    const Lattice3 corner = cellCorner(cell->key, cell_steps);
+    for (const WirePolygon& polygon : cell->polygons) {
+      const int a = normalAxis(polygon.vertices_W);
+      const Axes axes = axesAround(a);
+      auto q = latticeVertices(polygon, step_m, corner, axes);
+      if (!q.ok()) return q.status();
+      auto label = static_cast<uint32_t>(polygon.label);
+      io.symbol(m.label[previous_label], label);
+      previous_label = label;
+      int64_t id_delta = int64_t{polygon.id} - previous_id;
+      io.value(m.id_delta, id_delta);
+      previous_id = polygon.id;
+      auto vertices_minus_one = static_cast<uint32_t>(q->size() - 1);
+      io.value(m.vertex_count, vertices_minus_one);
+      int is_z = a == 2, is_y = a == 1;
+      io.bit(m.normal_is_z, is_z);
+      if (!is_z) io.bit(m.normal_is_y, is_y);
+      codeVertices(io, m, corner, cell_steps, axes, *q);
+    }
+  }
+  return encoder.finish();
+}
+
+StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const CellKey& block_origin,
+                                               int block_cells, double step_m, uint32_t cell_steps,
+                                               uint32_t polygon_count) {
+  if (!(step_m > 0) || !std::isfinite(step_m))
+    return dataLoss("lattice polygon chunk has no positive quantisation step");
+  if (cell_steps < 1 || cell_steps > kMaxCellSteps)
+    return dataLoss("lattice polygon chunk has cell_steps " + std::to_string(cell_steps) +
+                    ", outside [1, " + std::to_string(kMaxCellSteps) + "]");
+  const auto corrupt = [](const std::string& what) {
+    return dataLoss("lattice polygon chunk: " + what);
+  };
+  RangeDecoder decoder(code);
+  Reader io{decoder};
+  Models m;
+  const int n = block_cells;
+  std::vector<int> named(static_cast<size_t>(n * n * n), 0);
+  codeNamedCells(io, m, n, named);
+  LatticeDecoded out;
+  uint32_t previous_label = 0;
+  int64_t previous_id = 0;
+  std::vector<Lattice3> q;
+  for (int i = 0; i < n * n * n; ++i) {
+    if (!named[i]) continue;
+    const CellKey key = block_origin.offset(i % n, (i / n) % n, i / (n * n));
+    out.cells.push_back(key);
+    uint32_t count = 0;
+    if (!io.value(m.polygon_count, count) || count > kMaxPolygonsPerCell)
+      return corrupt("a cell's polygon count is out of range");
+    if (out.polygons.size() + count > polygon_count)
+      return corrupt("holds more than the " + std::to_string(polygon_count) +
+                     " polygons it declares");
+    const Lattice3 corner = cellCorner(key, cell_steps);
+    for (uint32_t p = 0; p < count; ++p) {
+      WirePolygon polygon;
+      uint32_t label = 0;
+      io.symbol(m.label[previous_label], label);
+      if (label >= kLabelCount) return corrupt("label " + std::to_string(label) + " is unknown");
+      polygon.label = static_cast<Label>(label);
+      previous_label = label;
+      int64_t id_delta = 0;
+      if (!io.value(m.id_delta, id_delta) || previous_id + id_delta < 0 ||
+          previous_id + id_delta > 0xFFFFFFFFll)
+        return corrupt("a polygon id is out of range");
+      previous_id += id_delta;
+      polygon.id = static_cast<uint32_t>(previous_id);
+      uint32_t vertices_minus_one = 0;
+      if (!io.value(m.vertex_count, vertices_minus_one) || vertices_minus_one >= kMaxVertices)
+        return corrupt("polygon " + std::to_string(polygon.id) + " has too many vertices");
+      int is_z = 0, is_y = 0;
+      io.bit(m.normal_is_z, is_z);
+      if (!is_z) io.bit(m.normal_is_y, is_y);
+      q.assign(vertices_minus_one + 1, Lattice3{});
+      if (!codeVertices(io, m, corner, cell_steps, axesAround(is_z ? 2 : is_y), q))
+        return corrupt("a vertex is out of range");
+      for (const Lattice3& point : q) {
+        for (int64_t c : point)
+          if (c <= -kMaxLattice || c >= kMaxLattice) return corrupt("a vertex is off the lattice");
+        polygon.vertices_W.emplace_back(static_cast<float>(static_cast<double>(point[0]) * step_m),
+                                        static_cast<float>(static_cast<double>(point[1]) * step_m),
+                                        static_cast<float>(static_cast<double>(point[2]) * step_m));
+      }
+      if (decoder.overrun()) return corrupt("the code is truncated");
+      out.polygons.push_back(std::move(polygon));
+    }
+  }
+  if (decoder.overrun()) return corrupt("the code is truncated");
+  if (out.polygons.size() != polygon_count)
+    return corrupt("declares " + std::to_string(polygon_count) + " polygons but holds " +
+                   std::to_string(out.polygons.size()));
+  return out;
+}
+
+}  // namespace flatland::protocol

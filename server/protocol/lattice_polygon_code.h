@@ -1,0 +1,46 @@
+// The lattice polygon code of KIND_POLYGON_LATTICE chunks: a block's polygons coded relative
+// to their cells on the global lattice of `step_m` metres, about 4x smaller than the same
+// polygons as a Draco mesh (bench_streaming measures both). All symbols go through one adaptive
+// binary range coder (range_coder.h); the browser's decoder is web/src/lattice_decode.js. In
+// order:
+//   - which cells of the block the chunk names: one bit per cell in cell-mask order, its
+//     context the bits of the cells before it along x, y and z;
+//   - per named cell, its polygon count; per polygon: label (context: the previous label), id
+//     as the difference to the previous id, vertex count - 1, the axis a closest to its normal
+//     (u, v: the two after it, cyclically), then its vertices on the lattice, starting with the
+//     one nearest the cell's low corner (cell key * cell_steps), consecutive duplicates dropped:
+//     along u and v each vertex is "as before" or a position relative to the corner (5-bit
+//     symbols, -4 .. 26 steps, else an escape and the number); along a the first vertex's offset
+//     from the corner, the next two's differences to the one before, the others' residuals
+//     against the plane of the first three.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "core/cell_key.h"
+#include "core/status.h"
+#include "protocol/geometry_codec.h"
+
+namespace flatland::protocol {
+
+// `cells` lie in the block whose first cell is `block_origin`. InvalidArgument for a vertex off
+// the int32 lattice or more polygons or vertices than a cell can hold.
+StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int block_cells,
+                                            std::span<const CellContent> cells, double step_m,
+                                            uint32_t cell_steps);
+
+struct LatticeDecoded {
+  std::vector<CellKey> cells;  // named, in cell-mask order
+  std::vector<WirePolygon> polygons;
+};
+// DataLoss naming what is wrong when the code is truncated, out of range, or holds another
+// number of polygons than `polygon_count`.
+StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const CellKey& block_origin,
+                                               int block_cells, double step_m, uint32_t cell_steps,
+                                               uint32_t polygon_count);
+
+}  // namespace flatland::protocol
