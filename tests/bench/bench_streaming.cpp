@@ -1,6 +1,7 @@
 // Streaming on the wire, side by side with its peers, on maps built by the real mapper
-// (two_level and 7-Scenes dev, true poses): bytes per polygon and per point of the Draco
-// chunks at 1 cm against raw float protobuf, Draco with default settings and zstd; the
+// (two_level and 7-Scenes dev, true poses): bytes per polygon of the lattice and Draco chunks
+// at 1 cm against raw float protobuf, Draco with default settings and zstd, and per point of
+// the Draco point chunks; the
 // initial map in bytes; bytes per keyframe while mapping; and teleop-command-to-plan latency
 // over a real WebSocket against REST.
 #include <draco/compression/encode.h>
