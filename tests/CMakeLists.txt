@@ -31,8 +31,9 @@ flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
 # flatland_bench(NAME SOURCES... DEPS...): a Google Benchmark binary in bin/, run by ./flatland bench.
 function(flatland_bench name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
-  add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark flatland_warnings)
+  add_executable(${name} ${ARG_SOURCES} bench/bench_allocator.cpp)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} flatland::core benchmark::benchmark
+                        flatland_warnings)
   target_compile_definitions(${name} PRIVATE FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

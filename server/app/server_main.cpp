@@ -14,6 +14,7 @@
 #include "app/pipeline.h"
 #include "app/planner_service.h"
 #include "app/version.h"
+#include "core/allocator.h"
 #include "core/config.h"
 #include "core/log.h"
 #include "core/metrics.h"
@@ -54,6 +55,7 @@ flatland::StatusOr<std::string> exportMap(const flatland::streaming::MapStreamer
 
 int main(int argc, char** argv) {
   using namespace flatland;
+  retainFreedMemory();
   const auto parsed = app::parseServerCommandLine(argc, argv);
   if (!parsed.ok()) {
     std::cerr << "flatland-server: " << parsed.status().message() << "\n\n" << app::serverUsage();

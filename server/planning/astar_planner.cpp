@@ -28,6 +28,7 @@ struct Node {
   bool closed = false;
 };
 
+// Grids are at most 4000 cells a side: iy stays below bit 56, where footprint keys put the gait.
 uint64_t keyOf(int ix, int iy, int bin, int surface) {
   return (static_cast<uint64_t>(static_cast<uint32_t>(iy)) << 40) |
          (static_cast<uint64_t>(static_cast<uint32_t>(ix)) << 16) |
@@ -119,6 +120,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
 
   std::vector<Node> nodes;
   std::unordered_map<uint64_t, int32_t> index;
+  std::unordered_map<uint64_t, std::optional<FootprintCost>> footprints;  // by pose and gait
   using Entry = std::pair<double, int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
@@ -173,6 +175,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       if (j < 0) continue;
       const ColumnSurface& t = grid.column(jx, jy)[j];
       if (!standable(t, robot_) || !query.allows(t.region)) continue;
+      const uint64_t key = keyOf(jx, jy, move.bin, j);
+      const auto known = index.find(key);
+      if (known != index.end() && nodes[known->second].closed) continue;
       // The cheapest gait that can make the move: walking (within a step), else climbing.
       const double theta = move.bin * bin_rad;
       const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};
@@ -187,7 +192,11 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       std::optional<FootprintCost> footprint;
       for (const GaitProfile* candidate : candidates) {
         if (!candidate || !candidate->allows(t.label)) continue;
-        footprint = cost_.evaluate(grid.centre(jx, jy), theta, t.z_m, *candidate);
+        // A pose's footprint cost depends on the pose and gait only: up to five moves reach it.
+        const uint64_t footprint_key = key | (static_cast<uint64_t>(candidate->gait()) << 56);
+        auto [memo, evaluate] = footprints.try_emplace(footprint_key);
+        if (evaluate) memo->second = cost_.evaluate(grid.centre(jx, jy), theta, t.z_m, *candidate);
+        footprint = memo->second;
         if (footprint) {
           gait = candidate;
           break;
@@ -205,7 +214,6 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
         move_cost += config_.line_following_weight * lateral * std::max(length, bin_rad * 0.1);
       }
       const double g = n.g + move_cost;
-      const uint64_t key = keyOf(jx, jy, move.bin, j);
       auto [it, fresh] = index.try_emplace(key, static_cast<int32_t>(nodes.size()));
       if (!fresh) {
         Node& old = nodes[it->second];

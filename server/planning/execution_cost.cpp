@@ -35,8 +35,9 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
   struct Sample {
     double u, v, z;
   };
-  std::vector<Sample> samples;
-  samples.reserve(static_cast<size_t>(nu) * nv);
+  // Scratch kept per thread: the planners call this for every footprint pose they try.
+  thread_local std::vector<Sample> samples;
+  samples.clear();
   for (int i = 0; i < nu; ++i) {
     for (int j = 0; j < nv; ++j) {
       const double u = (i + 0.5) * step - 0.5 * nu * step, v = (j + 0.5) * step - 0.5 * nv * step;

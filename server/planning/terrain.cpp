@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iterator>
 #include <queue>
 
 namespace flatland::planning {
@@ -15,10 +16,34 @@ constexpr float kSameSurfaceM = 0.02f;
 // A grid larger than this (cells) means a corrupt or absurd map, not terrain.
 constexpr size_t kMaxGridCells = size_t{4000} * 4000;
 
-struct ColumnItems {
-  std::vector<std::pair<uint32_t, ColumnSurface>> surfaces;
-  std::vector<std::pair<uint32_t, ColumnObstacle>> obstacles;
+// A polygon crossing a column, before the columns are built.
+struct SurfaceItem {
+  uint32_t column, polygon;
+  float z_m;  // at the column centre
 };
+struct ObstacleItem {
+  uint32_t column;
+  ColumnObstacle obstacle;
+};
+
+// `items` grouped by column (a counting sort, stable): column c's items are
+// [offsets[c], offsets[c + 1]).
+template <typename Item>
+std::vector<Item> groupByColumn(std::vector<Item> items, size_t columns,
+                                std::vector<uint32_t>& offsets) {
+  offsets.assign(columns + 1, 0);
+  for (const Item& item : items) ++offsets[item.column + 1];
+  for (size_t c = 0; c < columns; ++c) offsets[c + 1] += offsets[c];
+  std::vector<uint32_t> next(offsets.begin(), offsets.end() - 1);
+  std::vector<Item> grouped(items.size());
+  for (const Item& item : items) grouped[next[item.column]++] = item;
+  return grouped;
+}
+
+// The plane's normal, turned to point up.
+Eigen::Vector3d upward(const Plane& plane) {
+  return plane.normal().z() < 0 ? Eigen::Vector3d(-plane.normal()) : plane.normal();
+}
 
 double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return a.x() * b.y() - a.y() * b.x();
@@ -103,8 +128,15 @@ double maxStep(const RobotProfile& robot, Label label) {
 
 bool standable(const ColumnSurface& s, const RobotProfile& robot) {
   if (s.label == Label::kVertical || s.label == Label::kNone) return false;
-  if (s.normal_W.z() < std::cos(robot.max_slope_deg * M_PI / 180)) return false;
-  return s.clearance() >= robot.height_m;
+  if (s.clearance() < robot.height_m) return false;
+  // The planners ask this for every surface they look at: the cosine of the last profile's
+  // slope limit is kept (per thread).
+  thread_local double slope_deg = std::numeric_limits<double>::quiet_NaN(), min_normal_z = 1;
+  if (robot.max_slope_deg != slope_deg) {
+    slope_deg = robot.max_slope_deg;
+    min_normal_z = std::cos(slope_deg * M_PI / 180);
+  }
+  return s.normal_W.z() >= min_normal_z;
 }
 
 Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotProfile& robot,
@@ -143,15 +175,17 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     y1 = std::min(ny - 1, static_cast<int>(std::floor((b.y() - lo.y()) / resolution_m)));
   };
 
-  // OVERLAP sets: which polygons cross which column, as surfaces or as obstacles.
-  ColumnItems items;
+  // OVERLAP sets: which polygons cross which column, as surfaces (their height at the column
+  // centre) or as obstacles; compact items, grouped by column afterwards.
+  std::vector<SurfaceItem> surface_items;
+  std::vector<ObstacleItem> obstacle_items;
+  surface_items.reserve(4 * polygons.size());
   std::vector<Eigen::Vector2d> xy;
-  for (const auto& p : polygons) {
+  for (uint32_t index = 0; index < polygons.size(); ++index) {
+    const TerrainPolygon& p = polygons[index];
     const auto& vertices = p.polygon.vertices3d();
     if (vertices.size() < 3) continue;
-    Eigen::Vector3d n = p.polygon.plane().normal();
-    double offset = p.polygon.plane().offset();
-    if (n.z() < 0) n = -n, offset = -offset;
+    const Eigen::Vector3d n = upward(p.polygon.plane());
     xy.clear();
     Eigen::Vector2d a = xy.emplace_back(vertices[0].head<2>()), b = a;
     float z_lo = static_cast<float>(vertices[0].z()), z_hi = z_lo;
@@ -165,6 +199,8 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     if (n.z() >= kSurfaceMinNormalZ) {
       // The x-y projection keeps the vertex order, reversed when seen from below.
       const double orientation = p.polygon.plane().normal().z() >= 0 ? 1 : -1;
+      const double offset = p.polygon.plane().normal().z() >= 0 ? p.polygon.plane().offset()
+                                                                : -p.polygon.plane().offset();
       cellRange(a, b, x0, y0, x1, y1);
       for (int iy = y0; iy <= y1; ++iy) {
         for (int ix = x0; ix <= x1; ++ix) {
@@ -176,12 +212,9 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
             inside = orientation * cross2(e1 - e0, c - e0) >= -1e-12;
           }
           if (!inside) continue;
-          ColumnSurface s;
-          s.z_m = static_cast<float>(-(n.x() * c.x() + n.y() * c.y() + offset) / n.z());
-          s.normal_W = n.cast<float>();
-          s.label = p.label;
-          s.polygon_id = p.id;
-          items.surfaces.emplace_back(static_cast<uint32_t>(iy * nx + ix), s);
+          surface_items.push_back(
+              {static_cast<uint32_t>(iy * nx + ix), index,
+               static_cast<float>(-(n.x() * c.x() + n.y() * c.y() + offset) / n.z())});
         }
       }
     } else {
@@ -195,61 +228,60 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
           double d = std::numeric_limits<double>::infinity();
           for (size_t i = 0; i < xy.size(); ++i)
             d = std::min(d, segmentDistance(c, xy[i], xy[(i + 1) % xy.size()]));
-          if (d <= reach) {
-            items.obstacles.emplace_back(static_cast<uint32_t>(iy * nx + ix),
-                                         ColumnObstacle{z_lo, z_hi});
-          }
+          if (d <= reach)
+            obstacle_items.push_back({static_cast<uint32_t>(iy * nx + ix), {z_lo, z_hi}});
         }
       }
     }
   }
 
   // Columns: surfaces bottom to top (near-duplicates merged), each with its free range.
-  auto byColumn = [](const auto& l, const auto& r) { return l.first < r.first; };
-  std::sort(items.surfaces.begin(), items.surfaces.end(), [](const auto& l, const auto& r) {
-    return l.first != r.first ? l.first < r.first : l.second.z_m < r.second.z_m;
-  });
-  std::sort(items.obstacles.begin(), items.obstacles.end(), byColumn);
   const size_t columns = static_cast<size_t>(nx) * ny;
-  std::vector<uint32_t> offsets(columns + 1, 0), obstacle_offsets(columns + 1, 0);
-  std::vector<ColumnSurface> surfaces;
+  std::vector<uint32_t> item_offsets, obstacle_offsets;
+  surface_items = groupByColumn(std::move(surface_items), columns, item_offsets);
+  std::vector<ObstacleItem> obstacles_by_column =
+      groupByColumn(std::move(obstacle_items), columns, obstacle_offsets);
   std::vector<ColumnObstacle> obstacles;
-  surfaces.reserve(items.surfaces.size());
-  obstacles.reserve(items.obstacles.size());
-  size_t si = 0, oi = 0;
+  obstacles.reserve(obstacles_by_column.size());
+  for (const ObstacleItem& item : obstacles_by_column) obstacles.push_back(item.obstacle);
+  std::vector<uint32_t> offsets(columns + 1, 0);
+  std::vector<ColumnSurface> surfaces;
+  surfaces.reserve(surface_items.size());
   for (size_t c = 0; c < columns; ++c) {
     offsets[c] = static_cast<uint32_t>(surfaces.size());
-    obstacle_offsets[c] = static_cast<uint32_t>(obstacles.size());
+    const auto begin = surface_items.begin() + item_offsets[c],
+               end = surface_items.begin() + item_offsets[c + 1];
+    std::sort(begin, end, [](const SurfaceItem& l, const SurfaceItem& r) {
+      return l.z_m != r.z_m ? l.z_m < r.z_m : l.polygon < r.polygon;
+    });
     const size_t first = surfaces.size();
-    for (; si < items.surfaces.size() && items.surfaces[si].first == c; ++si) {
-      const ColumnSurface& s = items.surfaces[si].second;
-      if (surfaces.size() > first && s.z_m - surfaces.back().z_m < kSameSurfaceM) continue;
-      surfaces.push_back(s);
+    for (auto item = begin; item != end; ++item) {
+      if (surfaces.size() > first && item->z_m - surfaces.back().z_m < kSameSurfaceM) continue;
+      const TerrainPolygon& p = polygons[item->polygon];
+      ColumnSurface& s = surfaces.emplace_back();
+      s.z_m = item->z_m;
+      s.normal_W = upward(p.polygon.plane()).cast<float>();
+      s.label = p.label;
+      s.polygon_id = p.id;
     }
-    const size_t obstacles_begin = oi;
-    for (; oi < items.obstacles.size() && items.obstacles[oi].first == c; ++oi)
-      obstacles.push_back(items.obstacles[oi].second);
+    const std::span<const ColumnObstacle> standing(obstacles.data() + obstacle_offsets[c],
+                                                   obstacles.data() + obstacle_offsets[c + 1]);
     for (size_t k = first; k < surfaces.size(); ++k) {
       ColumnSurface& s = surfaces[k];
       // Anything higher than a step above the surface is an obstacle over it (a stair rise on
       // stairs, whose risers stand under the nose of the tread above).
       const float above = s.z_m + static_cast<float>(maxStep(robot, s.label));
-      if (k + 1 < surfaces.size()) {
-        for (size_t j = k + 1; j < surfaces.size(); ++j) {
-          if (surfaces[j].z_m > above) {
-            s.ceiling_m = surfaces[j].z_m;
-            break;
-          }
+      for (size_t j = k + 1; j < surfaces.size(); ++j) {
+        if (surfaces[j].z_m > above) {
+          s.ceiling_m = surfaces[j].z_m;
+          break;
         }
       }
-      for (size_t o = obstacles_begin; o < oi; ++o) {
-        const ColumnObstacle& ob = items.obstacles[o].second;
+      for (const ColumnObstacle& ob : standing)
         if (ob.top_m > above) s.ceiling_m = std::min(s.ceiling_m, std::max(ob.bottom_m, s.z_m));
-      }
     }
   }
   offsets[columns] = static_cast<uint32_t>(surfaces.size());
-  obstacle_offsets[columns] = static_cast<uint32_t>(obstacles.size());
   out.grid = TerrainGrid(lo, resolution_m, nx, ny, std::move(offsets), std::move(surfaces),
                          std::move(obstacle_offsets), std::move(obstacles));
   TerrainGrid& grid = out.grid;
@@ -301,13 +333,17 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     while (parent[r] != r) r = parent[r] = parent[parent[r]];
     return r;
   };
+  // The sorted columns of each (aggregated) region, built when a merge first asks.
   std::vector<std::vector<uint32_t>> columns_of(members.size());
-  for (size_t r = 0; r < members.size(); ++r) {
-    for (const Node& n : members[r]) columns_of[r].push_back(n.iy * nx + n.ix);
-    std::sort(columns_of[r].begin(), columns_of[r].end());
-  }
+  auto columnsOf = [&](int r) -> std::vector<uint32_t>& {
+    if (columns_of[r].empty()) {
+      for (const Node& n : members[r]) columns_of[r].push_back(n.iy * nx + n.ix);
+      std::sort(columns_of[r].begin(), columns_of[r].end());
+    }
+    return columns_of[r];
+  };
   auto overlap = [&](int a, int b) {
-    const auto &ca = columns_of[a], &cb = columns_of[b];
+    const auto &ca = columnsOf(a), &cb = columnsOf(b);
     size_t i = 0, j = 0;
     while (i < ca.size() && j < cb.size()) {
       if (ca[i] == cb[j]) return true;
@@ -327,8 +363,10 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
         const int a = root(static_cast<int>(r)), b = root(there.region);
         if (a == b || overlap(a, b)) continue;
         parent[b] = a;
-        columns_of[a].insert(columns_of[a].end(), columns_of[b].begin(), columns_of[b].end());
-        std::sort(columns_of[a].begin(), columns_of[a].end());
+        std::vector<uint32_t> merged;
+        std::merge(columns_of[a].begin(), columns_of[a].end(), columns_of[b].begin(),
+                   columns_of[b].end(), std::back_inserter(merged));
+        columns_of[a] = std::move(merged);
         columns_of[b].clear();
       }
     }
