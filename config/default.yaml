@@ -122,6 +122,7 @@ planning:                         # JFR 2009 sections 6 and 7
   cost_weights: [1.0, 4.0, 2.0, 1.0, 1.0, 2.0, 1.0]
   sbl_range_m: 0.5                # OMPL SBL on flat ground (JFR 2009 section 6.3; value: Flatland)
   flat_ground_curves: reeds_shepp # car-like paths on flat ground: reeds_shepp | dubins (section 6.3)
+  flat_ground_direct_first: true # check the one curve from start to goal before running SBL
   ompl_seed: 7                    # OMPL random seed, set once per process (reproducible plans)
   max_planning_time_ms: 200       # Flatland
   transition_samples: 10          # transitions per region pair (section 6.4; 10 beat 5 and 20 on two_level)

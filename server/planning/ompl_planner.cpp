@@ -136,10 +136,19 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
   }
   Plan plan;
   plan.planner = algorithm_ == SamplingPlanner::kSbl ? "ompl_sbl" : "ompl_rrtconnect";
-  const ob::PlannerStatus solved = setup.solve(config_.max_planning_time_ms / 1000.0);
-  if (solved == ob::PlannerStatus::EXACT_SOLUTION) {
+  setup.setup();
+  og::PathGeometric path(setup.getSpaceInformation());
+  if (config_.flat_ground_direct_first &&
+      setup.getSpaceInformation()->checkMotion(start.get(), goal.get())) {
+    plan.planner = config_.flat_ground_curves + "_direct";
+    path.append(start.get());
+    path.append(goal.get());
+  } else if (setup.solve(config_.max_planning_time_ms / 1000.0) ==
+             ob::PlannerStatus::EXACT_SOLUTION) {
     setup.simplifySolution(config_.max_planning_time_ms / 4000.0);
-    og::PathGeometric path = setup.getSolutionPath();
+    path = setup.getSolutionPath();
+  }
+  if (path.getStateCount() > 0) {
     path.interpolate(static_cast<unsigned>(std::ceil(path.length() / kWaypointSpacing_m)) + 2);
     std::vector<RobotState> states;
     std::vector<Gait> gaits;

@@ -1,7 +1,9 @@
 // The flat-ground primitive planner of JFR 2009 section 6.3: OMPL's SBL (or, as a benchmark
 // peer, RRTConnect) over SE(2) with car-like Reeds-Shepp or Dubins curves of the robot's
 // turning radius, valid where the whole footprint stands on the allowed flat regions with the
-// fast gait. OMPL stays behind this interface; its log goes to Flatland's.
+// fast gait. Open flat ground rarely needs sampling: unless planning.flat_ground_direct_first
+// is off, the single curve from start to goal is checked first (OMPL's motion check) and is
+// the plan when valid. OMPL stays behind this interface; its log goes to Flatland's.
 #pragma once
 
 #include "planning/astar_planner.h"

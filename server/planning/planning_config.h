@@ -21,7 +21,8 @@ struct PlanningConfig {
   std::vector<double> cost_weights = {1.0, 4.0, 2.0, 1.0, 1.0, 2.0, 1.0};
   double sbl_range_m = 0.5;                        // OMPL SBL step for flat ground (section 6.3)
   std::string flat_ground_curves = "reeds_shepp";  // reeds_shepp | dubins
-  int64_t ompl_seed = 7;                           // OMPL's random seed (set once per process)
+  bool flat_ground_direct_first = true;  // try the one curve from start to goal before SBL
+  int64_t ompl_seed = 7;                 // OMPL's random seed (set once per process)
   double max_planning_time_ms = 200;
   int transition_samples = 10;          // per region pair, section 6.4
   double planning_time_weight = 0.01;   // cost units per ms of planning in edge costs
@@ -39,6 +40,7 @@ struct PlanningConfig {
     f("cost_weights", cost_weights);
     f("sbl_range_m", sbl_range_m);
     f("flat_ground_curves", flat_ground_curves);
+    f("flat_ground_direct_first", flat_ground_direct_first);
     f("ompl_seed", ompl_seed);
     f("max_planning_time_ms", max_planning_time_ms);
     f("transition_samples", transition_samples);

@@ -1,7 +1,8 @@
 // Planning against JFR 2009's figures and OMPL's planners alone, on terrain mapped by the real
 // pipeline from the synthetic worlds: decomposition of a 20,000-polygon terrain, 5 m on flat
 // ground labelled (multi-region planner) and unlabelled (A*), the two-level problem labelled
-// and unlabelled, and OMPL SBL and RRTConnect alone on the flat problem. Median of 5 runs.
+// and unlabelled, and OMPL SBL and RRTConnect alone on the flat problem; the multi-region
+// planner also with SBL for every flat-ground query (no direct curve first). Median of 5 runs.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -86,9 +87,13 @@ int main() {
     return p;
   });
 
-  auto multiRegion = [&](const std::vector<TerrainPolygon>& terrain, const PlanRequest& request) {
+  // The peers sample every flat-ground query (no direct curve first), as the paper's planner.
+  PlanningConfig sampling_only = config;
+  sampling_only.flat_ground_direct_first = false;
+  auto multiRegion = [&](const std::vector<TerrainPolygon>& terrain, const PlanRequest& request,
+                         const PlanningConfig& with) {
     return measure([&] {
-      MultiRegionPlanner planner(robot, config);
+      MultiRegionPlanner planner(robot, with);
       planner.setTerrain(terrain);
       return *planner.plan(request);
     });
@@ -107,7 +112,7 @@ int main() {
     return measure([&] {
       PrimitiveQuery q;
       q.request = request;
-      return *OmplPlanner(d, robot, config, algorithm).plan(q);
+      return *OmplPlanner(d, robot, sampling_only, algorithm).plan(q);
     });
   };
 
@@ -122,11 +127,13 @@ int main() {
   const auto& two_map = flatland::planning::testing::mappedWorld("two_level");
 
   // The multi-region planner's time includes decomposing the map.
-  const Timing flat_labelled = multiRegion(flat_map, flat);
+  const Timing flat_labelled = multiRegion(flat_map, flat, config);
+  const Timing flat_labelled_sampling = multiRegion(flat_map, flat, sampling_only);
   const Timing flat_unlabelled = astar(unlabelled(flat_map), flat);
   const Timing flat_sbl = ompl(flat_map, flat, SamplingPlanner::kSbl);
   const Timing flat_rrt = ompl(flat_map, flat, SamplingPlanner::kRrtConnect);
-  const Timing two_labelled = multiRegion(two_map, two_level);
+  const Timing two_labelled = multiRegion(two_map, two_level, config);
+  const Timing two_labelled_sampling = multiRegion(two_map, two_level, sampling_only);
   const Timing two_unlabelled = astar(unlabelled(two_map), two_level);
 
   std::printf(
@@ -144,10 +151,14 @@ int main() {
   std::printf("| decomposition, %zu polygons | Flatland | %.1f | 220 | %.3f | - | - |\n",
               rough.size(), decomposition.median_ms, decomposition.median_ms / 220);
   row("flat 5 m, labelled", "Flatland multi-region (incl. decomposition)", flat_labelled, 53);
+  row("flat 5 m, labelled", "Flatland multi-region, SBL for every flat query",
+      flat_labelled_sampling, 53);
   row("flat 5 m, labelled", "OMPL SBL alone", flat_sbl, 0);
   row("flat 5 m, labelled", "OMPL RRTConnect alone", flat_rrt, 0);
   row("flat 5 m, unlabelled", "Flatland A*", flat_unlabelled, 184);
   row("two-level, labelled", "Flatland multi-region (incl. decomposition)", two_labelled, 134);
+  row("two-level, labelled", "Flatland multi-region, SBL for every flat query",
+      two_labelled_sampling, 134);
   row("two-level, unlabelled", "Flatland A*", two_unlabelled, 886);
   std::printf("\nSBL / multi-region on flat: %.2f; RRTConnect / multi-region: %.2f\n",
               flat_sbl.median_ms / flat_labelled.median_ms,

@@ -37,6 +37,7 @@ TEST(OmplPlannerTest, FlatGroundWithSblAndRrtConnect) {
   const RobotProfile robot = rhex();
   PlanningConfig config;
   config.max_planning_time_ms = 2000;
+  config.flat_ground_direct_first = false;  // sample even where the direct curve is free
   const Decomposition terrain =
       decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
   PrimitiveQuery query;
@@ -47,6 +48,7 @@ TEST(OmplPlannerTest, FlatGroundWithSblAndRrtConnect) {
     ASSERT_TRUE(plan.ok()) << plan.status();
     std::printf("%s: reached %d cost %.2f, %.1f ms\n", plan->planner.c_str(), plan->reached_goal,
                 plan->cost, plan->planning_ms);
+    EXPECT_EQ(plan->planner, algorithm == SamplingPlanner::kSbl ? "ompl_sbl" : "ompl_rrtconnect");
     EXPECT_TRUE(plan->reached_goal);
     ASSERT_FALSE(plan->segments.empty());
     const Eigen::Vector3d end = plan->segments.back().waypoints.back().position_W;
@@ -62,6 +64,46 @@ TEST(OmplPlannerTest, FlatGroundWithSblAndRrtConnect) {
   off.request.goal_W = {100, 0, 0};
   EXPECT_EQ(OmplPlanner(terrain, robot, config).plan(off).status().code(),
             StatusCode::kFailedPrecondition);
+}
+
+// The direct curve is the plan where it is free (flat), and SBL takes over where it is not:
+// the dumpster box (x 2.8 to 5.2 m, |y| < 0.8 m) stands on the straight line.
+TEST(OmplPlannerTest, DirectCurveWhenItIsFreeSblWhenItIsBlocked) {
+  const RobotProfile robot = rhex();
+  PlanningConfig config;
+  config.max_planning_time_ms = 2000;
+  PrimitiveQuery query;
+  query.request.start = {{1, 0, 0}, 0};
+  query.request.goal_W = {6, 0, 0};
+  const Decomposition flat =
+      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
+  const auto direct = OmplPlanner(flat, robot, config).plan(query);
+  ASSERT_TRUE(direct.ok()) << direct.status();
+  EXPECT_EQ(direct->planner, "reeds_shepp_direct");
+  EXPECT_TRUE(direct->reached_goal);
+  double length = 0;
+  for (const auto& s : direct->segments) length += s.length_m;
+  EXPECT_NEAR(length, 5.0, 0.05);
+
+  const Decomposition dumpster =
+      decompose(testing::mappedWorld("dumpster"), robot, config.grid_resolution_m);
+  query.request.start = {{1.0, 0.8, 0}, 0};
+  query.request.goal_W = {7.5, 0, 0};
+  const auto around = OmplPlanner(dumpster, robot, config).plan(query);
+  ASSERT_TRUE(around.ok()) << around.status();
+  EXPECT_EQ(around->planner, "ompl_sbl");
+  EXPECT_TRUE(around->reached_goal);
+  bool passed = false;
+  for (const auto& segment : around->segments) {
+    for (const RobotState& w : segment.waypoints) {
+      if (w.position_W.x() > 2.8 - 0.1 && w.position_W.x() < 5.2 + 0.1) {
+        EXPECT_GT(std::abs(w.position_W.y()), 0.8 + 0.2)
+            << "in the box at " << w.position_W.transpose();
+        passed = true;
+      }
+    }
+  }
+  EXPECT_TRUE(passed);
 }
 
 // JFR 2009's two-level problem: from the ground floor to the upper floor 1.02 m up, over the
