@@ -4,7 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <queue>
-#include <unordered_map>
+
+#include "core/flat_index.h"
 
 namespace flatland::planning {
 namespace {
@@ -119,8 +120,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   };
 
   std::vector<Node> nodes;
-  std::unordered_map<uint64_t, int32_t> index;
-  std::unordered_map<uint64_t, std::optional<FootprintCost>> footprints;  // by pose and gait
+  FlatIndex index;         // node by pose
+  FlatIndex footprint_of;  // footprint by pose and gait
+  std::vector<std::optional<FootprintCost>> footprints;
   using Entry = std::pair<double, int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
@@ -128,7 +130,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       static_cast<int>(std::lround(wrapAngle(request.start.theta_rad) / bin_rad) + bins) % bins;
   nodes.push_back({start_cell->ix, start_cell->iy, start_bin, start_surface, s0.z_m, 0, -1,
                    Gait::kSlowWalk, s0.label, 0, CostFeatures{}, 0});
-  index[keyOf(start_cell->ix, start_cell->iy, start_bin, start_surface)] = 0;
+  index.insert(keyOf(start_cell->ix, start_cell->iy, start_bin, start_surface), 0);
   open.push({inflation * heuristic_per_m * distanceToTarget(positionOf(nodes[0])), 0});
 
   int32_t goal_node = -1, best_partial = 0;
@@ -176,8 +178,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       const ColumnSurface& t = grid.column(jx, jy)[j];
       if (!standable(t, robot_) || !query.allows(t.region)) continue;
       const uint64_t key = keyOf(jx, jy, move.bin, j);
-      const auto known = index.find(key);
-      if (known != index.end() && nodes[known->second].closed) continue;
+      if (const int32_t known = index.find(key); known >= 0 && nodes[known].closed) continue;
       // The cheapest gait that can make the move: walking (within a step), else climbing.
       const double theta = move.bin * bin_rad;
       const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};
@@ -194,9 +195,11 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
         if (!candidate || !candidate->allows(t.label)) continue;
         // A pose's footprint cost depends on the pose and gait only: up to five moves reach it.
         const uint64_t footprint_key = key | (static_cast<uint64_t>(candidate->gait()) << 56);
-        auto [memo, evaluate] = footprints.try_emplace(footprint_key);
-        if (evaluate) memo->second = cost_.evaluate(grid.centre(jx, jy), theta, t.z_m, *candidate);
-        footprint = memo->second;
+        const auto [memo, evaluate] =
+            footprint_of.insert(footprint_key, static_cast<int32_t>(footprints.size()));
+        if (evaluate)
+          footprints.push_back(cost_.evaluate(grid.centre(jx, jy), theta, t.z_m, *candidate));
+        footprint = footprints[memo];
         if (footprint) {
           gait = candidate;
           break;
@@ -214,9 +217,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
         move_cost += config_.line_following_weight * lateral * std::max(length, bin_rad * 0.1);
       }
       const double g = n.g + move_cost;
-      auto [it, fresh] = index.try_emplace(key, static_cast<int32_t>(nodes.size()));
+      const auto [node, fresh] = index.insert(key, static_cast<int32_t>(nodes.size()));
       if (!fresh) {
-        Node& old = nodes[it->second];
+        Node& old = nodes[node];
         if (old.closed || old.g <= g) continue;
         old.g = g, old.parent = current, old.gait = gait->gait(), old.label = t.label;
         old.move_cost = move_cost, old.features = footprint->features, old.length = length;
@@ -224,7 +227,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
         nodes.push_back({jx, jy, move.bin, j, t.z_m, g, current, gait->gait(), t.label, move_cost,
                          footprint->features, length});
       }
-      open.push({g + inflation * heuristic_per_m * distanceToTarget(q), it->second});
+      open.push({g + inflation * heuristic_per_m * distanceToTarget(q), node});
     }
   }
 

@@ -7,6 +7,10 @@ namespace flatland::planning {
 namespace {
 
 constexpr double kMaxMissingShare = 0.5;
+
+struct Sample {
+  double u, v, z;  // in the robot's frame
+};
 constexpr double kMaxStairSlopeDeg = 40;  // climbing: 0.17 m rise over 0.30 m run is 29.5 deg
 
 }  // namespace
@@ -27,21 +31,23 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
   const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
   const double low = base_z_m + reach, high = base_z_m + robot_.height_m;
 
-  // Normal equations of z = a u + b v + c over the support samples, in the robot's frame.
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  // Normal equations of z = a u + b v + c over the support samples, in the robot's frame,
+  // accumulated as scalar sums (a 3x3 outer product per sample stalls on stack round trips).
+  double su = 0, sv = 0, suu = 0, suv = 0, svv = 0, sz = 0, suz = 0, svz = 0;
   Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
   int found = 0, total = 0;
-  struct Sample {
-    double u, v, z;
-  };
   // Scratch kept per thread: the planners call this for every footprint pose they try.
-  thread_local std::vector<Sample> samples;
+  thread_local std::vector<Sample> scratch;
+  std::vector<Sample>& samples = scratch;
   samples.clear();
+  // Samples one grid cell apart along the robot's axes: in grid units, `forward` and `left`.
+  const Eigen::Vector2d centre_g = grid_.toGrid(xy);
   for (int i = 0; i < nu; ++i) {
+    const double ui = i + 0.5 - 0.5 * nu;
     for (int j = 0; j < nv; ++j) {
-      const double u = (i + 0.5) * step - 0.5 * nu * step, v = (j + 0.5) * step - 0.5 * nv * step;
-      const auto cell = grid_.cellAt(xy + u * forward + v * left);
+      const double vj = j + 0.5 - 0.5 * nv;
+      const double u = ui * step, v = vj * step;
+      const auto cell = grid_.cellAtGrid(centre_g + ui * forward + vj * left);
       ++total;
       if (!cell) continue;
       for (const ColumnObstacle& o : grid_.obstacles(cell->ix, cell->iy)) {
@@ -57,19 +63,21 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
       }
       // (Overhangs lower than the robot are surfaces in (low, high) above, caught here too.)
       if (!support) continue;
-      samples.push_back({u, v, support->z_m});
+      const double z = support->z_m;
+      samples.push_back({u, v, z});
       ++found;
-      const Eigen::Vector3d x(u, v, 1);
-      A += x * x.transpose();
-      rhs += x * support->z_m;
-      const Eigen::Vector3d n_W = support->normal_W.cast<double>();
-      const Eigen::Vector3d n_R(n_W.head<2>().dot(forward), n_W.head<2>().dot(left), n_W.z());
-      normal_sum += n_R;
+      su += u, sv += v, suu += u * u, suv += u * v, svv += v * v;
+      sz += z, suz += u * z, svz += v * z;
+      const Eigen::Vector3f& n_W = support->normal_W;
+      normal_sum += Eigen::Vector3d(n_W.x() * forward.x() + n_W.y() * forward.y(),
+                                    n_W.x() * left.x() + n_W.y() * left.y(), n_W.z());
     }
   }
   const double missing = 1.0 - static_cast<double>(found) / total;
   if (missing > kMaxMissingShare || found < 3) return std::nullopt;
-  const Eigen::Vector3d plane = A.ldlt().solve(rhs);
+  Eigen::Matrix3d A;
+  A << suu, suv, su, suv, svv, sv, su, sv, found;
+  const Eigen::Vector3d plane = A.ldlt().solve(Eigen::Vector3d(suz, svz, sz));
   if (!plane.allFinite()) return std::nullopt;
   const double tilt = std::atan(plane.x()), roll = std::atan(plane.y());
   const double slope_deg = std::atan(plane.head<2>().norm()) * 180 / M_PI;

@@ -61,12 +61,17 @@ class TerrainGrid {
   int nx() const { return nx_; }
   int ny() const { return ny_; }
   bool contains(int ix, int iy) const { return ix >= 0 && iy >= 0 && ix < nx_ && iy < ny_; }
+  // `xy_m` in grid units: cells from the grid's min corner.
+  Eigen::Vector2d toGrid(const Eigen::Vector2d& xy_m) const {
+    return (xy_m - origin_m_) / resolution_m_;
+  }
   // Inline: the execution cost asks for every footprint sample of every pose.
+  std::optional<GridCell> cellAtGrid(const Eigen::Vector2d& g) const {
+    if (!(g.x() >= 0 && g.y() >= 0 && g.x() < nx_ && g.y() < ny_)) return std::nullopt;
+    return GridCell{static_cast<int>(g.x()), static_cast<int>(g.y())};  // truncation: floor here
+  }
   std::optional<GridCell> cellAt(const Eigen::Vector2d& xy_m) const {
-    const double gx = (xy_m.x() - origin_m_.x()) / resolution_m_;
-    const double gy = (xy_m.y() - origin_m_.y()) / resolution_m_;
-    if (!(gx >= 0 && gy >= 0 && gx < nx_ && gy < ny_)) return std::nullopt;
-    return GridCell{static_cast<int>(gx), static_cast<int>(gy)};  // truncation: floor here
+    return cellAtGrid(toGrid(xy_m));
   }
   Eigen::Vector2d centre(int ix, int iy) const {
     return origin_m_ + resolution_m_ * Eigen::Vector2d(ix + 0.5, iy + 0.5);

@@ -20,6 +20,7 @@ struct Timing {
   double median_ms = 0;
   bool reached = false;
   double cost = 0;
+  size_t expansions = 0;
 };
 
 Timing measure(const std::function<Plan()>& run, int repeats = 5) {
@@ -32,6 +33,7 @@ Timing measure(const std::function<Plan()>& run, int repeats = 5) {
                      .count());
     t.reached = plan.reached_goal;
     t.cost = plan.cost;
+    t.expansions = plan.expansions;
   }
   std::sort(ms.begin(), ms.end());
   t.median_ms = ms[ms.size() / 2];
@@ -137,18 +139,19 @@ int main() {
   const Timing two_unlabelled = astar(unlabelled(two_map), two_level);
 
   std::printf(
-      "| problem | planner | ms (median of 5) | JFR 2009 ms | ratio to paper | reached | cost |\n");
-  std::printf("|---|---|---|---|---|---|---|\n");
+      "| problem | planner | ms (median of 5) | JFR 2009 ms | ratio to paper | reached | cost | "
+      "expansions |\n");
+  std::printf("|---|---|---|---|---|---|---|---|\n");
   auto row = [](const char* problem, const char* planner, const Timing& t, double paper_ms) {
     char paper[32] = "-", ratio[32] = "-";
     if (paper_ms > 0) {
       std::snprintf(paper, sizeof paper, "%.0f", paper_ms);
       std::snprintf(ratio, sizeof ratio, "%.3f", t.median_ms / paper_ms);
     }
-    std::printf("| %s | %s | %.1f | %s | %s | %s | %.2f |\n", problem, planner, t.median_ms, paper,
-                ratio, t.reached ? "yes" : "no", t.cost);
+    std::printf("| %s | %s | %.1f | %s | %s | %s | %.2f | %zu |\n", problem, planner, t.median_ms,
+                paper, ratio, t.reached ? "yes" : "no", t.cost, t.expansions);
   };
-  std::printf("| decomposition, %zu polygons | Flatland | %.1f | 220 | %.3f | - | - |\n",
+  std::printf("| decomposition, %zu polygons | Flatland | %.1f | 220 | %.3f | - | - | - |\n",
               rough.size(), decomposition.median_ms, decomposition.median_ms / 220);
   row("flat 5 m, labelled", "Flatland multi-region (incl. decomposition)", flat_labelled, 53);
   row("flat 5 m, labelled", "Flatland multi-region, SBL for every flat query",
