@@ -45,6 +45,9 @@ flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::ste
 flatland_test(server_process_test integration SOURCES app/server_process_test.cpp
   DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
 add_dependencies(server_process_test flatland-server)
+flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
+  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
+add_dependencies(bad_input_test flatland-server)
 flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
   odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp DEPS flatland::odometry)
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
