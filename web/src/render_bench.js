@@ -5,7 +5,9 @@
 import { MapView } from "./scene.js";
 
 const POLYGONS = 200_000, POINTS = 1_000_000;
-const POLYGONS_PER_CHUNK = 40, POINTS_PER_CHUNK = 800; // about one 4x4x4-cell block each
+// Small chunks, the worst case for per-object cost: 4x4x4-cell blocks of a mapped room (the
+// default 8x8x8 blocks hold about 8 times as much, so a map is fewer, larger objects).
+const POLYGONS_PER_CHUNK = 40, POINTS_PER_CHUNK = 800;
 
 // Unit quads on a wavy 0.1 m grid (two triangles each), labels cycling.
 function polygonChunk(first, count) {
