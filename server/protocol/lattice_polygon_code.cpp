@@ -240,10 +240,17 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
                                             uint32_t cell_steps) {
   if (cell_steps < 1 || cell_steps > kMaxCellSteps)
     return invalidArgument("cell_steps must be in [1, " + std::to_string(kMaxCellSteps) + "]");
+  if (block_cells < 1 || block_cells > kMaxBlockCells)
+    return invalidArgument("block_cells must be in [1, " + std::to_string(kMaxBlockCells) + "]");
   const int n = block_cells;
   std::vector<int> named(static_cast<size_t>(n * n * n), 0);
   std::vector<const CellContent*> by_index(named.size(), nullptr);
   for (const CellContent& cell : cells) {
+    const CellKey offset{cell.key.x - block_origin.x, cell.key.y - block_origin.y,
+                         cell.key.z - block_origin.z};
+    if (std::min({offset.x, offset.y, offset.z}) < 0 ||
+        std::max({offset.x, offset.y, offset.z}) >= n)
+      return invalidArgument("a cell lies outside the chunk's block");
     const int index = cellIndex(block_origin, n, cell.key);
     if (by_index[index] != nullptr) return invalidArgument("a cell is named twice");
     if (cell.polygons.size() > kMaxPolygonsPerCell)
@@ -293,6 +300,8 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
   if (cell_steps < 1 || cell_steps > kMaxCellSteps)
     return dataLoss("lattice polygon chunk has cell_steps " + std::to_string(cell_steps) +
                     ", outside [1, " + std::to_string(kMaxCellSteps) + "]");
+  if (block_cells < 1 || block_cells > kMaxBlockCells)
+    return dataLoss("lattice polygon chunk has block_cells " + std::to_string(block_cells));
   const auto corrupt = [](const std::string& what) {
     return dataLoss("lattice polygon chunk: " + what);
   };

@@ -14,6 +14,7 @@
 
 #include "mapping/polygon_map.h"
 #include "protocol/geometry_codec.h"
+#include "protocol/lattice_polygon_code.h"
 #include "protocol/map_replica.h"
 #include "replica_compare.h"
 #include "sensors/synthetic_source.h"
@@ -219,6 +220,18 @@ TEST(LatticeCodeTest, FarCellsSlopesAndCoincidentVerticesRoundTrip) {
     }
   }
   EXPECT_EQ(by_id.at(7)->vertices_W.size(), 4u);  // the coincident pair sent once
+
+  // The code's own entry points check the block too.
+  std::vector<protocol::CellContent> outside(1);
+  outside[0].key = {9, 0, 0};
+  EXPECT_NE(protocol::encodeLatticePolygons({0, 0, 0}, 8, outside, kStep, 10)
+                .status()
+                .message()
+                .find("outside the chunk's block"),
+            std::string::npos);
+  EXPECT_EQ(
+      protocol::decodeLatticePolygons(chunk->data(), {0, 0, 0}, 9, kStep, 10, 3).status().code(),
+      StatusCode::kDataLoss);
 }
 
 TEST(LatticeCodeTest, EveryTruncationAndByteFlipIsRejectedOrDecodesWithoutCrashing) {
