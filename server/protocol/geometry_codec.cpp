@@ -79,8 +79,10 @@ int maskBit(const CellKey& block, int block_cells, const CellKey& cell) {
   return x + block_cells * (y + block_cells * z);
 }
 
+// Sets the chunk's block after checking every cell lies in it, and, unless the chunk's code
+// names its cells itself (the lattice code), the cell mask.
 Status nameCells(const CellKey& block, int block_cells, std::span<const CellContent> cells,
-                 v1::GeometryChunk& chunk) {
+                 bool with_mask, v1::GeometryChunk& chunk) {
   if (block_cells < 1 || block_cells > kMaxBlockCells)
     return invalidArgument("block_cells must be in [1, " + std::to_string(kMaxBlockCells) + "]");
   std::string mask((block_cells * block_cells * block_cells + 7) / 8, '\0');
@@ -96,7 +98,7 @@ Status nameCells(const CellKey& block, int block_cells, std::span<const CellCont
   chunk.mutable_block()->set_y(block.y);
   chunk.mutable_block()->set_z(block.z);
   chunk.set_block_cells(static_cast<uint32_t>(block_cells));
-  chunk.set_cell_mask(std::move(mask));
+  if (with_mask) chunk.set_cell_mask(std::move(mask));
   return okStatus();
 }
 
@@ -162,7 +164,6 @@ const draco::PointAttribute* attribute(const draco::PointCloud& cloud, uint32_t 
   return att;
 }
 
-// The lattice code names its cells itself: the chunk keeps the block and drops the mask.
 StatusOr<v1::GeometryChunk> encodeLatticeChunk(const CellKey& block, int block_cells,
                                                std::span<const CellContent> cells,
                                                const CodecOptions& options,
@@ -176,7 +177,6 @@ StatusOr<v1::GeometryChunk> encodeLatticeChunk(const CellKey& block, int block_c
                                     cell_steps);
   if (!code.ok()) return code.status();
   chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_LATTICE);
-  chunk.clear_cell_mask();
   chunk.set_data(std::move(*code));
   chunk.set_quantisation_m(static_cast<float>(options.position_quantisation_m));
   chunk.set_cell_steps(cell_steps);
@@ -212,9 +212,10 @@ StatusOr<v1::GeometryChunk> encodePolygonChunk(const CellKey& block, int block_c
     }
   }
   v1::GeometryChunk chunk;
-  if (Status status = nameCells(block, block_cells, cells, chunk); !status.ok()) return status;
-  if (options.polygon_codec == PolygonCodec::kLattice)
-    return encodeLatticeChunk(block, block_cells, cells, options, std::move(chunk));
+  const bool lattice = options.polygon_codec == PolygonCodec::kLattice;
+  if (Status status = nameCells(block, block_cells, cells, !lattice, chunk); !status.ok())
+    return status;
+  if (lattice) return encodeLatticeChunk(block, block_cells, cells, options, std::move(chunk));
   chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_MESH);
   if (faces == 0) return chunk;
 
@@ -265,7 +266,8 @@ StatusOr<v1::GeometryChunk> encodePointChunk(const CellKey& block, int block_cel
   }
   v1::GeometryChunk chunk;
   chunk.set_kind(v1::GeometryChunk::KIND_POINT_CLOUD);
-  if (Status status = nameCells(block, block_cells, cells, chunk); !status.ok()) return status;
+  if (Status status = nameCells(block, block_cells, cells, true, chunk); !status.ok())
+    return status;
   if (count == 0) return chunk;
 
   draco::PointCloudBuilder builder;
