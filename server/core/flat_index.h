@@ -1,8 +1,10 @@
 // An index from 64-bit keys to 32-bit values with open addressing (linear probing, at most half
-// full): the planners' searches look a key up for every move they try, and std::unordered_map's
-// node per entry and pointer chase cost more than the rest of a move.
+// full): the planners' searches look a key up for every move they try and RGBD-ICP one per
+// voxel of a frame, where std::unordered_map's node per entry and pointer chase cost more than
+// the rest of the work.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -34,6 +36,15 @@ class FlatIndex {
     }
   }
   size_t size() const { return size_; }
+  // Empties the index, keeping room for `capacity` keys without growing.
+  void clear(size_t capacity = 0) {
+    size_t slots = 1024;
+    while (slots < 2 * capacity) slots *= 2;
+    if (slots < slots_.size()) slots = slots_.size();
+    slots_.assign(slots, Slot{});
+    setShift();
+    size_ = 0;
+  }
 
  private:
   struct Slot {
@@ -44,11 +55,14 @@ class FlatIndex {
   size_t home(uint64_t key) const {  // Fibonacci hashing onto the table's bits
     return static_cast<size_t>((key * 0x9E3779B97F4A7C15ull) >> shift_);
   }
+  void setShift() {
+    shift_ = 64;
+    for (size_t n = slots_.size(); n > 1; n >>= 1) --shift_;
+  }
   void grow() {
     std::vector<Slot> old = std::move(slots_);
     slots_.assign(old.empty() ? 1024 : 2 * old.size(), Slot{});
-    shift_ = 64;
-    for (size_t n = slots_.size(); n > 1; n >>= 1) --shift_;
+    setShift();
     size_ = 0;
     for (const Slot& s : old)
       if (s.stored != 0) insert(s.stored - 1, s.value);

@@ -30,20 +30,10 @@ RgbdIcp::RgbdIcp(const OdometryConfig& config, const sensors::PinholeCamera& cam
     : config_(config), camera_(camera) {}
 
 void RgbdIcp::setSource(const DepthImage& depth) {
-  // An open-addressing set of voxel keys (key + 1; 0 is empty), reused across frames: an
-  // std::unordered_set allocating a node per voxel took half the time of the alignment.
-  constexpr size_t kTableSize = size_t{1} << 16;  // > 3 x the voxels of a VGA frame
-  voxel_table_.assign(kTableSize, 0);
-  auto insert = [&](uint64_t key) {
-    const uint64_t stored = key + 1;
-    for (size_t slot = (key * 0x9E3779B97F4A7C15ull) >> 48;; slot = (slot + 1) & (kTableSize - 1)) {
-      if (voxel_table_[slot] == stored) return false;
-      if (voxel_table_[slot] == 0) {
-        voxel_table_[slot] = stored;
-        return true;
-      }
-    }
-  };
+  // An open-addressing set of voxel keys, its room kept across frames: an std::unordered_set
+  // allocating a node per voxel took half the time of the alignment.
+  constexpr size_t kMaxVoxels = size_t{1} << 15;  // > 1.5 x the voxels of a VGA frame
+  voxels_.clear(kMaxVoxels);
   source_C_.clear();
   const double inverse_voxel = 1.0 / config_.icp_downsample_m;
   for (int y = 0; y < depth.height(); y += kSourcePixelStride) {
@@ -56,7 +46,7 @@ void RgbdIcp::setSource(const DepthImage& depth) {
       const uint64_t key = (static_cast<uint64_t>(static_cast<int64_t>(v.x()) & 0x1FFFFF) << 42) |
                            (static_cast<uint64_t>(static_cast<int64_t>(v.y()) & 0x1FFFFF) << 21) |
                            (static_cast<uint64_t>(static_cast<int64_t>(v.z()) & 0x1FFFFF));
-      if (source_C_.size() < kTableSize / 2 && insert(key)) source_C_.push_back(p);
+      if (source_C_.size() < kMaxVoxels && voxels_.insert(key, 0).second) source_C_.push_back(p);
     }
   }
 }

@@ -14,6 +14,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "core/flat_index.h"
 #include "core/image.h"
 #include "core/pose.h"
 #include "odometry/odometry_config.h"
@@ -52,8 +53,8 @@ class RgbdIcp {
     double residual;
   };
   std::vector<Eigen::Vector3d> source_C_;
-  std::vector<uint64_t> voxel_table_;  // scratch of setSource
-  std::vector<Pair> pairs_;            // scratch of align
+  FlatIndex voxels_;         // scratch of setSource
+  std::vector<Pair> pairs_;  // scratch of align
 };
 
 }  // namespace flatland::odometry
