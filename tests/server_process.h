@@ -79,11 +79,11 @@ class ServerProcess {
     const std::string target = token_.empty() ? path : path + "?token=" + token_;
     return httpRequest(port_, boost::beast::http::verb::get, target).body();
   }
-  // Waits (generously: sanitizer builds are slow) until `frames` frames are processed, or
+  // Waits (up to 2 minutes: sanitizer builds are slow) until `frames` frames are processed, or
   // processed and dropped when `count_dropped` (a live source drops under load).
   int64_t waitForFrames(int64_t frames, bool count_dropped = false) const {
     int64_t done = 0;
-    for (int i = 0; i < 300 && done < frames; ++i) {
+    for (int i = 0; i < 1200 && done < frames; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(100));
       const auto status = nlohmann::json::parse(get("/api/v1/status"));
       done = status["frames_processed"].get<int64_t>() +
