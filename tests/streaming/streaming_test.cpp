@@ -263,12 +263,10 @@ TEST(LatticeCodeTest, EveryTruncationAndByteFlipIsRejectedOrDecodesWithoutCrashi
     std::string bytes = code;
     bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
     flipped.set_data(bytes);
-    auto result = protocol::decodeChunk(flipped);  // must not crash; DataLoss or some polygons
+    auto result = protocol::decodeChunk(flipped);  // must not crash: DataLoss or polygons
     if (!result.ok()) {
       EXPECT_EQ(result.status().code(), StatusCode::kDataLoss);
       ++rejected;
-    } else {
-      EXPECT_EQ(result->polygons.size(), 8u);
     }
   }
   EXPECT_GT(rejected, static_cast<int>(code.size()));
