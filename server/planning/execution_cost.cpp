@@ -31,14 +31,12 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
   const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
   const double low = base_z_m + reach, high = base_z_m + robot_.height_m;
 
-  // Normal equations of z = a u + b v + c over the support samples, in the robot's frame,
-  // accumulated as scalar sums (a 3x3 outer product per sample stalls on stack round trips).
+  // Normal equations of z = a u + b v + c over the support samples, in the robot's frame.
   double su = 0, sv = 0, suu = 0, suv = 0, svv = 0, sz = 0, suz = 0, svz = 0;
   Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
   int found = 0, total = 0;
   // Scratch kept per thread: the planners call this for every footprint pose they try.
-  thread_local std::vector<Sample> scratch;
-  std::vector<Sample>& samples = scratch;
+  thread_local std::vector<Sample> samples;
   samples.clear();
   // Samples one grid cell apart along the robot's axes: in grid units, `forward` and `left`.
   const Eigen::Vector2d centre_g = grid_.toGrid(xy);
