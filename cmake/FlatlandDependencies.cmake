@@ -26,6 +26,8 @@ target_include_directories(flatland_ompl SYSTEM INTERFACE ${OMPL_INCLUDE_DIRS})
 target_link_libraries(flatland_ompl INTERFACE ${OMPL_LIBRARIES})
 add_library(flatland::ompl ALIAS flatland_ompl)
 
+find_package(Ceres 2 REQUIRED)
+
 add_library(flatland_opencv INTERFACE)
 target_include_directories(flatland_opencv SYSTEM INTERFACE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(flatland_opencv INTERFACE ${OpenCV_LIBS})

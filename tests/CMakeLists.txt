@@ -49,7 +49,8 @@ flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
   DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
 add_dependencies(bad_input_test flatland-server)
 flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
-  odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp DEPS flatland::odometry)
+  odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp odometry/pose_graph_test.cpp
+  DEPS flatland::odometry)
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
   mapping/map_file_test.cpp
   DEPS flatland::mapping)
