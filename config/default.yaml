@@ -69,9 +69,13 @@ loop_closure:                     # Henry 2010 section III-C; Leaving Flatland l
   enabled: true
   candidate_radius_m: 2.0         # keyframes with a similar estimated pose (Flatland)
   min_keyframe_gap: 30            # skip the most recent keyframes (Flatland)
+  max_candidates: 3               # verified per keyframe, by pose then appearance (Flatland)
+  vocabulary_words: 256           # ORB bag of words for place recognition (Flatland)
   min_inliers: 40                 # RANSAC verification (Henry 2010; value: Flatland)
-  max_inlier_rms_m: 0.03          # RGBD-ICP verification (Flatland)
-  robust_loss_scale_m: 0.1        # Huber loss of the pose graph (Flatland)
+  max_inlier_rms_m: 0.03          # RGBD-ICP verification, distances scaled to 1 m (Flatland)
+  loop_sigma_m: 0.02              # std dev of a loop constraint, m and rad (Flatland)
+  odometry_drift_fraction: 0.02   # std dev of odometry per metre travelled (Flatland)
+  huber_scale: 1.0                # robust loss of the pose graph, in std devs (Flatland)
 
 mapping:                          # JFR 2009 section 5, IROS 2008 section 3
   cell_size_m: 0.1                # grid-aligned octree leaf (JFR 2009 section 5.1; size: Flatland)

@@ -20,7 +20,7 @@ flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
   odometry/floor_alignment.cpp odometry/rgbd_icp.cpp odometry/visual_odometry.cpp
-  odometry/pose_graph.cpp
+  odometry/pose_graph.cpp odometry/place_recognition.cpp odometry/loop_closure.cpp
   DEPS flatland::stereo PRIVATE_DEPS flatland::opencv Ceres::ceres)
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp

@@ -50,6 +50,9 @@ flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
 add_dependencies(bad_input_test flatland-server)
 flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
   odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp odometry/pose_graph_test.cpp
+  odometry/place_recognition_test.cpp
+  DEPS flatland::odometry)
+flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.cpp
   DEPS flatland::odometry)
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
   mapping/map_file_test.cpp

@@ -28,9 +28,13 @@ Status OdometryConfig::validate() const {
 Status LoopClosureConfig::validate() const {
   return firstError({requirePositive("candidate_radius_m", candidate_radius_m),
                      requireNonNegative("min_keyframe_gap", min_keyframe_gap),
+                     requireNonNegative("max_candidates", max_candidates),
+                     requireInRange("vocabulary_words", vocabulary_words, 16, 65536),
                      requireInRange("min_inliers", min_inliers, 3, 1e6),
                      requirePositive("max_inlier_rms_m", max_inlier_rms_m),
-                     requirePositive("robust_loss_scale_m", robust_loss_scale_m)});
+                     requirePositive("loop_sigma_m", loop_sigma_m),
+                     requirePositive("odometry_drift_fraction", odometry_drift_fraction),
+                     requirePositive("huber_scale", huber_scale)});
 }
 
 }  // namespace flatland::odometry

@@ -60,18 +60,26 @@ struct LoopClosureConfig {
   bool enabled = true;
   double candidate_radius_m = 2.0;  // keyframes with a similar estimated pose
   int min_keyframe_gap = 30;        // do not match against the most recent keyframes
+  int max_candidates = 3;           // verified per keyframe: nearest by pose, then by appearance
+  int vocabulary_words = 256;       // bag of ORB words for place recognition
   int min_inliers = 40;             // Henry et al. 2010: a minimum RANSAC inlier count
-  double max_inlier_rms_m = 0.03;
-  double robust_loss_scale_m = 0.1;  // Huber loss in the pose graph
+  double max_inlier_rms_m = 0.03;   // 3D distance of the inliers after RGBD-ICP, at 1 m range
+  double loop_sigma_m = 0.02;       // std dev of a verified loop constraint (m; rad alike)
+  double odometry_drift_fraction = 0.02;  // std dev of odometry per metre travelled
+  double huber_scale = 1.0;               // robust loss of the pose graph, in std devs
 
   template <typename F>
   void fields(F& f) {
     f("enabled", enabled);
     f("candidate_radius_m", candidate_radius_m);
     f("min_keyframe_gap", min_keyframe_gap);
+    f("max_candidates", max_candidates);
+    f("vocabulary_words", vocabulary_words);
     f("min_inliers", min_inliers);
     f("max_inlier_rms_m", max_inlier_rms_m);
-    f("robust_loss_scale_m", robust_loss_scale_m);
+    f("loop_sigma_m", loop_sigma_m);
+    f("odometry_drift_fraction", odometry_drift_fraction);
+    f("huber_scale", huber_scale);
   }
   Status validate() const;
 };

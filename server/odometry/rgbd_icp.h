@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <utility>
 #include <vector>
 
 #include "core/flat_index.h"
@@ -41,6 +42,9 @@ class RgbdIcp {
 
   // The previous frame's depth becomes the source cloud (voxel-downsampled here).
   void setSource(const DepthImage& previous_depth);
+  // The downsampled source cloud (its camera frame), to keep and align against later again.
+  const std::vector<Eigen::Vector3d>& source() const { return source_C_; }
+  void setSource(std::vector<Eigen::Vector3d> source_C) { source_C_ = std::move(source_C); }
   bool hasSource() const { return !source_C_.empty(); }
   // Refines `T_cur_prev` (the initial guess) against `current_depth` and `features`.
   IcpResult align(const DepthImage& current_depth, const FeatureMatches& features, Pose T_cur_prev);
