@@ -20,6 +20,7 @@ flatland_test(core_test unit
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto)
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/command_line_test.cpp
   DEPS flatland::app)
+flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp DEPS flatland::app)
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
   service/ws_bad_input_test.cpp service/teleop_lease_test.cpp
   DEPS flatland::service)

@@ -1,5 +1,6 @@
 #include "app/pipeline.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -18,6 +19,7 @@ const metrics::Label kSourceStage{"stage", "source"};
 const metrics::Label kDepthStage{"stage", "depth"};
 const metrics::Label kMapperStage{"stage", "mapper"};
 const metrics::Label kOdometryStage{"stage", "odometry"};
+const metrics::Label kLoopClosureStage{"stage", "loop_closure"};
 using metrics::kStageMetric;
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 }  // namespace
@@ -43,7 +45,11 @@ Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
       vo_failures_counter_(
           registry.counter("odometry_failures", "Frames whose pose vision could not estimate")),
       imu_fill_in_counter_(
-          registry.counter("odometry_imu_fill_ins", "Frames whose rotation came from the gyro")) {}
+          registry.counter("odometry_imu_fill_ins", "Frames whose rotation came from the gyro")),
+      loop_closures_counter_(
+          registry.counter("loop_closures", "Loop closures kept in the pose graph")),
+      loop_rejections_counter_(registry.counter(
+          "loop_candidates_rejected", "Loop candidates refused by verification or consistency")) {}
 
 Pipeline::~Pipeline() { stop(); }
 
@@ -55,6 +61,10 @@ Status Pipeline::open() {
   }
   if (config_.odometry.pose_source == "visual") {
     odometry_ = std::make_unique<odometry::VisualOdometry>(config_.odometry, info.camera);
+    if (config_.loop_closure.enabled) {
+      loop_closer_ = std::make_unique<odometry::LoopCloser>(config_.loop_closure, config_.odometry,
+                                                            info.camera);
+    }
   } else if (!info.has_ground_truth) {
     return failedPrecondition("odometry.pose_source is ground_truth but source " + info.kind + ":" +
                               info.path + " has no ground truth");
@@ -69,6 +79,7 @@ void Pipeline::start(bool realtime) {
   FLATLAND_CHECK(source_ != nullptr, "Pipeline::open() first");
   realtime_ = realtime;
   mapper_thread_ = std::thread([this] { mapperLoop(); });
+  if (loop_closer_) loop_thread_ = std::thread([this] { loopClosureLoop(); });
   frontend_thread_ = std::thread([this] { frontendLoop(); });
   source_thread_ = std::thread([this, realtime] { sourceLoop(realtime); });
 }
@@ -147,6 +158,22 @@ void Pipeline::frontendLoop() {
       if (!T_W_C) {
         unposed_frames_counter_.increment();
       } else if (gate_.accept(*T_W_C)) {
+        if (loop_closer_) {
+          {
+            std::lock_guard lock(mutex_);
+            keyframe_ids_.push_back(static_cast<uint64_t>(f.index));
+            keyframe_odometry_.push_back(*T_W_C);
+            keyframe_optimised_.push_back(*T_W_C);
+            trajectory_keyframes_.back() = keyframe_odometry_.size();
+          }
+          auto loop_item = std::make_shared<LoopItem>(
+              LoopItem{static_cast<uint64_t>(f.index), *T_W_C, f.gray, f.depth});
+          if (realtime_) {
+            loop_keyframes_.push(std::move(loop_item));
+          } else {
+            loop_keyframes_.pushWait(std::move(loop_item));
+          }
+        }
         auto item = std::make_shared<KeyframeItem>(
             KeyframeItem{static_cast<uint64_t>(f.index), *T_W_C, std::move(*cloud)});
         if (realtime_) {
@@ -207,6 +234,7 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
       listeners_.robot(*T_W_C * source_->info().T_B_C->inverse());
     std::lock_guard lock(mutex_);
     trajectory_.push_back({f.timestamp_s, *T_W_C});
+    trajectory_keyframes_.push_back(keyframe_odometry_.size());
   }
   return T_W_C;
 }
@@ -248,11 +276,43 @@ void Pipeline::mapperLoop() {
   }
 }
 
+void Pipeline::loopClosureLoop() {
+  auto& timer = registry_.histogram(kStageMetric, kStageHelp, kLoopClosureStage);
+  while (auto item = loop_keyframes_.pop()) {
+    const LoopItem& kf = **item;
+    std::vector<odometry::LoopClosure> closures;
+    {
+      metrics::ScopedTimer t(timer);
+      closures = loop_closer_->addKeyframe(kf.id, kf.T_W_C_odometry, kf.gray, kf.depth);
+    }
+    const odometry::LoopClosureStats& stats = loop_closer_->stats();
+    loop_rejections_counter_.increment(
+        stats.rejected_by_verification + stats.rejected_by_consistency -
+        loop_stats_.rejected_by_verification - loop_stats_.rejected_by_consistency);
+    loop_closures_counter_.increment(static_cast<int64_t>(closures.size()));
+    for (const auto& c : closures)
+      log::info("loop closed: keyframe {} sees keyframe {} ({} inliers, {:.4f} m rms)",
+                c.keyframe_id, c.matched_id, c.check.inliers, c.check.rms_m);
+    std::lock_guard lock(mutex_);
+    loop_stats_ = stats;
+    if (!closures.empty()) {
+      // Keyframes the loop queue dropped, and those gated since, keep their odometry poses.
+      for (size_t i = 0; i < loop_closer_->size(); ++i) {
+        const auto at = std::lower_bound(keyframe_ids_.begin(), keyframe_ids_.end(),
+                                         loop_closer_->keyframeId(i));
+        keyframe_optimised_[at - keyframe_ids_.begin()] = loop_closer_->pose(i);
+      }
+    }
+  }
+}
+
 void Pipeline::waitUntilDone() {
   if (source_thread_.joinable()) source_thread_.join();
   if (frontend_thread_.joinable()) frontend_thread_.join();
   keyframes_.close();
+  loop_keyframes_.close();
   if (mapper_thread_.joinable()) mapper_thread_.join();
+  if (loop_thread_.joinable()) loop_thread_.join();
 }
 
 Status Pipeline::loadMap(const std::string& path) {
@@ -277,7 +337,17 @@ void Pipeline::stop() {
 
 std::vector<Pipeline::StampedPose> Pipeline::trajectory() const {
   std::lock_guard lock(mutex_);
-  return trajectory_;
+  if (keyframe_odometry_.empty()) return trajectory_;
+  // Each frame moves with the keyframe it follows: T_W_C = T_W_K' T_W_K^-1 T_W_C (odometry).
+  std::vector<StampedPose> corrected = trajectory_;
+  for (size_t i = 0; i < corrected.size(); ++i) {
+    const size_t keyframes = trajectory_keyframes_[i];
+    if (keyframes == 0) continue;
+    const size_t k = keyframes - 1;
+    corrected[i].T_W_C =
+        keyframe_optimised_[k] * keyframe_odometry_[k].inverse() * trajectory_[i].T_W_C;
+  }
+  return corrected;
 }
 
 std::vector<Pipeline::StampedPose> Pipeline::groundTruth() const {
@@ -307,6 +377,15 @@ nlohmann::json Pipeline::statusJson() const {
             {"memory_bytes", map_bytes_},
             {"points", map_points_},
             {"keyframes", keyframes_mapped_}}},
+          {"loop_closure",
+           {{"enabled", loop_closer_ != nullptr},
+            {"keyframes", loop_stats_.keyframes},
+            {"candidates", loop_stats_.candidates},
+            {"rejected_by_verification", loop_stats_.rejected_by_verification},
+            {"rejected_by_consistency", loop_stats_.rejected_by_consistency},
+            {"closures", loop_stats_.closures},
+            {"optimisations", loop_stats_.optimisations},
+            {"keyframes_dropped", loop_keyframes_.dropped()}}},
           {"frames_dropped", frames_.dropped()},
           {"source_error", source_status_.ok() ? "" : source_status_.message()}};
 }

@@ -4,7 +4,10 @@
 // with odometry.pose_source) and gates keyframes, a mapper thread integrates keyframes into
 // the polygon map. Every queue is bounded, drops its oldest item and counts it. The world
 // frame starts at the first ground-truth pose when the source has one, else at the floor
-// found in the first frame. Stage timings and counters go to the metrics registry.
+// found in the first frame. With visual odometry and loop_closure.enabled, a loop-closure thread
+// beside the mapper receives every keyframe, closes loops and optimises the pose graph; the
+// trajectory (--trajectory) then follows the optimised keyframes. The map and the robot pose
+// stay in the odometry's frame. Stage timings and counters go to the metrics registry.
 #pragma once
 
 #include <atomic>
@@ -18,6 +21,7 @@
 #include "core/metrics.h"
 #include "mapping/polygon_map.h"
 #include "odometry/keyframe_gate.h"
+#include "odometry/loop_closure.h"
 #include "odometry/visual_odometry.h"
 #include "planning/terrain.h"
 #include "sensors/frame_source.h"
@@ -73,6 +77,7 @@ class Pipeline {
   void sourceLoop(bool realtime);
   void frontendLoop();
   void mapperLoop();
+  void loopClosureLoop();
   // The pose of frame `f` from the configured pose source, or nullopt when it has none.
   std::optional<Pose> estimatePose(const sensors::Frame& f, const sensors::PointCloud& cloud);
 
@@ -80,6 +85,13 @@ class Pipeline {
     uint64_t id;
     Pose T_W_C;
     sensors::PointCloud cloud;
+  };
+  // A keyframe for loop closure: its odometry pose and images.
+  struct LoopItem {
+    uint64_t id;
+    Pose T_W_C_odometry;
+    GrayImage gray;
+    DepthImage depth;
   };
 
   AppConfig config_;
@@ -91,10 +103,18 @@ class Pipeline {
   std::unique_ptr<mapping::PolygonMap> map_;
   odometry::KeyframeGate gate_;
   std::unique_ptr<odometry::VisualOdometry> odometry_;
+  std::unique_ptr<odometry::LoopCloser> loop_closer_;  // owned by the loop-closure thread
+  BoundedQueue<std::shared_ptr<LoopItem>> loop_keyframes_{8};
   std::optional<Pose> T_W_C_;  // the frontend's latest pose
   Listeners listeners_;
   std::vector<StampedPose> trajectory_;
-  std::thread source_thread_, frontend_thread_, mapper_thread_;
+  // For re-posing the trajectory after loop closure: per frame, the keyframes gated before it
+  // (so the newest is the one it follows); per keyframe, its odometry and optimised pose.
+  std::vector<size_t> trajectory_keyframes_;
+  std::vector<uint64_t> keyframe_ids_;  // increasing
+  std::vector<Pose> keyframe_odometry_, keyframe_optimised_;
+  odometry::LoopClosureStats loop_stats_;
+  std::thread source_thread_, frontend_thread_, mapper_thread_, loop_thread_;
   std::atomic<bool> stopping_{false};
   bool realtime_ = true;  // live pacing: full queues drop; replays wait instead
   mutable std::mutex mutex_;
@@ -113,6 +133,8 @@ class Pipeline {
   metrics::Gauge& map_polygons_gauge_;
   metrics::Counter& vo_failures_counter_;
   metrics::Counter& imu_fill_in_counter_;
+  metrics::Counter& loop_closures_counter_;
+  metrics::Counter& loop_rejections_counter_;
 };
 
 // Writes poses as TUM lines "timestamp tx ty tz qx qy qz qw" (atomic: temp file + rename).

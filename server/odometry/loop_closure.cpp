@@ -9,6 +9,7 @@
 #include <opencv2/features2d.hpp>
 
 #include "core/check.h"
+#include "core/log.h"
 #include "odometry/place_recognition.h"
 #include "odometry/rgbd_icp.h"
 
@@ -242,6 +243,8 @@ std::vector<LoopClosure> LoopCloser::addKeyframe(uint64_t id, const Pose& T_W_C_
     ++stats_.candidates;
     LoopCheck check = verify(j, *features, depth);
     if (!check.accepted) {
+      log::debug("loop candidate {} for keyframe {} refused: {}", s.keyframes[j].id, id,
+                 check.reason);
       ++stats_.rejected_by_verification;
       continue;
     }
@@ -253,6 +256,11 @@ std::vector<LoopClosure> LoopCloser::addKeyframe(uint64_t id, const Pose& T_W_C_
         kDriftGateSigmas *
         (s.config.odometry_drift_fraction * (path_m - s.keyframes[j].path_m) + sigma);
     if ((predicted.translation() - check.T_old_new.translation()).norm() > drift_m) {
+      log::debug(
+          "loop candidate {} for keyframe {} refused: {:.3f} m from the graph, drift "
+          "bound {:.3f} m",
+          s.keyframes[j].id, id, (predicted.translation() - check.T_old_new.translation()).norm(),
+          drift_m);
       ++stats_.rejected_by_consistency;
       continue;
     }
