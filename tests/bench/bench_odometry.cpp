@@ -7,6 +7,8 @@
 #include <functional>
 #include <opencv2/rgbd.hpp>
 
+#include "odometry/keyframe_gate.h"
+#include "odometry/loop_closure.h"
 #include "odometry/trajectory_evaluation.h"
 #include "odometry/visual_odometry.h"
 #include "sensors/frame_source.h"
@@ -83,6 +85,50 @@ Outcome runOpenCv(const Frames& data, const cv::Ptr<cv::rgbd::Odometry>& odometr
   });
 }
 
+struct LoopOutcome {
+  double ate_odometry_m = 0, ate_closed_m = 0;
+  LoopClosureStats stats;
+};
+
+// The default odometry with loop closure on every gated keyframe; each frame then follows the
+// optimised pose of the keyframe it came after (as flatland-server's --trajectory does).
+LoopOutcome runLoopClosure(const sensors::PinholeCamera& camera,
+                           const std::function<const sensors::Frame*()>& next) {
+  const OdometryConfig odometry;
+  VisualOdometry vo(odometry, camera);
+  KeyframeGate gate(odometry.keyframe_translation_m, odometry.keyframe_rotation_rad);
+  LoopCloser closer(LoopClosureConfig{}, odometry, camera);
+  Trajectory truth, raw;
+  std::vector<size_t> follows;  // per frame: keyframes gated up to it
+  std::vector<Pose> keyframe_odometry;
+  while (const sensors::Frame* f = next()) {
+    if (raw.empty()) vo.initialise(*f->T_W_C_true);
+    const Pose T_W_C = vo.track(f->gray, f->depth, f->timestamp_s, {}, std::nullopt).T_W_C;
+    raw.push_back({f->timestamp_s, T_W_C});
+    truth.push_back({f->timestamp_s, *f->T_W_C_true});
+    if (gate.accept(T_W_C)) {
+      keyframe_odometry.push_back(T_W_C);
+      closer.addKeyframe(static_cast<uint64_t>(f->index), T_W_C, f->gray, f->depth);
+    }
+    follows.push_back(keyframe_odometry.size());
+  }
+  Trajectory closed = raw;
+  for (size_t i = 0; i < closed.size(); ++i) {
+    const size_t k = follows[i] - 1;
+    closed[i].pose = closer.pose(k) * keyframe_odometry[k].inverse() * raw[i].pose;
+  }
+  return {computeAte(raw, truth, 0.001, Alignment::kSe3)->rmse_m,
+          computeAte(closed, truth, 0.001, Alignment::kSe3)->rmse_m, closer.stats()};
+}
+
+void printLoopRow(const char* name, const LoopOutcome& o) {
+  const LoopClosureStats& s = o.stats;
+  std::printf("| %s | %.4f | %.4f | %.2f | %d | %d | %d | %.1f | %.1f |\n", name, o.ate_odometry_m,
+              o.ate_closed_m, o.ate_closed_m / o.ate_odometry_m, s.keyframes, s.candidates,
+              s.closures, s.check_ms_total / std::max(1, s.keyframes),
+              s.optimise_ms_total / std::max(1, s.optimisations));
+}
+
 }  // namespace
 }  // namespace flatland::odometry
 
@@ -129,5 +175,24 @@ int main() {
     std::printf("| %s | %.4f | %.1f | %.2f | %.2f |\n", name, o.ate_m, o.ms_per_frame,
                 o.ate_m / ours.ate_m, o.ms_per_frame / ours.ms_per_frame);
   }
+
+  std::printf(
+      "\nLoop closure (default odometry, keyframe gate, pose graph) against the odometry "
+      "alone\n\n| data | ATE odometry (m) | ATE + pose graph (m) | ratio | keyframes | candidates "
+      "| loop edges | ms per keyframe check | ms per optimisation |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
+  size_t next_frame = 0;
+  printLoopRow("7-Scenes dev",
+               runLoopClosure(data.camera, [&]() -> const flatland::sensors::Frame* {
+                 return next_frame < data.frames.size() ? &data.frames[next_frame++] : nullptr;
+               }));
+  auto world = flatland::sensors::openSource(
+      {"synthetic:loop", 0, false, flatland::testing::sourcePath("config/worlds")},
+      flatland::sensors::SyntheticNoiseConfig{});
+  FLATLAND_CHECK(world.ok(), world.status().toString());
+  flatland::sensors::Frame frame;
+  printLoopRow("synthetic:loop", runLoopClosure((*world)->info().camera, [&]() {
+                 return (*world)->next(frame).value() ? &frame : nullptr;
+               }));
   return 0;
 }
