@@ -20,7 +20,10 @@ inline boost::beast::http::response<boost::beast::http::string_body> httpRequest
   if (!body.empty()) req.set(http::field::content_type, "application/json");
   req.body() = body;
   req.prepare_payload();
-  http::write(stream, req);
+  // A server refusing the request (a body over its limit) may answer and stop reading before
+  // the whole request is written: the answer is still there to read.
+  boost::beast::error_code write_error;
+  http::write(stream, req, write_error);
   boost::beast::flat_buffer buffer;
   http::response<http::string_body> res;
   http::read(stream, buffer, res);

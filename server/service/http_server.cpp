@@ -1,6 +1,7 @@
 #include "service/http_server.h"
 
 #include <algorithm>
+#include <array>
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -25,6 +26,11 @@ using tcp = net::ip::tcp;
 namespace {
 
 constexpr auto kIdleTimeout = std::chrono::seconds(30);
+// After an error answer the client may still be sending (a body over the limit): read and drop
+// that much for that long before closing, or closing with unread input resets the connection
+// and the client loses the answer.
+constexpr auto kLingerTimeout = std::chrono::seconds(1);
+constexpr size_t kLingerMaxBytes = size_t{8} << 20;
 
 beast::string_view mimeType(const std::string& path) {
   const std::string ext = std::filesystem::path(path).extension().string();
@@ -313,10 +319,23 @@ class Session : public std::enable_shared_from_this<Session> {
   void close() {
     beast::error_code ignored;
     stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    stream_.expires_after(kLingerTimeout);
+    linger();
+  }
+
+  // Drops what the client still sends until it closes, the timeout or the byte cap.
+  void linger() {
+    stream_.async_read_some(net::buffer(linger_buffer_),
+                            [self = shared_from_this()](beast::error_code ec, size_t n) {
+                              self->lingered_bytes_ += n;
+                              if (!ec && self->lingered_bytes_ < kLingerMaxBytes) self->linger();
+                            });
   }
 
   beast::tcp_stream stream_;
   beast::flat_buffer buffer_;
+  std::array<char, 16384> linger_buffer_;
+  size_t lingered_bytes_ = 0;
   ServerState& shared_;
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
