@@ -47,7 +47,7 @@ Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
       imu_fill_in_counter_(
           registry.counter("odometry_imu_fill_ins", "Frames whose rotation came from the gyro")),
       loop_closures_counter_(
-          registry.counter("loop_closures", "Loop closures kept in the pose graph")),
+          registry.counter("loop_closures", "Loop closures accepted into the pose graph")),
       loop_rejections_counter_(registry.counter(
           "loop_candidates_rejected", "Loop candidates refused by verification or consistency")) {}
 

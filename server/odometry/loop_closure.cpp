@@ -78,13 +78,8 @@ size_t LoopCloser::size() const { return impl_->keyframes.size(); }
 
 uint64_t LoopCloser::keyframeId(size_t index) const { return impl_->keyframes[index].id; }
 
-Pose LoopCloser::correction() const {
-  if (impl_->keyframes.empty()) return Pose();
-  return graph_.pose(graph_.size() - 1) * impl_->keyframes.back().T_W_C_odometry.inverse();
-}
-
 std::shared_ptr<const KeyframeFeatures> LoopCloser::extract(const GrayImage& gray,
-                                                            const DepthImage& depth) const {
+                                                            const DepthImage& depth) {
   auto features = std::make_shared<KeyframeFeatures>();
   const cv::Mat image(gray.height(), gray.width(), CV_8UC1, const_cast<uint8_t*>(gray.data()));
   std::vector<cv::KeyPoint> keypoints;
@@ -102,7 +97,7 @@ std::shared_ptr<const KeyframeFeatures> LoopCloser::extract(const GrayImage& gra
 }
 
 LoopCheck LoopCloser::verify(size_t index, const KeyframeFeatures& current,
-                             const DepthImage& depth) const {
+                             const DepthImage& depth) {
   const KeyframeFeatures& old = *impl_->keyframes[index].features;
   const int min_inliers = impl_->config.min_inliers;
   LoopCheck check;

@@ -63,18 +63,15 @@ class LoopCloser {
                                        const GrayImage& gray, const DepthImage& depth);
 
   // The ORB features of an image with their 3D points (NaN without depth) and a coarse cloud.
-  std::shared_ptr<const KeyframeFeatures> extract(const GrayImage& gray,
-                                                  const DepthImage& depth) const;
+  // Not const, as verify(): both use the closer's scratch buffers (one thread at a time).
+  std::shared_ptr<const KeyframeFeatures> extract(const GrayImage& gray, const DepthImage& depth);
   // Verifies that `current` (with its depth) sees the place of the keyframe at `index`.
-  LoopCheck verify(size_t index, const KeyframeFeatures& current, const DepthImage& depth) const;
+  LoopCheck verify(size_t index, const KeyframeFeatures& current, const DepthImage& depth);
 
   size_t size() const;
   uint64_t keyframeId(size_t index) const;
   // The optimised T_W_C of the keyframe at `index` (order of addKeyframe).
   const Pose& pose(size_t index) const { return graph_.pose(index); }
-  // Maps the frontend's odometry poses after the newest keyframe into the corrected world:
-  // T_W_C = correction() * T_W_C_odometry.
-  Pose correction() const;
   const LoopClosureStats& stats() const { return stats_; }
 
  private:
