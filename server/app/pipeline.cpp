@@ -338,14 +338,13 @@ void Pipeline::stop() {
 std::vector<Pipeline::StampedPose> Pipeline::trajectory() const {
   std::lock_guard lock(mutex_);
   if (keyframe_odometry_.empty()) return trajectory_;
-  // Each frame moves with the keyframe it follows: T_W_C = T_W_K' T_W_K^-1 T_W_C (odometry).
   std::vector<StampedPose> corrected = trajectory_;
   for (size_t i = 0; i < corrected.size(); ++i) {
     const size_t keyframes = trajectory_keyframes_[i];
     if (keyframes == 0) continue;
     const size_t k = keyframes - 1;
-    corrected[i].T_W_C =
-        keyframe_optimised_[k] * keyframe_odometry_[k].inverse() * trajectory_[i].T_W_C;
+    corrected[i].T_W_C = odometry::followKeyframe(keyframe_optimised_[k], keyframe_odometry_[k],
+                                                  trajectory_[i].T_W_C);
   }
   return corrected;
 }

@@ -51,6 +51,13 @@ struct LoopClosureStats {
   double optimise_ms_total = 0;  // pose graph solves
 };
 
+// A frame's pose once the keyframe it follows has moved: the odometry's motion since that
+// keyframe applied to its optimised pose, T_W_C = T_W_K' T_W_K^-1 T_W_C (odometry).
+inline Pose followKeyframe(const Pose& T_W_K_optimised, const Pose& T_W_K_odometry,
+                           const Pose& T_W_C_odometry) {
+  return T_W_K_optimised * T_W_K_odometry.inverse() * T_W_C_odometry;
+}
+
 class LoopCloser {
  public:
   LoopCloser(const LoopClosureConfig& config, const OdometryConfig& odometry,

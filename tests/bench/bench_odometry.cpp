@@ -115,7 +115,7 @@ LoopOutcome runLoopClosure(const sensors::PinholeCamera& camera,
   Trajectory closed = raw;
   for (size_t i = 0; i < closed.size(); ++i) {
     const size_t k = follows[i] - 1;
-    closed[i].pose = closer.pose(k) * keyframe_odometry[k].inverse() * raw[i].pose;
+    closed[i].pose = followKeyframe(closer.pose(k), keyframe_odometry[k], raw[i].pose);
   }
   return {computeAte(raw, truth, 0.001, Alignment::kSe3)->rmse_m,
           computeAte(closed, truth, 0.001, Alignment::kSe3)->rmse_m, closer.stats()};
