@@ -56,7 +56,7 @@ flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
 flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.cpp
   DEPS flatland::odometry)
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
-  mapping/map_file_test.cpp
+  mapping/map_file_test.cpp mapping/map_repose_test.cpp
   DEPS flatland::mapping)
 flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp

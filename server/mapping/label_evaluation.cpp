@@ -68,4 +68,31 @@ LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
   return e;
 }
 
+size_t countDuplicateSurfaces(const PolygonMap& map, double min_offset_m, double max_offset_m,
+                              double max_angle_rad) {
+  size_t pairs = 0;
+  auto duplicates = [&](const MapPolygon& a, const MapPolygon& b) {
+    if (a.polygon.plane().normal().dot(b.polygon.plane().normal()) <= 0) return false;
+    if (a.polygon.plane().angleTo(b.polygon.plane()) > max_angle_rad) return false;
+    const double offset = std::abs(a.polygon.distanceToPlane(b.polygon.centroid()));
+    return offset >= min_offset_m && offset <= max_offset_m &&
+           (a.polygon.containsProjection(b.polygon.centroid()) ||
+            b.polygon.containsProjection(a.polygon.centroid()));
+  };
+  for (const auto& [key, cell] : map.cells()) {
+    std::vector<const MapCell*> around{&cell};
+    for (const CellKey& n : allNeighbours(key)) {
+      if (const MapCell* other = map.cell(n)) around.push_back(other);
+    }
+    for (const MapPolygon& a : cell.polygons) {
+      for (const MapCell* other : around) {
+        for (const MapPolygon& b : other->polygons) {
+          if (a.id < b.id && duplicates(a, b)) ++pairs;  // each pair once
+        }
+      }
+    }
+  }
+  return pairs;
+}
+
 }  // namespace flatland::mapping

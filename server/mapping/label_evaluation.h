@@ -43,4 +43,11 @@ struct LabelEvaluation {
 LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
                                const sensors::SyntheticWorld& world, double max_distance_m);
 
+// The duplicate-surface measure of loop closure: pairs of polygons in the same or neighbouring
+// cells that are parallel (within `max_angle_rad`), face the same way, overlap in projection
+// (either centroid projects inside the other) and lie between `min_offset_m` and
+// `max_offset_m` apart along the normal -- one surface mapped twice by drifted poses.
+size_t countDuplicateSurfaces(const PolygonMap& map, double min_offset_m, double max_offset_m,
+                              double max_angle_rad);
+
 }  // namespace flatland::mapping

@@ -122,6 +122,7 @@ std::string mapFileBytes(const PolygonMap& map) {
       }
       c->add_surfel_counts(s.count);
       c->add_surfel_subcells(s.subcell);
+      c->add_surfel_keyframe_ids(s.keyframe_id);
     }
   }
   const std::string body = file.SerializeAsString();
@@ -190,7 +191,8 @@ StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& confi
     }
     const int surfels = c.surfel_counts_size();
     if (c.surfel_positions_size() != 3 * surfels || c.surfel_normals_size() != 3 * surfels ||
-        c.surfel_colors_size() != 3 * surfels || c.surfel_subcells_size() != surfels) {
+        c.surfel_colors_size() != 3 * surfels || c.surfel_subcells_size() != surfels ||
+        (c.surfel_keyframe_ids_size() != 0 && c.surfel_keyframe_ids_size() != surfels)) {
       return dataLoss(path + ": cell (" + std::to_string(c.x()) + ", " + std::to_string(c.y()) +
                       ", " + std::to_string(c.z()) + ") has inconsistent surfel lists");
     }
@@ -203,6 +205,7 @@ StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& confi
       s.color = {c.surfel_colors(3 * i), c.surfel_colors(3 * i + 1), c.surfel_colors(3 * i + 2)};
       s.count = c.surfel_counts(i);
       s.subcell = static_cast<uint8_t>(c.surfel_subcells(i));
+      if (c.surfel_keyframe_ids_size() != 0) s.keyframe_id = c.surfel_keyframe_ids(i);
       cell.surfels.push_back(s);
     }
     cells[CellKey{c.x(), c.y(), c.z()}] = std::move(cell);

@@ -85,55 +85,64 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
       if (!flipped.ok()) continue;
       lp.polygon = std::move(flipped).value();
     }
-    merge(lp, keyframe.id, stats);
+    merge(lp.cell,
+          MapPolygon{next_polygon_id_++, std::move(lp.polygon), lp.support, Label::kUnknown,
+                     version_, keyframe.id},
+          stats);
     updated.push_back(lp.cell);
   }
   refine(updated, stats);
-  addSurfels(decomposition);
+  addSurfels(decomposition, keyframe.id);
   relabel(stats);
   stats.cells_changed = changedSince(version_ - 1).size();
   if (change_log_.size() > 2 * cells_.size() + 1024) compactChangeLog();
   return stats;
 }
 
-void PolygonMap::merge(const LocalPolygon& local, uint64_t keyframe_id, UpdateStats& stats) {
-  MapCell& cell = cells_[local.cell];
+void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& stats) {
+  MapCell& cell = cells_[key];
   for (MapPolygon& global : cell.polygons) {
-    if (!similar(global.polygon, local.polygon)) continue;
-    auto merged = weightedAverage(global.polygon, global.support, local.polygon, local.support,
-                                  config_.hull_tolerance_m);
+    if (!similar(global.polygon, candidate.polygon)) continue;
+    auto merged = weightedAverage(global.polygon, global.support, candidate.polygon,
+                                  candidate.support, config_.hull_tolerance_m);
     if (!merged) continue;
     global.polygon = std::move(*merged);
-    global.support += local.support;
+    global.support += candidate.support;
     global.version = version_;
-    touch(local.cell, cell);
+    touch(key, cell);
     ++stats.merged;
     return;
   }
-  MapPolygon fresh{next_polygon_id_++, local.polygon, local.support,
-                   Label::kUnknown,    version_,      keyframe_id};
+  candidate.version = version_;
   if (cell.polygons.size() < static_cast<size_t>(config_.n_poly)) {
-    cell.polygons.push_back(std::move(fresh));
+    cell.polygons.push_back(std::move(candidate));
     ++stats.added;
   } else {
     // Dissimilar and no room: the larger support stays.
     auto weakest = std::min_element(
         cell.polygons.begin(), cell.polygons.end(),
         [](const MapPolygon& a, const MapPolygon& b) { return a.support < b.support; });
-    if (weakest->support >= local.support) return;
-    *weakest = std::move(fresh);
+    if (weakest->support >= candidate.support) return;
+    *weakest = std::move(candidate);
     ++stats.replaced;
   }
-  touch(local.cell, cell);
+  touch(key, cell);
 }
 
-void PolygonMap::addSurfels(const CellDecomposition& d) {
+uint8_t PolygonMap::subcellIndex(const Eigen::Vector3f& p_W, const CellKey& key) const {
   const double sub = config_.hybrid.point_cell_size_m;
   const int per_axis = std::max(1, static_cast<int>(std::ceil(config_.cell_size_m / sub - 1e-9)));
+  const Eigen::Vector3d local = (p_W.cast<double>() - key.minCorner(config_.cell_size_m)) / sub;
+  const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
+  const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);
+  const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
+  return static_cast<uint8_t>(std::min(255, (sz * per_axis + sy) * per_axis + sx));
+}
+
+void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   const bool colored = !d.colors.empty();
   for (size_t c = 0; c < d.cells.size(); ++c) {
     MapCell& cell = cells_[d.cells[c]];
-    const Eigen::Vector3d corner = d.cells[c].minCorner(config_.cell_size_m);
     Eigen::Vector3f normal = Eigen::Vector3f::Zero();
     if (!cell.polygons.empty())
       normal = cell.polygons.front().polygon.plane().normal().cast<float>();
@@ -144,12 +153,7 @@ void PolygonMap::addSurfels(const CellDecomposition& d) {
       slot[cell.surfels[s].subcell] = static_cast<int16_t>(s);
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
       const Eigen::Vector3f& p = d.points_W[i];
-      const Eigen::Vector3d local = (p.cast<double>() - corner) / sub;
-      const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
-      const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);
-      const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
-      const uint8_t index =
-          static_cast<uint8_t>(std::min(255, (sz * per_axis + sy) * per_axis + sx));
+      const uint8_t index = subcellIndex(p, d.cells[c]);
       if (slot[index] < 0) {
         if (cell.surfels.size() >= static_cast<size_t>(config_.hybrid.max_points_per_cell)) {
           continue;
@@ -157,6 +161,7 @@ void PolygonMap::addSurfels(const CellDecomposition& d) {
         slot[index] = static_cast<int16_t>(cell.surfels.size());
         cell.surfels.push_back(Surfel{});
         cell.surfels.back().subcell = index;
+        cell.surfels.back().keyframe_id = static_cast<uint32_t>(keyframe_id);
       }
       Surfel* it = &cell.surfels[slot[index]];
       // Running means: revisits refine the surfel instead of adding a duplicate.

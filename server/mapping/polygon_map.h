@@ -37,7 +37,8 @@ struct Surfel {
   Eigen::Vector3f normal_W = Eigen::Vector3f::Zero();  // zero when unknown
   Eigen::Vector3f color = Eigen::Vector3f::Zero();     // RGB in [0, 255]
   uint32_t count = 0;
-  uint8_t subcell = 0;  // index of its point cell inside the map cell
+  uint32_t keyframe_id = 0;  // the keyframe that first saw it (keyframe ids are frame indices)
+  uint8_t subcell = 0;       // index of its point cell inside the map cell
 };
 
 struct MapCell {
@@ -94,17 +95,28 @@ class PolygonMap {
   // similar becomes one "super" polygon. Returns all polygons of that view.
   std::vector<MapPolygon> refinedPolygons() const;
 
+  // Loop closure moved keyframes: the polygons and points anchored to each keyframe of
+  // `corrections` (id -> T_W'_W, new world pose times old inverse) are moved and merged again
+  // into the cells they now fall in, then refined and relabelled, as map version version() + 1;
+  // the cells they left and reached are ordinary changed cells.
+  UpdateStats repose(const std::unordered_map<uint64_t, Pose>& corrections);
+
   // Replaces the whole content (map files): cells, version, next polygon id.
   void restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version);
 
  private:
   bool similar(const ConvexPolygon& a, const ConvexPolygon& b) const;
   void touch(const CellKey& key, MapCell& cell);
-  void merge(const LocalPolygon& local, uint64_t keyframe_id, UpdateStats& stats);
+  // Merges `candidate` into cell `key`: into a similar polygon, else added, else it replaces
+  // the weakest when it has more support.
+  void merge(const CellKey& key, MapPolygon candidate, UpdateStats& stats);
   void refine(const std::vector<CellKey>& updated, UpdateStats& stats);
   void removeBoundaryGhosts(const CellKey& key, MapCell& cell, UpdateStats& stats);
   void relabel(UpdateStats& stats);
-  void addSurfels(const CellDecomposition& cells);
+  void addSurfels(const CellDecomposition& cells, uint64_t keyframe_id);
+  // Adds a whole surfel (a re-posed one) to the cell and point cell its position falls in.
+  void insertSurfel(const Surfel& surfel);
+  uint8_t subcellIndex(const Eigen::Vector3f& p_W, const CellKey& key) const;
   void compactChangeLog();
 
   MappingConfig config_;
