@@ -22,6 +22,10 @@ const metrics::Label kOdometryStage{"stage", "odometry"};
 const metrics::Label kLoopClosureStage{"stage", "loop_closure"};
 using metrics::kStageMetric;
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
+// Keyframes that moved less than this since the map integrated them are not re-posed (under
+// half the 1 cm wire step and its angle at 3 m); their moves add up until they count.
+constexpr double kMinReposeM = 0.005;
+constexpr double kMinReposeRad = 0.005 / 3.0;
 }  // namespace
 
 Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
@@ -49,7 +53,9 @@ Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
       loop_closures_counter_(
           registry.counter("loop_closures", "Loop closures accepted into the pose graph")),
       loop_rejections_counter_(registry.counter(
-          "loop_candidates_rejected", "Loop candidates refused by verification or consistency")) {}
+          "loop_candidates_rejected", "Loop candidates refused by verification or consistency")),
+      map_reposes_counter_(registry.counter(
+          "map_reposes", "Map updates that re-posed cells after a loop closure")) {}
 
 Pipeline::~Pipeline() { stop(); }
 
@@ -230,8 +236,14 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
   }
   if (T_W_C) {
     T_W_C_ = T_W_C;
-    if (listeners_.robot && source_->info().T_B_C)
-      listeners_.robot(*T_W_C * source_->info().T_B_C->inverse());
+    if (listeners_.robot && source_->info().T_B_C) {
+      Pose odometry_to_world;
+      {
+        std::lock_guard lock(mutex_);
+        odometry_to_world = odometry_to_world_;
+      }
+      listeners_.robot(odometry_to_world * *T_W_C * source_->info().T_B_C->inverse());
+    }
     std::lock_guard lock(mutex_);
     trajectory_.push_back({f.timestamp_s, *T_W_C});
     trajectory_keyframes_.push_back(keyframe_odometry_.size());
@@ -254,13 +266,22 @@ void Pipeline::mapperLoop() {
       listeners_.map(map_->version(), streaming::changedCells(*map_, published_version));
     published_version = map_->version();
   };
-  if (map_->version() > 0) publish();  // a loaded map
+  if (map_->version() > 0) publish();                   // a loaded map
+  std::unordered_map<uint64_t, Pose> integrated_T_W_C;  // keyframe id -> pose it was mapped at
   while (auto item = keyframes_.pop()) {
+    if (applyPoseCorrection(integrated_T_W_C)) publish();
+    if (!*item) continue;  // only a wake-up for the correction
     const KeyframeItem& kf = **item;
     {
       metrics::ScopedTimer t(timer);
-      map_->integrate(mapping::Keyframe{kf.id, kf.T_W_C, kf.cloud.points_C, kf.cloud.colors,
+      Pose T_W_C;
+      {
+        std::lock_guard lock(mutex_);
+        T_W_C = odometry_to_world_ * kf.T_W_C;
+      }
+      map_->integrate(mapping::Keyframe{kf.id, T_W_C, kf.cloud.points_C, kf.cloud.colors,
                                         kf.cloud.organized() ? kf.cloud.width : 0});
+      if (loop_closer_) integrated_T_W_C[kf.id] = T_W_C;
     }
     keyframes_counter_.increment();
     map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
@@ -274,6 +295,32 @@ void Pipeline::mapperLoop() {
     map_bytes_ = map_->memoryBytes();
     map_points_ = map_->surfelCount();
   }
+  if (applyPoseCorrection(integrated_T_W_C)) publish();  // the last loop closure
+}
+
+bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C) {
+  std::shared_ptr<const PoseCorrection> correction;
+  {
+    std::lock_guard lock(mutex_);
+    correction = std::move(pending_correction_);
+    if (correction) odometry_to_world_ = correction->odometry_to_world;
+  }
+  if (!correction) return false;
+  std::unordered_map<uint64_t, Pose> moves;  // T_W'_W per keyframe
+  for (const auto& [id, T_W_C] : correction->T_W_C_by_keyframe) {
+    const auto it = integrated_T_W_C.find(id);
+    if (it == integrated_T_W_C.end()) continue;
+    const Pose move = T_W_C * it->second.inverse();
+    if (move.translation().norm() < kMinReposeM && move.angle() < kMinReposeRad) continue;
+    moves.emplace(id, move);
+    it->second = T_W_C;
+  }
+  if (moves.empty()) return false;
+  const mapping::UpdateStats stats = map_->repose(moves);
+  map_reposes_counter_.increment();
+  log::info("map re-posed after loop closure: {} keyframes moved, {} cells changed", moves.size(),
+            stats.cells_changed);
+  return true;
 }
 
 void Pipeline::loopClosureLoop() {
@@ -293,9 +340,21 @@ void Pipeline::loopClosureLoop() {
     for (const auto& c : closures)
       log::info("loop closed: keyframe {} sees keyframe {} ({} inliers, {:.4f} m rms)",
                 c.keyframe_id, c.matched_id, c.check.inliers, c.check.rms_m);
-    std::lock_guard lock(mutex_);
-    loop_stats_ = stats;
+    std::shared_ptr<PoseCorrection> correction;
     if (!closures.empty()) {
+      correction = std::make_shared<PoseCorrection>();
+      for (size_t i = 0; i < loop_closer_->size(); ++i)
+        correction->T_W_C_by_keyframe.emplace_back(loop_closer_->keyframeId(i),
+                                                   loop_closer_->pose(i));
+      const size_t newest = loop_closer_->size() - 1;
+      correction->odometry_to_world =
+          loop_closer_->pose(newest) * loop_closer_->odometryPose(newest).inverse();
+    }
+    {
+      std::lock_guard lock(mutex_);
+      loop_stats_ = stats;
+      if (!correction) continue;
+      pending_correction_ = correction;
       // Keyframes the loop queue dropped, and those gated since, keep their odometry poses.
       for (size_t i = 0; i < loop_closer_->size(); ++i) {
         const auto at = std::lower_bound(keyframe_ids_.begin(), keyframe_ids_.end(),
@@ -303,16 +362,20 @@ void Pipeline::loopClosureLoop() {
         keyframe_optimised_[at - keyframe_ids_.begin()] = loop_closer_->pose(i);
       }
     }
+    // Wake the mapper. When its queue is full it is busy and takes the correction before its
+    // next keyframe anyway.
+    keyframes_.tryPush(nullptr);
   }
 }
 
 void Pipeline::waitUntilDone() {
   if (source_thread_.joinable()) source_thread_.join();
   if (frontend_thread_.joinable()) frontend_thread_.join();
-  keyframes_.close();
+  // Loop closure first: its last correction reaches the mapper before the mapper finishes.
   loop_keyframes_.close();
-  if (mapper_thread_.joinable()) mapper_thread_.join();
   if (loop_thread_.joinable()) loop_thread_.join();
+  keyframes_.close();
+  if (mapper_thread_.joinable()) mapper_thread_.join();
 }
 
 Status Pipeline::loadMap(const std::string& path) {

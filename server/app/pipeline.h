@@ -6,8 +6,9 @@
 // frame starts at the first ground-truth pose when the source has one, else at the floor
 // found in the first frame. With visual odometry and loop_closure.enabled, a loop-closure thread
 // beside the mapper receives every keyframe, closes loops and optimises the pose graph; the
-// trajectory (--trajectory) then follows the optimised keyframes. The map and the robot pose
-// stay in the odometry's frame. Stage timings and counters go to the metrics registry.
+// mapper then re-poses the cells anchored to the keyframes that moved (ordinary changed cells
+// for viewers and the planner) and poses later keyframes in the corrected world, as do the
+// robot pose and --trajectory. Stage timings and counters go to the metrics registry.
 #pragma once
 
 #include <atomic>
@@ -15,6 +16,7 @@
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <thread>
+#include <unordered_map>
 
 #include "app/app_config.h"
 #include "core/bounded_queue.h"
@@ -86,6 +88,13 @@ class Pipeline {
     Pose T_W_C;
     sensors::PointCloud cloud;
   };
+  // The loop closer's optimised keyframe poses, for the mapper (latest wins).
+  struct PoseCorrection {
+    std::vector<std::pair<uint64_t, Pose>> T_W_C_by_keyframe;
+    Pose odometry_to_world;  // T_W_C = odometry_to_world * T_W_C (odometry), newest keyframe
+  };
+  // Applies a pending correction to the map (mapper thread); true when the map changed.
+  bool applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C);
   // A keyframe for loop closure: its odometry pose and images.
   struct LoopItem {
     uint64_t id;
@@ -99,6 +108,8 @@ class Pipeline {
   std::unique_ptr<sensors::FrameSource> source_;
   std::unique_ptr<stereo::StereoMatcher> matcher_;
   BoundedQueue<std::shared_ptr<sensors::Frame>> frames_{4};
+  // Keyframes for the mapper in the odometry's frame; a null item only wakes the mapper for a
+  // pending pose correction.
   BoundedQueue<std::shared_ptr<KeyframeItem>> keyframes_{8};
   std::unique_ptr<mapping::PolygonMap> map_;
   odometry::KeyframeGate gate_;
@@ -114,6 +125,8 @@ class Pipeline {
   std::vector<uint64_t> keyframe_ids_;  // increasing
   std::vector<Pose> keyframe_odometry_, keyframe_optimised_;
   odometry::LoopClosureStats loop_stats_;
+  std::shared_ptr<const PoseCorrection> pending_correction_;
+  Pose odometry_to_world_;  // the correction the map follows (robot pose, new keyframes)
   std::thread source_thread_, frontend_thread_, mapper_thread_, loop_thread_;
   std::atomic<bool> stopping_{false};
   bool realtime_ = true;  // live pacing: full queues drop; replays wait instead
@@ -135,6 +148,7 @@ class Pipeline {
   metrics::Counter& imu_fill_in_counter_;
   metrics::Counter& loop_closures_counter_;
   metrics::Counter& loop_rejections_counter_;
+  metrics::Counter& map_reposes_counter_;
 };
 
 // Writes poses as TUM lines "timestamp tx ty tz qx qy qz qw" (atomic: temp file + rename).

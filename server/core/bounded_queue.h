@@ -36,6 +36,17 @@ class BoundedQueue {
     return true;
   }
 
+  // Adds the item only when there is room (dropping nothing); false when full or closed.
+  bool tryPush(T item) {
+    {
+      std::lock_guard lock(mutex_);
+      if (closed_ || items_.size() == capacity_) return false;
+      items_.push_back(std::move(item));
+    }
+    ready_.notify_one();
+    return true;
+  }
+
   // Waits while the queue is full; returns false if it is (or gets) closed.
   bool pushWait(T item) {
     {

@@ -78,6 +78,10 @@ size_t LoopCloser::size() const { return impl_->keyframes.size(); }
 
 uint64_t LoopCloser::keyframeId(size_t index) const { return impl_->keyframes[index].id; }
 
+const Pose& LoopCloser::odometryPose(size_t index) const {
+  return impl_->keyframes[index].T_W_C_odometry;
+}
+
 std::shared_ptr<const KeyframeFeatures> LoopCloser::extract(const GrayImage& gray,
                                                             const DepthImage& depth) {
   auto features = std::make_shared<KeyframeFeatures>();

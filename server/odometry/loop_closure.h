@@ -77,8 +77,9 @@ class LoopCloser {
 
   size_t size() const;
   uint64_t keyframeId(size_t index) const;
-  // The optimised T_W_C of the keyframe at `index` (order of addKeyframe).
+  // The optimised T_W_C of the keyframe at `index` (order of addKeyframe), and the odometry's.
   const Pose& pose(size_t index) const { return graph_.pose(index); }
+  const Pose& odometryPose(size_t index) const;
   const LoopClosureStats& stats() const { return stats_; }
 
  private:
