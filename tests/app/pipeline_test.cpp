@@ -49,7 +49,8 @@ Replay replay(const std::vector<std::string>& overrides) {
 // Odometry that drifts on synthetic:loop (RANSAC alone on 150 features: 0.36 m ATE over the
 // 32 m loop). Measured: ATE 0.355 m without loop closure, 0.218 m with it (the correction can
 // only spread the drift over the loop; most of it comes from two corners); the map re-posed
-// after each closure has 39 duplicate surfaces against 533 without.
+// after each closure has 34 to 39 duplicate surfaces (when corrections land varies) against
+// 533 without.
 TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   const std::vector<std::string> drifting = {"source.uri=synthetic:loop", "odometry.icp_alpha=1",
                                              "odometry.max_features=150"};

@@ -69,6 +69,7 @@ TEST(MapFileTest, SaveLoadRoundTrip) {
     if (!cell.surfels.empty()) {
       EXPECT_TRUE(other->surfels[0].position_W.isApprox(cell.surfels[0].position_W));
       EXPECT_EQ(other->surfels[0].count, cell.surfels[0].count);
+      EXPECT_EQ(other->surfels[0].keyframe_id, 7u);  // the anchor for loop closure
     }
   }
   EXPECT_EQ(loaded->changedSince(0).size(), map.changedSince(0).size());
