@@ -169,24 +169,25 @@ void Pipeline::frontendLoop() {
       if (!T_W_C) {
         unposed_frames_counter_.increment();
       } else if (gate_.accept(*T_W_C)) {
+        const uint64_t keyframe_id = keyframe_id_base_ + static_cast<uint64_t>(f.index);
         if (loop_closer_) {
           {
             std::lock_guard lock(mutex_);
-            keyframe_ids_.push_back(static_cast<uint64_t>(f.index));
+            keyframe_ids_.push_back(keyframe_id);
             keyframe_odometry_.push_back(*T_W_C);
             keyframe_optimised_.push_back(*T_W_C);
             trajectory_keyframes_.back() = keyframe_odometry_.size();
           }
-          auto loop_item = std::make_shared<LoopItem>(
-              LoopItem{static_cast<uint64_t>(f.index), *T_W_C, f.gray, f.depth});
+          auto loop_item =
+              std::make_shared<LoopItem>(LoopItem{keyframe_id, *T_W_C, f.gray, f.depth});
           if (realtime_) {
             loop_keyframes_.push(std::move(loop_item));
           } else {
             loop_keyframes_.pushWait(std::move(loop_item));
           }
         }
-        auto item = std::make_shared<KeyframeItem>(
-            KeyframeItem{static_cast<uint64_t>(f.index), *T_W_C, std::move(*cloud)});
+        auto item =
+            std::make_shared<KeyframeItem>(KeyframeItem{keyframe_id, *T_W_C, std::move(*cloud)});
         if (realtime_) {
           const uint64_t dropped_before = keyframes_.dropped();
           keyframes_.push(std::move(item));
@@ -390,6 +391,14 @@ Status Pipeline::loadMap(const std::string& path) {
   FLATLAND_CHECK(!mapper_thread_.joinable(), "loadMap() before start()");
   ASSIGN_OR_RETURN(mapping::PolygonMap map, mapping::loadMap(path, config_.mapping));
   *map_ = std::move(map);
+  // This session's keyframe ids come after the anchors of the stored map, so that a loop
+  // closure never moves what an earlier session mapped.
+  for (const auto& [key, cell] : map_->cells()) {
+    for (const auto& p : cell.polygons)
+      keyframe_id_base_ = std::max(keyframe_id_base_, p.keyframe_id + 1);
+    for (const auto& s : cell.surfels)
+      keyframe_id_base_ = std::max<uint64_t>(keyframe_id_base_, s.keyframe_id + 1);
+  }
   log::info("map {} loaded: version {}, {} cells, {} polygons", path, map_->version(),
             map_->cells().size(), map_->polygonCount());
   return okStatus();

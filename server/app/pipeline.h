@@ -126,7 +126,8 @@ class Pipeline {
   std::vector<Pose> keyframe_odometry_, keyframe_optimised_;
   odometry::LoopClosureStats loop_stats_;
   std::shared_ptr<const PoseCorrection> pending_correction_;
-  Pose odometry_to_world_;  // the correction the map follows (robot pose, new keyframes)
+  Pose odometry_to_world_;         // the correction the map follows (robot pose, new keyframes)
+  uint64_t keyframe_id_base_ = 0;  // keyframe id = base + frame index (base: after a loaded map)
   std::thread source_thread_, frontend_thread_, mapper_thread_, loop_thread_;
   std::atomic<bool> stopping_{false};
   bool realtime_ = true;  // live pacing: full queues drop; replays wait instead
