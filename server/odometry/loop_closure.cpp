@@ -248,7 +248,8 @@ std::vector<LoopClosure> LoopCloser::addKeyframe(uint64_t id, const Pose& T_W_C_
       continue;
     }
     // Perceptual aliasing (repeated texture, look-alike walls) passes verification: a closure
-    // must also agree with the graph within the drift the odometry can have built up since.
+    // must also agree with the graph in position within the drift the odometry can have built up
+    // since.
     const double sigma = s.config.loop_sigma_m;
     const Pose predicted = graph_.pose(j).inverse() * graph_.pose(index);
     const double drift_m =

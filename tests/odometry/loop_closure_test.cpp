@@ -13,7 +13,7 @@
 namespace flatland::odometry {
 namespace {
 
-std::unique_ptr<sensors::FrameSource> openLoop(int64_t max_frames = 0) {
+std::unique_ptr<sensors::SyntheticSource> openLoop(int64_t max_frames = 0) {
   auto source = sensors::SyntheticSource::open(
       flatland::testing::sourcePath("config/worlds/loop.yaml"), {}, max_frames);
   EXPECT_TRUE(source.ok()) << source.status().message();
@@ -82,29 +82,24 @@ TEST(LoopClosureTest, ClosingTheLoopRemovesMostOfTheOdometryDrift) {
 TEST(LoopClosureTest, VerificationRefusesAFalseCandidateAndMeasuresATrueOne) {
   auto source = openLoop(500);
   LoopCloser closer(LoopClosureConfig{}, OdometryConfig{}, source->info().camera);
-  sensors::Frame frame, first;
+  sensors::Frame first, frame;
   ASSERT_TRUE(source->next(first).value());
   closer.addKeyframe(0, *first.T_W_C_true, first.gray, first.depth);
-  bool checked_near = false, checked_far = false;
-  while (source->next(frame).value()) {
-    if (frame.index == 10) {  // 0.33 m further along the same side
-      const LoopCheck check =
-          closer.verify(0, *closer.extract(frame.gray, frame.depth), frame.depth);
-      ASSERT_TRUE(check.accepted) << check.reason;
-      const Pose truth = first.T_W_C_true->inverse() * *frame.T_W_C_true;
-      EXPECT_LT((truth.translation() - check.T_old_new.translation()).norm(), 0.02);
-      EXPECT_LT((truth.inverse() * check.T_old_new).angle(), 0.01);
-      checked_near = true;
-    }
-    if (frame.index == 480) {  // the far side of the loop, looking the other way
-      const LoopCheck check =
-          closer.verify(0, *closer.extract(frame.gray, frame.depth), frame.depth);
-      EXPECT_FALSE(check.accepted) << check.inliers << " inliers, rms " << check.rms_m;
-      EXPECT_FALSE(check.reason.empty());
-      checked_far = true;
-    }
-  }
-  EXPECT_TRUE(checked_near && checked_far);
+  auto verifyFrame = [&](int64_t index) {
+    source->seek(index);
+    EXPECT_TRUE(source->next(frame).value());
+    return closer.verify(0, *closer.extract(frame.gray, frame.depth), frame.depth);
+  };
+
+  const LoopCheck near = verifyFrame(10);  // 0.33 m further along the same side
+  ASSERT_TRUE(near.accepted) << near.reason;
+  const Pose truth = first.T_W_C_true->inverse() * *frame.T_W_C_true;
+  EXPECT_LT((truth.translation() - near.T_old_new.translation()).norm(), 0.02);
+  EXPECT_LT((truth.inverse() * near.T_old_new).angle(), 0.01);
+
+  const LoopCheck far = verifyFrame(480);  // the far side of the loop, looking the other way
+  EXPECT_FALSE(far.accepted) << far.inliers << " inliers, rms " << far.rms_m;
+  EXPECT_FALSE(far.reason.empty());
 }
 
 }  // namespace
