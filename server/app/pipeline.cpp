@@ -169,6 +169,10 @@ void Pipeline::frontendLoop() {
       if (!T_W_C) {
         unposed_frames_counter_.increment();
       } else if (gate_.accept(*T_W_C)) {
+        {
+          std::lock_guard lock(mutex_);
+          ++keyframes_gated_;
+        }
         const uint64_t keyframe_id = keyframe_id_base_ + static_cast<uint64_t>(f.index);
         if (loop_closer_) {
           {
@@ -349,6 +353,7 @@ void Pipeline::loopClosureLoop() {
     for (const auto& c : closures)
       log::info("loop closed: keyframe {} sees keyframe {} ({} inliers, {:.4f} m rms)",
                 c.keyframe_id, c.matched_id, c.check.inliers, c.check.rms_m);
+    if (!closures.empty() && listeners_.loop_closure) listeners_.loop_closure(closures);
     std::shared_ptr<PoseCorrection> correction;
     if (!closures.empty()) {
       correction = std::make_shared<PoseCorrection>();
@@ -455,7 +460,8 @@ nlohmann::json Pipeline::statusJson() const {
             {"stairs_flights", map_stairs_},
             {"memory_bytes", map_bytes_},
             {"points", map_points_},
-            {"keyframes", keyframes_mapped_}}},
+            {"keyframes", keyframes_mapped_},
+            {"keyframes_gated", keyframes_gated_}}},
           {"loop_closure",
            {{"enabled", loop_closer_ != nullptr},
             {"keyframes", loop_stats_.keyframes},

@@ -61,13 +61,16 @@ class Pipeline {
   const sensors::SourceInfo& sourceInfo() const { return source_->info(); }
   // Before start(): `terrain` gets the map's polygons after every keyframe and `map` the cells
   // it changed (mapper thread); `robot` gets the robot base's pose T_W_B after every frame
-  // when the source knows the camera mount (frontend thread). Any may be empty.
+  // when the source knows the camera mount (frontend thread); `loop_closure` gets the loops a
+  // keyframe closed before the mapper gets the correction (loop-closure thread, so a slow
+  // listener delays only loop closure). Any may be empty.
   struct Listeners {
     std::function<void(std::shared_ptr<const std::vector<planning::TerrainPolygon>>,
                        uint64_t version)>
         terrain;
     std::function<void(uint64_t version, std::vector<streaming::CellChange> changed)> map;
     std::function<void(const Pose& T_W_B)> robot;
+    std::function<void(const std::vector<odometry::LoopClosure>& closures)> loop_closure;
   };
   void setListeners(Listeners listeners);
   // Starts from a stored map instead of an empty one (before start()).
@@ -134,7 +137,7 @@ class Pipeline {
   mutable std::mutex mutex_;
   std::vector<StampedPose> ground_truth_;
   Status source_status_;
-  int64_t frames_read_ = 0, frames_processed_ = 0, keyframes_mapped_ = 0;
+  int64_t frames_read_ = 0, frames_processed_ = 0, keyframes_gated_ = 0, keyframes_mapped_ = 0;
   uint64_t map_version_ = 0;
   size_t map_cells_ = 0, map_polygons_ = 0, map_stairs_ = 0, map_bytes_ = 0, map_points_ = 0;
   metrics::Counter& frames_read_counter_;

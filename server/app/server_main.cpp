@@ -127,6 +127,7 @@ int main(int argc, char** argv) {
         .map = [&streamer](uint64_t version,
                            auto changed) { streamer.publish(version, std::move(changed)); },
         .robot = [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); },
+        .loop_closure = {},  // the pipeline logs and counts them
     });
     planner.start();
     service::Backend backend{

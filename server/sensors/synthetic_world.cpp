@@ -192,7 +192,9 @@ Status TrajectorySpec::validate() const {
   if (waypoints.size() == 1 && static_frames <= 0) {
     return fieldError("static_frames", "a single waypoint needs static_frames > 0");
   }
+  if (laps != 1 && !closed) return fieldError("laps", "only a closed trajectory goes round");
   return config::firstError({config::requirePositive("speed_m_s", speed_m_s),
+                             config::requirePositive("laps", laps),
                              config::requireNonNegative("static_frames", static_frames)});
 }
 

@@ -93,6 +93,7 @@ struct TrajectorySpec {
   std::vector<std::vector<double>> waypoints;
   double speed_m_s = 0.5;
   bool closed = false;        // return to the first waypoint (loops)
+  int laps = 1;               // closed: how many times round
   int static_frames = 0;      // with one waypoint: how many frames to stand still
   double static_yaw_deg = 0;  // heading when standing still
 
@@ -101,6 +102,7 @@ struct TrajectorySpec {
     f("waypoints", waypoints);
     f("speed_m_s", speed_m_s);
     f("closed", closed);
+    f("laps", laps);
     f("static_frames", static_frames);
     f("static_yaw_deg", static_yaw_deg);
   }

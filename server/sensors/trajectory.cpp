@@ -15,7 +15,14 @@ Trajectory::Trajectory(const TrajectorySpec& spec)
       static_yaw_rad_(spec.static_yaw_deg * M_PI / 180.0),
       closed_(spec.closed) {
   for (const auto& w : spec.waypoints) points_.emplace_back(w[0], w[1], w[2]);
-  if (closed_ && points_.size() > 1) points_.push_back(points_.front());
+  if (closed_ && points_.size() > 1) {
+    // Lap after lap: the waypoint sequence stays periodic, so the spline wraps as for one lap.
+    const size_t per_lap = points_.size();
+    for (int lap = 1; lap < spec.laps; ++lap) {
+      for (size_t i = 0; i < per_lap; ++i) points_.push_back(points_[i]);
+    }
+    points_.push_back(points_.front());
+  }
   cumulative_m_.push_back(0);
   for (size_t i = 1; i < points_.size(); ++i) {
     cumulative_m_.push_back(cumulative_m_.back() + (points_[i] - points_[i - 1]).norm());

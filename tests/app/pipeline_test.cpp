@@ -3,9 +3,12 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <future>
+#include <thread>
 
 #include "mapping/label_evaluation.h"
 #include "mapping/map_file.h"
@@ -69,6 +72,74 @@ TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   EXPECT_LT(with.ate_m, 0.75 * open.ate_m);
   EXPECT_LE(with.duplicate_surfaces, 0.2 * open.duplicate_surfaces);
   EXPECT_EQ(with.status["loop_closure"]["keyframes"], with.status["map"]["keyframes"]);
+}
+
+// Loop closure runs beside the mapper, never on its critical path: live, two laps of
+// synthetic:loop, the first loop closure holds the loop-closure thread for 3 s (far longer than
+// an optimisation, 10 ms in bench_odometry), and the mapper must keep mapping the keyframes the
+// frontend gates meanwhile. Were the mapper waiting for loop closure, it would map none of them.
+TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
+  // Two laps, so that the first closure leaves time for the hold before the source ends.
+  const std::filesystem::path worlds = ::testing::TempDir() + "pipeline_test_worlds";
+  std::filesystem::create_directories(worlds);
+  {
+    std::ifstream in(flatland::testing::sourcePath("config/worlds/loop.yaml"));
+    std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    const std::string closed = "  closed: true\n";
+    ASSERT_NE(yaml.find(closed), std::string::npos);
+    yaml.replace(yaml.find(closed), closed.size(), closed + "  laps: 2\n");
+    std::ofstream(worlds / "loop.yaml") << yaml;
+  }
+  auto config = loadAppConfig(flatland::testing::sourcePath("config/default.yaml"),
+                              {"source.uri=synthetic:loop"});
+  ASSERT_TRUE(config.ok()) << config.status().message();
+  config->source.worlds_dir = worlds.string();
+  metrics::Registry registry;
+  Pipeline pipeline(*config, registry);
+  ASSERT_TRUE(pipeline.open().ok());
+  struct Counts {
+    int64_t gated, mapped;
+  };
+  auto counts = [&pipeline] {
+    const nlohmann::json status = pipeline.statusJson();
+    return Counts{status["map"]["keyframes_gated"].get<int64_t>(),
+                  status["map"]["keyframes"].get<int64_t>()};
+  };
+  std::optional<Counts> before, after;
+  double seconds_before_hold = 0;
+  std::promise<void> held;
+  const auto start = std::chrono::steady_clock::now();
+  Pipeline::Listeners listeners;
+  listeners.loop_closure = [&](const std::vector<odometry::LoopClosure>&) {
+    if (before) return;
+    before = counts();
+    seconds_before_hold =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::this_thread::sleep_for(std::chrono::seconds(3));
+    after = counts();
+    held.set_value();
+  };
+  pipeline.setListeners(std::move(listeners));
+  pipeline.start(/*realtime=*/true);
+  held.get_future().wait_for(std::chrono::seconds(120));
+  pipeline.stop();
+  ASSERT_TRUE(before && after) << "no loop closed";
+  const int64_t gated = after->gated - before->gated, mapped = after->mapped - before->mapped;
+  std::printf(
+      "before the first loop closure (%.1f s): %lld keyframes gated, %lld mapped; in the 3 s "
+      "it held loop closure: %lld gated, %lld mapped\n",
+      seconds_before_hold, static_cast<long long>(before->gated),
+      static_cast<long long>(before->mapped), static_cast<long long>(gated),
+      static_cast<long long>(mapped));
+  // The frontend goes on gating at its rate (the loop-closure queue drops its oldest keyframe),
+  // and the mapper maps what it gates.
+  const double gated_per_s_before = static_cast<double>(before->gated) / seconds_before_hold;
+  EXPECT_GE(static_cast<double>(gated), 0.5 * 3 * gated_per_s_before)
+      << "the frontend waits for loop closure";
+  EXPECT_GE(mapped, 0.9 * static_cast<double>(gated));
+  EXPECT_GT(registry.counter("map_reposes", "").value(), 0)
+      << "the correction never reached the map";
+  std::filesystem::remove_all(worlds);
 }
 
 }  // namespace

@@ -105,6 +105,31 @@ TEST(SyntheticTest, LabelsOfStairsAndWalls) {
   EXPECT_GT(counts[static_cast<int>(Label::kVertical)], 1000);  // side wall
 }
 
+TEST(SyntheticTest, ClosedTrajectoryGoesRoundLapAfterLap) {
+  TrajectorySpec spec;
+  spec.waypoints = {{-4, -4, 0}, {4, -4, 0}, {4, 4, 0}, {-4, 4, 0}};
+  spec.speed_m_s = 1.0;
+  spec.closed = true;
+  const Trajectory one_lap(spec);
+  spec.laps = 3;
+  ASSERT_TRUE(spec.validate().ok());
+  const Trajectory three_laps(spec);
+  EXPECT_NEAR(three_laps.length_m(), 3 * one_lap.length_m(), 1e-9);
+  for (double t = 0.5; t < one_lap.duration_s(); t += 1.3) {
+    for (int lap = 1; lap < 3; ++lap) {
+      const double t_later = t + lap * one_lap.duration_s();
+      const Pose difference = one_lap.T_W_B(t).inverse() * three_laps.T_W_B(t_later);
+      EXPECT_LT(difference.translation().norm(), 1e-9);
+      EXPECT_LT(difference.angle(), 1e-6);
+    }
+  }
+  spec.closed = false;
+  EXPECT_FALSE(spec.validate().ok()) << "laps on an open trajectory";
+  spec.closed = true;
+  spec.laps = 0;
+  EXPECT_FALSE(spec.validate().ok());
+}
+
 TEST(SyntheticTest, StereoNoiseGrowsWithSquareOfRange) {
   SyntheticNoiseConfig noise = noNoise();
   noise.depth_model = "stereo";
