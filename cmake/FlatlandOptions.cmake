@@ -3,6 +3,7 @@ option(FLATLAND_BUILD_TESTS "Build the tests and benchmarks" ON)
 option(FLATLAND_WERROR "Treat warnings in Flatland's own code as errors" OFF)
 set(FLATLAND_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
 set_property(CACHE FLATLAND_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
+option(FLATLAND_FUZZ "Build the libFuzzer targets (clang; every target gets coverage, ASan, UBSan)" OFF)
 
 # Never -march=native: Debian's PCL is built for generic x86-64 and Eigen's alignment
 # assumptions must match it, or binaries crash.
@@ -18,6 +19,15 @@ if(FLATLAND_SANITIZE)
   endif()
   add_compile_options(-fsanitize=${FLATLAND_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all)
   add_link_options(-fsanitize=${FLATLAND_SANITIZE})
+endif()
+
+if(FLATLAND_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "FLATLAND_FUZZ needs clang (configure with -DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=all)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 # Warnings for our own targets only (generated and third-party code is left alone).

@@ -128,7 +128,8 @@ std::string Registry::renderPrometheus() const {
   std::ostringstream out;
   for (const auto& [name, f] : families_) {
     const std::string base = "flatland_" + name;
-    auto labels = [&](const std::string& value, const std::string& extra = {}) {
+    // Explicit captures: clang before 16 cannot capture structured bindings implicitly.
+    auto labels = [&f = f](const std::string& value, const std::string& extra = {}) {
       std::string l;
       if (!f.label_key.empty()) l = f.label_key + "=\"" + escapeLabel(value) + "\"";
       if (!extra.empty()) l += (l.empty() ? "" : ",") + extra;
@@ -182,7 +183,8 @@ std::string Registry::renderJson() const {
   nlohmann::json histograms = nlohmann::json::object();
   for (const auto& [name, f] : families_) {
     // Unlabelled metrics are plain values; labelled ones map label value -> value.
-    auto put = [&](nlohmann::json& section, const std::string& value, nlohmann::json v) {
+    auto put = [&name = name, &f = f](nlohmann::json& section, const std::string& value,
+                                      nlohmann::json v) {
       if (f.label_key.empty()) {
         section[name] = std::move(v);
       } else {

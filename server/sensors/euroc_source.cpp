@@ -3,6 +3,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Core>  // before opencv2/core/eigen.hpp, which needs it
+#include <charconv>
 #include <filesystem>
 #include <fstream>
 #include <opencv2/calib3d.hpp>
@@ -91,8 +92,14 @@ StatusOr<std::vector<std::pair<int64_t, std::string>>> readImageList(const std::
       return invalidArgument(path + ":" + std::to_string(line.number) +
                              ": expected 'timestamp,filename'");
     }
-    ASSIGN_OR_RETURN(double t, parseNumber(fields[0], path, line.number));
-    out.emplace_back(static_cast<int64_t>(t), fields[1]);
+    int64_t stamp_ns = 0;
+    const char* end = fields[0].data() + fields[0].size();
+    if (const auto [at, ec] = std::from_chars(fields[0].data(), end, stamp_ns);
+        ec != std::errc() || at != end || stamp_ns < 0) {
+      return invalidArgument(path + ":" + std::to_string(line.number) + ": timestamp '" +
+                             fields[0] + "' is not a whole number of nanoseconds");
+    }
+    out.emplace_back(stamp_ns, fields[1]);
   }
   return out;
 }

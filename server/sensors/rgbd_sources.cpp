@@ -58,6 +58,8 @@ StatusOr<std::vector<Stamped>> readStampedList(const std::string& path) {
   std::vector<Stamped> out;
   for (const auto& line : lines) {
     auto fields = splitFields(line.text);
+    if (fields.empty())
+      return invalidArgument(path + ":" + std::to_string(line.number) + ": no timestamp");
     ASSIGN_OR_RETURN(double t, parseNumber(fields[0], path, line.number));
     if (!out.empty() && !(t > out.back().t)) {
       return invalidArgument(path + ":" + std::to_string(line.number) +
@@ -170,10 +172,12 @@ StatusOr<SourcePtr> openTum(const std::string& dir, int64_t max_frames) {
       return invalidArgument(rgb_path + ":" + std::to_string(r.line) + ": no file name");
     const auto d = nearest(depth, r.t, kTumMaxAssociationGap_s);
     if (!d) continue;  // the TUM tools drop frames without a depth partner
+    if (depth[*d].fields.empty())
+      return invalidArgument(depth_path + ":" + std::to_string(depth[*d].line) + ": no file name");
     FrameFiles f;
     f.timestamp_s = r.t;
     f.color = joinPath(dir, r.fields[0]);
-    f.depth = joinPath(dir, depth[*d].fields.at(0));
+    f.depth = joinPath(dir, depth[*d].fields[0]);
     if (const auto g = nearest(truth, r.t, kTumMaxAssociationGap_s)) {
       ASSIGN_OR_RETURN(auto v, parseNumbers(truth[*g].fields, 0, truth_path, truth[*g].line));
       f.T_W_C_true = poseFromTum(v);

@@ -230,6 +230,26 @@ TEST(EurocTest, RectifiesAndReadsImu) {
   EXPECT_NEAR((accel / samples).norm(), 9.81, 0.1);  // almost static: gravity only
 }
 
+// A timestamp beyond int64 nanoseconds was cast from double (undefined behaviour, found by
+// fuzz_datasets); now it is an error naming the file, the line and the field.
+TEST(EurocTest, TimestampThatIsNotWholeNanosecondsIsNamed) {
+  FLATLAND_REQUIRE_DATA();
+  const fs::path src = dataPath("stereo-imu/euroc-v1-01-micro/mav0");
+  const fs::path dir = scratchDir("euroc_bad");
+  for (const char* cam : {"cam0", "cam1"}) {
+    fs::create_directories(dir / "mav0" / cam);
+    fs::copy_file(src / cam / "sensor.yaml", dir / "mav0" / cam / "sensor.yaml");
+  }
+  std::ofstream(dir / "mav0/cam0/data.csv") << "#timestamp [ns],filename\n1e127,a.png\n";
+  auto source = open("euroc:" + dir.string());
+  ASSERT_FALSE(source.ok());
+  EXPECT_NE(source.status().message().find(
+                "cam0/data.csv:2: timestamp '1e127' is not a whole number of nanoseconds"),
+            std::string::npos)
+      << source.status().message();
+  fs::remove_all(dir);
+}
+
 TEST(MiddleburyTest, MotorcycleWithPfmTruth) {
   FLATLAND_REQUIRE_DATA();
   auto source = open("middlebury:" + dataPath("stereo/middlebury-motorcycle"));
@@ -314,6 +334,49 @@ TEST(PcdTest, CorruptCloudIsAnError) {
   const auto got = (*source)->next(frame);
   ASSERT_FALSE(got.ok());
   EXPECT_NE(got.status().message().find("broken.pcd"), std::string::npos);
+  fs::remove_all(dir);
+}
+
+// PCL's reader crashed on headers like these (found by fuzz_datasets); each is now a DataLoss
+// naming the file and what is wrong.
+TEST(PcdTest, MalformedHeadersAreNamedErrors) {
+  const fs::path dir = scratchDir("pcd_header");
+  const std::string fields = "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n";
+  const std::string viewpoint = "VIEWPOINT 0 0 0 1 0 0 0\n";
+  auto header = [&](const std::string& size, const std::string& type, int width, int height,
+                    int points, const std::string& data) {
+    return "VERSION 0.7\nFIELDS x y z\nSIZE " + size + "\nTYPE " + type + "\nCOUNT 1 1 1\nWIDTH " +
+           std::to_string(width) + "\nHEIGHT " + std::to_string(height) + "\n" + viewpoint +
+           "POINTS " + std::to_string(points) + "\nDATA " + data + "\n";
+  };
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {fields + "WIDTH 2\nHEIGLT 2\n" + viewpoint + "POINTS 4\nDATA asciiJ0 0 1\n",
+       "expected the HEIGHT line"},
+      {"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 1\nHEIGHT 1\n" + viewpoint +
+           "POINTS 1\nDATA ascii\n1 2 3\n",
+       "expected the COUNT line"},
+      {fields + "WIDTH 2\nHEIGHT 2\n", "no VIEWPOINT line"},
+      {header("4 4", "F F F", 1, 1, 1, "ascii") + "1 2 3\n", "different numbers of fields"},
+      {header("4 4 4", "F F F", 2, 2, 5, "ascii"), "WIDTH x HEIGHT must equal POINTS"},
+      {header("4 4 4", "F F F", 1, 1, 1, "ascii1"), "DATA is not"},
+      {header("4 4 4", "F F F", 100, 1, 100, "binary") + std::string(40, 'x'),
+       "truncated: 100 points need 1200 bytes"},
+      {header("4 4 3", "F F F", 1, 1, 1, "ascii"), "SIZE of z is not 1, 2, 4 or 8"},
+      {header("2 4 4", "F F F", 1, 1, 1, "ascii") + "1 2 3\n",
+       "SIZE of x is not 4 or 8 for a float"},
+      {header("4 4 4", "F F F", 2, 1, 2, "ascii") + "1 2 3\n1 P 2 .C\n",
+       "ascii row 2 does not have 3 values"},
+  };
+  for (const auto& [text, error] : cases) {
+    std::ofstream(dir / "cloud.pcd", std::ios::trunc) << text;
+    auto source = open("pcd:" + dir.string());
+    ASSERT_TRUE(source.ok());
+    Frame frame;
+    const auto got = (*source)->next(frame);
+    ASSERT_FALSE(got.ok()) << error;
+    EXPECT_NE(got.status().message().find("cloud.pcd: "), std::string::npos);
+    EXPECT_NE(got.status().message().find(error), std::string::npos) << got.status().message();
+  }
   fs::remove_all(dir);
 }
 
