@@ -37,10 +37,10 @@ CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span
   return out;
 }
 
-LocalModelBuilder::LocalModelBuilder(const MappingConfig& config, uint32_t seed)
-    : config_(config), rng_(seed) {}
+LocalModelBuilder::LocalModelBuilder(const MappingConfig& config) : config_(config) {}
 
-std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cells) {
+std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cells, uint32_t seed) {
+  std::mt19937 rng(seed);
   std::vector<LocalPolygon> out;
   std::vector<Eigen::Vector3f> remaining;
   std::vector<Eigen::Vector3d> inlier_points;
@@ -51,7 +51,7 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
     for (int k = 0; k < config_.n_poly && remaining.size() > static_cast<size_t>(config_.n_min);
          ++k) {
       const RmsacResult fit = fitPlaneRmsac(remaining, config_.rmsac_inlier_m,
-                                            config_.rmsac_iterations, config_.rmsac_pretest, rng_);
+                                            config_.rmsac_iterations, config_.rmsac_pretest, rng);
       if (!fit.found || fit.inliers.size() <= static_cast<size_t>(config_.n_min)) break;
       if (fit.minor_spread_m < config_.min_polygon_width_m) break;  // a sliver: plane undetermined
       inlier_points.clear();

@@ -38,13 +38,14 @@ CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span
 
 class LocalModelBuilder {
  public:
-  explicit LocalModelBuilder(const MappingConfig& config, uint32_t seed = 1);
-  // Polygons of every cell with more than n_min points, in cell-key order.
-  std::vector<LocalPolygon> build(const CellDecomposition& cells);
+  explicit LocalModelBuilder(const MappingConfig& config);
+  // Polygons of every cell with more than n_min points, in cell-key order. RMSAC samples
+  // from `seed` alone (the keyframe's id), so a keyframe gives the same polygons whatever
+  // came before it: a replay resumed after a restart builds the map an unbroken one builds.
+  std::vector<LocalPolygon> build(const CellDecomposition& cells, uint32_t seed);
 
  private:
   MappingConfig config_;
-  std::mt19937 rng_;
 };
 
 }  // namespace flatland::mapping

@@ -73,7 +73,8 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
   }
   const CellDecomposition decomposition = decompose(points_W, colors, config_.cell_size_m);
 
-  std::vector<LocalPolygon> local = local_builder_.build(decomposition);
+  std::vector<LocalPolygon> local =
+      local_builder_.build(decomposition, static_cast<uint32_t>(keyframe.id));
   stats.local_polygons = local.size();
   const Eigen::Vector3d camera_W = keyframe.T_W_C.translation();
   std::vector<CellKey> updated;
@@ -231,8 +232,8 @@ size_t PolygonMap::memoryBytes() const {
   return bytes;
 }
 
-void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells,
-                         uint64_t version) {
+void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version,
+                         uint64_t next_polygon_id) {
   cells_ = std::move(cells);
   version_ = version;
   change_log_.clear();
@@ -241,6 +242,7 @@ void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells
     change_log_.emplace_back(cell.version, key);
     for (const auto& p : cell.polygons) next_polygon_id_ = std::max(next_polygon_id_, p.id + 1);
   }
+  next_polygon_id_ = std::max(next_polygon_id_, next_polygon_id);
   std::sort(change_log_.begin(), change_log_.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
   stairs_.clear();

@@ -74,7 +74,10 @@ void BM_FlatlandLocalModel(benchmark::State& state) {
   const auto& kfs = keyframes();
   LocalModelBuilder builder(config());
   size_t i = 0, polygons = 0;
-  for (auto _ : state) polygons += builder.build(kfs[i++ % kfs.size()].cells).size();
+  for (auto _ : state) {
+    const size_t k = i++ % kfs.size();
+    polygons += builder.build(kfs[k].cells, static_cast<uint32_t>(k)).size();
+  }
   state.counters["polygons_per_keyframe"] = static_cast<double>(polygons) / state.iterations();
 }
 
