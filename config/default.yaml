@@ -158,3 +158,7 @@ service:
   deadman_timeout_ms: 500         # stop the robot without fresh teleop commands (JFR 2009 section 7)
   lease_timeout_ms: 2000          # control lease lapses without heartbeat
   plan_rate_limit_per_s: 10
+
+persistence:
+  state_dir: ""                   # map snapshot + journal (one fsynced record per keyframe); "" = off
+  snapshot_every_keyframes: 100   # a new snapshot (and an empty journal) after this many records

@@ -46,6 +46,8 @@ flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::ste
 flatland_test(server_process_test integration SOURCES app/server_process_test.cpp
   DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
 add_dependencies(server_process_test flatland-server)
+flatland_test(persistence_test integration SOURCES app/persistence_test.cpp DEPS flatland::mapping)
+add_dependencies(persistence_test flatland-server)
 flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
   DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
 add_dependencies(bad_input_test flatland-server)
@@ -56,7 +58,7 @@ flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
 flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.cpp
   DEPS flatland::odometry)
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
-  mapping/map_file_test.cpp mapping/map_repose_test.cpp
+  mapping/map_file_test.cpp mapping/map_repose_test.cpp mapping/map_journal_test.cpp
   DEPS flatland::mapping)
 flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp

@@ -11,6 +11,10 @@ Status LoggingConfig::validate() const {
   return config::requireOneOf("level", level, {"trace", "debug", "info", "warn", "error", "off"});
 }
 
+Status PersistenceConfig::validate() const {
+  return config::requirePositive("snapshot_every_keyframes", snapshot_every_keyframes);
+}
+
 StatusOr<AppConfig> loadAppConfig(const std::string& path,
                                   const std::vector<std::string>& overrides) {
   AppConfig config;

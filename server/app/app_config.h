@@ -26,6 +26,20 @@ struct LoggingConfig {
   Status validate() const;
 };
 
+// Crash-safe map persistence (mapping/map_journal.h). A restart with the same state_dir
+// restores the map; a replay resumes after its last persisted keyframe.
+struct PersistenceConfig {
+  std::string state_dir;  // empty: off
+  int snapshot_every_keyframes = 100;
+
+  template <typename F>
+  void fields(F& f) {
+    f("state_dir", state_dir);
+    f("snapshot_every_keyframes", snapshot_every_keyframes);
+  }
+  Status validate() const;
+};
+
 struct AppConfig {
   LoggingConfig logging;
   sensors::SourceConfig source;
@@ -37,6 +51,7 @@ struct AppConfig {
   planning::PlanningConfig planning;
   streaming::StreamingConfig streaming;
   service::ServiceConfig service;
+  PersistenceConfig persistence;
 
   template <typename F>
   void fields(F& f) {
@@ -50,6 +65,7 @@ struct AppConfig {
     f("planning", planning);
     f("streaming", streaming);
     f("service", service);
+    f("persistence", persistence);
   }
 };
 

@@ -31,6 +31,9 @@ po::options_description describeOptions(ServerOptions& o) {
   add("save-map", po::value<std::string>()->value_name("FILE"),
       "write the final map (.flmap) when the replay ends or the server stops");
   add("load-map", po::value<std::string>()->value_name("FILE"), "start from a stored map (.flmap)");
+  add("state-dir", po::value<std::string>()->value_name("DIR"),
+      "persist the map in DIR (snapshot + journal); a restart with DIR restores it and resumes "
+      "a replay (sets persistence.state_dir)");
   add("print-config", po::bool_switch(&o.print_config),
       "print the effective configuration as YAML and exit");
   return options;
@@ -61,6 +64,7 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
   if (vm.count("trajectory")) o.trajectory_path = vm["trajectory"].as<std::string>();
   if (vm.count("save-map")) o.save_map_path = vm["save-map"].as<std::string>();
   if (vm.count("load-map")) o.load_map_path = vm["load-map"].as<std::string>();
+  if (vm.count("state-dir")) o.state_dir = vm["state-dir"].as<std::string>();
   if (vm.count("max-frames")) {
     o.max_frames = vm["max-frames"].as<int64_t>();
     if (*o.max_frames < 0) return invalidArgument("--max-frames must be >= 0");
@@ -90,6 +94,8 @@ std::vector<std::string> effectiveOverrides(const ServerOptions& options) {
     overrides.push_back("source.max_frames=" + std::to_string(*options.max_frames));
   }
   if (options.headless) overrides.push_back("source.realtime=false");
+  if (options.state_dir)
+    overrides.push_back("persistence.state_dir=" + yamlQuote(*options.state_dir));
   return overrides;
 }
 

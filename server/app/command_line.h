@@ -23,6 +23,7 @@ struct ServerOptions {
   std::optional<std::string> trajectory_path;    // --trajectory FILE (TUM)
   std::optional<std::string> save_map_path;      // --save-map FILE (.flmap)
   std::optional<std::string> load_map_path;      // --load-map FILE (.flmap)
+  std::optional<std::string> state_dir;          // --state-dir DIR (= persistence.state_dir)
 };
 
 // Fails with InvalidArgument naming the bad flag or value; main prints usage and exits 2.

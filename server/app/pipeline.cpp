@@ -24,6 +24,7 @@ const metrics::Label kDepthStage{"stage", "depth"};
 const metrics::Label kMapperStage{"stage", "mapper"};
 const metrics::Label kOdometryStage{"stage", "odometry"};
 const metrics::Label kLoopClosureStage{"stage", "loop_closure"};
+const metrics::Label kPersistenceStage{"stage", "persistence"};
 using metrics::kStageMetric;
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 // Keyframes that moved less than this since the map integrated them are not re-posed (under
@@ -59,8 +60,10 @@ Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
           registry.counter("loop_closures", "Loop closures accepted into the pose graph")),
       loop_rejections_counter_(registry.counter(
           "loop_candidates_rejected", "Loop candidates refused by verification or consistency")),
-      map_reposes_counter_(registry.counter(
-          "map_reposes", "Map updates that re-posed cells after a loop closure")) {}
+      map_reposes_counter_(
+          registry.counter("map_reposes", "Map updates that re-posed cells after a loop closure")),
+      journal_errors_counter_(registry.counter(
+          "journal_errors", "Map journal writes that failed (the map is not crash-safe then)")) {}
 
 Pipeline::~Pipeline() { stop(); }
 
@@ -83,7 +86,55 @@ Status Pipeline::open() {
   log::info("source {}:{} opened: {}x{}, {} frames{}{}", info.kind, info.path, info.camera.width,
             info.camera.height, info.frame_count ? std::to_string(*info.frame_count) : "?",
             info.has_imu ? ", IMU" : "", info.has_ground_truth ? ", ground truth" : "");
+  if (!config_.persistence.state_dir.empty()) RETURN_IF_ERROR(openState());
   return okStatus();
+}
+
+Status Pipeline::openState() {
+  ASSIGN_OR_RETURN(journal_,
+                   mapping::MapJournal::open(config_.persistence.state_dir,
+                                             config_.persistence.snapshot_every_keyframes, *map_));
+  const auto& position = journal_->position();
+  log::info("state folder {}: map version {} restored ({} journal records{})",
+            config_.persistence.state_dir, map_->version(), journal_->recordsRestored(),
+            journal_->tornBytes() > 0
+                ? ", a torn last record of " + std::to_string(journal_->tornBytes()) + " bytes cut"
+                : std::string());
+  std::lock_guard lock(mutex_);
+  persisted_version_ = map_->version();
+  if (!position || !source_->info().frame_count) {
+    startKeyframeIdsAfterMap();  // a live source: a new session on the restored map
+    return okStatus();
+  }
+  // A recording resumes after the last persisted keyframe, with the same keyframe ids, and the
+  // keyframe gate and the odometry where that keyframe left them.
+  keyframe_id_base_ = position->keyframe_id - static_cast<uint64_t>(position->frame_index);
+  resumed_at_frame_ = position->frame_index + 1;
+  gate_.accept(position->T_W_C);
+  resume_T_W_C_ = position->T_W_C;
+  log::info("resuming the replay at frame {}", resumed_at_frame_);
+  return source_->skipTo(resumed_at_frame_);
+}
+
+void Pipeline::startKeyframeIdsAfterMap() {
+  for (const auto& [key, cell] : map_->cells()) {
+    for (const auto& p : cell.polygons)
+      keyframe_id_base_ = std::max(keyframe_id_base_, p.keyframe_id + 1);
+    for (const auto& s : cell.surfels)
+      keyframe_id_base_ = std::max<uint64_t>(keyframe_id_base_, s.keyframe_id + 1);
+  }
+}
+
+void Pipeline::persist(uint64_t id, const Pose& T_W_C) {
+  const auto frame_index = static_cast<int64_t>(id - keyframe_id_base_);
+  if (Status status = journal_->append(*map_, {id, frame_index, T_W_C}); !status.ok()) {
+    journal_errors_counter_.increment();
+    log::error("map journal: {}", status.message());
+    return;
+  }
+  log::debug("map version {} persisted (keyframe {}, frame {})", map_->version(), id, frame_index);
+  std::lock_guard lock(mutex_);
+  persisted_version_ = journal_->persistedVersion();
 }
 
 void Pipeline::start(bool realtime) {
@@ -217,14 +268,17 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
     auto& timer = registry_.histogram(kStageMetric, kStageHelp, kOdometryStage);
     metrics::ScopedTimer t(timer);
     if (!T_W_C_) {
-      // The world frame: the source's own when it has ground truth (so trajectories compare),
+      // The world frame: a resumed replay's, the source's own when it has ground truth (so
+      // trajectories compare),
       // else the floor under the first frame (z up, floor at z = 0) near the accelerometer's
       // up (a level camera's up without IMU), else gravity alone, else the first camera.
       const std::optional<Eigen::Vector3d> up_C =
           source_->info().T_C_I ? odometry::upFromAccelerometer(f.imu, *source_->info().T_C_I)
                                 : std::nullopt;
       Pose start;
-      if (f.T_W_C_true) {
+      if (resume_T_W_C_) {
+        start = *resume_T_W_C_;  // a resumed replay: where its last persisted keyframe was
+      } else if (f.T_W_C_true) {
         start = *f.T_W_C_true;
       } else if (auto floor = odometry::alignToFloor(cloud.points_C,
                                                      up_C.value_or(Eigen::Vector3d(0, -1, 0)));
@@ -265,6 +319,7 @@ void Pipeline::setListeners(Listeners listeners) { listeners_ = std::move(listen
 
 void Pipeline::mapperLoop() {
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
+  auto& persistence_timer = registry_.histogram(kStageMetric, kStageHelp, kPersistenceStage);
   uint64_t published_version = 0;
   auto publish = [&] {
     if (listeners_.terrain) {
@@ -276,15 +331,16 @@ void Pipeline::mapperLoop() {
       listeners_.map(map_->version(), streaming::changedCells(*map_, published_version));
     published_version = map_->version();
   };
-  if (map_->version() > 0) publish();                   // a loaded map
-  std::unordered_map<uint64_t, Pose> integrated_T_W_C;  // keyframe id -> pose it was mapped at
+  if (map_->version() > 0) publish();                      // a loaded map
+  std::unordered_map<uint64_t, Pose> integrated_T_W_C;     // keyframe id -> pose it was mapped at
+  std::optional<std::pair<uint64_t, Pose>> last_keyframe;  // id, T_W_C
   while (auto item = keyframes_.pop()) {
     if (applyPoseCorrection(integrated_T_W_C)) publish();
     if (!*item) continue;  // only a wake-up for the correction
     const KeyframeItem& kf = **item;
+    Pose T_W_C;
     {
       metrics::ScopedTimer t(timer);
-      Pose T_W_C;
       {
         std::lock_guard lock(mutex_);
         T_W_C = odometry_to_world_ * kf.T_W_C;
@@ -296,6 +352,11 @@ void Pipeline::mapperLoop() {
     keyframes_counter_.increment();
     map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
     publish();
+    last_keyframe.emplace(kf.id, T_W_C);
+    if (journal_) {
+      metrics::ScopedTimer t(persistence_timer);
+      persist(kf.id, T_W_C);
+    }
     std::lock_guard lock(mutex_);
     ++keyframes_mapped_;
     map_version_ = map_->version();
@@ -305,7 +366,10 @@ void Pipeline::mapperLoop() {
     map_bytes_ = map_->memoryBytes();
     map_points_ = map_->surfelCount();
   }
-  if (applyPoseCorrection(integrated_T_W_C)) publish();  // the last loop closure
+  if (applyPoseCorrection(integrated_T_W_C)) {  // the last loop closure
+    publish();
+    if (journal_ && last_keyframe) persist(last_keyframe->first, last_keyframe->second);
+  }
 }
 
 bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C) {
@@ -394,16 +458,15 @@ void Pipeline::waitUntilDone() {
 
 Status Pipeline::loadMap(const std::string& path) {
   FLATLAND_CHECK(!mapper_thread_.joinable(), "loadMap() before start()");
+  if (journal_) {
+    return failedPrecondition("--load-map " + path + " with the state folder " +
+                              config_.persistence.state_dir + ", which holds the map");
+  }
   ASSIGN_OR_RETURN(mapping::PolygonMap map, mapping::loadMap(path, config_.mapping));
   *map_ = std::move(map);
   // This session's keyframe ids come after the anchors of the stored map, so that a loop
   // closure never moves what an earlier session mapped.
-  for (const auto& [key, cell] : map_->cells()) {
-    for (const auto& p : cell.polygons)
-      keyframe_id_base_ = std::max(keyframe_id_base_, p.keyframe_id + 1);
-    for (const auto& s : cell.surfels)
-      keyframe_id_base_ = std::max<uint64_t>(keyframe_id_base_, s.keyframe_id + 1);
-  }
+  startKeyframeIdsAfterMap();
   log::info("map {} loaded: version {}, {} cells, {} polygons", path, map_->version(),
             map_->cells().size(), map_->polygonCount());
   return okStatus();
@@ -471,6 +534,10 @@ nlohmann::json Pipeline::statusJson() const {
             {"closures", loop_stats_.closures},
             {"optimisations", loop_stats_.optimisations},
             {"keyframes_dropped", loop_keyframes_.dropped()}}},
+          {"persistence",
+           {{"state_dir", config_.persistence.state_dir},
+            {"persisted_version", persisted_version_},
+            {"resumed_at_frame", resumed_at_frame_}}},
           {"frames_dropped", frames_.dropped()},
           {"source_error", source_status_.ok() ? "" : source_status_.message()}};
 }

@@ -21,6 +21,7 @@
 #include "app/app_config.h"
 #include "core/bounded_queue.h"
 #include "core/metrics.h"
+#include "mapping/map_journal.h"
 #include "mapping/polygon_map.h"
 #include "odometry/keyframe_gate.h"
 #include "odometry/loop_closure.h"
@@ -37,7 +38,8 @@ class Pipeline {
   Pipeline(const AppConfig& config, metrics::Registry& registry);
   ~Pipeline();
 
-  // Opens the source; errors name the source and what is wrong with it.
+  // Opens the source and, with persistence.state_dir, restores the map stored there (a
+  // replay then resumes after its last persisted keyframe); errors name what is wrong.
   Status open();
   // Starts the threads. `realtime`: pace frames at the source's timestamps, and let full
   // queues drop their oldest item; otherwise replay as fast as possible and lose nothing.
@@ -73,7 +75,8 @@ class Pipeline {
     std::function<void(const std::vector<odometry::LoopClosure>& closures)> loop_closure;
   };
   void setListeners(Listeners listeners);
-  // Starts from a stored map instead of an empty one (before start()).
+  // Starts from a stored map instead of an empty one (after open(), before start(); not
+  // with a state folder, which holds the map).
   Status loadMap(const std::string& path);
   // Writes the current map (after waitUntilDone() or stop()).
   Status saveMap(const std::string& path) const;
@@ -98,6 +101,12 @@ class Pipeline {
   };
   // Applies a pending correction to the map (mapper thread); true when the map changed.
   bool applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C);
+  // Restores the state folder's map; resumes a recorded source after its last keyframe.
+  Status openState();
+  // Keyframe ids of this session start past every anchor of the map (loaded or restored).
+  void startKeyframeIdsAfterMap();
+  // Persists the map's changes since the last record, made by keyframe `id` (mapper thread).
+  void persist(uint64_t id, const Pose& T_W_C);
   // A keyframe for loop closure: its odometry pose and images.
   struct LoopItem {
     uint64_t id;
@@ -115,6 +124,8 @@ class Pipeline {
   // pending pose correction.
   BoundedQueue<std::shared_ptr<KeyframeItem>> keyframes_{8};
   std::unique_ptr<mapping::PolygonMap> map_;
+  std::unique_ptr<mapping::MapJournal> journal_;  // mapper thread once started
+  std::optional<Pose> resume_T_W_C_;              // a resumed replay's last persisted keyframe pose
   odometry::KeyframeGate gate_;
   std::unique_ptr<odometry::VisualOdometry> odometry_;
   std::unique_ptr<odometry::LoopCloser> loop_closer_;  // owned by the loop-closure thread
@@ -140,6 +151,8 @@ class Pipeline {
   int64_t frames_read_ = 0, frames_processed_ = 0, keyframes_gated_ = 0, keyframes_mapped_ = 0;
   uint64_t map_version_ = 0;
   size_t map_cells_ = 0, map_polygons_ = 0, map_stairs_ = 0, map_bytes_ = 0, map_points_ = 0;
+  uint64_t persisted_version_ = 0;
+  int64_t resumed_at_frame_ = -1;
   metrics::Counter& frames_read_counter_;
   metrics::Counter& frames_processed_counter_;
   metrics::Counter& frames_dropped_counter_;
@@ -153,6 +166,7 @@ class Pipeline {
   metrics::Counter& loop_closures_counter_;
   metrics::Counter& loop_rejections_counter_;
   metrics::Counter& map_reposes_counter_;
+  metrics::Counter& journal_errors_counter_;
 };
 
 // Writes poses as TUM lines "timestamp tx ty tz qx qy qz qw" (atomic: temp file + rename).

@@ -101,8 +101,11 @@ class PolygonMap {
   // the cells they left and reached are ordinary changed cells.
   UpdateStats repose(const std::unordered_map<uint64_t, Pose>& corrections);
 
-  // Replaces the whole content (map files): cells, version, next polygon id.
-  void restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version);
+  // Replaces the whole content (map files, the journal): cells, version, and the next polygon
+  // id (0: one past the largest).
+  void restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version,
+               uint64_t next_polygon_id = 0);
+  uint64_t nextPolygonId() const { return next_polygon_id_; }
 
  private:
   bool similar(const ConvexPolygon& a, const ConvexPolygon& b) const;

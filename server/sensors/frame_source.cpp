@@ -7,6 +7,15 @@
 
 namespace flatland::sensors {
 
+Status FrameSource::skipTo(int64_t index) {
+  Frame dropped;
+  for (int64_t i = 0; i < index; ++i) {
+    ASSIGN_OR_RETURN(bool got, next(dropped));
+    if (!got) break;
+  }
+  return okStatus();
+}
+
 StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
                                                   const SyntheticNoiseConfig& noise) {
   const size_t colon = config.uri.find(':');

@@ -21,6 +21,9 @@ class FrameSource {
   // Bad data (missing or corrupt image, bad number) is an error naming the file and line;
   // the source is then finished.
   virtual StatusOr<bool> next(Frame& frame) = 0;
+  // Before the first next(): makes frame `index` the next one (a resumed replay), by reading
+  // and dropping the frames before it unless the source can seek. Errors as next().
+  virtual Status skipTo(int64_t index);
 };
 
 // Opens `config.uri` ("KIND:PATH"); honours max_frames. `noise` configures synthetic worlds.

@@ -26,6 +26,10 @@ class SyntheticSource : public FrameSource {
   // The next call to next() renders frame `index` (frames are independent renders; its IMU
   // samples cover the interval since frame index - 1). Past the end, next() returns false.
   void seek(int64_t index) { next_index_ = std::max<int64_t>(0, index); }
+  Status skipTo(int64_t index) override {
+    seek(index);
+    return okStatus();
+  }
 
   const SyntheticWorld& world() const { return *world_; }
   const Trajectory& trajectory() const { return trajectory_; }

@@ -1,0 +1,131 @@
+// Crash-safe persistence end to end: a real flatland-server replaying synthetic:two_level with
+// a state folder is killed with SIGKILL at random moments, several times, and restarted with
+// the same folder. Each restart must restore at least the map version the killed process had
+// acknowledged (logged once its record was fsynced) and resume the replay; the map of the run
+// that finishes must equal the map of a replay that was never interrupted.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <regex>
+#include <thread>
+
+#include "map_compare.h"
+#include "mapping/map_file.h"
+
+namespace flatland {
+namespace {
+
+namespace fs = std::filesystem;
+
+// flatland-server --headless on the first 300 frames of two_level with true poses.
+pid_t startServer(std::vector<std::string> extra, const fs::path& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, 2);
+    const std::string root = FLATLAND_SOURCE_DIR;
+    const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
+    std::vector<std::string> args = {server,
+                                     "--config",
+                                     root + "/config/default.yaml",
+                                     "--headless",
+                                     "--max-frames",
+                                     "300",
+                                     "--set",
+                                     "source.worlds_dir=" + root + "/config/worlds",
+                                     "--set",
+                                     "source.uri=synthetic:two_level",
+                                     "--set",
+                                     "odometry.pose_source=ground_truth",
+                                     "--set",
+                                     "logging.level=debug",
+                                     "--set",
+                                     "persistence.snapshot_every_keyframes=4"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(server.c_str(), argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int waitExit(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string readAll(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string((std::istreambuf_iterator<char>(in)), {});
+}
+
+// The last number that `pattern`'s group 1 matched in the log, or -1.
+int64_t lastMatch(const std::string& log, const std::regex& pattern) {
+  int64_t last = -1;
+  for (auto it = std::sregex_iterator(log.begin(), log.end(), pattern);
+       it != std::sregex_iterator(); ++it)
+    last = std::stoll((*it)[1]);
+  return last;
+}
+
+TEST(PersistenceTest, KillNineAtRandomMomentsLosesNothingAndTheReplayResumes) {
+  const fs::path dir = fs::path(FLATLAND_BINARY_DIR) / "persistence_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path state = dir / "state", reference = dir / "reference.flmap",
+                 resumed = dir / "resumed.flmap";
+  ASSERT_EQ(waitExit(startServer({"--save-map", reference.string()}, dir / "reference.log")), 0);
+
+  const std::regex acknowledged(R"(map version (\d+) persisted)");
+  const std::regex restored(R"(state folder .*: map version (\d+) restored)");
+  std::mt19937 rng(std::random_device{}());
+  std::uniform_int_distribution<int> delay_ms(300, 3000);
+  int64_t acked = 0;
+  int kills = 0;
+  for (int run = 0; run < 4; ++run) {
+    const fs::path log = dir / ("run" + std::to_string(run) + ".log");
+    const pid_t pid = startServer({"--state-dir", state.string()}, log);
+    const int delay = delay_ms(rng);
+    std::this_thread::sleep_for(std::chrono::milliseconds(delay));
+    kills += kill(pid, SIGKILL) == 0 ? 1 : 0;
+    waitExit(pid);
+    const std::string text = readAll(log);
+    const int64_t restored_version = lastMatch(text, restored);
+    std::printf("run %d: killed after %d ms, restored map version %lld, acknowledged %lld\n", run,
+                delay, static_cast<long long>(restored_version),
+                static_cast<long long>(lastMatch(text, acknowledged)));
+    if (restored_version >= 0) {
+      EXPECT_GE(restored_version, acked) << "a restart lost acknowledged keyframes";
+    }
+    acked = std::max(acked, lastMatch(text, acknowledged));
+  }
+  EXPECT_GE(kills, 3) << "the replays ended before they could be killed";
+  const fs::path last_log = dir / "last.log";
+  ASSERT_EQ(waitExit(startServer({"--state-dir", state.string(), "--save-map", resumed.string()},
+                                 last_log)),
+            0);
+  const std::string text = readAll(last_log);
+  EXPECT_GE(lastMatch(text, restored), acked);
+  EXPECT_NE(text.find("resuming the replay at frame"), std::string::npos);
+
+  const mapping::MappingConfig config;
+  auto expected = mapping::loadMap(reference.string(), config);
+  auto actual = mapping::loadMap(resumed.string(), config);
+  ASSERT_TRUE(expected.ok() && actual.ok());
+  EXPECT_GT(expected->polygonCount(), 500u);
+  flatland::testing::expectSameMap(*expected, *actual);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace flatland
