@@ -319,7 +319,8 @@ void Pipeline::setListeners(Listeners listeners) { listeners_ = std::move(listen
 
 void Pipeline::mapperLoop() {
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
-  auto& persistence_timer = registry_.histogram(kStageMetric, kStageHelp, kPersistenceStage);
+  metrics::Histogram* persistence_timer =
+      journal_ ? &registry_.histogram(kStageMetric, kStageHelp, kPersistenceStage) : nullptr;
   uint64_t published_version = 0;
   auto publish = [&] {
     if (listeners_.terrain) {
@@ -354,7 +355,7 @@ void Pipeline::mapperLoop() {
     publish();
     last_keyframe.emplace(kf.id, T_W_C);
     if (journal_) {
-      metrics::ScopedTimer t(persistence_timer);
+      metrics::ScopedTimer t(*persistence_timer);
       persist(kf.id, T_W_C);
     }
     std::lock_guard lock(mutex_);
