@@ -19,6 +19,7 @@ set(corpus ${PROJECT_BINARY_DIR}/corpus)
 
 flatland_fuzzer(fuzz_config SOURCES fuzz_config.cpp DEPS flatland::app)
 flatland_fuzzer(fuzz_flmap SOURCES fuzz_flmap.cpp DEPS flatland::mapping)
+flatland_fuzzer(fuzz_journal SOURCES fuzz_journal.cpp DEPS flatland::mapping)
 flatland_fuzzer(fuzz_datasets SOURCES fuzz_datasets.cpp DEPS flatland::sensors flatland::opencv)
 target_compile_definitions(fuzz_datasets PRIVATE FLATLAND_FUZZ_DATASET_SEEDS="${seeds}/datasets")
 flatland_fuzzer(fuzz_client_message SOURCES fuzz_client_message.cpp DEPS flatland::app)
@@ -29,6 +30,7 @@ add_custom_target(fuzz_corpus
   COMMAND ${CMAKE_COMMAND} -E make_directory ${corpus}/config ${corpus}/client_message
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${seeds}/datasets ${corpus}/datasets
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${seeds}/flmap ${corpus}/flmap
+  COMMAND ${CMAKE_COMMAND} -E copy_directory ${seeds}/journal ${corpus}/journal
   COMMAND ${CMAKE_COMMAND} -E copy_directory ${seeds}/config ${corpus}/config
   COMMAND ${CMAKE_COMMAND} -E copy ${PROJECT_SOURCE_DIR}/config/default.yaml ${corpus}/config/
   COMMAND ${CMAKE_COMMAND} -DPROTOC=$<TARGET_FILE:protobuf::protoc>
