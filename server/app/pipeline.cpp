@@ -91,9 +91,9 @@ Status Pipeline::open() {
 }
 
 Status Pipeline::openState() {
-  ASSIGN_OR_RETURN(journal_,
-                   mapping::MapJournal::open(config_.persistence.state_dir,
-                                             config_.persistence.snapshot_every_keyframes, *map_));
+  ASSIGN_OR_RETURN(journal_, mapping::MapJournal::open(config_.persistence.state_dir,
+                                                       config_.persistence.snapshot_every_keyframes,
+                                                       *map_, &journal_errors_counter_));
   const auto& position = journal_->position();
   log::info("state folder {}: map version {} restored ({} journal records{})",
             config_.persistence.state_dir, map_->version(), journal_->recordsRestored(),
@@ -101,7 +101,6 @@ Status Pipeline::openState() {
                 ? ", a torn last record of " + std::to_string(journal_->tornBytes()) + " bytes cut"
                 : std::string());
   std::lock_guard lock(mutex_);
-  persisted_version_ = map_->version();
   if (!position || !source_->info().frame_count) {
     startKeyframeIdsAfterMap();  // a live source: a new session on the restored map
     return okStatus();
@@ -126,15 +125,7 @@ void Pipeline::startKeyframeIdsAfterMap() {
 }
 
 void Pipeline::persist(uint64_t id, const Pose& T_W_C) {
-  const auto frame_index = static_cast<int64_t>(id - keyframe_id_base_);
-  if (Status status = journal_->append(*map_, {id, frame_index, T_W_C}); !status.ok()) {
-    journal_errors_counter_.increment();
-    log::error("map journal: {}", status.message());
-    return;
-  }
-  log::debug("map version {} persisted (keyframe {}, frame {})", map_->version(), id, frame_index);
-  std::lock_guard lock(mutex_);
-  persisted_version_ = journal_->persistedVersion();
+  journal_->append(*map_, {id, static_cast<int64_t>(id - keyframe_id_base_), T_W_C});
 }
 
 void Pipeline::start(bool realtime) {
@@ -537,7 +528,7 @@ nlohmann::json Pipeline::statusJson() const {
             {"keyframes_dropped", loop_keyframes_.dropped()}}},
           {"persistence",
            {{"state_dir", config_.persistence.state_dir},
-            {"persisted_version", persisted_version_},
+            {"persisted_version", journal_ ? journal_->persistedVersion() : 0},
             {"resumed_at_frame", resumed_at_frame_}}},
           {"frames_dropped", frames_.dropped()},
           {"source_error", source_status_.ok() ? "" : source_status_.message()}};

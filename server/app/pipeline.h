@@ -105,7 +105,8 @@ class Pipeline {
   Status openState();
   // Keyframe ids of this session start past every anchor of the map (loaded or restored).
   void startKeyframeIdsAfterMap();
-  // Persists the map's changes since the last record, made by keyframe `id` (mapper thread).
+  // Hands the map's changes since the last record, made by keyframe `id`, to the journal's
+  // writer (mapper thread).
   void persist(uint64_t id, const Pose& T_W_C);
   // A keyframe for loop closure: its odometry pose and images.
   struct LoopItem {
@@ -124,7 +125,7 @@ class Pipeline {
   // pending pose correction.
   BoundedQueue<std::shared_ptr<KeyframeItem>> keyframes_{8};
   std::unique_ptr<mapping::PolygonMap> map_;
-  std::unique_ptr<mapping::MapJournal> journal_;  // mapper thread once started
+  std::unique_ptr<mapping::MapJournal> journal_;  // appended to by the mapper thread
   std::optional<Pose> resume_T_W_C_;              // a resumed replay's last persisted keyframe pose
   odometry::KeyframeGate gate_;
   std::unique_ptr<odometry::VisualOdometry> odometry_;
@@ -151,7 +152,6 @@ class Pipeline {
   int64_t frames_read_ = 0, frames_processed_ = 0, keyframes_gated_ = 0, keyframes_mapped_ = 0;
   uint64_t map_version_ = 0;
   size_t map_cells_ = 0, map_polygons_ = 0, map_stairs_ = 0, map_bytes_ = 0, map_points_ = 0;
-  uint64_t persisted_version_ = 0;
   int64_t resumed_at_frame_ = -1;
   metrics::Counter& frames_read_counter_;
   metrics::Counter& frames_processed_counter_;

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "core/log.h"
 #include "mapping/internal/stored_cell.h"
 #include "mapping/map_file.h"
 
@@ -61,20 +62,23 @@ std::string errnoText() { return std::strerror(errno); }
 
 }  // namespace
 
-MapJournal::MapJournal(std::string dir, int snapshot_every)
-    : dir_(std::move(dir)), snapshot_every_(snapshot_every) {}
+MapJournal::MapJournal(std::string dir, int snapshot_every, metrics::Counter* write_errors)
+    : dir_(std::move(dir)), snapshot_every_(snapshot_every), write_errors_(write_errors) {}
 
 MapJournal::~MapJournal() {
+  writes_.close();  // the writer finishes what is pending
+  if (writer_.joinable()) writer_.join();
   if (fd_ >= 0) ::close(fd_);
 }
 
 StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir, int snapshot_every,
-                                                       PolygonMap& map) {
+                                                       PolygonMap& map,
+                                                       metrics::Counter* write_errors) {
   if (snapshot_every < 1) return invalidArgument("snapshot_every must be at least 1");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return unavailable("cannot create the state folder " + dir + ": " + ec.message());
-  std::unique_ptr<MapJournal> journal(new MapJournal(dir, snapshot_every));
+  std::unique_ptr<MapJournal> journal(new MapJournal(dir, snapshot_every, write_errors));
   const std::string snapshot_path = (fs::path(dir) / kSnapshotName).string();
   const std::string journal_path = (fs::path(dir) / kJournalName).string();
 
@@ -130,38 +134,58 @@ StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir, i
     if (journal->fd_ < 0) return unavailable("cannot open " + journal_path + ": " + errnoText());
   }
   map.restore(std::move(cells), version, next_polygon_id);
+  journal->encoded_version_ = map.version();
   journal->persisted_version_ = map.version();
-  if (journal->fd_ < 0) RETURN_IF_ERROR(journal->startJournal(map));
+  if (journal->fd_ < 0) RETURN_IF_ERROR(journal->replaceJournal(journal->freshJournal(map)));
+  journal->writer_ = std::thread([raw = journal.get()] { raw->writeLoop(); });
   return journal;
 }
 
-Status MapJournal::append(const PolygonMap& map, const Position& keyframe) {
+void MapJournal::append(const PolygonMap& map, const Position& keyframe) {
   position_ = keyframe;
+  Write write{.snapshot = {}, .journal = {}, .version = map.version(), .position = keyframe};
   if (++records_since_snapshot_ >= snapshot_every_) {
-    RETURN_IF_ERROR(saveMap(map, (fs::path(dir_) / kSnapshotName).string()));
-    RETURN_IF_ERROR(startJournal(map));
-    ++snapshots_written_;
-    return okStatus();
-  }
-  v1::JournalRecord record;
-  record.set_map_version(map.version());
-  record.set_next_polygon_id(map.nextPolygonId());
-  setPosition(record, keyframe);
-  for (const CellKey& key : map.changedSince(persisted_version_)) {
-    if (const MapCell* cell = map.cell(key)) {
-      internal::encodeCell(key, *cell, *record.add_cells());
-    } else {
-      internal::encodeCell(key, MapCell{}, *record.add_removed());
+    write.snapshot = mapBytes(map, "flmap").value();
+    write.journal = freshJournal(map);
+    records_since_snapshot_ = 0;
+    ++snapshots_requested_;
+  } else {
+    v1::JournalRecord record;
+    record.set_map_version(map.version());
+    record.set_next_polygon_id(map.nextPolygonId());
+    setPosition(record, keyframe);
+    for (const CellKey& key : map.changedSince(encoded_version_)) {
+      const MapCell* cell = map.cell(key);
+      internal::encodeCell(key, cell ? *cell : MapCell{},
+                           cell ? *record.add_cells() : *record.add_removed());
     }
+    write.journal = framed(record.SerializeAsString());
   }
-  RETURN_IF_ERROR(writeRecord(record.SerializeAsString()));
-  persisted_version_ = map.version();
-  ++records_appended_;
-  return okStatus();
+  encoded_version_ = map.version();
+  writes_.pushWait(std::move(write));
 }
 
-Status MapJournal::writeRecord(const std::string& record) {
-  const std::string bytes = framed(record);
+void MapJournal::writeLoop() {
+  while (auto write = writes_.pop()) {
+    Status status = okStatus();
+    if (!write->snapshot.empty()) {
+      status = writeFileAtomically((fs::path(dir_) / kSnapshotName).string(), write->snapshot);
+      if (status.ok()) status = replaceJournal(write->journal);
+    } else {
+      status = appendToJournal(write->journal);
+    }
+    if (!status.ok()) {
+      if (write_errors_) write_errors_->increment();
+      log::error("map journal: {}", status.message());
+      continue;
+    }
+    persisted_version_ = write->version;
+    log::debug("map version {} persisted (keyframe {}, frame {})", write->version,
+               write->position.keyframe_id, write->position.frame_index);
+  }
+}
+
+Status MapJournal::appendToJournal(const std::string& bytes) {
   size_t written = 0;
   while (written < bytes.size()) {
     const ssize_t n = ::write(fd_, bytes.data() + written, bytes.size() - written);
@@ -175,10 +199,9 @@ Status MapJournal::writeRecord(const std::string& record) {
   return okStatus();
 }
 
-Status MapJournal::startJournal(const PolygonMap& map) {
-  // The new journal begins with the snapshot's position, so a restart right after a snapshot
-  // still knows where the replay stood; it replaces the old one in one rename (fsynced file
-  // and folder).
+std::string MapJournal::freshJournal(const PolygonMap& map) const {
+  // It begins with the snapshot's position, so a restart right after a snapshot still knows
+  // where the replay stood.
   std::string bytes = header();
   if (position_) {
     v1::JournalRecord record;
@@ -187,13 +210,16 @@ Status MapJournal::startJournal(const PolygonMap& map) {
     setPosition(record, *position_);
     bytes += framed(record.SerializeAsString());
   }
+  return bytes;
+}
+
+Status MapJournal::replaceJournal(const std::string& bytes) {
+  // One rename (fsynced file and folder) replaces the old journal.
   const std::string path = (fs::path(dir_) / kJournalName).string();
   RETURN_IF_ERROR(writeFileAtomically(path, bytes));
   if (fd_ >= 0) ::close(fd_);
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) return unavailable("cannot open " + path + ": " + errnoText());
-  persisted_version_ = map.version();
-  records_since_snapshot_ = 0;
   return okStatus();
 }
 

@@ -3,14 +3,22 @@
 // (format in proto/flatland/v1/map_file.proto). Every `snapshot_every` records the map is
 // written as a new snapshot (atomically) and the journal starts afresh. After a crash, kill -9
 // included, open() restores the map as of the last complete record: a record the crash tore
-// is cut off, so what append() acknowledged is never lost.
+// is cut off, so a version persistedVersion() reported is never lost.
+//
+// append() only encodes, on the caller's (the mapper's) thread; a writer thread writes and
+// fsyncs the records in order, so the disk never stalls mapping (it waits only when four
+// writes are pending). The destructor writes what is pending.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 
+#include "core/bounded_queue.h"
+#include "core/metrics.h"
 #include "core/pose.h"
 #include "core/status.h"
 #include "mapping/polygon_map.h"
@@ -28,38 +36,55 @@ class MapJournal {
 
   // Opens `dir` (creating it) and restores the map it holds into `map` (which stays empty for
   // a new folder). DataLoss or InvalidArgument name the file when the snapshot or the
-  // journal's header cannot be read.
+  // journal's header cannot be read. Failed writes later are logged and counted in
+  // `write_errors` (if given).
   static StatusOr<std::unique_ptr<MapJournal>> open(const std::string& dir, int snapshot_every,
-                                                    PolygonMap& map);
+                                                    PolygonMap& map,
+                                                    metrics::Counter* write_errors = nullptr);
   ~MapJournal();
   MapJournal(const MapJournal&) = delete;
   MapJournal& operator=(const MapJournal&) = delete;
 
   // Persists the changes `map` has made since the last call, made by the keyframe at
-  // `keyframe`: appends one record and fsyncs it (or writes a snapshot, every snapshot_every).
-  Status append(const PolygonMap& map, const Position& keyframe);
+  // `keyframe`: one record (or a snapshot, every snapshot_every), written and fsynced by the
+  // writer thread. The same thread for every call.
+  void append(const PolygonMap& map, const Position& keyframe);
 
   // The position of the last record restored or appended; none for a new folder.
   const std::optional<Position>& position() const { return position_; }
-  uint64_t persistedVersion() const { return persisted_version_; }
-  int64_t recordsAppended() const { return records_appended_; }
-  int64_t snapshotsWritten() const { return snapshots_written_; }
+  // The newest map version on disk (fsynced); any thread.
+  uint64_t persistedVersion() const { return persisted_version_.load(); }
+  int64_t snapshotsRequested() const { return snapshots_requested_; }
   int64_t recordsRestored() const { return records_restored_; }
   // Bytes of a torn last record that open() cut off (0 after a clean stop).
   int64_t tornBytes() const { return torn_bytes_; }
 
  private:
-  MapJournal(std::string dir, int snapshot_every);
-  Status startJournal(const PolygonMap& map);  // a fresh journal after a snapshot
-  Status writeRecord(const std::string& record);
+  // What the writer does, in order: a snapshot (the whole .flmap, then `journal` as the whole
+  // new journal) or a record (`journal`, appended).
+  struct Write {
+    std::string snapshot, journal;
+    uint64_t version = 0;
+    Position position;
+  };
+  MapJournal(std::string dir, int snapshot_every, metrics::Counter* write_errors);
+  // The journal that follows a snapshot of `map`: header and the position record.
+  std::string freshJournal(const PolygonMap& map) const;
+  Status replaceJournal(const std::string& bytes);
+  Status appendToJournal(const std::string& bytes);
+  void writeLoop();
 
   std::string dir_;
   int snapshot_every_;
-  int fd_ = -1;
+  metrics::Counter* write_errors_;
+  int fd_ = -1;  // the journal, opened for appending (writer thread once started)
   std::optional<Position> position_;
-  uint64_t persisted_version_ = 0;
+  uint64_t encoded_version_ = 0;  // what append() has encoded up to
+  std::atomic<uint64_t> persisted_version_{0};
   int records_since_snapshot_ = 0;
-  int64_t records_appended_ = 0, snapshots_written_ = 0, records_restored_ = 0, torn_bytes_ = 0;
+  int64_t snapshots_requested_ = 0, records_restored_ = 0, torn_bytes_ = 0;
+  BoundedQueue<Write> writes_{4};
+  std::thread writer_;
 };
 
 }  // namespace flatland::mapping
