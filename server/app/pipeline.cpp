@@ -124,10 +124,6 @@ void Pipeline::startKeyframeIdsAfterMap() {
   }
 }
 
-void Pipeline::persist(uint64_t id, const Pose& T_W_C) {
-  journal_->append(*map_, {id, static_cast<int64_t>(id - keyframe_id_base_), T_W_C});
-}
-
 void Pipeline::start(bool realtime) {
   FLATLAND_CHECK(source_ != nullptr, "Pipeline::open() first");
   realtime_ = realtime;
@@ -313,19 +309,27 @@ void Pipeline::mapperLoop() {
   metrics::Histogram* persistence_timer =
       journal_ ? &registry_.histogram(kStageMetric, kStageHelp, kPersistenceStage) : nullptr;
   uint64_t published_version = 0;
+  std::optional<mapping::MapJournal::Position> last_keyframe;  // of this session
+  // The cells changed since the last publication go to the streamer and the journal (a
+  // loaded or restored map before any keyframe goes to the streamer only).
   auto publish = [&] {
     if (listeners_.terrain) {
       listeners_.terrain(
           std::make_shared<const std::vector<planning::TerrainPolygon>>(terrainOf(*map_)),
           map_->version());
     }
-    if (listeners_.map)
-      listeners_.map(map_->version(), streaming::changedCells(*map_, published_version));
+    if (listeners_.map || (journal_ && last_keyframe)) {
+      std::vector<mapping::CellSnapshot> changed = mapping::changedCells(*map_, published_version);
+      if (journal_ && last_keyframe) {
+        metrics::ScopedTimer t(*persistence_timer);
+        journal_->append(map_->version(), map_->nextPolygonId(), changed, *last_keyframe);
+      }
+      if (listeners_.map) listeners_.map(map_->version(), std::move(changed));
+    }
     published_version = map_->version();
   };
-  if (map_->version() > 0) publish();                      // a loaded map
-  std::unordered_map<uint64_t, Pose> integrated_T_W_C;     // keyframe id -> pose it was mapped at
-  std::optional<std::pair<uint64_t, Pose>> last_keyframe;  // id, T_W_C
+  if (map_->version() > 0) publish();                   // a loaded or restored map
+  std::unordered_map<uint64_t, Pose> integrated_T_W_C;  // keyframe id -> pose it was mapped at
   while (auto item = keyframes_.pop()) {
     if (applyPoseCorrection(integrated_T_W_C)) publish();
     if (!*item) continue;  // only a wake-up for the correction
@@ -343,12 +347,8 @@ void Pipeline::mapperLoop() {
     }
     keyframes_counter_.increment();
     map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
+    last_keyframe = {kf.id, static_cast<int64_t>(kf.id - keyframe_id_base_), T_W_C};
     publish();
-    last_keyframe.emplace(kf.id, T_W_C);
-    if (journal_) {
-      metrics::ScopedTimer t(*persistence_timer);
-      persist(kf.id, T_W_C);
-    }
     std::lock_guard lock(mutex_);
     ++keyframes_mapped_;
     map_version_ = map_->version();
@@ -358,10 +358,7 @@ void Pipeline::mapperLoop() {
     map_bytes_ = map_->memoryBytes();
     map_points_ = map_->surfelCount();
   }
-  if (applyPoseCorrection(integrated_T_W_C)) {  // the last loop closure
-    publish();
-    if (journal_ && last_keyframe) persist(last_keyframe->first, last_keyframe->second);
-  }
+  if (applyPoseCorrection(integrated_T_W_C)) publish();  // the last loop closure
 }
 
 bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C) {

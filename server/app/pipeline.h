@@ -105,9 +105,6 @@ class Pipeline {
   Status openState();
   // Keyframe ids of this session start past every anchor of the map (loaded or restored).
   void startKeyframeIdsAfterMap();
-  // Hands the map's changes since the last record, made by keyframe `id`, to the journal's
-  // writer (mapper thread).
-  void persist(uint64_t id, const Pose& T_W_C);
   // A keyframe for loop closure: its odometry pose and images.
   struct LoopItem {
     uint64_t id;

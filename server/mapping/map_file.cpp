@@ -68,13 +68,7 @@ Status writeFileAtomically(const std::string& path, const std::string& bytes) {
   return okStatus();
 }
 
-std::string mapFileBytes(const PolygonMap& map) {
-  v1::MapFile file;
-  file.set_cell_size_m(map.config().cell_size_m);
-  file.set_map_version(map.version());
-  file.set_created_by("flatland");
-  file.set_next_polygon_id(map.nextPolygonId());
-  for (const auto& [key, cell] : map.cells()) internal::encodeCell(key, cell, *file.add_cells());
+std::string internal::mapFileBytes(const v1::MapFile& file) {
   const std::string body = file.SerializeAsString();
   std::string bytes(kMagic, sizeof kMagic);
   appendLittleEndian<uint32_t>(bytes, kMapFormatVersion);
@@ -82,6 +76,16 @@ std::string mapFileBytes(const PolygonMap& map) {
   bytes += body;
   appendLittleEndian<uint32_t>(bytes, crc32(body));
   return bytes;
+}
+
+std::string mapFileBytes(const PolygonMap& map) {
+  v1::MapFile file;
+  file.set_cell_size_m(map.config().cell_size_m);
+  file.set_map_version(map.version());
+  file.set_created_by("flatland");
+  file.set_next_polygon_id(map.nextPolygonId());
+  for (const auto& [key, cell] : map.cells()) internal::encodeCell(key, cell, *file.add_cells());
+  return internal::mapFileBytes(file);
 }
 
 Status saveMap(const PolygonMap& map, const std::string& path) {

@@ -62,8 +62,12 @@ std::string errnoText() { return std::strerror(errno); }
 
 }  // namespace
 
-MapJournal::MapJournal(std::string dir, int snapshot_every, metrics::Counter* write_errors)
-    : dir_(std::move(dir)), snapshot_every_(snapshot_every), write_errors_(write_errors) {}
+MapJournal::MapJournal(std::string dir, int snapshot_every, double cell_size_m,
+                       metrics::Counter* write_errors)
+    : dir_(std::move(dir)),
+      snapshot_every_(snapshot_every),
+      cell_size_m_(cell_size_m),
+      write_errors_(write_errors) {}
 
 MapJournal::~MapJournal() {
   writes_.close();  // the writer finishes what is pending
@@ -78,7 +82,8 @@ StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir, i
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return unavailable("cannot create the state folder " + dir + ": " + ec.message());
-  std::unique_ptr<MapJournal> journal(new MapJournal(dir, snapshot_every, write_errors));
+  std::unique_ptr<MapJournal> journal(
+      new MapJournal(dir, snapshot_every, map.config().cell_size_m, write_errors));
   const std::string snapshot_path = (fs::path(dir) / kSnapshotName).string();
   const std::string journal_path = (fs::path(dir) / kJournalName).string();
 
@@ -134,54 +139,70 @@ StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir, i
     if (journal->fd_ < 0) return unavailable("cannot open " + journal_path + ": " + errnoText());
   }
   map.restore(std::move(cells), version, next_polygon_id);
-  journal->encoded_version_ = map.version();
+  for (const auto& [key, cell] : map.cells())
+    journal->cells_.emplace(key, std::make_shared<const MapCell>(cell));
+  journal->appended_version_ = map.version();
   journal->persisted_version_ = map.version();
-  if (journal->fd_ < 0) RETURN_IF_ERROR(journal->replaceJournal(journal->freshJournal(map)));
+  if (journal->fd_ < 0) {
+    RETURN_IF_ERROR(journal->replaceJournal(
+        freshJournal(map.version(), map.nextPolygonId(), journal->position_)));
+  }
   journal->writer_ = std::thread([raw = journal.get()] { raw->writeLoop(); });
   return journal;
 }
 
-void MapJournal::append(const PolygonMap& map, const Position& keyframe) {
+void MapJournal::append(uint64_t version, uint64_t next_polygon_id,
+                        std::vector<CellSnapshot> changed, const Position& keyframe) {
+  if (version <= appended_version_) return;  // e.g. a restored map published again
+  appended_version_ = version;
   position_ = keyframe;
-  Write write{.snapshot = {}, .journal = {}, .version = map.version(), .position = keyframe};
-  if (++records_since_snapshot_ >= snapshot_every_) {
-    write.snapshot = mapBytes(map, "flmap").value();
-    write.journal = freshJournal(map);
+  const bool snapshot = ++records_since_snapshot_ >= snapshot_every_;
+  if (snapshot) {
     records_since_snapshot_ = 0;
     ++snapshots_requested_;
-  } else {
-    v1::JournalRecord record;
-    record.set_map_version(map.version());
-    record.set_next_polygon_id(map.nextPolygonId());
-    setPosition(record, keyframe);
-    for (const CellKey& key : map.changedSince(encoded_version_)) {
-      const MapCell* cell = map.cell(key);
-      internal::encodeCell(key, cell ? *cell : MapCell{},
-                           cell ? *record.add_cells() : *record.add_removed());
-    }
-    write.journal = framed(record.SerializeAsString());
   }
-  encoded_version_ = map.version();
-  writes_.pushWait(std::move(write));
+  writes_.pushWait(Write{version, next_polygon_id, std::move(changed), keyframe, snapshot});
+}
+
+Status MapJournal::write(const Write& w) {
+  for (const auto& [key, cell] : w.changed) {
+    if (cell) {
+      cells_[key] = cell;
+    } else {
+      cells_.erase(key);
+    }
+  }
+  if (w.snapshot) {
+    v1::MapFile file;
+    file.set_cell_size_m(cell_size_m_);
+    file.set_map_version(w.version);
+    file.set_created_by("flatland");
+    file.set_next_polygon_id(w.next_polygon_id);
+    for (const auto& [key, cell] : cells_) internal::encodeCell(key, *cell, *file.add_cells());
+    RETURN_IF_ERROR(writeFileAtomically((fs::path(dir_) / kSnapshotName).string(),
+                                        internal::mapFileBytes(file)));
+    return replaceJournal(freshJournal(w.version, w.next_polygon_id, w.position));
+  }
+  v1::JournalRecord record;
+  record.set_map_version(w.version);
+  record.set_next_polygon_id(w.next_polygon_id);
+  setPosition(record, w.position);
+  for (const auto& [key, cell] : w.changed)
+    internal::encodeCell(key, cell ? *cell : MapCell{},
+                         cell ? *record.add_cells() : *record.add_removed());
+  return appendToJournal(framed(record.SerializeAsString()));
 }
 
 void MapJournal::writeLoop() {
-  while (auto write = writes_.pop()) {
-    Status status = okStatus();
-    if (!write->snapshot.empty()) {
-      status = writeFileAtomically((fs::path(dir_) / kSnapshotName).string(), write->snapshot);
-      if (status.ok()) status = replaceJournal(write->journal);
-    } else {
-      status = appendToJournal(write->journal);
-    }
-    if (!status.ok()) {
+  while (auto w = writes_.pop()) {
+    if (Status status = write(*w); !status.ok()) {
       if (write_errors_) write_errors_->increment();
       log::error("map journal: {}", status.message());
       continue;
     }
-    persisted_version_ = write->version;
-    log::debug("map version {} persisted (keyframe {}, frame {})", write->version,
-               write->position.keyframe_id, write->position.frame_index);
+    persisted_version_ = w->version;
+    log::debug("map version {} persisted (keyframe {}, frame {})", w->version,
+               w->position.keyframe_id, w->position.frame_index);
   }
 }
 
@@ -199,15 +220,16 @@ Status MapJournal::appendToJournal(const std::string& bytes) {
   return okStatus();
 }
 
-std::string MapJournal::freshJournal(const PolygonMap& map) const {
+std::string MapJournal::freshJournal(uint64_t version, uint64_t next_polygon_id,
+                                     const std::optional<Position>& position) {
   // It begins with the snapshot's position, so a restart right after a snapshot still knows
   // where the replay stood.
   std::string bytes = header();
-  if (position_) {
+  if (position) {
     v1::JournalRecord record;
-    record.set_map_version(map.version());
-    record.set_next_polygon_id(map.nextPolygonId());
-    setPosition(record, *position_);
+    record.set_map_version(version);
+    record.set_next_polygon_id(next_polygon_id);
+    setPosition(record, *position);
     bytes += framed(record.SerializeAsString());
   }
   return bytes;

@@ -5,9 +5,10 @@
 // included, open() restores the map as of the last complete record: a record the crash tore
 // is cut off, so a version persistedVersion() reported is never lost.
 //
-// append() only encodes, on the caller's (the mapper's) thread; a writer thread writes and
-// fsyncs the records in order, so the disk never stalls mapping (it waits only when four
-// writes are pending). The destructor writes what is pending.
+// append() takes the changed cells as shared snapshots (the ones the streamer gets) and
+// returns; a writer thread encodes, writes and fsyncs the records in order, and builds the
+// snapshots from its own copy of the map, so neither encoding nor the disk stalls mapping
+// (append() waits only when four writes are pending). The destructor writes what is pending.
 #pragma once
 
 #include <atomic>
@@ -16,6 +17,8 @@
 #include <optional>
 #include <string>
 #include <thread>
+#include <unordered_map>
+#include <vector>
 
 #include "core/bounded_queue.h"
 #include "core/metrics.h"
@@ -45,10 +48,11 @@ class MapJournal {
   MapJournal(const MapJournal&) = delete;
   MapJournal& operator=(const MapJournal&) = delete;
 
-  // Persists the changes `map` has made since the last call, made by the keyframe at
-  // `keyframe`: one record (or a snapshot, every snapshot_every), written and fsynced by the
-  // writer thread. The same thread for every call.
-  void append(const PolygonMap& map, const Position& keyframe);
+  // Persists map version `version`: the cells changed since the last call (`changed`,
+  // changedCells() of the map), made by the keyframe at `keyframe`, as one record (or, every
+  // snapshot_every, a snapshot). A version not newer than the last is ignored. One thread.
+  void append(uint64_t version, uint64_t next_polygon_id, std::vector<CellSnapshot> changed,
+              const Position& keyframe);
 
   // The position of the last record restored or appended; none for a new folder.
   const std::optional<Position>& position() const { return position_; }
@@ -60,26 +64,32 @@ class MapJournal {
   int64_t tornBytes() const { return torn_bytes_; }
 
  private:
-  // What the writer does, in order: a snapshot (the whole .flmap, then `journal` as the whole
-  // new journal) or a record (`journal`, appended).
+  // One append() for the writer: a record, or a snapshot when `snapshot`.
   struct Write {
-    std::string snapshot, journal;
-    uint64_t version = 0;
+    uint64_t version = 0, next_polygon_id = 0;
+    std::vector<CellSnapshot> changed;
     Position position;
+    bool snapshot = false;
   };
-  MapJournal(std::string dir, int snapshot_every, metrics::Counter* write_errors);
-  // The journal that follows a snapshot of `map`: header and the position record.
-  std::string freshJournal(const PolygonMap& map) const;
+  MapJournal(std::string dir, int snapshot_every, double cell_size_m,
+             metrics::Counter* write_errors);
+  // The journal that follows a snapshot at `version`: header and the position record.
+  static std::string freshJournal(uint64_t version, uint64_t next_polygon_id,
+                                  const std::optional<Position>& position);
+  Status write(const Write& write);  // writer thread
   Status replaceJournal(const std::string& bytes);
   Status appendToJournal(const std::string& bytes);
   void writeLoop();
 
   std::string dir_;
   int snapshot_every_;
+  double cell_size_m_;
   metrics::Counter* write_errors_;
   int fd_ = -1;  // the journal, opened for appending (writer thread once started)
+  // The map as persisted, for the snapshots (writer thread once started).
+  std::unordered_map<CellKey, std::shared_ptr<const MapCell>, CellKeyHash> cells_;
   std::optional<Position> position_;
-  uint64_t encoded_version_ = 0;  // what append() has encoded up to
+  uint64_t appended_version_ = 0;
   std::atomic<uint64_t> persisted_version_{0};
   int records_since_snapshot_ = 0;
   int64_t snapshots_requested_ = 0, records_restored_ = 0, torn_bytes_ = 0;

@@ -250,4 +250,13 @@ void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells
   relabel(ignored);
 }
 
+std::vector<CellSnapshot> changedCells(const PolygonMap& map, uint64_t since) {
+  std::vector<CellSnapshot> changed;
+  for (const CellKey& key : map.changedSince(since)) {
+    const MapCell* cell = map.cell(key);
+    changed.emplace_back(key, cell ? std::make_shared<const MapCell>(*cell) : nullptr);
+  }
+  return changed;
+}
+
 }  // namespace flatland::mapping

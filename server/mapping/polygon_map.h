@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <unordered_map>
 #include <vector>
@@ -130,5 +131,11 @@ class PolygonMap {
   uint64_t version_ = 0;
   uint64_t next_polygon_id_ = 1;
 };
+
+// A cell as it was at one map version, shared by what reads that version (the streamer, the
+// journal's writer) while the mapper goes on; null: the cell is gone.
+using CellSnapshot = std::pair<CellKey, std::shared_ptr<const MapCell>>;
+// Copies of the cells `map` changed after version `since` (all of them for 0).
+std::vector<CellSnapshot> changedCells(const PolygonMap& map, uint64_t since);
 
 }  // namespace flatland::mapping

@@ -39,15 +39,6 @@ constexpr std::array<v1::ViewMode, 3> kViewModes = {v1::VIEW_MODE_SCHEMATIC, v1:
 
 }  // namespace
 
-std::vector<CellChange> changedCells(const mapping::PolygonMap& map, uint64_t since) {
-  std::vector<CellChange> changed;
-  for (const CellKey& key : map.changedSince(since)) {
-    const mapping::MapCell* cell = map.cell(key);
-    changed.emplace_back(key, cell ? std::make_shared<const mapping::MapCell>(*cell) : nullptr);
-  }
-  return changed;
-}
-
 protocol::CellContent cellContent(const CellKey& key, const mapping::MapCell& cell,
                                   v1::ViewMode mode, const std::vector<Label>& polygon_labels) {
   protocol::CellContent content;

@@ -26,11 +26,8 @@
 namespace flatland::streaming {
 
 using Clock = std::chrono::steady_clock;
-using CellChange = std::pair<CellKey, std::shared_ptr<const mapping::MapCell>>;  // null: gone
-
-// Copies of the cells `map` changed after version `since` (all of them for 0), as the mapper
-// publishes them to the streamer.
-std::vector<CellChange> changedCells(const mapping::PolygonMap& map, uint64_t since);
+using CellChange = mapping::CellSnapshot;  // null: gone
+using mapping::changedCells;               // what the mapper publishes to the streamer
 
 // What a cell shows in a view mode: schematic = its polygons, actual = its surfels, hybrid =
 // polygons of `polygon_labels` or else surfels (JFR 2009 section 5.5). Points take the label

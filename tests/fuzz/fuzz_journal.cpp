@@ -18,6 +18,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!saveMap(map, path).ok()) __builtin_trap();
   auto again = loadMap(path, config);
   if (!again.ok() || again->cells().size() != map.cells().size()) __builtin_trap();
-  (*journal)->append(map, (*journal)->position().value_or(MapJournal::Position{}));
+  (*journal)->append(map.version() + 1, map.nextPolygonId(), changedCells(map, 0),
+                     (*journal)->position().value_or(MapJournal::Position{}));
   return 0;
 }

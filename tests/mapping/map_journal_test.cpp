@@ -50,6 +50,14 @@ Keyframe keyframe(int k, std::vector<Eigen::Vector3f>& points) {
 
 MapJournal::Position positionOf(const Keyframe& kf, int k) { return {kf.id, 10 * k, kf.T_W_C}; }
 
+// What the mapper does after keyframe k: integrates it and journals the cells it changed.
+void integrate(MapJournal& journal, PolygonMap& map, int k, std::vector<Eigen::Vector3f>& points) {
+  const uint64_t before = map.version();
+  const Keyframe kf = keyframe(k, points);
+  map.integrate(kf);
+  journal.append(map.version(), map.nextPolygonId(), changedCells(map, before), positionOf(kf, k));
+}
+
 TEST(MapJournalTest, AcknowledgedKeyframesSurviveACrashAndSnapshots) {
   for (const int snapshot_every : {100, 3}) {
     SCOPED_TRACE("snapshot every " + std::to_string(snapshot_every));
@@ -60,11 +68,7 @@ TEST(MapJournalTest, AcknowledgedKeyframesSurviveACrashAndSnapshots) {
       auto journal = MapJournal::open(dir.string(), snapshot_every, map);
       ASSERT_TRUE(journal.ok()) << journal.status();
       EXPECT_FALSE((*journal)->position());
-      for (int k = 0; k < 7; ++k) {
-        const Keyframe kf = keyframe(k, points);
-        map.integrate(kf);
-        (*journal)->append(map, positionOf(kf, k));
-      }
+      for (int k = 0; k < 7; ++k) integrate(**journal, map, k, points);
       EXPECT_EQ((*journal)->snapshotsRequested(), snapshot_every == 3 ? 2 : 0);
     }  // the writer finishes; then a crash: nothing but the records is on disk
     PolygonMap restored(config());
@@ -77,10 +81,8 @@ TEST(MapJournalTest, AcknowledgedKeyframesSurviveACrashAndSnapshots) {
     EXPECT_TRUE((*journal)->position()->T_W_C.isApprox(keyframe(6, points).T_W_C));
     EXPECT_EQ((*journal)->tornBytes(), 0);
     // And it goes on: a keyframe after the restart, and another restart.
-    const Keyframe kf = keyframe(7, points);
-    restored.integrate(kf);
-    map.integrate(kf);
-    (*journal)->append(restored, positionOf(kf, 7));
+    integrate(**journal, restored, 7, points);
+    map.integrate(keyframe(7, points));
     journal->reset();
     PolygonMap again(config());
     ASSERT_TRUE(MapJournal::open(dir.string(), snapshot_every, again).ok());
@@ -97,11 +99,7 @@ TEST(MapJournalTest, ATornLastRecordIsCutAndTheOneBeforeRestored) {
   {
     auto journal = MapJournal::open(dir.string(), 100, map);
     ASSERT_TRUE(journal.ok());
-    for (int k = 0; k < 3; ++k) {
-      const Keyframe kf = keyframe(k, points);
-      map.integrate(kf);
-      (*journal)->append(map, positionOf(kf, k));
-    }
+    for (int k = 0; k < 3; ++k) integrate(**journal, map, k, points);
   }
   const uintmax_t size_before_last = fs::file_size(dir / "journal.fljournal");
   before_last.restore(map.cells(), map.version(), map.nextPolygonId());
@@ -109,9 +107,7 @@ TEST(MapJournalTest, ATornLastRecordIsCutAndTheOneBeforeRestored) {
     PolygonMap continued(config());
     auto journal = MapJournal::open(dir.string(), 100, continued);
     ASSERT_TRUE(journal.ok());
-    const Keyframe kf = keyframe(3, points);
-    continued.integrate(kf);
-    (*journal)->append(continued, positionOf(kf, 3));
+    integrate(**journal, continued, 3, points);
   }
   const uintmax_t full = fs::file_size(dir / "journal.fljournal");
   // The crash came in the middle of the last write: its first 100 bytes reached the disk.

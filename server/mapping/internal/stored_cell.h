@@ -33,4 +33,8 @@ inline CellKey keyOf(const v1::StoredCell& c) { return CellKey{c.x(), c.y(), c.z
 // DataLoss naming `path` and the cell or polygon when the stored cell is malformed.
 StatusOr<MapCell> decodeCell(const v1::StoredCell& c, const std::string& path);
 
+// The bytes of a .flmap file holding `file` (map_file.cpp: magic, format version, length,
+// body, CRC-32).
+std::string mapFileBytes(const v1::MapFile& file);
+
 }  // namespace flatland::mapping::internal
