@@ -20,6 +20,24 @@
 
 namespace flatland::testing {
 
+// Starts this build's flatland-server with config/default.yaml, the source tree's worlds and
+// `args`, its stderr into `log`; the child's pid.
+inline pid_t spawnServer(std::vector<std::string> args, const std::string& log) {
+  const pid_t pid = fork();
+  if (pid != 0) return pid;
+  const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  dup2(fd, 2);
+  const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
+  const std::string root = FLATLAND_SOURCE_DIR;
+  args.insert(args.begin(), {server, "--config", root + "/config/default.yaml", "--set",
+                             "source.worlds_dir=" + root + "/config/worlds"});
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  execv(server.c_str(), argv.data());
+  _exit(127);
+}
+
 // flatland-server on a synthetic world, serving on a free port; stopped with SIGTERM.
 class ServerProcess {
  public:
@@ -29,36 +47,14 @@ class ServerProcess {
            ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".log";
     for (const std::string& arg : extra)
       if (arg.starts_with("service.view_token=")) token_ = arg.substr(19);
-    pid_ = fork();
-    if (pid_ == 0) {
-      const int fd = ::open(log_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      dup2(fd, 2);
-      const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
-      const std::string root = FLATLAND_SOURCE_DIR;
-      const std::string config = root + "/config/default.yaml";
-      const std::string worlds = "source.worlds_dir=" + root + "/config/worlds";
-      const std::string robot = "planning.robot_profile=" + root + "/config/robots/rhex.yaml";
-      const std::string source = "source.uri=synthetic:" + world;
-      std::vector<std::string> args = {server,
-                                       "--config",
-                                       config,
-                                       "--set",
-                                       "service.port=0",
-                                       "--set",
-                                       worlds,
-                                       "--set",
-                                       robot,
-                                       "--set",
-                                       source,
-                                       "--max-frames",
-                                       std::to_string(max_frames)};
-      args.insert(args.end(), extra.begin(), extra.end());
-      std::vector<char*> argv;
-      for (std::string& a : args) argv.push_back(a.data());
-      argv.push_back(nullptr);
-      execv(server.c_str(), argv.data());
-      _exit(127);
-    }
+    const std::string root = FLATLAND_SOURCE_DIR;
+    std::vector<std::string> args = {
+        "--set",        "service.port=0",
+        "--set",        "planning.robot_profile=" + root + "/config/robots/rhex.yaml",
+        "--set",        "source.uri=synthetic:" + world,
+        "--max-frames", std::to_string(max_frames)};
+    args.insert(args.end(), extra.begin(), extra.end());
+    pid_ = spawnServer(args, log_);
     // The port is in the log line "serving on http://127.0.0.1:PORT/".
     const std::regex serving(R"(serving on http://127\.0\.0\.1:(\d+)/)");
     for (int i = 0; i < 200 && port_ == 0; ++i) {

@@ -18,6 +18,7 @@
 
 #include "map_compare.h"
 #include "mapping/map_file.h"
+#include "server_process.h"
 
 namespace flatland {
 namespace {
@@ -26,36 +27,19 @@ namespace fs = std::filesystem;
 
 // flatland-server --headless on the first 300 frames of two_level with true poses.
 pid_t startServer(std::vector<std::string> extra, const fs::path& log) {
-  const pid_t pid = fork();
-  if (pid == 0) {
-    const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    dup2(fd, 2);
-    const std::string root = FLATLAND_SOURCE_DIR;
-    const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
-    std::vector<std::string> args = {server,
-                                     "--config",
-                                     root + "/config/default.yaml",
-                                     "--headless",
-                                     "--max-frames",
-                                     "300",
-                                     "--set",
-                                     "source.worlds_dir=" + root + "/config/worlds",
-                                     "--set",
-                                     "source.uri=synthetic:two_level",
-                                     "--set",
-                                     "odometry.pose_source=ground_truth",
-                                     "--set",
-                                     "logging.level=debug",
-                                     "--set",
-                                     "persistence.snapshot_every_keyframes=4"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    execv(server.c_str(), argv.data());
-    _exit(127);
-  }
-  return pid;
+  std::vector<std::string> args = {"--headless",
+                                   "--max-frames",
+                                   "300",
+                                   "--set",
+                                   "source.uri=synthetic:two_level",
+                                   "--set",
+                                   "odometry.pose_source=ground_truth",
+                                   "--set",
+                                   "logging.level=debug",
+                                   "--set",
+                                   "persistence.snapshot_every_keyframes=4"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return flatland::testing::spawnServer(args, log.string());
 }
 
 int waitExit(pid_t pid) {
