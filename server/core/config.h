@@ -119,6 +119,11 @@ class Reader {
     out.fields(collector);
     if (node && node.IsMap()) {
       for (const auto& item : node) {
+        if (!item.first.IsScalar()) {  // "? [a, b]: ..." and the like (found by fuzz_config)
+          errors_.add(source_.where(item.first, path) + ": " + path +
+                      ": a key must be a plain name, got " + describeNode(item.first));
+          continue;
+        }
         const std::string key = item.first.as<std::string>();
         bool known = false;
         for (const auto& k : collector.keys) known = known || k == key;

@@ -64,6 +64,15 @@ TEST(ConfigTest, UnknownKeyNamesFileLineAndSuggestion) {
             "test.yaml:3: unknown key 'mapping.cell_sise_m' (did you mean 'mapping.cell_size_m'?)");
 }
 
+// A complex key threw from yaml-cpp and ended the process (found by fuzz_config).
+TEST(ConfigTest, ANonScalarKeyIsANamedError) {
+  Root root;
+  const Status s = load("mapping:\n  ? [a, b]\n  : 3\n", root);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("mapping: a key must be a plain name"), std::string::npos)
+      << s.message();
+}
+
 TEST(ConfigTest, UnknownSectionListsValidKeysWhenNothingIsClose) {
   Root root;
   const Status s = load("planner_zzz:\n  a: 1\n", root);
