@@ -100,7 +100,6 @@ Status Pipeline::openState() {
             journal_->tornBytes() > 0
                 ? ", a torn last record of " + std::to_string(journal_->tornBytes()) + " bytes cut"
                 : std::string());
-  std::lock_guard lock(mutex_);
   if (!position || !source_->info().frame_count) {
     startKeyframeIdsAfterMap();  // a live source: a new session on the restored map
     return okStatus();
@@ -108,11 +107,14 @@ Status Pipeline::openState() {
   // A recording resumes after the last persisted keyframe, with the same keyframe ids, and the
   // keyframe gate and the odometry where that keyframe left them.
   keyframe_id_base_ = position->keyframe_id - static_cast<uint64_t>(position->frame_index);
-  resumed_at_frame_ = position->frame_index + 1;
   gate_.accept(position->T_W_C);
   resume_T_W_C_ = position->T_W_C;
-  log::info("resuming the replay at frame {}", resumed_at_frame_);
-  return source_->skipTo(resumed_at_frame_);
+  {
+    std::lock_guard lock(mutex_);  // statusJson() reads it
+    resumed_at_frame_ = position->frame_index + 1;
+  }
+  log::info("resuming the replay at frame {}", position->frame_index + 1);
+  return source_->skipTo(position->frame_index + 1);  // not under the lock: it may read frames
 }
 
 void Pipeline::startKeyframeIdsAfterMap() {
