@@ -55,7 +55,7 @@ odometry:
   min_inliers: 15                 # below this VO has failed and the IMU fills in (Flatland)
   refine_nonlinear: true          # least squares on reprojection error (JFR 2009 section 4)
   keyframe_translation_m: 0.1     # keyframe gate (JFR 2009 section 4)
-  keyframe_rotation_rad: 0.1      # keyframe gate (JFR 2009 section 4)
+  keyframe_rotation_rad: 0.1      # keyframe gate (JFR 2009 section 4); both 0: every frame
   imu_fill_in: true               # rotation from the IMU when VO fails (JFR 2009 section 4)
   icp_alpha: 0.5                  # RGBD-ICP feature weight: 0 = ICP only, 1 = RANSAC only (Henry 2010;
                                   # 7-Scenes dev ATE 0.048 m vs 0.056 RANSAC only, 0.22 ICP only)
@@ -155,6 +155,9 @@ service:
   max_message_bytes: 1048576      # largest WebSocket message accepted
   max_http_body_bytes: 65536      # largest HTTP request body accepted
   max_send_queue_bytes: 8388608   # per client, before coalescing and dropping
+  max_write_stall_ms: 10000       # a client that reads nothing: dropped when a write stalls this long
+  socket_send_buffer_bytes: 131072  # kernel send buffer per client (0: the kernel's); small keeps
+                                  # a weak link's backlog in the server's nearest-first queue
   deadman_timeout_ms: 500         # stop the robot without fresh teleop commands (JFR 2009 section 7)
   lease_timeout_ms: 2000          # control lease lapses without heartbeat
   plan_rate_limit_per_s: 10

@@ -42,8 +42,8 @@ flatland_module(service SOURCES service/service_config.cpp service/http_server.c
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers)
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
-flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp app/pipeline.cpp
-  app/planner_service.cpp app/terrain_snapshot.cpp app/local_map_service.cpp
+flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_line.cpp
+  app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp app/terrain_snapshot.cpp app/local_map_service.cpp
   DEPS flatland::service Boost::program_options)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 

@@ -18,7 +18,8 @@ flatland_test(core_test unit
           core/bounded_queue_test.cpp core/flat_index_test.cpp
   DEPS flatland::core)
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto)
-flatland_test(app_test unit SOURCES app/app_config_test.cpp app/command_line_test.cpp
+flatland_test(app_test unit SOURCES app/app_config_test.cpp app/bench_report_test.cpp
+  app/command_line_test.cpp
   DEPS flatland::app)
 flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp DEPS flatland::app)
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
@@ -75,6 +76,8 @@ flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp
 flatland_test(client_test integration SOURCES client/client_test.cpp
   DEPS flatland::client flatland::mapping Boost::headers)
 add_dependencies(client_test flatland-server)
+flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client Boost::headers)
+add_dependencies(load_test flatland-server)
 add_test(NAME client_package_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/client/consumer
@@ -82,6 +85,9 @@ add_test(NAME client_package_consumer
 set_tests_properties(client_package_consumer PROPERTIES LABELS integration TIMEOUT 300)
 flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
   DEPS flatland::app flatland::client draco::draco zstd Boost::headers)
+flatland_bench(bench_load SOURCES bench/bench_load.cpp DEPS flatland::client Boost::headers GTest::gtest)
+target_compile_definitions(bench_load PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(bench_load flatland-server)
 
 # The browser UI (web/, built by ./flatland build): Vitest unit tests, and the end-to-end test
 # in Debian's Chromium against a real flatland-server (screenshots in build/<type>/e2e/).

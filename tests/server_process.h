@@ -41,10 +41,12 @@ inline pid_t spawnServer(std::vector<std::string> args, const std::string& log) 
 // flatland-server on a synthetic world, serving on a free port; stopped with SIGTERM.
 class ServerProcess {
  public:
-  // `extra`: more command-line arguments ("--set", "key=value", "--save-map", FILE, ...).
-  ServerProcess(const std::string& world, int max_frames, std::vector<std::string> extra = {}) {
-    log_ = std::string(FLATLAND_BINARY_DIR) + "/server_" +
-           ::testing::UnitTest::GetInstance()->current_test_info()->name() + ".log";
+  // `extra`: more command-line arguments ("--set", "key=value", "--save-map", FILE, ...);
+  // the log is server_NAME.log, NAME the running test's unless given.
+  ServerProcess(const std::string& world, int max_frames, std::vector<std::string> extra = {},
+                std::string name = "") {
+    if (name.empty()) name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    log_ = std::string(FLATLAND_BINARY_DIR) + "/server_" + name + ".log";
     for (const std::string& arg : extra)
       if (arg.starts_with("service.view_token=")) token_ = arg.substr(19);
     const std::string root = FLATLAND_SOURCE_DIR;
@@ -69,6 +71,7 @@ class ServerProcess {
     if (pid_ > 0 && !stopped_) stop();
   }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
   std::string wsUrl() const { return "ws://127.0.0.1:" + std::to_string(port_) + "/ws"; }
   // GET `path` with the server's view token, if it has one; the body.
   std::string get(const std::string& path) const {

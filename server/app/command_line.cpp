@@ -22,8 +22,13 @@ po::options_description describeOptions(ServerOptions& o) {
   add("max-frames", po::value<int64_t>()->value_name("N"), "stop after N frames");
   add("headless", po::bool_switch(&o.headless),
       "no server: replay as fast as possible, write the outputs, exit after the last frame");
+  add("realtime", po::bool_switch(&o.realtime),
+      "with --headless: replay at the recorded rate, dropping frames when behind (the "
+      "real-time budget)");
   add("report", po::value<std::string>()->value_name("FILE"),
       "write per-stage timings, counters and peak memory as JSON");
+  add("trace", po::value<std::string>()->value_name("FILE"),
+      "write every frame's stage times, latency and memory as CSV (for benchmarks)");
   add("trajectory", po::value<std::string>()->value_name("FILE"),
       "write the estimated camera poses (TUM format), one per processed frame");
   add("ground-truth", po::value<std::string>()->value_name("FILE"),
@@ -60,6 +65,7 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
   }
   if (vm.count("source")) o.source = vm["source"].as<std::string>();
   if (vm.count("report")) o.report_path = vm["report"].as<std::string>();
+  if (vm.count("trace")) o.trace_path = vm["trace"].as<std::string>();
   if (vm.count("ground-truth")) o.ground_truth_path = vm["ground-truth"].as<std::string>();
   if (vm.count("trajectory")) o.trajectory_path = vm["trajectory"].as<std::string>();
   if (vm.count("save-map")) o.save_map_path = vm["save-map"].as<std::string>();
@@ -69,6 +75,7 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
     o.max_frames = vm["max-frames"].as<int64_t>();
     if (*o.max_frames < 0) return invalidArgument("--max-frames must be >= 0");
   }
+  if (o.realtime && !o.headless) return invalidArgument("--realtime goes with --headless");
   for (const auto& assignment : o.overrides) {
     if (assignment.find('=') == std::string::npos) {
       return invalidArgument("--set expects KEY=VALUE, got '" + assignment + "'");
@@ -93,7 +100,9 @@ std::vector<std::string> effectiveOverrides(const ServerOptions& options) {
   if (options.max_frames) {
     overrides.push_back("source.max_frames=" + std::to_string(*options.max_frames));
   }
-  if (options.headless) overrides.push_back("source.realtime=false");
+  if (options.headless) {
+    overrides.push_back(std::string("source.realtime=") + (options.realtime ? "true" : "false"));
+  }
   if (options.state_dir)
     overrides.push_back("persistence.state_dir=" + yamlQuote(*options.state_dir));
   return overrides;

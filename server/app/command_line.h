@@ -14,11 +14,13 @@ struct ServerOptions {
   bool version = false;
   bool print_config = false;
   bool headless = false;  // replay as fast as possible, write outputs, exit after the last frame
+  bool realtime = false;  // with headless: at the recorded rate instead, dropping when behind
   std::string config_path = "config/default.yaml";
   std::vector<std::string> overrides;            // --set section.key=value, in order
   std::optional<std::string> source;             // --source KIND:PATH (= --set source.uri=...)
   std::optional<int64_t> max_frames;             // --max-frames N
   std::optional<std::string> report_path;        // --report FILE (JSON)
+  std::optional<std::string> trace_path;         // --trace FILE (CSV, one row per frame)
   std::optional<std::string> ground_truth_path;  // --ground-truth FILE (TUM)
   std::optional<std::string> trajectory_path;    // --trajectory FILE (TUM)
   std::optional<std::string> save_map_path;      // --save-map FILE (.flmap)

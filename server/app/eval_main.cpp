@@ -3,12 +3,22 @@
 //   flatland-eval ate --gt FILE --est FILE [--max-dt 0.02] [--align se3|sim3|none] [--json]
 //   flatland-eval rpe --gt FILE --est FILE [--max-dt 0.02] [--delta 1] [--delta-unit s|f]
 //   flatland-eval labels --world FILE --map FILE.flmap [--config FILE] [--set k=v]...
+//   flatland-eval bench-report --dir DIR [--replay NAME]... [--commit SHA]
+#include <sys/utsname.h>
+
 #include <boost/program_options.hpp>
+#include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <thread>
 
 #include "app/app_config.h"
+#include "app/bench_report.h"
+#include "core/text_file.h"
 #include "mapping/label_evaluation.h"
 #include "mapping/map_file.h"
 #include "odometry/trajectory_evaluation.h"
@@ -28,7 +38,8 @@ const char* kUsage =
     "  stereo   bad-2.0 pixel rate against ground-truth disparity, and time per pair\n"
     "  ate      absolute trajectory error (TUM benchmark definition)\n"
     "  rpe      relative pose error (TUM benchmark definition)\n"
-    "  labels   label accuracy, stair treads and plane error of a map against its world\n\n"
+    "  labels   label accuracy, stair treads and plane error of a map against its world\n"
+    "  bench-report  results.json and results.md from the outputs of ./flatland bench\n\n"
     "stereo options:\n"
     "  --source KIND:PATH   frame source (e.g. middlebury:DIR, kitti:DIR, synthetic:NAME)\n"
     "  --config FILE        configuration (default config/default.yaml)\n"
@@ -47,7 +58,13 @@ const char* kUsage =
     "  --map FILE           the map (.flmap, e.g. from flatland-server --headless --save-map)\n"
     "  --config, --set      as for stereo (the mapping section must match the map)\n"
     "  --list-errors        print every mislabelled polygon\n"
-    "Every command takes --json.\n";
+    "bench-report options:\n"
+    "  --dir DIR            where the benchmarks wrote NAME.txt (their output) and NAME.json\n"
+    "                       (Google Benchmark), and each replay NAME.trace.csv and\n"
+    "                       NAME.report.json (flatland-server --trace, --report)\n"
+    "  --replay NAME        a replay to summarise (repeatable, in table order)\n"
+    "  --commit SHA         the commit measured, for the machine block\n"
+    "Every command but bench-report takes --json.\n";
 
 struct CommonOptions {
   std::string source, config_path = "config/default.yaml";
@@ -56,6 +73,8 @@ struct CommonOptions {
   bool json = false;
   std::string gt, est, gt_times, est_times, align = "se3", delta_unit = "s";
   std::string world, map;
+  std::string dir, commit;
+  std::vector<std::string> replays;
   bool list_errors = false;
   double max_dt = 0.02, delta = 1;
 };
@@ -72,6 +91,10 @@ StatusOr<CommonOptions> parseCommon(const std::string& command, int argc, char**
   if (command == "stereo") {
     add("source", po::value(&o.source)->required());
     add("max-frames", po::value(&o.max_frames));
+  } else if (command == "bench-report") {
+    add("dir", po::value(&o.dir)->required());
+    add("replay", po::value(&o.replays)->composing());
+    add("commit", po::value(&o.commit));
   } else if (command == "labels") {
     add("world", po::value(&o.world)->required());
     add("map", po::value(&o.map)->required());
@@ -269,6 +292,80 @@ int runLabels(const CommonOptions& o) {
   return 0;
 }
 
+// What the benchmarks ran on: CPU, cores, kernel, date and commit.
+nlohmann::json machineJson(const std::string& commit) {
+  std::string cpu = "unknown";
+  std::ifstream cpuinfo("/proc/cpuinfo");
+  for (std::string line; std::getline(cpuinfo, line);) {
+    if (line.rfind("model name", 0) == 0 && line.find(':') != std::string::npos) {
+      cpu = line.substr(line.find(':') + 2);
+      break;
+    }
+  }
+  utsname uts{};
+  uname(&uts);
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::ostringstream date;
+  date << std::put_time(std::gmtime(&now), "%Y-%m-%d %H:%M UTC");
+  return {{"cpu", cpu},
+          {"cores", std::thread::hardware_concurrency()},
+          {"kernel", std::string(uts.sysname) + " " + uts.release},
+          {"date", date.str()},
+          {"commit", commit.empty() ? "unknown" : commit}};
+}
+
+StatusOr<nlohmann::json> readJsonFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return notFound("cannot open " + path);
+  nlohmann::json json = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (json.is_discarded()) return invalidArgument(path + " is not valid JSON");
+  return json;
+}
+
+int runBenchReport(const CommonOptions& o) {
+  namespace fs = std::filesystem;
+  app::BenchReport report{.machine = machineJson(o.commit), .replays = {}, .benches = {}};
+  for (const std::string& name : o.replays) {
+    const std::string base = (fs::path(o.dir) / name).string();
+    const auto trace = app::readTrace(base + ".trace.csv");
+    if (!trace.ok()) return fail(trace.status());
+    const auto json = readJsonFile(base + ".report.json");
+    if (!json.ok()) return fail(json.status());
+    report.replays.push_back(app::summariseReplay(name, *trace, *json));
+  }
+  std::vector<fs::path> outputs;
+  std::error_code error;
+  for (const auto& entry : fs::directory_iterator(o.dir, error)) {
+    const std::string file = entry.path().filename().string();
+    if (file.rfind("bench_", 0) == 0 && entry.path().extension() == ".txt")
+      outputs.push_back(entry.path());
+  }
+  if (error) return fail(notFound("cannot list " + o.dir + ": " + error.message()));
+  std::sort(outputs.begin(), outputs.end());
+  for (const fs::path& output : outputs) {
+    std::ifstream in(output);
+    std::ostringstream text;
+    text << in.rdbuf();
+    app::BenchOutput bench{.binary = output.stem().string(), .text = text.str(), .benchmark = {}};
+    fs::path gbench = output;
+    if (auto json = readJsonFile(gbench.replace_extension(".json").string()); json.ok())
+      bench.benchmark = json->value("benchmarks", nlohmann::json());
+    report.benches.push_back(std::move(bench));
+  }
+  const std::string markdown = app::resultsMarkdown(report);
+  if (Status status = writeFileAtomically((fs::path(o.dir) / "results.json").string(),
+                                          app::resultsJson(report).dump(2) + "\n");
+      !status.ok()) {
+    return fail(status);
+  }
+  if (Status status = writeFileAtomically((fs::path(o.dir) / "results.md").string(), markdown);
+      !status.ok()) {
+    return fail(status);
+  }
+  std::cout << markdown;
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -286,6 +383,7 @@ int main(int argc, char** argv) {
   if (command == "stereo") return runStereo(*options);
   if (command == "ate" || command == "rpe") return runTrajectory(command, *options);
   if (command == "labels") return runLabels(*options);
+  if (command == "bench-report") return runBenchReport(*options);
   std::cerr << "flatland-eval: unknown command '" << command << "'\n\n" << kUsage;
   return kExitUsage;
 }

@@ -8,11 +8,10 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
-#include <fstream>
 
 #include "app/terrain_snapshot.h"
 #include "core/log.h"
+#include "core/text_file.h"
 #include "mapping/map_file.h"
 #include "odometry/floor_alignment.h"
 
@@ -24,6 +23,7 @@ const metrics::Label kDepthStage{"stage", "depth"};
 const metrics::Label kMapperStage{"stage", "mapper"};
 const metrics::Label kOdometryStage{"stage", "odometry"};
 const metrics::Label kLoopClosureStage{"stage", "loop_closure"};
+const metrics::Label kPublishStage{"stage", "publish"};
 const metrics::Label kPersistenceStage{"stage", "persistence"};
 using metrics::kStageMetric;
 constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
@@ -142,9 +142,11 @@ void Pipeline::sourceLoop(bool realtime) {
   while (!stopping_) {
     auto frame = std::make_shared<sensors::Frame>();
     StatusOr<bool> got = false;
+    double source_ms = 0;
     {
       metrics::ScopedTimer t(timer);
       got = source_->next(*frame);
+      source_ms = t.elapsedMs();
     }
     if (!got.ok()) {
       log::error("source: {}", got.status().message());
@@ -165,6 +167,7 @@ void Pipeline::sourceLoop(bool realtime) {
       ++frames_read_;
     }
     frames_read_counter_.increment();
+    if (trace_) trace_->read(frame->index, source_ms);
     if (realtime) {
       const uint64_t dropped_before = frames_.dropped();
       frames_.push(std::move(frame));
@@ -182,8 +185,9 @@ void Pipeline::frontendLoop() {
   while (auto frame = frames_.pop()) {
     sensors::Frame& f = **frame;
     std::optional<sensors::PointCloud> cloud;
+    bool keyframe = false;
     {
-      metrics::ScopedTimer t(timer);
+      StageTimer t(timer, trace_, f.index, &FrameRecord::depth_ms);
       if (matcher_ && f.depth.empty() && !f.right_gray.empty()) {
         auto disparity = matcher_->compute(f.gray, f.right_gray);
         if (disparity.ok()) {
@@ -209,6 +213,7 @@ void Pipeline::frontendLoop() {
       if (!T_W_C) {
         unposed_frames_counter_.increment();
       } else if (gate_.accept(*T_W_C)) {
+        keyframe = true;
         {
           std::lock_guard lock(mutex_);
           ++keyframes_gated_;
@@ -241,6 +246,7 @@ void Pipeline::frontendLoop() {
         }
       }
     }
+    if (trace_) trace_->frontendDone(f.index, keyframe);
     std::lock_guard lock(mutex_);
     ++frames_processed_;
     if (f.T_W_C_true) ground_truth_.push_back({f.timestamp_s, *f.T_W_C_true});
@@ -255,7 +261,7 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
     T_W_C = f.T_W_C_true;
   } else if (!f.gray.empty() && !f.depth.empty()) {
     auto& timer = registry_.histogram(kStageMetric, kStageHelp, kOdometryStage);
-    metrics::ScopedTimer t(timer);
+    StageTimer t(timer, trace_, f.index, &FrameRecord::odometry_ms);
     if (!T_W_C_) {
       // The world frame: a resumed replay's, the source's own when it has ground truth (so
       // trajectories compare),
@@ -308,37 +314,43 @@ void Pipeline::setListeners(Listeners listeners) { listeners_ = std::move(listen
 
 void Pipeline::mapperLoop() {
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
+  auto& publish_timer = registry_.histogram(kStageMetric, kStageHelp, kPublishStage);
   metrics::Histogram* persistence_timer =
       journal_ ? &registry_.histogram(kStageMetric, kStageHelp, kPersistenceStage) : nullptr;
   uint64_t published_version = 0;
   std::optional<mapping::MapJournal::Position> last_keyframe;  // of this session
-  // The cells changed since the last publication go to the streamer and the journal (a
-  // loaded or restored map before any keyframe goes to the streamer only).
-  auto publish = [&] {
-    if (listeners_.terrain) {
-      listeners_.terrain(
-          std::make_shared<const std::vector<planning::TerrainPolygon>>(terrainOf(*map_)),
-          map_->version());
-    }
-    if (listeners_.map || (journal_ && last_keyframe)) {
-      std::vector<mapping::CellSnapshot> changed = mapping::changedCells(*map_, published_version);
-      if (journal_ && last_keyframe) {
-        metrics::ScopedTimer t(*persistence_timer);
-        journal_->append(map_->version(), map_->nextPolygonId(), changed, *last_keyframe);
+  // The cells changed since the last publication go to the planner, the streamer and the
+  // journal (a loaded or restored map before any keyframe goes to the first two only).
+  // `frame`: the keyframe's frame index, for the trace (-1: not a keyframe's publication).
+  auto publish = [&](int64_t frame) {
+    const bool journal = journal_ && last_keyframe;
+    std::vector<mapping::CellSnapshot> changed;
+    {
+      StageTimer t(publish_timer, trace_, frame, &FrameRecord::publish_ms);
+      if (listeners_.terrain) {
+        listeners_.terrain(
+            std::make_shared<const std::vector<planning::TerrainPolygon>>(terrainOf(*map_)),
+            map_->version());
       }
-      if (listeners_.map) listeners_.map(map_->version(), std::move(changed));
+      if (listeners_.map || journal) changed = mapping::changedCells(*map_, published_version);
+      if (listeners_.map) listeners_.map(map_->version(), changed);
+    }
+    if (journal) {
+      StageTimer t(*persistence_timer, trace_, frame, &FrameRecord::persistence_ms);
+      journal_->append(map_->version(), map_->nextPolygonId(), std::move(changed), *last_keyframe);
     }
     published_version = map_->version();
   };
-  if (map_->version() > 0) publish();                   // a loaded or restored map
+  if (map_->version() > 0) publish(-1);                 // a loaded or restored map
   std::unordered_map<uint64_t, Pose> integrated_T_W_C;  // keyframe id -> pose it was mapped at
   while (auto item = keyframes_.pop()) {
-    if (applyPoseCorrection(integrated_T_W_C)) publish();
+    if (applyPoseCorrection(integrated_T_W_C)) publish(-1);
     if (!*item) continue;  // only a wake-up for the correction
     const KeyframeItem& kf = **item;
+    const auto frame = static_cast<int64_t>(kf.id - keyframe_id_base_);
     Pose T_W_C;
     {
-      metrics::ScopedTimer t(timer);
+      StageTimer t(timer, trace_, frame, &FrameRecord::mapper_ms);
       {
         std::lock_guard lock(mutex_);
         T_W_C = odometry_to_world_ * kf.T_W_C;
@@ -349,18 +361,24 @@ void Pipeline::mapperLoop() {
     }
     keyframes_counter_.increment();
     map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
-    last_keyframe = {kf.id, static_cast<int64_t>(kf.id - keyframe_id_base_), T_W_C};
-    publish();
+    last_keyframe = {kf.id, frame, T_W_C};
+    publish(frame);
+    const size_t map_bytes = map_->memoryBytes();
+    if (trace_) {
+      trace_->mapped(frame, static_cast<int64_t>(map_bytes),
+                     static_cast<int64_t>(map_->polygonCount()),
+                     static_cast<int64_t>(map_->cells().size()));
+    }
     std::lock_guard lock(mutex_);
     ++keyframes_mapped_;
     map_version_ = map_->version();
     map_cells_ = map_->cells().size();
     map_polygons_ = map_->polygonCount();
     map_stairs_ = map_->stairs().size();
-    map_bytes_ = map_->memoryBytes();
+    map_bytes_ = map_bytes;
     map_points_ = map_->surfelCount();
   }
-  if (applyPoseCorrection(integrated_T_W_C)) publish();  // the last loop closure
+  if (applyPoseCorrection(integrated_T_W_C)) publish(-1);  // the last loop closure
 }
 
 bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C) {
@@ -505,7 +523,8 @@ nlohmann::json Pipeline::statusJson() const {
            {{"kind", info.kind},
             {"path", info.path},
             {"frames_read", frames_read_},
-            {"frame_count", info.frame_count.value_or(-1)}}},
+            {"frame_count", info.frame_count.value_or(-1)},
+            {"realtime", realtime_}}},
           {"frames_processed", frames_processed_},
           {"map",
            {{"version", map_version_},
@@ -513,6 +532,9 @@ nlohmann::json Pipeline::statusJson() const {
             {"polygons", map_polygons_},
             {"stairs_flights", map_stairs_},
             {"memory_bytes", map_bytes_},
+            // The mapped surface, as the occupied cells' cross-section.
+            {"surface_m2", static_cast<double>(map_cells_) * config_.mapping.cell_size_m *
+                               config_.mapping.cell_size_m},
             {"points", map_points_},
             {"keyframes", keyframes_mapped_},
             {"keyframes_gated", keyframes_gated_}}},
@@ -535,26 +557,16 @@ nlohmann::json Pipeline::statusJson() const {
 
 Status writeTumTrajectory(const std::string& path,
                           const std::vector<Pipeline::StampedPose>& poses) {
-  const std::string temp = path + ".tmp";
-  {
-    std::ofstream out(temp);
-    if (!out) return notFound("cannot write " + path);
-    out << "# timestamp tx ty tz qx qy qz qw\n";
-    char line[256];
-    for (const auto& p : poses) {
-      const auto& t = p.T_W_C.translation();
-      const auto& q = p.T_W_C.rotation();
-      std::snprintf(line, sizeof line, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.timestamp_s,
-                    t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
-      out << line;
-    }
-    out.flush();
-    if (!out) return dataLoss("writing " + path + " failed");
+  std::string text = "# timestamp tx ty tz qx qy qz qw\n";
+  char line[256];
+  for (const auto& p : poses) {
+    const auto& t = p.T_W_C.translation();
+    const auto& q = p.T_W_C.rotation();
+    std::snprintf(line, sizeof line, "%.6f %.9f %.9f %.9f %.9f %.9f %.9f %.9f\n", p.timestamp_s,
+                  t.x(), t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+    text += line;
   }
-  std::error_code ec;
-  std::filesystem::rename(temp, path, ec);
-  if (ec) return dataLoss("cannot rename " + temp + " to " + path + ": " + ec.message());
-  return okStatus();
+  return writeFileAtomically(path, text);
 }
 
 }  // namespace flatland::app

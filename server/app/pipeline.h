@@ -19,6 +19,7 @@
 #include <unordered_map>
 
 #include "app/app_config.h"
+#include "app/frame_trace.h"
 #include "core/bounded_queue.h"
 #include "core/metrics.h"
 #include "mapping/map_journal.h"
@@ -75,6 +76,9 @@ class Pipeline {
     std::function<void(const std::vector<odometry::LoopClosure>& closures)> loop_closure;
   };
   void setListeners(Listeners listeners);
+  // Before start(): records every frame's stage times, latency and memory into `trace`
+  // (which must outlive the pipeline's threads).
+  void setTrace(FrameTrace* trace) { trace_ = trace; }
   // Starts from a stored map instead of an empty one (after open(), before start(); not
   // with a state folder, which holds the map).
   Status loadMap(const std::string& path);
@@ -130,6 +134,7 @@ class Pipeline {
   BoundedQueue<std::shared_ptr<LoopItem>> loop_keyframes_{8};
   std::optional<Pose> T_W_C_;  // the frontend's latest pose
   Listeners listeners_;
+  FrameTrace* trace_ = nullptr;
   std::vector<StampedPose> trajectory_;
   // For re-posing the trajectory after loop closure: per frame, the keyframes gated before it
   // (so the newest is the one it follows); per keyframe, its odometry and optimised pose.

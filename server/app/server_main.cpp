@@ -5,7 +5,6 @@
 
 #include <csignal>
 #include <cstdio>
-#include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
 
@@ -18,6 +17,7 @@
 #include "core/config.h"
 #include "core/log.h"
 #include "core/metrics.h"
+#include "core/text_file.h"
 #include "mapping/map_file.h"
 #include "service/http_server.h"
 #include "streaming/map_streamer.h"
@@ -27,15 +27,14 @@ namespace {
 constexpr int kExitUsage = 2;
 constexpr int kExitRuntime = 1;
 
-flatland::Status writeReport(const std::string& path, const flatland::app::AppConfig& config) {
+flatland::Status writeReport(const std::string& path, const flatland::app::AppConfig& config,
+                             nlohmann::json status) {
   nlohmann::json report = nlohmann::json::parse(flatland::metrics::Registry::global().renderJson());
   report["peak_rss_bytes"] = flatland::metrics::peakRssBytes();
   report["server_version"] = flatland::app::kVersion;
   report["source"] = config.source.uri;
-  std::ofstream out(path);
-  if (!out) return flatland::notFound("cannot write report '" + path + "'");
-  out << report.dump(2) << "\n";
-  return out ? flatland::okStatus() : flatland::dataLoss("writing report '" + path + "' failed");
+  report["status"] = std::move(status);
+  return flatland::writeFileAtomically(path, report.dump(2) + "\n");
 }
 
 // The map as the streamer holds it (the mapper's latest published version) as a file.
@@ -102,9 +101,11 @@ int main(int argc, char** argv) {
       return kExitRuntime;
     }
   }
+  app::FrameTrace trace;
+  if (options.trace_path) pipeline.setTrace(&trace);
   int exit_code = 0;
   if (options.headless) {
-    pipeline.start(/*realtime=*/false);
+    pipeline.start(config->source.realtime);
     pipeline.waitUntilDone();
     if (!pipeline.sourceStatus().ok()) exit_code = kExitRuntime;
     log::info("replay finished: {}", pipeline.statusJson().dump());
@@ -184,7 +185,14 @@ int main(int argc, char** argv) {
     }
   }
   if (options.report_path) {
-    if (Status status = writeReport(*options.report_path, *config); !status.ok()) {
+    if (Status status = writeReport(*options.report_path, *config, pipeline.statusJson());
+        !status.ok()) {
+      log::error("{}", status.message());
+      exit_code = kExitRuntime;
+    }
+  }
+  if (options.trace_path) {
+    if (Status status = trace.writeCsv(*options.trace_path); !status.ok()) {
       log::error("{}", status.message());
       exit_code = kExitRuntime;
     }

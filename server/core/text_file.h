@@ -1,5 +1,5 @@
 // Reading numeric text files (pose lists, calibration, index files) with errors that name
-// the file and the line.
+// the file and the line, and writing any file atomically.
 #pragma once
 
 #include <Eigen/Core>
@@ -34,5 +34,9 @@ StatusOr<Eigen::Matrix4d> readMatrixFile(const std::string& path, int rows);
 
 // Pose from "tx ty tz qx qy qz qw" (TUM order).
 Pose poseFromTum(const std::vector<double>& v);
+
+// Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder):
+// a reader sees the old file or the whole new one, also after a crash.
+Status writeFileAtomically(const std::string& path, const std::string& bytes);
 
 }  // namespace flatland

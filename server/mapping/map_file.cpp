@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "core/text_file.h"
 #include "flatland/v1/map_file.pb.h"
 #include "mapping/internal/stored_cell.h"
 
@@ -39,34 +40,6 @@ Rgb8 labelColor(Label label) {
 }
 
 }  // namespace
-
-Status writeFileAtomically(const std::string& path, const std::string& bytes) {
-  const std::string temp = path + ".tmp";
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) return notFound("cannot create " + temp + ": " + std::strerror(errno));
-  size_t written = 0;
-  while (written < bytes.size()) {
-    const ssize_t n = ::write(fd, bytes.data() + written, bytes.size() - written);
-    if (n < 0) {
-      if (errno == EINTR) continue;
-      const std::string why = std::strerror(errno);
-      ::close(fd);
-      return dataLoss("writing " + temp + " failed: " + why);
-    }
-    written += static_cast<size_t>(n);
-  }
-  if (::fsync(fd) != 0 || ::close(fd) != 0) return dataLoss("cannot flush " + temp);
-  if (std::rename(temp.c_str(), path.c_str()) != 0) {
-    return dataLoss("cannot rename " + temp + " to " + path + ": " + std::strerror(errno));
-  }
-  const std::string dir = std::filesystem::path(path).parent_path().string();
-  const int dir_fd = ::open(dir.empty() ? "." : dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir_fd >= 0) {
-    ::fsync(dir_fd);  // the rename itself survives a crash
-    ::close(dir_fd);
-  }
-  return okStatus();
-}
 
 std::string internal::mapFileBytes(const v1::MapFile& file) {
   const std::string body = file.SerializeAsString();

@@ -30,7 +30,4 @@ Status exportPly(const PolygonMap& map, const std::string& path);
 // up, for three.js and Blender). InvalidArgument for another format.
 StatusOr<std::string> mapBytes(const PolygonMap& map, std::string_view format);
 
-// Writes `bytes` to `path` atomically (temporary file, fsync, rename, fsync of the folder).
-Status writeFileAtomically(const std::string& path, const std::string& bytes);
-
 }  // namespace flatland::mapping

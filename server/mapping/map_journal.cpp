@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "core/log.h"
+#include "core/text_file.h"
 #include "mapping/internal/stored_cell.h"
 #include "mapping/map_file.h"
 

@@ -1,5 +1,6 @@
 // The keyframe gate of JFR 2009 section 4: a frame becomes a keyframe for the mapper only
-// when the camera moved more than a distance or turned more than an angle since the last one.
+// when the camera moved at least a distance or turned at least an angle since the last one
+// (both 0: every frame, e.g. to measure the map's growth with the number of frames).
 #pragma once
 
 #include <optional>
@@ -17,7 +18,7 @@ class KeyframeGate {
   bool accept(const Pose& T_W_C) {
     if (last_) {
       const Pose delta = last_->inverse() * T_W_C;
-      if (delta.translation().norm() <= min_translation_m_ && delta.angle() <= min_rotation_rad_) {
+      if (delta.translation().norm() < min_translation_m_ && delta.angle() < min_rotation_rad_) {
         return false;
       }
     }

@@ -353,6 +353,10 @@ struct HttpServer::Impl {
         if (ec != net::error::operation_aborted) log::warn("accept failed: {}", ec.message());
         if (!acceptor.is_open()) return;
       } else {
+        if (const int bytes = shared.config.socket_send_buffer_bytes; bytes > 0) {
+          beast::error_code ignored;  // the kernel's default then
+          socket.set_option(net::socket_base::send_buffer_size(bytes), ignored);
+        }
         std::make_shared<Session>(std::move(socket), shared)->run();
       }
       accept();

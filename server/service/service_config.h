@@ -20,8 +20,12 @@ struct ServiceConfig {
   int max_message_bytes = 1 << 20;
   int max_http_body_bytes = 1 << 16;
   int64_t max_send_queue_bytes = 8 << 20;  // per client, before coalescing and dropping
-  int deadman_timeout_ms = 500;            // JFR 2009 section 7: stop without commands
-  int lease_timeout_ms = 2000;             // control lease expires without heartbeat
+  int max_write_stall_ms = 10000;          // a client whose write stalls longer is dropped
+  // Kernel send buffer per connection (0: the kernel's, megabytes on Linux): small, so a weak
+  // link's backlog waits in the server's coalescing, nearest-first queue, not the kernel's.
+  int socket_send_buffer_bytes = 131072;
+  int deadman_timeout_ms = 500;  // JFR 2009 section 7: stop without commands
+  int lease_timeout_ms = 2000;   // control lease expires without heartbeat
   double plan_rate_limit_per_s = 10;
 
   template <typename F>
@@ -35,6 +39,8 @@ struct ServiceConfig {
     f("max_message_bytes", max_message_bytes);
     f("max_http_body_bytes", max_http_body_bytes);
     f("max_send_queue_bytes", max_send_queue_bytes);
+    f("max_write_stall_ms", max_write_stall_ms);
+    f("socket_send_buffer_bytes", socket_send_buffer_bytes);
     f("deadman_timeout_ms", deadman_timeout_ms);
     f("lease_timeout_ms", lease_timeout_ms);
     f("plan_rate_limit_per_s", plan_rate_limit_per_s);

@@ -423,6 +423,18 @@ void WsSession::post(std::shared_ptr<const v1::ServerMessage> message) {
 void WsSession::tick() {
   if (!open_) return;
   const auto now = Clock::now();
+  if (writing_ &&
+      now - write_started_ > std::chrono::milliseconds(state_.config.max_write_stall_ms)) {
+    // It reads nothing (or too little): its queue stays coalesced, but a socket that stalls
+    // a write this long would keep its buffers forever. Closing the socket ends the write.
+    state_.ws_slow_clients_dropped.increment();
+    log::warn("WebSocket client {}: a write stalled for over {} ms, dropping it as too slow", id_,
+              state_.config.max_write_stall_ms);
+    shutdown();
+    beast::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().close(ignored);
+    return;
+  }
   state_.hub.expire(now);
   const streaming::StreamingConfig& streaming = state_.backend.streamer->config();
   if (now >= next_pose_) {
@@ -463,11 +475,20 @@ void WsSession::tick() {
     next_stats_ = now + std::chrono::duration_cast<Clock::duration>(
                             std::chrono::duration<double>(1.0 / streaming.stats_rate_hz));
   }
+  sendHeld();
   pumpMap();
   timer_.expires_after(kTick);
   timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
     if (!ec) self->tick();
   });
+}
+
+void WsSession::sendHeld() {
+  while (!held_.empty() && stream_ && stream_->withinBudget(Clock::now())) {
+    const v1::ServerMessage message = std::move(held_.begin()->second);
+    held_.erase(held_.begin());
+    send(message);
+  }
 }
 
 // Map deltas go out only when nothing else waits: a slow link keeps its blocks pending
@@ -493,6 +514,14 @@ void WsSession::pumpMap() {
 
 void WsSession::send(const v1::ServerMessage& message) {
   if (!open_) return;
+  // Robot states, stats and other clients' plans wait while a budgeted client's budget is
+  // spent, the newest of each kind (answers to its own requests always go).
+  const bool deferrable = message.has_robot_state() || message.has_stats() ||
+                          (message.has_plan() && message.plan().request_seq() == 0);
+  if (deferrable && stream_ && !stream_->withinBudget(Clock::now())) {
+    held_[message.body_case()] = message;
+    return;
+  }
   v1::ServerMessage stamped = message;
   stamped.mutable_header()->set_seq(++seq_);
   stamped.mutable_header()->set_sent_unix_us(unixMicros());
@@ -521,6 +550,7 @@ void WsSession::send(const v1::ServerMessage& message) {
 void WsSession::write() {
   if (writing_ || queue_.empty()) return;
   writing_ = true;
+  write_started_ = Clock::now();
   ws_.async_write(net::buffer(*queue_.front().bytes),
                   [self = shared_from_this()](beast::error_code ec, size_t bytes) {
                     self->writing_ = false;

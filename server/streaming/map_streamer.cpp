@@ -203,6 +203,11 @@ void ClientStream::onSent(size_t bytes, Clock::time_point now) {
   if (budget_bytes_per_s_ > 0) tokens_bytes_ -= static_cast<double>(bytes);
 }
 
+bool ClientStream::withinBudget(Clock::time_point now) {
+  refill(now);
+  return budget_bytes_per_s_ == 0 || tokens_bytes_ > 0;
+}
+
 StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
     Clock::time_point now, const std::vector<Eigen::Vector3d>& focus_W) {
   if (streamer_.version() > target_version_ || (full_snapshot_pending_ && pending_.empty())) {

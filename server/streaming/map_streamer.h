@@ -114,6 +114,9 @@ class ClientStream {
                                              const std::vector<Eigen::Vector3d>& focus_W);
   // Every byte sent to the client counts against its budget (poses, plans, stats too).
   void onSent(size_t bytes, Clock::time_point now);
+  // Whether the budget allows another message now (always when unlimited): poses, plans and
+  // stats for an overdrawn client wait, the newest of each kind, until it does.
+  bool withinBudget(Clock::time_point now);
 
   v1::ViewMode mode() const { return mode_; }
 

@@ -6,9 +6,13 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <thread>
+
+#include "app/bench_report.h"
 
 namespace flatland::app {
 namespace {
@@ -29,6 +33,16 @@ TEST(CommandLineTest, ParsesOptions) {
   EXPECT_EQ(effectiveOverrides(*o),
             (std::vector<std::string>{"a.b=1", "c.d=2", "source.uri='tum:/data/x: y'",
                                       "source.max_frames=30", "source.realtime=false"}));
+}
+
+TEST(CommandLineTest, HeadlessRealtimeKeepsTheRecordedRate) {
+  const auto o = parse({"--headless", "--realtime", "--trace", "t.csv"});
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(*o->trace_path, "t.csv");
+  EXPECT_EQ(effectiveOverrides(*o), (std::vector<std::string>{"source.realtime=true"}));
+  const auto served = parse({"--realtime"});
+  ASSERT_FALSE(served.ok());
+  EXPECT_NE(served.status().message().find("--realtime goes with --headless"), std::string::npos);
 }
 
 TEST(CommandLineTest, RejectsBadFlagsAndValues) {
@@ -154,6 +168,61 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
       runServer("--config " + config + " --headless --source tum:/nonexistent");
   EXPECT_EQ(bad_source.exit_code, 1);
   EXPECT_NE(bad_source.output.find("/nonexistent/rgb.txt"), std::string::npos) << bad_source.output;
+}
+
+// A traced replay has one row per frame with the stage times that add up, and the benchmark
+// report summarises it and the tables benchmarks print.
+TEST(ServerBinaryTest, HeadlessTraceFeedsTheBenchReport) {
+  const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
+  const std::string dir = std::string(FLATLAND_BINARY_DIR) + "/bench_report_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const ProcessResult run =
+      runServer("--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +
+                "/config/worlds --headless --max-frames 40 --trace " + dir +
+                "/two.trace.csv --report " + dir + "/two.report.json");
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto trace = readTrace(dir + "/two.trace.csv");
+  ASSERT_TRUE(trace.ok()) << trace.status();
+  ASSERT_EQ(trace->size(), 40u);
+  std::ifstream report_in(dir + "/two.report.json");
+  const auto report = nlohmann::json::parse(report_in);
+  int64_t keyframes = 0;
+  for (size_t i = 0; i < trace->size(); ++i) {
+    const FrameRecord& r = (*trace)[i];
+    EXPECT_EQ(r.frame, static_cast<int64_t>(i));
+    EXPECT_GT(r.source_ms, 0);
+    EXPECT_GT(r.odometry_ms, 0);
+    EXPECT_GT(r.rss_bytes, 1 << 20);
+    // Latency covers the frontend's stages, and a keyframe's mapping too.
+    EXPECT_GE(r.latency_ms, r.depth_ms + r.odometry_ms + r.mapper_ms);
+    EXPECT_EQ(r.mapper_ms > 0, r.keyframe) << "frame " << i;
+    keyframes += r.keyframe ? 1 : 0;
+  }
+  EXPECT_EQ(keyframes, report["counters"]["keyframes_mapped"].get<int64_t>());
+  EXPECT_EQ(trace->back().map_bytes, report["status"]["map"]["memory_bytes"].get<int64_t>());
+  EXPECT_FALSE(readTrace(config).ok());  // not a trace
+
+  std::ofstream(dir + "/bench_fake.txt")
+      << "Fake, one row\n\n| case | ms |\n|---|---|\n| a | 1.5 |\n";
+  const std::string eval = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-eval";
+  ASSERT_EQ(
+      std::system((eval + " bench-report --dir " + dir + " --replay two > /dev/null").c_str()), 0);
+  std::ifstream results_in(dir + "/results.json");
+  const auto results = nlohmann::json::parse(results_in);
+  EXPECT_EQ(results["machine"]["cores"].get<int>(),
+            static_cast<int>(std::thread::hardware_concurrency()));
+  EXPECT_EQ(results["replays"][0]["frames"], 40);
+  EXPECT_EQ(results["replays"][0]["keyframes"], keyframes);
+  EXPECT_EQ(results["replays"][0]["pacing"], "as fast as possible");
+  EXPECT_EQ(results["benchmarks"]["bench_fake"]["tables"][0]["rows"][0]["ms"], "1.5");
+  std::ifstream markdown(dir + "/results.md");
+  std::stringstream md;
+  md << markdown.rdbuf();
+  EXPECT_NE(md.str().find("| two | as fast as possible | 40 |"), std::string::npos) << md.str();
+  EXPECT_NE(
+      std::system((eval + " bench-report --dir " + dir + " --replay missing 2>/dev/null").c_str()),
+      0);
 }
 
 }  // namespace

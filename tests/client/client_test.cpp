@@ -8,6 +8,7 @@
 
 #include <filesystem>
 
+#include "core/text_file.h"
 #include "mapping/map_file.h"
 #include "replica_compare.h"
 #include "server_process.h"
@@ -79,7 +80,7 @@ TEST(ClientTest, StreamedMapEqualsTheServersMapAndResumesFromAVersion) {
 
   ASSERT_EQ(server.stop(), 0);
   const std::string exported = saved + ".exported";
-  ASSERT_TRUE(mapping::writeFileAtomically(exported, *flmap).ok());
+  ASSERT_TRUE(writeFileAtomically(exported, *flmap).ok());
   auto exported_map = mapping::loadMap(exported, mapping::MappingConfig{});
   ASSERT_TRUE(exported_map.ok()) << exported_map.status().toString();
   EXPECT_EQ(exported_map->version(), final_version);

@@ -136,3 +136,33 @@ TEST(RgbdIcpTest, JointOptimisationBeatsFeaturesAloneOnExactDepth) {
 
 }  // namespace
 }  // namespace flatland::odometry
+
+#include "odometry/keyframe_gate.h"
+
+namespace flatland::odometry {
+namespace {
+
+Pose translatedBy(double x_m) { return Pose(Eigen::Quaterniond::Identity(), {x_m, 0, 0}); }
+Pose turnedBy(double yaw_rad) {
+  return Pose(Eigen::Quaterniond(Eigen::AngleAxisd(yaw_rad, Eigen::Vector3d::UnitZ())),
+              Eigen::Vector3d::Zero());
+}
+
+// A keyframe once the camera moved at least 0.1 m or turned at least 0.1 rad.
+TEST(KeyframeGateTest, GatesByDistanceOrAngleSinceTheLastKeyframe) {
+  KeyframeGate gate(0.1, 0.1);
+  EXPECT_TRUE(gate.accept(Pose()));
+  EXPECT_FALSE(gate.accept(translatedBy(0.05)));
+  EXPECT_FALSE(gate.accept(translatedBy(0.09)));  // measured from the keyframe, not the last frame
+  EXPECT_TRUE(gate.accept(translatedBy(0.1)));
+  EXPECT_FALSE(gate.accept(translatedBy(0.1) * turnedBy(0.05)));
+  EXPECT_TRUE(gate.accept(translatedBy(0.1) * turnedBy(0.15)));
+}
+
+TEST(KeyframeGateTest, ZeroThresholdsMakeEveryFrameAKeyframe) {
+  KeyframeGate gate(0, 0);
+  for (int i = 0; i < 3; ++i) EXPECT_TRUE(gate.accept(Pose()));  // even standing still
+}
+
+}  // namespace
+}  // namespace flatland::odometry

@@ -2,7 +2,10 @@
 // the client's messages and, on a 50 ms tick, its map stream under the byte budget, the robot
 // state at streaming.pose_rate_hz and stats at stats_rate_hz. Everything runs on the
 // connection's strand; one write is in flight, robot states and stats waiting to be written
-// are coalesced, and a client whose queue outgrows max_send_queue_bytes is dropped.
+// are coalesced. A budgeted client's budget covers every message: poses, stats and other
+// clients' plans wait (the newest of each kind) while it is spent, and the map gets what is
+// left. A client whose queue outgrows max_send_queue_bytes, or whose write stalls for
+// max_write_stall_ms, is dropped.
 #pragma once
 
 // clang-format off
@@ -13,6 +16,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 #include <deque>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -41,6 +45,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void sendError(v1::Error::Code code, const std::string& text, uint64_t request_seq);
   void tick();
   void pumpMap();
+  void sendHeld();  // the messages an overdrawn budget held back, while the budget allows
   void send(const v1::ServerMessage& message);
   void write();
   void close(boost::beast::websocket::close_code code, const std::string& reason);
@@ -57,8 +62,10 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
     v1::ServerMessage::BodyCase body;
   };
   std::deque<Outgoing> queue_;
+  std::map<v1::ServerMessage::BodyCase, v1::ServerMessage> held_;  // newest of each kind
   size_t queued_bytes_ = 0;
   bool writing_ = false, open_ = false;
+  streaming::Clock::time_point write_started_;  // of the write in flight
   std::optional<streaming::ClientStream> stream_;
   std::vector<Eigen::Vector3d> focus_W_;  // the robot and the latest plan's waypoints
   streaming::Clock::time_point next_pose_, next_stats_;

@@ -1,0 +1,213 @@
+// Load: the real flatland-server mapping two laps of synthetic:loop as fast as it can, once
+// alone and once with 50 viewers at mixed budgets, a controller driving at 5 commands a
+// second and a slow client that reads nothing, all over loopback. Prints the mapping
+// throughput of both runs and their ratio, the server's memory, what the viewers received
+// against their budgets, and teleop-command-to-plan latency.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <regex>
+#include <thread>
+
+#include "flatland/client/client.h"
+#include "server_process.h"
+#include "viewer_swarm.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+using flatland::testing::ServerProcess;
+using flatland::testing::ViewerSwarm;
+using Clock = std::chrono::steady_clock;
+namespace v1 = flatland::v1;
+
+constexpr int kViewers = 50;
+constexpr int kLaps = 2;
+
+// The loop world, twice round (about 1900 frames): long enough for a minute of load.
+std::string writeWorlds() {
+  const auto dir = std::filesystem::temp_directory_path() / "flatland_bench_load_worlds";
+  std::filesystem::create_directories(dir);
+  std::ifstream in(std::string(FLATLAND_SOURCE_DIR) + "/config/worlds/loop.yaml");
+  std::string world((std::istreambuf_iterator<char>(in)), {});
+  world = std::regex_replace(world, std::regex("closed: true"),
+                             "closed: true\n  laps: " + std::to_string(kLaps));
+  std::ofstream(dir / "loop.yaml") << world;
+  return dir.string();
+}
+
+int64_t statusValue(const ServerProcess& server, const char* pointer) {
+  const auto status = nlohmann::json::parse(server.get("/api/v1/status"));
+  return status.value(nlohmann::json::json_pointer(pointer), int64_t{0});
+}
+
+// Resident memory of a process (VmRSS, or VmHWM for the peak), bytes.
+int64_t processMemory(pid_t pid, const std::string& field) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind(field + ":", 0) == 0) return std::stoll(line.substr(field.size() + 1)) * 1024;
+  }
+  return 0;
+}
+
+struct Run {
+  int viewers = 0;
+  int64_t frames = 0;
+  double seconds = 0, frames_per_s = 0;
+  int64_t peak_rss_bytes = 0, rss_at_10s_bytes = 0, rss_end_bytes = 0;
+  std::vector<double> teleop_ms;
+  double budget_ratio_min = 0, budget_ratio_max = 0;
+  uint64_t unlimited_bytes_min = 0;
+  int64_t slow_dropped = 0, viewers_lost = 0;
+};
+
+std::vector<ViewerSwarm::Spec> mixedViewers() {
+  std::vector<ViewerSwarm::Spec> specs;
+  const v1::ViewMode modes[] = {v1::VIEW_MODE_HYBRID, v1::VIEW_MODE_SCHEMATIC,
+                                v1::VIEW_MODE_ACTUAL};
+  for (int i = 0; i < kViewers; ++i) {
+    const uint64_t budget = i < 10 ? 0 : i < 30 ? 64000 : 16000;  // unlimited, 64 kB/s, 16 kB/s
+    specs.push_back({budget, modes[i % 3], true});
+  }
+  specs.push_back({0, v1::VIEW_MODE_ACTUAL, /*reads=*/false});  // the slow client
+  return specs;
+}
+
+Run run(const std::string& worlds, bool loaded) {
+  Run r;
+  ServerProcess server("loop", 0,
+                       {"--set", "source.realtime=false", "--set", "source.worlds_dir=" + worlds,
+                        "--set", "service.control_token=driver", "--set", "logging.level=warn"},
+                       loaded ? "bench_load_loaded" : "bench_load_alone");
+  if (server.port() == 0) {
+    std::fprintf(stderr, "bench_load: the server did not start\n");
+    std::exit(1);
+  }
+  std::optional<ViewerSwarm> swarm;
+  std::unique_ptr<flatland::client::Client> driver;
+  if (loaded) {
+    swarm.emplace(server.port(), mixedViewers());
+    swarm->start();
+    auto connected = flatland::client::Client::connect({server.wsUrl(), "", 10s});
+    if (!connected.ok()) {
+      std::fprintf(stderr, "bench_load: controller: %s\n", connected.status().toString().c_str());
+      std::exit(1);
+    }
+    driver = std::move(*connected);
+    r.viewers = kViewers;
+  }
+  const int64_t total = statusValue(server, "/source/frame_count");
+  const auto start = Clock::now();
+  std::vector<uint64_t> budget_bytes_at_10s;
+  Clock::time_point budget_window_start;
+  v1::TeleopCommand command;
+  command.set_control_token("driver");
+  command.set_aggressiveness(0.5);
+  for (int i = 0;; ++i) {
+    const auto tick = Clock::now();
+    r.frames = statusValue(server, "/frames_processed");
+    if (r.frames >= total) break;
+    r.rss_end_bytes = processMemory(server.pid(), "VmRSS");
+    if (tick - start >= 10s && r.rss_at_10s_bytes == 0) r.rss_at_10s_bytes = r.rss_end_bytes;
+    if (driver) {
+      if (tick - start >= 10s && budget_bytes_at_10s.empty()) {
+        budget_bytes_at_10s = swarm->bytesPerViewer();
+        budget_window_start = tick;
+      }
+      command.set_direction_rad(0.3 * std::sin(0.5 * i));
+      const auto sent = Clock::now();
+      auto plan = driver->teleop(command, 10s);
+      if (plan.ok() && plan->has_value()) {
+        r.teleop_ms.push_back(
+            std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
+      }
+    }
+    std::this_thread::sleep_until(tick + 200ms);
+  }
+  r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  r.frames_per_s = static_cast<double>(r.frames) / r.seconds;
+  r.peak_rss_bytes = processMemory(server.pid(), "VmHWM");
+  if (swarm) {
+    const std::vector<uint64_t> end = swarm->bytesPerViewer();
+    const double window_s =
+        std::chrono::duration<double>(Clock::now() - budget_window_start).count();
+    r.budget_ratio_min = 1e9;
+    r.unlimited_bytes_min = UINT64_MAX;
+    for (size_t i = 0; i < swarm->size(); ++i) {
+      const auto& spec = swarm->spec(i);
+      if (!spec.reads) continue;
+      r.viewers_lost += swarm->counters(i).closed ? 1 : 0;
+      if (spec.budget_bytes_per_s == 0) {
+        r.unlimited_bytes_min = std::min<uint64_t>(r.unlimited_bytes_min, end[i]);
+        continue;
+      }
+      if (budget_bytes_at_10s.empty()) continue;
+      const double ratio = static_cast<double>(end[i] - budget_bytes_at_10s[i]) / window_s /
+                           static_cast<double>(spec.budget_bytes_per_s);
+      r.budget_ratio_min = std::min(r.budget_ratio_min, ratio);
+      r.budget_ratio_max = std::max(r.budget_ratio_max, ratio);
+    }
+    const std::string metrics = server.get("/metrics");
+    std::smatch m;
+    if (std::regex_search(metrics, m,
+                          std::regex("\\nflatland_ws_slow_clients_dropped_total (\\d+)")))
+      r.slow_dropped = std::stoll(m[1]);
+    swarm->stop();
+  }
+  server.stop();
+  return r;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[std::min(values.size() - 1,
+                         static_cast<size_t>(p * static_cast<double>(values.size())))];
+}
+
+}  // namespace
+
+int main() {
+  const std::string worlds = writeWorlds();
+  std::printf("bench_load: synthetic:loop x%d, as fast as possible, on %u cores\n", kLaps,
+              std::thread::hardware_concurrency());
+  const Run alone = run(worlds, false);
+  const Run loaded = run(worlds, true);
+  std::printf(
+      "\nLoad: %d viewers (10 unlimited, 20 at 64 kB/s, 20 at 16 kB/s; hybrid, schematic and "
+      "actual views), a controller at 5 commands/s and a slow client that reads nothing, "
+      "against the server alone\n\n"
+      "| run | frames | s | frames/s | throughput ratio | peak RSS MB | RSS at 10 s MB | RSS at "
+      "the end MB | "
+      "teleop to plan p50 ms | p95 ms | budgeted viewers: received / budget | unlimited viewers: "
+      "least MB | viewers lost | slow clients dropped |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
+      kViewers);
+  for (const Run* r : {&alone, &loaded}) {
+    const bool has_viewers = r->viewers > 0;
+    char budgets[64] = "-", unlimited[32] = "-", p50[32] = "-", p95[32] = "-";
+    if (has_viewers) {
+      std::snprintf(budgets, sizeof budgets, "%.2f to %.2f", r->budget_ratio_min,
+                    r->budget_ratio_max);
+      std::snprintf(unlimited, sizeof unlimited, "%.1f",
+                    static_cast<double>(r->unlimited_bytes_min) / 1e6);
+      std::snprintf(p50, sizeof p50, "%.1f", percentile(r->teleop_ms, 0.5));
+      std::snprintf(p95, sizeof p95, "%.1f", percentile(r->teleop_ms, 0.95));
+    }
+    std::printf(
+        "| %s | %lld | %.1f | %.1f | %.3f | %.0f | %.0f | %.0f | %s | %s | %s | %s | %lld | %lld "
+        "|\n",
+        has_viewers ? "50 viewers + controller + slow client" : "no viewers",
+        static_cast<long long>(r->frames), r->seconds, r->frames_per_s,
+        r->frames_per_s / alone.frames_per_s, static_cast<double>(r->peak_rss_bytes) / 1e6,
+        static_cast<double>(r->rss_at_10s_bytes) / 1e6, static_cast<double>(r->rss_end_bytes) / 1e6,
+        p50, p95, budgets, unlimited, static_cast<long long>(r->viewers_lost),
+        static_cast<long long>(r->slow_dropped));
+  }
+  std::filesystem::remove_all(worlds);
+  return 0;
+}
