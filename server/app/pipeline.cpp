@@ -1,17 +1,14 @@
 #include "app/pipeline.h"
 
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
-#include <cstring>
 
 #include "app/terrain_snapshot.h"
 #include "core/log.h"
 #include "core/text_file.h"
+#include "core/thread_priority.h"
 #include "mapping/map_file.h"
 #include "odometry/floor_alignment.h"
 
@@ -31,7 +28,6 @@ constexpr const char* kStageHelp = "Wall time per frame of each pipeline stage";
 // half the 1 cm wire step and its angle at 3 m); their moves add up until they count.
 constexpr double kMinReposeM = 0.005;
 constexpr double kMinReposeRad = 0.005 / 3.0;
-constexpr int kLoopClosureNice = 10;
 }  // namespace
 
 Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
@@ -408,8 +404,7 @@ bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrate
 
 void Pipeline::loopClosureLoop() {
   // Beside the mapper, never in its way: on a busy machine the scheduler serves the mapper first.
-  if (setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), kLoopClosureNice) != 0)
-    log::warn("loop closure keeps the normal priority: {}", std::strerror(errno));
+  lowerThisThreadPriority(kLoopClosureNice, "loop closure");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kLoopClosureStage);
   while (auto item = loop_keyframes_.pop()) {
     const LoopItem& kf = **item;

@@ -30,7 +30,9 @@ constexpr int kOrbFeatures = 1000;
 constexpr double kRatioTest = 0.8;  // Lowe's ratio on the two nearest descriptors
 constexpr double kPnpInlierPx = 2.0;
 constexpr int kPnpIterations = 300;
-constexpr double kLoopCloudVoxelM = 0.05;      // coarser than odometry's: kept for every keyframe
+constexpr double kLoopCloudVoxelM = 0.05;  // coarser than odometry's: kept for every keyframe
+// A 10 m synthetic view has 17,000 such voxels (400 kB a keyframe); 4000 verify as well.
+constexpr size_t kMaxLoopCloudPoints = 4000;
 constexpr double kMaxViewAngleRad = M_PI / 3;  // pose candidates look roughly the same way
 // Floors of the odometry deviations: even a keyframe that barely moved has some noise.
 constexpr double kMinOdometrySigmaM = 0.002;
@@ -96,7 +98,12 @@ std::shared_ptr<const KeyframeFeatures> LoopCloser::extract(const GrayImage& gra
                                        : Eigen::Vector3d::Constant(NAN));
   }
   impl_->icp.setSource(depth);
-  features->cloud_C = impl_->icp.source();
+  // Every keyframe's cloud is kept: an even sample of at most kMaxLoopCloudPoints voxels.
+  const std::vector<Eigen::Vector3d>& cloud_C = impl_->icp.source();
+  const size_t step =
+      std::max<size_t>(1, (cloud_C.size() + kMaxLoopCloudPoints - 1) / kMaxLoopCloudPoints);
+  features->cloud_C.reserve(cloud_C.size() / step + 1);
+  for (size_t i = 0; i < cloud_C.size(); i += step) features->cloud_C.push_back(cloud_C[i]);
   return features;
 }
 

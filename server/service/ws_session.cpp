@@ -412,9 +412,18 @@ void WsSession::post(std::shared_ptr<const v1::ServerMessage> message) {
   net::post(ws_.get_executor(), [self = shared_from_this(), message = std::move(message)] {
     if (!self->open_) return;
     if (message->has_plan()) {
+      // The path's waypoints half a block apart: every block near the path stays near one,
+      // and ordering the map by distance costs a few points, not hundreds.
+      const double spacing_m = 0.5 * self->state_.backend.streamer->cellSizeM() *
+                               self->state_.backend.streamer->config().chunk_block_cells;
       self->focus_W_.clear();
-      for (const auto& segment : message->plan().segments())
-        for (const auto& w : segment.waypoints()) self->focus_W_.emplace_back(w.x(), w.y(), w.z());
+      for (const auto& segment : message->plan().segments()) {
+        for (const auto& w : segment.waypoints()) {
+          const Eigen::Vector3d p(w.x(), w.y(), w.z());
+          if (self->focus_W_.empty() || (p - self->focus_W_.back()).norm() >= spacing_m)
+            self->focus_W_.push_back(p);
+        }
+      }
     }
     self->send(*message);
   });

@@ -228,7 +228,6 @@ StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
       nearest = std::min(nearest, (center - focus).norm());
     order.emplace_back(nearest, block);
   }
-  std::sort(order.begin(), order.end());
 
   size_t cap = max_delta_bytes_;
   if (budget_bytes_per_s_ > 0)
@@ -239,7 +238,15 @@ StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
   delta.set_to_version(target_version_);
   delta.set_full_snapshot(full_snapshot_pending_);
   size_t bytes = 0;
-  for (const auto& [distance, block] : order) {
+  // Only the nearest blocks fit under the cap: they are sorted a few at a time, as needed.
+  constexpr size_t kSortedAtOnce = 32;
+  for (size_t i = 0, sorted = 0; i < order.size(); ++i) {
+    if (i == sorted) {
+      sorted = std::min(order.size(), sorted + kSortedAtOnce);
+      std::partial_sort(order.begin() + static_cast<std::ptrdiff_t>(i),
+                        order.begin() + static_cast<std::ptrdiff_t>(sorted), order.end());
+    }
+    const CellKey block = order[i].second;
     auto encoded = streamer_.block(block, mode_);
     if (!encoded.ok()) return encoded.status();
     const MapStreamer::EncodedBlock& b = **encoded;

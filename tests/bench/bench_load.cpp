@@ -1,5 +1,5 @@
-// Load: the real flatland-server mapping two laps of synthetic:loop as fast as it can, once
-// alone and once with 50 viewers at mixed budgets, a controller driving at 5 commands a
+// Load: the real flatland-server mapping a lap of synthetic:loop as fast as it can, alone and
+// with 50 viewers at mixed budgets, a controller driving at 5 commands a
 // second and a slow client that reads nothing, all over loopback. Prints the mapping
 // throughput of both runs and their ratio, the server's memory, what the viewers received
 // against their budgets, and teleop-command-to-plan latency.
@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <optional>
 #include <regex>
 #include <thread>
@@ -26,9 +27,10 @@ using Clock = std::chrono::steady_clock;
 namespace v1 = flatland::v1;
 
 constexpr int kViewers = 50;
-constexpr int kLaps = 2;
+constexpr int kLaps = 1;     // about 960 frames: a minute of mapping on 2 cores
+constexpr int kRepeats = 2;  // rounds of every kind of load
 
-// The loop world, twice round (about 1900 frames): long enough for a minute of load.
+// The loop world, kLaps times round.
 std::string writeWorlds() {
   const auto dir = std::filesystem::temp_directory_path() / "flatland_bench_load_worlds";
   std::filesystem::create_directories(dir);
@@ -54,8 +56,18 @@ int64_t processMemory(pid_t pid, const std::string& field) {
   return 0;
 }
 
+// What runs beside the server: viewers (and the slow client), the controller, both or none.
+struct Load {
+  const char* name;
+  bool viewers, controller;
+};
+constexpr Load kLoads[] = {{"no load", false, false},
+                           {"50 viewers + slow client", true, false},
+                           {"controller", false, true},
+                           {"50 viewers + slow client + controller", true, true}};
+
 struct Run {
-  int viewers = 0;
+  const Load* load = nullptr;
   int64_t frames = 0;
   double seconds = 0, frames_per_s = 0;
   int64_t peak_rss_bytes = 0, rss_at_10s_bytes = 0, rss_end_bytes = 0;
@@ -77,28 +89,30 @@ std::vector<ViewerSwarm::Spec> mixedViewers() {
   return specs;
 }
 
-Run run(const std::string& worlds, bool loaded) {
+Run run(const std::string& worlds, const Load& load) {
   Run r;
+  r.load = &load;
   ServerProcess server("loop", 0,
                        {"--set", "source.realtime=false", "--set", "source.worlds_dir=" + worlds,
-                        "--set", "service.control_token=driver", "--set", "logging.level=warn"},
-                       loaded ? "bench_load_loaded" : "bench_load_alone");
+                        "--set", "service.control_token=driver"},
+                       "bench_load");
   if (server.port() == 0) {
     std::fprintf(stderr, "bench_load: the server did not start\n");
     std::exit(1);
   }
   std::optional<ViewerSwarm> swarm;
   std::unique_ptr<flatland::client::Client> driver;
-  if (loaded) {
+  if (load.viewers) {
     swarm.emplace(server.port(), mixedViewers());
     swarm->start();
+  }
+  if (load.controller) {
     auto connected = flatland::client::Client::connect({server.wsUrl(), "", 10s});
     if (!connected.ok()) {
       std::fprintf(stderr, "bench_load: controller: %s\n", connected.status().toString().c_str());
       std::exit(1);
     }
     driver = std::move(*connected);
-    r.viewers = kViewers;
   }
   const int64_t total = statusValue(server, "/source/frame_count");
   const auto start = Clock::now();
@@ -113,11 +127,11 @@ Run run(const std::string& worlds, bool loaded) {
     if (r.frames >= total) break;
     r.rss_end_bytes = processMemory(server.pid(), "VmRSS");
     if (tick - start >= 10s && r.rss_at_10s_bytes == 0) r.rss_at_10s_bytes = r.rss_end_bytes;
+    if (swarm && tick - start >= 10s && budget_bytes_at_10s.empty()) {
+      budget_bytes_at_10s = swarm->bytesPerViewer();
+      budget_window_start = tick;
+    }
     if (driver) {
-      if (tick - start >= 10s && budget_bytes_at_10s.empty()) {
-        budget_bytes_at_10s = swarm->bytesPerViewer();
-        budget_window_start = tick;
-      }
       command.set_direction_rad(0.3 * std::sin(0.5 * i));
       const auto sent = Clock::now();
       auto plan = driver->teleop(command, 10s);
@@ -175,39 +189,48 @@ int main() {
   const std::string worlds = writeWorlds();
   std::printf("bench_load: synthetic:loop x%d, as fast as possible, on %u cores\n", kLaps,
               std::thread::hardware_concurrency());
-  const Run alone = run(worlds, false);
-  const Run loaded = run(worlds, true);
+  // Alternated, kRepeats rounds: this machine's speed drifts by more than the effects measured.
+  std::vector<Run> runs;
+  for (int round = 0; round < kRepeats; ++round)
+    for (const Load& load : kLoads) runs.push_back(run(worlds, load));
+  std::map<const Load*, double> mean_fps;
+  for (const Run& r : runs) mean_fps[r.load] += r.frames_per_s / kRepeats;
+  const double unloaded_fps = mean_fps[&kLoads[0]];
   std::printf(
       "\nLoad: %d viewers (10 unlimited, 20 at 64 kB/s, 20 at 16 kB/s; hybrid, schematic and "
-      "actual views), a controller at 5 commands/s and a slow client that reads nothing, "
-      "against the server alone\n\n"
-      "| run | frames | s | frames/s | throughput ratio | peak RSS MB | RSS at 10 s MB | RSS at "
-      "the end MB | "
-      "teleop to plan p50 ms | p95 ms | budgeted viewers: received / budget | unlimited viewers: "
-      "least MB | viewers lost | slow clients dropped |\n"
+      "actual views) with a slow client that reads nothing, and a controller sending a joystick "
+      "direction 5 times a second; %d rounds\n\n"
+      "| load | frames | s | frames/s | ratio to no load | peak RSS MB | RSS at 10 s MB | RSS at "
+      "the end MB | teleop to plan p50 ms | p95 ms | budgeted viewers: received / budget | "
+      "unlimited viewers: least MB | viewers lost | slow clients dropped |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-      kViewers);
-  for (const Run* r : {&alone, &loaded}) {
-    const bool has_viewers = r->viewers > 0;
-    char budgets[64] = "-", unlimited[32] = "-", p50[32] = "-", p95[32] = "-";
-    if (has_viewers) {
-      std::snprintf(budgets, sizeof budgets, "%.2f to %.2f", r->budget_ratio_min,
-                    r->budget_ratio_max);
+      kViewers, kRepeats);
+  for (const Run& r : runs) {
+    char budgets[64] = "-", unlimited[32] = "-", p50[32] = "-", p95[32] = "-", lost[16] = "-",
+         dropped[16] = "-";
+    if (r.load->viewers) {
+      std::snprintf(budgets, sizeof budgets, "%.2f to %.2f", r.budget_ratio_min,
+                    r.budget_ratio_max);
       std::snprintf(unlimited, sizeof unlimited, "%.1f",
-                    static_cast<double>(r->unlimited_bytes_min) / 1e6);
-      std::snprintf(p50, sizeof p50, "%.1f", percentile(r->teleop_ms, 0.5));
-      std::snprintf(p95, sizeof p95, "%.1f", percentile(r->teleop_ms, 0.95));
+                    static_cast<double>(r.unlimited_bytes_min) / 1e6);
+      std::snprintf(lost, sizeof lost, "%lld", static_cast<long long>(r.viewers_lost));
+      std::snprintf(dropped, sizeof dropped, "%lld", static_cast<long long>(r.slow_dropped));
+    }
+    if (r.load->controller) {
+      std::snprintf(p50, sizeof p50, "%.1f", percentile(r.teleop_ms, 0.5));
+      std::snprintf(p95, sizeof p95, "%.1f", percentile(r.teleop_ms, 0.95));
     }
     std::printf(
-        "| %s | %lld | %.1f | %.1f | %.3f | %.0f | %.0f | %.0f | %s | %s | %s | %s | %lld | %lld "
-        "|\n",
-        has_viewers ? "50 viewers + controller + slow client" : "no viewers",
-        static_cast<long long>(r->frames), r->seconds, r->frames_per_s,
-        r->frames_per_s / alone.frames_per_s, static_cast<double>(r->peak_rss_bytes) / 1e6,
-        static_cast<double>(r->rss_at_10s_bytes) / 1e6, static_cast<double>(r->rss_end_bytes) / 1e6,
-        p50, p95, budgets, unlimited, static_cast<long long>(r->viewers_lost),
-        static_cast<long long>(r->slow_dropped));
+        "| %s | %lld | %.1f | %.1f | %.3f | %.0f | %.0f | %.0f | %s | %s | %s | %s | %s | %s |\n",
+        r.load->name, static_cast<long long>(r.frames), r.seconds, r.frames_per_s,
+        r.frames_per_s / unloaded_fps, static_cast<double>(r.peak_rss_bytes) / 1e6,
+        static_cast<double>(r.rss_at_10s_bytes) / 1e6, static_cast<double>(r.rss_end_bytes) / 1e6,
+        p50, p95, budgets, unlimited, lost, dropped);
   }
+  std::printf("\nMapping throughput against no load (means of %d runs each):", kRepeats);
+  for (const Load& load : kLoads)
+    std::printf(" %s %.3f;", load.name, mean_fps[&load] / unloaded_fps);
+  std::printf("\n");
   std::filesystem::remove_all(worlds);
   return 0;
 }
