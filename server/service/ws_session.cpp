@@ -417,13 +417,16 @@ void WsSession::post(std::shared_ptr<const v1::ServerMessage> message) {
       const double spacing_m = 0.5 * self->state_.backend.streamer->cellSizeM() *
                                self->state_.backend.streamer->config().chunk_block_cells;
       self->focus_W_.clear();
+      Eigen::Vector3d last_W = Eigen::Vector3d::Zero();
       for (const auto& segment : message->plan().segments()) {
         for (const auto& w : segment.waypoints()) {
-          const Eigen::Vector3d p(w.x(), w.y(), w.z());
-          if (self->focus_W_.empty() || (p - self->focus_W_.back()).norm() >= spacing_m)
-            self->focus_W_.push_back(p);
+          last_W = {w.x(), w.y(), w.z()};
+          if (self->focus_W_.empty() || (last_W - self->focus_W_.back()).norm() >= spacing_m)
+            self->focus_W_.push_back(last_W);
         }
       }
+      if (!self->focus_W_.empty() && self->focus_W_.back() != last_W)
+        self->focus_W_.push_back(last_W);  // the goal
     }
     self->send(*message);
   });
