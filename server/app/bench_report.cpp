@@ -144,8 +144,10 @@ ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& 
 
   std::vector<double> latency;
   std::map<std::string, std::vector<double>> stages;
+  std::vector<const FrameRecord*> processed;  // not dropped by the full frontend queue
   for (const FrameRecord& r : trace) {
-    if (r.latency_ms < 0) continue;  // dropped by the full frontend queue
+    if (r.latency_ms < 0) continue;
+    processed.push_back(&r);
     ++s.frames;
     s.keyframes += r.keyframe ? 1 : 0;
     latency.push_back(r.latency_ms);
@@ -157,9 +159,9 @@ ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& 
   s.frames_per_s = s.wall_s > 0 ? static_cast<double>(s.frames) / s.wall_s : 0;
   s.latency_ms = quantilesOf(std::move(latency));
   for (auto& [stage, values] : stages) s.stage_ms[stage] = quantilesOf(std::move(values));
-  if (!trace.empty()) {
-    const FrameRecord& early = trace[trace.size() / 10];
-    const FrameRecord& last = trace.back();
+  if (!processed.empty()) {
+    const FrameRecord& early = *processed[processed.size() / 10];
+    const FrameRecord& last = *processed.back();
     if (early.map_bytes > 0) {
       s.map_bytes_growth =
           static_cast<double>(last.map_bytes) / static_cast<double>(early.map_bytes);

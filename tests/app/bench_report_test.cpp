@@ -52,6 +52,7 @@ TEST(BenchReportTest, SummarisesAReplay) {
   for (int i = 0; i < 20; ++i)
     trace.push_back(frame(i, i % 5 == 0, i % 5 == 0 ? 15 : 6, 100 + 10 * i));
   trace[7].latency_ms = -1;  // dropped: in no figure
+  trace[7].rss_bytes = 0;
   const nlohmann::json report = {
       {"source", "synthetic:x"},
       {"counters", {{"frames_dropped", 1}}},
@@ -70,7 +71,8 @@ TEST(BenchReportTest, SummarisesAReplay) {
   EXPECT_EQ(s.stage_ms.at("mapper").count, 4);  // keyframes only
   EXPECT_DOUBLE_EQ(s.stage_ms.at("mapper").mean, 10);
   EXPECT_EQ(s.stage_ms.at("depth").count, 19);
-  EXPECT_DOUBLE_EQ(s.map_bytes_growth, 290.0 / 120.0);  // the end against frame 2 of 20
+  // The end against a tenth of the way in, among the frames processed: frame 1 of 19.
+  EXPECT_DOUBLE_EQ(s.map_bytes_growth, 290.0 / 110.0);
   EXPECT_DOUBLE_EQ(s.rss_growth, 1);
   const nlohmann::json json =
       resultsJson({.machine = {{"cores", 2}}, .replays = {s}, .benches = {}});

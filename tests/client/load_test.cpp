@@ -72,7 +72,9 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
   const int64_t dropped = metric(server, "flatland_ws_slow_clients_dropped_total");
   swarm.stop();
 
-  const uint64_t most_budgeted = *std::max_element(after.begin(), after.begin() + 18);
+  uint64_t most_budgeted = 0;
+  for (size_t i = 0; i < swarm.size(); ++i)
+    if (swarm.spec(i).budget_bytes_per_s > 0) most_budgeted = std::max(most_budgeted, after[i]);
   for (size_t i = 0; i < swarm.size(); ++i) {
     const auto& spec = swarm.spec(i);
     if (!spec.reads) continue;
