@@ -8,6 +8,7 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(Protobuf REQUIRED)
 find_package(draco REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(OpenSSL 3 REQUIRED)  # TLS for the server and the client library
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d video)
 find_package(OpenCV 4 QUIET COMPONENTS rgbd)  # contrib: only the odometry benchmark's peer
 

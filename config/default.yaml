@@ -76,6 +76,7 @@ loop_closure:                     # Henry 2010 section III-C; Leaving Flatland l
   loop_sigma_m: 0.02              # std dev of a loop constraint, m and rad (Flatland)
   odometry_drift_fraction: 0.02   # std dev of odometry per metre travelled (Flatland)
   huber_scale: 1.0                # robust loss of the pose graph, in std devs (Flatland)
+  thread_nice: 10                 # its thread's nice value: under load the mapper comes first
 
 mapping:                          # JFR 2009 section 5, IROS 2008 section 3
   cell_size_m: 0.1                # grid-aligned octree leaf (JFR 2009 section 5.1; size: Flatland)
@@ -152,6 +153,8 @@ service:
   view_token: ""                  # or FLATLAND_VIEW_TOKEN; empty: viewing needs no token
   control_token: ""               # or FLATLAND_CONTROL_TOKEN; empty: teleop disabled
   allowed_origins: []             # empty: same host only
+  tls_cert_file: ""               # PEM certificate chain; with tls_key_file: HTTPS/WSS only
+  tls_key_file: ""                # PEM private key of tls_cert_file
   max_message_bytes: 1048576      # largest WebSocket message accepted
   max_http_body_bytes: 65536      # largest HTTP request body accepted
   max_send_queue_bytes: 8388608   # per client, before coalescing and dropping

@@ -47,8 +47,10 @@ class ServerProcess {
                 std::string name = "") {
     if (name.empty()) name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
     log_ = std::string(FLATLAND_BINARY_DIR) + "/server_" + name + ".log";
-    for (const std::string& arg : extra)
+    for (const std::string& arg : extra) {
       if (arg.starts_with("service.view_token=")) token_ = arg.substr(19);
+      if (arg.starts_with("service.tls_cert_file=")) secure_ = true;
+    }
     const std::string root = FLATLAND_SOURCE_DIR;
     std::vector<std::string> args = {
         "--set",        "service.port=0",
@@ -57,8 +59,8 @@ class ServerProcess {
         "--max-frames", std::to_string(max_frames)};
     args.insert(args.end(), extra.begin(), extra.end());
     pid_ = spawnServer(args, log_);
-    // The port is in the log line "serving on http://127.0.0.1:PORT/".
-    const std::regex serving(R"(serving on http://127\.0\.0\.1:(\d+)/)");
+    // The port is in the log line "serving on http://127.0.0.1:PORT/" (https with TLS).
+    const std::regex serving(R"(serving on https?://127\.0\.0\.1:(\d+)/)");
     for (int i = 0; i < 200 && port_ == 0; ++i) {
       std::this_thread::sleep_for(std::chrono::milliseconds(50));
       std::ifstream in(log_);
@@ -72,8 +74,10 @@ class ServerProcess {
   }
   int port() const { return port_; }
   pid_t pid() const { return pid_; }
-  std::string wsUrl() const { return "ws://127.0.0.1:" + std::to_string(port_) + "/ws"; }
-  // GET `path` with the server's view token, if it has one; the body.
+  std::string wsUrl() const {
+    return (secure_ ? "wss" : "ws") + std::string("://127.0.0.1:") + std::to_string(port_) + "/ws";
+  }
+  // GET `path` with the server's view token, if it has one; the body (plain HTTP only).
   std::string get(const std::string& path) const {
     const std::string target = token_.empty() ? path : path + "?token=" + token_;
     return httpRequest(port_, boost::beast::http::verb::get, target).body();
@@ -102,6 +106,7 @@ class ServerProcess {
  private:
   std::string log_;
   std::string token_;
+  bool secure_ = false;  // it serves TLS
   pid_t pid_ = -1;
   int port_ = 0;
   bool stopped_ = false;

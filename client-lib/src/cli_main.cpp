@@ -1,5 +1,5 @@
 // flatland-cli: talks to a running flatland-server.
-//   flatland-cli [--url ws://127.0.0.1:8080/ws] [--token T] COMMAND
+//   flatland-cli [--url ws://127.0.0.1:8080/ws | wss://...] [--token T] [--ca-file F] COMMAND
 //     status                                   server status (JSON)
 //     plan --goal x,y,z [--aggressiveness A] [--json]
 //     export --format ply|glb|flmap -o FILE    the current map
@@ -21,7 +21,10 @@ using namespace flatland;
 constexpr int kExitUsage = 2, kExitFailed = 1;
 
 const char* kUsage =
-    "usage: flatland-cli [--url ws://127.0.0.1:8080/ws] [--token T] COMMAND [options]\n"
+    "usage: flatland-cli [--url ws://127.0.0.1:8080/ws] [--token T] [--ca-file F] COMMAND "
+    "[options]\n"
+    "  --url wss://HOST:PORT/ws for a server with TLS; --ca-file: the PEM certificates to\n"
+    "  trust (default: the system's)\n"
     "commands:\n"
     "  status                                  print the server status (JSON)\n"
     "  plan --goal x,y,z [--aggressiveness A] [--json]\n"
@@ -35,10 +38,10 @@ int fail(const Status& status) {
   return kExitFailed;
 }
 
-// http://host:port of the server the WebSocket URL names.
+// http://host:port (https:// for wss://) of the server the WebSocket URL names.
 StatusOr<std::string> httpBase(const std::string& ws_url) {
   ASSIGN_OR_RETURN(const client::Url url, client::parseUrl(ws_url));
-  return "http://" + url.host + ":" + url.port;
+  return std::string(url.secure() ? "https://" : "http://") + url.host + ":" + url.port;
 }
 
 StatusOr<Eigen::Vector3d> parseGoal(const std::string& text) {
@@ -107,17 +110,19 @@ int watch(client::Client& c, uint64_t budget, v1::ViewMode mode, double seconds)
 }  // namespace
 
 int main(int argc, char** argv) {
-  std::string url, token, command, goal, format, output, mode_name;
+  std::string url, token, ca_file, command, goal, format, output, mode_name;
   double aggressiveness = 0.5, seconds = 0;
   uint64_t budget = 0;
   bool json = false;
   po::options_description options("options");
   options.add_options()("help,h", "this help")(
       "url", po::value(&url)->default_value("ws://127.0.0.1:8080/ws"), "server WebSocket URL")(
-      "token", po::value(&token), "view or control token")("goal", po::value(&goal), "x,y,z")(
-      "aggressiveness", po::value(&aggressiveness), "in [0, 1]")("json", po::bool_switch(&json))(
-      "format", po::value(&format), "ply|glb|flmap")("output,o", po::value(&output), "file")(
-      "budget", po::value(&budget), "bytes per second, 0 unlimited")(
+      "token", po::value(&token), "view or control token")("ca-file", po::value(&ca_file),
+                                                           "wss://: PEM certificates to trust")(
+      "goal", po::value(&goal), "x,y,z")("aggressiveness", po::value(&aggressiveness), "in [0, 1]")(
+      "json", po::bool_switch(&json))("format", po::value(&format), "ply|glb|flmap")(
+      "output,o", po::value(&output), "file")("budget", po::value(&budget),
+                                              "bytes per second, 0 unlimited")(
       "mode", po::value(&mode_name)->default_value("hybrid"), "hybrid|schematic|actual")(
       "seconds", po::value(&seconds), "stop watching after this long")(
       "command", po::value(&command), "status|plan|export|watch");
@@ -140,7 +145,8 @@ int main(int argc, char** argv) {
   if (command == "status" || command == "export") {
     auto base = httpBase(url);
     if (!base.ok()) return fail(base.status());
-    std::string target = *base + "/api/v1/status";
+    const std::string token_query = token.empty() ? "" : "token=" + token;
+    std::string target = *base + "/api/v1/status" + (token.empty() ? "" : "?" + token_query);
     if (command == "export") {
       if (format != "ply" && format != "glb" && format != "flmap") {
         std::cerr << "flatland-cli: export needs --format ply|glb|flmap\n";
@@ -150,9 +156,9 @@ int main(int argc, char** argv) {
         std::cerr << "flatland-cli: export needs -o FILE\n";
         return kExitUsage;
       }
-      target = *base + "/api/v1/map?format=" + format + (token.empty() ? "" : "&token=" + token);
+      target = *base + "/api/v1/map?format=" + format + (token.empty() ? "" : "&" + token_query);
     }
-    auto body = client::httpGet(target, timeout);
+    auto body = client::httpGet(target, timeout, ca_file);
     if (!body.ok()) return fail(body.status());
     if (command == "status") {
       std::cout << *body;
@@ -168,7 +174,7 @@ int main(int argc, char** argv) {
     std::cerr << "flatland-cli: unknown command '" << command << "'\n\n" << kUsage;
     return kExitUsage;
   }
-  auto connected = client::Client::connect({url, token, timeout});
+  auto connected = client::Client::connect({url, token, timeout, ca_file});
   if (!connected.ok()) return fail(connected.status());
   client::Client& c = **connected;
   if (command == "plan") {

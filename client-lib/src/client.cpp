@@ -6,10 +6,13 @@
 #include <boost/asio.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <deque>
 #include <limits>
 #include <nlohmann/json.hpp>
+#include <variant>
 
 namespace flatland::client {
 namespace beast = boost::beast;
@@ -17,6 +20,7 @@ namespace http = beast::http;
 namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
+using TlsStream = beast::ssl_stream<beast::tcp_stream>;
 
 StatusOr<Url> parseUrl(const std::string& url) {
   Url parts;
@@ -24,8 +28,9 @@ StatusOr<Url> parseUrl(const std::string& url) {
   if (scheme_end == std::string::npos)
     return invalidArgument("URL '" + url + "' has no scheme (ws://host:port/path)");
   parts.scheme = url.substr(0, scheme_end);
-  if (parts.scheme != "ws" && parts.scheme != "http")
-    return invalidArgument("URL '" + url + "': scheme must be ws or http");
+  if (parts.scheme != "ws" && parts.scheme != "wss" && parts.scheme != "http" &&
+      parts.scheme != "https")
+    return invalidArgument("URL '" + url + "': scheme must be ws, wss, http or https");
   const std::string rest = url.substr(scheme_end + 3);
   const auto path_start = rest.find_first_of("/?");
   const std::string authority = rest.substr(0, path_start);
@@ -33,7 +38,8 @@ StatusOr<Url> parseUrl(const std::string& url) {
   if (parts.target.front() == '?') parts.target = "/" + parts.target;
   const auto colon = authority.rfind(':');
   parts.host = authority.substr(0, colon);
-  parts.port = colon == std::string::npos ? "80" : authority.substr(colon + 1);
+  parts.port =
+      colon == std::string::npos ? (parts.secure() ? "443" : "80") : authority.substr(colon + 1);
   if (parts.host.empty()) return invalidArgument("URL '" + url + "' has no host");
   if (parts.port.empty() || parts.port.find_first_not_of("0123456789") != std::string::npos)
     return invalidArgument("URL '" + url + "' has a bad port '" + parts.port + "'");
@@ -82,6 +88,45 @@ Status refusal(const http::response<http::string_body>& response) {
   }
 }
 
+// A TLS client context that trusts `ca_file` (PEM; empty: the system's certificates).
+StatusOr<net::ssl::context> tlsContext(const std::string& ca_file) {
+  net::ssl::context tls(net::ssl::context::tls_client);
+  tls.set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                  net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
+                  net::ssl::context::no_tlsv1_1);
+  beast::error_code ec;
+  if (ca_file.empty())
+    tls.set_default_verify_paths(ec);
+  else
+    tls.load_verify_file(ca_file, ec);
+  if (ec)
+    return invalidArgument("CA file '" + (ca_file.empty() ? "(system)" : ca_file) +
+                           "': " + ec.message());
+  tls.set_verify_mode(net::ssl::verify_peer);
+  return tls;
+}
+
+// Names `host` for SNI (a host name, not an address) and has the handshake check that the
+// server's certificate is for it.
+Status prepareTls(TlsStream& stream, const std::string& host) {
+  SSL* ssl = stream.native_handle();
+  X509_VERIFY_PARAM* param = SSL_get0_param(ssl);
+  beast::error_code not_an_address;
+  net::ip::make_address(host, not_an_address);
+  const bool ok = not_an_address ? SSL_set_tlsext_host_name(ssl, host.c_str()) == 1 &&
+                                       X509_VERIFY_PARAM_set1_host(param, host.c_str(), 0) == 1
+                                 : X509_VERIFY_PARAM_set1_ip_asc(param, host.c_str()) == 1;
+  if (!ok) return invalidArgument("TLS: cannot check certificates for host '" + host + "'");
+  return okStatus();
+}
+
+// The message of a failed TLS handshake, with the certificate check's reason when that failed.
+std::string tlsFailure(TlsStream& stream, const beast::error_code& ec) {
+  const long verify = SSL_get_verify_result(stream.native_handle());
+  if (verify != X509_V_OK) return ec.message() + ": " + X509_verify_cert_error_string(verify);
+  return ec.message();
+}
+
 // Runs `io` until `done()` or the deadline; false on timeout.
 template <typename Done>
 bool runUntil(net::io_context& io, Done done, std::chrono::steady_clock::time_point deadline) {
@@ -97,25 +142,38 @@ bool runUntil(net::io_context& io, Done done, std::chrono::steady_clock::time_po
 
 struct Client::Connection {
   net::io_context io;
-  websocket::stream<beast::tcp_stream> ws{io};
+  std::optional<net::ssl::context> tls;  // wss://
+  std::variant<websocket::stream<beast::tcp_stream>, websocket::stream<TlsStream>> ws;
   beast::flat_buffer buffer;
   std::deque<std::string> inbox;
   bool reading = false;
   beast::error_code error;
 
+  explicit Connection(std::optional<net::ssl::context> tls_context)
+      : tls(std::move(tls_context)),
+        ws(tls ? decltype(ws)(std::in_place_index<1>, io, *tls)
+               : decltype(ws)(std::in_place_index<0>, io)) {}
+
+  template <typename F>
+  decltype(auto) withWs(F&& f) {
+    return std::visit(std::forward<F>(f), ws);
+  }
+
   // Keeps one read outstanding across polls; received frames queue in `inbox`.
   void read() {
     if (reading || error) return;
     reading = true;
-    ws.async_read(buffer, [this](beast::error_code ec, size_t) {
-      reading = false;
-      if (ec) {
-        error = ec;
-        return;
-      }
-      inbox.push_back(beast::buffers_to_string(buffer.data()));
-      buffer.consume(buffer.size());
-      read();
+    withWs([&](auto& stream) {
+      stream.async_read(buffer, [this](beast::error_code ec, size_t) {
+        reading = false;
+        if (ec) {
+          error = ec;
+          return;
+        }
+        inbox.push_back(beast::buffers_to_string(buffer.data()));
+        buffer.consume(buffer.size());
+        read();
+      });
     });
   }
 };
@@ -133,48 +191,67 @@ StatusOr<std::unique_ptr<Client>> Client::connect(const ConnectOptions& options)
 Status Client::reconnect() {
   close();
   ASSIGN_OR_RETURN(Url url, parseUrl(options_.url));
-  if (url.scheme != "ws") return invalidArgument("WebSocket URL must start with ws://");
+  if (url.scheme != "ws" && url.scheme != "wss")
+    return invalidArgument("WebSocket URL must start with ws:// or wss://");
   if (!options_.token.empty())
     url.target +=
         (url.target.find('?') == std::string::npos ? "?token=" : "&token=") + options_.token;
-  auto connection = std::make_unique<Connection>();
+  std::optional<net::ssl::context> tls;
+  if (url.secure()) {
+    ASSIGN_OR_RETURN(net::ssl::context context, tlsContext(options_.ca_file));
+    tls.emplace(std::move(context));
+  }
+  auto connection = std::make_unique<Connection>(std::move(tls));
   const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
   beast::error_code ec;
   tcp::resolver resolver(connection->io);
   const auto endpoints = resolver.resolve(url.host, url.port, ec);
   if (ec) return unavailable("cannot resolve " + url.host + ": " + ec.message());
-  auto& socket = beast::get_lowest_layer(connection->ws);
+  auto& socket = connection->withWs(
+      [](auto& ws) -> beast::tcp_stream& { return beast::get_lowest_layer(ws); });
   bool done = false;
-  socket.expires_at(deadline);
-  socket.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) {
+  auto finish = [&](beast::error_code e) {
     ec = e;
     done = true;
-  });
+  };
+  socket.expires_at(deadline);
+  socket.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) { finish(e); });
   if (!runUntil(
           connection->io, [&] { return done; }, deadline) ||
       ec)
     return unavailable("cannot connect to " + url.host + ":" + url.port + ": " +
                        (ec ? ec.message() : "timed out"));
-  connection->ws.set_option(websocket::stream_base::decorator([](websocket::request_type& request) {
-    request.set(http::field::sec_websocket_protocol, "flatland.v1");
-  }));
+  if (auto* secure = std::get_if<1>(&connection->ws)) {
+    TlsStream& stream = secure->next_layer();
+    RETURN_IF_ERROR(prepareTls(stream, url.host));
+    done = false;
+    stream.async_handshake(net::ssl::stream_base::client, finish);
+    if (!runUntil(
+            connection->io, [&] { return done; }, deadline))
+      return unavailable("TLS handshake with " + options_.url + " timed out");
+    if (ec)
+      return unavailable("TLS handshake with " + options_.url + ": " + tlsFailure(stream, ec));
+  }
   websocket::response_type response;
   done = false;
-  connection->ws.async_handshake(response, url.host + ":" + url.port, url.target,
-                                 [&](beast::error_code e) {
-                                   ec = e;
-                                   done = true;
-                                 });
+  connection->withWs([&](auto& ws) {
+    ws.set_option(websocket::stream_base::decorator([](websocket::request_type& request) {
+      request.set(http::field::sec_websocket_protocol, "flatland.v1");
+    }));
+    ws.async_handshake(response, url.host + ":" + url.port, url.target, finish);
+  });
   if (!runUntil(
           connection->io, [&] { return done; }, deadline))
     return unavailable("WebSocket handshake with " + options_.url + " timed out");
+  if (ec == websocket::error::upgrade_declined) return refusal(response);
   if (ec) {
-    if (response.result_int() != 0 && response.result() != http::status::switching_protocols)
-      return refusal(response);
-    return unavailable("WebSocket handshake with " + options_.url + ": " + ec.message());
+    // A TLS server closes on a plain request before answering anything.
+    const bool closed = ec == http::error::end_of_stream || ec == net::error::connection_reset;
+    return unavailable("WebSocket handshake with " + options_.url + ": " + ec.message() +
+                       (closed && !url.secure() ? " (does the server speak TLS? try wss://)" : ""));
   }
   socket.expires_never();
-  connection->ws.binary(true);
+  connection->withWs([](auto& ws) { ws.binary(true); });
   connection_ = std::move(connection);
   auto hello = poll(options_.timeout);
   if (!hello.ok()) return hello.status();
@@ -197,9 +274,11 @@ Status Client::send(v1::ClientMessage message, uint64_t* seq) {
   const std::string bytes = message.SerializeAsString();
   bool done = false;
   beast::error_code ec;
-  c.ws.async_write(net::buffer(bytes), [&](beast::error_code e, size_t) {
-    ec = e;
-    done = true;
+  c.withWs([&](auto& ws) {
+    ws.async_write(net::buffer(bytes), [&](beast::error_code e, size_t) {
+      ec = e;
+      done = true;
+    });
   });
   runUntil(
       c.io, [&] { return done; }, std::chrono::steady_clock::time_point::max());
@@ -295,9 +374,9 @@ Status Client::syncMap(v1::ViewMode mode, std::chrono::milliseconds timeout) {
 
 StatusOr<std::string> Client::status() {
   ASSIGN_OR_RETURN(const Url url, parseUrl(options_.url));
-  return httpGet("http://" + url.host + ":" + url.port + "/api/v1/status" +
-                     (options_.token.empty() ? "" : "?token=" + options_.token),
-                 options_.timeout);
+  return httpGet(std::string(url.secure() ? "https://" : "http://") + url.host + ":" + url.port +
+                     "/api/v1/status" + (options_.token.empty() ? "" : "?token=" + options_.token),
+                 options_.timeout, options_.ca_file);
 }
 
 StatusOr<v1::ServerMessage> Client::awaitAnswer(uint64_t seq, std::chrono::milliseconds timeout) {
@@ -350,39 +429,71 @@ Status Client::sendTeleop(v1::TeleopCommand command) {
 void Client::close() {
   if (!connection_) return;
   Connection& c = *connection_;
-  if (!c.error && c.ws.is_open()) {
+  if (!c.error && c.withWs([](auto& ws) { return ws.is_open(); })) {
     bool done = false;
-    c.ws.async_close(websocket::close_code::normal, [&](beast::error_code) { done = true; });
+    c.withWs([&](auto& ws) {
+      ws.async_close(websocket::close_code::normal, [&](beast::error_code) { done = true; });
+    });
     runUntil(
         c.io, [&] { return done; }, std::chrono::steady_clock::now() + std::chrono::seconds(1));
   }
   connection_.reset();
 }
 
-StatusOr<std::string> httpGet(const std::string& url_text, std::chrono::milliseconds timeout) {
+StatusOr<std::string> httpGet(const std::string& url_text, std::chrono::milliseconds timeout,
+                              const std::string& ca_file) {
   ASSIGN_OR_RETURN(const Url url, parseUrl(url_text));
-  if (url.scheme != "http") return invalidArgument("HTTP URL must start with http://");
+  if (url.scheme != "http" && url.scheme != "https")
+    return invalidArgument("HTTP URL must start with http:// or https://");
   net::io_context io;
-  beast::tcp_stream stream(io);
+  std::optional<net::ssl::context> tls;
+  if (url.secure()) {
+    ASSIGN_OR_RETURN(net::ssl::context context, tlsContext(ca_file));
+    tls.emplace(std::move(context));
+  }
+  using Stream = std::variant<beast::tcp_stream, TlsStream>;
+  Stream stream =
+      tls ? Stream(std::in_place_index<1>, io, *tls) : Stream(std::in_place_index<0>, io);
+  beast::tcp_stream& tcp =
+      std::visit([](auto& s) -> beast::tcp_stream& { return beast::get_lowest_layer(s); }, stream);
+  if (auto* secure = std::get_if<1>(&stream)) RETURN_IF_ERROR(prepareTls(*secure, url.host));
   beast::error_code ec;
   tcp::resolver resolver(io);
   const auto endpoints = resolver.resolve(url.host, url.port, ec);
   if (ec) return unavailable("cannot resolve " + url.host + ": " + ec.message());
-  stream.expires_after(timeout);
+  tcp.expires_after(timeout);
   http::request<http::string_body> request{http::verb::get, url.target, 11};
   request.set(http::field::host, url.host + ":" + url.port);
   http::response_parser<http::string_body> parser;
   parser.body_limit(std::numeric_limits<uint64_t>::max());  // map exports can be large
   beast::flat_buffer buffer;
-  stream.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) {
+  bool handshake_failed = false;
+  tcp.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) {
     if ((ec = e)) return;
-    http::async_write(stream, request, [&](beast::error_code e2, size_t) {
-      if ((ec = e2)) return;
-      http::async_read(stream, buffer, parser, [&](beast::error_code e3, size_t) { ec = e3; });
-    });
+    std::visit(
+        [&](auto& s) {
+          auto exchange = [&] {
+            http::async_write(s, request, [&](beast::error_code e2, size_t) {
+              if ((ec = e2)) return;
+              http::async_read(s, buffer, parser, [&](beast::error_code e3, size_t) { ec = e3; });
+            });
+          };
+          if constexpr (std::is_same_v<std::decay_t<decltype(s)>, TlsStream>) {
+            s.async_handshake(net::ssl::stream_base::client, [&, exchange](beast::error_code e2) {
+              handshake_failed = static_cast<bool>(ec = e2);
+              if (!ec) exchange();
+            });
+          } else {
+            exchange();
+          }
+        },
+        stream);
   });
   io.run();
-  if (ec) return unavailable("GET " + url_text + ": " + ec.message());
+  if (ec)
+    return unavailable("GET " + url_text + ": " +
+                       (handshake_failed ? "TLS handshake: " + tlsFailure(std::get<1>(stream), ec)
+                                         : ec.message()));
   http::response<http::string_body> response = parser.release();
   if (response.result() != http::status::ok) return refusal(response);
   return std::move(response.body());

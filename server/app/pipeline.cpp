@@ -404,7 +404,7 @@ bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrate
 
 void Pipeline::loopClosureLoop() {
   // Beside the mapper, never in its way: on a busy machine the scheduler serves the mapper first.
-  lowerThisThreadPriority(kLoopClosureNice, "loop closure");
+  lowerThisThreadPriority(config_.loop_closure.thread_nice, "loop closure");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kLoopClosureStage);
   while (auto item = loop_keyframes_.pop()) {
     const LoopItem& kf = **item;

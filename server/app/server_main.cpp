@@ -152,8 +152,9 @@ int main(int argc, char** argv) {
       log::error("{}", status.message());
       return kExitRuntime;
     }
-    log::info("serving on http://{}:{}/ (Ctrl-C to stop)", config->service.bind_address,
-              server.port());
+    log::info("serving on {}://{}:{}/ (Ctrl-C to stop)",
+              config->service.tls_cert_file.empty() ? "http" : "https",
+              config->service.bind_address, server.port());
     pipeline.start(config->source.realtime);
     int received = 0;
     sigwait(&signals, &received);

@@ -34,7 +34,8 @@ Status LoopClosureConfig::validate() const {
                      requirePositive("max_inlier_rms_m", max_inlier_rms_m),
                      requirePositive("loop_sigma_m", loop_sigma_m),
                      requirePositive("odometry_drift_fraction", odometry_drift_fraction),
-                     requirePositive("huber_scale", huber_scale)});
+                     requirePositive("huber_scale", huber_scale),
+                     requireInRange("thread_nice", thread_nice, 0, 19)});
 }
 
 }  // namespace flatland::odometry

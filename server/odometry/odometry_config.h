@@ -67,6 +67,9 @@ struct LoopClosureConfig {
   double loop_sigma_m = 0.02;       // std dev of a verified loop constraint (m; rad alike)
   double odometry_drift_fraction = 0.02;  // std dev of odometry per metre travelled
   double huber_scale = 1.0;               // robust loss of the pose graph, in std devs
+  // Its thread's nice value: on a saturated machine the mapper comes first (CFS weight a
+  // tenth at 10); 0 competes evenly, so closures keep coming while other work hogs the CPU.
+  int thread_nice = 10;
 
   template <typename F>
   void fields(F& f) {
@@ -80,6 +83,7 @@ struct LoopClosureConfig {
     f("loop_sigma_m", loop_sigma_m);
     f("odometry_drift_fraction", odometry_drift_fraction);
     f("huber_scale", huber_scale);
+    f("thread_nice", thread_nice);
   }
   Status validate() const;
 };

@@ -11,6 +11,7 @@
 #include <fstream>
 #include <optional>
 #include <sstream>
+#include <variant>
 
 #include "core/log.h"
 #include "service/internal/server_state.h"
@@ -139,22 +140,52 @@ bool originAllowed(const http::request<http::string_body>& request,
   return host == request[http::field::host];
 }
 
+using internal::PlainStream;
+using internal::TlsStream;
+
+// One HTTP connection, over TCP or TLS (with a certificate configured, every connection).
 class Session : public std::enable_shared_from_this<Session> {
  public:
   Session(tcp::socket&& socket, ServerState& shared)
-      : stream_(std::move(socket)), shared_(shared) {}
+      : stream_(shared.tls ? std::variant<PlainStream, TlsStream>(std::in_place_type<TlsStream>,
+                                                                  std::move(socket), *shared.tls)
+                           : std::variant<PlainStream, TlsStream>(std::in_place_type<PlainStream>,
+                                                                  std::move(socket))),
+        shared_(shared) {}
   void run() {
-    net::dispatch(stream_.get_executor(), [self = shared_from_this()] { self->read(); });
+    net::dispatch(lowest().get_executor(), [self = shared_from_this()] { self->handshake(); });
   }
 
  private:
+  beast::tcp_stream& lowest() {
+    return std::visit([](auto& s) -> beast::tcp_stream& { return beast::get_lowest_layer(s); },
+                      stream_);
+  }
+
+  void handshake() {
+    auto* tls = std::get_if<TlsStream>(&stream_);
+    if (!tls) return read();
+    lowest().expires_after(kIdleTimeout);
+    tls->async_handshake(net::ssl::stream_base::server,
+                         [self = shared_from_this()](beast::error_code ec) {
+                           if (!ec) return self->read();
+                           // A plain-HTTP client, an untrusted certificate, a port scan.
+                           self->shared_.tls_handshake_failures.increment();
+                           log::info("TLS handshake failed: {}", ec.message());
+                         });
+  }
+
   void read() {
     parser_.emplace();
     parser_->body_limit(shared_.config.max_http_body_bytes);
-    stream_.expires_after(kIdleTimeout);
-    http::async_read(
-        stream_, buffer_, *parser_,
-        [self = shared_from_this()](beast::error_code ec, size_t) { self->onRead(ec); });
+    lowest().expires_after(kIdleTimeout);
+    std::visit(
+        [&](auto& s) {
+          http::async_read(
+              s, buffer_, *parser_,
+              [self = shared_from_this()](beast::error_code ec, size_t) { self->onRead(ec); });
+        },
+        stream_);
   }
 
   void onRead(beast::error_code ec) {
@@ -215,7 +246,7 @@ class Session : public std::enable_shared_from_this<Session> {
                                                        keep_alive](StatusOr<planning::Plan> plan) {
       StatusOr<nlohmann::json> result =
           plan.ok() ? StatusOr<nlohmann::json>(planToJson(*plan)) : plan.status();
-      net::post(self->stream_.get_executor(),
+      net::post(self->lowest().get_executor(),
                 [self, version, keep_alive, result = std::move(result)]() mutable {
                   self->answer(version, keep_alive, std::move(result));
                 });
@@ -240,7 +271,7 @@ class Session : public std::enable_shared_from_this<Session> {
     const bool keep_alive = request.keep_alive();
     net::post(shared_.workers, [self = shared_from_this(), format, version, keep_alive] {
       StatusOr<std::string> bytes = self->shared_.backend.export_map(format);
-      net::post(self->stream_.get_executor(),
+      net::post(self->lowest().get_executor(),
                 [self, format, version, keep_alive, bytes = std::move(bytes)]() mutable {
                   if (!bytes.ok()) return self->answer(version, keep_alive, bytes.status());
                   self->response_ = textResponse(
@@ -303,36 +334,50 @@ class Session : public std::enable_shared_from_this<Session> {
     if (!originAllowed(request, config.allowed_origins))
       return refuse(http::status::forbidden,
                     "origin " + std::string(request[http::field::origin]) + " is not allowed");
-    std::make_shared<internal::WsSession>(stream_.release_socket(), shared_)
-        ->run(std::move(request));
+    lowest().expires_never();
+    std::visit(
+        [&](auto& s) {
+          std::make_shared<internal::WsSession>(std::move(s), shared_)->run(std::move(request));
+        },
+        stream_);
   }
 
   void write() {
     if (response_.result_int() >= 400) shared_.errors.increment();
-    http::async_write(stream_, response_,
-                      [self = shared_from_this()](beast::error_code write_ec, size_t) {
-                        if (write_ec || !self->response_.keep_alive()) return self->close();
-                        self->read();
-                      });
+    std::visit(
+        [&](auto& s) {
+          http::async_write(s, response_,
+                            [self = shared_from_this()](beast::error_code write_ec, size_t) {
+                              if (write_ec || !self->response_.keep_alive()) return self->close();
+                              self->read();
+                            });
+        },
+        stream_);
   }
 
   void close() {
+    lowest().expires_after(kLingerTimeout);
+    if (auto* tls = std::get_if<TlsStream>(&stream_)) {
+      // close_notify, then the peer's (or the timeout): a TLS client can tell the end of the
+      // answer from a cut connection.
+      tls->async_shutdown([self = shared_from_this()](beast::error_code) {});
+      return;
+    }
     beast::error_code ignored;
-    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
-    stream_.expires_after(kLingerTimeout);
+    lowest().socket().shutdown(tcp::socket::shutdown_send, ignored);
     linger();
   }
 
   // Drops what the client still sends until it closes, the timeout or the byte cap.
   void linger() {
-    stream_.async_read_some(net::buffer(linger_buffer_),
-                            [self = shared_from_this()](beast::error_code ec, size_t n) {
-                              self->lingered_bytes_ += n;
-                              if (!ec && self->lingered_bytes_ < kLingerMaxBytes) self->linger();
-                            });
+    lowest().async_read_some(net::buffer(linger_buffer_),
+                             [self = shared_from_this()](beast::error_code ec, size_t n) {
+                               self->lingered_bytes_ += n;
+                               if (!ec && self->lingered_bytes_ < kLingerMaxBytes) self->linger();
+                             });
   }
 
-  beast::tcp_stream stream_;
+  std::variant<PlainStream, TlsStream> stream_;
   beast::flat_buffer buffer_;
   std::array<char, 16384> linger_buffer_;
   size_t lingered_bytes_ = 0;
@@ -340,6 +385,24 @@ class Session : public std::enable_shared_from_this<Session> {
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
 };
+
+// TLS 1.2 or later with the configured certificate chain and its private key.
+StatusOr<net::ssl::context> tlsContext(const ServiceConfig& config) {
+  net::ssl::context tls(net::ssl::context::tls_server);
+  tls.set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
+                  net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
+                  net::ssl::context::no_tlsv1_1 | net::ssl::context::single_dh_use);
+  beast::error_code ec;
+  tls.use_certificate_chain_file(config.tls_cert_file, ec);
+  if (ec)
+    return invalidArgument("service.tls_cert_file '" + config.tls_cert_file + "': " + ec.message() +
+                           " (a PEM certificate chain)");
+  tls.use_private_key_file(config.tls_key_file, net::ssl::context::pem, ec);
+  if (ec)
+    return invalidArgument("service.tls_key_file '" + config.tls_key_file + "': " + ec.message() +
+                           " (the PEM private key of service.tls_cert_file)");
+  return tls;
+}
 
 }  // namespace
 
@@ -389,6 +452,10 @@ Status HttpServer::start() {
   if (ec) {
     return unavailable("cannot listen on " + config.bind_address + ":" +
                        std::to_string(config.port) + ": " + ec.message());
+  }
+  if (!config.tls_cert_file.empty()) {
+    ASSIGN_OR_RETURN(net::ssl::context tls, tlsContext(config));
+    impl_->shared.tls.emplace(std::move(tls));
   }
   impl_->accept();
   impl_->thread = std::thread([this] { impl_->io.run(); });

@@ -8,6 +8,9 @@ using namespace config;  // NOLINT: the require* checks
 
 Status ServiceConfig::validate() const {
   if (bind_address.empty()) return fieldError("bind_address", "must not be empty");
+  if (tls_cert_file.empty() != tls_key_file.empty())
+    return fieldError(tls_cert_file.empty() ? "tls_cert_file" : "tls_key_file",
+                      "TLS needs both tls_cert_file and tls_key_file");
   return firstError(
       {requireInRange("port", port, 0, 65535),
        requireInRange("max_message_bytes", max_message_bytes, 1024, 1 << 28),

@@ -17,6 +17,9 @@ struct ServiceConfig {
   std::string view_token;
   std::string control_token;
   std::vector<std::string> allowed_origins;  // empty: same host only
+  // PEM files: with both set every connection speaks TLS (https://, wss://), none plain.
+  std::string tls_cert_file;  // the certificate chain, the server's own first
+  std::string tls_key_file;
   int max_message_bytes = 1 << 20;
   int max_http_body_bytes = 1 << 16;
   int64_t max_send_queue_bytes = 8 << 20;  // per client, before coalescing and dropping
@@ -36,6 +39,8 @@ struct ServiceConfig {
     f("view_token", view_token);
     f("control_token", control_token);
     f("allowed_origins", allowed_origins);
+    f("tls_cert_file", tls_cert_file);
+    f("tls_key_file", tls_key_file);
     f("max_message_bytes", max_message_bytes);
     f("max_http_body_bytes", max_http_body_bytes);
     f("max_send_queue_bytes", max_send_queue_bytes);

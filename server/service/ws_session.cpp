@@ -260,15 +260,25 @@ ServerState::ServerState(ServiceConfig config_in, metrics::Registry& registry_in
       ws_slow_clients_dropped(
           registry.counter("ws_slow_clients_dropped", "WebSocket clients dropped as too slow")),
       ws_clients(registry.gauge("ws_clients", "Connected WebSocket clients")),
+      tls_handshake_failures(
+          registry.counter("tls_handshake_failures", "Connections refused in the TLS handshake")),
       hub(config, backend, registry) {}
 
 // ------------------------------------------------------------------------------ WsSession
 
-WsSession::WsSession(net::ip::tcp::socket&& socket, ServerState& state)
-    : ws_(std::move(socket)),
+WsSession::WsSession(PlainStream&& stream, ServerState& state)
+    : WsSession(std::variant<PlainWs, TlsWs>(std::in_place_type<PlainWs>, std::move(stream)),
+                state) {}
+
+WsSession::WsSession(TlsStream&& stream, ServerState& state)
+    : WsSession(std::variant<PlainWs, TlsWs>(std::in_place_type<TlsWs>, std::move(stream)), state) {
+}
+
+WsSession::WsSession(std::variant<PlainWs, TlsWs> ws, ServerState& state)
+    : ws_(std::move(ws)),
       state_(state),
       id_(state.next_session_id++),
-      timer_(ws_.get_executor()) {}
+      timer_(withWs([](auto& ws) { return ws.get_executor(); })) {}
 
 WsSession::~WsSession() { shutdown(); }
 
@@ -281,17 +291,19 @@ void WsSession::shutdown() {
 }
 
 void WsSession::run(beast::http::request<beast::http::string_body> request) {
-  ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
-  ws_.set_option(websocket::stream_base::decorator([](websocket::response_type& response) {
-    response.set(beast::http::field::server, "flatland");
-    response.set(beast::http::field::sec_websocket_protocol, "flatland.v1");
-  }));
-  ws_.read_message_max(static_cast<size_t>(state_.config.max_message_bytes));
-  ws_.binary(true);
   auto shared_request =
       std::make_shared<beast::http::request<beast::http::string_body>>(std::move(request));
-  ws_.async_accept(*shared_request, [self = shared_from_this(),
-                                     shared_request](beast::error_code ec) { self->onAccept(ec); });
+  withWs([&](auto& ws) {
+    ws.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
+    ws.set_option(websocket::stream_base::decorator([](websocket::response_type& response) {
+      response.set(beast::http::field::server, "flatland");
+      response.set(beast::http::field::sec_websocket_protocol, "flatland.v1");
+    }));
+    ws.read_message_max(static_cast<size_t>(state_.config.max_message_bytes));
+    ws.binary(true);
+    ws.async_accept(*shared_request, [self = shared_from_this(), shared_request](
+                                         beast::error_code ec) { self->onAccept(ec); });
+  });
 }
 
 void WsSession::onAccept(beast::error_code ec) {
@@ -327,8 +339,10 @@ void WsSession::onAccept(beast::error_code ec) {
 }
 
 void WsSession::read() {
-  ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, size_t bytes) {
-    self->onRead(ec, bytes);
+  withWs([&](auto& ws) {
+    ws.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, size_t bytes) {
+      self->onRead(ec, bytes);
+    });
   });
 }
 
@@ -343,7 +357,7 @@ void WsSession::onRead(beast::error_code ec, size_t bytes) {
   }
   state_.ws_messages_in.increment();
   v1::ClientMessage message;
-  if (!ws_.got_binary()) {
+  if (!withWs([](auto& ws) { return ws.got_binary(); })) {
     state_.ws_bad_messages.increment();
     sendError(v1::Error::CODE_INVALID_ARGUMENT,
               "flatland.v1 frames are binary protobuf ClientMessages, not text", 0);
@@ -409,7 +423,7 @@ void WsSession::subscribe(const v1::Subscribe& subscribe, uint64_t seq) {
 }
 
 void WsSession::post(std::shared_ptr<const v1::ServerMessage> message) {
-  net::post(ws_.get_executor(), [self = shared_from_this(), message = std::move(message)] {
+  net::post(timer_.get_executor(), [self = shared_from_this(), message = std::move(message)] {
     if (!self->open_) return;
     if (message->has_plan()) {
       // The path's waypoints half a block apart: every block near the path stays near one,
@@ -444,7 +458,7 @@ void WsSession::tick() {
               state_.config.max_write_stall_ms);
     shutdown();
     beast::error_code ignored;
-    beast::get_lowest_layer(ws_).socket().close(ignored);
+    withWs([&](auto& ws) { beast::get_lowest_layer(ws).socket().close(ignored); });
     return;
   }
   state_.hub.expire(now);
@@ -563,24 +577,28 @@ void WsSession::write() {
   if (writing_ || queue_.empty()) return;
   writing_ = true;
   write_started_ = Clock::now();
-  ws_.async_write(net::buffer(*queue_.front().bytes),
-                  [self = shared_from_this()](beast::error_code ec, size_t bytes) {
-                    self->writing_ = false;
-                    if (ec) return;  // the read side sees the failure and cleans up
-                    self->state_.ws_bytes_out.increment(static_cast<int64_t>(bytes));
-                    self->bytes_sent_ += bytes;
-                    if (self->stream_) self->stream_->onSent(bytes, Clock::now());
-                    self->queued_bytes_ -= self->queue_.front().bytes->size();
-                    self->queue_.pop_front();
-                    self->write();
-                    self->pumpMap();
-                  });
+  withWs([&](auto& ws) {
+    ws.async_write(net::buffer(*queue_.front().bytes),
+                   [self = shared_from_this()](beast::error_code ec, size_t bytes) {
+                     self->writing_ = false;
+                     if (ec) return;  // the read side sees the failure and cleans up
+                     self->state_.ws_bytes_out.increment(static_cast<int64_t>(bytes));
+                     self->bytes_sent_ += bytes;
+                     if (self->stream_) self->stream_->onSent(bytes, Clock::now());
+                     self->queued_bytes_ -= self->queue_.front().bytes->size();
+                     self->queue_.pop_front();
+                     self->write();
+                     self->pumpMap();
+                   });
+  });
 }
 
 void WsSession::close(websocket::close_code code, const std::string& reason) {
   if (!open_) return;
   shutdown();
-  ws_.async_close({code, reason}, [self = shared_from_this()](beast::error_code) {});
+  withWs([&](auto& ws) {
+    ws.async_close({code, reason}, [self = shared_from_this()](beast::error_code) {});
+  });
 }
 
 }  // namespace flatland::service::internal

@@ -71,7 +71,7 @@ TEST(BadInputTest, HostileRequestsGetNamedErrorsAndTheServerKeepsMapping) {
 
   // Over the WebSocket, with the client library: plan requests and teleop commands that
   // cannot be honoured.
-  auto client = client::Client::connect({server.wsUrl(), "", std::chrono::seconds(5)});
+  auto client = client::Client::connect({server.wsUrl(), "", std::chrono::seconds(5), ""});
   ASSERT_TRUE(client.ok()) << client.status();
   struct PlanCase {
     const char* what;

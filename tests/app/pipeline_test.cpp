@@ -74,12 +74,13 @@ TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   EXPECT_EQ(with.status["loop_closure"]["keyframes"], with.status["map"]["keyframes"]);
 }
 
-// Loop closure runs beside the mapper, never on its critical path: live, two laps of
+// Loop closure runs beside the mapper, never on its critical path: live, three laps of
 // synthetic:loop, the first loop closure holds the loop-closure thread for 3 s (far longer than
 // an optimisation, 10 ms in bench_odometry), and the mapper must keep mapping the keyframes the
 // frontend gates meanwhile. Were the mapper waiting for loop closure, it would map none of them.
 TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
-  // Two laps, so that the first closure leaves time for the hold before the source ends.
+  // Three laps, so that the first closure leaves time for the hold before the source ends,
+  // even on a busy machine.
   const std::filesystem::path worlds = ::testing::TempDir() + "pipeline_test_worlds";
   std::filesystem::create_directories(worlds);
   {
@@ -87,11 +88,13 @@ TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
     std::string yaml((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     const std::string closed = "  closed: true\n";
     ASSERT_NE(yaml.find(closed), std::string::npos);
-    yaml.replace(yaml.find(closed), closed.size(), closed + "  laps: 2\n");
+    yaml.replace(yaml.find(closed), closed.size(), closed + "  laps: 3\n");
     std::ofstream(worlds / "loop.yaml") << yaml;
   }
+  // At the mapper's priority: tests running beside this one would otherwise starve the loop
+  // closer until the source ends, and no loop would close.
   auto config = loadAppConfig(flatland::testing::sourcePath("config/default.yaml"),
-                              {"source.uri=synthetic:loop"});
+                              {"source.uri=synthetic:loop", "loop_closure.thread_nice=0"});
   ASSERT_TRUE(config.ok()) << config.status().message();
   config->source.worlds_dir = worlds.string();
   metrics::Registry registry;
@@ -132,11 +135,11 @@ TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
       static_cast<long long>(before->mapped), static_cast<long long>(gated),
       static_cast<long long>(mapped));
   // The frontend goes on gating at its rate (the loop-closure queue drops its oldest keyframe),
-  // and the mapper maps what it gates.
+  // and the mapper maps what it gates (but the one it may be mapping as the hold ends).
   const double gated_per_s_before = static_cast<double>(before->gated) / seconds_before_hold;
   EXPECT_GE(static_cast<double>(gated), 0.5 * 3 * gated_per_s_before)
       << "the frontend waits for loop closure";
-  EXPECT_GE(mapped, 0.9 * static_cast<double>(gated));
+  EXPECT_GE(mapped + 1, 0.9 * static_cast<double>(gated));
   EXPECT_GT(registry.counter("map_reposes", "").value(), 0)
       << "the correction never reached the map";
   std::filesystem::remove_all(worlds);

@@ -107,7 +107,7 @@ Run run(const std::string& worlds, const Load& load) {
     swarm->start();
   }
   if (load.controller) {
-    auto connected = flatland::client::Client::connect({server.wsUrl(), "", 10s});
+    auto connected = flatland::client::Client::connect({server.wsUrl(), "", 10s, ""});
     if (!connected.ok()) {
       std::fprintf(stderr, "bench_load: controller: %s\n", connected.status().toString().c_str());
       std::exit(1);

@@ -255,7 +255,7 @@ void teleopLatency(const mapping::PolygonMap& flat_map) {
   service::HttpServer server(config, registry, std::move(backend));
   if (!server.start().ok()) return;
   auto client = client::Client::connect(
-      {"ws://127.0.0.1:" + std::to_string(server.port()) + "/ws", "", std::chrono::seconds(5)});
+      {"ws://127.0.0.1:" + std::to_string(server.port()) + "/ws", "", std::chrono::seconds(5), ""});
   if (!client.ok()) return;
   std::vector<double> teleop_ms, rest_ms;
   for (int i = 0; i < 40; ++i) {

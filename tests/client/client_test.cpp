@@ -25,7 +25,7 @@ nlohmann::json status(const ServerProcess& server) {
 }
 
 std::unique_ptr<Client> connectTo(const ServerProcess& server, const std::string& token = "") {
-  auto client = Client::connect({server.wsUrl(), token, 10s});
+  auto client = Client::connect({server.wsUrl(), token, 10s, ""});
   EXPECT_TRUE(client.ok()) << client.status().toString();
   return client.ok() ? std::move(*client) : nullptr;
 }
@@ -125,7 +125,7 @@ TEST(ClientTest, PlansTeleopLeaseAndDeadman) {
   ASSERT_GT(server.port(), 0) << "the server did not start";
   ASSERT_EQ(server.waitForFrames(120), 120);
 
-  auto refused = Client::connect({server.wsUrl(), "", 10s});
+  auto refused = Client::connect({server.wsUrl(), "", 10s, ""});
   ASSERT_FALSE(refused.ok());
   EXPECT_EQ(refused.status().code(), StatusCode::kPermissionDenied);
   EXPECT_NE(refused.status().message().find("view token"), std::string::npos);
@@ -191,6 +191,54 @@ TEST(ClientTest, PlansTeleopLeaseAndDeadman) {
   EXPECT_NE(text.find("flatland_teleop_commands_total 2"), std::string::npos);
   EXPECT_NE(text.find("flatland_teleop_refused_total 2"), std::string::npos);
   EXPECT_NE(text.find("flatland_deadman_stops_total 1"), std::string::npos);
+  EXPECT_EQ(server.stop(), 0);
+}
+
+// With a certificate the server speaks TLS only: wss:// and https:// work for a client that
+// trusts the certificate (by address or by host name), and are refused, with the certificate
+// check's reason, by one that does not; a plain client fails without harming the server.
+TEST(ClientTest, TlsServesWssAndHttpsOnlyToClientsThatTrustItsCertificate) {
+  const std::string tls = std::string(FLATLAND_SOURCE_DIR) + "/tests/data/tls/";
+  ServerProcess server(
+      "two_level", 40,
+      {"--set", "source.realtime=false", "--set", "service.tls_cert_file=" + tls + "localhost.crt",
+       "--set", "service.tls_key_file=" + tls + "localhost.key"});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  const std::string port = std::to_string(server.port());
+
+  auto plain = Client::connect({"ws://127.0.0.1:" + port + "/ws", "", 5s, ""});
+  ASSERT_FALSE(plain.ok());
+  EXPECT_EQ(plain.status().code(), StatusCode::kUnavailable) << plain.status().toString();
+  EXPECT_FALSE(httpGet("http://127.0.0.1:" + port + "/api/v1/status", 5s).ok());
+
+  auto untrusting = Client::connect({server.wsUrl(), "", 5s, tls + "other.crt"});
+  ASSERT_FALSE(untrusting.ok());
+  EXPECT_NE(untrusting.status().message().find("certificate"), std::string::npos)
+      << untrusting.status().toString();
+  auto no_ca = Client::connect({server.wsUrl(), "", 5s, tls + "missing.crt"});
+  ASSERT_FALSE(no_ca.ok());
+  EXPECT_EQ(no_ca.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(no_ca.status().message().find("missing.crt"), std::string::npos);
+
+  for (const std::string host : {"127.0.0.1", "localhost"}) {
+    SCOPED_TRACE(host);
+    auto client =
+        Client::connect({"wss://" + host + ":" + port + "/ws", "", 10s, tls + "localhost.crt"});
+    ASSERT_TRUE(client.ok()) << client.status().toString();
+    for (int i = 0; i < 600; ++i) {       // the 40 frames mapped
+      auto status = (*client)->status();  // over https://
+      ASSERT_TRUE(status.ok()) << status.status().toString();
+      if (nlohmann::json::parse(*status)["frames_processed"].get<int>() == 40) break;
+      std::this_thread::sleep_for(100ms);
+    }
+    ASSERT_TRUE((*client)->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
+    EXPECT_GT((*client)->map().cellCount(), 100u);
+  }
+  auto metrics = httpGet("https://localhost:" + port + "/metrics", 5s, tls + "localhost.crt");
+  ASSERT_TRUE(metrics.ok()) << metrics.status().toString();
+  // The plain WebSocket and HTTP clients and the untrusting one.
+  EXPECT_NE(metrics->find("flatland_tls_handshake_failures_total 3"), std::string::npos)
+      << *metrics;
   EXPECT_EQ(server.stop(), 0);
 }
 

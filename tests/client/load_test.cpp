@@ -46,7 +46,7 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
   ViewerSwarm swarm(server.port(), specs);
   swarm.start();
 
-  auto driver = Client::connect({server.wsUrl(), "", 10s});
+  auto driver = Client::connect({server.wsUrl(), "", 10s, ""});
   ASSERT_TRUE(driver.ok()) << driver.status();
   v1::TeleopCommand command;
   command.set_control_token("driver");

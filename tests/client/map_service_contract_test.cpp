@@ -80,7 +80,7 @@ std::unique_ptr<protocol::MapService> open(const std::string& kind) {
     return std::make_unique<app::LocalMapService>(s.streamer, *s.planner,
                                                   [&s] { return s.status(); });
   auto client = client::Client::connect(
-      {"ws://127.0.0.1:" + std::to_string(s.server->port()) + "/ws", "", 10s});
+      {"ws://127.0.0.1:" + std::to_string(s.server->port()) + "/ws", "", 10s, ""});
   FLATLAND_CHECK(client.ok(), client.status().toString());
   return std::move(*client);
 }

@@ -119,5 +119,36 @@ TEST(HttpServerStartTest, PortInUseIsAnError) {
   EXPECT_EQ(second.start().code(), StatusCode::kUnavailable);
 }
 
+TEST(HttpServerStartTest, TlsFilesThatDoNotLoadAreErrorsNamingTheKey) {
+  metrics::Registry registry;
+  const std::string tls = std::string(FLATLAND_SOURCE_DIR) + "/tests/data/tls/";
+  ServiceConfig config;
+  config.port = 0;
+  auto startError = [&] { return HttpServer(config, registry).start(); };
+  config.tls_cert_file = tls + "missing.crt";
+  config.tls_key_file = tls + "localhost.key";
+  Status error = startError();
+  EXPECT_EQ(error.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(error.message().find("service.tls_cert_file '" + tls + "missing.crt'"),
+            std::string::npos)
+      << error.toString();
+  config.tls_cert_file = tls + "other.crt";  // not the certificate of localhost.key
+  error = startError();
+  EXPECT_NE(error.message().find("service.tls_key_file '" + tls + "localhost.key'"),
+            std::string::npos)
+      << error.toString();
+  config.tls_key_file = tls + "other.crt";  // a certificate, not a key
+  error = startError();
+  EXPECT_NE(error.message().find("service.tls_key_file"), std::string::npos) << error.toString();
+
+  config.tls_key_file.clear();
+  error = config.validate();
+  EXPECT_NE(error.message().find("tls_key_file"), std::string::npos) << error.toString();
+  config.tls_key_file = tls + "localhost.key";
+  config.tls_cert_file = tls + "localhost.crt";
+  HttpServer server(config, registry);
+  EXPECT_TRUE(server.start().ok());
+}
+
 }  // namespace
 }  // namespace flatland::service

@@ -2,7 +2,13 @@
 // and the hub of WebSocket sessions (broadcasts, the teleop lease, plan coalescing).
 #pragma once
 
+// clang-format off
+#include <utility>  // before Boost.Asio: its awaitable.hpp uses std::exchange without it
+// clang-format on
+#include <boost/asio/ssl.hpp>
 #include <boost/asio/thread_pool.hpp>
+#include <boost/beast/core/tcp_stream.hpp>
+#include <boost/beast/ssl/ssl_stream.hpp>
 #include <chrono>
 #include <memory>
 #include <mutex>
@@ -17,6 +23,10 @@
 namespace flatland::service::internal {
 
 class WsSession;
+
+// A connection's byte stream: TCP, or TLS over TCP when the server has a certificate.
+using PlainStream = boost::beast::tcp_stream;
+using TlsStream = boost::beast::ssl_stream<boost::beast::tcp_stream>;
 
 class Hub {
  public:
@@ -78,7 +88,10 @@ struct ServerState {
   metrics::Counter& ws_bytes_out;
   metrics::Counter& ws_slow_clients_dropped;
   metrics::Gauge& ws_clients;
+  metrics::Counter& tls_handshake_failures;
   Hub hub;
+  // With service.tls_cert_file: every connection speaks TLS (HTTPS, WSS). Set by start().
+  std::optional<boost::asio::ssl::context> tls;
   boost::asio::thread_pool workers{1};  // slow jobs (map exports) off the network thread
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   std::atomic<uint64_t> next_session_id{1};

@@ -15,10 +15,12 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
+#include <boost/beast/websocket/ssl.hpp>
 #include <deque>
 #include <map>
 #include <memory>
 #include <optional>
+#include <variant>
 
 #include "service/internal/server_state.h"
 #include "streaming/map_streamer.h"
@@ -27,7 +29,9 @@ namespace flatland::service::internal {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  WsSession(boost::asio::ip::tcp::socket&& socket, ServerState& state);
+  // Takes over an HTTP connection's stream (its timeout off: the WebSocket keeps its own).
+  WsSession(PlainStream&& stream, ServerState& state);
+  WsSession(TlsStream&& stream, ServerState& state);
   ~WsSession();
 
   // Completes the upgrade `request` (already checked: path, subprotocol, token, origin).
@@ -50,8 +54,17 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void write();
   void close(boost::beast::websocket::close_code code, const std::string& reason);
   void shutdown();  // leaves the hub once
+  // Calls `f` with the WebSocket stream, whichever transport it runs on.
+  template <typename F>
+  decltype(auto) withWs(F&& f) {
+    return std::visit(std::forward<F>(f), ws_);
+  }
 
-  boost::beast::websocket::stream<boost::beast::tcp_stream> ws_;
+  using PlainWs = boost::beast::websocket::stream<PlainStream>;
+  using TlsWs = boost::beast::websocket::stream<TlsStream>;
+  WsSession(std::variant<PlainWs, TlsWs> ws, ServerState& state);
+
+  std::variant<PlainWs, TlsWs> ws_;
   ServerState& state_;
   const uint64_t id_;
   boost::beast::flat_buffer buffer_;

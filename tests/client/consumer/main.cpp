@@ -16,7 +16,7 @@ int main() {
   const auto decoded = protocol::decodeChunk(*chunk);
   if (!decoded.ok() || decoded->polygons.size() != 1 || decoded->polygons[0].id != 7) return 3;
   const auto connected =
-      client::Client::connect({"ws://127.0.0.1:9/ws", "", std::chrono::seconds(2)});
+      client::Client::connect({"ws://127.0.0.1:9/ws", "", std::chrono::seconds(2), ""});
   if (connected.ok() || connected.status().code() != StatusCode::kUnavailable) return 4;
   std::printf("consumer ok: %s\n", connected.status().message().c_str());
   return 0;

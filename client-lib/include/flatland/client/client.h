@@ -25,14 +25,18 @@
 namespace flatland::client {
 
 struct ConnectOptions {
-  std::string url = "ws://127.0.0.1:8080/ws";
-  std::string token;  // the view token, when the server needs one
+  std::string url = "ws://127.0.0.1:8080/ws";  // or wss:// (TLS)
+  std::string token;                           // the view token, when the server needs one
   std::chrono::milliseconds timeout{5000};
+  // wss://: the PEM certificates to trust (empty: the system's). The server's certificate
+  // must also name the URL's host.
+  std::string ca_file;
 };
 
-// The parts of a ws:// or http:// URL.
+// The parts of a ws://, wss://, http:// or https:// URL (port 80 or 443 unless given).
 struct Url {
   std::string scheme, host, port, target;  // target: path and query
+  bool secure() const { return scheme == "wss" || scheme == "https"; }
 };
 // InvalidArgument naming what is wrong (scheme, host, port).
 StatusOr<Url> parseUrl(const std::string& url);
@@ -110,8 +114,9 @@ class Client : public protocol::MapService {
 // The Status a server Error stands for (same codes as the server's Status).
 Status statusOf(const v1::Error& error);
 
-// HTTP GET of `url` (http://host:port/path): the body of a 200 answer, else the server's
-// error as a Status.
-StatusOr<std::string> httpGet(const std::string& url, std::chrono::milliseconds timeout);
+// HTTP GET of `url` (http:// or https://host:port/path, trusting `ca_file` as ConnectOptions
+// does): the body of a 200 answer, else the server's error as a Status.
+StatusOr<std::string> httpGet(const std::string& url, std::chrono::milliseconds timeout,
+                              const std::string& ca_file = "");
 
 }  // namespace flatland::client
