@@ -12,6 +12,7 @@ source:
   uri: "synthetic:two_level"      # KIND:PATH: synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd
   max_frames: 0                   # 0 = every frame
   realtime: true                  # replay at the recorded rate (--headless: as fast as possible)
+  playback_speed: 1.0             # realtime: the recorded rate times this (1.5: 10 Hz at 15 Hz)
   worlds_dir: config/worlds       # where synthetic:NAME finds NAME.yaml
 
 synthetic_noise:                  # sensor models of the synthetic renderer (Flatland)
@@ -42,6 +43,7 @@ stereo:                           # OpenCV StereoSGBM / StereoBM (JFR 2009 secti
   speckle_range: 2                # disparity variation inside a speckle region
   max_depth_m: 30.0               # farther points are dropped
   fill_holes: true                # invalid pixels take the farther valid neighbour on their row
+  downsample: 1                   # match at 1/N resolution (1, 2, 4): ~N^3 less work, N x coarser depth
 
 odometry:
   pose_source: visual             # visual | ground_truth (judge the map without odometry error)

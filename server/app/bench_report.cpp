@@ -136,6 +136,7 @@ ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& 
   s.source = report.value("source", "");
   const nlohmann::json status = report.value("status", nlohmann::json::object());
   s.realtime = status.value("/source/realtime"_json_pointer, false);
+  s.playback_speed = status.value("/source/playback_speed"_json_pointer, 1.0);
   s.frames_dropped = report.value("/counters/frames_dropped"_json_pointer, int64_t{0});
   s.peak_rss_bytes = report.value("peak_rss_bytes", int64_t{0});
   s.map_bytes = status.value("/map/memory_bytes"_json_pointer, int64_t{0});
@@ -199,6 +200,12 @@ std::vector<MarkdownTable> markdownTables(std::string_view text) {
   return tables;
 }
 
+std::string pacingOf(const ReplaySummary& s) {
+  if (!s.realtime) return "as fast as possible";
+  if (s.playback_speed == 1) return "recorded rate";
+  return "recorded rate x" + fixed(s.playback_speed, 1);
+}
+
 nlohmann::json resultsJson(const BenchReport& report) {
   nlohmann::json json = {{"machine", report.machine}};
   json["replays"] = nlohmann::json::array();
@@ -206,7 +213,7 @@ nlohmann::json resultsJson(const BenchReport& report) {
     nlohmann::json replay = {
         {"name", s.name},
         {"source", s.source},
-        {"pacing", s.realtime ? "recorded rate" : "as fast as possible"},
+        {"pacing", pacingOf(s)},
         {"frames", s.frames},
         {"keyframes", s.keyframes},
         {"frames_dropped", s.frames_dropped},
@@ -264,11 +271,11 @@ std::string resultsMarkdown(const BenchReport& report) {
       const auto it = s.stage_ms.find(name);
       return it == s.stage_ms.end() ? std::string("-") : fixed(it->second.mean, 1);
     };
-    md << "| " << s.name << " | " << (s.realtime ? "recorded rate" : "as fast as possible") << " | "
-       << s.frames << " | " << s.keyframes << " | " << s.frames_dropped << " | "
-       << fixed(s.frames_per_s, 1) << " | " << fixed(s.latency_ms.p50, 1) << " | "
-       << fixed(s.latency_ms.p99, 1) << " | " << stage("source") << " | " << stage("depth") << " | "
-       << stage("odometry") << " | " << stage("mapper") << " | " << stage("publish") << " | "
+    md << "| " << s.name << " | " << pacingOf(s) << " | " << s.frames << " | " << s.keyframes
+       << " | " << s.frames_dropped << " | " << fixed(s.frames_per_s, 1) << " | "
+       << fixed(s.latency_ms.p50, 1) << " | " << fixed(s.latency_ms.p99, 1) << " | "
+       << stage("source") << " | " << stage("depth") << " | " << stage("odometry") << " | "
+       << stage("mapper") << " | " << stage("publish") << " | "
        << fixed(megabytes(s.peak_rss_bytes), 0) << " | " << fixed(megabytes(s.map_bytes), 1)
        << " | "
        << (s.map_surface_m2 > 0 ? fixed(static_cast<double>(s.map_bytes) / s.map_surface_m2, 0)

@@ -25,7 +25,8 @@ Quantiles quantilesOf(std::vector<double> values);
 
 struct ReplaySummary {
   std::string name, source;
-  bool realtime = false;  // paced at the recorded rate (else as fast as possible)
+  bool realtime = false;      // paced at the recorded rate (else as fast as possible)
+  double playback_speed = 1;  // the recorded rate times this, when realtime
   int64_t frames = 0, keyframes = 0, frames_dropped = 0;
   double wall_s = 0, frames_per_s = 0;
   Quantiles latency_ms;  // delivery to frontend done, or to the map published for keyframes
@@ -60,6 +61,8 @@ struct BenchReport {
   std::vector<ReplaySummary> replays;
   std::vector<BenchOutput> benches;
 };
+// "as fast as possible", "recorded rate", or "recorded rate x1.5" at another playback speed.
+std::string pacingOf(const ReplaySummary& s);
 nlohmann::json resultsJson(const BenchReport& report);
 std::string resultsMarkdown(const BenchReport& report);
 

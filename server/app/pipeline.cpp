@@ -154,8 +154,8 @@ void Pipeline::sourceLoop(bool realtime) {
     if (realtime) {  // pace at the recorded rate
       if (!first_stamp) first_stamp = frame->timestamp_s;
       const auto due =
-          wall_start + std::chrono::duration_cast<Clock::duration>(
-                           std::chrono::duration<double>(frame->timestamp_s - *first_stamp));
+          wall_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(
+                           (frame->timestamp_s - *first_stamp) / config_.source.playback_speed));
       std::this_thread::sleep_until(due);
     }
     {
@@ -519,7 +519,8 @@ nlohmann::json Pipeline::statusJson() const {
             {"path", info.path},
             {"frames_read", frames_read_},
             {"frame_count", info.frame_count.value_or(-1)},
-            {"realtime", realtime_}}},
+            {"realtime", realtime_},
+            {"playback_speed", config_.source.playback_speed}}},
           {"frames_processed", frames_processed_},
           {"map",
            {{"version", map_version_},

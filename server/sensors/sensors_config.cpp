@@ -10,7 +10,8 @@ Status SourceConfig::validate() const {
   if (uri.find(':') == std::string::npos) {
     return fieldError("uri", "expected KIND:PATH (e.g. synthetic:two_level), got '" + uri + "'");
   }
-  return requireNonNegative("max_frames", static_cast<double>(max_frames));
+  return firstError({requireNonNegative("max_frames", static_cast<double>(max_frames)),
+                     requirePositive("playback_speed", playback_speed)});
 }
 
 Status SyntheticNoiseConfig::validate() const {

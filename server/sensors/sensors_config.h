@@ -12,6 +12,8 @@ struct SourceConfig {
   std::string uri = "synthetic:two_level";
   int64_t max_frames = 0;  // 0 = all frames
   bool realtime = true;    // replay at the recorded rate (false: as fast as possible)
+  // The recorded rate times this when realtime: 1.5 plays a 10 Hz recording at 15 Hz.
+  double playback_speed = 1.0;
   std::string worlds_dir = "config/worlds";
 
   template <typename F>
@@ -19,6 +21,7 @@ struct SourceConfig {
     f("uri", uri);
     f("max_frames", max_frames);
     f("realtime", realtime);
+    f("playback_speed", playback_speed);
     f("worlds_dir", worlds_dir);
   }
   Status validate() const;

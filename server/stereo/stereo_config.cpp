@@ -15,6 +15,13 @@ Status StereoConfig::validate() const {
     return fieldError("block_size", "must be odd and >= 1, got " + std::to_string(block_size));
   }
   if (p2 != 0 && p2 <= p1) return fieldError("p2", "must be greater than p1 (or 0 for auto)");
+  if (downsample != 1 && downsample != 2 && downsample != 4)
+    return fieldError("downsample", "must be 1, 2 or 4, got " + std::to_string(downsample));
+  if (num_disparities % (16 * downsample) != 0 || min_disparity % downsample != 0)
+    return fieldError("num_disparities",
+                      "with downsample " + std::to_string(downsample) +
+                          " it must be a multiple of " + std::to_string(16 * downsample) +
+                          " (and min_disparity of " + std::to_string(downsample) + ")");
   return firstError({requireOneOf("algorithm", algorithm, {"sgbm", "sgbm_3way", "hh", "bm"}),
                      requireNonNegative("p1", p1),
                      requireInRange("uniqueness_ratio", uniqueness_ratio, 0, 100),

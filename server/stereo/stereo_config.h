@@ -21,6 +21,10 @@ struct StereoConfig {
   int speckle_range = 2;
   double max_depth_m = 30.0;
   bool fill_holes = true;  // occluded / rejected pixels take the background neighbour
+  // Matches at 1/downsample of the resolution (1, 2 or 4; the disparity range shrinks alike)
+  // and scales the disparity back to full size: about downsample^3 times less work, for
+  // depth steps downsample times coarser.
+  int downsample = 1;
 
   template <typename F>
   void fields(F& f) {
@@ -37,6 +41,7 @@ struct StereoConfig {
     f("speckle_range", speckle_range);
     f("max_depth_m", max_depth_m);
     f("fill_holes", fill_holes);
+    f("downsample", downsample);
   }
   Status validate() const;
 };

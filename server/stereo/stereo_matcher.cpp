@@ -3,6 +3,7 @@
 #include <cmath>
 #include <limits>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/imgproc.hpp>
 
 namespace flatland::stereo {
 namespace {
@@ -26,9 +27,12 @@ StereoMatcher::StereoMatcher(const StereoConfig& config) : impl_(std::make_uniqu
   impl_->config = config;
   impl_->fill_holes = config.fill_holes;
   const int b = config.block_size;
+  // The matcher works on the downsampled pair: its disparities are in downsampled pixels.
+  const int min_disparity = config.min_disparity / config.downsample;
+  const int num_disparities = config.num_disparities / config.downsample;
   if (config.algorithm == "bm") {
-    auto bm = cv::StereoBM::create(config.num_disparities, std::max(5, b | 1));
-    bm->setMinDisparity(config.min_disparity);
+    auto bm = cv::StereoBM::create(num_disparities, std::max(5, b | 1));
+    bm->setMinDisparity(min_disparity);
     bm->setPreFilterCap(std::min(config.pre_filter_cap, 63));
     bm->setUniquenessRatio(config.uniqueness_ratio);
     bm->setSpeckleWindowSize(config.speckle_window_size);
@@ -37,7 +41,7 @@ StereoMatcher::StereoMatcher(const StereoConfig& config) : impl_(std::make_uniqu
     impl_->matcher = bm;
   } else {
     impl_->matcher = cv::StereoSGBM::create(
-        config.min_disparity, config.num_disparities, b, config.p1 > 0 ? config.p1 : 8 * b * b,
+        min_disparity, num_disparities, b, config.p1 > 0 ? config.p1 : 8 * b * b,
         config.p2 > 0 ? config.p2 : 32 * b * b, config.disp12_max_diff, config.pre_filter_cap,
         config.uniqueness_ratio, config.speckle_window_size, config.speckle_range,
         sgbmMode(config.algorithm));
@@ -61,19 +65,31 @@ StatusOr<DisparityImage> StereoMatcher::compute(const GrayImage& left,
   }
   const cv::Mat l(left.height(), left.width(), CV_8UC1, const_cast<uint8_t*>(left.data()));
   const cv::Mat r(right.height(), right.width(), CV_8UC1, const_cast<uint8_t*>(right.data()));
-  cv::Mat fixed;  // 16-bit, 4 fractional bits
+  const int ds = impl_->config.downsample;
+  cv::Mat fixed;  // 16-bit, 4 fractional bits, in downsampled pixels
   try {
-    impl_->matcher->compute(l, r, fixed);
+    if (ds == 1) {
+      impl_->matcher->compute(l, r, fixed);
+    } else {
+      const cv::Size small(left.width() / ds, left.height() / ds);
+      cv::Mat l_small, r_small;
+      cv::resize(l, l_small, small, 0, 0, cv::INTER_AREA);
+      cv::resize(r, r_small, small, 0, 0, cv::INTER_AREA);
+      impl_->matcher->compute(l_small, r_small, fixed);
+    }
   } catch (const cv::Exception& e) {
     return internalError(std::string("stereo matching failed: ") + e.what());
   }
+  // Back to full size: each pixel takes its downsampled pixel's disparity, times ds.
   DisparityImage disparity(left.width(), left.height());
-  const int invalid_below = impl_->config.min_disparity * 16;
-  for (int y = 0; y < fixed.rows; ++y) {
-    const int16_t* row = fixed.ptr<int16_t>(y);
+  const int invalid_below = impl_->config.min_disparity / ds * 16;
+  const float to_pixels = static_cast<float>(ds) / 16.0f;
+  for (int y = 0; y < disparity.height(); ++y) {
+    const int16_t* row = fixed.ptr<int16_t>(std::min(y / ds, fixed.rows - 1));
     float* out = disparity.row(y);
-    for (int x = 0; x < fixed.cols; ++x) {
-      out[x] = row[x] < invalid_below || row[x] <= 0 ? kNaN : row[x] / 16.0f;
+    for (int x = 0; x < disparity.width(); ++x) {
+      const int16_t v = row[std::min(x / ds, fixed.cols - 1)];
+      out[x] = v < invalid_below || v <= 0 ? kNaN : v * to_pixels;
     }
   }
   if (impl_->fill_holes) fillHoles(disparity);

@@ -78,6 +78,11 @@ TEST(BenchReportTest, SummarisesAReplay) {
       resultsJson({.machine = {{"cores", 2}}, .replays = {s}, .benches = {}});
   EXPECT_DOUBLE_EQ(json["replays"][0]["map_bytes_per_m2"].get<double>(), 1000);
   EXPECT_EQ(json["replays"][0]["pacing"], "recorded rate");
+  ReplaySummary faster = s;
+  faster.playback_speed = 1.5;
+  EXPECT_EQ(pacingOf(faster), "recorded rate x1.5");
+  faster.realtime = false;
+  EXPECT_EQ(pacingOf(faster), "as fast as possible");
 }
 
 }  // namespace

@@ -74,6 +74,27 @@ TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   EXPECT_EQ(with.status["loop_closure"]["keyframes"], with.status["map"]["keyframes"]);
 }
 
+// Live pacing follows the recorded rate times source.playback_speed: a quarter speed takes at
+// least four times the recording's 0.3 s (a lower bound no slow machine can break; ignoring
+// the speed, the 10 frames take about 0.4 s).
+TEST(PipelineTest, LivePacingFollowsThePlaybackSpeed) {
+  auto config = loadAppConfig(flatland::testing::sourcePath("config/default.yaml"),
+                              {"source.uri=synthetic:flat", "source.max_frames=10",
+                               "source.playback_speed=0.25", "loop_closure.enabled=false"});
+  ASSERT_TRUE(config.ok()) << config.status().message();
+  config->source.worlds_dir = flatland::testing::sourcePath("config/worlds");
+  metrics::Registry registry;
+  Pipeline pipeline(*config, registry);
+  ASSERT_TRUE(pipeline.open().ok());
+  const auto start = std::chrono::steady_clock::now();
+  pipeline.start(/*realtime=*/true);
+  pipeline.waitUntilDone();
+  const double elapsed_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_EQ(pipeline.statusJson()["source"]["playback_speed"], 0.25);
+  EXPECT_GE(elapsed_s, 4 * 9 / 30.0);  // 9 frame intervals at 30 Hz, at a quarter speed
+}
+
 // Loop closure runs beside the mapper, never on its critical path: live, three laps of
 // synthetic:loop, the first loop closure holds the loop-closure thread for 3 s (far longer than
 // an optimisation, 10 ms in bench_odometry), and the mapper must keep mapping the keyframes the

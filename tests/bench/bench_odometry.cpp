@@ -186,9 +186,10 @@ int main() {
                runLoopClosure(data.camera, [&]() -> const flatland::sensors::Frame* {
                  return next_frame < data.frames.size() ? &data.frames[next_frame++] : nullptr;
                }));
-  auto world = flatland::sensors::openSource(
-      {"synthetic:loop", 0, false, flatland::testing::sourcePath("config/worlds")},
-      flatland::sensors::SyntheticNoiseConfig{});
+  flatland::sensors::SourceConfig loop;
+  loop.uri = "synthetic:loop";
+  loop.worlds_dir = flatland::testing::sourcePath("config/worlds");
+  auto world = flatland::sensors::openSource(loop, flatland::sensors::SyntheticNoiseConfig{});
   FLATLAND_CHECK(world.ok(), world.status().toString());
   flatland::sensors::Frame frame;
   printLoopRow("synthetic:loop", runLoopClosure((*world)->info().camera, [&]() {

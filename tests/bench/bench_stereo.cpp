@@ -1,6 +1,7 @@
-// Stereo matching, side by side: Flatland's default (config/default.yaml stereo section)
-// against OpenCV StereoSGBM with its default settings (same disparity range), on Middlebury
-// Motorcycle, Aloe and the Karlsruhe pairs. Prints bad-2.0, ms per pair and the ratios.
+// Stereo matching, side by side: Flatland's default (config/default.yaml stereo section), the
+// same at half resolution (stereo.downsample 2, the street setting), and OpenCV StereoSGBM
+// with its default settings (same disparity range), on Middlebury Motorcycle, Aloe and the
+// Karlsruhe pairs. Prints bad-2.0, ms per pair and the ratios.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
@@ -60,8 +61,10 @@ DisparityFunction opencvDefault() {
   };
 }
 
-DisparityFunction flatlandDefault() {
-  auto matcher = std::make_shared<StereoMatcher>(config().stereo);
+DisparityFunction flatland(int downsample) {
+  StereoConfig stereo = config().stereo;
+  stereo.downsample = downsample;
+  auto matcher = std::make_shared<StereoMatcher>(stereo);
   return [matcher](const GrayImage& l, const GrayImage& r) { return matcher->compute(l, r); };
 }
 
@@ -71,7 +74,9 @@ std::map<std::string, StereoEvaluation>& results() {
 }
 
 void BM_Stereo(benchmark::State& state, const Dataset& dataset, const std::string& method) {
-  const DisparityFunction matcher = method == "flatland" ? flatlandDefault() : opencvDefault();
+  const DisparityFunction matcher = method == "flatland"        ? flatland(1)
+                                    : method == "flatland_half" ? flatland(2)
+                                                                : opencvDefault();
   StereoEvaluation last;
   for (auto _ : state) {
     sensors::SourceConfig source_config;
@@ -90,7 +95,7 @@ void BM_Stereo(benchmark::State& state, const Dataset& dataset, const std::strin
 
 void registerAll() {
   for (const auto& d : datasets()) {
-    for (const char* method : {"flatland", "opencv_sgbm_default"}) {
+    for (const char* method : {"flatland", "flatland_half", "opencv_sgbm_default"}) {
       benchmark::RegisterBenchmark(
           (std::string("BM_Stereo/") + d.name + "/" + method).c_str(),
           [&d, m = std::string(method)](benchmark::State& s) { BM_Stereo(s, d, m); })
@@ -114,21 +119,23 @@ int main(int argc, char** argv) {
   registerAll();
   benchmark::RunSpecifiedBenchmarks();
   std::printf(
-      "\n| dataset | Flatland bad-2.0 | OpenCV default bad-2.0 | Flatland ms | OpenCV ms | time "
-      "ratio |\n"
-      "|---|---|---|---|---|---|\n");
+      "\n| dataset | Flatland bad-2.0 | half-res bad-2.0 | OpenCV default bad-2.0 | Flatland ms | "
+      "half-res ms | OpenCV ms | Flatland / OpenCV time | half-res / OpenCV time |\n"
+      "|---|---|---|---|---|---|---|---|---|\n");
   for (const auto& d : datasets()) {
     const auto ours = results().find(std::string(d.name) + "/flatland");
+    const auto half = results().find(std::string(d.name) + "/flatland_half");
     const auto peer = results().find(std::string(d.name) + "/opencv_sgbm_default");
-    if (ours == results().end() || peer == results().end()) continue;
+    if (ours == results().end() || half == results().end() || peer == results().end()) continue;
     auto pct = [](const StereoEvaluation& e) {
       return e.pairs_with_truth > 0 ? std::to_string(100 * e.bad_fraction).substr(0, 5) + " %"
                                     : std::string("n/a");
     };
-    std::printf("| %s | %s | %s | %.1f | %.1f | %.2f |\n", d.name, pct(ours->second).c_str(),
-                pct(peer->second).c_str(), ours->second.mean_ms_per_pair,
-                peer->second.mean_ms_per_pair,
-                ours->second.mean_ms_per_pair / peer->second.mean_ms_per_pair);
+    const double peer_ms = peer->second.mean_ms_per_pair;
+    std::printf("| %s | %s | %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f |\n", d.name,
+                pct(ours->second).c_str(), pct(half->second).c_str(), pct(peer->second).c_str(),
+                ours->second.mean_ms_per_pair, half->second.mean_ms_per_pair, peer_ms,
+                ours->second.mean_ms_per_pair / peer_ms, half->second.mean_ms_per_pair / peer_ms);
   }
   benchmark::Shutdown();
   return 0;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "sensors/frame_source.h"
 #include "stereo/stereo_evaluation.h"
@@ -51,7 +52,13 @@ TEST(StereoMatcherTest, BadInputs) {
       matcher.compute(GrayImage(100, 50), GrayImage(100, 50)).ok());  // narrower than range
 }
 
-TEST(StereoMatcherTest, SyntheticPairGivesAccurateDepth) {
+struct DepthAccuracy {
+  double valid_fraction;       // of the pixels with a true depth under 6 m
+  double median_disparity_px;  // median |d - d_true| in full-resolution pixels
+};
+
+// synthetic:flat's first pair without noise, matched with `stereo`, against the true depth.
+DepthAccuracy syntheticPairAccuracy(StereoConfig stereo) {
   sensors::SourceConfig config;
   config.uri = "synthetic:flat";
   config.worlds_dir = sourcePath("config/worlds");
@@ -60,14 +67,14 @@ TEST(StereoMatcherTest, SyntheticPairGivesAccurateDepth) {
   noise.depth_model = "none";
   noise.hole_fraction = 0;
   auto source = sensors::openSource(config, noise);
-  ASSERT_TRUE(source.ok());
+  EXPECT_TRUE(source.ok());
   sensors::Frame frame;
-  ASSERT_TRUE((*source)->next(frame).value());
-  StereoConfig stereo;
+  EXPECT_TRUE((*source)->next(frame).value());
   stereo.fill_holes = false;
   const auto disparity = StereoMatcher(stereo).compute(frame.gray, frame.right_gray);
-  ASSERT_TRUE(disparity.ok());
+  EXPECT_TRUE(disparity.ok());
   const auto& info = (*source)->info();
+  const double fb = info.camera.fx * *info.baseline_m;
   const DepthImage depth = disparityToDepth(*disparity, info.camera.fx, *info.baseline_m, 0, 10);
   std::vector<double> errors;
   int valid = 0, truth = 0;
@@ -77,14 +84,40 @@ TEST(StereoMatcherTest, SyntheticPairGivesAccurateDepth) {
     ++truth;
     if (!std::isfinite(depth.data()[i])) continue;
     ++valid;
-    errors.push_back(std::abs(depth.data()[i] - z_true) / (z_true * z_true));
+    // |dz| / z^2 = |dd| / (f b)
+    errors.push_back(fb * std::abs(depth.data()[i] - z_true) / (z_true * z_true));
   }
-  ASSERT_GT(truth, 100000);
-  EXPECT_GT(static_cast<double>(valid) / truth, 0.75);  // measured 0.79 (left band, far rows)
+  EXPECT_GT(truth, 100000);
   std::nth_element(errors.begin(), errors.begin() + errors.size() / 2, errors.end());
-  // |dz| / z^2 = |dd| / (f b): a median disparity error under 0.5 px (measured 0.35 px on the
-  // steeply slanted floor, where SGBM's fronto-parallel windows are at their worst).
-  EXPECT_LT(errors[errors.size() / 2], 0.5 / (info.camera.fx * *info.baseline_m));
+  return {static_cast<double>(valid) / truth, errors[errors.size() / 2]};
+}
+
+TEST(StereoMatcherTest, SyntheticPairGivesAccurateDepth) {
+  const DepthAccuracy full = syntheticPairAccuracy(StereoConfig{});
+  std::printf("full resolution: %.1f %% valid, median disparity error %.2f px\n",
+              100 * full.valid_fraction, full.median_disparity_px);
+  EXPECT_GT(full.valid_fraction, 0.75);  // measured 0.79 (left band, far rows)
+  // Measured 0.15 px on the steeply slanted floor, where SGBM's fronto-parallel windows are at
+  // their worst.
+  EXPECT_LT(full.median_disparity_px, 0.5);
+}
+
+// Matching at half resolution (stereo.downsample 2, the street setting) coarsens the disparity
+// by about its factor, and no more.
+TEST(StereoMatcherTest, HalfResolutionMatchingStaysWithinItsFactor) {
+  StereoConfig half;
+  half.downsample = 2;
+  const DepthAccuracy accuracy = syntheticPairAccuracy(half);
+  std::printf("half resolution: %.1f %% valid, median disparity error %.2f px\n",
+              100 * accuracy.valid_fraction, accuracy.median_disparity_px);
+  EXPECT_GT(accuracy.valid_fraction, 0.75);      // measured 0.80
+  EXPECT_LT(accuracy.median_disparity_px, 0.5);  // measured 0.24 px (0.15 at full size)
+  StereoConfig uneven;
+  uneven.downsample = 2;
+  uneven.num_disparities = 48;  // 24 at half resolution: not a multiple of 16
+  EXPECT_NE(uneven.validate().message().find("num_disparities"), std::string::npos);
+  uneven.downsample = 3;
+  EXPECT_NE(uneven.validate().message().find("downsample"), std::string::npos);
 }
 
 StereoEvaluation evaluate(const std::string& uri, const DisparityFunction& f) {
