@@ -80,9 +80,10 @@ StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& confi
                            ", this build reads version " + std::to_string(kMapFormatVersion));
   }
   const uint64_t length = readLittleEndian<uint64_t>(bytes.data() + 12);
-  if (bytes.size() != kHeaderBytes + length + 4) {
+  // Compared without adding to `length`: a forged length near 2^64 would wrap around.
+  if (bytes.size() < kHeaderBytes + 4 || length != bytes.size() - kHeaderBytes - 4) {
     return dataLoss(path + ": truncated or oversized (" + std::to_string(bytes.size()) +
-                    " bytes, header promises " + std::to_string(kHeaderBytes + length + 4) + ")");
+                    " bytes, the header promises a body of " + std::to_string(length) + " bytes)");
   }
   const std::string body = bytes.substr(kHeaderBytes, length);
   if (readLittleEndian<uint32_t>(bytes.data() + kHeaderBytes + length) != crc32(body)) {

@@ -189,8 +189,9 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   void onRead(beast::error_code ec) {
-    if (ec == http::error::end_of_stream || ec == beast::error::timeout ||
-        ec == net::error::operation_aborted) {
+    // A client that goes between requests: plain EOF, or over TLS without close_notify.
+    if (ec == http::error::end_of_stream || ec == net::ssl::error::stream_truncated ||
+        ec == beast::error::timeout || ec == net::error::operation_aborted) {
       return close();
     }
     shared_.requests.increment();

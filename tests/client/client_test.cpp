@@ -239,6 +239,8 @@ TEST(ClientTest, TlsServesWssAndHttpsOnlyToClientsThatTrustItsCertificate) {
   // The plain WebSocket and HTTP clients and the untrusting one.
   EXPECT_NE(metrics->find("flatland_tls_handshake_failures_total 3"), std::string::npos)
       << *metrics;
+  // The https:// clients hang up without close_notify after their answer: no HTTP error.
+  EXPECT_NE(metrics->find("flatland_http_errors_total 0"), std::string::npos) << *metrics;
   EXPECT_EQ(server.stop(), 0);
 }
 

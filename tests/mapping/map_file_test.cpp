@@ -97,6 +97,10 @@ TEST(MapFileTest, CorruptFilesAreNamedAndRejected) {
   };
   write(bytes.substr(0, bytes.size() / 2));
   expect(StatusCode::kDataLoss, "truncated");
+  // A body length of 2^64 - 1 with 3 bytes after the header: header + length + 4 wraps
+  // around to the file's size (found by fuzz_flmap).
+  write(bytes.substr(0, 12) + std::string(8, '\xff') + std::string(3, '\0'));
+  expect(StatusCode::kDataLoss, "truncated");
   std::string flipped = bytes;
   flipped[bytes.size() / 2] ^= 0x40;
   write(flipped);
