@@ -4,6 +4,7 @@ option(FLATLAND_WERROR "Treat warnings in Flatland's own code as errors" OFF)
 set(FLATLAND_SANITIZE "" CACHE STRING "Sanitizers: empty, 'address,undefined' or 'thread'")
 set_property(CACHE FLATLAND_SANITIZE PROPERTY STRINGS "" "address,undefined" "thread")
 option(FLATLAND_FUZZ "Build the libFuzzer targets (clang; every target gets coverage, ASan, UBSan)" OFF)
+option(FLATLAND_SANITIZER_SUBSET "Build only the tests CI runs under the sanitizer of this build" OFF)
 
 # Never -march=native: Debian's PCL is built for generic x86-64 and Eigen's alignment
 # assumptions must match it, or binaries crash.

@@ -16,6 +16,12 @@ flatland_module(sensors
           sensors/internal/indexed_source.cpp
   DEPS flatland::core
   PRIVATE_DEPS flatland::opencv flatland::pcl)
+if(FLATLAND_SANITIZER_SUBSET AND NOT FLATLAND_SANITIZE STREQUAL "thread")
+  # The synthetic worlds' per-pixel ray casting, under ASan, UBSan and the fuzzers' coverage,
+  # took 20 times its time and most of every synthetic test's: it is the tests' camera, built
+  # uninstrumented there (its threads stay under TSan).
+  set_source_files_properties(sensors/renderer.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
+endif()
 flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp

@@ -1,93 +1,112 @@
 include(GoogleTest)
 
-# flatland_test(NAME LABEL SOURCES... DEPS...): a GoogleTest binary discovered by CTest.
+# A sanitizer build that CI runs (FLATLAND_SANITIZER_SUBSET: the fuzz build for ASan + UBSan, the
+# TSan build) builds only the tests given a filter for its sanitizer, and runs only the gtest
+# cases the filter selects: the instrumented binaries are 3 to 15 times slower, and the slow
+# end-to-end cases add nothing the fast ones on the same code do not already check there.
+if(FLATLAND_SANITIZER_SUBSET)
+  if(FLATLAND_SANITIZE STREQUAL "thread")
+    set(flatland_subset TSAN)
+  elseif(FLATLAND_FUZZ OR FLATLAND_SANITIZE MATCHES "address")
+    set(flatland_subset ASAN)
+  else()
+    message(FATAL_ERROR "FLATLAND_SANITIZER_SUBSET needs FLATLAND_FUZZ or FLATLAND_SANITIZE")
+  endif()
+endif()
+
+# flatland_test(NAME LABEL SOURCES... DEPS... [ASAN filter] [TSAN filter] [NEEDS_SERVER]): a
+# GoogleTest binary discovered by CTest. ASAN / TSAN: the gtest filter of its cases that run in
+# the sanitizer subsets ("*" for all). NEEDS_SERVER: it starts bin/flatland-server.
 function(flatland_test name label)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "NEEDS_SERVER" "ASAN;TSAN" "SOURCES;DEPS" ${ARGN})
+  set(filter "*")
+  if(flatland_subset)
+    set(filter "${ARG_${flatland_subset}}")
+    if(NOT filter)
+      return()
+    endif()
+  endif()
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_DEPS} GTest::gtest GTest::gmock GTest::gtest_main
                                         flatland_warnings)
   target_compile_definitions(${name} PRIVATE
     FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+  if(ARG_NEEDS_SERVER)
+    add_dependencies(${name} flatland-server)
+  endif()
+  # A sanitizer subset lists its cases when ctest runs, under the sanitizer options it sets.
+  set(discovery POST_BUILD)
+  if(flatland_subset)
+    set(discovery PRE_TEST)
+  endif()
+  gtest_discover_tests(${name} TEST_FILTER "${filter}" DISCOVERY_MODE ${discovery}
+    PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 flatland_test(core_test unit
   SOURCES core/status_test.cpp core/config_test.cpp core/metrics_test.cpp core/pose_test.cpp
           core/plane_test.cpp core/convex_polygon_test.cpp core/cell_key_test.cpp
           core/bounded_queue_test.cpp core/flat_index_test.cpp
-  DEPS flatland::core)
-flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto)
+  DEPS flatland::core ASAN "*" TSAN "BoundedQueueTest.*:MetricsTest.*")
+flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto ASAN "*")
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/bench_report_test.cpp
   app/command_line_test.cpp
-  DEPS flatland::app)
-flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp DEPS flatland::app)
+  DEPS flatland::app NEEDS_SERVER ASAN "*")
+flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp DEPS flatland::app
+  ASAN "PipelineTest.LivePacing*" TSAN "PipelineTest.LivePacing*")
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
   service/ws_bad_input_test.cpp service/teleop_lease_test.cpp
-  DEPS flatland::service)
-add_dependencies(app_test flatland-server)
-flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp DEPS flatland::sensors)
+  DEPS flatland::service ASAN "*" TSAN "*")
+flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp DEPS flatland::sensors
+  ASAN "-SyntheticTest.ImuMatchesTrajectory")
 flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
-  DEPS flatland::sensors flatland::opencv)
-
-# flatland_bench(NAME SOURCES... DEPS...): a Google Benchmark binary in bin/, run by ./flatland bench.
-function(flatland_bench name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
-  add_executable(${name} ${ARG_SOURCES} bench/bench_allocator.cpp)
-  target_link_libraries(${name} PRIVATE ${ARG_DEPS} flatland::core benchmark::benchmark
-                        flatland_warnings)
-  target_compile_definitions(${name} PRIVATE FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
-endfunction()
-
-flatland_bench(bench_sensors SOURCES bench/bench_sensors.cpp DEPS flatland::sensors)
-flatland_bench(bench_stereo SOURCES bench/bench_stereo.cpp DEPS flatland::app flatland::opencv)
-flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::stereo)
+  DEPS flatland::sensors flatland::opencv ASAN "-SevenScenesTest.ReadsTheDevClip")
+flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::stereo ASAN "*")
 flatland_test(server_process_test integration SOURCES app/server_process_test.cpp
-  DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
-add_dependencies(server_process_test flatland-server)
-flatland_test(persistence_test integration SOURCES app/persistence_test.cpp DEPS flatland::mapping)
-add_dependencies(persistence_test flatland-server)
+  DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER
+  ASAN "*.ServesStatusWhileReplaying*" TSAN "*.ServesStatusWhileReplaying*")
+flatland_test(persistence_test integration SOURCES app/persistence_test.cpp DEPS flatland::mapping
+  NEEDS_SERVER)
 flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
-  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
-add_dependencies(bad_input_test flatland-server)
+  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER
+  ASAN "*")
 flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
   odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp odometry/pose_graph_test.cpp
   odometry/place_recognition_test.cpp
-  DEPS flatland::odometry)
+  DEPS flatland::odometry
+  ASAN "AteTest.*:RpeTest.*:TrajectoryFileTest.*:FloorAlignmentTest.*:KeyframeGateTest.*:PoseGraphTest.*:PlaceRecognitionTest.*:RgbdIcpTest.RecoversTheMotion*")
 flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.cpp
   DEPS flatland::odometry)
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
   mapping/map_file_test.cpp mapping/map_repose_test.cpp mapping/map_journal_test.cpp
-  DEPS flatland::mapping)
-flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
+  DEPS flatland::mapping
+  ASAN "PolygonMapTest.MemoryBytes*:RmsacTest.*:DecomposeTest.*:PolygonMapUnitTest.*:MapFileTest.*:MapJournalTest.*")
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
   DEPS flatland::odometry)
-if(TARGET opencv_rgbd)
-  flatland_bench(bench_odometry SOURCES bench/bench_odometry.cpp DEPS flatland::odometry opencv_rgbd flatland::opencv)
-endif()
-flatland_bench(bench_planning SOURCES bench/bench_planning.cpp DEPS flatland::app)
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
   planning/multi_region_planner_test.cpp
-  DEPS flatland::app)
+  DEPS flatland::app
+  ASAN "RobotProfileTest.*:TerrainTest.*:RlsCostModelTest.*")
 flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp
-  DEPS flatland::streaming nlohmann_json::nlohmann_json)
+  DEPS flatland::streaming nlohmann_json::nlohmann_json
+  ASAN "LatticeCodeTest.*:Codecs/*:MapStreamerTest.Replica*")
 flatland_test(client_test integration SOURCES client/client_test.cpp
-  DEPS flatland::client flatland::mapping Boost::headers)
-add_dependencies(client_test flatland-server)
-flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client Boost::headers)
-add_dependencies(load_test flatland-server)
+  DEPS flatland::client flatland::mapping Boost::headers NEEDS_SERVER
+  ASAN "*.Tls*")
+flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client Boost::headers
+  NEEDS_SERVER)
+flatland_test(map_service_test integration SOURCES client/map_service_contract_test.cpp
+  DEPS flatland::app flatland::client ASAN "*" TSAN "*")
+if(FLATLAND_SANITIZER_SUBSET)
+  return()  # no benchmarks, package consumer or browser tests in a sanitizer subset
+endif()
+
 add_test(NAME client_package_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/client/consumer
           -P ${CMAKE_CURRENT_SOURCE_DIR}/client/consumer_test.cmake)
 set_tests_properties(client_package_consumer PROPERTIES LABELS integration TIMEOUT 300)
-flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
-  DEPS flatland::app flatland::client draco::draco zstd Boost::headers)
-flatland_bench(bench_load SOURCES bench/bench_load.cpp DEPS flatland::client Boost::headers GTest::gtest)
-target_compile_definitions(bench_load PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
-add_dependencies(bench_load flatland-server)
 
 # The browser UI (web/, built by ./flatland build): Vitest unit tests, and the end-to-end test
 # in Debian's Chromium against a real flatland-server (screenshots in build/<type>/e2e/).
@@ -102,5 +121,27 @@ if(FLATLAND_NODE AND EXISTS ${PROJECT_SOURCE_DIR}/web/package.json)
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
   set_tests_properties(web_e2e PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
 endif()
-flatland_test(map_service_test integration SOURCES client/map_service_contract_test.cpp
-  DEPS flatland::app flatland::client)
+
+# flatland_bench(NAME SOURCES... DEPS...): a Google Benchmark binary in bin/, run by ./flatland bench.
+function(flatland_bench name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES} bench/bench_allocator.cpp)
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} flatland::core benchmark::benchmark
+                        flatland_warnings)
+  target_compile_definitions(${name} PRIVATE FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+endfunction()
+
+flatland_bench(bench_sensors SOURCES bench/bench_sensors.cpp DEPS flatland::sensors)
+flatland_bench(bench_stereo SOURCES bench/bench_stereo.cpp DEPS flatland::app flatland::opencv)
+flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
+if(TARGET opencv_rgbd)
+  flatland_bench(bench_odometry SOURCES bench/bench_odometry.cpp DEPS flatland::odometry opencv_rgbd flatland::opencv)
+endif()
+flatland_bench(bench_planning SOURCES bench/bench_planning.cpp DEPS flatland::app)
+flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
+  DEPS flatland::app flatland::client draco::draco zstd Boost::headers)
+flatland_bench(bench_load SOURCES bench/bench_load.cpp DEPS flatland::client Boost::headers GTest::gtest)
+target_compile_definitions(bench_load PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(bench_load flatland-server)

@@ -124,7 +124,10 @@ void Pipeline::startKeyframeIdsAfterMap() {
 
 void Pipeline::start(bool realtime) {
   FLATLAND_CHECK(source_ != nullptr, "Pipeline::open() first");
-  realtime_ = realtime;
+  {
+    std::lock_guard lock(mutex_);  // the server may already be answering status requests
+    realtime_ = realtime;
+  }
   mapper_thread_ = std::thread([this] { mapperLoop(); });
   if (loop_closer_) loop_thread_ = std::thread([this] { loopClosureLoop(); });
   frontend_thread_ = std::thread([this] { frontendLoop(); });
