@@ -5,6 +5,7 @@ target_include_directories(flatland_client PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(flatland_client PUBLIC flatland::protocol
   PRIVATE Boost::headers nlohmann_json::nlohmann_json OpenSSL::SSL flatland_warnings)
+target_compile_options(flatland_client PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 add_executable(flatland-cli src/cli_main.cpp)
 target_link_libraries(flatland-cli PRIVATE flatland::client Boost::program_options flatland_warnings)

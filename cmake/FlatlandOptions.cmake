@@ -31,6 +31,15 @@ if(FLATLAND_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# Network code (Beast's templates) under the sanitizers is compile-bound and, when it runs,
+# I/O-bound: the client library took 200 s to compile at -O1 and 77 s at -O0. The sanitizer
+# subsets build it, the service module and the tests themselves at -O0; the computing modules
+# stay at -O1.
+set(FLATLAND_IO_CODE_OPTIONS "")
+if(FLATLAND_SANITIZER_SUBSET)
+  set(FLATLAND_IO_CODE_OPTIONS -O0)
+endif()
+
 # Warnings for our own targets only (generated and third-party code is left alone).
 add_library(flatland_warnings INTERFACE)
 target_compile_options(flatland_warnings INTERFACE -Wall -Wextra -Wpedantic)

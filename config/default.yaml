@@ -122,7 +122,7 @@ planning:                         # JFR 2009 sections 6 and 7
   grid_resolution_m: 0.05         # decomposition raster (JFR 2009 section 6.2; value: Flatland)
   astar_theta_bins: 16            # A* heading lattice (JFR 2009 section 6.3; value: Flatland)
   astar_max_expansions: 200000    # A* budget at aggressiveness 1, a quarter at 0 (section 7)
-  line_horizon_m: 3.0             # joystick direction: virtual goal this far ahead (section 7)
+  line_horizon_m: 3.0             # joystick: virtual goal on the farthest ground this far along the line (section 7)
   # Weights of the seven execution-cost features of JFR 2009 section 6.3: roll/tilt of the
   # plane under the robot, mean squared deviation, max deviation, normal pitch/roll, normal
   # spread, projected-area ratio (missing data), gait constant.

@@ -46,6 +46,7 @@ flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_s
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
   service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/ws_session.cpp
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers OpenSSL::SSL)
+target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_line.cpp

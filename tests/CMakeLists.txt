@@ -32,6 +32,7 @@ function(flatland_test name label)
   target_compile_definitions(${name} PRIVATE
     FLATLAND_SOURCE_DIR="${PROJECT_SOURCE_DIR}" FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  target_compile_options(${name} PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
   if(ARG_NEEDS_SERVER)
     add_dependencies(${name} flatland-server)
   endif()

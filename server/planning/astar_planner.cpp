@@ -15,6 +15,8 @@ constexpr int kStepCells = 3;  // primitive length in grid cells (0.15 m at 5 cm
 // timid robot stops short of costly terrain, a bold one crosses terrain up to this costly.
 constexpr double kMaxPenaltyRatio = 20;
 constexpr double kGoalHeightTolerance_m = 0.3;
+// A joystick line crosses obstacles and unmapped gaps up to this long to a virtual goal beyond.
+constexpr double kMaxVirtualGoalGap_m = 1.0;
 
 struct Node {
   int ix, iy, bin, surface;
@@ -37,6 +39,41 @@ uint64_t keyOf(int ix, int iy, int bin, int surface) {
 }
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// The virtual goal of a joystick direction (JFR 2009 section 7): the farthest point within
+// `horizon_m` along the line from `start_W` where the robot could stand, found by walking the
+// line cell by cell from the start's height (up or down at most a stair rise per cell, across
+// obstacles and unmapped gaps shorter than kMaxVirtualGoalGap_m, so that a detour around a
+// dumpster stays possible). A goal in a wall, off the map or at the start's height above a
+// flight of stairs could never be reached, and the search spent its whole budget on it. The
+// robot must fit there facing along the line (its footprint clear of walls).
+std::optional<Eigen::Vector3d> virtualGoal(const TerrainGrid& grid, const RobotProfile& robot,
+                                           const ExecutionCost& cost, const PrimitiveQuery& query,
+                                           const Eigen::Vector3d& start_W,
+                                           const Eigen::Vector2d& direction, double horizon_m) {
+  const double heading_rad = std::atan2(direction.y(), direction.x());
+  const double step_m = grid.resolution();
+  const int steps = static_cast<int>(horizon_m / step_m + 1e-6);
+  double z_m = start_W.z(), gap_m = 0;
+  std::optional<Eigen::Vector3d> farthest;
+  for (int k = 1; k <= steps && gap_m <= kMaxVirtualGoalGap_m; ++k) {
+    const auto cell = grid.cellAt(start_W.head<2>() + k * step_m * direction);
+    if (!cell) break;  // nothing further is mapped
+    const int j = grid.surfaceNear(cell->ix, cell->iy, z_m, robot.max_stair_rise_m);
+    const ColumnSurface* s = j >= 0 ? &grid.column(cell->ix, cell->iy)[j] : nullptr;
+    const GaitProfile* gait = s ? robot.cheapestOn(s->label) : nullptr;
+    const Eigen::Vector2d c = grid.centre(cell->ix, cell->iy);
+    if (!s || !gait || !standable(*s, robot) || !query.allows(s->region) ||
+        !cost.evaluate(c, heading_rad, s->z_m, *gait)) {
+      gap_m += step_m;
+      continue;
+    }
+    gap_m = 0;
+    z_m = s->z_m;
+    farthest = Eigen::Vector3d(c.x(), c.y(), z_m);
+  }
+  return farthest;
+}
 
 }  // namespace
 
@@ -73,7 +110,8 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
     return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
   }
 
-  // The target: the goal point, or a virtual goal ahead along the joystick direction.
+  // The target: the goal point, or a virtual goal ahead along the joystick direction (when
+  // the line has no ground to stand on, the horizon point, approached as far as it can be).
   Eigen::Vector3d target = request.goal_W;
   Eigen::Vector2d line_direction = Eigen::Vector2d::Zero();
   if (request.direction) {
@@ -82,6 +120,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
     line_direction = request.direction->normalized();
     target = request.start.position_W;
     target.head<2>() += config_.line_horizon_m * line_direction;
+    if (const auto goal = virtualGoal(grid, robot_, cost_, query, request.start.position_W,
+                                      line_direction, config_.line_horizon_m))
+      target = *goal;
   }
   if (!target.allFinite()) return invalidArgument("plan: the goal is not finite");
 

@@ -14,7 +14,7 @@ struct PlanningConfig {
   double grid_resolution_m = 0.05;    // x-y raster of the decomposition (section 6.2)
   int astar_theta_bins = 16;          // heading discretisation of the A* lattice
   int astar_max_expansions = 200000;  // search budget at aggressiveness 1 (a quarter at 0)
-  double line_horizon_m = 3.0;        // joystick: the virtual goal this far along the line
+  double line_horizon_m = 3.0;        // joystick: the virtual goal at most this far along the line
   // Weights of the seven execution-cost features of section 6.3, in the paper's order:
   // roll/tilt of the plane under the robot, mean squared deviation, max deviation, mean normal
   // pitch and roll, normal spread, projected-area ratio (missing data), gait constant.

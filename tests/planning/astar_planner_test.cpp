@@ -170,6 +170,45 @@ TEST(AStarPlannerTest, FollowsAJoystickDirection) {
   EXPECT_LT(worst_lateral, 0.25);  // the stated tolerance: a quarter of a metre
 }
 
+StatusOr<Plan> joystickPlan(const PlanningSetup& s, const Eigen::Vector3d& start,
+                            const Eigen::Vector2d& direction, double aggressiveness) {
+  AStarPlanner planner(s.terrain, s.robot, s.config);
+  PrimitiveQuery query;
+  query.request.start = {start, std::atan2(direction.y(), direction.x())};
+  query.request.direction = direction;
+  query.request.aggressiveness = aggressiveness;
+  return planner.plan(query);
+}
+
+// The virtual goal is the farthest ground along the line: a joystick pointed at the wall of
+// `flat` (x = 8.9 to 9.1, nothing mapped behind it) gets a plan that reaches the floor in front
+// of the wall, where a goal 3 m ahead, behind the wall, could never be reached.
+TEST(AStarPlannerTest, AJoystickAtAWallDrivesUpToIt) {
+  const PlanningSetup s = setup("flat");
+  const auto plan = joystickPlan(s, {7.5, 0, 0}, {1, 0}, 0.5);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("joystick at the wall", *plan);
+  EXPECT_TRUE(plan->reached_goal);
+  const double end_x = waypoints(*plan).back().position_W.x();
+  EXPECT_GT(end_x, 8.0);
+  EXPECT_LT(end_x, 8.9);
+}
+
+// Up a flight of stairs the line climbs with the terrain: the virtual goal is on the upper
+// floor of `two_level`, and the plan climbs to it with the stair gait.
+TEST(AStarPlannerTest, AJoystickUpTheStairsReachesTheUpperFloor) {
+  const PlanningSetup s = setup("two_level");
+  const auto plan = joystickPlan(s, {3.0, -1.0, 0}, {1, 0}, 1.0);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("joystick up the stairs", *plan);
+  EXPECT_TRUE(plan->reached_goal);
+  EXPECT_NEAR(waypoints(*plan).back().position_W.z(), 1.02, 0.05);  // the upper floor
+  bool climbed = false;
+  for (const auto& segment : plan->segments)
+    climbed |= segment.terrain == Label::kStairs && segment.gait == Gait::kStairClimb;
+  EXPECT_TRUE(climbed);
+}
+
 TEST(AStarPlannerTest, BadRequestsAreNamed) {
   const PlanningSetup s = setup("flat");
   const auto off_map = planFor(s, {100, 100, 0}, 0, {6, 0, 0});
