@@ -2,8 +2,8 @@ include(GoogleTest)
 
 # A sanitizer build that CI runs (FLATLAND_SANITIZER_SUBSET: the fuzz build for ASan + UBSan, the
 # TSan build) builds only the tests given a filter for its sanitizer, and runs only the gtest
-# cases the filter selects: the instrumented binaries are 3 to 15 times slower, and the slow
-# end-to-end cases add nothing the fast ones on the same code do not already check there.
+# cases the filter selects: instrumented, the cases run 4 to 10 times slower, so the end-to-end
+# cases that map whole worlds for minutes are left to the release build's run.
 if(FLATLAND_SANITIZER_SUBSET)
   if(FLATLAND_SANITIZE STREQUAL "thread")
     set(flatland_subset TSAN)
