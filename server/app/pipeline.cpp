@@ -8,7 +8,7 @@
 #include "app/terrain_snapshot.h"
 #include "core/log.h"
 #include "core/text_file.h"
-#include "core/thread_priority.h"
+#include "core/threads.h"
 #include "mapping/map_file.h"
 #include "odometry/floor_alignment.h"
 
@@ -135,6 +135,7 @@ void Pipeline::start(bool realtime) {
 }
 
 void Pipeline::sourceLoop(bool realtime) {
+  nameThisThread("fl-source");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kSourceStage);
   const Clock::time_point wall_start = Clock::now();
   std::optional<double> first_stamp;
@@ -179,6 +180,7 @@ void Pipeline::sourceLoop(bool realtime) {
 }
 
 void Pipeline::frontendLoop() {
+  nameThisThread("fl-frontend");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kDepthStage);
   const auto& info = source_->info();
   while (auto frame = frames_.pop()) {
@@ -312,6 +314,7 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
 void Pipeline::setListeners(Listeners listeners) { listeners_ = std::move(listeners); }
 
 void Pipeline::mapperLoop() {
+  nameThisThread("fl-mapper");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kMapperStage);
   auto& publish_timer = registry_.histogram(kStageMetric, kStageHelp, kPublishStage);
   metrics::Histogram* persistence_timer =
@@ -406,6 +409,7 @@ bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrate
 }
 
 void Pipeline::loopClosureLoop() {
+  nameThisThread("fl-loop-closure");
   // Beside the mapper, never in its way: on a busy machine the scheduler serves the mapper first.
   lowerThisThreadPriority(config_.loop_closure.thread_nice, "loop closure");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kLoopClosureStage);

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "core/log.h"
-#include "core/thread_priority.h"
+#include "core/threads.h"
 
 namespace flatland::app {
 namespace {
@@ -78,6 +78,7 @@ bool sameRequest(const planning::PlanRequest& a, const planning::PlanRequest& b)
 }  // namespace
 
 void PlannerService::loop() {
+  nameThisThread("fl-planner");
   lowerThisThreadPriority(kPlannerNice, "the planner");  // the map first on a busy machine
   while (auto job = jobs_.pop()) {
     const planning::PlanRequest& request = (*job)->request;

@@ -11,6 +11,7 @@
 
 #include "core/log.h"
 #include "core/text_file.h"
+#include "core/threads.h"
 #include "mapping/internal/stored_cell.h"
 #include "mapping/map_file.h"
 
@@ -195,6 +196,7 @@ Status MapJournal::write(const Write& w) {
 }
 
 void MapJournal::writeLoop() {
+  nameThisThread("fl-journal");
   while (auto w = writes_.pop()) {
     if (Status status = write(*w); !status.ok()) {
       if (write_errors_) write_errors_->increment();

@@ -14,6 +14,7 @@
 #include <variant>
 
 #include "core/log.h"
+#include "core/threads.h"
 #include "service/internal/server_state.h"
 #include "service/internal/ws_session.h"
 #include "service/plan_json.h"
@@ -459,7 +460,11 @@ Status HttpServer::start() {
     impl_->shared.tls.emplace(std::move(tls));
   }
   impl_->accept();
-  impl_->thread = std::thread([this] { impl_->io.run(); });
+  net::post(impl_->shared.workers, [] { nameThisThread("fl-exports"); });
+  impl_->thread = std::thread([this] {
+    nameThisThread("fl-network");
+    impl_->io.run();
+  });
   return okStatus();
 }
 

@@ -2,7 +2,10 @@
 // with 50 viewers at mixed budgets, a controller driving at 5 commands a
 // second and a slow client that reads nothing, all over loopback. Prints the mapping
 // throughput of both runs and their ratio, the server's memory, what the viewers received
-// against their budgets, and teleop-command-to-plan latency.
+// against their budgets, teleop-command-to-plan latency, and where the CPU went: the
+// server's CPU time per frame by thread (named in the server) and the load process's.
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,6 +15,7 @@
 #include <map>
 #include <optional>
 #include <regex>
+#include <sstream>
 #include <thread>
 
 #include "flatland/client/client.h"
@@ -56,6 +60,56 @@ int64_t processMemory(pid_t pid, const std::string& field) {
   return 0;
 }
 
+// CPU seconds (user + system) of a thread or process from its /proc stat line.
+double cpuSeconds(const std::string& stat_path) {
+  std::ifstream in(stat_path);
+  std::string line;
+  std::getline(in, line);
+  const size_t name_end = line.rfind(')');  // the name may hold spaces
+  if (name_end == std::string::npos) return 0;
+  std::istringstream fields(line.substr(name_end + 2));
+  std::string field;
+  double ticks = 0;
+  for (int i = 3; i <= 15 && fields >> field; ++i)  // utime and stime are fields 14 and 15
+    if (i >= 14) ticks += std::stod(field);
+  return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
+}
+
+// The server's CPU seconds by thread name, from polls of its threads: a thread's last poll
+// counts (the source thread ends with the replay, just before the last poll), and "ended"
+// holds the rest of the process's total, threads that lived between polls (the renderer's
+// per-frame workers).
+class ThreadCpu {
+ public:
+  explicit ThreadCpu(pid_t pid) : proc_("/proc/" + std::to_string(pid)) {}
+  void poll() {
+    std::error_code ec;
+    for (const auto& task : std::filesystem::directory_iterator(proc_ / "task", ec)) {
+      std::ifstream comm(task.path() / "comm");
+      std::string name;
+      if (!std::getline(comm, name)) continue;  // it ended meanwhile
+      threads_[task.path().filename().string()] = {name,
+                                                   cpuSeconds((task.path() / "stat").string())};
+    }
+    total_s_ = cpuSeconds((proc_ / "stat").string());
+  }
+  std::map<std::string, double> byName() const {
+    std::map<std::string, double> seconds;
+    double seen = 0;
+    for (const auto& [tid, thread] : threads_) {
+      seconds[thread.first] += thread.second;
+      seen += thread.second;
+    }
+    seconds["ended"] = std::max(0.0, total_s_ - seen);
+    return seconds;
+  }
+
+ private:
+  std::filesystem::path proc_;
+  std::map<std::string, std::pair<std::string, double>> threads_;  // by thread id
+  double total_s_ = 0;
+};
+
 // What runs beside the server: viewers (and the slow client), the controller, both or none.
 struct Load {
   const char* name;
@@ -75,6 +129,8 @@ struct Run {
   double budget_ratio_min = 0, budget_ratio_max = 0;
   uint64_t unlimited_bytes_min = 0;
   int64_t slow_dropped = 0, viewers_lost = 0;
+  std::map<std::string, double> server_cpu_s;
+  double load_process_cpu_s = 0;  // viewers, controller and this benchmark's polling
 };
 
 std::vector<ViewerSwarm::Spec> mixedViewers() {
@@ -116,6 +172,8 @@ Run run(const std::string& worlds, const Load& load) {
   }
   const int64_t total = statusValue(server, "/source/frame_count");
   const auto start = Clock::now();
+  const double load_cpu_at_start_s = cpuSeconds("/proc/self/stat");
+  ThreadCpu cpu(server.pid());
   std::vector<uint64_t> budget_bytes_at_10s;
   Clock::time_point budget_window_start;
   v1::TeleopCommand command;
@@ -124,6 +182,7 @@ Run run(const std::string& worlds, const Load& load) {
   for (int i = 0;; ++i) {
     const auto tick = Clock::now();
     r.frames = statusValue(server, "/frames_processed");
+    cpu.poll();
     if (r.frames >= total) break;
     r.rss_end_bytes = processMemory(server.pid(), "VmRSS");
     if (tick - start >= 10s && r.rss_at_10s_bytes == 0) r.rss_at_10s_bytes = r.rss_end_bytes;
@@ -145,6 +204,9 @@ Run run(const std::string& worlds, const Load& load) {
   r.seconds = std::chrono::duration<double>(Clock::now() - start).count();
   r.frames_per_s = static_cast<double>(r.frames) / r.seconds;
   r.peak_rss_bytes = processMemory(server.pid(), "VmHWM");
+  cpu.poll();
+  r.server_cpu_s = cpu.byName();
+  r.load_process_cpu_s = cpuSeconds("/proc/self/stat") - load_cpu_at_start_s;
   if (swarm) {
     const std::vector<uint64_t> end = swarm->bytesPerViewer();
     const double window_s =
@@ -181,6 +243,32 @@ double percentile(std::vector<double> values, double p) {
   std::sort(values.begin(), values.end());
   return values[std::min(values.size() - 1,
                          static_cast<size_t>(p * static_cast<double>(values.size())))];
+}
+
+// CPU milliseconds per mapped frame: the server's threads (and, from the process start, its
+// set-up), then the load process.
+void printCpuTable(const std::vector<Run>& runs) {
+  std::vector<std::string> threads;
+  for (const Run& r : runs)
+    for (const auto& [name, s] : r.server_cpu_s)
+      if (std::find(threads.begin(), threads.end(), name) == threads.end()) threads.push_back(name);
+  std::printf("\nCPU ms per mapped frame, server threads and the load process\n\n| load |");
+  for (const std::string& name : threads) std::printf(" %s |", name.c_str());
+  std::printf(" server total | load process |\n|---|");
+  for (size_t i = 0; i < threads.size() + 2; ++i) std::printf("---|");
+  std::printf("\n");
+  for (const Run& r : runs) {
+    const double per_frame_ms = 1e3 / static_cast<double>(std::max<int64_t>(1, r.frames));
+    double total = 0;
+    std::printf("| %s |", r.load->name);
+    for (const std::string& name : threads) {
+      const auto it = r.server_cpu_s.find(name);
+      const double s = it == r.server_cpu_s.end() ? 0 : it->second;
+      total += s;
+      std::printf(" %.1f |", s * per_frame_ms);
+    }
+    std::printf(" %.1f | %.1f |\n", total * per_frame_ms, r.load_process_cpu_s * per_frame_ms);
+  }
 }
 
 }  // namespace
@@ -227,6 +315,7 @@ int main() {
         static_cast<double>(r.rss_at_10s_bytes) / 1e6, static_cast<double>(r.rss_end_bytes) / 1e6,
         p50, p95, budgets, unlimited, lost, dropped);
   }
+  printCpuTable(runs);
   std::printf("\nMapping throughput against no load (means of %d runs each):", kRepeats);
   for (const Load& load : kLoads)
     std::printf(" %s %.3f;", load.name, mean_fps[&load] / unloaded_fps);
