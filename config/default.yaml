@@ -8,6 +8,9 @@
 logging:
   level: info                     # trace | debug | info | warn | error | off
 
+threads:                          # inside the libraries (Flatland): the pipeline's threads use the cores
+  opencv: 1                       # threads per OpenCV call (SGBM, optical flow, ORB); 0 = one per core
+
 source:
   uri: "synthetic:two_level"      # KIND:PATH: synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd
   max_frames: 0                   # 0 = every frame

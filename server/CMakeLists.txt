@@ -51,7 +51,7 @@ target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_line.cpp
   app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp app/terrain_snapshot.cpp app/local_map_service.cpp
-  DEPS flatland::service Boost::program_options)
+  DEPS flatland::service Boost::program_options PRIVATE_DEPS flatland::opencv)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 add_executable(flatland-server app/server_main.cpp)

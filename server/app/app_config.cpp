@@ -11,6 +11,8 @@ Status LoggingConfig::validate() const {
   return config::requireOneOf("level", level, {"trace", "debug", "info", "warn", "error", "off"});
 }
 
+Status ThreadsConfig::validate() const { return config::requireInRange("opencv", opencv, 0, 256); }
+
 Status PersistenceConfig::validate() const {
   return config::requirePositive("snapshot_every_keyframes", snapshot_every_keyframes);
 }

@@ -40,8 +40,25 @@ struct PersistenceConfig {
   Status validate() const;
 };
 
+// Threads inside the libraries. The pipeline's own threads (source, frontend, mapper, loop
+// closure, planner, network) already keep 2 cores busy; OpenCV's worker pool (TBB, one per
+// core) on top competes with them. With OpenCV's calls on their caller's thread,
+// synthetic:two_level as fast as possible was faster in 6 of 6 alternated pairs of runs
+// (0.7-12 %, mean 4.6 %), and Karlsruhe stereo played at 15 Hz had the lower median latency
+// in 4 of 5 pairs (it dropped 1.8 of 60 frames on average, against 3.0).
+struct ThreadsConfig {
+  int opencv = 1;  // threads per OpenCV call (SGBM, optical flow, ORB); 0: one per core
+
+  template <typename F>
+  void fields(F& f) {
+    f("opencv", opencv);
+  }
+  Status validate() const;
+};
+
 struct AppConfig {
   LoggingConfig logging;
+  ThreadsConfig threads;
   sensors::SourceConfig source;
   sensors::SyntheticNoiseConfig synthetic_noise;
   stereo::StereoConfig stereo;
@@ -56,6 +73,7 @@ struct AppConfig {
   template <typename F>
   void fields(F& f) {
     f("logging", logging);
+    f("threads", threads);
     f("source", source);
     f("synthetic_noise", synthetic_noise);
     f("stereo", stereo);

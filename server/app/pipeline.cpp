@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <opencv2/core/utility.hpp>
 
 #include "app/terrain_snapshot.h"
 #include "core/log.h"
@@ -64,6 +65,8 @@ Pipeline::Pipeline(const AppConfig& config, metrics::Registry& registry)
 Pipeline::~Pipeline() { stop(); }
 
 Status Pipeline::open() {
+  // Process-wide: OpenCV's calls on their caller's thread (threads.opencv) or on its pool.
+  cv::setNumThreads(config_.threads.opencv == 0 ? -1 : config_.threads.opencv);
   ASSIGN_OR_RETURN(source_, sensors::openSource(config_.source, config_.synthetic_noise));
   const auto& info = source_->info();
   if (info.has_right && !info.has_depth) {

@@ -96,7 +96,8 @@ TEST(AppConfigTest, EveryValidatorRejectsABadValue) {
         "mapping.hybrid.polygon_labels=[grass]", "odometry.icp_alpha=1.5", "odometry.detector=sift",
         "loop_closure.min_inliers=2", "planning.cost_weights=[1,2]",
         "streaming.draco_compression_level=11", "service.port=70000", "source.uri=nocolon",
-        "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4", "logging.level=loud"}) {
+        "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4", "logging.level=loud",
+        "threads.opencv=-1"}) {
     const auto loaded = loadAppConfig(kDefaultYaml, {bad});
     EXPECT_FALSE(loaded.ok()) << bad;
   }
