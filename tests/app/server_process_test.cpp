@@ -4,7 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
+#include <string>
 
 #include "http_test_client.h"
 
@@ -30,6 +34,16 @@ TEST(ServerProcessTest, ServesStatusWhileReplayingAndStopsOnSigterm) {
   EXPECT_EQ(server.waitForFrames(40, /*count_dropped=*/true), 40);
   EXPECT_NE(get(server.port(), "/metrics").find("flatland_frames_read_total 40"),
             std::string::npos);
+  // The threads that serve are named (top -H, gdb; bench_load adds up CPU time by name).
+  std::set<std::string> names;
+  const std::string tasks = "/proc/" + std::to_string(server.pid()) + "/task";
+  for (const auto& task : std::filesystem::directory_iterator(tasks)) {
+    std::ifstream comm(task.path() / "comm");
+    std::string name;
+    if (std::getline(comm, name)) names.insert(name);
+  }
+  EXPECT_TRUE(names.count("fl-network")) << "the network thread is not named";
+  EXPECT_TRUE(names.count("fl-planner")) << "the planner thread is not named";
   EXPECT_EQ(server.stop(), 0);
 }
 
