@@ -75,10 +75,11 @@ double cpuSeconds(const std::string& stat_path) {
   return ticks / static_cast<double>(sysconf(_SC_CLK_TCK));
 }
 
-// The server's CPU seconds by thread name, from polls of its threads: a thread's last poll
-// counts (the source thread ends with the replay, just before the last poll), and "ended"
-// holds the rest of the process's total, threads that lived between polls (the renderer's
-// per-frame workers).
+// The server's CPU seconds by thread name, from polls of its threads: each thread counts
+// with its last poll (the source thread ends with the replay, just before the last poll), and
+// "ended" holds the rest of the process's total: what threads did after their last poll or
+// between polls (the renderer's per-frame workers, which a poll sees under their creator's
+// name, fl-source, as it sees OpenCV's pool under the thread that first used it).
 class ThreadCpu {
  public:
   explicit ThreadCpu(pid_t pid) : proc_("/proc/" + std::to_string(pid)) {}
