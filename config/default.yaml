@@ -144,6 +144,7 @@ planning:                         # JFR 2009 sections 6 and 7
 streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
   position_quantisation_m: 0.01   # vertex lattice of the geometry chunks
   polygon_codec: lattice          # lattice (about 4x smaller) or draco (a mesh per chunk)
+  point_codec: lattice            # lattice (smaller, faster) or draco (a point cloud per chunk)
   draco_compression_level: 7      # 0 fast .. 10 small
   chunk_block_cells: 8            # a geometry chunk covers 8 x 8 x 8 cells (1 to 8)
   default_budget_bytes_per_s: 0   # 0 = unlimited until the client subscribes with a budget

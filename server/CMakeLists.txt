@@ -39,7 +39,8 @@ flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_pro
   planning/ompl_planner.cpp planning/multi_region_planner.cpp
   DEPS flatland::core PRIVATE_DEPS flatland::ompl)
 flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replica.cpp
-  protocol/range_coder.cpp protocol/lattice_polygon_code.cpp
+  protocol/range_coder.cpp protocol/lattice_cells.cpp protocol/lattice_polygon_code.cpp
+  protocol/lattice_point_code.cpp
   DEPS flatland::core flatland::proto PRIVATE_DEPS draco::draco)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
   DEPS flatland::planning flatland::mapping flatland::protocol)

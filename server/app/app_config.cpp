@@ -1,9 +1,11 @@
 #include "app/app_config.h"
 
+#include <cmath>
 #include <cstdlib>
 
 #include "core/config.h"
 #include "core/log.h"
+#include "protocol/lattice_point_code.h"
 
 namespace flatland::app {
 
@@ -21,6 +23,17 @@ StatusOr<AppConfig> loadAppConfig(const std::string& path,
                                   const std::vector<std::string>& overrides) {
   AppConfig config;
   RETURN_IF_ERROR(config::loadConfig(path, overrides, config));
+  // The one rule across sections: the lattice point code's cells span at most
+  // kMaxPointCellSteps lattice steps.
+  const double cell_steps =
+      std::round(config.mapping.cell_size_m / config.streaming.position_quantisation_m);
+  if (config.streaming.point_codec == "lattice" && cell_steps > protocol::kMaxPointCellSteps)
+    return invalidArgument(
+        path + ": streaming.point_codec: lattice takes at most " +
+        std::to_string(protocol::kMaxPointCellSteps) +
+        " steps of streaming.position_quantisation_m per mapping.cell_size_m, got " +
+        std::to_string(static_cast<int64_t>(cell_steps)) +
+        " (use point_codec: draco, or a coarser quantisation)");
   return config;
 }
 

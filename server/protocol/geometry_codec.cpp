@@ -11,6 +11,7 @@
 #include <map>
 #include <string>
 
+#include "protocol/lattice_point_code.h"
 #include "protocol/lattice_polygon_code.h"
 
 namespace flatland::protocol {
@@ -69,8 +70,6 @@ StatusOr<std::string> encodeWith(const draco::PointCloud* cloud, const draco::Me
     return internalError(std::string("Draco encoding failed: ") + status.error_msg());
   return std::string(buffer.data(), buffer.size());
 }
-
-int64_t floorDiv(int64_t a, int64_t b) { return a >= 0 ? a / b : -((-a + b - 1) / b); }
 
 // The bit naming `cell` in the mask of `block`.
 int maskBit(const CellKey& block, int block_cells, const CellKey& cell) {
@@ -164,23 +163,22 @@ const draco::PointAttribute* attribute(const draco::PointCloud& cloud, uint32_t 
   return att;
 }
 
+// The chunk's lattice fields and code, `encode` one of the lattice codes.
+template <typename Encode>
 StatusOr<v1::GeometryChunk> encodeLatticeChunk(const CellKey& block, int block_cells,
                                                std::span<const CellContent> cells,
                                                const CodecOptions& options,
+                                               v1::GeometryChunk::Kind kind, Encode encode,
                                                v1::GeometryChunk chunk) {
-  uint32_t polygons = 0;
-  for (const CellContent& cell : cells) polygons += static_cast<uint32_t>(cell.polygons.size());
   const auto cell_steps =
       static_cast<uint32_t>(std::lround(options.cell_size_m / options.position_quantisation_m));
   const CellKey origin{block.x * block_cells, block.y * block_cells, block.z * block_cells};
-  auto code = encodeLatticePolygons(origin, block_cells, cells, options.position_quantisation_m,
-                                    cell_steps);
+  auto code = encode(origin, block_cells, cells, options.position_quantisation_m, cell_steps);
   if (!code.ok()) return code.status();
-  chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_LATTICE);
+  chunk.set_kind(kind);
   chunk.set_data(std::move(*code));
   chunk.set_quantisation_m(static_cast<float>(options.position_quantisation_m));
   chunk.set_cell_steps(cell_steps);
-  chunk.set_polygon_count(polygons);
   return chunk;
 }
 
@@ -215,7 +213,14 @@ StatusOr<v1::GeometryChunk> encodePolygonChunk(const CellKey& block, int block_c
   const bool lattice = options.polygon_codec == PolygonCodec::kLattice;
   if (Status status = nameCells(block, block_cells, cells, !lattice, chunk); !status.ok())
     return status;
-  if (lattice) return encodeLatticeChunk(block, block_cells, cells, options, std::move(chunk));
+  if (lattice) {
+    uint32_t polygons = 0;
+    for (const CellContent& cell : cells) polygons += static_cast<uint32_t>(cell.polygons.size());
+    chunk.set_polygon_count(polygons);
+    return encodeLatticeChunk(block, block_cells, cells, options,
+                              v1::GeometryChunk::KIND_POLYGON_LATTICE, encodeLatticePolygons,
+                              std::move(chunk));
+  }
   chunk.set_kind(v1::GeometryChunk::KIND_POLYGON_MESH);
   if (faces == 0) return chunk;
 
@@ -265,9 +270,15 @@ StatusOr<v1::GeometryChunk> encodePointChunk(const CellKey& block, int block_cel
     }
   }
   v1::GeometryChunk chunk;
-  chunk.set_kind(v1::GeometryChunk::KIND_POINT_CLOUD);
-  if (Status status = nameCells(block, block_cells, cells, true, chunk); !status.ok())
+  const bool lattice = options.point_codec == PointCodec::kLattice;
+  if (Status status = nameCells(block, block_cells, cells, !lattice, chunk); !status.ok())
     return status;
+  chunk.set_point_count(static_cast<uint32_t>(count));
+  if (lattice)
+    return encodeLatticeChunk(block, block_cells, cells, options,
+                              v1::GeometryChunk::KIND_POINT_LATTICE, encodeLatticePoints,
+                              std::move(chunk));
+  chunk.set_kind(v1::GeometryChunk::KIND_POINT_CLOUD);
   if (count == 0) return chunk;
 
   draco::PointCloudBuilder builder;
@@ -293,7 +304,6 @@ StatusOr<v1::GeometryChunk> encodePointChunk(const CellKey& block, int block_cel
                             latticeOf(min_W, max_W, options.position_quantisation_m), options);
   if (!encoded.ok()) return encoded.status();
   chunk.set_data(std::move(*encoded));
-  chunk.set_point_count(static_cast<uint32_t>(count));
   return chunk;
 }
 
@@ -305,15 +315,22 @@ StatusOr<DecodedChunk> decodeChunk(const v1::GeometryChunk& chunk) {
     return dataLoss("geometry chunk has an unknown kind " + std::to_string(chunk.kind()));
   auto origin = blockOrigin(chunk);
   if (!origin.ok()) return origin.status();
-  if (chunk.kind() == v1::GeometryChunk::KIND_POLYGON_LATTICE) {
-    if (!chunk.cell_mask().empty() || chunk.point_count() != 0)
-      return dataLoss("lattice polygon chunk carries a cell mask or points");
-    auto lattice =
-        decodeLatticePolygons(chunk.data(), *origin, static_cast<int>(chunk.block_cells()),
-                              chunk.quantisation_m(), chunk.cell_steps(), chunk.polygon_count());
+  if (chunk.kind() == v1::GeometryChunk::KIND_POLYGON_LATTICE ||
+      chunk.kind() == v1::GeometryChunk::KIND_POINT_LATTICE) {
+    const bool polygons = chunk.kind() == v1::GeometryChunk::KIND_POLYGON_LATTICE;
+    if (!chunk.cell_mask().empty() || (polygons ? chunk.point_count() : chunk.polygon_count()) != 0)
+      return dataLoss(polygons ? "lattice polygon chunk carries a cell mask or points"
+                               : "lattice point chunk carries a cell mask or polygons");
+    const int n = static_cast<int>(chunk.block_cells());
+    auto lattice = polygons
+                       ? decodeLatticePolygons(chunk.data(), *origin, n, chunk.quantisation_m(),
+                                               chunk.cell_steps(), chunk.polygon_count())
+                       : decodeLatticePoints(chunk.data(), *origin, n, chunk.quantisation_m(),
+                                             chunk.cell_steps(), chunk.point_count());
     if (!lattice.ok()) return lattice.status();
     decoded.cells = std::move(lattice->cells);
     decoded.polygons = std::move(lattice->polygons);
+    decoded.points = std::move(lattice->points);
     return decoded;
   }
   auto cells = maskedCells(chunk, *origin);

@@ -1,6 +1,7 @@
 // Geometry chunks of the wire protocol (flatland.v1.GeometryChunk): the polygons of a set of
 // map cells in the lattice polygon code (lattice_polygon_code.h) or as one Draco triangle
-// mesh, their sampled points as one Draco point cloud. Vertices are quantised to a global
+// mesh, their sampled points in the lattice point code (lattice_point_code.h) or as one Draco
+// point cloud. Vertices and points are quantised to a global
 // lattice of `position_quantisation_m`, so a decoded vertex lies within half a step of the
 // original on each axis. Draco attribute unique ids, for every decoder (C++ here, draco3d in
 // the browser):
@@ -49,11 +50,13 @@ struct CellContent {
 };
 
 enum class PolygonCodec { kLattice, kDraco };
+enum class PointCodec { kLattice, kDraco };
 
 struct CodecOptions {
   double position_quantisation_m = 0.01;
   int compression_level = 7;  // Draco: 0 (fastest) .. 10 (smallest), speed 10 - level
   PolygonCodec polygon_codec = PolygonCodec::kLattice;
+  PointCodec point_codec = PointCodec::kLattice;
   double cell_size_m = 0.1;  // the map's cells: the lattice code's reference corners
 };
 
@@ -64,7 +67,9 @@ struct CodecOptions {
 StatusOr<v1::GeometryChunk> encodePolygonChunk(const CellKey& block, int block_cells,
                                                std::span<const CellContent> cells,
                                                const CodecOptions& options);
-// The points of `cells` as one KIND_POINT_CLOUD chunk naming every cell.
+// The points of `cells` as one KIND_POINT_LATTICE (or, with PointCodec::kDraco,
+// KIND_POINT_CLOUD) chunk naming every cell. InvalidArgument as above, and for the lattice code
+// with more than kMaxPointCellSteps lattice steps per cell edge.
 StatusOr<v1::GeometryChunk> encodePointChunk(const CellKey& block, int block_cells,
                                              std::span<const CellContent> cells,
                                              const CodecOptions& options);

@@ -6,23 +6,19 @@
 #include <cmath>
 #include <optional>
 
-#include "protocol/range_coder.h"
+#include "protocol/lattice_cells.h"
 
 namespace flatland::protocol {
 namespace {
 
 constexpr uint32_t kMaxPolygonsPerCell = 64;
 constexpr uint32_t kMaxVertices = 256;  // convex hulls in a cell have a few dozen at most
-constexpr uint32_t kMaxCellSteps = 1024;
 // Lattice steps within which the plane prediction is used: its products stay below 2^40, exact
 // in the browser's doubles as in int64.
 constexpr int64_t kPlaneSpan = 4096;
-constexpr int64_t kMaxLattice = int64_t{1} << 31;
 // Positions along u and v relative to the cell corner as 5-bit symbols: offset + 4, 31 = escape.
 constexpr int64_t kSymbolLow = -4;
 constexpr uint32_t kEscape = 31;
-
-using Lattice3 = std::array<int64_t, 3>;
 
 static_assert(kLabelCount <= 8, "labels are coded as 3-bit symbols");
 
@@ -33,7 +29,7 @@ struct Axes {
 Axes axesAround(int a) { return {(a + 1) % 3, (a + 2) % 3, a}; }
 
 struct Models {
-  std::array<BitModel, 8> named_cell{};  // by the named bits of the cells before along x, y, z
+  NamedCellModels named_cell{};
   UnsignedModel polygon_count, vertex_count;
   std::array<SymbolModel<3>, 8> label{};  // by the previous polygon's label
   SignedModel id_delta;
@@ -47,48 +43,6 @@ struct Models {
   std::array<SignedModel, 2> escape;             // by axis
   SignedModel da_from_previous, da_from_plane;
 };
-
-// Writer and Reader run the same coding routines: the encoder's values go out, the decoder's
-// come in, so both sides share every prediction and context.
-struct Writer {
-  RangeEncoder& encoder;
-  bool bit(BitModel& model, int& bit) {
-    encoder.encode(model, bit);
-    return true;
-  }
-  bool value(UnsignedModel& model, uint32_t& value) {
-    model.encode(encoder, value);
-    return true;
-  }
-  bool value(SignedModel& model, int64_t& value) {
-    model.encode(encoder, value);
-    return true;
-  }
-  template <int Bits>
-  bool symbol(SymbolModel<Bits>& model, uint32_t& symbol) {
-    model.encode(encoder, symbol);
-    return true;
-  }
-};
-
-struct Reader {
-  RangeDecoder& decoder;
-  bool bit(BitModel& model, int& bit) {
-    bit = decoder.decode(model);
-    return true;
-  }
-  bool value(UnsignedModel& model, uint32_t& value) { return model.decode(decoder, value); }
-  bool value(SignedModel& model, int64_t& value) { return model.decode(decoder, value); }
-  template <int Bits>
-  bool symbol(SymbolModel<Bits>& model, uint32_t& symbol) {
-    symbol = model.decode(decoder);
-    return true;
-  }
-};
-
-int64_t floorDiv(int64_t a, int64_t b) {  // b > 0
-  return a >= 0 ? a / b : -((-a + b - 1) / b);
-}
 
 // Where vertex i (of which u and v are known) meets the plane of vertices 0..2 along axis a,
 // rounded half up; nullopt for i < 3, a plane parallel to a, or vertices beyond kPlaneSpan.
@@ -174,17 +128,6 @@ bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps
   return true;
 }
 
-template <typename IO>
-bool codeNamedCells(IO& io, Models& m, int n, std::vector<int>& named) {
-  for (int i = 0; i < n * n * n; ++i) {
-    const int x = i % n, y = (i / n) % n, z = i / (n * n);
-    const int context =
-        (x > 0 && named[i - 1]) | (y > 0 && named[i - n]) << 1 | (z > 0 && named[i - n * n]) << 2;
-    if (!io.bit(m.named_cell[context], named[i])) return false;
-  }
-  return true;
-}
-
 int normalAxis(const std::vector<Eigen::Vector3f>& vertices) {
   Eigen::Vector3d newell = Eigen::Vector3d::Zero();
   for (size_t i = 0; i < vertices.size(); ++i)
@@ -194,29 +137,17 @@ int normalAxis(const std::vector<Eigen::Vector3f>& vertices) {
   return axis;
 }
 
-Lattice3 cellCorner(const CellKey& key, uint32_t cell_steps) {
-  return {int64_t{key.x} * cell_steps, int64_t{key.y} * cell_steps, int64_t{key.z} * cell_steps};
-}
-
-int cellIndex(const CellKey& origin, int n, const CellKey& key) {
-  return (key.x - origin.x) + n * ((key.y - origin.y) + n * (key.z - origin.z));
-}
-
 // The polygon's vertices on the lattice, consecutive duplicates dropped, starting with the one
 // nearest the cell corner in the plane (u, v).
 StatusOr<std::vector<Lattice3>> latticeVertices(const WirePolygon& polygon, double step_m,
                                                 const Lattice3& corner, const Axes& axes) {
   std::vector<Lattice3> q;
   for (const Eigen::Vector3f& v : polygon.vertices_W) {
-    Lattice3 point;
-    for (int k = 0; k < 3; ++k) {
-      const double steps = std::round(static_cast<double>(v[k]) / step_m);
-      if (!(std::abs(steps) < static_cast<double>(kMaxLattice)))
-        return invalidArgument("polygon " + std::to_string(polygon.id) +
-                               " has a vertex off the lattice");
-      point[k] = static_cast<int64_t>(steps);
-    }
-    if (q.empty() || point != q.back()) q.push_back(point);
+    const std::optional<Lattice3> point = latticePoint(v, step_m);
+    if (!point)
+      return invalidArgument("polygon " + std::to_string(polygon.id) +
+                             " has a vertex off the lattice");
+    if (q.empty() || *point != q.back()) q.push_back(*point);
   }
   while (q.size() > 1 && q.back() == q.front()) q.pop_back();
   if (q.size() > kMaxVertices)
@@ -240,32 +171,24 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
                                             uint32_t cell_steps) {
   if (cell_steps < 1 || cell_steps > kMaxCellSteps)
     return invalidArgument("cell_steps must be in [1, " + std::to_string(kMaxCellSteps) + "]");
-  if (block_cells < 1 || block_cells > kMaxBlockCells)
-    return invalidArgument("block_cells must be in [1, " + std::to_string(kMaxBlockCells) + "]");
-  const int n = block_cells;
-  std::vector<int> named(static_cast<size_t>(n * n * n), 0);
-  std::vector<const CellContent*> by_index(named.size(), nullptr);
-  for (const CellContent& cell : cells) {
-    const CellKey offset{cell.key.x - block_origin.x, cell.key.y - block_origin.y,
-                         cell.key.z - block_origin.z};
-    if (std::min({offset.x, offset.y, offset.z}) < 0 ||
-        std::max({offset.x, offset.y, offset.z}) >= n)
-      return invalidArgument("a cell lies outside the chunk's block");
-    const int index = cellIndex(block_origin, n, cell.key);
-    if (by_index[index] != nullptr) return invalidArgument("a cell is named twice");
-    if (cell.polygons.size() > kMaxPolygonsPerCell)
+  auto by_index = cellsByMaskIndex(block_origin, block_cells, cells);
+  if (!by_index.ok()) return by_index.status();
+  std::vector<int> named(by_index->size(), 0);
+  for (size_t i = 0; i < named.size(); ++i) {
+    const CellContent* cell = (*by_index)[i];
+    if (cell == nullptr) continue;
+    if (cell->polygons.size() > kMaxPolygonsPerCell)
       return invalidArgument("a cell holds more than " + std::to_string(kMaxPolygonsPerCell) +
                              " polygons");
-    by_index[index] = &cell;
-    named[index] = 1;
+    named[i] = 1;
   }
   RangeEncoder encoder;
-  Writer io{encoder};
+  RangeWriter io{encoder};
   Models m;
-  codeNamedCells(io, m, n, named);
+  codeNamedCells(io, m.named_cell, block_cells, named);
   uint32_t previous_label = 0;
   int64_t previous_id = 0;
-  for (const CellContent* cell : by_index) {
+  for (const CellContent* cell : *by_index) {
     if (cell == nullptr) continue;
     auto count = static_cast<uint32_t>(cell->polygons.size());
     io.value(m.polygon_count, count);
@@ -306,18 +229,18 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
     return dataLoss("lattice polygon chunk: " + what);
   };
   RangeDecoder decoder(code);
-  Reader io{decoder};
+  RangeReader io{decoder};
   Models m;
   const int n = block_cells;
   std::vector<int> named(static_cast<size_t>(n * n * n), 0);
-  codeNamedCells(io, m, n, named);
+  codeNamedCells(io, m.named_cell, n, named);
   LatticeDecoded out;
   uint32_t previous_label = 0;
   int64_t previous_id = 0;
   std::vector<Lattice3> q;
   for (int i = 0; i < n * n * n; ++i) {
     if (!named[i]) continue;
-    const CellKey key = block_origin.offset(i % n, (i / n) % n, i / (n * n));
+    const CellKey key = cellAtMaskIndex(block_origin, n, i);
     out.cells.push_back(key);
     uint32_t count = 0;
     if (!io.value(m.polygon_count, count) || count > kMaxPolygonsPerCell)
@@ -351,9 +274,7 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
       for (const Lattice3& point : q) {
         for (int64_t c : point)
           if (c <= -kMaxLattice || c >= kMaxLattice) return corrupt("a vertex is off the lattice");
-        polygon.vertices_W.emplace_back(static_cast<float>(static_cast<double>(point[0]) * step_m),
-                                        static_cast<float>(static_cast<double>(point[1]) * step_m),
-                                        static_cast<float>(static_cast<double>(point[2]) * step_m));
+        polygon.vertices_W.push_back(latticePosition(point, step_m));
       }
       if (decoder.overrun()) return corrupt("the code is truncated");
       out.polygons.push_back(std::move(polygon));

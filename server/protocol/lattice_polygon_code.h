@@ -24,6 +24,7 @@
 #include "core/cell_key.h"
 #include "core/status.h"
 #include "protocol/geometry_codec.h"
+#include "protocol/lattice_cells.h"
 
 namespace flatland::protocol {
 
@@ -33,10 +34,6 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
                                             std::span<const CellContent> cells, double step_m,
                                             uint32_t cell_steps);
 
-struct LatticeDecoded {
-  std::vector<CellKey> cells;  // named, in cell-mask order
-  std::vector<WirePolygon> polygons;
-};
 // DataLoss naming what is wrong when the code is truncated, out of range, or holds another
 // number of polygons than `polygon_count`.
 StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const CellKey& block_origin,

@@ -1,42 +1,8 @@
 #include "protocol/range_coder.h"
 
-#include <algorithm>
 #include <bit>
 
 namespace flatland::protocol {
-namespace {
-
-constexpr int kProbabilityBits = 11;
-constexpr uint32_t kProbabilityOne = 1u << kProbabilityBits;
-constexpr int kSlowestShift = 5;
-constexpr uint32_t kTopOfRange = 1u << 24;
-
-void adapt(BitModel& model, int bit) {
-  const int shift = std::min(kSlowestShift, static_cast<int>(std::bit_width(model.seen + 1u)));
-  if (bit == 0)
-    model.probability =
-        static_cast<uint16_t>(model.probability + ((kProbabilityOne - model.probability) >> shift));
-  else
-    model.probability = static_cast<uint16_t>(model.probability - (model.probability >> shift));
-  if (model.seen < 15) ++model.seen;
-}
-
-}  // namespace
-
-void RangeEncoder::encode(BitModel& model, int bit) {
-  const uint32_t bound = (range_ >> kProbabilityBits) * model.probability;
-  if (bit == 0) {
-    range_ = bound;
-  } else {
-    low_ += bound;
-    range_ -= bound;
-  }
-  adapt(model, bit);
-  while (range_ < kTopOfRange) {
-    range_ <<= 8;
-    shiftLow();
-  }
-}
 
 // Emits the byte above the 24 bits in flight once no carry can reach it; runs of 0xFF wait in
 // cache_size_ for the carry to settle.
@@ -67,25 +33,6 @@ uint8_t RangeDecoder::nextByte() {
   if (next_ < code_.size()) return static_cast<uint8_t>(code_[next_++]);
   overrun_ = true;
   return 0;
-}
-
-int RangeDecoder::decode(BitModel& model) {
-  const uint32_t bound = (range_ >> kProbabilityBits) * model.probability;
-  int bit;
-  if (code_value_ < bound) {
-    range_ = bound;
-    bit = 0;
-  } else {
-    code_value_ -= bound;
-    range_ -= bound;
-    bit = 1;
-  }
-  adapt(model, bit);
-  while (range_ < kTopOfRange) {
-    range_ <<= 8;
-    code_value_ = (code_value_ << 8) | nextByte();
-  }
-  return bit;
 }
 
 void UnsignedModel::encode(RangeEncoder& encoder, uint32_t value) {

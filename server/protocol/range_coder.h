@@ -6,7 +6,9 @@
 // here rather than tuned per call site.
 #pragma once
 
+#include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdint>
 #include <string>
 #include <string_view>
@@ -19,9 +21,41 @@ struct BitModel {
   uint8_t seen = 0;
 };
 
+namespace range_coding {
+inline constexpr int kProbabilityBits = 11;
+inline constexpr uint32_t kProbabilityOne = 1u << kProbabilityBits;
+inline constexpr int kSlowestShift = 5;
+inline constexpr uint32_t kTopOfRange = 1u << 24;
+
+inline void adapt(BitModel& model, int bit) {
+  const int shift = std::min(kSlowestShift, static_cast<int>(std::bit_width(model.seen + 1u)));
+  if (bit == 0)
+    model.probability =
+        static_cast<uint16_t>(model.probability + ((kProbabilityOne - model.probability) >> shift));
+  else
+    model.probability = static_cast<uint16_t>(model.probability - (model.probability >> shift));
+  if (model.seen < 15) ++model.seen;
+}
+}  // namespace range_coding
+
+// encode() and decode() are inline: the codes call them for every binary decision.
 class RangeEncoder {
  public:
-  void encode(BitModel& model, int bit);
+  void encode(BitModel& model, int bit) {
+    using namespace range_coding;
+    const uint32_t bound = (range_ >> kProbabilityBits) * model.probability;
+    if (bit == 0) {
+      range_ = bound;
+    } else {
+      low_ += bound;
+      range_ -= bound;
+    }
+    adapt(model, bit);
+    while (range_ < kTopOfRange) {
+      range_ <<= 8;
+      shiftLow();
+    }
+  }
   // Flushes and returns the code; the encoder is spent afterwards.
   std::string finish();
 
@@ -38,7 +72,25 @@ class RangeEncoder {
 class RangeDecoder {
  public:
   explicit RangeDecoder(std::string_view code);
-  int decode(BitModel& model);
+  int decode(BitModel& model) {
+    using namespace range_coding;
+    const uint32_t bound = (range_ >> kProbabilityBits) * model.probability;
+    int bit;
+    if (code_value_ < bound) {
+      range_ = bound;
+      bit = 0;
+    } else {
+      code_value_ -= bound;
+      range_ -= bound;
+      bit = 1;
+    }
+    adapt(model, bit);
+    while (range_ < kTopOfRange) {
+      range_ <<= 8;
+      code_value_ = (code_value_ << 8) | nextByte();
+    }
+    return bit;
+  }
   // True once the decoder needed bytes past the end of the code (corrupt or truncated input).
   bool overrun() const { return overrun_; }
 
@@ -97,6 +149,45 @@ class SymbolModel {
 
  private:
   std::array<BitModel, (1 << Bits)> tree_{};
+};
+
+// RangeWriter and RangeReader let one coding routine, templated on either, serve the encoder
+// (its values go out) and the decoder (they come in), so both share every prediction and
+// context. Each call returns false only when a decoded value is out of the model's range.
+struct RangeWriter {
+  RangeEncoder& encoder;
+  bool bit(BitModel& model, int& bit) {
+    encoder.encode(model, bit);
+    return true;
+  }
+  bool value(UnsignedModel& model, uint32_t& value) {
+    model.encode(encoder, value);
+    return true;
+  }
+  bool value(SignedModel& model, int64_t& value) {
+    model.encode(encoder, value);
+    return true;
+  }
+  template <int Bits>
+  bool symbol(SymbolModel<Bits>& model, uint32_t& symbol) {
+    model.encode(encoder, symbol);
+    return true;
+  }
+};
+
+struct RangeReader {
+  RangeDecoder& decoder;
+  bool bit(BitModel& model, int& bit) {
+    bit = decoder.decode(model);
+    return true;
+  }
+  bool value(UnsignedModel& model, uint32_t& value) { return model.decode(decoder, value); }
+  bool value(SignedModel& model, int64_t& value) { return model.decode(decoder, value); }
+  template <int Bits>
+  bool symbol(SymbolModel<Bits>& model, uint32_t& symbol) {
+    symbol = model.decode(decoder);
+    return true;
+  }
 };
 
 }  // namespace flatland::protocol

@@ -10,6 +10,7 @@ Status StreamingConfig::validate() const {
   return firstError(
       {requireInRange("position_quantisation_m", position_quantisation_m, 1e-4, 1),
        requireOneOf("polygon_codec", polygon_codec, {"lattice", "draco"}),
+       requireOneOf("point_codec", point_codec, {"lattice", "draco"}),
        requireInRange("draco_compression_level", draco_compression_level, 0, 10),
        requireInRange("chunk_block_cells", chunk_block_cells, 1, protocol::kMaxBlockCells),
        requireNonNegative("default_budget_bytes_per_s",
@@ -23,6 +24,7 @@ protocol::CodecOptions StreamingConfig::codecOptions(double cell_size_m) const {
   return {
       position_quantisation_m, draco_compression_level,
       polygon_codec == "draco" ? protocol::PolygonCodec::kDraco : protocol::PolygonCodec::kLattice,
+      point_codec == "draco" ? protocol::PointCodec::kDraco : protocol::PointCodec::kLattice,
       cell_size_m};
 }
 

@@ -11,6 +11,7 @@ namespace flatland::streaming {
 struct StreamingConfig {
   double position_quantisation_m = 0.01;  // vertex lattice of the geometry chunks
   std::string polygon_codec = "lattice";  // "lattice" or "draco"
+  std::string point_codec = "lattice";    // "lattice" or "draco"
   int draco_compression_level = 7;        // 0 (fast) .. 10 (small)
   int chunk_block_cells = 8;  // a geometry chunk covers a cube of this many cells per side
   int64_t default_budget_bytes_per_s = 0;  // 0 = unlimited
@@ -22,6 +23,7 @@ struct StreamingConfig {
   void fields(F& f) {
     f("position_quantisation_m", position_quantisation_m);
     f("polygon_codec", polygon_codec);
+    f("point_codec", point_codec);
     f("draco_compression_level", draco_compression_level);
     f("chunk_block_cells", chunk_block_cells);
     f("default_budget_bytes_per_s", default_budget_bytes_per_s);

@@ -85,6 +85,17 @@ TEST(AppConfigTest, OverridesAndValidationThroughTheRealFile) {
             "--set stereo.num_disparities=100: stereo.num_disparities: must be a positive "
             "multiple of 16, got 100");
 
+  // A lattice finer than the point code carries is named with its remedy; Draco carries it.
+  const auto fine = loadAppConfig(kDefaultYaml, {"streaming.position_quantisation_m=0.001"});
+  ASSERT_FALSE(fine.ok());
+  EXPECT_NE(fine.status().message().find("streaming.point_codec: lattice takes at most 64 steps"),
+            std::string::npos)
+      << fine.status();
+  EXPECT_NE(fine.status().message().find("got 100"), std::string::npos) << fine.status();
+  EXPECT_TRUE(loadAppConfig(kDefaultYaml, {"streaming.position_quantisation_m=0.001",
+                                           "streaming.point_codec=draco"})
+                  .ok());
+
   const auto missing = loadAppConfig("/nonexistent/flatland.yaml", {});
   ASSERT_FALSE(missing.ok());
   EXPECT_EQ(missing.status().code(), StatusCode::kNotFound);
@@ -95,9 +106,9 @@ TEST(AppConfigTest, EveryValidatorRejectsABadValue) {
        {"mapping.cell_size_m=-0.1", "mapping.n_poly=0", "mapping.labels.level_max_angle_deg=80",
         "mapping.hybrid.polygon_labels=[grass]", "odometry.icp_alpha=1.5", "odometry.detector=sift",
         "loop_closure.min_inliers=2", "planning.cost_weights=[1,2]",
-        "streaming.draco_compression_level=11", "service.port=70000", "source.uri=nocolon",
-        "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4", "logging.level=loud",
-        "threads.opencv=-1"}) {
+        "streaming.draco_compression_level=11", "streaming.point_codec=png", "service.port=70000",
+        "source.uri=nocolon", "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4",
+        "logging.level=loud", "threads.opencv=-1"}) {
     const auto loaded = loadAppConfig(kDefaultYaml, {bad});
     EXPECT_FALSE(loaded.ok()) << bad;
   }

@@ -201,16 +201,30 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
       std::printf("  %-40s %10zu %8.1f  (%d chunks)\n", "  of which geometry payload", payload,
                   static_cast<double>(payload) / n, (*delta)->chunks_size());
     }
-    if (codec == std::string("lattice") && block_cells == 4) {
-      streaming::ClientStream hybrid(streamer, v1::VIEW_MODE_ACTUAL, 0, 0, 1 << 30, Clock::now());
-      start = Clock::now();
-      auto points = hybrid.next(Clock::now(), {});
-      if (points.ok() && points->has_value())
-        std::printf("  %-40s %10zu %8.2f B/point, %.1f ms (raw: 15 B/point)\n",
-                    "surfels as Draco point clouds", (*points)->ByteSizeLong(),
-                    static_cast<double>((*points)->ByteSizeLong()) / static_cast<double>(surfels),
-                    msSince(start));
-    }
+  }
+  // Every surfel (the actual view), in the default 8x8x8-cell blocks.
+  std::printf("  %-40s %10s %8s %9s\n", "surfels on the wire", "bytes", "B/point", "encode ms");
+  struct PointVariant {
+    const char* label;
+    const char* codec;
+    int level;
+  };
+  for (const PointVariant& v : {PointVariant{"Draco point clouds, level 7", "draco", 7},
+                                {"Draco point clouds, level 0 (fastest)", "draco", 0},
+                                {"lattice point code (default)", "lattice", 7}}) {
+    streaming::StreamingConfig config;
+    config.point_codec = v.codec;
+    config.draco_compression_level = v.level;
+    streaming::MapStreamer streamer(config, map.config().cell_size_m, {});
+    streamer.publish(map.version(), streaming::changedCells(map, 0));
+    streaming::ClientStream actual(streamer, v1::VIEW_MODE_ACTUAL, 0, 0, 1 << 30, Clock::now());
+    start = Clock::now();
+    auto points = actual.next(Clock::now(), {});
+    const double ms = msSince(start);
+    if (points.ok() && points->has_value())
+      std::printf(
+          "  %-40s %10zu %8.2f %9.1f  (raw: 15 B/point)\n", v.label, (*points)->ByteSizeLong(),
+          static_cast<double>((*points)->ByteSizeLong()) / static_cast<double>(surfels), ms);
   }
 }
 

@@ -35,10 +35,12 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
                        {"--set", "source.realtime=false", "--set", "service.control_token=driver",
                         "--set", "service.max_write_stall_ms=2000"});
   ASSERT_GT(server.port(), 0) << "the server did not start";
-  ASSERT_EQ(server.waitForFrames(781), 781);  // the whole map (about 250 kB in hybrid view)
+  // The whole map: about 135 kB in hybrid view, 2x what the highest budget takes in the 11 s
+  // measured, so that every budgeted viewer always has map left to receive.
+  ASSERT_EQ(server.waitForFrames(781), 781);
 
   std::vector<ViewerSwarm::Spec> specs;
-  for (uint64_t budget : {2000, 4000, 8000})
+  for (uint64_t budget : {1500, 3000, 6000})
     for (int i = 0; i < 6; ++i) specs.push_back({budget, v1::VIEW_MODE_HYBRID, true});
   specs.push_back({0, v1::VIEW_MODE_SCHEMATIC, true});
   specs.push_back({0, v1::VIEW_MODE_HYBRID, true});

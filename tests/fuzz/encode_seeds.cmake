@@ -1,8 +1,8 @@
-# Encodes every text-format ClientMessage seed (SEEDS/*.txtpb) into OUT/NAME.bin with protoc.
+# Encodes every text-format seed of protobuf MESSAGE (SEEDS/*.txtpb) into OUT/NAME.bin with protoc.
 file(GLOB texts ${SEEDS}/*.txtpb)
 foreach(text ${texts})
   get_filename_component(name ${text} NAME_WE)
-  execute_process(COMMAND ${PROTOC} -I ${PROTO_DIR} --encode=flatland.v1.ClientMessage
+  execute_process(COMMAND ${PROTOC} -I ${PROTO_DIR} --encode=${MESSAGE}
                           flatland/v1/flatland.proto
                   INPUT_FILE ${text} OUTPUT_FILE ${OUT}/${name}.bin RESULT_VARIABLE failed)
   if(failed)

@@ -14,6 +14,7 @@
 
 #include "mapping/polygon_map.h"
 #include "protocol/geometry_codec.h"
+#include "protocol/lattice_point_code.h"
 #include "protocol/lattice_polygon_code.h"
 #include "protocol/map_replica.h"
 #include "replica_compare.h"
@@ -29,10 +30,14 @@ constexpr double kStep = 0.01;  // streaming.position_quantisation_m
 using flatland::testing::expectReplicaEqualsMap;
 using flatland::testing::nearSome;
 
-// Every polygon test runs with both polygon codecs.
+// Every chunk test runs with both the lattice codes and Draco.
 class GeometryCodecTest : public ::testing::TestWithParam<protocol::PolygonCodec> {
  protected:
-  protocol::CodecOptions options() const { return {kStep, 7, GetParam(), 0.1}; }
+  protocol::CodecOptions options() const {
+    const bool lattice = GetParam() == protocol::PolygonCodec::kLattice;
+    return {kStep, 7, GetParam(),
+            lattice ? protocol::PointCodec::kLattice : protocol::PointCodec::kDraco, 0.1};
+  }
 };
 INSTANTIATE_TEST_SUITE_P(Codecs, GeometryCodecTest,
                          ::testing::Values(protocol::PolygonCodec::kLattice,
@@ -202,8 +207,9 @@ TEST(LatticeCodeTest, FarCellsSlopesAndCoincidentVerticesRoundTrip) {
         b + Eigen::Vector3f(0, 70, 0.02f), b + Eigen::Vector3f(-1, 35, 0)}});
   const CellKey block = protocol::blockOf(cells[2].key, 4);
   ASSERT_EQ(protocol::blockOf(cells[0].key, 4), block);
-  auto chunk = protocol::encodePolygonChunk(block, 4, cells,
-                                            {kStep, 7, protocol::PolygonCodec::kLattice, 0.1});
+  auto chunk = protocol::encodePolygonChunk(
+      block, 4, cells,
+      {kStep, 7, protocol::PolygonCodec::kLattice, protocol::PointCodec::kLattice, 0.1});
   ASSERT_TRUE(chunk.ok()) << chunk.status().toString();
   auto decoded = protocol::decodeChunk(*chunk);
   ASSERT_TRUE(decoded.ok()) << decoded.status().toString();
@@ -272,14 +278,141 @@ TEST(LatticeCodeTest, EveryTruncationAndByteFlipIsRejectedOrDecodesWithoutCrashi
   EXPECT_GT(rejected, static_cast<int>(code.size()));
 }
 
-// The browser decodes the lattice code with web/src/lattice_decode.js: web/test/lattice.test.js
-// decodes the chunks of web/test/fixtures/lattice_chunks.json and checks them against the
-// polygons stored beside them. This test checks the stored codes are what the encoder writes
-// for those polygons today; FLATLAND_UPDATE_FIXTURES=1 makes new polygons and rewrites the file.
+TEST(LatticePointCodeTest, StraysSharedVoxelsAndFarCellsRoundTripAndDamageIsNamed) {
+  std::mt19937 rng(17);
+  std::vector<protocol::CellContent> cells(3);
+  cells[0].key = {-80001, 40000, -3};
+  cells[1].key = {-80002, 40001, -3};  // named, no points
+  cells[2].key = {-80004, 40002, -4};
+  for (const int c : {0, 2}) {
+    const Eigen::Vector3f corner =
+        Eigen::Vector3f(cells[c].key.x, cells[c].key.y, cells[c].key.z) * 0.1f;
+    for (int i = 0; i < 5; ++i) {
+      for (int j = 0; j < 5; ++j) {  // a tilted surface, one point per 2 cm voxel
+        const Eigen::Vector3f p =
+            corner + Eigen::Vector3f(0.02f * i + 0.01f, 0.02f * j + 0.01f, 0.04f + 0.005f * i);
+        cells[c].points.push_back({p,
+                                   {static_cast<uint8_t>(100 + 10 * i), static_cast<uint8_t>(j),
+                                    static_cast<uint8_t>(rng() % 256)},
+                                   Label::kVertical});
+      }
+    }
+    // Two more in one voxel, one on the cell's far corner, two beyond the cell.
+    cells[c].points.push_back(
+        {corner + Eigen::Vector3f(0.011f, 0.01f, 0.04f), {1, 2, 3}, Label::kStairs});
+    cells[c].points.push_back(
+        {corner + Eigen::Vector3f(0.012f, 0.01f, 0.04f), {4, 5, 6}, Label::kStairs});
+    cells[c].points.push_back(
+        {corner + Eigen::Vector3f(0.1f, 0.1f, 0.1f), {255, 255, 255}, Label::kGround});
+    cells[c].points.push_back(
+        {corner + Eigen::Vector3f(-0.05f, 0.3f, 0.01f), {0, 0, 0}, Label::kUnknown});
+    cells[c].points.push_back(
+        {corner + Eigen::Vector3f(2.0f, -7.0f, 0.01f), {9, 250, 9}, Label::kLevel});
+  }
+  const CellKey block = protocol::blockOf(cells[2].key, 4);
+  auto chunk = protocol::encodePointChunk(block, 4, cells, {});
+  ASSERT_TRUE(chunk.ok()) << chunk.status().toString();
+  EXPECT_EQ(chunk->kind(), v1::GeometryChunk::KIND_POINT_LATTICE);
+  EXPECT_EQ(chunk->point_count(), 60u);
+  std::printf("60 points: %zu bytes\n", chunk->data().size());
+  auto decoded = protocol::decodeChunk(*chunk);
+  ASSERT_TRUE(decoded.ok()) << decoded.status().toString();
+  EXPECT_EQ(decoded->cells.size(), 3u);
+  ASSERT_EQ(decoded->points.size(), 60u);
+  std::vector<bool> matched(decoded->points.size(), false);
+  for (const auto& cell : cells) {
+    for (const auto& p : cell.points) {
+      bool found = false;
+      for (size_t i = 0; i < decoded->points.size() && !found; ++i) {
+        const auto& q = decoded->points[i];
+        found = !matched[i] && q.color == p.color && q.label == p.label &&
+                flatland::testing::withinHalfStep(q.position_W, p.position_W, kStep);
+        if (found) matched[i] = true;
+      }
+      EXPECT_TRUE(found) << "point " << p.position_W.transpose() << " lost or changed";
+    }
+  }
+
+  const std::string code = chunk->data();
+  for (size_t length = 0; length < code.size(); ++length) {
+    v1::GeometryChunk truncated = *chunk;
+    truncated.set_data(code.substr(0, length));
+    auto result = protocol::decodeChunk(truncated);
+    ASSERT_FALSE(result.ok()) << "truncated to " << length << " of " << code.size() << " bytes";
+    EXPECT_NE(result.status().message().find("lattice point chunk"), std::string::npos);
+  }
+  for (int trial = 0; trial < 2000; ++trial) {
+    v1::GeometryChunk flipped = *chunk;
+    std::string bytes = code;
+    bytes[rng() % bytes.size()] ^= static_cast<char>(1 + rng() % 255);
+    flipped.set_data(bytes);
+    auto result = protocol::decodeChunk(flipped);  // must not crash: DataLoss or points
+    if (!result.ok()) {
+      EXPECT_EQ(result.status().code(), StatusCode::kDataLoss);
+    }
+  }
+  v1::GeometryChunk miscounted = *chunk;
+  miscounted.set_point_count(61);
+  EXPECT_NE(protocol::decodeChunk(miscounted).status().message().find("declares 61"),
+            std::string::npos);
+  v1::GeometryChunk fine_lattice = *chunk;
+  fine_lattice.set_cell_steps(100);
+  EXPECT_NE(protocol::decodeChunk(fine_lattice).status().message().find("cell_steps 100"),
+            std::string::npos);
+
+  // What the code cannot carry is refused before any byte is written.
+  cells[0].points[0].position_W.x() = NAN;
+  EXPECT_NE(protocol::encodePointChunk(block, 4, cells, {}).status().message().find("non-finite"),
+            std::string::npos);
+  protocol::CodecOptions millimetres;
+  millimetres.position_quantisation_m = 0.001;  // 100 steps per 10 cm cell
+  EXPECT_NE(protocol::encodePointChunk(block, 4, {&cells[2], 1}, millimetres)
+                .status()
+                .message()
+                .find("cell_steps"),
+            std::string::npos);
+}
+
+// The browser decodes the lattice codes with web/src/lattice_decode.js and
+// lattice_point_decode.js: web/test/lattice.test.js decodes the chunks of
+// web/test/fixtures/lattice_chunks.json and checks them against the polygons and points stored
+// beside them. This test checks the stored codes are what the encoders write for those today;
+// FLATLAND_UPDATE_FIXTURES=1 makes new geometry and rewrites the file.
+// Surfel-like points in the cell (a tilted surface, one point in most 2 cm voxels, smooth
+// colours with noise), now and then two in a voxel or one beyond the cell.
+nlohmann::json fixturePoints(std::mt19937& rng, const CellKey& key) {
+  std::uniform_real_distribution<float> unit(0.f, 1.f);
+  const Eigen::Vector3f corner = Eigen::Vector3f(key.x, key.y, key.z) * 0.1f;
+  const int axis = static_cast<int>(rng() % 3);
+  const float height = 0.02f + 0.06f * unit(rng), tilt = 0.3f * (unit(rng) - 0.5f);
+  const int label = 1 + static_cast<int>(rng() % 6);
+  const int base = static_cast<int>(rng() % 200);
+  nlohmann::json out = nlohmann::json::array();
+  for (int i = 0; i < 5; ++i) {
+    for (int j = 0; j < 5; ++j) {
+      if (unit(rng) < 0.25f) continue;
+      for (int copies = unit(rng) < 0.1f ? 2 : 1; copies > 0; --copies) {
+        Eigen::Vector3f p;
+        p[(axis + 1) % 3] = 0.02f * static_cast<float>(i) + 0.02f * unit(rng);
+        p[(axis + 2) % 3] = 0.02f * static_cast<float>(j) + 0.02f * unit(rng);
+        p[axis] = height + tilt * p[(axis + 1) % 3] + 0.004f * (unit(rng) - 0.5f);
+        if (unit(rng) < 0.03f) p[axis] += 0.25f;
+        p += corner;
+        const int shade = base + 5 * i + static_cast<int>(rng() % 9);
+        out.push_back({{"position", {p.x(), p.y(), p.z()}},
+                       {"rgb", {shade, shade / 2, 255 - shade}},
+                       {"label", unit(rng) < 0.05f ? 0 : label}});
+      }
+    }
+  }
+  return out;
+}
+
 nlohmann::json fixturePolygons(std::mt19937& rng, const CellKey& block, int n, int cells) {
   std::uniform_real_distribution<float> unit(0.f, 1.f);
   nlohmann::json out = nlohmann::json::array();
   uint32_t id = 1000 + rng() % 5000;
+  std::set<uint32_t> used_ids;
   for (int c = 0; c < cells; ++c) {
     const CellKey key{block.x * n + static_cast<int>(rng() % n),
                       block.y * n + static_cast<int>(rng() % n),
@@ -309,9 +442,12 @@ nlohmann::json fixturePolygons(std::mt19937& rng, const CellKey& block, int n, i
         vs.push_back({p3.x(), p3.y(), p3.z()});
       }
       id += static_cast<uint32_t>(rng() % 700) - 300;
+      while (!used_ids.insert(id).second) ++id;  // ids are unique in a map
       polygons.push_back({{"id", id}, {"label", 1 + rng() % 6}, {"vertices", vs}});
     }
-    out.push_back({{"key", {key.x, key.y, key.z}}, {"polygons", polygons}});
+    out.push_back({{"key", {key.x, key.y, key.z}},
+                   {"polygons", polygons},
+                   {"points", fixturePoints(rng, key)}});
   }
   return out;
 }
@@ -355,21 +491,37 @@ TEST(LatticeCodeTest, BrowserFixtureHoldsWhatTheEncoderWrites) {
         for (const auto& v : polygon["vertices"]) wire.vertices_W.emplace_back(v[0], v[1], v[2]);
         content.polygons.push_back(std::move(wire));
       }
+      for (const auto& point : cell["points"]) {
+        const auto& p = point["position"];
+        const auto& rgb = point["rgb"];
+        content.points.push_back(
+            {Eigen::Vector3f(p[0], p[1], p[2]),
+             {rgb[0].get<uint8_t>(), rgb[1].get<uint8_t>(), rgb[2].get<uint8_t>()},
+             static_cast<Label>(point["label"].get<int>())});
+      }
       cells.push_back(std::move(content));
     }
     const CellKey block{stored["block"][0], stored["block"][1], stored["block"][2]};
     auto chunk = protocol::encodePolygonChunk(block, stored["block_cells"], cells, {});
     ASSERT_TRUE(chunk.ok()) << chunk.status().toString();
     ASSERT_TRUE(protocol::decodeChunk(*chunk).ok());
+    auto points = protocol::encodePointChunk(block, stored["block_cells"], cells, {});
+    ASSERT_TRUE(points.ok()) << points.status().toString();
+    ASSERT_TRUE(protocol::decodeChunk(*points).ok());
     if (update) {
       stored["data_hex"] = hex(chunk->data());
       stored["quantisation_m"] = chunk->quantisation_m();
       stored["cell_steps"] = chunk->cell_steps();
       stored["polygon_count"] = chunk->polygon_count();
+      stored["point_data_hex"] = hex(points->data());
+      stored["point_count"] = points->point_count();
     }
     EXPECT_EQ(hex(chunk->data()), stored["data_hex"].get<std::string>())
-        << "the lattice code changed: update web/src/lattice_decode.js to match, then rerun "
-           "with FLATLAND_UPDATE_FIXTURES=1";
+        << "the lattice polygon code changed: update web/src/lattice_decode.js to match, then "
+           "rerun with FLATLAND_UPDATE_FIXTURES=1";
+    EXPECT_EQ(hex(points->data()), stored["point_data_hex"].get<std::string>())
+        << "the lattice point code changed: update web/src/lattice_point_decode.js to match, "
+           "then rerun with FLATLAND_UPDATE_FIXTURES=1";
   }
   if (update) std::ofstream(path) << fixture.dump() << "\n";
 }

@@ -121,7 +121,10 @@ try {
   page.on("pageerror", (e) => errors.push(String(e)));
   await page.goto(`http://127.0.0.1:${port}/`);
 
-  await waitFor("polygons in the HUD", async () => (await hudNumber(page, "hud-polygons")) > 0);
+  await waitFor("polygons in the HUD", async () => {
+    if (errors.length > 0) fail(`console errors: ${errors.join("\n")}`);
+    return (await hudNumber(page, "hud-polygons")) > 0;
+  });
   await page.waitForTimeout(3000); // let more of the map arrive and render
   const pixels = await countLabelPixels(page);
   await page.screenshot({ path: join(out, "ui-map.png") });

@@ -14,8 +14,8 @@ export function createDecoder() {
       const id = next++;
       waiting.set(id, { resolve, reject });
       const data = chunk.data.slice();
-      const { kind, block, blockCells, quantisationM, cellSteps, polygonCount } = chunk;
-      const job = { kind, block: block && { x: block.x, y: block.y, z: block.z }, blockCells, data, quantisationM, cellSteps, polygonCount };
+      const { kind, block, blockCells, quantisationM, cellSteps, polygonCount, pointCount } = chunk;
+      const job = { kind, block: block && { x: block.x, y: block.y, z: block.z }, blockCells, data, quantisationM, cellSteps, polygonCount, pointCount };
       worker.postMessage({ id, chunk: job }, [data.buffer]);
     });
 }

@@ -1,0 +1,42 @@
+#include "protocol/lattice_cells.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace flatland::protocol {
+
+std::optional<Lattice3> latticePoint(const Eigen::Vector3f& p_W, double step_m) {
+  Lattice3 q;
+  for (int k = 0; k < 3; ++k) {
+    const double steps = std::round(static_cast<double>(p_W[k]) / step_m);
+    if (!(std::abs(steps) < static_cast<double>(kMaxLattice))) return std::nullopt;
+    q[k] = static_cast<int64_t>(steps);
+  }
+  return q;
+}
+
+Eigen::Vector3f latticePosition(const Lattice3& q, double step_m) {
+  return {static_cast<float>(static_cast<double>(q[0]) * step_m),
+          static_cast<float>(static_cast<double>(q[1]) * step_m),
+          static_cast<float>(static_cast<double>(q[2]) * step_m)};
+}
+
+StatusOr<std::vector<const CellContent*>> cellsByMaskIndex(const CellKey& origin, int block_cells,
+                                                           std::span<const CellContent> cells) {
+  if (block_cells < 1 || block_cells > kMaxBlockCells)
+    return invalidArgument("block_cells must be in [1, " + std::to_string(kMaxBlockCells) + "]");
+  const int n = block_cells;
+  std::vector<const CellContent*> by_index(static_cast<size_t>(n * n * n), nullptr);
+  for (const CellContent& cell : cells) {
+    const CellKey offset{cell.key.x - origin.x, cell.key.y - origin.y, cell.key.z - origin.z};
+    if (std::min({offset.x, offset.y, offset.z}) < 0 ||
+        std::max({offset.x, offset.y, offset.z}) >= n)
+      return invalidArgument("a cell lies outside the chunk's block");
+    const CellContent*& slot = by_index[offset.x + n * (offset.y + n * offset.z)];
+    if (slot != nullptr) return invalidArgument("a cell is named twice");
+    slot = &cell;
+  }
+  return by_index;
+}
+
+}  // namespace flatland::protocol
