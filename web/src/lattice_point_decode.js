@@ -44,45 +44,58 @@ export function decodeLatticePoints(chunk) {
     if (v === null) throw corrupt(what);
     return v;
   };
-  let previous = { rgb: [128, 128, 128], label: 0 };
-  // Colour and label of one point (lattice_point_code.cpp codeColorAndLabel).
-  const colorAndLabel = (predicted, what) => {
-    const dg = value(m.color[0], what);
-    const dr = value(m.color[1], what);
-    const db = value(m.color[2], what);
-    const rgb = [predicted[0] + dr + dg, predicted[1] + dg, predicted[2] + db + dg];
-    if (rgb.some((c) => c < 0 || c > 255)) throw corrupt(what);
-    const label = m.label[previous.label].decode(rc);
-    if (label >= LABEL_COUNT) throw corrupt(what);
-    previous = { rgb, label };
-    return previous;
-  };
-
+  // The previous point's colour and label (lattice_point_code.cpp Previous).
+  let previousR = 128;
+  let previousG = 128;
+  let previousB = 128;
+  let previousLabel = 0;
   const cells = [];
   const positions = [];
   const colors = [];
   const labels = [];
-  const emit = (corner, offset, point) => {
-    for (let k = 0; k < 3; ++k) {
-      const q = corner[k] + offset[k];
-      if (q <= -MAX_LATTICE || q >= MAX_LATTICE) throw corrupt("a point is off the lattice");
-      positions.push(q * step);
-    }
-    colors.push(...point.rgb);
-    labels.push(point.label);
+  // One point at lattice offset (ox, oy, oz) from its cell's corner, its colour predicted as
+  // (pr, pg, pb) (lattice_point_code.cpp codeColorAndLabel).
+  const point = (corner, ox, oy, oz, pr, pg, pb, what) => {
+    const dg = value(m.color[0], what);
+    const dr = value(m.color[1], what);
+    const db = value(m.color[2], what);
+    const r = pr + dr + dg;
+    const g = pg + dg;
+    const b = pb + db + dg;
+    if (r < 0 || r > 255 || g < 0 || g > 255 || b < 0 || b > 255) throw corrupt(what);
+    const label = m.label[previousLabel].decode(rc);
+    if (label >= LABEL_COUNT) throw corrupt(what);
+    previousR = r;
+    previousG = g;
+    previousB = b;
+    previousLabel = label;
+    const qx = corner[0] + ox;
+    const qy = corner[1] + oy;
+    const qz = corner[2] + oz;
+    for (const q of [qx, qy, qz]) if (q <= -MAX_LATTICE || q >= MAX_LATTICE) throw corrupt("a point is off the lattice");
+    positions.push(qx * step, qy * step, qz * step);
+    colors.push(r, g, b);
+    labels.push(label);
   };
+  // Per voxel of the current cell's box: its point count, its first point's position bits and
+  // colour; sized for the largest box once.
+  const voxelCount = edge * edge * edge;
+  const count = new Uint32Array(voxelCount);
+  const bits = new Uint8Array(3 * voxelCount);
+  const rgb = new Int16Array(3 * voxelCount);
+  const before = [0, 0, 0];
   for (let i = 0; i < n * n * n; ++i) {
     if (!named[i]) continue;
     const key = cellAtMaskIndex(block, n, i);
     cells.push(key.join(","));
     const corner = key.map((k) => k * cellSteps);
-    const count = m.pointCount.decode(rc);
-    if (count === null || count > MAX_POINTS_PER_CELL || labels.length + count > chunk.pointCount) {
+    const total = m.pointCount.decode(rc);
+    if (total === null || total > MAX_POINTS_PER_CELL || labels.length + total > chunk.pointCount) {
       throw corrupt(`holds more than the ${chunk.pointCount} points it declares`);
     }
     const offGridCount = m.offGridCount.decode(rc);
-    if (offGridCount === null || offGridCount > count) throw corrupt("a cell's count of points off its grid is out of range");
-    const gridCount = count - offGridCount;
+    if (offGridCount === null || offGridCount > total) throw corrupt("a cell's count of points off its grid is out of range");
+    const gridCount = total - offGridCount;
     if (gridCount > 0) {
       const grid = "a cell's voxel grid is out of range";
       const low = [0, 0, 0];
@@ -93,38 +106,51 @@ export function decodeLatticePoints(chunk) {
         if (low[k] + size[k] > edge) throw corrupt(grid);
       }
       const [nx, ny, nz] = size;
-      const voxels = array(nx * ny * nz, () => ({ count: 0, inVoxel: [0, 0, 0], rgb: null }));
+      count.fill(0, 0, nx * ny * nz);
       let next = 0;
       for (let z = 0, v = 0; z < nz; ++z) {
         for (let y = 0; y < ny; ++y) {
           for (let x = 0; x < nx; ++x, ++v) {
-            const before = [x > 0 ? voxels[v - 1] : null, y > 0 ? voxels[v - nx] : null, z > 0 ? voxels[v - nx * ny] : null];
+            // The voxels before along x, y, z (-1: outside the box); context 9 z + 3 y + x.
+            before[0] = x > 0 ? v - 1 : -1;
+            before[1] = y > 0 ? v - nx : -1;
+            before[2] = z > 0 ? v - nx * ny : -1;
             let context = 0;
-            for (let k = 2; k >= 0; --k) context = 3 * context + (before[k] ? (before[k].count > 0 ? 1 : 0) : NO_NEIGHBOUR);
+            for (let k = 2; k >= 0; --k) context = 3 * context + (before[k] < 0 ? NO_NEIGHBOUR : count[before[k]] > 0 ? 1 : 0);
             if (rc.bit(m.occupied, context) === 0) continue;
-            const voxel = voxels[v];
             const inVoxel = rc.bit(m.several, 0) === 1 ? value(m.moreInVoxel, grid) + 2 : 1;
             if (next + inVoxel > gridCount) throw corrupt(grid);
-            voxel.count = inVoxel;
-            const occupiedBefore = before.filter((b) => b && b.count > 0);
-            const reference = occupiedBefore[0] ?? null;
-            // The neighbours' mean, else (also for a voxel's later points) the previous point's.
-            const mean = (k) => {
-              const sum = occupiedBefore.reduce((s, b) => s + b.rgb[k], 0);
-              return Math.floor((sum + Math.floor(occupiedBefore.length / 2)) / occupiedBefore.length);
-            };
-            const cornerSteps = [VOXEL_STEPS * (low[0] + x), VOXEL_STEPS * (low[1] + y), VOXEL_STEPS * (low[2] + z)];
+            count[v] = inVoxel;
+            let reference = -1;
+            let neighbours = 0;
+            let sumR = 0;
+            let sumG = 0;
+            let sumB = 0;
+            for (const b of before) {
+              if (b < 0 || count[b] === 0) continue;
+              if (reference < 0) reference = b;
+              sumR += rgb[3 * b];
+              sumG += rgb[3 * b + 1];
+              sumB += rgb[3 * b + 2];
+              ++neighbours;
+            }
+            const half = Math.floor(neighbours / 2);
             for (let j = 0; j < inVoxel; ++j) {
-              const offset = [0, 0, 0];
-              for (let k = 0; k < 3; ++k) {
-                const bit = rc.bit(m.inVoxel[k], reference ? reference.inVoxel[k] : NO_NEIGHBOUR);
-                offset[k] = cornerSteps[k] + bit;
-                if (j === 0) voxel.inVoxel[k] = bit;
+              const bx = rc.bit(m.inVoxel[0], reference < 0 ? NO_NEIGHBOUR : bits[3 * reference]);
+              const by = rc.bit(m.inVoxel[1], reference < 0 ? NO_NEIGHBOUR : bits[3 * reference + 1]);
+              const bz = rc.bit(m.inVoxel[2], reference < 0 ? NO_NEIGHBOUR : bits[3 * reference + 2]);
+              // The neighbours' mean, else (also for a voxel's later points) the previous point's.
+              if (neighbours > 0) {
+                point(corner, VOXEL_STEPS * (low[0] + x) + bx, VOXEL_STEPS * (low[1] + y) + by, VOXEL_STEPS * (low[2] + z) + bz,
+                  Math.floor((sumR + half) / neighbours), Math.floor((sumG + half) / neighbours), Math.floor((sumB + half) / neighbours), grid);
+              } else {
+                point(corner, VOXEL_STEPS * (low[0] + x) + bx, VOXEL_STEPS * (low[1] + y) + by, VOXEL_STEPS * (low[2] + z) + bz,
+                  previousR, previousG, previousB, grid);
               }
-              const predicted = [0, 1, 2].map((k) => (occupiedBefore.length > 0 ? mean(k) : previous.rgb[k]));
-              const point = colorAndLabel(predicted, grid);
-              if (j === 0) voxel.rgb = point.rgb;
-              emit(corner, offset, point);
+              if (j === 0) {
+                bits.set([bx, by, bz], 3 * v);
+                rgb.set([previousR, previousG, previousB], 3 * v);
+              }
             }
             next += inVoxel;
           }
@@ -134,8 +160,10 @@ export function decodeLatticePoints(chunk) {
     }
     for (let j = 0; j < offGridCount; ++j) {
       const what = "a point off its cell's grid is out of range";
-      const offset = [0, 1, 2].map((k) => value(m.offGrid[k], what));
-      emit(corner, offset, colorAndLabel(previous.rgb, what));
+      const ox = value(m.offGrid[0], what);
+      const oy = value(m.offGrid[1], what);
+      const oz = value(m.offGrid[2], what);
+      point(corner, ox, oy, oz, previousR, previousG, previousB, what);
     }
     if (rc.overrun) throw corrupt("the code is truncated");
   }
