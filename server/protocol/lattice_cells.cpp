@@ -21,6 +21,18 @@ Eigen::Vector3f latticePosition(const Lattice3& q, double step_m) {
           static_cast<float>(static_cast<double>(q[2]) * step_m)};
 }
 
+Status checkLatticeChunk(const std::string& code, double step_m, uint32_t cell_steps,
+                         uint32_t max_cell_steps, int block_cells) {
+  if (!(step_m > 0) || !std::isfinite(step_m))
+    return dataLoss(code + " has no positive quantisation step");
+  if (cell_steps < 1 || cell_steps > max_cell_steps)
+    return dataLoss(code + " has cell_steps " + std::to_string(cell_steps) + ", outside [1, " +
+                    std::to_string(max_cell_steps) + "]");
+  if (block_cells < 1 || block_cells > kMaxBlockCells)
+    return dataLoss(code + " has block_cells " + std::to_string(block_cells));
+  return okStatus();
+}
+
 StatusOr<std::vector<const CellContent*>> cellsByMaskIndex(const CellKey& origin, int block_cells,
                                                            std::span<const CellContent> cells) {
   if (block_cells < 1 || block_cells > kMaxBlockCells)

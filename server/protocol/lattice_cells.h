@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <optional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "core/cell_key.h"
@@ -43,6 +44,11 @@ Eigen::Vector3f latticePosition(const Lattice3& q, double step_m);
 // has none). InvalidArgument for a cell outside the block or named twice.
 StatusOr<std::vector<const CellContent*>> cellsByMaskIndex(const CellKey& origin, int block_cells,
                                                            std::span<const CellContent> cells);
+
+// DataLoss naming `code` ("lattice polygon chunk", ...) when a chunk's lattice step is not
+// positive, its cell_steps outside [1, max_cell_steps] or its block_cells out of range.
+Status checkLatticeChunk(const std::string& code, double step_m, uint32_t cell_steps,
+                         uint32_t max_cell_steps, int block_cells);
 
 inline CellKey cellAtMaskIndex(const CellKey& origin, int block_cells, int i) {
   const int n = block_cells;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <array>
-#include <cmath>
 
 #include "protocol/range_coder.h"
 
@@ -238,13 +237,10 @@ StatusOr<std::string> encodeLatticePoints(const CellKey& block_origin, int block
 StatusOr<LatticeDecoded> decodeLatticePoints(std::string_view code, const CellKey& block_origin,
                                              int block_cells, double step_m, uint32_t cell_steps,
                                              uint32_t point_count) {
-  if (!(step_m > 0) || !std::isfinite(step_m))
-    return dataLoss("lattice point chunk has no positive quantisation step");
-  if (cell_steps < 1 || cell_steps > kMaxPointCellSteps)
-    return dataLoss("lattice point chunk has cell_steps " + std::to_string(cell_steps) +
-                    ", outside [1, " + std::to_string(kMaxPointCellSteps) + "]");
-  if (block_cells < 1 || block_cells > kMaxBlockCells)
-    return dataLoss("lattice point chunk has block_cells " + std::to_string(block_cells));
+  if (Status status = checkLatticeChunk("lattice point chunk", step_m, cell_steps,
+                                        kMaxPointCellSteps, block_cells);
+      !status.ok())
+    return status;
   const auto corrupt = [](const std::string& what) {
     return dataLoss("lattice point chunk: " + what);
   };

@@ -3,7 +3,6 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
-#include <cmath>
 #include <optional>
 
 #include "protocol/lattice_cells.h"
@@ -218,13 +217,10 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
 StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const CellKey& block_origin,
                                                int block_cells, double step_m, uint32_t cell_steps,
                                                uint32_t polygon_count) {
-  if (!(step_m > 0) || !std::isfinite(step_m))
-    return dataLoss("lattice polygon chunk has no positive quantisation step");
-  if (cell_steps < 1 || cell_steps > kMaxCellSteps)
-    return dataLoss("lattice polygon chunk has cell_steps " + std::to_string(cell_steps) +
-                    ", outside [1, " + std::to_string(kMaxCellSteps) + "]");
-  if (block_cells < 1 || block_cells > kMaxBlockCells)
-    return dataLoss("lattice polygon chunk has block_cells " + std::to_string(block_cells));
+  if (Status status = checkLatticeChunk("lattice polygon chunk", step_m, cell_steps, kMaxCellSteps,
+                                        block_cells);
+      !status.ok())
+    return status;
   const auto corrupt = [](const std::string& what) {
     return dataLoss("lattice polygon chunk: " + what);
   };
