@@ -22,7 +22,10 @@ PlannerService::PlannerService(planning::RobotProfile robot, planning::PlanningC
       failures_counter_(registry.counter("plan_failures", "plan requests that failed")),
       cache_hits_counter_(
           registry.counter("plan_cache_hits", "plan requests answered by an identical one")),
-      plan_ms_(registry.histogram("plan_ms", "planning time per request (ms)")) {}
+      plan_ms_(registry.histogram("plan_ms", "planning time per request (ms)")),
+      decompose_ms_(registry.histogram(
+          "terrain_decompose_ms", "terrain decomposition time per changed map or footprint (ms)")) {
+}
 
 PlannerService::~PlannerService() { stop(); }
 
@@ -103,7 +106,10 @@ void PlannerService::loop() {
         polygons.push_back(planning::footprintPolygon(stood_on[k].position_W, stood_on[k].theta_rad,
                                                       planner_.robot(), kFootprintIdBase + k));
       }
-      planner_.setTerrain(polygons);
+      {
+        metrics::ScopedTimer timer(decompose_ms_);
+        planner_.setTerrain(polygons);
+      }
       planned_version_ = version;
       planned_footprints_ = stood_on.size();
       decomposed_ = true;

@@ -66,6 +66,7 @@ class PlannerService {
   metrics::Counter& failures_counter_;
   metrics::Counter& cache_hits_counter_;
   metrics::Histogram& plan_ms_;
+  metrics::Histogram& decompose_ms_;
 };
 
 }  // namespace flatland::app

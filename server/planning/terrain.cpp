@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iterator>
-#include <queue>
+#include <unordered_set>
 
 namespace flatland::planning {
 namespace {
@@ -43,10 +43,6 @@ std::vector<Item> groupByColumn(std::vector<Item> items, size_t columns,
 // The plane's normal, turned to point up.
 Eigen::Vector3d upward(const Plane& plane) {
   return plane.normal().z() < 0 ? Eigen::Vector3d(-plane.normal()) : plane.normal();
-}
-
-double cross2(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-  return a.x() * b.y() - a.y() * b.x();
 }
 
 double segmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
@@ -197,21 +193,30 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     }
     int x0, y0, x1, y1;
     if (n.z() >= kSurfaceMinNormalZ) {
-      // The x-y projection keeps the vertex order, reversed when seen from below.
-      const double orientation = p.polygon.plane().normal().z() >= 0 ? 1 : -1;
       const double offset = p.polygon.plane().normal().z() >= 0 ? p.polygon.plane().offset()
                                                                 : -p.polygon.plane().offset();
       cellRange(a, b, x0, y0, x1, y1);
       for (int iy = y0; iy <= y1; ++iy) {
-        for (int ix = x0; ix <= x1; ++ix) {
+        // The convex projection's span along the row through the column centres.
+        const double y = lo.y() + resolution_m * (iy + 0.5);
+        double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
+        for (size_t i = 0; i < xy.size(); ++i) {
+          const Eigen::Vector2d& e0 = xy[i];
+          const Eigen::Vector2d& e1 = xy[(i + 1) % xy.size()];
+          if (y < std::min(e0.y(), e1.y()) || y > std::max(e0.y(), e1.y())) continue;
+          // A horizontal edge's far end is the next edge's start.
+          const double x = e0.y() == e1.y()
+                               ? e0.x()
+                               : e0.x() + (y - e0.y()) * (e1.x() - e0.x()) / (e1.y() - e0.y());
+          x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
+        }
+        if (!(x_lo <= x_hi)) continue;
+        const int from =
+            std::max(x0, static_cast<int>(std::ceil((x_lo - lo.x()) / resolution_m - 0.5)));
+        const int to =
+            std::min(x1, static_cast<int>(std::floor((x_hi - lo.x()) / resolution_m - 0.5)));
+        for (int ix = from; ix <= to; ++ix) {
           const Eigen::Vector2d c = centre(ix, iy);
-          bool inside = true;
-          for (size_t i = 0; i < xy.size() && inside; ++i) {
-            const Eigen::Vector2d& e0 = xy[i];
-            const Eigen::Vector2d& e1 = xy[(i + 1) % xy.size()];
-            inside = orientation * cross2(e1 - e0, c - e0) >= -1e-12;
-          }
-          if (!inside) continue;
           surface_items.push_back(
               {static_cast<uint32_t>(iy * nx + ix), index,
                static_cast<float>(-(n.x() * c.x() + n.y() * c.y() + offset) / n.z())});
@@ -282,98 +287,131 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     }
   }
   offsets[columns] = static_cast<uint32_t>(surfaces.size());
-  out.grid = TerrainGrid(lo, resolution_m, nx, ny, std::move(offsets), std::move(surfaces),
-                         std::move(obstacle_offsets), std::move(obstacles));
-  TerrainGrid& grid = out.grid;
-
-  // Flood fill: neighbouring standable surfaces of one label, within a step, and of one
-  // ceiling class (open sky or not) form a region.
-  struct Node {
-    int ix, iy, s;
-  };
-  std::vector<std::vector<Node>> members;
-  auto sameClass = [](const ColumnSurface& a, const ColumnSurface& b) {
-    return a.label == b.label && std::isinf(a.ceiling_m) == std::isinf(b.ceiling_m);
-  };
+  // Each surface's neighbour in the four adjacent columns: the nearest surface there within
+  // the largest step the robot makes (-1: none). The flood fill, the aggregation and the
+  // adjacency below ask for it, four times per surface each; surfaces are numbered column
+  // by column (the grid's order).
+  const double link_dz_m = std::max(robot.max_step_m, robot.max_stair_rise_m);
   constexpr int kDx[4] = {1, -1, 0, 0}, kDy[4] = {0, 0, 1, -1};
+  std::vector<int32_t> link(4 * surfaces.size(), -1);
+  std::vector<uint32_t> column_of(surfaces.size());
+  std::vector<uint8_t> can_stand(surfaces.size());
   for (int iy = 0; iy < ny; ++iy) {
     for (int ix = 0; ix < nx; ++ix) {
-      auto column = grid.column(ix, iy);
-      for (int s = 0; s < static_cast<int>(column.size()); ++s) {
-        if (column[s].region >= 0 || !standable(column[s], robot)) continue;
-        const int id = static_cast<int>(members.size());
-        members.emplace_back();
-        std::vector<Node> stack{{ix, iy, s}};
-        column[s].region = id;
-        while (!stack.empty()) {
-          const Node node = stack.back();
-          stack.pop_back();
-          members[id].push_back(node);
-          const ColumnSurface& here = grid.column(node.ix, node.iy)[node.s];
-          for (int k = 0; k < 4; ++k) {
-            const int jx = node.ix + kDx[k], jy = node.iy + kDy[k];
-            auto next = grid.column(jx, jy);
-            const int j = grid.surfaceNear(jx, jy, here.z_m, maxStep(robot, here.label));
-            if (j < 0 || next[j].region >= 0 || !standable(next[j], robot) ||
-                !sameClass(here, next[j]))
-              continue;
-            next[j].region = id;
-            stack.push_back({jx, jy, j});
+      const uint32_t c = static_cast<uint32_t>(iy) * nx + ix;
+      for (uint32_t i = offsets[c]; i < offsets[c + 1]; ++i) {
+        column_of[i] = c;
+        can_stand[i] = standable(surfaces[i], robot);
+        for (int k = 0; k < 4; ++k) {
+          const int jx = ix + kDx[k], jy = iy + kDy[k];
+          if (jx < 0 || jy < 0 || jx >= nx || jy >= ny) continue;
+          const uint32_t n = static_cast<uint32_t>(jy) * nx + jx;
+          double best_dz = link_dz_m;  // ties: the higher surface, as surfaceNear
+          for (uint32_t j = offsets[n]; j < offsets[n + 1]; ++j) {
+            const double dz = std::abs(static_cast<double>(surfaces[j].z_m) - surfaces[i].z_m);
+            if (dz <= best_dz) link[4 * i + k] = static_cast<int32_t>(j), best_dz = dz;
           }
         }
       }
     }
   }
+  out.grid = TerrainGrid(lo, resolution_m, nx, ny, std::move(offsets), std::move(surfaces),
+                         std::move(obstacle_offsets), std::move(obstacles));
+  const TerrainGrid& grid = out.grid;
+  const std::span<ColumnSurface> all = out.grid.surfaces();
+  // Surface i's neighbour in direction k if within max_dz_m (at most link_dz_m), or -1.
+  auto near = [&](uint32_t i, int k, double max_dz_m) {
+    const int32_t j = link[4 * i + k];
+    return j >= 0 && std::abs(static_cast<double>(all[j].z_m) - all[i].z_m) <= max_dz_m ? j : -1;
+  };
+
+  // Flood fill: neighbouring standable surfaces of one label, within a step, and of one
+  // ceiling class (open sky or not) form a region; region r's surfaces are
+  // members[member_offsets[r], member_offsets[r + 1]).
+  std::vector<uint32_t> members, member_offsets{0}, stack;
+  members.reserve(all.size());
+  auto sameClass = [](const ColumnSurface& a, const ColumnSurface& b) {
+    return a.label == b.label && std::isinf(a.ceiling_m) == std::isinf(b.ceiling_m);
+  };
+  for (uint32_t seed = 0; seed < all.size(); ++seed) {
+    if (all[seed].region >= 0 || !can_stand[seed]) continue;
+    const int id = static_cast<int>(member_offsets.size() - 1);
+    all[seed].region = id;
+    stack.assign(1, seed);
+    while (!stack.empty()) {
+      const uint32_t i = stack.back();
+      stack.pop_back();
+      members.push_back(i);
+      const ColumnSurface& here = all[i];
+      for (int k = 0; k < 4; ++k) {
+        const int32_t j = near(i, k, maxStep(robot, here.label));
+        if (j < 0 || all[j].region >= 0 || !can_stand[j] || !sameClass(here, all[j])) continue;
+        all[j].region = id;
+        stack.push_back(static_cast<uint32_t>(j));
+      }
+    }
+    member_offsets.push_back(static_cast<uint32_t>(members.size()));
+  }
+  const size_t flooded = member_offsets.size() - 1;
 
   // Aggregation: regions of one label that differ only by their upper surface merge, unless
   // the merged region would cover some column twice.
-  std::vector<int> parent(members.size());
+  std::vector<int> parent(flooded);
   for (size_t i = 0; i < parent.size(); ++i) parent[i] = static_cast<int>(i);
   auto root = [&](int r) {
     while (parent[r] != r) r = parent[r] = parent[parent[r]];
     return r;
   };
-  // The sorted columns of each (aggregated) region, built when a merge first asks.
-  std::vector<std::vector<uint32_t>> columns_of(members.size());
-  auto columnsOf = [&](int r) -> std::vector<uint32_t>& {
-    if (columns_of[r].empty()) {
-      for (const Node& n : members[r]) columns_of[r].push_back(n.iy * nx + n.ix);
-      std::sort(columns_of[r].begin(), columns_of[r].end());
-    }
-    return columns_of[r];
-  };
+  // Each root's flood regions and their surface count.
+  std::vector<std::vector<int>> parts(flooded);
+  std::vector<size_t> part_surfaces(flooded);
+  for (size_t r = 0; r < flooded; ++r) {
+    parts[r].push_back(static_cast<int>(r));
+    part_surfaces[r] = member_offsets[r + 1] - member_offsets[r];
+  }
+  // Root pairs found to overlap: they still do after either grows, so each is tested once
+  // however long their common boundary.
+  std::unordered_set<uint64_t> overlapping;
+  // True if roots a and b have surfaces in one column: the smaller one's columns are looked in.
   auto overlap = [&](int a, int b) {
-    const auto &ca = columnsOf(a), &cb = columnsOf(b);
-    size_t i = 0, j = 0;
-    while (i < ca.size() && j < cb.size()) {
-      if (ca[i] == cb[j]) return true;
-      ca[i] < cb[j] ? ++i : ++j;
+    const uint64_t key = (uint64_t{static_cast<uint32_t>(std::min(a, b))} << 32) |
+                         static_cast<uint32_t>(std::max(a, b));
+    if (overlapping.count(key)) return true;
+    if (part_surfaces[a] > part_surfaces[b]) std::swap(a, b);
+    for (const int part : parts[a]) {
+      for (uint32_t m = member_offsets[part]; m < member_offsets[part + 1]; ++m) {
+        const uint32_t c = column_of[members[m]];
+        for (const ColumnSurface& s :
+             grid.column(static_cast<int>(c % nx), static_cast<int>(c / nx))) {
+          if (s.region >= 0 && root(s.region) == b) {
+            overlapping.insert(key);
+            return true;
+          }
+        }
+      }
     }
     return false;
   };
-  for (size_t r = 0; r < members.size(); ++r) {
-    for (const Node& n : members[r]) {
-      const ColumnSurface& here = grid.column(n.ix, n.iy)[n.s];
+  for (size_t r = 0; r < flooded; ++r) {
+    for (uint32_t m = member_offsets[r]; m < member_offsets[r + 1]; ++m) {
+      const ColumnSurface& here = all[members[m]];
       for (int k = 0; k < 4; ++k) {
-        const int jx = n.ix + kDx[k], jy = n.iy + kDy[k];
-        const int j = grid.surfaceNear(jx, jy, here.z_m, maxStep(robot, here.label));
+        const int32_t j = near(members[m], k, maxStep(robot, here.label));
         if (j < 0) continue;
-        const ColumnSurface& there = grid.column(jx, jy)[j];
+        const ColumnSurface& there = all[j];
         if (there.region < 0 || there.label != here.label) continue;
         const int a = root(static_cast<int>(r)), b = root(there.region);
         if (a == b || overlap(a, b)) continue;
         parent[b] = a;
-        std::vector<uint32_t> merged;
-        std::merge(columns_of[a].begin(), columns_of[a].end(), columns_of[b].begin(),
-                   columns_of[b].end(), std::back_inserter(merged));
-        columns_of[a] = std::move(merged);
-        columns_of[b].clear();
+        parts[a].insert(parts[a].end(), parts[b].begin(), parts[b].end());
+        parts[b].clear();
+        part_surfaces[a] += part_surfaces[b];
       }
     }
   }
   // Dense ids for the aggregated regions, statistics and adjacency.
-  std::vector<int> dense(members.size(), -1);
-  for (size_t r = 0; r < members.size(); ++r) {
+  std::vector<int> dense(flooded, -1);
+  for (size_t r = 0; r < flooded; ++r) {
     const int top = root(static_cast<int>(r));
     if (dense[top] < 0) {
       dense[top] = static_cast<int>(out.regions.size());
@@ -384,15 +422,16 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     }
   }
   const double cell_area = resolution_m * resolution_m;
-  for (size_t r = 0; r < members.size(); ++r) {
+  for (size_t r = 0; r < flooded; ++r) {
     Region& region = out.regions[dense[root(static_cast<int>(r))]];
-    for (const Node& n : members[r]) {
-      ColumnSurface& s = grid.column(n.ix, n.iy)[n.s];
+    for (uint32_t m = member_offsets[r]; m < member_offsets[r + 1]; ++m) {
+      ColumnSurface& s = all[members[m]];
+      const Eigen::Vector2d c = centre(column_of[members[m]] % nx, column_of[members[m]] / nx);
       s.region = region.id;
       region.label = s.label;
       region.under_ceiling = region.under_ceiling || !std::isinf(s.ceiling_m);
       region.cells += 1;
-      region.centroid_W += Eigen::Vector3d(centre(n.ix, n.iy).x(), centre(n.ix, n.iy).y(), s.z_m);
+      region.centroid_W += Eigen::Vector3d(c.x(), c.y(), s.z_m);
       region.min_z_m = std::min(region.min_z_m, static_cast<double>(s.z_m));
       region.max_z_m = std::max(region.max_z_m, static_cast<double>(s.z_m));
     }
@@ -401,23 +440,26 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     region.area_m2 = region.cells * cell_area;
     region.centroid_W /= static_cast<double>(std::max<size_t>(region.cells, 1));
   }
-  for (int iy = 0; iy < ny; ++iy) {
-    for (int ix = 0; ix < nx; ++ix) {
-      for (const ColumnSurface& here : grid.column(ix, iy)) {
-        if (here.region < 0) continue;
-        for (int k = 0; k < 4; ++k) {
-          const auto next = neighbourAcrossGap(grid, robot, ix, iy, kDx[k], kDy[k], here.z_m,
-                                               robot.max_stair_rise_m, kMaxGapCells);
-          if (!next) continue;
-          const int other = grid.column(next->cell.ix, next->cell.iy)[next->index].region;
-          if (other < 0 || other == here.region) continue;
-          auto& list = out.regions[here.region].neighbours;
-          if (std::find(list.begin(), list.end(), other) == list.end()) list.push_back(other);
-          auto& back = out.regions[other].neighbours;
-          if (std::find(back.begin(), back.end(), here.region) == back.end())
-            back.push_back(here.region);
-        }
+  for (uint32_t i = 0; i < all.size(); ++i) {
+    const ColumnSurface& here = all[i];
+    if (here.region < 0) continue;
+    for (int k = 0; k < 4; ++k) {
+      // The adjacent column's surface when the robot can stand on it (most), else across a gap.
+      int other = -1;
+      if (const int32_t j = near(i, k, robot.max_stair_rise_m); j >= 0 && can_stand[j]) {
+        other = all[j].region;
+      } else if (const auto next =
+                     neighbourAcrossGap(grid, robot, static_cast<int>(column_of[i] % nx),
+                                        static_cast<int>(column_of[i] / nx), kDx[k], kDy[k],
+                                        here.z_m, robot.max_stair_rise_m, kMaxGapCells)) {
+        other = grid.column(next->cell.ix, next->cell.iy)[next->index].region;
       }
+      if (other < 0 || other == here.region) continue;
+      auto& list = out.regions[here.region].neighbours;
+      if (std::find(list.begin(), list.end(), other) == list.end()) list.push_back(other);
+      auto& back = out.regions[other].neighbours;
+      if (std::find(back.begin(), back.end(), here.region) == back.end())
+        back.push_back(here.region);
     }
   }
   for (Region& region : out.regions) std::sort(region.neighbours.begin(), region.neighbours.end());

@@ -91,6 +91,9 @@ class TerrainGrid {
   // Index in column(ix, iy) of the surface nearest to height z within `tolerance_m`, or -1.
   int surfaceNear(int ix, int iy, double z_m, double tolerance_m) const;
   size_t surfaceCount() const { return surfaces_.size(); }
+  // Every surface, column after column (ix fastest).
+  std::span<const ColumnSurface> surfaces() const { return surfaces_; }
+  std::span<ColumnSurface> surfaces() { return surfaces_; }
 
  private:
   Eigen::Vector2d origin_m_ = Eigen::Vector2d::Zero();  // min corner

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -31,8 +32,8 @@ using Clock = std::chrono::steady_clock;
 namespace v1 = flatland::v1;
 
 constexpr int kViewers = 50;
-constexpr int kLaps = 1;     // about 960 frames: a minute of mapping on 2 cores
-constexpr int kRepeats = 2;  // rounds of every kind of load
+constexpr int kLaps = 1;           // about 960 frames: a minute of mapping on 2 cores
+constexpr int kDefaultRounds = 2;  // rounds of every kind of load
 
 // The loop world, kLaps times round.
 std::string writeWorlds() {
@@ -113,13 +114,14 @@ class ThreadCpu {
 
 // What runs beside the server: viewers (and the slow client), the controller, both or none.
 struct Load {
+  const char* key;  // as --loads names it
   const char* name;
   bool viewers, controller;
 };
-constexpr Load kLoads[] = {{"no load", false, false},
-                           {"50 viewers + slow client", true, false},
-                           {"controller", false, true},
-                           {"50 viewers + slow client + controller", true, true}};
+constexpr Load kLoads[] = {{"none", "no load", false, false},
+                           {"viewers", "50 viewers + slow client", true, false},
+                           {"controller", "controller", false, true},
+                           {"both", "50 viewers + slow client + controller", true, true}};
 
 struct Run {
   const Load* load = nullptr;
@@ -132,7 +134,17 @@ struct Run {
   int64_t slow_dropped = 0, viewers_lost = 0;
   std::map<std::string, double> server_cpu_s;
   double load_process_cpu_s = 0;  // viewers, controller and this benchmark's polling
+  // The planner's own accounts (wall ms, from /metrics): plans searched, answered from its
+  // cache, and terrain decompositions.
+  double plans = 0, plan_ms = 0, plan_cache_hits = 0, decompositions = 0, decompose_ms = 0;
 };
+
+// A sample's value in Prometheus text, 0 when absent.
+double metricValue(const std::string& metrics, const std::string& sample) {
+  std::smatch m;
+  if (!std::regex_search(metrics, m, std::regex("\\n" + sample + " ([0-9.e+-]+)"))) return 0;
+  return std::stod(m[1]);
+}
 
 std::vector<ViewerSwarm::Spec> mixedViewers() {
   std::vector<ViewerSwarm::Spec> specs;
@@ -208,6 +220,12 @@ Run run(const std::string& worlds, const Load& load) {
   cpu.poll();
   r.server_cpu_s = cpu.byName();
   r.load_process_cpu_s = cpuSeconds("/proc/self/stat") - load_cpu_at_start_s;
+  const std::string metrics = server.get("/metrics");
+  r.plans = metricValue(metrics, "flatland_plan_ms_count");
+  r.plan_ms = metricValue(metrics, "flatland_plan_ms_sum");
+  r.plan_cache_hits = metricValue(metrics, "flatland_plan_cache_hits_total");
+  r.decompositions = metricValue(metrics, "flatland_terrain_decompose_ms_count");
+  r.decompose_ms = metricValue(metrics, "flatland_terrain_decompose_ms_sum");
   if (swarm) {
     const std::vector<uint64_t> end = swarm->bytesPerViewer();
     const double window_s =
@@ -228,11 +246,8 @@ Run run(const std::string& worlds, const Load& load) {
       r.budget_ratio_min = std::min(r.budget_ratio_min, ratio);
       r.budget_ratio_max = std::max(r.budget_ratio_max, ratio);
     }
-    const std::string metrics = server.get("/metrics");
-    std::smatch m;
-    if (std::regex_search(metrics, m,
-                          std::regex("\\nflatland_ws_slow_clients_dropped_total (\\d+)")))
-      r.slow_dropped = std::stoll(m[1]);
+    r.slow_dropped =
+        static_cast<int64_t>(metricValue(metrics, "flatland_ws_slow_clients_dropped_total"));
     swarm->stop();
   }
   server.stop();
@@ -272,19 +287,65 @@ void printCpuTable(const std::vector<Run>& runs) {
   }
 }
 
+// The planner's accounts per run that had a controller: what its thread's CPU went to.
+void printPlannerTable(const std::vector<Run>& runs) {
+  if (std::none_of(runs.begin(), runs.end(), [](const Run& r) { return r.load->controller; }))
+    return;
+  std::printf(
+      "\nThe planner, wall ms (from /metrics)\n\n| load | plans searched | mean ms | answered "
+      "from the cache | decompositions | mean ms | search / decomposition ms per frame |\n"
+      "|---|---|---|---|---|---|---|\n");
+  for (const Run& r : runs) {
+    if (!r.load->controller) continue;
+    const double frames = static_cast<double>(std::max<int64_t>(1, r.frames));
+    std::printf("| %s | %.0f | %.1f | %.0f | %.0f | %.1f | %.1f / %.1f |\n", r.load->name, r.plans,
+                r.plan_ms / std::max(1.0, r.plans), r.plan_cache_hits, r.decompositions,
+                r.decompose_ms / std::max(1.0, r.decompositions), r.plan_ms / frames,
+                r.decompose_ms / frames);
+  }
+}
+
 }  // namespace
 
-int main() {
+int main(int argc, char** argv) {
+  // bench_load [--loads none,viewers,controller,both] [--rounds N]
+  std::vector<const Load*> loads;
+  int rounds = kDefaultRounds;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg == "--rounds" && i + 1 < argc) {
+      rounds = std::max(1, std::atoi(argv[++i]));
+    } else if (arg == "--loads" && i + 1 < argc) {
+      std::stringstream keys(argv[++i]);
+      for (std::string key; std::getline(keys, key, ',');) {
+        const auto it = std::find_if(std::begin(kLoads), std::end(kLoads),
+                                     [&](const Load& l) { return key == l.key; });
+        if (it == std::end(kLoads)) {
+          std::fprintf(stderr, "bench_load: unknown load '%s' (none, viewers, controller, both)\n",
+                       key.c_str());
+          return 2;
+        }
+        loads.push_back(&*it);
+      }
+    } else {
+      std::fprintf(stderr,
+                   "usage: bench_load [--loads none,viewers,controller,both] [--rounds N]\n");
+      return 2;
+    }
+  }
+  if (loads.empty())
+    for (const Load& load : kLoads) loads.push_back(&load);
   const std::string worlds = writeWorlds();
   std::printf("bench_load: synthetic:loop x%d, as fast as possible, on %u cores\n", kLaps,
               std::thread::hardware_concurrency());
-  // Alternated, kRepeats rounds: this machine's speed drifts by more than the effects measured.
+  // Alternated rounds: this machine's speed drifts by more than the effects measured.
   std::vector<Run> runs;
-  for (int round = 0; round < kRepeats; ++round)
-    for (const Load& load : kLoads) runs.push_back(run(worlds, load));
+  for (int round = 0; round < rounds; ++round)
+    for (const Load* load : loads) runs.push_back(run(worlds, *load));
   std::map<const Load*, double> mean_fps;
-  for (const Run& r : runs) mean_fps[r.load] += r.frames_per_s / kRepeats;
-  const double unloaded_fps = mean_fps[&kLoads[0]];
+  for (const Run& r : runs) mean_fps[r.load] += r.frames_per_s / rounds;
+  // Ratios against no load, when it ran.
+  const double unloaded_fps = mean_fps.count(&kLoads[0]) ? mean_fps[&kLoads[0]] : NAN;
   std::printf(
       "\nLoad: %d viewers (10 unlimited, 20 at 64 kB/s, 20 at 16 kB/s; hybrid, schematic and "
       "actual views) with a slow client that reads nothing, and a controller sending a joystick "
@@ -293,7 +354,7 @@ int main() {
       "the end MB | teleop to plan p50 ms | p95 ms | budgeted viewers: received / budget | "
       "unlimited viewers: least MB | viewers lost | slow clients dropped |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n",
-      kViewers, kRepeats);
+      kViewers, rounds);
   for (const Run& r : runs) {
     char budgets[64] = "-", unlimited[32] = "-", p50[32] = "-", p95[32] = "-", lost[16] = "-",
          dropped[16] = "-";
@@ -317,9 +378,10 @@ int main() {
         p50, p95, budgets, unlimited, lost, dropped);
   }
   printCpuTable(runs);
-  std::printf("\nMapping throughput against no load (means of %d runs each):", kRepeats);
-  for (const Load& load : kLoads)
-    std::printf(" %s %.3f;", load.name, mean_fps[&load] / unloaded_fps);
+  printPlannerTable(runs);
+  std::printf("\nMapping throughput against no load (means of %d runs each):", rounds);
+  for (const Load* load : loads)
+    std::printf(" %s %.3f;", load->name, mean_fps[load] / unloaded_fps);
   std::printf("\n");
   std::filesystem::remove_all(worlds);
   return 0;
