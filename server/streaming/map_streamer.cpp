@@ -37,6 +37,46 @@ bool shows(const mapping::MapCell& cell, v1::ViewMode mode,
 constexpr std::array<v1::ViewMode, 3> kViewModes = {v1::VIEW_MODE_SCHEMATIC, v1::VIEW_MODE_ACTUAL,
                                                     v1::VIEW_MODE_HYBRID};
 
+// A cell's polygons by label: hybrid shows them all (kPolygonCell), none (kPointCell: its
+// points instead, as actual does) or some (kMixedCell, only with several polygons a cell).
+enum class CellClass { kPolygonCell, kPointCell, kMixedCell };
+
+CellClass classOf(const mapping::MapCell& cell, const std::vector<Label>& polygon_labels) {
+  bool some = false, all = true;
+  for (const mapping::MapPolygon& polygon : cell.polygons) {
+    const bool shown = polygonShown(polygon, v1::VIEW_MODE_HYBRID, polygon_labels);
+    some = some || shown;
+    all = all && shown;
+  }
+  return !some ? CellClass::kPointCell : all ? CellClass::kPolygonCell : CellClass::kMixedCell;
+}
+
+// The chunks a block is made of: the cells of some classes as one view mode shows them. Every
+// view mode shows each cell in one part, and a part two modes show alike is encoded once.
+struct Part {
+  v1::ViewMode content;         // the mode whose cellContent() the part holds
+  std::array<bool, 3> classes;  // by CellClass
+};
+constexpr std::array<Part, 5> kParts = {{
+    {v1::VIEW_MODE_SCHEMATIC, {true, false, false}},  // 0: schematic and hybrid
+    {v1::VIEW_MODE_SCHEMATIC, {false, true, true}},   // 1: schematic
+    {v1::VIEW_MODE_ACTUAL, {false, true, false}},     // 2: hybrid and actual
+    {v1::VIEW_MODE_ACTUAL, {true, false, true}},      // 3: actual
+    {v1::VIEW_MODE_HYBRID, {false, false, true}},     // 4: hybrid
+}};
+std::vector<int> partsOf(v1::ViewMode mode) {
+  switch (mode) {
+    case v1::VIEW_MODE_SCHEMATIC:
+      return {0, 1};
+    case v1::VIEW_MODE_HYBRID:
+      return {0, 2, 4};
+    case v1::VIEW_MODE_ACTUAL:
+      return {2, 3};
+    default:
+      return {};
+  }
+}
+
 }  // namespace
 
 protocol::CellContent cellContent(const CellKey& key, const mapping::MapCell& cell,
@@ -125,10 +165,14 @@ MapStreamer::Changes MapStreamer::changedBlocks(uint64_t since) const {
 
 StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
     const CellKey& block_key, v1::ViewMode mode) {
+  static_assert(kParts.size() == kPartCount);
   std::vector<CellEntry> cells;
   std::vector<CellKey> keys;
   uint64_t block_version = 0;
   const int mode_index = static_cast<int>(mode);
+  const std::vector<int> parts = partsOf(mode);
+  std::vector<std::shared_ptr<const v1::GeometryChunk>> chunks(parts.size());
+  std::vector<bool> encoded_now(parts.size(), true);
   {
     std::lock_guard lock(mutex_);
     const auto block = blocks_.find(block_key);
@@ -137,40 +181,55 @@ StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
     const auto cached = cache_[mode_index].find(block_key);
     if (cached != cache_[mode_index].end() && cached->second.version == block_version)
       return cached->second.encoded;
+    for (size_t i = 0; i < parts.size(); ++i) {
+      const auto part = parts_[parts[i]].find(block_key);
+      if (part == parts_[parts[i]].end() || part->second.version != block_version) continue;
+      chunks[i] = part->second.chunk;
+      encoded_now[i] = false;
+    }
     keys = block->second.cells;
     for (const CellKey& key : keys) cells.push_back(cells_.at(key));
   }
   // Encode outside the lock: the mapper never waits on a client's encoding work.
-  auto encoded = std::make_shared<EncodedBlock>();
-  std::vector<protocol::CellContent> with_polygons, with_points;
-  for (size_t i = 0; i < keys.size(); ++i) {
-    protocol::CellContent content;
-    if (cells[i].cell) content = cellContent(keys[i], *cells[i].cell, mode, polygon_labels_);
-    if (!content.polygons.empty()) {
-      with_polygons.push_back(std::move(content));
-    } else if (!content.points.empty()) {
-      with_points.push_back(std::move(content));
-    } else {
-      encoded->empty_cells.emplace_back(keys[i], cells[i].hidden_since[mode_index]);
-    }
-  }
   const protocol::CodecOptions options = config_.codecOptions(cell_size_m_);
-  if (!with_polygons.empty()) {
+  for (size_t i = 0; i < parts.size(); ++i) {
+    if (!encoded_now[i]) continue;
+    const Part& part = kParts[parts[i]];
+    std::vector<protocol::CellContent> contents;
+    for (size_t c = 0; c < keys.size(); ++c) {
+      if (!cells[c].cell ||
+          !part.classes[static_cast<int>(classOf(*cells[c].cell, polygon_labels_))])
+        continue;
+      protocol::CellContent content =
+          cellContent(keys[c], *cells[c].cell, part.content, polygon_labels_);
+      if (!content.polygons.empty() || !content.points.empty())
+        contents.push_back(std::move(content));
+    }
+    if (contents.empty()) continue;
+    // Actual shows points; schematic and a mixed cell's hybrid view, polygons.
     auto chunk =
-        protocol::encodePolygonChunk(block_key, config_.chunk_block_cells, with_polygons, options);
+        part.content == v1::VIEW_MODE_ACTUAL
+            ? protocol::encodePointChunk(block_key, config_.chunk_block_cells, contents, options)
+            : protocol::encodePolygonChunk(block_key, config_.chunk_block_cells, contents, options);
     if (!chunk.ok()) return chunk.status();
-    encoded->polygons = chunk->polygon_count();
-    encoded->chunks.push_back(std::move(*chunk));
+    chunks[i] = std::make_shared<const v1::GeometryChunk>(std::move(*chunk));
   }
-  if (!with_points.empty()) {
-    auto chunk =
-        protocol::encodePointChunk(block_key, config_.chunk_block_cells, with_points, options);
-    if (!chunk.ok()) return chunk.status();
-    encoded->points = chunk->point_count();
-    encoded->chunks.push_back(std::move(*chunk));
+  auto encoded = std::make_shared<EncodedBlock>();
+  for (const auto& chunk : chunks) {
+    if (!chunk) continue;
+    encoded->chunks.push_back(chunk);
+    encoded->bytes += chunk->ByteSizeLong();
+    encoded->polygons += chunk->polygon_count();
+    encoded->points += chunk->point_count();
   }
-  for (const v1::GeometryChunk& chunk : encoded->chunks) encoded->bytes += chunk.ByteSizeLong();
+  for (size_t c = 0; c < keys.size(); ++c)
+    if (!cells[c].cell || !cells[c].shown[mode_index])
+      encoded->empty_cells.emplace_back(keys[c], cells[c].hidden_since[mode_index]);
   std::lock_guard lock(mutex_);
+  for (size_t i = 0; i < parts.size(); ++i) {
+    PartEntry& entry = parts_[parts[i]][block_key];
+    if (encoded_now[i] && entry.version <= block_version) entry = {block_version, chunks[i]};
+  }
   CacheEntry& entry = cache_[mode_index][block_key];
   if (entry.version <= block_version) entry = {block_version, encoded};
   return std::shared_ptr<const EncodedBlock>(encoded);
@@ -251,7 +310,7 @@ StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
     if (!encoded.ok()) return encoded.status();
     const MapStreamer::EncodedBlock& b = **encoded;
     if (bytes > 0 && bytes + b.bytes > cap) break;
-    for (const v1::GeometryChunk& chunk : b.chunks) *delta.add_chunks() = chunk;
+    for (const auto& chunk : b.chunks) *delta.add_chunks() = *chunk;
     for (const auto& [key, emptied] : b.empty_cells) {
       if (full_snapshot_pending_ || emptied <= complete_version_) continue;
       v1::CellId* id = delta.add_removed_cells();

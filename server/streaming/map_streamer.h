@@ -1,8 +1,10 @@
 // Map streaming (DESIGN "Data flow and threads"): the mapper publishes the cells each keyframe
 // changed; every client pulls deltas from the version it has, block by block (cubes of
 // `chunk_block_cells` cells, the unit of a geometry chunk), nearest to the robot and its
-// planned path first, under its byte budget. Encoded blocks are cached per view mode, so
-// viewers at the same version share the encoding work. Applying the deltas in order with
+// planned path first, under its byte budget. A block's chunks are cached per block version
+// and shared by every viewer, and by the view modes that show the same cells alike (hybrid
+// shares its polygons with schematic and its points with actual), so each cell's polygons
+// and points are encoded once per version. Applying the deltas in order with
 // protocol::MapReplica reproduces the map.
 #pragma once
 
@@ -59,7 +61,7 @@ class MapStreamer {
   // nothing in that mode now, each with the version it stopped showing anything at (0: never
   // shown).
   struct EncodedBlock {
-    std::vector<v1::GeometryChunk> chunks;
+    std::vector<std::shared_ptr<const v1::GeometryChunk>> chunks;
     std::vector<std::pair<CellKey, uint64_t>> empty_cells;
     size_t bytes = 0;  // serialized size of the chunks
     uint32_t polygons = 0, points = 0;
@@ -87,6 +89,12 @@ class MapStreamer {
     uint64_t version = 0;
     std::shared_ptr<const EncodedBlock> encoded;
   };
+  // One chunk of a block's cells of one kind (see kParts in the .cpp), null when it has none.
+  struct PartEntry {
+    uint64_t version = 0;
+    std::shared_ptr<const v1::GeometryChunk> chunk;
+  };
+  static constexpr int kPartCount = 5;
 
   StreamingConfig config_;
   double cell_size_m_;
@@ -96,6 +104,7 @@ class MapStreamer {
   std::unordered_map<CellKey, CellEntry, CellKeyHash> cells_;
   std::unordered_map<CellKey, BlockEntry, CellKeyHash> blocks_;
   std::array<std::unordered_map<CellKey, CacheEntry, CellKeyHash>, 4> cache_;  // by view mode
+  std::array<std::unordered_map<CellKey, PartEntry, CellKeyHash>, kPartCount> parts_;
 };
 
 // One client's stream (used from that client's strand only): which blocks it still lacks,

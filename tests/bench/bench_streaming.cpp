@@ -11,6 +11,7 @@
 #include <zstd.h>
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -228,6 +229,52 @@ void wireTable(const std::string& name, const mapping::PolygonMap& map) {
   }
 }
 
+// The whole map to one viewer of each view mode, with the default hybrid labels: bytes and
+// chunks per mode, and the encoding time of all three from one streamer (modes that show a
+// cell alike share its chunk) against one streamer per mode (no sharing). Median of 5.
+void viewModes(const std::string& name, const mapping::PolygonMap& map) {
+  constexpr std::array<std::pair<v1::ViewMode, const char*>, 3> kModes = {
+      {{v1::VIEW_MODE_SCHEMATIC, "schematic"},
+       {v1::VIEW_MODE_HYBRID, "hybrid"},
+       {v1::VIEW_MODE_ACTUAL, "actual"}}};
+  auto streamer = [&] {
+    auto s = std::make_unique<streaming::MapStreamer>(
+        streaming::StreamingConfig{}, map.config().cell_size_m,
+        std::vector<Label>{Label::kGround, Label::kLevel});
+    s->publish(map.version(), streaming::changedCells(map, 0));
+    return s;
+  };
+  std::string sizes;
+  auto encode = [&](streaming::MapStreamer& from, v1::ViewMode mode) {
+    streaming::ClientStream client(from, mode, 0, 0, 1 << 30, Clock::now());
+    auto delta = client.next(Clock::now(), {});
+    return delta.ok() && delta->has_value() ? *std::move(*delta) : v1::MapDelta();
+  };
+  std::vector<double> shared_ms, separate_ms;
+  for (int rep = 0; rep < 5; ++rep) {
+    const auto one = streamer();
+    auto start = Clock::now();
+    sizes.clear();
+    for (const auto& [mode, mode_name] : kModes) {
+      const v1::MapDelta delta = encode(*one, mode);
+      sizes += " " + std::string(mode_name) + " " + std::to_string(delta.ByteSizeLong()) + " B (" +
+               std::to_string(delta.chunks_size()) + " chunks);";
+    }
+    shared_ms.push_back(msSince(start));
+    std::array<std::unique_ptr<streaming::MapStreamer>, 3> each = {streamer(), streamer(),
+                                                                   streamer()};
+    start = Clock::now();
+    for (size_t m = 0; m < kModes.size(); ++m) encode(*each[m], kModes[m].first);
+    separate_ms.push_back(msSince(start));
+  }
+  std::sort(shared_ms.begin(), shared_ms.end());
+  std::sort(separate_ms.begin(), separate_ms.end());
+  std::printf(
+      "  %s, the whole map in each view mode:%s encoding all three: %.1f ms shared, %.1f ms "
+      "with a streamer per mode (ratio %.2f)\n",
+      name.c_str(), sizes.c_str(), shared_ms[2], separate_ms[2], shared_ms[2] / separate_ms[2]);
+}
+
 void mappingRate(const std::string& name, const Mapped& mapped) {
   if (mapped.delta_bytes.empty()) return;
   std::vector<size_t> sorted = mapped.delta_bytes;
@@ -311,6 +358,8 @@ int main() {
   if (two_level.map) wireTable("two_level", *two_level.map);
   if (kitchen.map && kitchen.map->polygonCount() > 0) wireTable("7-Scenes dev", *kitchen.map);
   std::printf("\n");
+  if (two_level.map) viewModes("two_level", *two_level.map);
+  if (kitchen.map && kitchen.map->polygonCount() > 0) viewModes("7-Scenes dev", *kitchen.map);
   mappingRate("two_level", two_level);
   mappingRate("7-Scenes dev", kitchen);
   if (flat.map) teleopLatency(*flat.map);
