@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -627,6 +628,106 @@ TEST(MapStreamerTest, HybridModeSendsPolygonsOfTheLabelsAndPointsOfTheRest) {
   std::set<Label> point_labels;
   for (const auto* point : replica.points()) point_labels.insert(point->label);
   EXPECT_TRUE(point_labels.count(Label::kVertical)) << "walls travel as points";
+}
+
+// A hand-made 0.1 m cell: a square polygon of each label (3 cm apart in height, the first
+// best supported) and `surfels` points.
+std::shared_ptr<const mapping::MapCell> handCell(const CellKey& key,
+                                                 const std::vector<Label>& labels, int surfels,
+                                                 uint64_t version, uint64_t& next_id) {
+  auto cell = std::make_shared<mapping::MapCell>();
+  const Eigen::Vector3d corner = key.center(0.1) - Eigen::Vector3d::Constant(0.05);
+  for (size_t i = 0; i < labels.size(); ++i) {
+    const double z = corner.z() + 0.02 + 0.03 * static_cast<double>(i);
+    const std::vector<Eigen::Vector3d> square = {{corner.x() + 0.01, corner.y() + 0.01, z},
+                                                 {corner.x() + 0.09, corner.y() + 0.01, z},
+                                                 {corner.x() + 0.09, corner.y() + 0.09, z},
+                                                 {corner.x() + 0.01, corner.y() + 0.09, z}};
+    cell->polygons.push_back({next_id++,
+                              *ConvexPolygon::fromPoints(
+                                  Plane::throughPoint(Eigen::Vector3d::UnitZ(), square[0]), square),
+                              100 - static_cast<int64_t>(i), labels[i], version, 0});
+  }
+  for (int k = 0; k < surfels; ++k) {
+    mapping::Surfel surfel;
+    surfel.position_W =
+        (corner + Eigen::Vector3d(0.015 + 0.02 * (k % 4), 0.015 + 0.02 * (k / 4 % 4), 0.05))
+            .cast<float>();
+    surfel.color = {100, 150, 200};
+    surfel.count = 1;
+    cell->surfels.push_back(surfel);
+  }
+  cell->version = version;
+  return cell;
+}
+
+TEST(MapStreamerTest, ViewModesShareChunksAndEachShowsItsOwnContent) {
+  const std::vector<Label> walkable = {Label::kGround, Label::kLevel};
+  MapStreamer streamer(StreamingConfig{}, 0.1, walkable);
+  uint64_t id = 1;
+  // One block: a ground cell, a wall, a cell with a ground and a wall polygon, one with points
+  // only and one with a polygon only.
+  const CellKey ground{0, 0, 0}, wall{1, 0, 0}, mixed{2, 0, 0}, bare{3, 0, 0}, flat{4, 0, 0};
+  std::map<CellKey, std::shared_ptr<const mapping::MapCell>> cells = {
+      {ground, handCell(ground, {Label::kGround}, 8, 1, id)},
+      {wall, handCell(wall, {Label::kVertical}, 8, 1, id)},
+      {mixed, handCell(mixed, {Label::kGround, Label::kVertical}, 8, 1, id)},
+      {bare, handCell(bare, {}, 8, 1, id)},
+      {flat, handCell(flat, {Label::kLevel}, 0, 1, id)}};
+  auto publish = [&](uint64_t version) {
+    streamer.publish(version, std::vector<CellChange>(cells.begin(), cells.end()));
+  };
+  publish(1);
+  const std::array<v1::ViewMode, 3> modes = {v1::VIEW_MODE_SCHEMATIC, v1::VIEW_MODE_HYBRID,
+                                             v1::VIEW_MODE_ACTUAL};
+  std::vector<std::unique_ptr<ClientStream>> clients;
+  for (const v1::ViewMode mode : modes)
+    clients.push_back(std::make_unique<ClientStream>(streamer, mode, 0, 0, 1 << 20, Clock::now()));
+  std::array<protocol::MapReplica, 3> replicas;
+  // Each replica holds exactly what its mode shows of every cell: no cell twice, none stale.
+  auto expectExact = [&](const std::string& when) {
+    for (size_t m = 0; m < modes.size(); ++m) {
+      drain(*clients[m], replicas[m], nullptr);
+      size_t polygons = 0, points = 0, shown = 0;
+      for (const auto& [key, cell] : cells) {
+        if (!cell) continue;
+        const protocol::CellContent content = cellContent(key, *cell, modes[m], walkable);
+        polygons += content.polygons.size();
+        points += content.points.size();
+        shown += content.polygons.empty() && content.points.empty() ? 0 : 1;
+      }
+      EXPECT_EQ(replicas[m].polygons().size(), polygons) << when << ", view mode " << modes[m];
+      EXPECT_EQ(replicas[m].points().size(), points) << when << ", view mode " << modes[m];
+      EXPECT_EQ(replicas[m].cellCount(), shown) << when << ", view mode " << modes[m];
+    }
+  };
+  expectExact("first version");
+  // Hybrid: the polygon-label cells' chunk is schematic's, the point cells' chunk actual's,
+  // and the mixed cell (its ground polygon only) a chunk of its own.
+  auto chunksOf = [&](v1::ViewMode mode) {
+    auto block = streamer.block(streamer.blockOf(ground), mode);
+    EXPECT_TRUE(block.ok()) << block.status().toString();
+    return block.ok() ? (*block)->chunks : decltype((*block)->chunks){};
+  };
+  const auto schematic = chunksOf(v1::VIEW_MODE_SCHEMATIC), hybrid = chunksOf(v1::VIEW_MODE_HYBRID),
+             actual = chunksOf(v1::VIEW_MODE_ACTUAL);
+  auto shared = [](const auto& a, const auto& b) {
+    return std::count_if(a.begin(), a.end(), [&](const auto& chunk) {
+      return std::find(b.begin(), b.end(), chunk) != b.end();
+    });
+  };
+  EXPECT_EQ(hybrid.size(), 3u);
+  EXPECT_EQ(shared(hybrid, schematic), 1);
+  EXPECT_EQ(shared(hybrid, actual), 1);
+  EXPECT_EQ(shared(schematic, actual), 0);
+
+  // The mixed cell loses its wall polygon, the wall becomes ground, the bare cell empties.
+  cells[mixed] = handCell(mixed, {Label::kGround}, 8, 2, id);
+  cells[wall] = handCell(wall, {Label::kGround}, 8, 2, id);
+  cells[bare] = nullptr;
+  publish(2);
+  expectExact("second version");
+  EXPECT_EQ(chunksOf(v1::VIEW_MODE_HYBRID).size(), 1u) << "every cell left shows polygons";
 }
 
 TEST(MapStreamerTest, ByteBudgetIsHonouredWithinTenPercentAndNearestBlocksComeFirst) {
