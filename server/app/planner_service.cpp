@@ -99,8 +99,15 @@ void PlannerService::loop() {
       (*job)->done(failedPrecondition("plan: there is no map yet"));
       continue;
     }
-    // Re-decompose when the map or the ground stood on changed.
-    if (version != planned_version_ || stood_on.size() != planned_footprints_ || !decomposed_) {
+    // Re-decompose when the map changed, or when the robot stands off the terrain decomposed
+    // and the ground it has stood on since would help (the footprints of a robot on known
+    // terrain join at the next map change: a walk would otherwise re-decompose every 10 cm).
+    const bool map_changed = version != planned_version_ || !decomposed_;
+    const bool needs_footprints =
+        stood_on.size() != planned_footprints_ &&
+        planner_.terrain().regionAt(request.start.position_W, planner_.robot().max_stair_rise_m) <
+            0;
+    if (map_changed || needs_footprints) {
       std::vector<planning::TerrainPolygon> polygons = *terrain;
       for (size_t k = 0; k < stood_on.size(); ++k) {
         polygons.push_back(planning::footprintPolygon(stood_on[k].position_W, stood_on[k].theta_rad,

@@ -1,10 +1,11 @@
 // The planner thread of flatland-server (DESIGN "Data flow and threads"): plans requests from
 // the HTTP API (and later the WebSocket teleop) on the newest map the mapper published, from
 // the robot's pose. The terrain includes the footprints of the poses the robot has stood on,
-// which its own cameras never see; it is decomposed again only when the map or those poses
-// changed. Requests queue (bounded); a full queue is refused. An identical request on the same
-// terrain gets the same answer (the last few plans are kept), so every client asking the same
-// question, over REST or WebSocket, sees the same plan.
+// which its own cameras never see; it is decomposed again only when the map changed, or the
+// robot stands off the decomposed terrain on ground it has stood on since. Requests queue
+// (bounded); a full queue is refused. An identical request on the same terrain gets the same answer
+// (the last few plans are kept), so every client asking the same question, over REST or WebSocket,
+// sees the same plan.
 #pragma once
 
 #include <functional>
