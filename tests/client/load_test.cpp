@@ -35,12 +35,14 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
                        {"--set", "source.realtime=false", "--set", "service.control_token=driver",
                         "--set", "service.max_write_stall_ms=2000"});
   ASSERT_GT(server.port(), 0) << "the server did not start";
-  // The whole map: about 135 kB in hybrid view, 2x what the highest budget takes in the 11 s
-  // measured, so that every budgeted viewer always has map left to receive.
+  // The whole map: about 135 kB in hybrid view, more than the highest budget takes in the
+  // 21 s measured, so that every budgeted viewer always has map left to receive. 20 s: a
+  // budget is kept over whole blocks (up to about 6 kB), whose granularity is 10 % of a 6 kB/s
+  // budget over 10 s.
   ASSERT_EQ(server.waitForFrames(781), 781);
 
   std::vector<ViewerSwarm::Spec> specs;
-  for (uint64_t budget : {1500, 3000, 6000})
+  for (uint64_t budget : {1500, 3000, 4500})
     for (int i = 0; i < 6; ++i) specs.push_back({budget, v1::VIEW_MODE_HYBRID, true});
   specs.push_back({0, v1::VIEW_MODE_SCHEMATIC, true});
   specs.push_back({0, v1::VIEW_MODE_HYBRID, true});
@@ -57,7 +59,7 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
   std::this_thread::sleep_for(1s);  // every viewer subscribed and past its first message
   const std::vector<uint64_t> before = swarm.bytesPerViewer();
   const auto start = std::chrono::steady_clock::now();
-  for (int i = 0; std::chrono::steady_clock::now() - start < 10s; ++i) {
+  for (int i = 0; std::chrono::steady_clock::now() - start < 20s; ++i) {
     command.set_direction_rad(0.3 * std::sin(0.5 * i));  // a joystick swaying left and right
     const auto sent = std::chrono::steady_clock::now();
     auto plan = (*driver)->teleop(command, 10s);
@@ -98,7 +100,7 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
   }
   EXPECT_EQ(dropped, 1) << "the slow client is dropped, and only it";
   std::sort(latency_ms.begin(), latency_ms.end());
-  ASSERT_GE(latency_ms.size(), 40u);  // 5 a second for 10 s, each answered
+  ASSERT_GE(latency_ms.size(), 80u);  // 5 a second for 20 s, each answered
   std::printf("%zu teleop commands: plan latency p50 %.1f ms, p95 %.1f ms\n", latency_ms.size(),
               latency_ms[latency_ms.size() / 2], latency_ms[latency_ms.size() * 95 / 100]);
   EXPECT_EQ(server.stop(), 0);
