@@ -24,8 +24,8 @@ PlannerService::PlannerService(planning::RobotProfile robot, planning::PlanningC
           registry.counter("plan_cache_hits", "plan requests answered by an identical one")),
       plan_ms_(registry.histogram("plan_ms", "planning time per request (ms)")),
       decompose_ms_(registry.histogram(
-          "terrain_decompose_ms", "terrain decomposition time per changed map or footprint (ms)")) {
-}
+          "terrain_decompose_ms",
+          "terrain decomposition time per map change, or robot off the known terrain (ms)")) {}
 
 PlannerService::~PlannerService() { stop(); }
 

@@ -223,7 +223,7 @@ StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
     encoded->points += chunk->point_count();
   }
   for (size_t c = 0; c < keys.size(); ++c)
-    if (!cells[c].cell || !cells[c].shown[mode_index])
+    if (!cells[c].shown[mode_index])
       encoded->empty_cells.emplace_back(keys[c], cells[c].hidden_since[mode_index]);
   std::lock_guard lock(mutex_);
   for (size_t i = 0; i < parts.size(); ++i) {
