@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <map>
 #include <string>
 
@@ -107,9 +108,16 @@ StatusOr<CellKey> blockOrigin(const v1::GeometryChunk& chunk) {
   if (n < 1 || n > kMaxBlockCells)
     return dataLoss("geometry chunk has block_cells " + std::to_string(chunk.block_cells()) +
                     ", outside [1, " + std::to_string(kMaxBlockCells) + "]");
-  const CellKey origin{chunk.block().x() * n, chunk.block().y() * n, chunk.block().z() * n};
-  if (!origin.inPackableRange()) return dataLoss("geometry chunk's block is out of range");
-  return origin;
+  // In 64 bits: a hostile block coordinate times n overflows 32. Every cell of the block,
+  // not only its first, must be in range.
+  const auto inRange = [n](int64_t block) {
+    return std::abs(block * n) <= CellKey::kMaxAbsCoordinate &&
+           std::abs(block * n + n - 1) <= CellKey::kMaxAbsCoordinate;
+  };
+  const v1::CellId& block = chunk.block();
+  if (!inRange(block.x()) || !inRange(block.y()) || !inRange(block.z()))
+    return dataLoss("geometry chunk's block is out of range");
+  return CellKey{block.x() * n, block.y() * n, block.z() * n};
 }
 
 StatusOr<std::vector<CellKey>> maskedCells(const v1::GeometryChunk& chunk, const CellKey& origin) {

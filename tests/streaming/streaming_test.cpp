@@ -152,6 +152,14 @@ TEST_P(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
   big_block.set_block_cells(9);
   EXPECT_NE(protocol::decodeChunk(big_block).status().message().find("block_cells 9"),
             std::string::npos);
+  // Block keys whose cells overflow 32 bits, or whose last cell leaves the packable range.
+  for (const int32_t block_x : {1 << 30, -(1 << 30), (CellKey::kMaxAbsCoordinate + 1) / 4}) {
+    v1::GeometryChunk far_block = *chunk;
+    far_block.mutable_block()->set_x(block_x);
+    EXPECT_NE(protocol::decodeChunk(far_block).status().message().find("block is out of range"),
+              std::string::npos)
+        << block_x;
+  }
   if (GetParam() == protocol::PolygonCodec::kDraco) {
     v1::GeometryChunk short_mask = *chunk;
     short_mask.set_cell_mask("\x01");
