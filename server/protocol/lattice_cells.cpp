@@ -25,6 +25,11 @@ Status checkLatticeChunk(const std::string& code, double step_m, uint32_t cell_s
                          uint32_t max_cell_steps, int block_cells) {
   if (!(step_m > 0) || !std::isfinite(step_m))
     return dataLoss(code + " has no positive quantisation step");
+  // No map is quantised coarser than a metre; coarser steps times lattice coordinates of up
+  // to 2^31 would leave the range of float.
+  if (step_m > kMaxLatticeStep_m)
+    return dataLoss(code + " has a quantisation step of " + std::to_string(step_m) + " m, over " +
+                    std::to_string(kMaxLatticeStep_m) + " m");
   if (cell_steps < 1 || cell_steps > max_cell_steps)
     return dataLoss(code + " has cell_steps " + std::to_string(cell_steps) + ", outside [1, " +
                     std::to_string(max_cell_steps) + "]");

@@ -22,6 +22,7 @@ namespace flatland::protocol {
 // Lattice coordinates stay within +-2^31 so the browser's doubles hold them and their products
 // exactly.
 inline constexpr int64_t kMaxLattice = int64_t{1} << 31;
+inline constexpr double kMaxLatticeStep_m = 1.0;
 // Lattice steps per cell edge the codes accept.
 inline constexpr uint32_t kMaxCellSteps = 1024;
 

@@ -175,6 +175,10 @@ TEST_P(GeometryCodecTest, BadGeometryAndCorruptChunksAreNamed) {
     masked.set_cell_mask("\x01");
     EXPECT_NE(protocol::decodeChunk(masked).status().message().find("carries a cell mask"),
               std::string::npos);
+    v1::GeometryChunk coarse = *chunk;  // its vertices would overflow float
+    coarse.set_quantisation_m(5e37f);
+    EXPECT_NE(protocol::decodeChunk(coarse).status().message().find("quantisation step of"),
+              std::string::npos);
   }
   cell.key = {5, 0, 0};
   EXPECT_NE(protocol::encodePolygonChunk({0, 0, 0}, 4, {&cell, 1}, options)
