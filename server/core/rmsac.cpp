@@ -7,6 +7,15 @@
 
 namespace flatland {
 
+namespace {
+
+// Least-squares passes at most, each on the inliers of the one before (Chum, Matas and
+// Kittler's local optimisation): a noisy cell's first fit, tilted, has the wrong inliers.
+constexpr int kRefinePasses = 3;
+const double kSettledCos = std::cos(0.5 * M_PI / 180);  // a pass turned the normal under 0.5 deg
+
+}  // namespace
+
 RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier_m, int iterations,
                           bool pretest, std::mt19937& rng) {
   RmsacResult best;
@@ -61,32 +70,41 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   if (!std::isfinite(best_cost)) return best;
 
   // Least-squares refinement on the inliers, then the final inlier set.
+  std::vector<uint32_t> inliers;
+  inliers.reserve(n);
   auto collect = [&](const Eigen::Vector3f& normal, float offset) {
-    std::vector<uint32_t> idx;
+    inliers.clear();
     for (uint32_t i = 0; i < n; ++i) {
-      if (std::abs(normal.dot(points[i]) + offset) < threshold) idx.push_back(i);
+      if (std::abs(normal.dot(points[i]) + offset) < threshold) inliers.push_back(i);
     }
-    return idx;
   };
-  std::vector<uint32_t> inliers = collect(best_normal, best_offset);
-  if (inliers.size() >= 3) {
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (uint32_t i : inliers) mean += points[i].cast<double>();
-    mean /= static_cast<double>(inliers.size());
-    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+  collect(best_normal, best_offset);
+  for (int pass = 0; pass < kRefinePasses && inliers.size() >= 3; ++pass) {
+    const Eigen::Vector3d normal_before = best_normal.cast<double>();
+    // One pass over the moments, about the first inlier to keep them well conditioned.
+    const Eigen::Vector3d origin = points[inliers.front()].cast<double>();
+    double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
     for (uint32_t i : inliers) {
-      const Eigen::Vector3d d = points[i].cast<double>() - mean;
-      cov += d * d.transpose();
+      const Eigen::Vector3d d = points[i].cast<double>() - origin;
+      sum += d;
+      xx += d.x() * d.x(), xy += d.x() * d.y(), xz += d.x() * d.z();
+      yy += d.y() * d.y(), yz += d.y() * d.z(), zz += d.z() * d.z();
     }
+    const double count = static_cast<double>(inliers.size());
+    const Eigen::Vector3d mean = origin + sum / count;
+    Eigen::Matrix3d moment;
+    moment << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+    const Eigen::Matrix3d cov = (moment - sum * sum.transpose() / count) / count;
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
-    best.minor_spread_m = std::sqrt(std::max(0.0, solver.eigenvalues()(1) / inliers.size()));
-    if (solver.eigenvalues()(1) > 1e-12 * std::max(1.0, solver.eigenvalues()(2))) {
-      Eigen::Vector3d normal = solver.eigenvectors().col(0);
-      if (normal.dot(best_normal.cast<double>()) < 0) normal = -normal;
-      best_normal = normal.cast<float>();
-      best_offset = static_cast<float>(-normal.dot(mean));
-      inliers = collect(best_normal, best_offset);
-    }
+    best.minor_spread_m = std::sqrt(std::max(0.0, solver.eigenvalues()(1)));
+    if (!(solver.eigenvalues()(1) > 1e-12 * std::max(1.0, solver.eigenvalues()(2)))) break;
+    Eigen::Vector3d normal = solver.eigenvectors().col(0);
+    if (normal.dot(normal_before) < 0) normal = -normal;
+    best_normal = normal.cast<float>();
+    best_offset = static_cast<float>(-normal.dot(mean));
+    collect(best_normal, best_offset);
+    if (normal.dot(normal_before) > kSettledCos) break;
   }
   best.found = inliers.size() >= 3;
   best.normal = best_normal.cast<double>();

@@ -20,8 +20,8 @@ struct RmsacResult {
 };
 
 // A hypothesis is scored on all points only if one random point is an inlier; the winner is
-// refined by least squares on its inliers. Stops early once an all-inlier sample has been
-// drawn with 99% probability.
+// refined by least squares on its inliers, and again on the new inliers until the normal
+// settles. Stops early once an all-inlier sample has been drawn with 99% probability.
 RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier_m, int iterations,
                           bool pretest, std::mt19937& rng);
 

@@ -20,7 +20,7 @@ namespace flatland::mapping {
 struct LocalPolygon {
   CellKey cell;
   ConvexPolygon polygon;  // in W
-  int64_t support = 0;    // inlier count
+  int64_t support = 0;    // inlier count (of the inliers that count, see CellDecomposition)
 };
 
 // The points of one keyframe grouped by cell, in flat arrays: points_W sorted by cell key,
@@ -30,11 +30,16 @@ struct CellDecomposition {
   std::vector<uint32_t> offsets;
   std::vector<Eigen::Vector3f> points_W;
   std::vector<Rgb8> colors;  // parallel to points_W, empty when the cloud has none
+  // Parallel to points_W, empty when every point counts: 1 where a point counts towards a
+  // polygon's support. Pixels taken between the subsampling grid's (to fit far planes) do
+  // not, so that support measures area at one sampling density, near or far.
+  std::vector<uint8_t> counted;
 };
 
-// Groups finite points into cells (non-finite ones are skipped).
+// Groups finite points into cells (non-finite ones are skipped); `counted` is empty or one
+// flag per point.
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
-                            double cell_size_m);
+                            double cell_size_m, std::span<const uint8_t> counted = {});
 
 class LocalModelBuilder {
  public:

@@ -43,8 +43,9 @@ Status HybridConfig::validate() const {
 Status MappingConfig::validate() const {
   return firstError(
       {requirePositive("cell_size_m", cell_size_m), requirePositive("max_range_m", max_range_m),
-       requireInRange("point_stride", point_stride, 1, 16), requireInRange("n_min", n_min, 3, 1e6),
-       requireInRange("n_poly", n_poly, 1, 16),
+       requireInRange("point_stride", point_stride, 1, 16),
+       requireNonNegative("densify_below_points", densify_below_points),
+       requireInRange("n_min", n_min, 3, 1e6), requireInRange("n_poly", n_poly, 1, 16),
        requirePositive("rmsac_iterations", rmsac_iterations),
        requirePositive("rmsac_inlier_m", rmsac_inlier_m),
        requireNonNegative("min_polygon_width_m", min_polygon_width_m),

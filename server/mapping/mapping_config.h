@@ -64,6 +64,7 @@ struct MappingConfig {
   double cell_size_m = 0.1;              // grid-aligned octree leaf (section 5.1)
   double max_range_m = 3.0;              // farther points are too noisy to map
   int point_stride = 2;                  // organized clouds: every n-th row and column
+  int densify_below_points = 64;         // ... and every point of cells with fewer, 0: never
   int n_min = 5;                         // Algorithm 1: minimum points per cell
   int n_poly = 1;                        // Algorithm 1: planes per cell
   int rmsac_iterations = 50;             // Algorithm 1
@@ -84,6 +85,7 @@ struct MappingConfig {
     f("cell_size_m", cell_size_m);
     f("max_range_m", max_range_m);
     f("point_stride", point_stride);
+    f("densify_below_points", densify_below_points);
     f("n_min", n_min);
     f("n_poly", n_poly);
     f("rmsac_iterations", rmsac_iterations);

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <unordered_set>
 
+#include "core/flat_index.h"
+
 namespace flatland::mapping {
 namespace {
 
@@ -47,31 +49,74 @@ void PolygonMap::touch(const CellKey& key, MapCell& cell) {
   change_log_.emplace_back(version_, key);
 }
 
-UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
-  ++version_;
-  UpdateStats stats;
-  std::vector<Eigen::Vector3f> points_W;
-  points_W.reserve(keyframe.points_C.size());
+CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfig& config) {
   const Eigen::Matrix3f R = keyframe.T_W_C.rotationMatrix().cast<float>();
   const Eigen::Vector3f t = keyframe.T_W_C.translation().cast<float>();
-  const float max_range2 = static_cast<float>(config_.max_range_m * config_.max_range_m);
-  std::vector<Rgb8> colors;
+  const float max_range2 = static_cast<float>(config.max_range_m * config.max_range_m);
   const bool colored = keyframe.colors.size() == keyframe.points_C.size();
   // Organized clouds are subsampled on their pixel grid; unorganized ones are taken whole.
   const bool organized = keyframe.width > 0 && keyframe.points_C.size() % keyframe.width == 0;
-  const size_t stride = organized ? static_cast<size_t>(config_.point_stride) : 1;
+  const size_t stride = organized ? static_cast<size_t>(config.point_stride) : 1;
   const size_t width = organized ? static_cast<size_t>(keyframe.width) : keyframe.points_C.size();
   const size_t rows = width > 0 ? keyframe.points_C.size() / width : 0;
-  for (size_t row = 0; row < rows; row += stride) {
-    for (size_t col = 0; col < width; col += stride) {
-      const size_t i = row * width + col;
-      const Eigen::Vector3f& p = keyframe.points_C[i];
-      if (!p.allFinite() || p.squaredNorm() > max_range2) continue;
-      points_W.push_back(R * p + t);
-      if (colored) colors.push_back(keyframe.colors[i]);
+  auto usable = [&](const Eigen::Vector3f& p_C) {
+    return p_C.allFinite() && p_C.squaredNorm() <= max_range2;
+  };
+
+  // The grid's points per cell, and each grid pixel's cell (-1: no point).
+  const size_t grid_cols = (width + stride - 1) / stride;
+  std::vector<int32_t> grid_cell;
+  std::vector<uint32_t> grid_count;
+  if (stride > 1 && config.densify_below_points > 0) {
+    grid_cell.assign(((rows + stride - 1) / stride) * grid_cols, -1);
+    FlatIndex cell_of;
+    for (size_t row = 0; row < rows; row += stride) {
+      for (size_t col = 0; col < width; col += stride) {
+        const Eigen::Vector3f& p = keyframe.points_C[row * width + col];
+        if (!usable(p)) continue;
+        const CellKey key = CellKey::fromPoint((R * p + t).cast<double>(), config.cell_size_m);
+        if (!key.inPackableRange()) continue;
+        const auto [cell, fresh] =
+            cell_of.insert(key.packed(), static_cast<int32_t>(grid_count.size()));
+        if (fresh) grid_count.push_back(0);
+        ++grid_count[cell];
+        grid_cell[(row / stride) * grid_cols + col / stride] = cell;
+      }
     }
   }
-  const CellDecomposition decomposition = decompose(points_W, colors, config_.cell_size_m);
+  // A pixel between the grid's is taken when the cell of its stride x stride block's grid
+  // pixel is sparse.
+  auto sparse = [&](size_t row, size_t col) {
+    if (grid_cell.empty()) return false;
+    const int32_t cell = grid_cell[(row / stride) * grid_cols + col / stride];
+    return cell >= 0 && grid_count[cell] < static_cast<uint32_t>(config.densify_below_points);
+  };
+
+  std::vector<Eigen::Vector3f> points_W;
+  std::vector<Rgb8> colors;
+  std::vector<uint8_t> counted;  // on the grid
+  points_W.reserve(keyframe.points_C.size() / (stride * stride));
+  const size_t step = grid_cell.empty() ? stride : 1;  // never densified: the grid alone
+  for (size_t row = 0; row < rows; row += step) {
+    const bool grid_row = row % stride == 0;
+    for (size_t col = 0; col < width; col += step) {
+      const bool on_grid = grid_row && col % stride == 0;
+      if (!on_grid && !sparse(row, col)) continue;
+      const size_t i = row * width + col;
+      const Eigen::Vector3f& p = keyframe.points_C[i];
+      if (!usable(p)) continue;
+      points_W.push_back(R * p + t);
+      if (colored) colors.push_back(keyframe.colors[i]);
+      counted.push_back(on_grid);
+    }
+  }
+  return decompose(points_W, colors, config.cell_size_m, counted);
+}
+
+UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
+  ++version_;
+  UpdateStats stats;
+  const CellDecomposition decomposition = decomposeKeyframe(keyframe, config_);
 
   std::vector<LocalPolygon> local =
       local_builder_.build(decomposition, static_cast<uint32_t>(keyframe.id));
@@ -153,6 +198,9 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
     for (size_t s = 0; s < cell.surfels.size(); ++s)
       slot[cell.surfels[s].subcell] = static_cast<int16_t>(s);
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
+      // Far pixels between the stride grid's serve the plane fits: the grid alone already
+      // puts a pixel in every point cell there (every 2nd pixel is 1.1 cm apart at 3 m).
+      if (!d.counted.empty() && !d.counted[i]) continue;
       const Eigen::Vector3f& p = d.points_W[i];
       const uint8_t index = subcellIndex(p, d.cells[c]);
       if (slot[index] < 0) {

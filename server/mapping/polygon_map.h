@@ -71,6 +71,11 @@ struct UpdateStats {
   size_t cells_changed = 0;
 };
 
+// The keyframe's points the map uses, in W, grouped by cell: those within max_range_m,
+// organized clouds subsampled by point_stride except in cells the subsampling leaves fewer
+// than densify_below_points: far or oblique surfaces, whose planes need every pixel.
+CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfig& config);
+
 class PolygonMap {
  public:
   explicit PolygonMap(const MappingConfig& config);

@@ -14,7 +14,6 @@ constexpr int kStepCells = 3;  // primitive length in grid cells (0.15 m at 5 cm
 // Early-termination weight at aggressiveness 1, in units of the cheapest cost per metre: a
 // timid robot stops short of costly terrain, a bold one crosses terrain up to this costly.
 constexpr double kMaxPenaltyRatio = 20;
-constexpr double kGoalHeightTolerance_m = 0.3;
 // A joystick line crosses obstacles and unmapped gaps up to this long to a virtual goal beyond.
 constexpr double kMaxVirtualGoalGap_m = 1.0;
 
@@ -143,6 +142,8 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   const size_t max_expansions = static_cast<size_t>(
       config_.astar_max_expansions * (0.25 + 0.75 * std::clamp(request.aggressiveness, 0.0, 1.0)));
   const double max_ms = config_.max_planning_time_ms;
+  // Under half a stair rise: a goal on a tread is reached on that tread, not the one below.
+  const double goal_height_tolerance_m = 0.5 * robot_.max_stair_rise_m;
 
   std::vector<Eigen::Vector2i> straight(bins), arc(bins);
   for (int b = 0; b < bins; ++b) {
@@ -188,7 +189,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
     const bool heading_ok = !query.goal_theta_rad ||
                             std::abs(wrapAngle(n.bin * bin_rad - *query.goal_theta_rad)) <= bin_rad;
     if ((target.head<2>() - p.head<2>()).norm() <= request.goal_tolerance_m &&
-        std::abs(target.z() - p.z()) <= kGoalHeightTolerance_m && heading_ok) {
+        std::abs(target.z() - p.z()) <= goal_height_tolerance_m && heading_ok) {
       goal_node = current;
       break;
     }

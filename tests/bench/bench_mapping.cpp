@@ -51,18 +51,9 @@ const std::vector<KeyframeData>& keyframes() {
       KeyframeData kf{*frame.T_W_C_true,
                       stereo::depthToCloud(frame.depth, (*source)->info().camera, frame.color),
                       {}};
-      std::vector<Eigen::Vector3f> points_W;
-      const int stride = config().point_stride;
-      for (int y = 0; y < kf.cloud.height; y += stride) {
-        for (int x = 0; x < kf.cloud.width; x += stride) {
-          const Eigen::Vector3f& p = kf.cloud.points_C[static_cast<size_t>(y) * kf.cloud.width + x];
-          if (p.allFinite() && p.norm() <= config().max_range_m) {
-            points_W.push_back((kf.T_W_C.rotationMatrix().cast<float>() * p) +
-                               kf.T_W_C.translation().cast<float>());
-          }
-        }
-      }
-      kf.cells = decompose(points_W, {}, config().cell_size_m);
+      kf.cells = decomposeKeyframe(
+          Keyframe{static_cast<uint64_t>(k), kf.T_W_C, kf.cloud.points_C, {}, kf.cloud.width},
+          config());
       out.push_back(std::move(kf));
     }
     return out;

@@ -63,6 +63,42 @@ TEST(DecomposeTest, GroupsPointsByGlobalCell) {
   }
 }
 
+TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
+  // An organized 8x8 cloud, one pixel missing: the left half 1 m away in one cell, the right
+  // half 2.5 m away, each column 10 cm apart (its own cell).
+  std::vector<Eigen::Vector3f> points_C;
+  for (int row = 0; row < 8; ++row) {
+    for (int col = 0; col < 8; ++col) {
+      points_C.emplace_back(col < 4 ? 0.01f * col + 0.005f : 0.1f * col + 0.05f,
+                            0.01f * row + 0.005f, col < 4 ? 1.05f : 2.55f);
+    }
+  }
+  points_C[8 * 1 + 5] = Eigen::Vector3f::Constant(NAN);
+  MappingConfig config;
+  config.point_stride = 2;
+  config.densify_below_points = 5;  // the near cell has 8 grid points, each far one 4 or 0
+  const Keyframe keyframe{1, Pose(), points_C, {}, 8};
+  const CellDecomposition d = decomposeKeyframe(keyframe, config);
+  // Near: the grid's 8 of 32; far: the 4 columns with grid points (4, 6) take their
+  // neighbours (5, 7) too: every finite pixel, 31, of which 8 on the grid.
+  ASSERT_EQ(d.points_W.size(), 8u + 31u);
+  ASSERT_EQ(d.counted.size(), d.points_W.size());
+  size_t near = 0, counted = 0;
+  for (size_t i = 0; i < d.points_W.size(); ++i) {
+    near += d.points_W[i].z() < 2;
+    counted += d.counted[i];
+    if (d.points_W[i].z() < 2) EXPECT_EQ(d.counted[i], 1);
+  }
+  EXPECT_EQ(near, 8u);
+  EXPECT_EQ(counted, 16u);
+
+  config.densify_below_points = 0;  // never: the grid alone
+  EXPECT_EQ(decomposeKeyframe(keyframe, config).points_W.size(), 16u);
+  config.densify_below_points = 5;
+  config.max_range_m = 2.0;  // the far half is out of range
+  EXPECT_EQ(decomposeKeyframe(keyframe, config).points_W.size(), 8u);
+}
+
 // A flat 1 m x 1 m floor patch at height z seen from above, as a keyframe cloud.
 std::vector<Eigen::Vector3f> floorPatch(double z, double x0, std::mt19937& rng,
                                         double noise = 0.002) {

@@ -74,12 +74,14 @@ TEST(PolygonMapTest, TwoLevelLabelsAndStairs) {
   auto built = buildWorld("two_level", 6);
   const LabelEvaluation e = evaluateLabels(allPolygons(built->map), built->source->world(), 0.05);
   print("two_level", e, built->map);
-  // Measured (stereo noise, true poses): ground 0.999, level 0.996, vertical 0.865, treads
-  // 0.989. Vertical is the stair risers (0.86 m2): over RMSAC seeds 0.85 to 0.94 of them are
-  // vertical, the rest tilted into ramps by fits across a riser's edge (under the 95 % goal).
+  // Measured (stereo noise, true poses): ground 1.000, level 0.997, vertical 0.954, treads
+  // 0.985 (the server's replay of every frame: vertical 0.976). Vertical was 0.865 when
+  // sparse cells had every 2nd pixel only and one least-squares pass (0.902 with the passes
+  // alone): their few, noisy points tilted walls and risers into ramps. The bound leaves
+  // room for the sanitizer builds' compiler, whose rounding moves a few polygons.
   EXPECT_GT(e.accuracy(Label::kGround), 0.95);
   EXPECT_GT(e.accuracy(Label::kLevel), 0.95);
-  EXPECT_GT(e.accuracy(Label::kVertical), 0.8);
+  EXPECT_GT(e.accuracy(Label::kVertical), 0.93);
   EXPECT_GT(e.stairTreadRecall(), 0.9);
   EXPECT_LT(e.unmatched_area_m2, 0.02 * totalArea(e));  // few ghosts
   ASSERT_EQ(built->map.stairs().size(), 1u);
