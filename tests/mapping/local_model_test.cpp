@@ -87,7 +87,9 @@ TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
   for (size_t i = 0; i < d.points_W.size(); ++i) {
     near += d.points_W[i].z() < 2;
     counted += d.counted[i];
-    if (d.points_W[i].z() < 2) EXPECT_EQ(d.counted[i], 1);
+    if (d.points_W[i].z() < 2) {
+      EXPECT_EQ(d.counted[i], 1);
+    }
   }
   EXPECT_EQ(near, 8u);
   EXPECT_EQ(counted, 16u);
