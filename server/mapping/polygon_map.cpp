@@ -187,7 +187,14 @@ uint8_t PolygonMap::subcellIndex(const Eigen::Vector3f& p_W, const CellKey& key)
 
 void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   const bool colored = !d.colors.empty();
+  // Pixels a sparse cell took between the stride grid's serve its plane fit: the grid alone
+  // already puts a pixel in every point cell there (every 2nd pixel is 1.1 cm apart at 3 m).
+  auto surfel_point = [&](uint32_t i) { return d.counted.empty() || d.counted[i] != 0; };
   for (size_t c = 0; c < d.cells.size(); ++c) {
+    // A cell of such pixels alone gets no surfels and, unless it gets a polygon, no entry.
+    bool any = false;
+    for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1] && !any; ++i) any = surfel_point(i);
+    if (!any) continue;
     MapCell& cell = cells_[d.cells[c]];
     Eigen::Vector3f normal = Eigen::Vector3f::Zero();
     if (!cell.polygons.empty())
@@ -198,9 +205,7 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
     for (size_t s = 0; s < cell.surfels.size(); ++s)
       slot[cell.surfels[s].subcell] = static_cast<int16_t>(s);
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
-      // Far pixels between the stride grid's serve the plane fits: the grid alone already
-      // puts a pixel in every point cell there (every 2nd pixel is 1.1 cm apart at 3 m).
-      if (!d.counted.empty() && !d.counted[i]) continue;
+      if (!surfel_point(i)) continue;
       const Eigen::Vector3f& p = d.points_W[i];
       const uint8_t index = subcellIndex(p, d.cells[c]);
       if (slot[index] < 0) {
