@@ -88,8 +88,8 @@ mapping:                          # JFR 2009 section 5, IROS 2008 section 3
   max_range_m: 3.0                # farther stereo points are too noisy (3.6 cm at 3 m; Flatland)
   point_stride: 2                 # organized clouds: every 2nd row and column (Flatland)
   densify_below_points: 64        # ... and every pixel of cells with fewer on that grid: far or
-                                  # oblique stereo surfaces need them (RGB-D depth, a third as
-                                  # noisy at 3 m, does not: 0 turns it off) (Flatland)
+                                  # oblique stereo surfaces need them (RGB-D depth is under half
+                                  # as noisy at 3 m; 0 turns it off) (Flatland)
   n_min: 5                        # Algorithm 1: minimum points in a cell
   n_poly: 1                       # Algorithm 1: planes per cell
   rmsac_iterations: 50            # Algorithm 1 RMSAC (count: Flatland)
