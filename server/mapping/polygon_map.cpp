@@ -94,7 +94,7 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
 
   std::vector<Eigen::Vector3f> points_W;
   std::vector<Rgb8> colors;
-  std::vector<uint8_t> counted;  // on the grid
+  std::vector<uint8_t> counted;  // on the grid; left empty (all count) when never densified
   points_W.reserve(keyframe.points_C.size() / (stride * stride));
   const size_t step = grid_cell.empty() ? stride : 1;  // never densified: the grid alone
   for (size_t row = 0; row < rows; row += step) {
@@ -107,7 +107,7 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
       if (!usable(p)) continue;
       points_W.push_back(R * p + t);
       if (colored) colors.push_back(keyframe.colors[i]);
-      counted.push_back(on_grid);
+      if (!grid_cell.empty()) counted.push_back(on_grid);
     }
   }
   return decompose(points_W, colors, config.cell_size_m, counted);
