@@ -7,37 +7,81 @@
 #include <limits>
 #include <numeric>
 
+#include "core/flat_index.h"
+
 namespace flatland::mapping {
+
+CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
+                              std::span<const uint64_t> packed_keys, std::span<const Rgb8> colors,
+                              std::span<const uint8_t> counted) {
+  const bool colored = colors.size() == points_W.size();
+  const bool flagged = counted.size() == points_W.size();
+  // A counting sort: each point's cell numbered in the order first seen, the cells put in key
+  // order, the points scattered into them in their own order. The result is that of sorting
+  // (key, index) pairs, in linear time (the sort took a fifth of the map update).
+  std::vector<int32_t> number_of_point(points_W.size(), -1);
+  std::vector<uint64_t> keys;  // per cell number
+  std::vector<uint32_t> count;
+  FlatIndex number_of_key;
+  number_of_key.clear(points_W.size() / 16);
+  uint64_t previous_key = kNoCell;
+  int32_t previous = -1;  // neighbouring pixels mostly share a cell: skip the lookup
+  for (size_t i = 0; i < points_W.size(); ++i) {
+    const uint64_t key = packed_keys[i];
+    if (key == kNoCell) continue;
+    if (key != previous_key) {
+      const auto [number, fresh] = number_of_key.insert(key, static_cast<int32_t>(keys.size()));
+      if (fresh) {
+        keys.push_back(key);
+        count.push_back(0);
+      }
+      previous = number;
+      previous_key = key;
+    }
+    number_of_point[i] = previous;
+    ++count[previous];
+  }
+  std::vector<uint32_t> by_key(keys.size());
+  std::iota(by_key.begin(), by_key.end(), 0u);
+  std::sort(by_key.begin(), by_key.end(),
+            [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
+
+  CellDecomposition out;
+  std::vector<uint32_t> next_slot(keys.size());  // per cell number
+  out.cells.reserve(keys.size());
+  out.offsets.reserve(keys.size() + 1);
+  uint32_t total = 0;
+  for (uint32_t number : by_key) {
+    out.cells.push_back(CellKey::unpack(keys[number]));
+    out.offsets.push_back(total);
+    next_slot[number] = total;
+    total += count[number];
+  }
+  out.offsets.push_back(total);
+  out.points_W.resize(total);
+  if (colored) out.colors.resize(total);
+  if (flagged) out.counted.resize(total);
+  for (size_t i = 0; i < points_W.size(); ++i) {
+    if (number_of_point[i] < 0) continue;
+    const uint32_t slot = next_slot[number_of_point[i]]++;
+    out.points_W[slot] = points_W[i];
+    if (colored) out.colors[slot] = colors[i];
+    if (flagged) out.counted[slot] = counted[i];
+  }
+  return out;
+}
+
+uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m) {
+  if (!point_W.allFinite()) return kNoCell;
+  const CellKey key = CellKey::fromPoint(point_W.cast<double>(), cell_size_m);
+  return key.inPackableRange() ? key.packed() : kNoCell;
+}
 
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
                             double cell_size_m, std::span<const uint8_t> counted) {
-  const bool colored = colors.size() == points_W.size();
-  const bool flagged = counted.size() == points_W.size();
-  std::vector<std::pair<uint64_t, uint32_t>> keyed;
-  keyed.reserve(points_W.size());
-  for (uint32_t i = 0; i < points_W.size(); ++i) {
-    const Eigen::Vector3f& p = points_W[i];
-    if (!p.allFinite()) continue;
-    const CellKey key = CellKey::fromPoint(p.cast<double>(), cell_size_m);
-    if (!key.inPackableRange()) continue;
-    keyed.emplace_back(key.packed(), i);
-  }
-  std::sort(keyed.begin(), keyed.end());
-  CellDecomposition out;
-  out.points_W.reserve(keyed.size());
-  if (colored) out.colors.reserve(keyed.size());
-  if (flagged) out.counted.reserve(keyed.size());
-  for (size_t k = 0; k < keyed.size(); ++k) {
-    if (k == 0 || keyed[k].first != keyed[k - 1].first) {
-      out.cells.push_back(CellKey::unpack(keyed[k].first));
-      out.offsets.push_back(static_cast<uint32_t>(k));
-    }
-    out.points_W.push_back(points_W[keyed[k].second]);
-    if (colored) out.colors.push_back(colors[keyed[k].second]);
-    if (flagged) out.counted.push_back(counted[keyed[k].second]);
-  }
-  out.offsets.push_back(static_cast<uint32_t>(keyed.size()));
-  return out;
+  std::vector<uint64_t> keys(points_W.size());
+  for (size_t i = 0; i < points_W.size(); ++i) keys[i] = packedCellOf(points_W[i], cell_size_m);
+  return groupByCell(points_W, keys, colors, counted);
 }
 
 LocalModelBuilder::LocalModelBuilder(const MappingConfig& config) : config_(config) {}

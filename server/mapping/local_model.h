@@ -41,6 +41,14 @@ struct CellDecomposition {
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
                             double cell_size_m, std::span<const uint8_t> counted = {});
 
+// The same with each point's cell given: CellKey::packed(), or kNoCell to skip the point
+// (packedCellOf computes it). Each cell keeps its points in their order.
+constexpr uint64_t kNoCell = ~uint64_t{0};  // never a packed key (those have 63 bits)
+uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m);
+CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
+                              std::span<const uint64_t> packed_keys, std::span<const Rgb8> colors,
+                              std::span<const uint8_t> counted);
+
 class LocalModelBuilder {
  public:
   explicit LocalModelBuilder(const MappingConfig& config);

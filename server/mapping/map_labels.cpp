@@ -9,6 +9,7 @@
 #include <numeric>
 #include <queue>
 
+#include "core/flat_index.h"
 #include "mapping/polygon_map.h"
 
 namespace flatland::mapping {
@@ -18,7 +19,7 @@ constexpr double kDegToRad = M_PI / 180.0;
 
 struct Ref {
   CellKey cell;
-  size_t index;
+  MapPolygon* polygon;
 };
 
 struct UnionFind {
@@ -36,21 +37,19 @@ struct UnionFind {
 void PolygonMap::relabel(UpdateStats& stats) {
   const LabelConfig& lc = config_.labels;
   std::vector<Ref> refs;
-  std::unordered_map<CellKey, size_t, CellKeyHash> first_ref;  // cell -> index of its first ref
-  for (const auto& [key, cell] : cells_) {
+  FlatIndex first_ref;  // packed cell key -> index of its first ref
+  first_ref.clear(cells_.size());
+  for (auto& [key, cell] : cells_) {
     if (cell.polygons.empty()) continue;
-    first_ref[key] = refs.size();
-    for (size_t i = 0; i < cell.polygons.size(); ++i) refs.push_back({key, i});
+    first_ref.insert(key.packed(), static_cast<int32_t>(refs.size()));
+    for (MapPolygon& polygon : cell.polygons) refs.push_back({key, &polygon});
   }
-  std::vector<const MapPolygon*> polygons(refs.size());
-  for (size_t r = 0; r < refs.size(); ++r) {
-    polygons[r] = &cells_.at(refs[r].cell).polygons[refs[r].index];
-  }
-  auto poly = [&](size_t r) -> const MapPolygon& { return *polygons[r]; };
+  auto poly = [&](size_t r) -> const MapPolygon& { return *refs[r].polygon; };
   auto for_each_in_cell = [&](const CellKey& key, auto&& fn) {
-    const auto it = first_ref.find(key);
-    if (it == first_ref.end()) return;
-    for (size_t r = it->second; r < refs.size() && refs[r].cell == key; ++r) fn(r);
+    if (!key.inPackableRange()) return;  // a neighbour beyond the grid's range
+    const int32_t first = first_ref.find(key.packed());
+    if (first < 0) return;
+    for (size_t r = static_cast<size_t>(first); r < refs.size() && refs[r].cell == key; ++r) fn(r);
   };
 
   // Angle classes.
@@ -261,11 +260,11 @@ void PolygonMap::relabel(UpdateStats& stats) {
   }
 
   for (size_t r = 0; r < refs.size(); ++r) {
-    MapCell& cell = cells_.at(refs[r].cell);
-    MapPolygon& p = cell.polygons[refs[r].index];
+    MapPolygon& p = *refs[r].polygon;
     if (p.label == labels[r]) continue;
     p.label = labels[r];
     p.version = version_;
+    MapCell& cell = cells_.at(refs[r].cell);
     touch(refs[r].cell, cell);
     ++stats.relabelled;
   }

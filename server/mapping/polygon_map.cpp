@@ -59,58 +59,85 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const size_t stride = organized ? static_cast<size_t>(config.point_stride) : 1;
   const size_t width = organized ? static_cast<size_t>(keyframe.width) : keyframe.points_C.size();
   const size_t rows = width > 0 ? keyframe.points_C.size() / width : 0;
-  auto usable = [&](const Eigen::Vector3f& p_C) {
-    return p_C.allFinite() && p_C.squaredNorm() <= max_range2;
-  };
-
-  // The grid's points per cell, and each grid pixel's cell (-1: no point).
-  const size_t grid_cols = (width + stride - 1) / stride;
-  std::vector<int32_t> grid_cell;
-  std::vector<uint32_t> grid_count;
-  if (stride > 1 && config.densify_below_points > 0) {
-    grid_cell.assign(((rows + stride - 1) / stride) * grid_cols, -1);
-    FlatIndex cell_of;
-    for (size_t row = 0; row < rows; row += stride) {
-      for (size_t col = 0; col < width; col += stride) {
-        const Eigen::Vector3f& p = keyframe.points_C[row * width + col];
-        if (!usable(p)) continue;
-        const CellKey key = CellKey::fromPoint((R * p + t).cast<double>(), config.cell_size_m);
-        if (!key.inPackableRange()) continue;
-        const auto [cell, fresh] =
-            cell_of.insert(key.packed(), static_cast<int32_t>(grid_count.size()));
-        if (fresh) grid_count.push_back(0);
-        ++grid_count[cell];
-        grid_cell[(row / stride) * grid_cols + col / stride] = cell;
-      }
-    }
-  }
-  // A pixel between the grid's is taken when the cell of its stride x stride block's grid
-  // pixel is sparse.
-  auto sparse = [&](size_t row, size_t col) {
-    if (grid_cell.empty()) return false;
-    const int32_t cell = grid_cell[(row / stride) * grid_cols + col / stride];
-    return cell >= 0 && grid_count[cell] < static_cast<uint32_t>(config.densify_below_points);
-  };
+  const bool densify = stride > 1 && config.densify_below_points > 0;
 
   std::vector<Eigen::Vector3f> points_W;
+  std::vector<uint64_t> keys;
   std::vector<Rgb8> colors;
   std::vector<uint8_t> counted;  // on the grid; left empty (all count) when never densified
   points_W.reserve(keyframe.points_C.size() / (stride * stride));
-  const size_t step = grid_cell.empty() ? stride : 1;  // never densified: the grid alone
-  for (size_t row = 0; row < rows; row += step) {
-    const bool grid_row = row % stride == 0;
-    for (size_t col = 0; col < width; col += step) {
-      const bool on_grid = grid_row && col % stride == 0;
-      if (!on_grid && !sparse(row, col)) continue;
-      const size_t i = row * width + col;
-      const Eigen::Vector3f& p = keyframe.points_C[i];
-      if (!usable(p)) continue;
-      points_W.push_back(R * p + t);
-      if (colored) colors.push_back(keyframe.colors[i]);
-      if (!grid_cell.empty()) counted.push_back(on_grid);
+  keys.reserve(points_W.capacity());
+  auto take = [&](size_t pixel, const Eigen::Vector3f& p_W, uint64_t key, bool on_grid) {
+    points_W.push_back(p_W);
+    keys.push_back(key);
+    if (colored) colors.push_back(keyframe.colors[pixel]);
+    if (densify) counted.push_back(on_grid);
+  };
+  // The pixel's point in W and its cell, kNoCell when unusable.
+  auto locate = [&](size_t pixel, Eigen::Vector3f& p_W) {
+    const Eigen::Vector3f& p_C = keyframe.points_C[pixel];
+    if (!p_C.allFinite() || p_C.squaredNorm() > max_range2) return kNoCell;
+    p_W = R * p_C + t;
+    return packedCellOf(p_W, config.cell_size_m);
+  };
+
+  if (!densify) {
+    Eigen::Vector3f p_W;
+    for (size_t row = 0; row < rows; row += stride) {
+      for (size_t col = 0; col < width; col += stride) {
+        const size_t pixel = row * width + col;
+        if (const uint64_t key = locate(pixel, p_W); key != kNoCell) take(pixel, p_W, key, true);
+      }
+    }
+    return groupByCell(points_W, keys, colors, counted);
+  }
+
+  // The grid's points, their cells, and the grid's point count per cell.
+  const size_t grid_cols = (width + stride - 1) / stride;
+  const size_t grid_rows = (rows + stride - 1) / stride;
+  std::vector<Eigen::Vector3f> grid_point_W(grid_rows * grid_cols);
+  std::vector<uint64_t> grid_key(grid_rows * grid_cols);
+  std::vector<int32_t> grid_cell(grid_rows * grid_cols, -1);
+  std::vector<uint32_t> grid_count;
+  FlatIndex cell_of;
+  for (size_t g = 0; g < grid_key.size(); ++g) {
+    const size_t pixel = (g / grid_cols) * stride * width + (g % grid_cols) * stride;
+    grid_key[g] = locate(pixel, grid_point_W[g]);
+    if (grid_key[g] == kNoCell) continue;
+    const auto [cell, fresh] = cell_of.insert(grid_key[g], static_cast<int32_t>(grid_count.size()));
+    if (fresh) grid_count.push_back(0);
+    ++grid_count[cell];
+    grid_cell[g] = cell;
+  }
+  // A grid pixel's stride x stride block is taken whole when the pixel's cell is sparse. Row
+  // by row, so that each cell's points keep the pixel order RMSAC's sampling saw before.
+  const auto dense_enough = static_cast<uint32_t>(config.densify_below_points);
+  std::vector<uint8_t> block_sparse(grid_key.size());
+  for (size_t g = 0; g < grid_key.size(); ++g)
+    block_sparse[g] = grid_cell[g] >= 0 && grid_count[grid_cell[g]] < dense_enough;
+  for (size_t row = 0; row < rows; ++row) {
+    const size_t grid_row = row / stride;
+    const bool on_grid_row = row % stride == 0;
+    for (size_t gc = 0; gc < grid_cols; ++gc) {
+      const size_t g = grid_row * grid_cols + gc;
+      const size_t first_col = gc * stride;
+      if (!block_sparse[g]) {
+        if (on_grid_row && grid_key[g] != kNoCell)
+          take(row * width + first_col, grid_point_W[g], grid_key[g], true);
+        continue;
+      }
+      Eigen::Vector3f p_W;
+      for (size_t col = first_col; col < std::min(width, first_col + stride); ++col) {
+        const size_t pixel = row * width + col;
+        if (on_grid_row && col == first_col) {
+          take(pixel, grid_point_W[g], grid_key[g], true);
+        } else if (const uint64_t key = locate(pixel, p_W); key != kNoCell) {
+          take(pixel, p_W, key, false);
+        }
+      }
     }
   }
-  return decompose(points_W, colors, config.cell_size_m, counted);
+  return groupByCell(points_W, keys, colors, counted);
 }
 
 UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
