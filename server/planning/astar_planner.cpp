@@ -163,8 +163,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
 
   std::vector<Node> nodes;
   FlatIndex index;         // node by pose
-  FlatIndex footprint_of;  // footprint by pose and gait
+  FlatIndex footprint_of;  // terrain under a footprint by pose (heading modulo a half turn)
   std::vector<std::optional<FootprintCost>> footprints;
+  auto footprint_bin = [&](int bin) { return bins % 2 == 0 ? bin % (bins / 2) : bin; };
   using Entry = std::pair<double, int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
@@ -222,7 +223,6 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       const uint64_t key = keyOf(jx, jy, move.bin, j);
       if (const int32_t known = index.find(key); known >= 0 && nodes[known].closed) continue;
       // The cheapest gait that can make the move: walking (within a step), else climbing.
-      const double theta = move.bin * bin_rad;
       const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};
       if (turn) {
         candidates[0] = robot_.find(Gait::kTurnInPlace);
@@ -235,14 +235,20 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       std::optional<FootprintCost> footprint;
       for (const GaitProfile* candidate : candidates) {
         if (!candidate || !candidate->allows(t.label)) continue;
-        // A pose's footprint cost depends on the pose and gait only: up to five moves reach it.
-        const uint64_t footprint_key = key | (static_cast<uint64_t>(candidate->gait()) << 56);
+        // The terrain under a pose depends on the pose and on whether the gait climbs only,
+        // and a footprint facing the other way covers the same rectangle: up to five moves
+        // and two headings share one evaluation.
+        const bool climbing = climbs(*candidate);
+        const uint64_t footprint_key =
+            keyOf(jx, jy, footprint_bin(move.bin), j) | (static_cast<uint64_t>(climbing) << 56);
         const auto [memo, evaluate] =
             footprint_of.insert(footprint_key, static_cast<int32_t>(footprints.size()));
-        if (evaluate)
-          footprints.push_back(cost_.evaluate(grid.centre(jx, jy), theta, t.z_m, *candidate));
-        footprint = footprints[memo];
-        if (footprint) {
+        if (evaluate) {
+          footprints.push_back(cost_.evaluateTerrain(
+              grid.centre(jx, jy), footprint_bin(move.bin) * bin_rad, t.z_m, climbing));
+        }
+        if (footprints[memo]) {
+          footprint = cost_.withGait(*footprints[memo], *candidate);
           gait = candidate;
           break;
         }

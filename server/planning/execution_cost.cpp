@@ -19,15 +19,32 @@ ExecutionCost::ExecutionCost(const TerrainGrid& grid, const RobotProfile& robot,
                              std::vector<double> weights)
     : grid_(grid), robot_(robot), weights_(std::move(weights)) {}
 
+bool climbs(const GaitProfile& gait) {
+  return gait.gait() == Gait::kStairClimb || gait.gait() == Gait::kObstacleClimb;
+}
+
 std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, double theta,
                                                      double base_z_m,
                                                      const GaitProfile& gait) const {
+  const auto terrain = evaluateTerrain(xy, theta, base_z_m, climbs(gait));
+  if (!terrain) return std::nullopt;
+  return withGait(*terrain, gait);
+}
+
+FootprintCost ExecutionCost::withGait(FootprintCost terrain, const GaitProfile& gait) const {
+  terrain.features[6] = gait.cost_per_m;
+  terrain.weighted = 0;
+  for (int k = 0; k < kCostFeatureCount; ++k) terrain.weighted += weights_[k] * terrain.features[k];
+  return terrain;
+}
+
+std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const Eigen::Vector2d& xy, double theta,
+                                                            double base_z_m, bool climbing) const {
   const double step = grid_.resolution();
   const Eigen::Vector2d forward(std::cos(theta), std::sin(theta)), left(-forward.y(), forward.x());
   const int nu = std::max(1, static_cast<int>(std::round(robot_.length_m / step)));
   const int nv = std::max(1, static_cast<int>(std::round(robot_.width_m / step)));
   // Climbing gaits take terrain up to a stair rise above the base; walking gaits a step.
-  const bool climbing = gait.gait() == Gait::kStairClimb || gait.gait() == Gait::kObstacleClimb;
   const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
   const double low = base_z_m + reach, high = base_z_m + robot_.height_m;
 
@@ -96,8 +113,7 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
                        std::abs(std::atan2(normal_sum.y(), normal_sum.z())),
                    1.0 - normal_sum.norm() / found,
                    missing,
-                   gait.cost_per_m};
-  for (int k = 0; k < kCostFeatureCount; ++k) cost.weighted += weights_[k] * cost.features[k];
+                   0};
   return cost;
 }
 

@@ -23,6 +23,9 @@ struct FootprintCost {
   double weighted = 0;  // sum_k w_k f_k, per metre
 };
 
+// Stair and obstacle climbing: they take terrain up to a stair rise above their base.
+bool climbs(const GaitProfile& gait);
+
 class ExecutionCost {
  public:
   ExecutionCost(const TerrainGrid& grid, const RobotProfile& robot, std::vector<double> weights);
@@ -33,6 +36,12 @@ class ExecutionCost {
   // walk (stairs for the stair gait), or more than half the footprint without terrain.
   std::optional<FootprintCost> evaluate(const Eigen::Vector2d& xy, double theta, double base_z_m,
                                         const GaitProfile& gait) const;
+  // evaluate() in two parts, for searches that try several gaits at one pose: the terrain's
+  // features (0-5; 6 and the weighted sum left at 0) for a climbing gait or a walking one,
+  // and that cost with a gait's constant added and weighted.
+  std::optional<FootprintCost> evaluateTerrain(const Eigen::Vector2d& xy, double theta,
+                                               double base_z_m, bool climbing) const;
+  FootprintCost withGait(FootprintCost terrain, const GaitProfile& gait) const;
   double weight(int feature) const { return weights_[feature]; }
 
  private:

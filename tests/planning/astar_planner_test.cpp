@@ -127,6 +127,41 @@ TEST(AStarPlannerTest, ClimbsTheStairsWithTheStairGait) {
   EXPECT_NEAR(waypoints(*plan).back().position_W.z(), 0.85, 0.03);
 }
 
+// The search evaluates the terrain under a pose once for both headings a half turn apart and
+// adds each gait's constant afterwards; on the two_level stairs (headings off the grid axes,
+// where the samples fall on no cell boundary) both shortcuts give evaluate()'s figures.
+TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
+  const PlanningSetup s = setup("two_level");
+  const ExecutionCost cost(s.terrain.grid, s.robot, s.config.cost_weights);
+  const GaitProfile& climb = *s.robot.find(Gait::kStairClimb);
+  const GaitProfile& walk = *s.robot.find(Gait::kSlowWalk);
+  int valid = 0;
+  for (double x = 3.5; x <= 5.0; x += 0.25) {
+    const auto cell = s.terrain.grid.cellAt({x, -1.0});
+    ASSERT_TRUE(cell);
+    for (const ColumnSurface& surface : s.terrain.grid.column(cell->ix, cell->iy)) {
+      for (int k : {1, 2, 3, 5, 6, 7}) {
+        const double theta = k * M_PI / 8;
+        for (const GaitProfile* gait : {&climb, &walk}) {
+          const auto one_way = cost.evaluateTerrain({x, -1.0}, theta, surface.z_m, climbs(*gait));
+          const auto other_way =
+              cost.evaluateTerrain({x, -1.0}, theta + M_PI, surface.z_m, climbs(*gait));
+          const auto whole = cost.evaluate({x, -1.0}, theta, surface.z_m, *gait);
+          ASSERT_EQ(one_way.has_value(), other_way.has_value()) << x << " " << k;
+          ASSERT_EQ(one_way.has_value(), whole.has_value()) << x << " " << k;
+          if (!one_way) continue;
+          ++valid;
+          for (int f = 0; f < kCostFeatureCount; ++f)
+            EXPECT_NEAR(one_way->features[f], other_way->features[f], 1e-9) << f;
+          EXPECT_EQ(cost.withGait(*one_way, *gait).weighted, whole->weighted);
+          EXPECT_EQ(whole->features[6], gait->cost_per_m);
+        }
+      }
+    }
+  }
+  EXPECT_GT(valid, 20);  // the stairs' poses, most of them climbable
+}
+
 // Section 7: a bold operator (aggressiveness 1) gets a costlier plan from a longer search
 // that climbs towards the upper floor; a timid one (0.1) a cheap partial plan that stays on
 // the ground floor.
