@@ -5,8 +5,6 @@
 #include <cmath>
 #include <queue>
 
-#include "core/flat_index.h"
-
 namespace flatland::planning {
 namespace {
 
@@ -30,12 +28,32 @@ struct Node {
   bool closed = false;
 };
 
-// Grids are at most 4000 cells a side: iy stays below bit 56, where footprint keys put the gait.
-uint64_t keyOf(int ix, int iy, int bin, int surface) {
-  return (static_cast<uint64_t>(static_cast<uint32_t>(iy)) << 40) |
-         (static_cast<uint64_t>(static_cast<uint32_t>(ix)) << 16) |
-         (static_cast<uint64_t>(bin) << 8) | static_cast<uint64_t>(surface);
-}
+// The search's slots by surface (grid.surfaceIndex) and heading: each surface the search
+// reaches gets a block with a node slot per heading and a terrain-cost slot per footprint
+// heading and gait kind (walking, climbing); -1 while empty. A dense index over the surfaces
+// keeps neighbouring cells' slots close in memory, where hashing the poses scattered them
+// over megabytes (the probes' cache misses were half of the search's own time).
+class PoseSlots {
+ public:
+  PoseSlots(size_t surfaces, int bins, int footprint_bins)
+      : block_of_(surfaces, -1), bins_(bins), footprint_bins_(footprint_bins) {}
+  int32_t& node(size_t surface, int bin) { return slots_[block(surface) + bin]; }
+  int32_t& footprint(size_t surface, int footprint_bin, bool climbing) {
+    return slots_[block(surface) + bins_ + 2 * footprint_bin + (climbing ? 1 : 0)];
+  }
+
+ private:
+  size_t block(size_t surface) {
+    if (block_of_[surface] < 0) {
+      block_of_[surface] = static_cast<int32_t>(slots_.size());
+      slots_.resize(slots_.size() + bins_ + 2 * footprint_bins_, -1);
+    }
+    return static_cast<size_t>(block_of_[surface]);
+  }
+  std::vector<int32_t> block_of_;
+  std::vector<int32_t> slots_;
+  int bins_, footprint_bins_;
+};
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
@@ -162,10 +180,11 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   };
 
   std::vector<Node> nodes;
-  FlatIndex index;         // node by pose
-  FlatIndex footprint_of;  // terrain under a footprint by pose (heading modulo a half turn)
+  // Terrain under a footprint by pose, the heading modulo a half turn when the bins allow.
   std::vector<std::optional<FootprintCost>> footprints;
-  auto footprint_bin = [&](int bin) { return bins % 2 == 0 ? bin % (bins / 2) : bin; };
+  const int footprint_bins = bins % 2 == 0 ? bins / 2 : bins;
+  auto footprint_bin = [&](int bin) { return bin % footprint_bins; };
+  PoseSlots slots(grid.surfaceCount(), bins, footprint_bins);
   using Entry = std::pair<double, int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
@@ -173,7 +192,7 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       static_cast<int>(std::lround(wrapAngle(request.start.theta_rad) / bin_rad) + bins) % bins;
   nodes.push_back({start_cell->ix, start_cell->iy, start_bin, start_surface, s0.z_m, 0, -1,
                    Gait::kSlowWalk, s0.label, 0, CostFeatures{}, 0});
-  index.insert(keyOf(start_cell->ix, start_cell->iy, start_bin, start_surface), 0);
+  slots.node(grid.surfaceIndex(start_cell->ix, start_cell->iy, start_surface), start_bin) = 0;
   open.push({inflation * heuristic_per_m * distanceToTarget(positionOf(nodes[0])), 0});
 
   int32_t goal_node = -1, best_partial = 0;
@@ -220,8 +239,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       if (j < 0) continue;
       const ColumnSurface& t = grid.column(jx, jy)[j];
       if (!standable(t, robot_) || !query.allows(t.region)) continue;
-      const uint64_t key = keyOf(jx, jy, move.bin, j);
-      if (const int32_t known = index.find(key); known >= 0 && nodes[known].closed) continue;
+      const size_t surface = grid.surfaceIndex(jx, jy, j);
+      if (const int32_t known = slots.node(surface, move.bin); known >= 0 && nodes[known].closed)
+        continue;
       // The cheapest gait that can make the move: walking (within a step), else climbing.
       const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};
       if (turn) {
@@ -239,11 +259,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
         // and a footprint facing the other way covers the same rectangle: up to five moves
         // and two headings share one evaluation.
         const bool climbing = climbs(*candidate);
-        const uint64_t footprint_key =
-            keyOf(jx, jy, footprint_bin(move.bin), j) | (static_cast<uint64_t>(climbing) << 56);
-        const auto [memo, evaluate] =
-            footprint_of.insert(footprint_key, static_cast<int32_t>(footprints.size()));
-        if (evaluate) {
+        int32_t& memo = slots.footprint(surface, footprint_bin(move.bin), climbing);
+        if (memo < 0) {
+          memo = static_cast<int32_t>(footprints.size());
           footprints.push_back(cost_.evaluateTerrain(
               grid.centre(jx, jy), footprint_bin(move.bin) * bin_rad, t.z_m, climbing));
         }
@@ -265,7 +283,10 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
         move_cost += config_.line_following_weight * lateral * std::max(length, bin_rad * 0.1);
       }
       const double g = n.g + move_cost;
-      const auto [node, fresh] = index.insert(key, static_cast<int32_t>(nodes.size()));
+      int32_t& slot = slots.node(surface, move.bin);
+      const bool fresh = slot < 0;
+      if (fresh) slot = static_cast<int32_t>(nodes.size());
+      const int32_t node = slot;
       if (!fresh) {
         Node& old = nodes[node];
         if (old.closed || old.g <= g) continue;

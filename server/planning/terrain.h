@@ -91,6 +91,10 @@ class TerrainGrid {
   // Index in column(ix, iy) of the surface nearest to height z within `tolerance_m`, or -1.
   int surfaceNear(int ix, int iy, double z_m, double tolerance_m) const;
   size_t surfaceCount() const { return surfaces_.size(); }
+  // Index in surfaces() of surface j of column (ix, iy), which must exist.
+  size_t surfaceIndex(int ix, int iy, int j) const {
+    return surface_offsets_[static_cast<size_t>(iy) * nx_ + ix] + static_cast<size_t>(j);
+  }
   // Every surface, column after column (ix fastest).
   std::span<const ColumnSurface> surfaces() const { return surfaces_; }
   std::span<ColumnSurface> surfaces() { return surfaces_; }
