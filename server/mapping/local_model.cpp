@@ -13,9 +13,9 @@ namespace flatland::mapping {
 
 CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
                               std::span<const uint64_t> packed_keys, std::span<const Rgb8> colors,
-                              std::span<const uint8_t> counted) {
+                              std::span<const uint8_t> support_weight) {
   const bool colored = colors.size() == points_W.size();
-  const bool flagged = counted.size() == points_W.size();
+  const bool weighted = support_weight.size() == points_W.size();
   // A counting sort: each point's cell numbered in the order first seen, the cells put in key
   // order, the points scattered into them in their own order. The result is that of sorting
   // (key, index) pairs, in linear time (the sort took a fifth of the map update).
@@ -60,13 +60,13 @@ CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
   out.offsets.push_back(total);
   out.points_W.resize(total);
   if (colored) out.colors.resize(total);
-  if (flagged) out.counted.resize(total);
+  if (weighted) out.support_weight.resize(total);
   for (size_t i = 0; i < points_W.size(); ++i) {
     if (number_of_point[i] < 0) continue;
     const uint32_t slot = next_slot[number_of_point[i]]++;
     out.points_W[slot] = points_W[i];
     if (colored) out.colors[slot] = colors[i];
-    if (flagged) out.counted[slot] = counted[i];
+    if (weighted) out.support_weight[slot] = support_weight[i];
   }
   return out;
 }
@@ -78,10 +78,10 @@ uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m) {
 }
 
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
-                            double cell_size_m, std::span<const uint8_t> counted) {
+                            double cell_size_m, std::span<const uint8_t> support_weight) {
   std::vector<uint64_t> keys(points_W.size());
   for (size_t i = 0; i < points_W.size(); ++i) keys[i] = packedCellOf(points_W[i], cell_size_m);
-  return groupByCell(points_W, keys, colors, counted);
+  return groupByCell(points_W, keys, colors, support_weight);
 }
 
 LocalModelBuilder::LocalModelBuilder(const MappingConfig& config) : config_(config) {}
@@ -90,16 +90,17 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
   std::mt19937 rng(seed);
   std::vector<LocalPolygon> out;
   std::vector<Eigen::Vector3f> remaining;
-  std::vector<uint8_t> remaining_counted;  // parallel to remaining
+  std::vector<uint8_t> remaining_weight;  // parallel to remaining
   std::vector<Eigen::Vector3d> inlier_points;
   for (size_t c = 0; c < cells.cells.size(); ++c) {
     const uint32_t begin = cells.offsets[c], end = cells.offsets[c + 1];
     if (end - begin <= static_cast<uint32_t>(config_.n_min)) continue;
     remaining.assign(cells.points_W.begin() + begin, cells.points_W.begin() + end);
-    if (cells.counted.empty()) {
-      remaining_counted.assign(remaining.size(), 1);
+    if (cells.support_weight.empty()) {
+      remaining_weight.assign(remaining.size(), 1);
     } else {
-      remaining_counted.assign(cells.counted.begin() + begin, cells.counted.begin() + end);
+      remaining_weight.assign(cells.support_weight.begin() + begin,
+                              cells.support_weight.begin() + end);
     }
     for (int k = 0; k < config_.n_poly && remaining.size() > static_cast<size_t>(config_.n_min);
          ++k) {
@@ -111,7 +112,7 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
       int64_t support = 0;
       for (uint32_t i : fit.inliers) {
         inlier_points.push_back(remaining[i].cast<double>());
-        support += remaining_counted[i];
+        support += remaining_weight[i];
       }
       auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), inlier_points);
       if (polygon.ok()) {
@@ -125,11 +126,11 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
       for (size_t i = 0; i < remaining.size(); ++i) {
         if (!used[i]) {
           remaining[w] = remaining[i];
-          remaining_counted[w++] = remaining_counted[i];
+          remaining_weight[w++] = remaining_weight[i];
         }
       }
       remaining.resize(w);
-      remaining_counted.resize(w);
+      remaining_weight.resize(w);
     }
   }
   return out;

@@ -30,16 +30,17 @@ struct CellDecomposition {
   std::vector<uint32_t> offsets;
   std::vector<Eigen::Vector3f> points_W;
   std::vector<Rgb8> colors;  // parallel to points_W, empty when the cloud has none
-  // Parallel to points_W, empty when every point counts: 1 where a point counts towards a
-  // polygon's support. Pixels taken between the subsampling grid's (to fit far planes) do
-  // not, so that support measures area at one sampling density, near or far.
-  std::vector<uint8_t> counted;
+  // Parallel to points_W, empty when every point counts once: what each point adds to a
+  // polygon's support, the subsampling grid's pixels it stands for. 1 on the grid, 0 for
+  // pixels taken between the grid's (to fit far planes), 4 for the pixels a dense cell keeps
+  // of every other grid row and column; so support measures area at one density, near or far.
+  std::vector<uint8_t> support_weight;
 };
 
-// Groups finite points into cells (non-finite ones are skipped); `counted` is empty or one
-// flag per point.
+// Groups finite points into cells (non-finite ones are skipped); `support_weight` is empty or
+// one per point.
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
-                            double cell_size_m, std::span<const uint8_t> counted = {});
+                            double cell_size_m, std::span<const uint8_t> support_weight = {});
 
 // The same with each point's cell given: CellKey::packed(), or kNoCell to skip the point
 // (packedCellOf computes it). Each cell keeps its points in their order.
@@ -47,7 +48,7 @@ constexpr uint64_t kNoCell = ~uint64_t{0};  // never a packed key (those have 63
 uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m);
 CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
                               std::span<const uint64_t> packed_keys, std::span<const Rgb8> colors,
-                              std::span<const uint8_t> counted);
+                              std::span<const uint8_t> support_weight);
 
 class LocalModelBuilder {
  public:

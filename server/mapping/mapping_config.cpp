@@ -41,10 +41,17 @@ Status HybridConfig::validate() const {
 }
 
 Status MappingConfig::validate() const {
+  // A cell cannot be both sparse and dense.
+  if (thin_above_points > 0 && thin_above_points <= densify_below_points) {
+    return invalidArgument("thin_above_points (" + std::to_string(thin_above_points) +
+                           ") must be 0 or above densify_below_points (" +
+                           std::to_string(densify_below_points) + ")");
+  }
   return firstError(
       {requirePositive("cell_size_m", cell_size_m), requirePositive("max_range_m", max_range_m),
        requireInRange("point_stride", point_stride, 1, 16),
        requireNonNegative("densify_below_points", densify_below_points),
+       requireNonNegative("thin_above_points", thin_above_points),
        requireInRange("n_min", n_min, 3, 1e6), requireInRange("n_poly", n_poly, 1, 16),
        requirePositive("rmsac_iterations", rmsac_iterations),
        requirePositive("rmsac_inlier_m", rmsac_inlier_m),

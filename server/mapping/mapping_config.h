@@ -65,6 +65,7 @@ struct MappingConfig {
   double max_range_m = 3.0;              // farther points are too noisy to map
   int point_stride = 2;                  // organized clouds: every n-th row and column
   int densify_below_points = 64;         // ... and every point of cells with fewer, 0: never
+  int thin_above_points = 128;           // ... every other grid point of cells with more, 0: never
   int n_min = 5;                         // Algorithm 1: minimum points per cell
   int n_poly = 1;                        // Algorithm 1: planes per cell
   int rmsac_iterations = 50;             // Algorithm 1
@@ -86,6 +87,7 @@ struct MappingConfig {
     f("max_range_m", max_range_m);
     f("point_stride", point_stride);
     f("densify_below_points", densify_below_points);
+    f("thin_above_points", thin_above_points);
     f("n_min", n_min);
     f("n_poly", n_poly);
     f("rmsac_iterations", rmsac_iterations);

@@ -60,18 +60,19 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const size_t width = organized ? static_cast<size_t>(keyframe.width) : keyframe.points_C.size();
   const size_t rows = width > 0 ? keyframe.points_C.size() / width : 0;
   const bool densify = stride > 1 && config.densify_below_points > 0;
+  const bool thin = organized && config.thin_above_points > 0;
 
   std::vector<Eigen::Vector3f> points_W;
   std::vector<uint64_t> keys;
   std::vector<Rgb8> colors;
-  std::vector<uint8_t> counted;  // on the grid; left empty (all count) when never densified
+  std::vector<uint8_t> weights;  // left empty (all 1) when no cell is densified or thinned
   points_W.reserve(keyframe.points_C.size() / (stride * stride));
   keys.reserve(points_W.capacity());
-  auto take = [&](size_t pixel, const Eigen::Vector3f& p_W, uint64_t key, bool on_grid) {
+  auto take = [&](size_t pixel, const Eigen::Vector3f& p_W, uint64_t key, uint8_t weight) {
     points_W.push_back(p_W);
     keys.push_back(key);
     if (colored) colors.push_back(keyframe.colors[pixel]);
-    if (densify) counted.push_back(on_grid);
+    if (densify || thin) weights.push_back(weight);
   };
   // The pixel's point in W and its cell, kNoCell when unusable.
   auto locate = [&](size_t pixel, Eigen::Vector3f& p_W) {
@@ -81,15 +82,15 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
     return packedCellOf(p_W, config.cell_size_m);
   };
 
-  if (!densify) {
+  if (!densify && !thin) {
     Eigen::Vector3f p_W;
     for (size_t row = 0; row < rows; row += stride) {
       for (size_t col = 0; col < width; col += stride) {
         const size_t pixel = row * width + col;
-        if (const uint64_t key = locate(pixel, p_W); key != kNoCell) take(pixel, p_W, key, true);
+        if (const uint64_t key = locate(pixel, p_W); key != kNoCell) take(pixel, p_W, key, 1);
       }
     }
-    return groupByCell(points_W, keys, colors, counted);
+    return groupByCell(points_W, keys, colors, weights);
   }
 
   // The grid's points, their cells, and the grid's point count per cell.
@@ -109,35 +110,48 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
     ++grid_count[cell];
     grid_cell[g] = cell;
   }
-  // A grid pixel's stride x stride block is taken whole when the pixel's cell is sparse. Row
-  // by row, so that each cell's points keep the pixel order RMSAC's sampling saw before.
-  const auto dense_enough = static_cast<uint32_t>(config.densify_below_points);
-  std::vector<uint8_t> block_sparse(grid_key.size());
-  for (size_t g = 0; g < grid_key.size(); ++g)
-    block_sparse[g] = grid_cell[g] >= 0 && grid_count[grid_cell[g]] < dense_enough;
+  // What each grid pixel's stride x stride block gives, by the grid count of the pixel's cell:
+  // a sparse cell every pixel, a dense one the grid pixels of every other grid row and column
+  // (each standing for 4), the others their grid pixel.
+  enum Block : uint8_t { kGridPixel, kEveryPixel, kThinned };
+  std::vector<uint8_t> block(grid_key.size(), kGridPixel);
+  for (size_t g = 0; g < grid_key.size(); ++g) {
+    if (grid_cell[g] < 0) continue;
+    const uint32_t count = grid_count[grid_cell[g]];
+    if (densify && count < static_cast<uint32_t>(config.densify_below_points)) {
+      block[g] = kEveryPixel;
+    } else if (thin && count > static_cast<uint32_t>(config.thin_above_points)) {
+      block[g] = kThinned;
+    }
+  }
+  // Row by row, so that each cell's points keep the pixel order RMSAC's sampling saw before.
   for (size_t row = 0; row < rows; ++row) {
     const size_t grid_row = row / stride;
     const bool on_grid_row = row % stride == 0;
     for (size_t gc = 0; gc < grid_cols; ++gc) {
       const size_t g = grid_row * grid_cols + gc;
       const size_t first_col = gc * stride;
-      if (!block_sparse[g]) {
-        if (on_grid_row && grid_key[g] != kNoCell)
-          take(row * width + first_col, grid_point_W[g], grid_key[g], true);
+      if (block[g] != kEveryPixel) {
+        if (!on_grid_row || grid_key[g] == kNoCell) continue;
+        if (block[g] == kGridPixel) {
+          take(row * width + first_col, grid_point_W[g], grid_key[g], 1);
+        } else if (grid_row % 2 == 0 && gc % 2 == 0) {
+          take(row * width + first_col, grid_point_W[g], grid_key[g], 4);
+        }
         continue;
       }
       Eigen::Vector3f p_W;
       for (size_t col = first_col; col < std::min(width, first_col + stride); ++col) {
         const size_t pixel = row * width + col;
         if (on_grid_row && col == first_col) {
-          take(pixel, grid_point_W[g], grid_key[g], true);
+          take(pixel, grid_point_W[g], grid_key[g], 1);
         } else if (const uint64_t key = locate(pixel, p_W); key != kNoCell) {
-          take(pixel, p_W, key, false);
+          take(pixel, p_W, key, 0);
         }
       }
     }
   }
-  return groupByCell(points_W, keys, colors, counted);
+  return groupByCell(points_W, keys, colors, weights);
 }
 
 UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
@@ -216,7 +230,9 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   const bool colored = !d.colors.empty();
   // Pixels a sparse cell took between the stride grid's serve its plane fit: the grid alone
   // already puts a pixel in every point cell there (every 2nd pixel is 1.1 cm apart at 3 m).
-  auto surfel_point = [&](uint32_t i) { return d.counted.empty() || d.counted[i] != 0; };
+  auto surfel_point = [&](uint32_t i) {
+    return d.support_weight.empty() || d.support_weight[i] != 0;
+  };
   for (size_t c = 0; c < d.cells.size(); ++c) {
     // A cell of such pixels alone gets no surfels and, unless it gets a polygon, no entry.
     bool any = false;

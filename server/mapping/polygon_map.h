@@ -73,7 +73,8 @@ struct UpdateStats {
 
 // The keyframe's points the map uses, in W, grouped by cell: those within max_range_m,
 // organized clouds subsampled by point_stride except in cells the subsampling leaves fewer
-// than densify_below_points: far or oblique surfaces, whose planes need every pixel.
+// than densify_below_points (far or oblique surfaces, whose planes need every pixel) or more
+// than thin_above_points (near ones, whose planes need far fewer: half the stride there).
 CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfig& config);
 
 class PolygonMap {

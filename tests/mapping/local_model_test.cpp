@@ -82,23 +82,65 @@ TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
   // Near: the grid's 8 of 32; far: the 4 columns with grid points (4, 6) take their
   // neighbours (5, 7) too: every finite pixel, 31, of which 8 on the grid.
   ASSERT_EQ(d.points_W.size(), 8u + 31u);
-  ASSERT_EQ(d.counted.size(), d.points_W.size());
-  size_t near = 0, counted = 0;
+  ASSERT_EQ(d.support_weight.size(), d.points_W.size());
+  size_t near = 0, support = 0;
   for (size_t i = 0; i < d.points_W.size(); ++i) {
     near += d.points_W[i].z() < 2;
-    counted += d.counted[i];
+    support += d.support_weight[i];
     if (d.points_W[i].z() < 2) {
-      EXPECT_EQ(d.counted[i], 1);
+      EXPECT_EQ(d.support_weight[i], 1);
     }
   }
   EXPECT_EQ(near, 8u);
-  EXPECT_EQ(counted, 16u);
+  EXPECT_EQ(support, 16u);
 
   config.densify_below_points = 0;  // never: the grid alone
   EXPECT_EQ(decomposeKeyframe(keyframe, config).points_W.size(), 16u);
   config.densify_below_points = 5;
   config.max_range_m = 2.0;  // the far half is out of range
   EXPECT_EQ(decomposeKeyframe(keyframe, config).points_W.size(), 8u);
+}
+
+TEST(DecomposeTest, DenseCellsKeepEveryOtherGridRowAndColumnEachStandingForFour) {
+  // An organized 16x16 cloud: the left half 1 m away in one cell, the right half 2.5 m away,
+  // each column 10 cm apart (its own cell).
+  std::vector<Eigen::Vector3f> points_C;
+  for (int row = 0; row < 16; ++row) {
+    for (int col = 0; col < 16; ++col) {
+      points_C.emplace_back(col < 8 ? 0.01f * col + 0.005f : 0.1f * col + 0.05f,
+                            0.005f * row + 0.0025f, col < 8 ? 1.05f : 2.55f);
+    }
+  }
+  MappingConfig config;
+  config.point_stride = 2;
+  config.densify_below_points = 0;
+  config.thin_above_points = 20;  // the near cell has 32 grid points, each far one 8 or 0
+  ASSERT_TRUE(config.validate().ok());
+  const Keyframe keyframe{1, Pose(), points_C, {}, 16};
+  const CellDecomposition d = decomposeKeyframe(keyframe, config);
+  ASSERT_EQ(d.support_weight.size(), d.points_W.size());
+  size_t near = 0, near_support = 0, far = 0, far_support = 0;
+  for (size_t i = 0; i < d.points_W.size(); ++i) {
+    const bool is_near = d.points_W[i].z() < 2;
+    (is_near ? near : far) += 1;
+    (is_near ? near_support : far_support) += d.support_weight[i];
+  }
+  // Near: grid rows 0, 4, 8, 12 and columns 0, 4 of the grid's 8 x 4; its support stays 32.
+  EXPECT_EQ(near, 8u);
+  EXPECT_EQ(near_support, 32u);
+  EXPECT_EQ(far, 32u);  // 4 columns of 8 grid points, untouched
+  EXPECT_EQ(far_support, 32u);
+
+  config.thin_above_points = 0;  // never
+  EXPECT_EQ(decomposeKeyframe(keyframe, config).points_W.size(), 64u);
+  // A cell cannot be both sparse and dense.
+  config.densify_below_points = 64;
+  config.thin_above_points = 64;
+  const Status invalid = config.validate();
+  EXPECT_NE(invalid.message().find("thin_above_points (64) must be 0 or above "
+                                   "densify_below_points (64)"),
+            std::string::npos)
+      << invalid;
 }
 
 // A flat 1 m x 1 m floor patch at height z seen from above, as a keyframe cloud.
