@@ -63,16 +63,23 @@ TEST(DecomposeTest, GroupsPointsByGlobalCell) {
   }
 }
 
-TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
-  // An organized 8x8 cloud, one pixel missing: the left half 1 m away in one cell, the right
-  // half 2.5 m away, each column 10 cm apart (its own cell).
+// An organized side x side cloud: the left half 1 m away in one cell (columns 1 cm apart, the
+// rows spanning 8 cm), the right half 2.5 m away, each column 10 cm apart (its own cell).
+std::vector<Eigen::Vector3f> nearAndFarHalves(int side) {
+  const float row_pitch_m = 0.08f / static_cast<float>(side);
   std::vector<Eigen::Vector3f> points_C;
-  for (int row = 0; row < 8; ++row) {
-    for (int col = 0; col < 8; ++col) {
-      points_C.emplace_back(col < 4 ? 0.01f * col + 0.005f : 0.1f * col + 0.05f,
-                            0.01f * row + 0.005f, col < 4 ? 1.05f : 2.55f);
+  for (int row = 0; row < side; ++row) {
+    for (int col = 0; col < side; ++col) {
+      const bool near = col < side / 2;
+      points_C.emplace_back(near ? 0.01f * col + 0.005f : 0.1f * col + 0.05f,
+                            row_pitch_m * (row + 0.5f), near ? 1.05f : 2.55f);
     }
   }
+  return points_C;
+}
+
+TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
+  std::vector<Eigen::Vector3f> points_C = nearAndFarHalves(8);  // one pixel missing
   points_C[8 * 1 + 5] = Eigen::Vector3f::Constant(NAN);
   MappingConfig config;
   config.point_stride = 2;
@@ -102,15 +109,7 @@ TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
 }
 
 TEST(DecomposeTest, DenseCellsKeepEveryOtherGridRowAndColumnEachStandingForFour) {
-  // An organized 16x16 cloud: the left half 1 m away in one cell, the right half 2.5 m away,
-  // each column 10 cm apart (its own cell).
-  std::vector<Eigen::Vector3f> points_C;
-  for (int row = 0; row < 16; ++row) {
-    for (int col = 0; col < 16; ++col) {
-      points_C.emplace_back(col < 8 ? 0.01f * col + 0.005f : 0.1f * col + 0.05f,
-                            0.005f * row + 0.0025f, col < 8 ? 1.05f : 2.55f);
-    }
-  }
+  const std::vector<Eigen::Vector3f> points_C = nearAndFarHalves(16);
   MappingConfig config;
   config.point_stride = 2;
   config.densify_below_points = 0;
