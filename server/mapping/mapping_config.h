@@ -61,21 +61,21 @@ struct HybridConfig {
 };
 
 struct MappingConfig {
-  double cell_size_m = 0.1;              // grid-aligned octree leaf (section 5.1)
-  double max_range_m = 3.0;              // farther points are too noisy to map
-  int point_stride = 2;                  // organized clouds: every n-th row and column
-  int densify_below_points = 64;         // ... and every point of cells with fewer, 0: never
-  int thin_above_points = 128;           // ... every other grid point of cells with more, 0: never
-  int n_min = 5;                         // Algorithm 1: minimum points per cell
-  int n_poly = 1;                        // Algorithm 1: planes per cell
-  int rmsac_iterations = 50;             // Algorithm 1
-  double rmsac_inlier_m = 0.02;          // Algorithm 1: inlier distance
-  bool rmsac_pretest = true;             // T(d,d) pre-test (Chum and Matas 2002)
-  double min_polygon_width_m = 0.01;     // inlier spread across a polygon's short axis
-  double hull_tolerance_m = 0.005;       // hull vertices this close to a chord are dropped
-  double merge_angle_deg = 15.0;         // section 5.3
-  double merge_distance_m = 0.02;        // section 5.3
-  bool refine_remove_lone = true;        // section 5.3
+  double cell_size_m = 0.1;           // grid-aligned octree leaf (section 5.1)
+  double max_range_m = 3.0;           // farther points are too noisy to map
+  int point_stride = 2;               // organized clouds: every n-th row and column
+  int densify_below_points = 64;      // ... and every point of cells with fewer, 0: never
+  int thin_above_points = 128;        // ... a cell with more: every 2nd grid row, column; 0: never
+  int n_min = 5;                      // Algorithm 1: minimum points per cell
+  int n_poly = 1;                     // Algorithm 1: planes per cell
+  int rmsac_iterations = 50;          // Algorithm 1
+  double rmsac_inlier_m = 0.02;       // Algorithm 1: inlier distance
+  bool rmsac_pretest = true;          // T(d,d) pre-test (Chum and Matas 2002)
+  double min_polygon_width_m = 0.01;  // inlier spread across a polygon's short axis
+  double hull_tolerance_m = 0.005;    // hull vertices this close to a chord are dropped
+  double merge_angle_deg = 15.0;      // section 5.3
+  double merge_distance_m = 0.02;     // section 5.3
+  bool refine_remove_lone = true;     // section 5.3
   bool refine_remove_duplicates = true;  // section 5.3
   bool refine_super_polygons = true;     // section 5.3: 2x2x2 groups
   LabelConfig labels;
