@@ -90,8 +90,9 @@ mapping:                          # JFR 2009 section 5, IROS 2008 section 3
   densify_below_points: 64        # ... and every pixel of cells with fewer on that grid: far or
                                   # oblique stereo surfaces need them (RGB-D depth is under half
                                   # as noisy at 3 m; 0 turns it off) (Flatland)
-  thin_above_points: 128          # ... and every other grid row and column of cells with more:
-                                  # near surfaces, oversampled (0 turns it off) (Flatland)
+  thin_above_points: 0            # ... and every other grid row and column of cells with more:
+                                  # near RGB-D surfaces are oversampled (0: off; ./flatland bench
+                                  # replays 7-Scenes with 128) (Flatland)
   n_min: 5                        # Algorithm 1: minimum points in a cell
   n_poly: 1                       # Algorithm 1: planes per cell
   rmsac_iterations: 50            # Algorithm 1 RMSAC (count: Flatland)

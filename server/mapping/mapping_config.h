@@ -65,7 +65,7 @@ struct MappingConfig {
   double max_range_m = 3.0;           // farther points are too noisy to map
   int point_stride = 2;               // organized clouds: every n-th row and column
   int densify_below_points = 64;      // ... and every point of cells with fewer, 0: never
-  int thin_above_points = 128;        // ... a cell with more: every 2nd grid row, column; 0: never
+  int thin_above_points = 0;          // ... a cell with more: every 2nd grid row, column; 0: never
   int n_min = 5;                      // Algorithm 1: minimum points per cell
   int n_poly = 1;                     // Algorithm 1: planes per cell
   int rmsac_iterations = 50;          // Algorithm 1
