@@ -209,6 +209,7 @@ void Pipeline::frontendLoop() {
       }
     }
     if (cloud) {
+      levelGroundTruth(f, *cloud);
       size_t valid = 0;
       for (const auto& p : cloud->points_C) valid += std::isfinite(p.z()) ? 1 : 0;
       valid_depth_gauge_.set(static_cast<double>(valid) /
@@ -256,6 +257,15 @@ void Pipeline::frontendLoop() {
     if (f.T_W_C_true) ground_truth_.push_back({f.timestamp_s, *f.T_W_C_true});
     frames_processed_counter_.increment();
   }
+}
+
+void Pipeline::levelGroundTruth(sensors::Frame& f, const sensors::PointCloud& cloud) {
+  if (!f.T_W_C_true) return;
+  if (!ground_truth_levelled_) {
+    T_W_G_ = odometry::levelGroundTruth(source_->info().gravity_W, cloud.points_C, *f.T_W_C_true);
+    ground_truth_levelled_ = true;
+  }
+  if (T_W_G_) f.T_W_C_true = *T_W_G_ * *f.T_W_C_true;
 }
 
 std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,

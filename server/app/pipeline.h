@@ -92,6 +92,10 @@ class Pipeline {
   void loopClosureLoop();
   // The pose of frame `f` from the configured pose source, or nullopt when it has none.
   std::optional<Pose> estimatePose(const sensors::Frame& f, const sensors::PointCloud& cloud);
+  // Moves the frame's ground truth into the level world when the source's ground-truth frame
+  // is not level (its gravity is not -z, as in 7-Scenes): the world is that frame turned to
+  // put gravity along -z and shifted to put the floor under the first camera at z = 0.
+  void levelGroundTruth(sensors::Frame& f, const sensors::PointCloud& cloud);
 
   struct KeyframeItem {
     uint64_t id;
@@ -132,7 +136,9 @@ class Pipeline {
   std::unique_ptr<odometry::VisualOdometry> odometry_;
   std::unique_ptr<odometry::LoopCloser> loop_closer_;  // owned by the loop-closure thread
   BoundedQueue<std::shared_ptr<LoopItem>> loop_keyframes_{8};
-  std::optional<Pose> T_W_C_;  // the frontend's latest pose
+  std::optional<Pose> T_W_C_;           // the frontend's latest pose
+  bool ground_truth_levelled_ = false;  // T_W_G_ is decided (at the first posed cloud)
+  std::optional<Pose> T_W_G_;           // the level world from a tilted ground-truth frame G
   Listeners listeners_;
   FrameTrace* trace_ = nullptr;
   std::vector<StampedPose> trajectory_;

@@ -6,6 +6,8 @@
 #include <random>
 #include <vector>
 
+#include "core/log.h"
+
 namespace flatland::odometry {
 
 namespace {
@@ -97,6 +99,31 @@ Pose alignToGravity(const Eigen::Vector3d& up_C, double height_m) {
   Eigen::Matrix3d R_C_W;  // columns: the W axes in C
   R_C_W << x_C, y_C, z_C;
   return Pose(Eigen::Matrix3d(R_C_W.transpose()), Eigen::Vector3d(0, 0, height_m));
+}
+
+Pose levelFrame(const Eigen::Vector3d& gravity_G) {
+  return Pose(Eigen::Quaterniond::FromTwoVectors(-gravity_G, Eigen::Vector3d::UnitZ()),
+              Eigen::Vector3d::Zero());
+}
+
+StatusOr<Pose> levelFrameOnFloor(std::span<const Eigen::Vector3f> points_C, const Pose& T_G_C,
+                                 const Eigen::Vector3d& gravity_G,
+                                 const FloorAlignmentOptions& options) {
+  const Pose level = levelFrame(gravity_G);
+  const Eigen::Vector3d up_C = T_G_C.rotation().inverse() * -gravity_G.normalized();
+  ASSIGN_OR_RETURN(const Pose floor, alignToFloor(points_C, up_C, options));
+  const double camera_height_m = floor.translation().z();
+  const double camera_z = (level * T_G_C).translation().z();
+  return Pose(level.rotation(), Eigen::Vector3d(0, 0, camera_height_m - camera_z));
+}
+
+std::optional<Pose> levelGroundTruth(const std::optional<Eigen::Vector3d>& gravity_G,
+                                     std::span<const Eigen::Vector3f> points_C, const Pose& T_G_C) {
+  if (!gravity_G || gravity_G->isApprox(-Eigen::Vector3d::UnitZ())) return std::nullopt;
+  auto on_floor = levelFrameOnFloor(points_C, T_G_C, *gravity_G);
+  if (on_floor.ok()) return *on_floor;
+  log::warn("ground truth levelled by gravity alone: {}", on_floor.status().message());
+  return levelFrame(*gravity_G);
 }
 
 std::optional<Eigen::Vector3d> upFromAccelerometer(std::span<const sensors::ImuSample> imu,

@@ -30,6 +30,21 @@ StatusOr<Pose> alignToFloor(std::span<const Eigen::Vector3f> points_C, const Eig
 // T_W_C with z along `up_C` and the camera `height_m` above z = 0.
 Pose alignToGravity(const Eigen::Vector3d& up_C, double height_m = 0);
 
+// A recording's ground-truth frame G made level: the least rotation that takes `gravity_G`
+// (a unit vector in G) to -z, as T_W_G.
+Pose levelFrame(const Eigen::Vector3d& gravity_G);
+
+// levelFrame() shifted along z so that the floor under the camera at T_G_C, whose cloud is
+// `points_C`, lies at z = 0. Fails as alignToFloor() does.
+StatusOr<Pose> levelFrameOnFloor(std::span<const Eigen::Vector3f> points_C, const Pose& T_G_C,
+                                 const Eigen::Vector3d& gravity_G,
+                                 const FloorAlignmentOptions& options = {});
+
+// T_W_G for a recording's ground truth, from its first posed cloud: none when G is level
+// already (gravity_G unknown or -z); levelFrameOnFloor(), else (with a warning) levelFrame().
+std::optional<Pose> levelGroundTruth(const std::optional<Eigen::Vector3d>& gravity_G,
+                                     std::span<const Eigen::Vector3f> points_C, const Pose& T_G_C);
+
 // Up in the camera frame from accelerometer samples taken at rest or in steady motion (their
 // mean specific force points up), rotated by T_C_I; none without samples or with a mean
 // force far from 1 g (the device was accelerating).

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 #include <future>
+#include <map>
 #include <thread>
 
 #include "mapping/label_evaluation.h"
@@ -72,6 +73,55 @@ TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   EXPECT_LT(with.ate_m, 0.75 * open.ate_m);
   EXPECT_LE(with.duplicate_surfaces, 0.2 * open.duplicate_surfaces);
   EXPECT_EQ(with.status["loop_closure"]["keyframes"], with.status["map"]["keyframes"]);
+}
+
+// 7-Scenes' ground truth lives in KinectFusion's frame, where gravity points along +0.90 y: the
+// pipeline levels it with the recording's gravity-direction.txt and puts the floor under the
+// first camera at z = 0, so that the kitchen's floor comes out as ground and its table tops as
+// level (JFR 2009 section 5.4 on real data). Measured (500 frames, true poses, 36 keyframes): of
+// the horizontal polygons within 5 cm of z = 0, 98 % of 1.47 m2 are ground; of those between
+// 0.5 and 1.2 m, 95 % of 2.07 m2 are level (the rest stairs). In KinectFusion's frame neither
+// band held a horizontal polygon.
+TEST(PipelineTest, SevenScenesFloorIsGroundAndItsTableTopsAreLevel) {
+  FLATLAND_REQUIRE_DATA();
+  auto config = loadAppConfig(
+      flatland::testing::sourcePath("config/default.yaml"),
+      {"source.uri=7scenes:" + flatland::testing::dataPath("rgbd/7scenes-redkitchen-dev"),
+       "odometry.pose_source=ground_truth", "loop_closure.enabled=false"});
+  ASSERT_TRUE(config.ok()) << config.status().message();
+  metrics::Registry registry;
+  Pipeline pipeline(*config, registry);
+  ASSERT_TRUE(pipeline.open().ok());
+  pipeline.start(/*realtime=*/false);
+  pipeline.waitUntilDone();
+  const std::string path = ::testing::TempDir() + "pipeline_test_7scenes.flmap";
+  ASSERT_TRUE(pipeline.saveMap(path).ok());
+  auto map = mapping::loadMap(path, config->mapping);
+  std::filesystem::remove(path);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  // Horizontal polygons' area by label, on the floor and at table height.
+  std::map<Label, double> floor_m2, tops_m2;
+  double floor_total_m2 = 0, tops_total_m2 = 0;
+  for (const auto& [key, cell] : map->cells()) {
+    for (const auto& p : cell.polygons) {
+      if (std::abs(p.polygon.plane().normal().z()) < std::cos(15 * M_PI / 180)) continue;
+      const double z_m = p.polygon.centroid().z();
+      if (std::abs(z_m) < 0.05) {
+        floor_m2[p.label] += p.polygon.area();
+        floor_total_m2 += p.polygon.area();
+      } else if (z_m > 0.5 && z_m < 1.2) {
+        tops_m2[p.label] += p.polygon.area();
+        tops_total_m2 += p.polygon.area();
+      }
+    }
+  }
+  std::printf("7-Scenes: floor %.2f m2, %.1f %% ground; table tops %.2f m2, %.1f %% level\n",
+              floor_total_m2, 100 * floor_m2[Label::kGround] / floor_total_m2, tops_total_m2,
+              100 * tops_m2[Label::kLevel] / tops_total_m2);
+  EXPECT_GE(floor_m2[Label::kGround], 1.0);
+  EXPECT_GE(floor_m2[Label::kGround], 0.95 * floor_total_m2);
+  EXPECT_GE(tops_m2[Label::kLevel], 1.5);
+  EXPECT_GE(tops_m2[Label::kLevel], 0.9 * tops_total_m2);
 }
 
 // Live pacing follows the recorded rate times source.playback_speed: a quarter speed takes at

@@ -22,6 +22,7 @@
 #include "flatland/client/client.h"
 #include "http_test_client.h"
 #include "mapping/polygon_map.h"
+#include "odometry/floor_alignment.h"
 #include "sensors/frame_source.h"
 #include "service/http_server.h"
 #include "stereo/stereo_matcher.h"
@@ -60,13 +61,21 @@ Mapped mapSource(const std::string& uri, int stride, double frame_rate_hz) {
                                   {Label::kGround, Label::kLevel});
   streaming::ClientStream client(streamer, v1::VIEW_MODE_HYBRID, 0, 0, 1 << 20, Clock::now());
   sensors::Frame frame;
+  bool levelled = false;  // 7-Scenes' ground truth, as the server levels it
+  std::optional<Pose> T_W_G;
   for (int64_t k = 0; (*source)->next(frame).value(); ++k) {
     if (k % stride != 0 || !frame.T_W_C_true) continue;
     const sensors::PointCloud cloud =
         stereo::depthToCloud(frame.depth, (*source)->info().camera, frame.color);
+    if (!levelled) {
+      T_W_G = odometry::levelGroundTruth((*source)->info().gravity_W, cloud.points_C,
+                                         *frame.T_W_C_true);
+      levelled = true;
+    }
+    const Pose T_W_C = T_W_G ? *T_W_G * *frame.T_W_C_true : *frame.T_W_C_true;
     const uint64_t before = out.map->version();
-    out.map->integrate({static_cast<uint64_t>(frame.index), *frame.T_W_C_true, cloud.points_C,
-                        cloud.colors, cloud.width});
+    out.map->integrate(
+        {static_cast<uint64_t>(frame.index), T_W_C, cloud.points_C, cloud.colors, cloud.width});
     streamer.publish(out.map->version(), streaming::changedCells(*out.map, before));
     size_t bytes = 0;
     for (;;) {
