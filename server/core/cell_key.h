@@ -36,6 +36,20 @@ struct CellKey {
     auto field = [](int32_t v) { return static_cast<uint64_t>(v + (1 << 20)) & 0x1FFFFF; };
     return (field(z) << 42) | (field(y) << 21) | field(x);
   }
+  // The three fields of packed() interleaved, x lowest: every aligned block of 2^k cells a
+  // side is one run of this order.
+  uint64_t mortonCode() const {
+    const auto spread = [](uint64_t v) {  // 21 bits to every third of 63
+      v &= 0x1FFFFF;
+      v = (v | v << 32) & 0x1F00000000FFFFull;
+      v = (v | v << 16) & 0x1F0000FF0000FFull;
+      v = (v | v << 8) & 0x100F00F00F00F00Full;
+      v = (v | v << 4) & 0x10C30C30C30C30C3ull;
+      return (v | v << 2) & 0x1249249249249249ull;
+    };
+    const uint64_t bits = packed();
+    return spread(bits) | spread(bits >> 21) << 1 | spread(bits >> 42) << 2;
+  }
   static CellKey unpack(uint64_t bits) {
     auto coord = [](uint64_t v) { return static_cast<int32_t>(v & 0x1FFFFF) - (1 << 20); };
     return {coord(bits), coord(bits >> 21), coord(bits >> 42)};

@@ -163,21 +163,25 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
       local_builder_.build(decomposition, static_cast<uint32_t>(keyframe.id));
   stats.local_polygons = local.size();
   const Eigen::Vector3d camera_W = keyframe.T_W_C.translation();
-  std::vector<CellKey> updated;
-  for (auto& lp : local) {
+  std::erase_if(local, [&](LocalPolygon& lp) {
     // Normals face the camera that saw the surface, so the two sides of a slab stay apart.
-    if (lp.polygon.plane().signedDistance(camera_W) < 0) {
-      auto flipped =
-          ConvexPolygon::fromPoints(lp.polygon.plane().flipped(), lp.polygon.vertices3d());
-      if (!flipped.ok()) continue;
-      lp.polygon = std::move(flipped).value();
-    }
+    if (lp.polygon.plane().signedDistance(camera_W) >= 0) return false;
+    auto flipped = ConvexPolygon::fromPoints(lp.polygon.plane().flipped(), lp.polygon.vertices3d());
+    if (!flipped.ok()) return true;
+    lp.polygon = std::move(flipped).value();
+    return false;
+  });
+  std::vector<CellKey> updated;
+  for (const LocalPolygon& lp : local) updated.push_back(lp.cell);
+  // Polygons that stay new get their ids in Z-order of their cells: those a keyframe adds to
+  // a block of cells carry consecutive ids, which the wire codes as differences of one.
+  std::stable_sort(local.begin(), local.end(), [](const LocalPolygon& a, const LocalPolygon& b) {
+    return a.cell.mortonCode() < b.cell.mortonCode();
+  });
+  for (LocalPolygon& lp : local)
     merge(lp.cell,
-          MapPolygon{next_polygon_id_++, std::move(lp.polygon), lp.support, Label::kUnknown,
-                     version_, keyframe.id},
+          MapPolygon{0, std::move(lp.polygon), lp.support, Label::kUnknown, version_, keyframe.id},
           stats);
-    updated.push_back(lp.cell);
-  }
   refine(updated, stats);
   addSurfels(decomposition, keyframe.id);
   relabel(stats);
@@ -202,6 +206,7 @@ void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& st
   }
   candidate.version = version_;
   if (cell.polygons.size() < static_cast<size_t>(config_.n_poly)) {
+    candidate.id = next_polygon_id_++;
     cell.polygons.push_back(std::move(candidate));
     ++stats.added;
   } else {
@@ -210,6 +215,7 @@ void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& st
         cell.polygons.begin(), cell.polygons.end(),
         [](const MapPolygon& a, const MapPolygon& b) { return a.support < b.support; });
     if (weakest->support >= candidate.support) return;
+    candidate.id = next_polygon_id_++;
     *weakest = std::move(candidate);
     ++stats.replaced;
   }

@@ -118,7 +118,7 @@ class PolygonMap {
   bool similar(const ConvexPolygon& a, const ConvexPolygon& b) const;
   void touch(const CellKey& key, MapCell& cell);
   // Merges `candidate` into cell `key`: into a similar polygon, else added, else it replaces
-  // the weakest when it has more support.
+  // the weakest when it has more support; added or replacing, it gets the next polygon id.
   void merge(const CellKey& key, MapPolygon candidate, UpdateStats& stats);
   void refine(const std::vector<CellKey>& updated, UpdateStats& stats);
   void removeBoundaryGhosts(const CellKey& key, MapCell& cell, UpdateStats& stats);

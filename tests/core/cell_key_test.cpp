@@ -26,6 +26,22 @@ TEST(CellKeyTest, PackRoundTripsAndOrders) {
   EXPECT_FALSE((CellKey{1 << 21, 0, 0}).inPackableRange());
 }
 
+// Z-order visits every aligned block of 2^k cells a side in one run, and interleaves x, y, z
+// (x lowest): the wire codes rely on the first to number a block's polygons consecutively.
+TEST(CellKeyTest, MortonCodeRunsThroughAlignedBlocks) {
+  EXPECT_EQ((CellKey{1, 0, 0}).mortonCode() - (CellKey{0, 0, 0}).mortonCode(), 1u);
+  EXPECT_EQ((CellKey{0, 1, 0}).mortonCode() - (CellKey{0, 0, 0}).mortonCode(), 2u);
+  EXPECT_EQ((CellKey{0, 0, 1}).mortonCode() - (CellKey{0, 0, 0}).mortonCode(), 4u);
+  for (const CellKey origin : {CellKey{0, 0, 0}, CellKey{-8, 16, -24}, CellKey{-1048576, 0, 8}}) {
+    std::set<uint64_t> codes;
+    for (int z = 0; z < 8; ++z)
+      for (int y = 0; y < 8; ++y)
+        for (int x = 0; x < 8; ++x) codes.insert(origin.offset(x, y, z).mortonCode());
+    ASSERT_EQ(codes.size(), 512u);
+    EXPECT_EQ(*codes.rbegin() - *codes.begin(), 511u);  // one run of 512 codes
+  }
+}
+
 TEST(CellKeyTest, Neighbours) {
   const CellKey k{1, 2, 3};
   const auto faces = faceNeighbours(k);

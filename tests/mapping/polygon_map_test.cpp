@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -152,6 +153,36 @@ TEST(PolygonMapTest, StaticSceneConverges) {
 
 namespace flatland::mapping {
 namespace {
+
+// Ids go to polygons that stay new (added, or replacing a weaker one), none to those merged
+// away, and a keyframe numbers its new polygons in Z-order of their cells, so that a block's
+// get consecutive ids (the lattice polygon code spends a bit or two on such an id).
+TEST(PolygonMapTest, IdsAreDenseAndInZOrderOfTheirCells) {
+  sensors::SyntheticNoiseConfig noise;
+  auto source =
+      sensors::SyntheticSource::open(sourcePath("config/worlds/two_level.yaml"), noise, 24);
+  ASSERT_TRUE(source.ok()) << source.status();
+  PolygonMap map{MappingConfig{}};
+  sensors::Frame frame;
+  size_t fresh = 0;
+  for (int k = 0; (*source)->next(frame).value(); ++k) {
+    if (k % 6 != 0) continue;
+    const sensors::PointCloud cloud =
+        stereo::depthToCloud(frame.depth, (*source)->info().camera, frame.color);
+    const UpdateStats stats =
+        map.integrate(Keyframe{static_cast<uint64_t>(frame.index), *frame.T_W_C_true,
+                               cloud.points_C, cloud.colors, cloud.width});
+    fresh += stats.added + stats.replaced;
+    if (k > 0) continue;
+    std::vector<std::pair<uint64_t, uint64_t>> by_cell;  // (Z-order of the cell, id)
+    for (const auto& [key, cell] : map.cells())
+      for (const auto& p : cell.polygons) by_cell.emplace_back(key.mortonCode(), p.id);
+    std::sort(by_cell.begin(), by_cell.end());
+    ASSERT_GT(by_cell.size(), 100u);
+    for (size_t i = 1; i < by_cell.size(); ++i) EXPECT_LT(by_cell[i - 1].second, by_cell[i].second);
+  }
+  EXPECT_EQ(map.nextPolygonId(), fresh + 1);
+}
 
 // The memory figure counts at least every polygon, vertex and surfel, and not wildly more.
 TEST(PolygonMapTest, MemoryBytesCoversTheContent) {
