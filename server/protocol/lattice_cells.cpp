@@ -1,7 +1,9 @@
 #include "protocol/lattice_cells.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <numeric>
 
 namespace flatland::protocol {
 
@@ -54,6 +56,21 @@ StatusOr<std::vector<const CellContent*>> cellsByMaskIndex(const CellKey& origin
     slot = &cell;
   }
   return by_index;
+}
+
+const std::vector<int>& zOrder(int block_cells) {
+  static const auto orders = [] {
+    std::array<std::vector<int>, kMaxBlockCells + 1> out;
+    for (int n = 1; n <= kMaxBlockCells; ++n) {
+      std::vector<int>& order = out[static_cast<size_t>(n)];
+      order.resize(static_cast<size_t>(n * n * n));
+      std::iota(order.begin(), order.end(), 0);
+      const auto code = [n](int i) { return cellAtMaskIndex({}, n, i).mortonCode(); };
+      std::sort(order.begin(), order.end(), [&](int a, int b) { return code(a) < code(b); });
+    }
+    return out;
+  }();
+  return orders.at(static_cast<size_t>(std::clamp(block_cells, 0, kMaxBlockCells)));
 }
 
 }  // namespace flatland::protocol

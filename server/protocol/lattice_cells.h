@@ -56,6 +56,10 @@ inline CellKey cellAtMaskIndex(const CellKey& origin, int block_cells, int i) {
   return origin.offset(i % n, (i / n) % n, i / (n * n));
 }
 
+// The cell-mask indices of a block of n^3 cells in Z-order of the cells (CellKey::mortonCode):
+// the order in which the polygon code visits them.
+const std::vector<int>& zOrder(int block_cells);
+
 // What a lattice code holds.
 struct LatticeDecoded {
   std::vector<CellKey> cells;  // named, in cell-mask order

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <cstdlib>
 #include <optional>
 
 #include "protocol/lattice_cells.h"
@@ -27,11 +28,60 @@ struct Axes {
 };
 Axes axesAround(int a) { return {(a + 1) % 3, (a + 2) % 3, a}; }
 
+// Ids as continuations of runs. The map numbers the polygons a keyframe adds in Z-order of
+// their cells and the code visits a block's cells in Z-order, so most ids continue one of the
+// kRuns most recent runs (one more than an id coded a few polygons before, give or take
+// kRunSlack for polygons merged away in between): the run and the slack; others are the
+// difference to the previous id.
+constexpr uint32_t kRuns = 16;
+constexpr int64_t kRunSlack = 8;
+
+struct IdModels {
+  BitModel continues;
+  SymbolModel<4> run;
+  SignedModel slack, jump;
+};
+
+class IdRuns {
+ public:
+  // `id` is the encoder's (the decoder's is filled in). False for an id out of range.
+  template <typename IO>
+  bool code(IO& io, IdModels& m, int64_t& id) {
+    uint32_t run = kRuns;
+    for (uint32_t j = 0; j < next_.size(); ++j) {
+      const int64_t off = std::abs(id - next_[j]);
+      if (off <= kRunSlack && (run == kRuns || off < std::abs(id - next_[run]))) run = j;
+    }
+    int continues = run < kRuns;
+    io.bit(m.continues, continues);
+    if (continues) {
+      if (!io.symbol(m.run, run) || run >= next_.size()) return false;
+      int64_t slack = id - next_[run];
+      if (!io.value(m.slack, slack)) return false;
+      id = next_[run] + slack;
+      next_.erase(next_.begin() + run);
+    } else {
+      int64_t jump = id - previous_;
+      if (!io.value(m.jump, jump)) return false;
+      id = previous_ + jump;
+    }
+    if (id < 0 || id > 0xFFFFFFFFll) return false;
+    previous_ = id;
+    next_.insert(next_.begin(), id + 1);
+    if (next_.size() > kRuns) next_.pop_back();
+    return true;
+  }
+
+ private:
+  std::vector<int64_t> next_;  // the runs' next ids, the most recent first
+  int64_t previous_ = 0;
+};
+
 struct Models {
   NamedCellModels named_cell{};
   UnsignedModel polygon_count, vertex_count;
   std::array<SymbolModel<3>, 8> label{};  // by the previous polygon's label
-  SignedModel id_delta;
+  IdModels id;
   BitModel normal_is_z, normal_is_y;
   std::array<SymbolModel<5>, 2> first_position{};  // u, v of the first vertex
   SignedModel first_a;
@@ -43,22 +93,31 @@ struct Models {
   SignedModel da_from_previous, da_from_plane;
 };
 
-// Where vertex i (of which u and v are known) meets the plane of vertices 0..2 along axis a,
-// rounded half up; nullopt for i < 3, a plane parallel to a, or vertices beyond kPlaneSpan.
-std::optional<int64_t> onPlane(const std::vector<Lattice3>& q, size_t i, const Axes& axes) {
-  if (i < 3) return std::nullopt;
-  const auto within = [](int64_t d) { return d >= -kPlaneSpan && d <= kPlaneSpan; };
+bool withinSpan(int64_t d) { return d >= -kPlaneSpan && d <= kPlaneSpan; }
+
+// Twice the area of triangle (0, j, k) projected along a; 0 beyond kPlaneSpan.
+int64_t fanArea(const std::vector<Lattice3>& q, size_t j, size_t k, const Axes& axes) {
+  const int64_t u1 = q[j][axes.u] - q[0][axes.u], v1 = q[j][axes.v] - q[0][axes.v];
+  const int64_t u2 = q[k][axes.u] - q[0][axes.u], v2 = q[k][axes.v] - q[0][axes.v];
+  if (!withinSpan(u1) || !withinSpan(v1) || !withinSpan(u2) || !withinSpan(v2)) return 0;
+  return std::abs(u1 * v2 - v1 * u2);
+}
+
+// Where vertex i (of which u and v are known) meets the plane of vertices 0, j and k along
+// axis a, rounded half up; nullopt for a plane parallel to a or vertices beyond kPlaneSpan.
+std::optional<int64_t> onPlane(const std::vector<Lattice3>& q, size_t j, size_t k, size_t i,
+                               const Axes& axes) {
   Lattice3 d1, d2;
-  for (int k = 0; k < 3; ++k) {
-    d1[k] = q[1][k] - q[0][k];
-    d2[k] = q[2][k] - q[0][k];
-    if (!within(d1[k]) || !within(d2[k])) return std::nullopt;
+  for (int c = 0; c < 3; ++c) {
+    d1[c] = q[j][c] - q[0][c];
+    d2[c] = q[k][c] - q[0][c];
+    if (!withinSpan(d1[c]) || !withinSpan(d2[c])) return std::nullopt;
   }
   const int64_t du = q[i][axes.u] - q[0][axes.u], dv = q[i][axes.v] - q[0][axes.v];
-  if (!within(du) || !within(dv)) return std::nullopt;
-  const auto normal = [&](int k) {
-    const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-    return d1[k1] * d2[k2] - d1[k2] * d2[k1];
+  if (!withinSpan(du) || !withinSpan(dv)) return std::nullopt;
+  const auto normal = [&](int c) {
+    const int c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+    return d1[c1] * d2[c2] - d1[c2] * d2[c1];
   };
   int64_t num = -(normal(axes.u) * du + normal(axes.v) * dv), den = normal(axes.a);
   if (den == 0) return std::nullopt;
@@ -67,7 +126,7 @@ std::optional<int64_t> onPlane(const std::vector<Lattice3>& q, size_t i, const A
     den = -den;
   }
   const int64_t offset = floorDiv(2 * num + den, 2 * den);
-  if (!within(offset)) return std::nullopt;
+  if (!withinSpan(offset)) return std::nullopt;
   return q[0][axes.a] + offset;
 }
 
@@ -99,6 +158,9 @@ bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps
   int64_t first_a = q[0][axes.a] - corner[axes.a];
   if (!io.value(m.first_a, first_a)) return false;
   q[0][axes.a] = corner[axes.a] + first_a;
+  // The widest triangle (0, j, k) of the vertices so far: its plane predicts the next ones.
+  std::array<size_t, 2> fan{};
+  int64_t fan_area = 0;
   for (size_t i = 1; i < q.size(); ++i) {
     int u_stayed = 0;
     for (int r = 0; r < 2; ++r) {
@@ -118,11 +180,19 @@ bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps
       }
       if (r == 0) u_stayed = same;
     }
-    const std::optional<int64_t> predicted = onPlane(q, i, axes);
+    const std::optional<int64_t> predicted =
+        fan_area > 0 ? onPlane(q, fan[0], fan[1], i, axes) : std::nullopt;
     const int64_t base = predicted ? *predicted : q[i - 1][axes.a];
     int64_t residual = q[i][axes.a] - base;
     if (!io.value(predicted ? m.da_from_plane : m.da_from_previous, residual)) return false;
     q[i][axes.a] = base + residual;
+    for (size_t j = 1; j < i; ++j) {
+      const int64_t area = fanArea(q, j, i, axes);
+      if (area > fan_area) {
+        fan_area = area;
+        fan = {j, i};
+      }
+    }
   }
   return true;
 }
@@ -186,8 +256,9 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
   Models m;
   codeNamedCells(io, m.named_cell, block_cells, named);
   uint32_t previous_label = 0;
-  int64_t previous_id = 0;
-  for (const CellContent* cell : *by_index) {
+  IdRuns ids;
+  for (const int i : zOrder(block_cells)) {
+    const CellContent* cell = (*by_index)[static_cast<size_t>(i)];
     if (cell == nullptr) continue;
     auto count = static_cast<uint32_t>(cell->polygons.size());
     io.value(m.polygon_count, count);
@@ -200,9 +271,8 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
       auto label = static_cast<uint32_t>(polygon.label);
       io.symbol(m.label[previous_label], label);
       previous_label = label;
-      int64_t id_delta = int64_t{polygon.id} - previous_id;
-      io.value(m.id_delta, id_delta);
-      previous_id = polygon.id;
+      int64_t id = polygon.id;
+      ids.code(io, m.id, id);
       auto vertices_minus_one = static_cast<uint32_t>(q->size() - 1);
       io.value(m.vertex_count, vertices_minus_one);
       int is_z = a == 2, is_y = a == 1;
@@ -232,12 +302,13 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
   codeNamedCells(io, m.named_cell, n, named);
   LatticeDecoded out;
   uint32_t previous_label = 0;
-  int64_t previous_id = 0;
+  for (int i = 0; i < n * n * n; ++i)
+    if (named[static_cast<size_t>(i)]) out.cells.push_back(cellAtMaskIndex(block_origin, n, i));
+  IdRuns ids;
   std::vector<Lattice3> q;
-  for (int i = 0; i < n * n * n; ++i) {
-    if (!named[i]) continue;
+  for (const int i : zOrder(n)) {
+    if (!named[static_cast<size_t>(i)]) continue;
     const CellKey key = cellAtMaskIndex(block_origin, n, i);
-    out.cells.push_back(key);
     uint32_t count = 0;
     if (!io.value(m.polygon_count, count) || count > kMaxPolygonsPerCell)
       return corrupt("a cell's polygon count is out of range");
@@ -252,12 +323,9 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
       if (label >= kLabelCount) return corrupt("label " + std::to_string(label) + " is unknown");
       polygon.label = static_cast<Label>(label);
       previous_label = label;
-      int64_t id_delta = 0;
-      if (!io.value(m.id_delta, id_delta) || previous_id + id_delta < 0 ||
-          previous_id + id_delta > 0xFFFFFFFFll)
-        return corrupt("a polygon id is out of range");
-      previous_id += id_delta;
-      polygon.id = static_cast<uint32_t>(previous_id);
+      int64_t id = 0;
+      if (!ids.code(io, m.id, id)) return corrupt("a polygon id is out of range");
+      polygon.id = static_cast<uint32_t>(id);
       uint32_t vertices_minus_one = 0;
       if (!io.value(m.vertex_count, vertices_minus_one) || vertices_minus_one >= kMaxVertices)
         return corrupt("polygon " + std::to_string(polygon.id) + " has too many vertices");

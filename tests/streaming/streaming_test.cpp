@@ -86,10 +86,12 @@ TEST_P(GeometryCodecTest, PolygonsAndPointsRoundTripWithinTheQuantisationStep) {
   ASSERT_TRUE(decoded.ok()) << decoded.status().toString();
   ASSERT_EQ(decoded->polygons.size(), 20u);
   ASSERT_EQ(decoded->cells.size(), 20u);
+  std::map<uint32_t, const protocol::WirePolygon*> by_id;
+  for (const auto& p : decoded->polygons) by_id[p.id] = &p;
   for (size_t i = 0; i < cells.size(); ++i) {
     const auto& original = cells[i].polygons[0];
-    const auto& got = decoded->polygons[i];  // decoded by id, ids ascending as built
-    EXPECT_EQ(got.id, original.id);
+    ASSERT_TRUE(by_id.contains(original.id)) << original.id;
+    const auto& got = *by_id.at(original.id);
     EXPECT_EQ(got.label, original.label);
     ASSERT_EQ(got.vertices_W.size(), original.vertices_W.size());
     for (const auto& v : original.vertices_W) EXPECT_TRUE(nearSome(v, got.vertices_W, kStep));
@@ -454,7 +456,9 @@ nlohmann::json fixturePolygons(std::mt19937& rng, const CellKey& block, int n, i
         p3 += corner;
         vs.push_back({p3.x(), p3.y(), p3.z()});
       }
-      id += static_cast<uint32_t>(rng() % 700) - 300;
+      // Half the ids continue an earlier one closely (as a keyframe's new polygons do), half
+      // jump.
+      id += rng() % 2 == 0 ? 1 + rng() % 3 : static_cast<uint32_t>(rng() % 700) - 300;
       while (!used_ids.insert(id).second) ++id;  // ids are unique in a map
       polygons.push_back({{"id", id}, {"label", 1 + rng() % 6}, {"vertices", vs}});
     }
