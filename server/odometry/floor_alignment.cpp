@@ -1,6 +1,8 @@
 #include "odometry/floor_alignment.h"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <random>
@@ -24,11 +26,21 @@ std::optional<LevelPlane> bestLevelPlane(const std::vector<Eigen::Vector3f>& poi
                                          const Eigen::Vector3f& up, float cos_tilt, float inlier_m,
                                          int iterations, std::mt19937& rng) {
   std::uniform_int_distribution<size_t> pick(0, points.size() - 1);
+  // The other two points of a hypothesis near the first in the cloud's order (nearby pixels
+  // of an organized cloud): mostly on its surface, so that a floor filling a tenth of the view
+  // is drawn in a twentieth of the hypotheses rather than a thousandth.
+  const size_t window = std::max<size_t>(16, points.size() / 64);
+  std::uniform_int_distribution<size_t> near(0, 2 * window);
+  const auto around = [&](size_t i) {  // within `window` of i, clamped to the cloud
+    const size_t j = i + near(rng);
+    return j < window ? size_t{0} : std::min(j - window, points.size() - 1);
+  };
   std::optional<LevelPlane> best;
   size_t best_count = 0;
   for (int it = 0; it < iterations; ++it) {
-    const Eigen::Vector3f& a = points[pick(rng)];
-    Eigen::Vector3f n = (points[pick(rng)] - a).cross(points[pick(rng)] - a);
+    const size_t first = pick(rng);
+    const Eigen::Vector3f& a = points[first];
+    Eigen::Vector3f n = (points[around(first)] - a).cross(points[around(first)] - a);
     if (!(n.norm() > 1e-9f)) continue;
     n.normalize();
     if (n.dot(up) < 0) n = -n;
@@ -42,8 +54,31 @@ std::optional<LevelPlane> bestLevelPlane(const std::vector<Eigen::Vector3f>& poi
     }
   }
   if (!best) return best;
-  for (uint32_t i = 0; i < points.size(); ++i) {
-    if (std::abs(best->normal.dot(points[i]) + best->offset) < inlier_m) best->inliers.push_back(i);
+  const auto collect_inliers = [&] {
+    best->inliers.clear();
+    for (uint32_t i = 0; i < points.size(); ++i) {
+      if (std::abs(best->normal.dot(points[i]) + best->offset) < inlier_m)
+        best->inliers.push_back(i);
+    }
+  };
+  collect_inliers();
+  // The hypothesis' nearby points fix its normal only roughly: the least-squares plane of its
+  // inliers.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (uint32_t i : best->inliers) centroid += points[i].cast<double>();
+  centroid /= static_cast<double>(best->inliers.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (uint32_t i : best->inliers) {
+    const Eigen::Vector3d d = points[i].cast<double>() - centroid;
+    scatter += d * d.transpose();
+  }
+  Eigen::Vector3f n =
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(0).cast<float>();
+  if (n.dot(up) < 0) n = -n;
+  if (n.dot(up) >= cos_tilt) {
+    best->normal = n;
+    best->offset = -n.dot(centroid.cast<float>());
+    collect_inliers();
   }
   return best;
 }
@@ -63,17 +98,11 @@ StatusOr<Pose> alignToFloor(std::span<const Eigen::Vector3f> points_C, const Eig
   const Eigen::Vector3f up = up_C.normalized().cast<float>();
   const float cos_tilt = static_cast<float>(std::cos(options.max_tilt_deg * M_PI / 180));
   std::mt19937 rng(11);
-  size_t largest = 0;
-  std::optional<LevelPlane> floor;
-  // Level planes, largest first; the floor is the lowest large one (the camera is highest
-  // above it).
+  std::vector<LevelPlane> candidates;  // level planes, largest first
   for (int k = 0; k < options.candidate_planes && remaining.size() > 100; ++k) {
     auto plane = bestLevelPlane(remaining, up, cos_tilt, static_cast<float>(options.inlier_m),
                                 options.iterations, rng);
     if (!plane || plane->inliers.size() < 50) break;
-    largest = std::max(largest, plane->inliers.size());
-    const bool big = plane->inliers.size() >= options.min_share_of_largest * largest;
-    if (big && plane->offset > 0 && (!floor || plane->offset > floor->offset)) floor = *plane;
     std::vector<bool> inlier(remaining.size(), false);
     for (uint32_t i : plane->inliers) inlier[i] = true;
     size_t w = 0;
@@ -81,6 +110,35 @@ StatusOr<Pose> alignToFloor(std::span<const Eigen::Vector3f> points_C, const Eig
       if (!inlier[i]) remaining[w++] = remaining[i];
     }
     remaining.resize(w);
+    candidates.push_back(std::move(*plane));
+  }
+  // Up is the normal the most points share: level surfaces (floor, treads, table tops) are
+  // parallel, and a slope through several of them (a staircase's pitch) is not. The floor is
+  // the lowest large plane of that normal (the camera is highest above it).
+  const float cos_parallel = static_cast<float>(std::cos(options.parallel_deg * M_PI / 180));
+  const auto parallel = [&](const LevelPlane& a, const LevelPlane& b) {
+    return a.normal.dot(b.normal) >= cos_parallel;
+  };
+  const LevelPlane* up_plane = nullptr;
+  size_t up_support = 0;
+  for (const LevelPlane& c : candidates) {
+    size_t support = 0;
+    for (const LevelPlane& d : candidates) support += parallel(c, d) ? d.inliers.size() : 0;
+    if (support > up_support) {
+      up_support = support;
+      up_plane = &c;
+    }
+  }
+  std::optional<LevelPlane> floor;
+  if (up_plane != nullptr) {
+    size_t largest = 0;
+    for (const LevelPlane& c : candidates)
+      if (parallel(c, *up_plane)) largest = std::max(largest, c.inliers.size());
+    for (const LevelPlane& c : candidates) {
+      const bool big = c.inliers.size() >= options.min_share_of_largest * largest;
+      if (parallel(c, *up_plane) && big && c.offset > 0 && (!floor || c.offset > floor->offset))
+        floor = c;
+    }
   }
   if (!floor) {
     return failedPrecondition("floor alignment: no large plane below the camera within " +
@@ -112,9 +170,18 @@ StatusOr<Pose> levelFrameOnFloor(std::span<const Eigen::Vector3f> points_C, cons
   const Pose level = levelFrame(gravity_G);
   const Eigen::Vector3d up_C = T_G_C.rotation().inverse() * -gravity_G.normalized();
   ASSIGN_OR_RETURN(const Pose floor, alignToFloor(points_C, up_C, options));
-  const double camera_height_m = floor.translation().z();
-  const double camera_z = (level * T_G_C).translation().z();
-  return Pose(level.rotation(), Eigen::Vector3d(0, 0, camera_height_m - camera_z));
+  // The floor's height along gravity (which the recording knows better than one view's plane
+  // fit): the median of its points' heights in the level frame.
+  const Pose T_L_C = level * T_G_C;
+  std::vector<double> heights;
+  for (const Eigen::Vector3f& p_C : points_C) {
+    if (!p_C.allFinite()) continue;
+    const Eigen::Vector3d p = p_C.cast<double>();
+    if (std::abs((floor * p).z()) < options.inlier_m) heights.push_back((T_L_C * p).z());
+  }
+  if (heights.empty()) return failedPrecondition("floor alignment: no floor points");
+  std::nth_element(heights.begin(), heights.begin() + heights.size() / 2, heights.end());
+  return Pose(level.rotation(), Eigen::Vector3d(0, 0, -heights[heights.size() / 2]));
 }
 
 std::optional<Pose> levelGroundTruth(const std::optional<Eigen::Vector3d>& gravity_G,

@@ -19,6 +19,7 @@ struct FloorAlignmentOptions {
   int candidate_planes = 4;  // the largest planes considered
   double max_tilt_deg = 45;  // floor normal within this of the prior "up"
   double min_share_of_largest = 0.2;
+  double parallel_deg = 5;  // level planes this close in normal are the same up
 };
 
 // T_W_C for a cloud in the camera frame C. `up_C` is the prior up direction in C (for a level
@@ -35,7 +36,8 @@ Pose alignToGravity(const Eigen::Vector3d& up_C, double height_m = 0);
 Pose levelFrame(const Eigen::Vector3d& gravity_G);
 
 // levelFrame() shifted along z so that the floor under the camera at T_G_C, whose cloud is
-// `points_C`, lies at z = 0. Fails as alignToFloor() does.
+// `points_C`, lies at z = 0 (the median height of the points alignToFloor() puts on it). Fails
+// as alignToFloor() does.
 StatusOr<Pose> levelFrameOnFloor(std::span<const Eigen::Vector3f> points_C, const Pose& T_G_C,
                                  const Eigen::Vector3d& gravity_G,
                                  const FloorAlignmentOptions& options = {});

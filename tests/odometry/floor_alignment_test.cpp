@@ -2,8 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <random>
 
+#include "sensors/frame_source.h"
 #include "sensors/synthetic_source.h"
 #include "test_data.h"
 
@@ -41,6 +43,44 @@ TEST(FloorAlignmentTest, FindsTheFloorUnderWallsAndTables) {
   EXPECT_GT(up_true.dot(up_found), std::cos(1.0 * M_PI / 180));
   // Floor points land on z = 0 in the aligned world.
   EXPECT_NEAR((*aligned * points_C[0].cast<double>()).z(), 0, 0.03);
+}
+
+// The five Kinect views of PCL's staircase room, camera on a tripod pitched slightly down: the
+// floor fills the bottom of each image, under an open-riser staircase, shelves and a chair.
+// Tilted planes (42-45 degrees from the prior up in the first view), cutting bands of points from
+// several surfaces, once outnumbered the floor and lay below it, and the floor went to 1.72-1.77 m
+// below the camera in four views. Measured: camera 0.84-0.87 m above the floor, 78-87 % of the
+// bottom rows' points within 3 cm of it (the rest chair legs and shelf fronts).
+TEST(FloorAlignmentTest, FindsTheFloorUnderThePclStaircase) {
+  FLATLAND_REQUIRE_DATA();
+  for (int capture = 1; capture <= 5; ++capture) {
+    sensors::SourceConfig config;
+    config.uri = "pcd:" + flatland::testing::dataPath("clouds/pcl-stairs-pairwise/capture000" +
+                                                      std::to_string(capture) + ".pcd");
+    auto source = sensors::openSource(config, sensors::SyntheticNoiseConfig{});
+    ASSERT_TRUE(source.ok()) << source.status();
+    sensors::Frame frame;
+    ASSERT_TRUE((*source)->next(frame).value());
+    const sensors::PointCloud& cloud = frame.cloud;
+    ASSERT_EQ(cloud.height, 480);
+    const auto aligned = alignToFloor(cloud.points_C, Eigen::Vector3d(0, -1, 0));
+    ASSERT_TRUE(aligned.ok()) << aligned.status();
+    int valid = 0, on_floor = 0;
+    for (int row = 430; row < 470; ++row) {
+      for (int col = 0; col < cloud.width; ++col) {
+        const Eigen::Vector3f& p_C = cloud.points_C[static_cast<size_t>(row * cloud.width + col)];
+        if (!p_C.allFinite()) continue;
+        ++valid;
+        on_floor += std::abs((*aligned * p_C.cast<double>()).z()) < 0.03 ? 1 : 0;
+      }
+    }
+    const double height_m = aligned->translation().z();
+    std::printf("capture %d: camera %.2f m above the floor, %.1f %% of the bottom rows on it\n",
+                capture, height_m, 100.0 * on_floor / valid);
+    EXPECT_GT(height_m, 0.7);
+    EXPECT_LT(height_m, 1.0);
+    EXPECT_GE(on_floor, 0.7 * valid);
+  }
 }
 
 TEST(FloorAlignmentTest, NoFloorIsAnError) {
