@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cstdlib>
 #include <optional>
 
@@ -31,19 +32,28 @@ Axes axesAround(int a) { return {(a + 1) % 3, (a + 2) % 3, a}; }
 // Ids as continuations of runs. The map numbers the polygons a keyframe adds in Z-order of
 // their cells and the code visits a block's cells in Z-order, so most ids continue one of the
 // kRuns most recent runs (one more than an id coded a few polygons before, give or take
-// kRunSlack for polygons merged away in between): the run and the slack; others are the
-// difference to the previous id.
+// kRunSlack for polygons merged away in between): the run and the slack. An id that starts a
+// run is coded whole, in as many bits as the chunk's largest id needs (a model for each).
 constexpr uint32_t kRuns = 16;
 constexpr int64_t kRunSlack = 8;
+constexpr uint32_t kIdBits = 32;
 
 struct IdModels {
+  UnsignedModel width;
   BitModel continues;
   SymbolModel<4> run;
-  SignedModel slack, jump;
+  SignedModel slack;
+  std::array<BitModel, kIdBits> start{};  // by bit
 };
 
 class IdRuns {
  public:
+  // The chunk's id width from its largest id (the encoder's). False for a width out of range.
+  template <typename IO>
+  bool codeWidth(IO& io, IdModels& m, uint32_t largest_id) {
+    width_ = static_cast<uint32_t>(std::bit_width(largest_id));
+    return io.value(m.width, width_) && width_ <= kIdBits;
+  }
   // `id` is the encoder's (the decoder's is filled in). False for an id out of range.
   template <typename IO>
   bool code(IO& io, IdModels& m, int64_t& id) {
@@ -61,30 +71,34 @@ class IdRuns {
       id = next_[run] + slack;
       next_.erase(next_.begin() + run);
     } else {
-      int64_t jump = id - previous_;
-      if (!io.value(m.jump, jump)) return false;
-      id = previous_ + jump;
+      int64_t start = 0;
+      for (uint32_t b = width_; b-- > 0;) {
+        int bit = static_cast<int>((id >> b) & 1);
+        io.bit(m.start[b], bit);
+        start |= int64_t{bit} << b;
+      }
+      id = start;
     }
     if (id < 0 || id > 0xFFFFFFFFll) return false;
-    previous_ = id;
     next_.insert(next_.begin(), id + 1);
     if (next_.size() > kRuns) next_.pop_back();
     return true;
   }
 
  private:
+  uint32_t width_ = 0;
   std::vector<int64_t> next_;  // the runs' next ids, the most recent first
-  int64_t previous_ = 0;
 };
 
 struct Models {
   NamedCellModels named_cell{};
   UnsignedModel polygon_count, vertex_count;
-  std::array<SymbolModel<3>, 8> label{};  // by the previous polygon's label
+  std::array<SymbolModel<3>, 2 * 8> label{};  // by labelContext()
   IdModels id;
   BitModel normal_is_z, normal_is_y;
   std::array<SymbolModel<5>, 2> first_position{};  // u, v of the first vertex
-  SignedModel first_a;
+  SymbolModel<5> first_a{};                        // as first_position, with its own escape
+  SignedModel first_a_escape, first_a_from_reference;
   // Later vertices, u then v: "as before", by (axis, where the previous vertex lies: below,
   // inside or above the cell, whether u stayed (for v), vertex 1, 2 or later).
   std::array<BitModel, 2 * 3 * 2 * 3> same{};
@@ -103,17 +117,17 @@ int64_t fanArea(const std::vector<Lattice3>& q, size_t j, size_t k, const Axes& 
   return std::abs(u1 * v2 - v1 * u2);
 }
 
-// Where vertex i (of which u and v are known) meets the plane of vertices 0, j and k along
-// axis a, rounded half up; nullopt for a plane parallel to a or vertices beyond kPlaneSpan.
-std::optional<int64_t> onPlane(const std::vector<Lattice3>& q, size_t j, size_t k, size_t i,
-                               const Axes& axes) {
+// Where the plane through p0, p1 and p2 meets the line (u, v) along axis a, rounded half up;
+// nullopt for a plane parallel to a or points beyond kPlaneSpan of p0.
+std::optional<int64_t> heightOn(const Lattice3& p0, const Lattice3& p1, const Lattice3& p2,
+                                int64_t u, int64_t v, const Axes& axes) {
   Lattice3 d1, d2;
   for (int c = 0; c < 3; ++c) {
-    d1[c] = q[j][c] - q[0][c];
-    d2[c] = q[k][c] - q[0][c];
+    d1[c] = p1[c] - p0[c];
+    d2[c] = p2[c] - p0[c];
     if (!withinSpan(d1[c]) || !withinSpan(d2[c])) return std::nullopt;
   }
-  const int64_t du = q[i][axes.u] - q[0][axes.u], dv = q[i][axes.v] - q[0][axes.v];
+  const int64_t du = u - p0[axes.u], dv = v - p0[axes.v];
   if (!withinSpan(du) || !withinSpan(dv)) return std::nullopt;
   const auto normal = [&](int c) {
     const int c1 = (c + 1) % 3, c2 = (c + 2) % 3;
@@ -127,7 +141,47 @@ std::optional<int64_t> onPlane(const std::vector<Lattice3>& q, size_t j, size_t 
   }
   const int64_t offset = floorDiv(2 * num + den, 2 * den);
   if (!withinSpan(offset)) return std::nullopt;
-  return q[0][axes.a] + offset;
+  return p0[axes.a] + offset;
+}
+
+// The plane of a coded polygon's widest triangle, and its label: they predict the next
+// polygons' of its axis nearby.
+struct CodedPlane {
+  int axis = 2;
+  uint32_t label = 0;
+  std::array<Lattice3, 3> points;
+};
+
+// The planes coded so far in a chunk, by cell-mask index. A polygon's reference is the first
+// plane of its axis in the cell before it along x, then y, then z (all coded before it in
+// Z-order).
+class CodedPlanes {
+ public:
+  explicit CodedPlanes(int block_cells)
+      : n_(block_cells), by_cell_(static_cast<size_t>(n_ * n_ * n_)) {}
+  const CodedPlane* reference(int mask_index, int axis) const {
+    const int x = mask_index % n_, y = (mask_index / n_) % n_, z = mask_index / (n_ * n_);
+    for (const auto& [before, step] :
+         {std::pair{x > 0, 1}, std::pair{y > 0, n_}, std::pair{z > 0, n_ * n_}}) {
+      if (!before) continue;
+      for (const CodedPlane& c : by_cell_[static_cast<size_t>(mask_index - step)])
+        if (c.axis == axis) return &c;
+    }
+    return nullptr;
+  }
+  void add(int mask_index, const CodedPlane& plane) {
+    by_cell_[static_cast<size_t>(mask_index)].push_back(plane);
+  }
+
+ private:
+  int n_;
+  std::vector<std::vector<CodedPlane>> by_cell_;
+};
+
+// A label's model: by whether the normal is along z, and the reference's label (else the
+// previous polygon's).
+size_t labelContext(int is_z, const CodedPlane* reference, uint32_t previous_label) {
+  return static_cast<size_t>(is_z) * 8 + (reference ? reference->label : previous_label);
 }
 
 template <typename IO>
@@ -146,18 +200,31 @@ int where(int64_t offset, uint32_t cell_steps) {
 }
 
 // The vertices after the header; `q` holds vertex-count entries (the decoder's are filled in).
+// `reference` (or null) predicts the first vertex along a; `widest` gets the polygon's widest
+// triangle, which predicts its neighbours' (none when its vertices span no area).
 template <typename IO>
 bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps, const Axes& axes,
-                  std::vector<Lattice3>& q) {
+                  const CodedPlane* reference, std::vector<Lattice3>& q,
+                  std::optional<std::array<Lattice3, 3>>& widest) {
   for (int r = 0; r < 2; ++r) {
     const int k = r == 0 ? axes.u : axes.v;
     int64_t offset = q[0][k] - corner[k];
     if (!cornerOffset(io, m.first_position[r], m.escape[r], offset)) return false;
     q[0][k] = corner[k] + offset;
   }
-  int64_t first_a = q[0][axes.a] - corner[axes.a];
-  if (!io.value(m.first_a, first_a)) return false;
-  q[0][axes.a] = corner[axes.a] + first_a;
+  const std::optional<int64_t> on_reference =
+      reference ? heightOn(reference->points[0], reference->points[1], reference->points[2],
+                           q[0][axes.u], q[0][axes.v], axes)
+                : std::nullopt;
+  if (on_reference) {
+    int64_t residual = q[0][axes.a] - *on_reference;
+    if (!io.value(m.first_a_from_reference, residual)) return false;
+    q[0][axes.a] = *on_reference + residual;
+  } else {
+    int64_t first_a = q[0][axes.a] - corner[axes.a];
+    if (!cornerOffset(io, m.first_a, m.first_a_escape, first_a)) return false;
+    q[0][axes.a] = corner[axes.a] + first_a;
+  }
   // The widest triangle (0, j, k) of the vertices so far: its plane predicts the next ones.
   std::array<size_t, 2> fan{};
   int64_t fan_area = 0;
@@ -181,7 +248,8 @@ bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps
       if (r == 0) u_stayed = same;
     }
     const std::optional<int64_t> predicted =
-        fan_area > 0 ? onPlane(q, fan[0], fan[1], i, axes) : std::nullopt;
+        fan_area > 0 ? heightOn(q[0], q[fan[0]], q[fan[1]], q[i][axes.u], q[i][axes.v], axes)
+                     : std::nullopt;
     const int64_t base = predicted ? *predicted : q[i - 1][axes.a];
     int64_t residual = q[i][axes.a] - base;
     if (!io.value(predicted ? m.da_from_plane : m.da_from_previous, residual)) return false;
@@ -194,6 +262,7 @@ bool codeVertices(IO& io, Models& m, const Lattice3& corner, uint32_t cell_steps
       }
     }
   }
+  if (fan_area > 0) widest = std::array<Lattice3, 3>{q[0], q[fan[0]], q[fan[1]]};
   return true;
 }
 
@@ -257,6 +326,11 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
   codeNamedCells(io, m.named_cell, block_cells, named);
   uint32_t previous_label = 0;
   IdRuns ids;
+  CodedPlanes planes(block_cells);
+  uint32_t largest_id = 0;
+  for (const CellContent& cell : cells)
+    for (const WirePolygon& polygon : cell.polygons) largest_id = std::max(largest_id, polygon.id);
+  ids.codeWidth(io, m.id, largest_id);
   for (const int i : zOrder(block_cells)) {
     const CellContent* cell = (*by_index)[static_cast<size_t>(i)];
     if (cell == nullptr) continue;
@@ -268,17 +342,20 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
       const Axes axes = axesAround(a);
       auto q = latticeVertices(polygon, step_m, corner, axes);
       if (!q.ok()) return q.status();
+      int is_z = a == 2, is_y = a == 1;
+      io.bit(m.normal_is_z, is_z);
+      if (!is_z) io.bit(m.normal_is_y, is_y);
+      const CodedPlane* reference = planes.reference(i, a);
       auto label = static_cast<uint32_t>(polygon.label);
-      io.symbol(m.label[previous_label], label);
+      io.symbol(m.label[labelContext(is_z, reference, previous_label)], label);
       previous_label = label;
       int64_t id = polygon.id;
       ids.code(io, m.id, id);
       auto vertices_minus_one = static_cast<uint32_t>(q->size() - 1);
       io.value(m.vertex_count, vertices_minus_one);
-      int is_z = a == 2, is_y = a == 1;
-      io.bit(m.normal_is_z, is_z);
-      if (!is_z) io.bit(m.normal_is_y, is_y);
-      codeVertices(io, m, corner, cell_steps, axes, *q);
+      std::optional<std::array<Lattice3, 3>> widest;
+      codeVertices(io, m, corner, cell_steps, axes, reference, *q, widest);
+      if (widest) planes.add(i, {a, label, *widest});
     }
   }
   return encoder.finish();
@@ -305,6 +382,8 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
   for (int i = 0; i < n * n * n; ++i)
     if (named[static_cast<size_t>(i)]) out.cells.push_back(cellAtMaskIndex(block_origin, n, i));
   IdRuns ids;
+  CodedPlanes planes(n);
+  if (!ids.codeWidth(io, m.id, 0)) return corrupt("the id width is out of range");
   std::vector<Lattice3> q;
   for (const int i : zOrder(n)) {
     if (!named[static_cast<size_t>(i)]) continue;
@@ -318,8 +397,13 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
     const Lattice3 corner = cellCorner(key, cell_steps);
     for (uint32_t p = 0; p < count; ++p) {
       WirePolygon polygon;
+      int is_z = 0, is_y = 0;
+      io.bit(m.normal_is_z, is_z);
+      if (!is_z) io.bit(m.normal_is_y, is_y);
+      const Axes axes = axesAround(is_z ? 2 : is_y);
+      const CodedPlane* reference = planes.reference(i, axes.a);
       uint32_t label = 0;
-      io.symbol(m.label[previous_label], label);
+      io.symbol(m.label[labelContext(is_z, reference, previous_label)], label);
       if (label >= kLabelCount) return corrupt("label " + std::to_string(label) + " is unknown");
       polygon.label = static_cast<Label>(label);
       previous_label = label;
@@ -329,12 +413,11 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
       uint32_t vertices_minus_one = 0;
       if (!io.value(m.vertex_count, vertices_minus_one) || vertices_minus_one >= kMaxVertices)
         return corrupt("polygon " + std::to_string(polygon.id) + " has too many vertices");
-      int is_z = 0, is_y = 0;
-      io.bit(m.normal_is_z, is_z);
-      if (!is_z) io.bit(m.normal_is_y, is_y);
       q.assign(vertices_minus_one + 1, Lattice3{});
-      if (!codeVertices(io, m, corner, cell_steps, axesAround(is_z ? 2 : is_y), q))
+      std::optional<std::array<Lattice3, 3>> widest;
+      if (!codeVertices(io, m, corner, cell_steps, axes, reference, q, widest))
         return corrupt("a vertex is out of range");
+      if (widest) planes.add(i, {axes.a, label, *widest});
       for (const Lattice3& point : q) {
         for (int64_t c : point)
           if (c <= -kMaxLattice || c >= kMaxLattice) return corrupt("a vertex is off the lattice");

@@ -5,17 +5,21 @@
 // order:
 //   - which cells of the block the chunk names: one bit per cell in cell-mask order, its
 //     context the bits of the cells before it along x, y and z;
-//   - per named cell, in Z-order of the cells (zOrder), its polygon count; per polygon: label
-//     (context: the previous label), id (as the continuation of one of the 16 most recent runs
-//     of ids, give or take a few, else as the difference to the previous id: the map numbers a
-//     keyframe's new polygons in Z-order of their cells), vertex count - 1, the axis a closest
-//     to its normal (u, v: the two after it, cyclically), then its vertices on the lattice,
-//     starting with the one nearest the cell's low corner (cell key * cell_steps), consecutive
-//     duplicates dropped: along u and v each vertex is "as before" or a position relative to
-//     the corner (5-bit symbols, -4 .. 26 steps, else an escape and the number); along a the
-//     first vertex's offset from the corner, the others' residuals against the plane of the
-//     widest triangle (vertex 0 and two others, by area along a) of the vertices before them,
-//     or while there is none their differences to the one before.
+//   - the bit width of the chunk's largest polygon id;
+//   - per named cell, in Z-order of the cells (zOrder), its polygon count; per polygon: the
+//     axis a closest to its normal (u, v: the two after it, cyclically); its label (context:
+//     whether a is z, and the label of its reference, the first polygon of axis a in the cell
+//     before it along x, y or z, else of the previous polygon); its id (as the continuation of
+//     one of the 16 most recent runs of ids, give or take a few, else whole: the map numbers a
+//     keyframe's new polygons in Z-order of their cells); vertex count - 1; then its vertices
+//     on the lattice, starting with the one nearest the cell's low corner (cell key *
+//     cell_steps), consecutive duplicates dropped: along u and v each vertex is "as before" or
+//     a position relative to the corner (5-bit symbols, -4 .. 26 steps, else an escape and the
+//     number); along a the first vertex's residual against the reference's plane (the plane of
+//     its widest triangle), else its offset from the corner (as along u and v), the others'
+//     residuals against the plane of the widest triangle (vertex 0 and two others, by area
+//     along a) of the vertices before them, or while there is none their differences to the
+//     one before.
 #pragma once
 
 #include <cstdint>

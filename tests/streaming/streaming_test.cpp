@@ -428,18 +428,24 @@ nlohmann::json fixturePolygons(std::mt19937& rng, const CellKey& block, int n, i
   nlohmann::json out = nlohmann::json::array();
   uint32_t id = 1000 + rng() % 5000;
   std::set<uint32_t> used_ids;
+  CellKey key;
+  int axis = 2;
   for (int c = 0; c < cells; ++c) {
-    const CellKey key{block.x * n + static_cast<int>(rng() % n),
-                      block.y * n + static_cast<int>(rng() % n),
-                      block.z * n + static_cast<int>(rng() % n)};
+    // Half the cells follow the one before along x (a surface across cells, whose planes
+    // predict each other), the others anywhere in the block.
+    if (c == 0 || rng() % 2 == 0 || key.x + 1 >= (block.x + 1) * n)
+      key = {block.x * n + static_cast<int>(rng() % n), block.y * n + static_cast<int>(rng() % n),
+             block.z * n + static_cast<int>(rng() % n)};
+    else
+      key = key.offset(1, 0, 0);
     if (std::any_of(out.begin(), out.end(), [&](const auto& cell) {
           return cell["key"] == nlohmann::json::array({key.x, key.y, key.z});
         }))
       continue;
     nlohmann::json polygons = nlohmann::json::array();
     for (int p = 0; p < 1 + static_cast<int>(rng() % 2); ++p) {
-      const int axis = static_cast<int>(rng() % 3);        // the normal's axis
-      const float size = (rng() % 10 == 0) ? 30.f : 0.1f;  // now and then far beyond the cell
+      if (rng() % 2 == 0) axis = static_cast<int>(rng() % 3);  // the normal's axis
+      const float size = (rng() % 10 == 0) ? 30.f : 0.1f;      // now and then far beyond the cell
       const Eigen::Vector3f corner = Eigen::Vector3f(key.x, key.y, key.z) * 0.1f;
       const float tilt_u = 0.4f * (unit(rng) - 0.5f), tilt_v = 0.4f * (unit(rng) - 0.5f);
       const float height = 0.1f * unit(rng);

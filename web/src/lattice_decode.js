@@ -13,7 +13,6 @@ const PLANE_SPAN = 4096;
 const SYMBOL_LOW = -4;
 const ESCAPE = 31;
 const RUNS = 16;
-const RUN_SLACK = 8; // the encoder's; the decoder takes any slack
 
 function corrupt(what) {
   return new Error(`lattice polygon chunk: ${what}`);
@@ -36,18 +35,18 @@ function fanArea(q, j, k, u, v) {
   return Math.abs(u1 * v2 - v1 * u2);
 }
 
-// Where vertex i meets the plane of vertices 0, j and k along axis a (lattice_polygon_code.cpp
-// onPlane).
-function onPlane(q, j, k, i, u, v, a) {
+// Where the plane through p0, p1 and p2 meets the line (pu, pv) along axis a
+// (lattice_polygon_code.cpp heightOn).
+function heightOn(p0, p1, p2, pu, pv, u, v, a) {
   const d1 = [0, 0, 0];
   const d2 = [0, 0, 0];
   for (let c = 0; c < 3; ++c) {
-    d1[c] = q[j][c] - q[0][c];
-    d2[c] = q[k][c] - q[0][c];
+    d1[c] = p1[c] - p0[c];
+    d2[c] = p2[c] - p0[c];
     if (!within(d1[c]) || !within(d2[c])) return null;
   }
-  const du = q[i][u] - q[0][u];
-  const dv = q[i][v] - q[0][v];
+  const du = pu - p0[u];
+  const dv = pv - p0[v];
   if (!within(du) || !within(dv)) return null;
   const normal = (c) => d1[(c + 1) % 3] * d2[(c + 2) % 3] - d1[(c + 2) % 3] * d2[(c + 1) % 3];
   let num = -(normal(u) * du + normal(v) * dv);
@@ -59,7 +58,33 @@ function onPlane(q, j, k, i, u, v, a) {
   }
   const offset = floorDiv(2 * num + den, 2 * den);
   if (!within(offset)) return null;
-  return q[0][a] + offset;
+  return p0[a] + offset;
+}
+
+// The planes (widest triangles) and labels of the polygons coded so far, by cell-mask index; a
+// polygon's reference is the first of its axis in the cell before it along x, y, then z
+// (lattice_polygon_code.cpp CodedPlanes).
+class CodedPlanes {
+  constructor(n) {
+    this.n = n;
+    this.byCell = Array.from({ length: n * n * n }, () => []);
+  }
+  reference(i, axis) {
+    const n = this.n;
+    const before = [
+      [i % n > 0, 1],
+      [Math.floor(i / n) % n > 0, n],
+      [Math.floor(i / (n * n)) > 0, n * n],
+    ];
+    for (const [has, step] of before) {
+      if (!has) continue;
+      for (const c of this.byCell[i - step]) if (c.axis === axis) return c;
+    }
+    return null;
+  }
+  add(i, plane) {
+    this.byCell[i].push(plane);
+  }
 }
 
 // Mask indices of an n^3 block in Z-order of their cells, x lowest (lattice_cells.cpp zOrder).
@@ -73,12 +98,12 @@ function zOrder(n) {
   return Array.from({ length: n * n * n }, (_, i) => i).sort((a, b) => code(a) - code(b));
 }
 
-// Ids as continuations of the most recent runs, else jumps from the previous id
+// Ids as continuations of the most recent runs, else whole in the chunk's id width
 // (lattice_polygon_code.cpp IdRuns).
 class IdRuns {
-  constructor() {
+  constructor(width) {
+    this.width = width;
     this.next = []; // the runs' next ids, the most recent first
-    this.previous = 0;
   }
   decode(rc, m) {
     let id;
@@ -90,12 +115,10 @@ class IdRuns {
       id = this.next[run] + slack;
       this.next.splice(run, 1);
     } else {
-      const jump = m.idJump.decode(rc);
-      if (jump === null) return null;
-      id = this.previous + jump;
+      id = 0;
+      for (let b = this.width - 1; b >= 0; --b) id += rc.bit(m.idStart, b) * 2 ** b;
     }
     if (id < 0 || id > 0xffffffff) return null;
-    this.previous = id;
     this.next.unshift(id + 1);
     if (this.next.length > RUNS) this.next.pop();
     return id;
@@ -115,14 +138,17 @@ export function decodeLattice(chunk) {
   const m = {
     polygonCount: new UnsignedModel(),
     vertexCount: new UnsignedModel(),
-    label: array(8, () => new SymbolModel(3)),
+    label: array(16, () => new SymbolModel(3)), // by (a is z, the reference's or previous label)
+    idWidth: new UnsignedModel(),
     idContinues: models(1),
     idRun: new SymbolModel(4),
     idSlack: new SignedModel(),
-    idJump: new SignedModel(),
+    idStart: models(32),
     normal: models(2), // 0: is z, 1: is y
     firstPosition: array(2, () => new SymbolModel(5)),
-    firstA: new SignedModel(),
+    firstA: new SymbolModel(5),
+    firstAEscape: new SignedModel(),
+    firstAFromReference: new SignedModel(),
     same: models(36),
     position: array(6, () => new SymbolModel(5)),
     escape: array(2, () => new SignedModel()),
@@ -152,7 +178,10 @@ export function decodeLattice(chunk) {
   const ids = [];
   const index = [];
   let previousLabel = 0;
-  const idRuns = new IdRuns();
+  const idWidth = m.idWidth.decode(rc);
+  if (idWidth === null || idWidth > 32) throw corrupt("the id width is out of range");
+  const idRuns = new IdRuns(idWidth);
+  const planes = new CodedPlanes(n);
   let polygons = 0;
   for (const i of zOrder(n)) {
     if (!named[i]) continue;
@@ -162,21 +191,28 @@ export function decodeLattice(chunk) {
     if (polygons + count > chunk.polygonCount) throw corrupt(`holds more than the ${chunk.polygonCount} polygons it declares`);
     const corner = key.map((k) => k * cellSteps);
     for (let p = 0; p < count; ++p) {
-      const label = m.label[previousLabel].decode(rc);
+      let a = 2;
+      if (rc.bit(m.normal, 0) === 0) a = rc.bit(m.normal, 1) === 1 ? 1 : 0;
+      const u = (a + 1) % 3;
+      const v = (a + 2) % 3;
+      const reference = planes.reference(i, a);
+      const label = m.label[(a === 2 ? 8 : 0) + (reference ? reference.label : previousLabel)].decode(rc);
       if (label >= LABEL_COUNT) throw corrupt(`label ${label} is unknown`);
       previousLabel = label;
       const id = idRuns.decode(rc, m);
       if (id === null) throw corrupt("a polygon id is out of range");
       const vertexCount = value(m.vertexCount, "a polygon has too many vertices") + 1;
       if (vertexCount > MAX_VERTICES) throw corrupt(`polygon ${id} has too many vertices`);
-      let a = 2;
-      if (rc.bit(m.normal, 0) === 0) a = rc.bit(m.normal, 1) === 1 ? 1 : 0;
-      const u = (a + 1) % 3;
-      const v = (a + 2) % 3;
       const q = array(vertexCount, () => [0, 0, 0]);
       q[0][u] = corner[u] + cornerOffset(m.firstPosition[0], m.escape[0]);
       q[0][v] = corner[v] + cornerOffset(m.firstPosition[1], m.escape[1]);
-      q[0][a] = corner[a] + value(m.firstA, "a vertex is out of range");
+      const onReference = reference
+        ? heightOn(reference.points[0], reference.points[1], reference.points[2], q[0][u], q[0][v], u, v, a)
+        : null;
+      q[0][a] =
+        onReference === null
+          ? corner[a] + cornerOffset(m.firstA, m.firstAEscape)
+          : onReference + value(m.firstAFromReference, "a vertex is out of range");
       let fan = [0, 0];
       let fanWidth = 0;
       for (let j = 1; j < vertexCount; ++j) {
@@ -190,7 +226,7 @@ export function decodeLattice(chunk) {
           q[j][k] = same ? q[j - 1][k] : corner[k] + cornerOffset(m.position[r * 3 + where], m.escape[r]);
           if (r === 0) uStayed = same;
         }
-        const predicted = fanWidth > 0 ? onPlane(q, fan[0], fan[1], j, u, v, a) : null;
+        const predicted = fanWidth > 0 ? heightOn(q[0], q[fan[0]], q[fan[1]], q[j][u], q[j][v], u, v, a) : null;
         const base = predicted ?? q[j - 1][a];
         q[j][a] = base + value(predicted === null ? m.daFromPrevious : m.daFromPlane, "a vertex is out of range");
         for (let k = 1; k < j; ++k) {
@@ -201,6 +237,7 @@ export function decodeLattice(chunk) {
           }
         }
       }
+      if (fanWidth > 0) planes.add(i, { axis: a, label, points: [q[0], q[fan[0]], q[fan[1]]] });
       const first = positions.length / 3;
       for (const point of q) {
         for (const c of point) if (c <= -MAX_LATTICE || c >= MAX_LATTICE) throw corrupt("a vertex is off the lattice");
