@@ -174,7 +174,7 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
   std::vector<CellKey> updated;
   for (const LocalPolygon& lp : local) updated.push_back(lp.cell);
   // Polygons that stay new get their ids in Z-order of their cells: those a keyframe adds to
-  // a block of cells carry consecutive ids, which the wire codes as differences of one.
+  // a block of cells carry consecutive ids, which the wire codes in a few bits each.
   std::stable_sort(local.begin(), local.end(), [](const LocalPolygon& a, const LocalPolygon& b) {
     return a.cell.mortonCode() < b.cell.mortonCode();
   });
