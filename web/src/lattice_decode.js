@@ -87,15 +87,20 @@ class CodedPlanes {
   }
 }
 
-// Mask indices of an n^3 block in Z-order of their cells, x lowest (lattice_cells.cpp zOrder).
+// Mask indices of an n^3 block in Z-order of their cells, x lowest (lattice_cells.cpp zOrder),
+// computed once per block size.
+const zOrders = new Map();
 function zOrder(n) {
-  const code = (i) => {
-    const c = [i % n, Math.floor(i / n) % n, Math.floor(i / (n * n))];
-    let z = 0;
-    for (let b = 0; b < 4; ++b) for (let k = 0; k < 3; ++k) z += ((c[k] >> b) & 1) * 2 ** (3 * b + k);
-    return z;
-  };
-  return Array.from({ length: n * n * n }, (_, i) => i).sort((a, b) => code(a) - code(b));
+  if (!zOrders.has(n)) {
+    const code = (i) => {
+      const c = [i % n, Math.floor(i / n) % n, Math.floor(i / (n * n))];
+      let z = 0;
+      for (let b = 0; b < 4; ++b) for (let k = 0; k < 3; ++k) z += ((c[k] >> b) & 1) * 2 ** (3 * b + k);
+      return z;
+    };
+    zOrders.set(n, Array.from({ length: n * n * n }, (_, i) => i).sort((a, b) => code(a) - code(b)));
+  }
+  return zOrders.get(n);
 }
 
 // Ids as continuations of the most recent runs, else whole in the chunk's id width
