@@ -52,7 +52,7 @@ flatland_test(core_test unit
   DEPS flatland::core ASAN "*" TSAN "BoundedQueueTest.*:MetricsTest.*")
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto ASAN "*")
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/bench_report_test.cpp
-  app/command_line_test.cpp app/planner_service_test.cpp
+  app/command_line_test.cpp app/planner_service_test.cpp app/terrain_evaluation_test.cpp
   DEPS flatland::app NEEDS_SERVER ASAN "*")
 flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp DEPS flatland::app
   ASAN "PipelineTest.LivePacing*" TSAN "PipelineTest.LivePacing*")

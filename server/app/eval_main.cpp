@@ -3,6 +3,7 @@
 //   flatland-eval ate --gt FILE --est FILE [--max-dt 0.02] [--align se3|sim3|none] [--json]
 //   flatland-eval rpe --gt FILE --est FILE [--max-dt 0.02] [--delta 1] [--delta-unit s|f]
 //   flatland-eval labels --world FILE --map FILE.flmap [--config FILE] [--set k=v]...
+//   flatland-eval ground --cloud FILE.pcd --reference FILE.pcd [--config FILE] [--set k=v]...
 //   flatland-eval bench-report --dir DIR [--replay NAME]... [--commit SHA]
 #include <sys/utsname.h>
 
@@ -21,6 +22,7 @@
 #include "core/text_file.h"
 #include "mapping/label_evaluation.h"
 #include "mapping/map_file.h"
+#include "mapping/terrain_evaluation.h"
 #include "odometry/trajectory_evaluation.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_evaluation.h"
@@ -39,6 +41,7 @@ const char* kUsage =
     "  ate      absolute trajectory error (TUM benchmark definition)\n"
     "  rpe      relative pose error (TUM benchmark definition)\n"
     "  labels   label accuracy, stair treads and plane error of a map against its world\n"
+    "  ground   precision and recall of the ground label on an airborne lidar cloud\n"
     "  bench-report  results.json and results.md from the outputs of ./flatland bench\n\n"
     "stereo options:\n"
     "  --source KIND:PATH   frame source (e.g. middlebury:DIR, kitti:DIR, synthetic:NAME)\n"
@@ -58,6 +61,10 @@ const char* kUsage =
     "  --map FILE           the map (.flmap, e.g. from flatland-server --headless --save-map)\n"
     "  --config, --set      as for stereo (the mapping section must match the map)\n"
     "  --list-errors        print every mislabelled polygon\n"
+    "ground options:\n"
+    "  --cloud FILE         a PCD cloud in a frame with z up (e.g. an ISPRS sampNN-utm.pcd)\n"
+    "  --reference FILE     a PCD of the cloud's bare-earth points (sampNN-utm-ground.pcd)\n"
+    "  --config, --set      as for stereo; default config/terrain.yaml (its mapping section)\n"
     "bench-report options:\n"
     "  --dir DIR            where the benchmarks wrote NAME.txt (their output) and NAME.json\n"
     "                       (Google Benchmark), and each replay NAME.trace.csv and\n"
@@ -73,6 +80,7 @@ struct CommonOptions {
   bool json = false;
   std::string gt, est, gt_times, est_times, align = "se3", delta_unit = "s";
   std::string world, map;
+  std::string cloud, reference;
   std::string dir, commit;
   std::vector<std::string> replays;
   bool list_errors = false;
@@ -84,7 +92,8 @@ StatusOr<CommonOptions> parseCommon(const std::string& command, int argc, char**
   po::options_description options;
   auto add = options.add_options();
   add("json", po::bool_switch(&o.json));
-  if (command == "stereo" || command == "labels") {
+  if (command == "ground") o.config_path = "config/terrain.yaml";
+  if (command == "stereo" || command == "labels" || command == "ground") {
     add("config", po::value(&o.config_path));
     add("set", po::value(&o.overrides)->composing());
   }
@@ -99,6 +108,9 @@ StatusOr<CommonOptions> parseCommon(const std::string& command, int argc, char**
     add("world", po::value(&o.world)->required());
     add("map", po::value(&o.map)->required());
     add("list-errors", po::bool_switch(&o.list_errors));
+  } else if (command == "ground") {
+    add("cloud", po::value(&o.cloud)->required());
+    add("reference", po::value(&o.reference)->required());
   } else {
     add("gt", po::value(&o.gt)->required());
     add("est", po::value(&o.est)->required());
@@ -292,6 +304,39 @@ int runLabels(const CommonOptions& o) {
   return 0;
 }
 
+int runGround(const CommonOptions& o) {
+  const auto config = app::loadAppConfig(o.config_path, o.overrides);
+  if (!config.ok()) return fail(config.status());
+  const auto e = mapping::evaluateTerrain(o.cloud, o.reference, config->mapping);
+  if (!e.ok()) return fail(e.status());
+  const mapping::GroundPointEvaluation& p = e->points;
+  if (o.json) {
+    std::cout << nlohmann::json{{"cloud", o.cloud},
+                                {"points", p.points()},
+                                {"reference_ground_points", e->reference_ground_points},
+                                {"polygons", e->polygons},
+                                {"ground_polygons", e->ground_polygons},
+                                {"precision", p.precision()},
+                                {"recall", p.recall()},
+                                {"type_i_error", p.typeIError()},
+                                {"type_ii_error", p.typeIIError()},
+                                {"total_error", p.totalError()},
+                                {"map_ms", e->map_ms}}
+                     .dump(2)
+              << "\n";
+    return 0;
+  }
+  std::cout << std::fixed << std::setprecision(1) << "points              " << p.points() << " ("
+            << e->reference_ground_points << " bare earth)\n"
+            << "polygons            " << e->polygons << " (" << e->ground_polygons
+            << " ground), mapped in " << e->map_ms << " ms\n"
+            << "ground precision    " << 100 * p.precision() << " %\n"
+            << "ground recall       " << 100 * p.recall() << " %\n"
+            << "type I / II / total " << 100 * p.typeIError() << " / " << 100 * p.typeIIError()
+            << " / " << 100 * p.totalError() << " %  (ISPRS filter test errors)\n";
+  return 0;
+}
+
 // What the benchmarks ran on: CPU, cores, kernel, date and commit.
 nlohmann::json machineJson(const std::string& commit) {
   std::string cpu = "unknown";
@@ -383,6 +428,7 @@ int main(int argc, char** argv) {
   if (command == "stereo") return runStereo(*options);
   if (command == "ate" || command == "rpe") return runTrajectory(command, *options);
   if (command == "labels") return runLabels(*options);
+  if (command == "ground") return runGround(*options);
   if (command == "bench-report") return runBenchReport(*options);
   std::cerr << "flatland-eval: unknown command '" << command << "'\n\n" << kUsage;
   return kExitUsage;

@@ -47,6 +47,15 @@ Status MappingConfig::validate() const {
                            ") must be 0 or above densify_below_points (" +
                            std::to_string(densify_below_points) + ")");
   }
+  // A point cell's index in its map cell is one byte.
+  if (cell_size_m / hybrid.point_cell_size_m > kMaxPointCellsPerAxis + 1e-9) {
+    return fieldError(
+        "hybrid.point_cell_size_m",
+        "must be at least cell_size_m / " + std::to_string(kMaxPointCellsPerAxis) + " (" +
+            std::to_string(cell_size_m / kMaxPointCellsPerAxis) + "): a cell holds at most " +
+            std::to_string(kMaxPointCellsPerAxis * kMaxPointCellsPerAxis * kMaxPointCellsPerAxis) +
+            " point cells");
+  }
   return firstError(
       {requirePositive("cell_size_m", cell_size_m), requirePositive("max_range_m", max_range_m),
        requireInRange("point_stride", point_stride, 1, 16),

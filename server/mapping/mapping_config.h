@@ -46,6 +46,9 @@ struct LabelConfig {
   Status validate() const;
 };
 
+// Point cells along each axis of a map cell at most (6^3 fit the one-byte index of a surfel).
+constexpr int kMaxPointCellsPerAxis = 6;
+
 struct HybridConfig {
   std::vector<std::string> polygon_labels = {"ground", "level"};  // section 5.5
   double point_cell_size_m = 0.02;  // surfel cell for accumulated points (Henry et al.)

@@ -104,14 +104,30 @@ TEST(AppConfigTest, OverridesAndValidationThroughTheRealFile) {
 TEST(AppConfigTest, EveryValidatorRejectsABadValue) {
   for (const char* bad :
        {"mapping.cell_size_m=-0.1", "mapping.n_poly=0", "mapping.labels.level_max_angle_deg=80",
-        "mapping.hybrid.polygon_labels=[grass]", "odometry.icp_alpha=1.5", "odometry.detector=sift",
-        "loop_closure.min_inliers=2", "planning.cost_weights=[1,2]",
-        "streaming.draco_compression_level=11", "streaming.point_codec=png", "service.port=70000",
-        "source.uri=nocolon", "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4",
-        "logging.level=loud", "threads.opencv=-1"}) {
+        "mapping.hybrid.polygon_labels=[grass]", "mapping.hybrid.point_cell_size_m=0.01",
+        "odometry.icp_alpha=1.5", "odometry.detector=sift", "loop_closure.min_inliers=2",
+        "planning.cost_weights=[1,2]", "streaming.draco_compression_level=11",
+        "streaming.point_codec=png", "service.port=70000", "source.uri=nocolon",
+        "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4", "logging.level=loud",
+        "threads.opencv=-1"}) {
     const auto loaded = loadAppConfig(kDefaultYaml, {bad});
     EXPECT_FALSE(loaded.ok()) << bad;
   }
+}
+
+TEST(AppConfigTest, TerrainProfileOverridesOnlyTheMapAndItsQuantisation) {
+  const std::string terrain_yaml = std::string(FLATLAND_SOURCE_DIR) + "/config/terrain.yaml";
+  const auto terrain = loadAppConfig(terrain_yaml, {});
+  ASSERT_TRUE(terrain.ok()) << terrain.status();
+  const auto defaults = loadAppConfig(kDefaultYaml, {});
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_GT(terrain->mapping.cell_size_m, 10 * defaults->mapping.cell_size_m);
+  AppConfig rest = *terrain;
+  rest.mapping = defaults->mapping;
+  rest.streaming.position_quantisation_m = defaults->streaming.position_quantisation_m;
+  EXPECT_EQ(config::toYaml(rest), config::toYaml(*defaults));
+  // Coarser cells need coarser point cells (at most 6 per axis).
+  EXPECT_FALSE(loadAppConfig(terrain_yaml, {"mapping.hybrid.point_cell_size_m=1"}).ok());
 }
 
 }  // namespace

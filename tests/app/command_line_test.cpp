@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "app/bench_report.h"
+#include "test_data.h"
 
 namespace flatland::app {
 namespace {
@@ -58,9 +59,10 @@ struct ProcessResult {
   std::string output;
 };
 
-ProcessResult runServer(const std::string& args) {
+// Runs bin/`binary` with `args`, stdout and stderr together.
+ProcessResult runBinary(const std::string& binary, const std::string& args) {
   const std::string command =
-      std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server " + args + " 2>&1";
+      std::string(FLATLAND_BINARY_DIR) + "/bin/" + binary + " " + args + " 2>&1";
   ProcessResult run{-1, {}};
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;
@@ -71,6 +73,8 @@ ProcessResult runServer(const std::string& args) {
   run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return run;
 }
+
+ProcessResult runServer(const std::string& args) { return runBinary("flatland-server", args); }
 
 TEST(ServerBinaryTest, HelpVersionAndUsageErrors) {
   const ProcessResult help = runServer("--help");
@@ -168,6 +172,24 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
       runServer("--config " + config + " --headless --source tum:/nonexistent");
   EXPECT_EQ(bad_source.exit_code, 1);
   EXPECT_NE(bad_source.output.find("/nonexistent/rgb.txt"), std::string::npos) << bad_source.output;
+}
+
+TEST(EvalBinaryTest, GroundScoresAnIsprsSampleAndNamesMissingOptions) {
+  const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/terrain.yaml";
+  const ProcessResult usage =
+      runBinary("flatland-eval", "ground --config " + config + " --cloud x");
+  EXPECT_EQ(usage.exit_code, 2) << usage.output;
+  EXPECT_NE(usage.output.find("reference"), std::string::npos) << usage.output;
+  FLATLAND_REQUIRE_DATA();
+  const std::string base = testing::dataPath("clouds/isprs-terrain/samp24-utm");
+  const ProcessResult scored =
+      runBinary("flatland-eval", "ground --config " + config + " --cloud " + base +
+                                     ".pcd --reference " + base + "-ground.pcd --json");
+  ASSERT_EQ(scored.exit_code, 0) << scored.output;
+  const auto json = nlohmann::json::parse(scored.output);
+  EXPECT_EQ(json["points"].get<int>(), 7492);
+  EXPECT_GT(json["precision"].get<double>(), 0.9);
+  EXPECT_GT(json["recall"].get<double>(), 0.7);
 }
 
 // A traced replay has one row per frame with the stage times that add up, and the benchmark
