@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <queue>
 
 namespace flatland::planning {
@@ -20,12 +21,11 @@ struct Node {
   float z;
   double g;
   int32_t parent;
+  int32_t footprint;  // its terrain cost (PoseSlots' memo), -1 at the start
   Gait gait;
   Label label;
   double move_cost;
-  CostFeatures features;
   double length;
-  bool closed = false;
 };
 
 // The search's slots by surface (grid.surfaceIndex) and heading: each surface the search
@@ -107,7 +107,19 @@ AStarPlanner::AStarPlanner(const Decomposition& terrain, const RobotProfile& rob
     : terrain_(terrain),
       robot_(robot),
       config_(config),
-      cost_(terrain.grid, robot, config.cost_weights) {}
+      cost_(terrain.grid, robot, config.cost_weights) {
+  auto resolve = [](const GaitProfile* profile, Label label) {
+    if (!profile || !profile->allows(label)) return MoveGait{};
+    return MoveGait{profile, profile->gait(), climbs(*profile)};
+  };
+  for (int l = 0; l < kLabelCount; ++l) {
+    const auto label = static_cast<Label>(l);
+    turn_gaits_[l] = resolve(robot.find(Gait::kTurnInPlace), label);
+    move_gaits_[l] = {resolve(robot.cheapestOn(label), label),
+                      resolve(robot.find(Gait::kStairClimb), label),
+                      resolve(robot.find(Gait::kObstacleClimb), label)};
+  }
+}
 
 StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   const auto started = std::chrono::steady_clock::now();
@@ -179,19 +191,30 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
     return (target.head<2>() - p.head<2>()).norm() + std::abs(target.z() - p.z());
   };
 
+  // Nodes and whether each is closed, apart: the closed test of every move's successor
+  // missed the cache in nodes of tens of bytes.
   std::vector<Node> nodes;
-  // Terrain under a footprint by pose, the heading modulo a half turn when the bins allow.
+  std::vector<uint8_t> closed;
+  // Terrain under a footprint by pose, the heading modulo a half turn when the bins allow,
+  // and its weighted cost per metre alone (infinite where the robot cannot stand), which is
+  // all the search reads.
   std::vector<std::optional<FootprintCost>> footprints;
+  std::vector<double> terrain_per_m;
+  constexpr double kImpossible = std::numeric_limits<double>::infinity();
   const int footprint_bins = bins % 2 == 0 ? bins / 2 : bins;
   auto footprint_bin = [&](int bin) { return bin % footprint_bins; };
+  std::vector<Footprint> footprint_at(footprint_bins);  // by footprint bin, centred in a cell
+  for (int b = 0; b < footprint_bins; ++b)
+    footprint_at[b] = cost_.footprint(b * bin_rad, Eigen::Vector2d(0.5, 0.5));
   PoseSlots slots(grid.surfaceCount(), bins, footprint_bins);
   using Entry = std::pair<double, int32_t>;
   std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
   const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
   const int start_bin =
       static_cast<int>(std::lround(wrapAngle(request.start.theta_rad) / bin_rad) + bins) % bins;
-  nodes.push_back({start_cell->ix, start_cell->iy, start_bin, start_surface, s0.z_m, 0, -1,
-                   Gait::kSlowWalk, s0.label, 0, CostFeatures{}, 0});
+  nodes.push_back({start_cell->ix, start_cell->iy, start_bin, start_surface, s0.z_m, 0, -1, -1,
+                   Gait::kSlowWalk, s0.label, 0, 0});
+  closed.push_back(false);
   slots.node(grid.surfaceIndex(start_cell->ix, start_cell->iy, start_surface), start_bin) = 0;
   open.push({inflation * heuristic_per_m * distanceToTarget(positionOf(nodes[0])), 0});
 
@@ -201,8 +224,8 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   while (!open.empty()) {
     const int32_t current = open.top().second;
     open.pop();
-    if (nodes[current].closed) continue;
-    nodes[current].closed = true;
+    if (closed[current]) continue;
+    closed[current] = true;
     const Node n = nodes[current];
     const Eigen::Vector3d p = positionOf(n);
     const double remaining = distanceToTarget(p);
@@ -240,33 +263,34 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       const ColumnSurface& t = grid.column(jx, jy)[j];
       if (!standable(t, robot_) || !query.allows(t.region)) continue;
       const size_t surface = grid.surfaceIndex(jx, jy, j);
-      if (const int32_t known = slots.node(surface, move.bin); known >= 0 && nodes[known].closed)
+      if (const int32_t known = slots.node(surface, move.bin); known >= 0 && closed[known])
         continue;
       // The cheapest gait that can make the move: walking (within a step), else climbing.
-      const GaitProfile* candidates[3] = {nullptr, nullptr, nullptr};
+      const auto& gaits = move_gaits_[static_cast<int>(t.label)];
+      const MoveGait* candidates[3] = {nullptr, nullptr, nullptr};
       if (turn) {
-        candidates[0] = robot_.find(Gait::kTurnInPlace);
+        candidates[0] = &turn_gaits_[static_cast<int>(t.label)];
       } else {
-        if (std::abs(t.z_m - n.z) <= robot_.max_step_m) candidates[0] = robot_.cheapestOn(t.label);
-        candidates[1] = robot_.find(Gait::kStairClimb);
-        candidates[2] = robot_.find(Gait::kObstacleClimb);
+        if (std::abs(t.z_m - n.z) <= robot_.max_step_m) candidates[0] = &gaits[0];
+        candidates[1] = &gaits[1];
+        candidates[2] = &gaits[2];
       }
-      const GaitProfile* gait = nullptr;
-      std::optional<FootprintCost> footprint;
-      for (const GaitProfile* candidate : candidates) {
-        if (!candidate || !candidate->allows(t.label)) continue;
+      const MoveGait* gait = nullptr;
+      int32_t footprint = -1;
+      for (const MoveGait* candidate : candidates) {
+        if (!candidate || !candidate->profile) continue;
         // The terrain under a pose depends on the pose and on whether the gait climbs only,
         // and a footprint facing the other way covers the same rectangle: up to five moves
         // and two headings share one evaluation.
-        const bool climbing = climbs(*candidate);
-        int32_t& memo = slots.footprint(surface, footprint_bin(move.bin), climbing);
+        int32_t& memo = slots.footprint(surface, footprint_bin(move.bin), candidate->climbing);
         if (memo < 0) {
           memo = static_cast<int32_t>(footprints.size());
           footprints.push_back(cost_.evaluateTerrain(
-              grid.centre(jx, jy), footprint_bin(move.bin) * bin_rad, t.z_m, climbing));
+              {jx, jy}, footprint_at[footprint_bin(move.bin)], t.z_m, candidate->climbing));
+          terrain_per_m.push_back(footprints.back() ? footprints.back()->weighted : kImpossible);
         }
-        if (footprints[memo]) {
-          footprint = cost_.withGait(*footprints[memo], *candidate);
+        if (std::isfinite(terrain_per_m[memo])) {
+          footprint = memo;
           gait = candidate;
           break;
         }
@@ -274,8 +298,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       if (!gait) continue;
       const Eigen::Vector3d q(grid.centre(jx, jy).x(), grid.centre(jx, jy).y(), t.z_m);
       const double length = (q - p).norm();
-      double move_cost = length * footprint->weighted +
-                         bin_rad * gait->turn_cost_per_rad * (move.bin == n.bin ? 0 : 1);
+      double move_cost =
+          length * (terrain_per_m[footprint] + cost_.weight(6) * gait->profile->cost_per_m) +
+          bin_rad * gait->profile->turn_cost_per_rad * (move.bin == n.bin ? 0 : 1);
       if (request.direction) {
         const Eigen::Vector2d offset = q.head<2>() - request.start.position_W.head<2>();
         const double lateral =
@@ -289,12 +314,13 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
       const int32_t node = slot;
       if (!fresh) {
         Node& old = nodes[node];
-        if (old.closed || old.g <= g) continue;
-        old.g = g, old.parent = current, old.gait = gait->gait(), old.label = t.label;
-        old.move_cost = move_cost, old.features = footprint->features, old.length = length;
+        if (closed[node] || old.g <= g) continue;
+        old.g = g, old.parent = current, old.footprint = footprint, old.gait = gait->gait;
+        old.label = t.label, old.move_cost = move_cost, old.length = length;
       } else {
-        nodes.push_back({jx, jy, move.bin, j, t.z_m, g, current, gait->gait(), t.label, move_cost,
-                         footprint->features, length});
+        nodes.push_back({jx, jy, move.bin, j, t.z_m, g, current, footprint, gait->gait, t.label,
+                         move_cost, length});
+        closed.push_back(false);
       }
       open.push({g + inflation * heuristic_per_m * distanceToTarget(q), node});
     }
@@ -319,7 +345,9 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
     gaits.push_back(n.gait);
     labels.push_back(n.label);
     costs.push_back(n.move_cost);
-    CostFeatures f = n.features;
+    CostFeatures f{};
+    if (n.footprint >= 0)
+      f = cost_.withGait(*footprints[n.footprint], *robot_.find(n.gait)).features;
     for (double& v : f) v *= n.length;
     features.push_back(f);
   }

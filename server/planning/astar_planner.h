@@ -9,6 +9,7 @@
 #pragma once
 
 #include <algorithm>
+#include <array>
 #include <optional>
 #include <vector>
 
@@ -52,6 +53,17 @@ class AStarPlanner {
   const RobotProfile& robot_;
   const PlanningConfig& config_;
   ExecutionCost cost_;
+  // The gaits a move may use by the label it lands on, resolved from the profile's names
+  // once (looking them up per move was a fifth of the search's time): turning in place, and
+  // for a move the cheapest walking gait, then stair and obstacle climbing; null where the
+  // robot has no such gait or the gait does not take the label.
+  struct MoveGait {
+    const GaitProfile* profile = nullptr;
+    Gait gait{};
+    bool climbing = false;
+  };
+  std::array<MoveGait, kLabelCount> turn_gaits_;
+  std::array<std::array<MoveGait, 3>, kLabelCount> move_gaits_;
 };
 
 // Groups a state sequence into segments of one gait and terrain label; states[i] was reached

@@ -1,6 +1,7 @@
 #include "planning/execution_cost.h"
 
 #include <Eigen/Dense>
+#include <algorithm>
 #include <cmath>
 
 namespace flatland::planning {
@@ -11,7 +12,9 @@ constexpr double kMaxMissingShare = 0.5;
 struct Sample {
   double u, v, z;  // in the robot's frame
 };
-constexpr double kMaxStairSlopeDeg = 40;  // climbing: 0.17 m rise over 0.30 m run is 29.5 deg
+constexpr double kMaxStairSlopeDeg = 40;
+constexpr int kFloorShift = 1 << 16;  // cells: far more than a footprint spans  // climbing: 0.17 m
+                                      // rise over 0.30 m run is 29.5 deg
 
 }  // namespace
 
@@ -33,60 +36,87 @@ std::optional<FootprintCost> ExecutionCost::evaluate(const Eigen::Vector2d& xy, 
 
 FootprintCost ExecutionCost::withGait(FootprintCost terrain, const GaitProfile& gait) const {
   terrain.features[6] = gait.cost_per_m;
-  terrain.weighted = 0;
-  for (int k = 0; k < kCostFeatureCount; ++k) terrain.weighted += weights_[k] * terrain.features[k];
+  terrain.weighted += weights_[6] * gait.cost_per_m;
   return terrain;
 }
 
 std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const Eigen::Vector2d& xy, double theta,
                                                             double base_z_m, bool climbing) const {
+  const Eigen::Vector2d g = grid_.toGrid(xy), cell_g = g.array().floor();
+  const GridCell cell{static_cast<int>(cell_g.x()), static_cast<int>(cell_g.y())};
+  // Kept per thread: the sampling planners ask for a new pose every call.
+  thread_local Footprint f;
+  fillFootprint(theta, g - cell_g, f);
+  return evaluateTerrain(cell, f, base_z_m, climbing);
+}
+
+Footprint ExecutionCost::footprint(double theta, const Eigen::Vector2d& offset_g) const {
+  Footprint f;
+  fillFootprint(theta, offset_g, f);
+  return f;
+}
+
+void ExecutionCost::fillFootprint(double theta, const Eigen::Vector2d& offset_g,
+                                  Footprint& f) const {
   const double step = grid_.resolution();
-  const Eigen::Vector2d forward(std::cos(theta), std::sin(theta)), left(-forward.y(), forward.x());
+  f.samples.clear();
+  f.forward = Eigen::Vector2d(std::cos(theta), std::sin(theta));
+  f.left = Eigen::Vector2d(-f.forward.y(), f.forward.x());
   const int nu = std::max(1, static_cast<int>(std::round(robot_.length_m / step)));
   const int nv = std::max(1, static_cast<int>(std::round(robot_.width_m / step)));
-  // Climbing gaits take terrain up to a stair rise above the base; walking gaits a step.
-  const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
-  const double low = base_z_m + reach, high = base_z_m + robot_.height_m;
-
-  // Normal equations of z = a u + b v + c over the support samples, in the robot's frame.
-  double su = 0, sv = 0, suu = 0, suv = 0, svv = 0, sz = 0, suz = 0, svz = 0;
-  Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
-  int found = 0, total = 0;
-  // Scratch kept per thread: the planners call this for every footprint pose they try.
-  thread_local std::vector<Sample> samples;
-  samples.clear();
   // Samples one grid cell apart along the robot's axes: in grid units, `forward` and `left`.
-  const Eigen::Vector2d centre_g = grid_.toGrid(xy);
   for (int i = 0; i < nu; ++i) {
     const double ui = i + 0.5 - 0.5 * nu;
     for (int j = 0; j < nv; ++j) {
       const double vj = j + 0.5 - 0.5 * nv;
-      const double u = ui * step, v = vj * step;
-      const auto cell = grid_.cellAtGrid(centre_g + ui * forward + vj * left);
-      ++total;
-      if (!cell) continue;
-      for (const ColumnObstacle& o : grid_.obstacles(cell->ix, cell->iy)) {
-        if (o.top_m > low && o.bottom_m < high) return std::nullopt;  // a wall in the way
-      }
-      const auto column = grid_.column(cell->ix, cell->iy);
-      const ColumnSurface* support = nullptr;
-      for (const ColumnSurface& s : column) {
-        if (s.z_m > low && s.z_m < high) return std::nullopt;  // terrain too high to take
-        if (std::abs(s.z_m - base_z_m) <= reach &&
-            (!support || std::abs(s.z_m - base_z_m) < std::abs(support->z_m - base_z_m)))
-          support = &s;
-      }
-      // (Overhangs lower than the robot are surfaces in (low, high) above, caught here too.)
-      if (!support) continue;
-      const double z = support->z_m;
-      samples.push_back({u, v, z});
-      ++found;
-      su += u, sv += v, suu += u * u, suv += u * v, svv += v * v;
-      sz += z, suz += u * z, svz += v * z;
-      const Eigen::Vector3f& n_W = support->normal_W;
-      normal_sum += Eigen::Vector3d(n_W.x() * forward.x() + n_W.y() * forward.y(),
-                                    n_W.x() * left.x() + n_W.y() * left.y(), n_W.z());
+      const Eigen::Vector2d at_g = offset_g + ui * f.forward + vj * f.left;
+      // Floor by truncation after a shift: the sampling planners make a footprint for every
+      // pose they check, and std::floor is a library call on the baseline x86-64 target.
+      const int dx = static_cast<int>(at_g.x() + kFloorShift) - kFloorShift,
+                dy = static_cast<int>(at_g.y() + kFloorShift) - kFloorShift;
+      f.samples.push_back({dx, dy, ui * step, vj * step});
     }
+  }
+}
+
+std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell,
+                                                            const Footprint& footprint,
+                                                            double base_z_m, bool climbing) const {
+  // Climbing gaits take terrain up to a stair rise above the base; walking gaits a step.
+  const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
+  const double low = base_z_m + reach, high = base_z_m + robot_.height_m;
+  const Eigen::Vector2d &forward = footprint.forward, &left = footprint.left;
+
+  // Normal equations of z = a u + b v + c over the support samples, in the robot's frame.
+  double su = 0, sv = 0, suu = 0, suv = 0, svv = 0, sz = 0, suz = 0, svz = 0;
+  Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
+  int found = 0;
+  const int total = static_cast<int>(footprint.samples.size());
+  // Scratch kept per thread: the planners call this for every footprint pose they try.
+  thread_local std::vector<Sample> samples;
+  samples.clear();
+  for (const Footprint::Sample& at : footprint.samples) {
+    const int ix = cell.ix + at.dx, iy = cell.iy + at.dy;
+    for (const ColumnObstacle& o : grid_.obstacles(ix, iy)) {
+      if (o.top_m > low && o.bottom_m < high) return std::nullopt;  // a wall in the way
+    }
+    const ColumnSurface* support = nullptr;
+    for (const ColumnSurface& s : grid_.column(ix, iy)) {
+      if (s.z_m > low && s.z_m < high) return std::nullopt;  // terrain too high to take
+      if (std::abs(s.z_m - base_z_m) <= reach &&
+          (!support || std::abs(s.z_m - base_z_m) < std::abs(support->z_m - base_z_m)))
+        support = &s;
+    }
+    // (Overhangs lower than the robot are surfaces in (low, high) above, caught here too.)
+    if (!support) continue;
+    const double u = at.u_m, v = at.v_m, z = support->z_m;
+    samples.push_back({u, v, z});
+    ++found;
+    su += u, sv += v, suu += u * u, suv += u * v, svv += v * v;
+    sz += z, suz += u * z, svz += v * z;
+    const Eigen::Vector3f& n_W = support->normal_W;
+    normal_sum += Eigen::Vector3d(n_W.x() * forward.x() + n_W.y() * forward.y(),
+                                  n_W.x() * left.x() + n_W.y() * left.y(), n_W.z());
   }
   const double missing = 1.0 - static_cast<double>(found) / total;
   if (missing > kMaxMissingShare || found < 3) return std::nullopt;
@@ -114,6 +144,7 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const Eigen::Vector2
                    1.0 - normal_sum.norm() / found,
                    missing,
                    0};
+  for (int k = 0; k < kCostFeatureCount; ++k) cost.weighted += weights_[k] * cost.features[k];
   return cost;
 }
 

@@ -26,6 +26,17 @@ struct FootprintCost {
 // Stair and obstacle climbing: they take terrain up to a stair rise above their base.
 bool climbs(const GaitProfile& gait);
 
+// The grid cells under the footprint at one heading, one sample per cell along the robot's
+// axes, relative to the cell its centre is in; a search makes one per heading bin.
+struct Footprint {
+  struct Sample {
+    int dx, dy;       // cells from the centre's cell
+    double u_m, v_m;  // in the robot's frame
+  };
+  Eigen::Vector2d forward = Eigen::Vector2d::UnitX(), left = Eigen::Vector2d::UnitY();
+  std::vector<Sample> samples;
+};
+
 class ExecutionCost {
  public:
   ExecutionCost(const TerrainGrid& grid, const RobotProfile& robot, std::vector<double> weights);
@@ -37,9 +48,14 @@ class ExecutionCost {
   std::optional<FootprintCost> evaluate(const Eigen::Vector2d& xy, double theta, double base_z_m,
                                         const GaitProfile& gait) const;
   // evaluate() in two parts, for searches that try several gaits at one pose: the terrain's
-  // features (0-5; 6 and the weighted sum left at 0) for a climbing gait or a walking one,
-  // and that cost with a gait's constant added and weighted.
+  // features (0-5, feature 6 left at 0) and their weighted sum for a climbing gait or a
+  // walking one, and that cost with a gait's constant added.
   std::optional<FootprintCost> evaluateTerrain(const Eigen::Vector2d& xy, double theta,
+                                               double base_z_m, bool climbing) const;
+  // The footprint at heading `theta` centred at `offset_g` (grid units) in its cell, and
+  // evaluateTerrain() for it centred in `cell`.
+  Footprint footprint(double theta, const Eigen::Vector2d& offset_g) const;
+  std::optional<FootprintCost> evaluateTerrain(const GridCell& cell, const Footprint& footprint,
                                                double base_z_m, bool climbing) const;
   FootprintCost withGait(FootprintCost terrain, const GaitProfile& gait) const;
   double weight(int feature) const { return weights_[feature]; }
@@ -48,6 +64,8 @@ class ExecutionCost {
   const TerrainGrid& grid_;
   const RobotProfile& robot_;
   std::vector<double> weights_;
+
+  void fillFootprint(double theta, const Eigen::Vector2d& offset_g, Footprint& out) const;
 };
 
 }  // namespace flatland::planning

@@ -127,9 +127,10 @@ TEST(AStarPlannerTest, ClimbsTheStairsWithTheStairGait) {
   EXPECT_NEAR(waypoints(*plan).back().position_W.z(), 0.85, 0.03);
 }
 
-// The search evaluates the terrain under a pose once for both headings a half turn apart and
-// adds each gait's constant afterwards; on the two_level stairs (headings off the grid axes,
-// where the samples fall on no cell boundary) both shortcuts give evaluate()'s figures.
+// The search evaluates the terrain under a pose once for both headings a half turn apart, with
+// one footprint per heading made for a centre in the middle of a cell, and adds each gait's
+// constant afterwards; on the two_level stairs (headings off the grid axes, where the samples
+// fall on no cell boundary) these shortcuts give evaluate()'s figures.
 TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
   const PlanningSetup s = setup("two_level");
   const ExecutionCost cost(s.terrain.grid, s.robot, s.config.cost_weights);
@@ -147,8 +148,17 @@ TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
           const auto other_way =
               cost.evaluateTerrain({x, -1.0}, theta + M_PI, surface.z_m, climbs(*gait));
           const auto whole = cost.evaluate({x, -1.0}, theta, surface.z_m, *gait);
+          const auto centred =
+              cost.evaluate(s.terrain.grid.centre(cell->ix, cell->iy), theta, surface.z_m, *gait);
+          const auto in_cell = cost.evaluateTerrain(*cell, cost.footprint(theta, {0.5, 0.5}),
+                                                    surface.z_m, climbs(*gait));
           ASSERT_EQ(one_way.has_value(), other_way.has_value()) << x << " " << k;
           ASSERT_EQ(one_way.has_value(), whole.has_value()) << x << " " << k;
+          ASSERT_EQ(centred.has_value(), in_cell.has_value()) << x << " " << k;
+          if (centred) {
+            for (int f = 0; f < kCostFeatureCount - 1; ++f)
+              EXPECT_NEAR(centred->features[f], in_cell->features[f], 1e-9) << f;
+          }
           if (!one_way) continue;
           ++valid;
           for (int f = 0; f < kCostFeatureCount; ++f)
