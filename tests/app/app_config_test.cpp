@@ -130,5 +130,24 @@ TEST(AppConfigTest, TerrainProfileOverridesOnlyTheMapAndItsQuantisation) {
   EXPECT_FALSE(loadAppConfig(terrain_yaml, {"mapping.hybrid.point_cell_size_m=1"}).ok());
 }
 
+// The street profile (`./flatland bench`'s Karlsruhe replays) loads, and sets only the map's
+// and the stereo matcher's keys: its 25 cm cells with the default 2 cm surfels do not.
+TEST(AppConfigTest, StreetProfileOverridesOnlyTheMapAndTheMatcherResolution) {
+  const std::string street_yaml = std::string(FLATLAND_SOURCE_DIR) + "/config/street.yaml";
+  const auto street = loadAppConfig(street_yaml, {});
+  ASSERT_TRUE(street.ok()) << street.status();
+  const auto defaults = loadAppConfig(kDefaultYaml, {});
+  ASSERT_TRUE(defaults.ok());
+  EXPECT_EQ(street->mapping.cell_size_m, 0.25);
+  EXPECT_EQ(street->stereo.downsample, 2);
+  AppConfig rest = *street;
+  rest.mapping = defaults->mapping;
+  rest.stereo.downsample = defaults->stereo.downsample;
+  EXPECT_EQ(config::toYaml(rest), config::toYaml(*defaults));
+  const auto fine_surfels = loadAppConfig(street_yaml, {"mapping.hybrid.point_cell_size_m=0.02"});
+  ASSERT_FALSE(fine_surfels.ok());
+  EXPECT_NE(fine_surfels.status().message().find("point_cell_size_m"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace flatland::app
