@@ -115,36 +115,44 @@ TEST(AppConfigTest, EveryValidatorRejectsABadValue) {
   }
 }
 
-TEST(AppConfigTest, TerrainProfileOverridesOnlyTheMapAndItsQuantisation) {
-  const std::string terrain_yaml = std::string(FLATLAND_SOURCE_DIR) + "/config/terrain.yaml";
-  const auto terrain = loadAppConfig(terrain_yaml, {});
-  ASSERT_TRUE(terrain.ok()) << terrain.status();
+// A profile in config/ (the keys that differ from the defaults), and the defaults.
+struct Profile {
+  std::string path;
+  AppConfig config, defaults;
+};
+Profile loadProfile(const std::string& name) {
+  Profile p{std::string(FLATLAND_SOURCE_DIR) + "/config/" + name, {}, {}};
+  const auto config = loadAppConfig(p.path, {});
+  EXPECT_TRUE(config.ok()) << config.status();
   const auto defaults = loadAppConfig(kDefaultYaml, {});
-  ASSERT_TRUE(defaults.ok());
-  EXPECT_GT(terrain->mapping.cell_size_m, 10 * defaults->mapping.cell_size_m);
-  AppConfig rest = *terrain;
-  rest.mapping = defaults->mapping;
-  rest.streaming.position_quantisation_m = defaults->streaming.position_quantisation_m;
-  EXPECT_EQ(config::toYaml(rest), config::toYaml(*defaults));
+  EXPECT_TRUE(defaults.ok());
+  if (config.ok()) p.config = *config;
+  if (defaults.ok()) p.defaults = *defaults;
+  return p;
+}
+
+TEST(AppConfigTest, TerrainProfileOverridesOnlyTheMapAndItsQuantisation) {
+  const Profile terrain = loadProfile("terrain.yaml");
+  EXPECT_GT(terrain.config.mapping.cell_size_m, 10 * terrain.defaults.mapping.cell_size_m);
+  AppConfig rest = terrain.config;
+  rest.mapping = terrain.defaults.mapping;
+  rest.streaming.position_quantisation_m = terrain.defaults.streaming.position_quantisation_m;
+  EXPECT_EQ(config::toYaml(rest), config::toYaml(terrain.defaults));
   // Coarser cells need coarser point cells (at most 6 per axis).
-  EXPECT_FALSE(loadAppConfig(terrain_yaml, {"mapping.hybrid.point_cell_size_m=1"}).ok());
+  EXPECT_FALSE(loadAppConfig(terrain.path, {"mapping.hybrid.point_cell_size_m=1"}).ok());
 }
 
 // The street profile (`./flatland bench`'s Karlsruhe replays) loads, and sets only the map's
 // and the stereo matcher's keys: its 25 cm cells with the default 2 cm surfels do not.
 TEST(AppConfigTest, StreetProfileOverridesOnlyTheMapAndTheMatcherResolution) {
-  const std::string street_yaml = std::string(FLATLAND_SOURCE_DIR) + "/config/street.yaml";
-  const auto street = loadAppConfig(street_yaml, {});
-  ASSERT_TRUE(street.ok()) << street.status();
-  const auto defaults = loadAppConfig(kDefaultYaml, {});
-  ASSERT_TRUE(defaults.ok());
-  EXPECT_EQ(street->mapping.cell_size_m, 0.25);
-  EXPECT_EQ(street->stereo.downsample, 2);
-  AppConfig rest = *street;
-  rest.mapping = defaults->mapping;
-  rest.stereo.downsample = defaults->stereo.downsample;
-  EXPECT_EQ(config::toYaml(rest), config::toYaml(*defaults));
-  const auto fine_surfels = loadAppConfig(street_yaml, {"mapping.hybrid.point_cell_size_m=0.02"});
+  const Profile street = loadProfile("street.yaml");
+  EXPECT_EQ(street.config.mapping.cell_size_m, 0.25);
+  EXPECT_EQ(street.config.stereo.downsample, 2);
+  AppConfig rest = street.config;
+  rest.mapping = street.defaults.mapping;
+  rest.stereo.downsample = street.defaults.stereo.downsample;
+  EXPECT_EQ(config::toYaml(rest), config::toYaml(street.defaults));
+  const auto fine_surfels = loadAppConfig(street.path, {"mapping.hybrid.point_cell_size_m=0.02"});
   ASSERT_FALSE(fine_surfels.ok());
   EXPECT_NE(fine_surfels.status().message().find("point_cell_size_m"), std::string::npos);
 }
