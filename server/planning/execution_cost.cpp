@@ -12,9 +12,8 @@ constexpr double kMaxMissingShare = 0.5;
 struct Sample {
   double u, v, z;  // in the robot's frame
 };
-constexpr double kMaxStairSlopeDeg = 40;
-constexpr int kFloorShift = 1 << 16;  // cells: far more than a footprint spans  // climbing: 0.17 m
-                                      // rise over 0.30 m run is 29.5 deg
+constexpr double kMaxStairSlopeDeg = 40;  // climbing: 0.17 m rise over 0.30 m run is 29.5 deg
+constexpr int kFloorShift = 1 << 16;      // cells: far more than a footprint spans
 
 }  // namespace
 
@@ -42,7 +41,10 @@ FootprintCost ExecutionCost::withGait(FootprintCost terrain, const GaitProfile& 
 
 std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const Eigen::Vector2d& xy, double theta,
                                                             double base_z_m, bool climbing) const {
-  const Eigen::Vector2d g = grid_.toGrid(xy), cell_g = g.array().floor();
+  const Eigen::Vector2d g = grid_.toGrid(xy);
+  // Far off the grid, or not finite: no terrain under the footprint (and no cell index).
+  if (!(g.cwiseAbs().maxCoeff() < 1e9)) return std::nullopt;
+  const Eigen::Vector2d cell_g = g.array().floor();
   const GridCell cell{static_cast<int>(cell_g.x()), static_cast<int>(cell_g.y())};
   // Kept per thread: the sampling planners ask for a new pose every call.
   thread_local Footprint f;

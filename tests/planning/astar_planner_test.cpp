@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <limits>
 
 #include "terrain_maps.h"
 
@@ -170,6 +171,19 @@ TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
     }
   }
   EXPECT_GT(valid, 20);  // the stairs' poses, most of them climbable
+}
+
+// A pose off the map, far off it or not finite (a sampler's or a client's) has no terrain
+// under it: no cost, and no cell index computed from it.
+TEST(AStarPlannerTest, APoseOffTheMapHasNoFootprintCost) {
+  const PlanningSetup s = setup("two_level");
+  const ExecutionCost cost(s.terrain.grid, s.robot, s.config.cost_weights);
+  const GaitProfile& walk = *s.robot.find(Gait::kSlowWalk);
+  ASSERT_TRUE(cost.evaluate({2.0, -1.0}, 0, 0, walk));  // the start of the two-level problem
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  for (const Eigen::Vector2d& xy : {Eigen::Vector2d(-50, -1), Eigen::Vector2d(1e12, -1),
+                                    Eigen::Vector2d(nan, -1), Eigen::Vector2d(2, -1e300)})
+    EXPECT_FALSE(cost.evaluate(xy, 0.3, 0, walk)) << xy.transpose();
 }
 
 // Section 7: a bold operator (aggressiveness 1) gets a costlier plan from a longer search
