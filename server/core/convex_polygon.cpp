@@ -1,7 +1,9 @@
 #include "core/convex_polygon.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 
 namespace flatland {
 namespace {
@@ -23,14 +25,57 @@ double absLinearIntegral(double d0, double d1, double length) {
   const double sum = std::abs(d0) + std::abs(d1);
   return length * 0.5 * (d0 * d0 + d1 * d1) / sum;
 }
-}  // namespace
 
-std::vector<Eigen::Vector2d> convexHull2d(std::span<const Eigen::Vector2d> points) {
+// The points a hull can have as vertices: all but those strictly inside the polygon of the
+// extreme points in eight directions (Akl and Toussaint 1978). A plane patch's inliers are
+// mostly interior, so the sort that follows gets a few dozen points instead of hundreds.
+std::vector<Eigen::Vector2d> hullCandidates(std::span<const Eigen::Vector2d> points) {
   std::vector<Eigen::Vector2d> p;
   p.reserve(points.size());
   for (const auto& q : points) {
     if (q.allFinite()) p.push_back(q);
   }
+  if (p.size() < 16) return p;
+  // Extremes along x, y, x + y and x - y, counter-clockwise from +x: the order they follow
+  // round the hull.
+  std::array<size_t, 8> extreme{};
+  std::array<double, 8> reach;
+  reach.fill(-std::numeric_limits<double>::infinity());
+  for (size_t i = 0; i < p.size(); ++i) {
+    const double x = p[i].x(), y = p[i].y();
+    const std::array<double, 8> along = {x, x + y, y, y - x, -x, -x - y, -y, x - y};
+    for (size_t d = 0; d < along.size(); ++d) {
+      if (along[d] > reach[d]) {
+        reach[d] = along[d];
+        extreme[d] = i;
+      }
+    }
+  }
+  // Each edge of the extremes' polygon as a half-plane n.q > c, c moved in by a nanometre so
+  // that rounding never drops a point on the boundary.
+  constexpr double kMarginM = 1e-9;
+  std::vector<Eigen::Vector3d> edges;  // (n, c)
+  for (size_t d = 0; d < extreme.size(); ++d) {
+    const Eigen::Vector2d& a = p[extreme[d]];
+    const Eigen::Vector2d& b = p[extreme[(d + 1) % extreme.size()]];
+    if (a == b) continue;
+    const Eigen::Vector2d n(a.y() - b.y(), b.x() - a.x());  // the edge turned left
+    edges.emplace_back(n.x(), n.y(), n.dot(a) + kMarginM * n.norm());
+  }
+  if (edges.size() < 3) return p;
+  auto strictly_inside = [&](const Eigen::Vector2d& q) {
+    for (const Eigen::Vector3d& e : edges) {
+      if (e.x() * q.x() + e.y() * q.y() <= e.z()) return false;
+    }
+    return true;
+  };
+  std::erase_if(p, strictly_inside);
+  return p;
+}
+}  // namespace
+
+std::vector<Eigen::Vector2d> convexHull2d(std::span<const Eigen::Vector2d> points) {
+  std::vector<Eigen::Vector2d> p = hullCandidates(points);
   std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });

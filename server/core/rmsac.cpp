@@ -24,7 +24,7 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   const float threshold = static_cast<float>(inlier_m);
   const float threshold2 = threshold * threshold;
   std::uniform_int_distribution<size_t> pick(0, n - 1);
-  double best_cost = std::numeric_limits<double>::infinity();
+  float best_cost = std::numeric_limits<float>::infinity();
   Eigen::Vector3f best_normal = Eigen::Vector3f::UnitZ();
   float best_offset = 0;
   int needed = iterations;
@@ -40,17 +40,15 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
       const size_t d = pick(rng);
       if (std::abs(normal.dot(points[d]) + offset) > threshold) continue;
     }
-    double cost = 0;
+    // Branch-free in float: a cell's few hundred truncated squares lose nothing to rounding
+    // that matters for ranking hypotheses.
+    float cost = 0;
     size_t inliers = 0;
     for (const auto& p : points) {
       const float e = normal.dot(p) + offset;
       const float e2 = e * e;
-      if (e2 < threshold2) {
-        cost += e2;
-        ++inliers;
-      } else {
-        cost += threshold2;
-      }
+      inliers += e2 < threshold2 ? 1 : 0;
+      cost += std::min(e2, threshold2);
     }
     if (cost < best_cost) {
       best_cost = cost;
@@ -69,41 +67,43 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   }
   if (!std::isfinite(best_cost)) return best;
 
-  // Least-squares refinement on the inliers, then the final inlier set.
+  // Least-squares refinement on the inliers, then the final inlier set. One sweep collects a
+  // plane's inliers and their moments, in float about the cell's first point: a cell spans
+  // decimetres, so the sums keep six digits where the noise needs three.
   std::vector<uint32_t> inliers;
   inliers.reserve(n);
-  auto collect = [&](const Eigen::Vector3f& normal, float offset) {
+  const Eigen::Vector3f origin = points[0];
+  Eigen::Vector3f sum;
+  float xx, xy, xz, yy, yz, zz;
+  auto sweep = [&](const Eigen::Vector3f& normal, float offset) {
     inliers.clear();
+    sum.setZero();
+    xx = xy = xz = yy = yz = zz = 0;
     for (uint32_t i = 0; i < n; ++i) {
-      if (std::abs(normal.dot(points[i]) + offset) < threshold) inliers.push_back(i);
-    }
-  };
-  collect(best_normal, best_offset);
-  for (int pass = 0; pass < kRefinePasses && inliers.size() >= 3; ++pass) {
-    const Eigen::Vector3d normal_before = best_normal.cast<double>();
-    // One pass over the moments, about the first inlier to keep them well conditioned.
-    const Eigen::Vector3d origin = points[inliers.front()].cast<double>();
-    double xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
-    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
-    for (uint32_t i : inliers) {
-      const Eigen::Vector3d d = points[i].cast<double>() - origin;
+      if (!(std::abs(normal.dot(points[i]) + offset) < threshold)) continue;
+      inliers.push_back(i);
+      const Eigen::Vector3f d = points[i] - origin;
       sum += d;
       xx += d.x() * d.x(), xy += d.x() * d.y(), xz += d.x() * d.z();
       yy += d.y() * d.y(), yz += d.y() * d.z(), zz += d.z() * d.z();
     }
+  };
+  sweep(best_normal, best_offset);
+  for (int pass = 0; pass < kRefinePasses && inliers.size() >= 3; ++pass) {
+    const Eigen::Vector3d normal_before = best_normal.cast<double>();
     const double count = static_cast<double>(inliers.size());
-    const Eigen::Vector3d mean = origin + sum / count;
+    const Eigen::Vector3d mean_d = sum.cast<double>() / count;
     Eigen::Matrix3d moment;
     moment << xx, xy, xz, xy, yy, yz, xz, yz, zz;
-    const Eigen::Matrix3d cov = (moment - sum * sum.transpose() / count) / count;
+    const Eigen::Matrix3d cov = moment / count - mean_d * mean_d.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
     best.minor_spread_m = std::sqrt(std::max(0.0, solver.eigenvalues()(1)));
     if (!(solver.eigenvalues()(1) > 1e-12 * std::max(1.0, solver.eigenvalues()(2)))) break;
     Eigen::Vector3d normal = solver.eigenvectors().col(0);
     if (normal.dot(normal_before) < 0) normal = -normal;
     best_normal = normal.cast<float>();
-    best_offset = static_cast<float>(-normal.dot(mean));
-    collect(best_normal, best_offset);
+    best_offset = static_cast<float>(-normal.dot(origin.cast<double>() + mean_d));
+    sweep(best_normal, best_offset);
     if (normal.dot(normal_before) > kSettledCos) break;
   }
   best.found = inliers.size() >= 3;

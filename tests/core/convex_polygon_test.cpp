@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -34,6 +35,40 @@ TEST(ConvexHullTest, DegenerateInputs) {
   EXPECT_EQ(convexHull2d(same).size(), 1u);
   const std::vector<Eigen::Vector2d> line = {{0, 0}, {1, 1}, {2, 2}, {3, 3}};
   EXPECT_EQ(convexHull2d(line).size(), 2u);
+}
+
+// Large sets take the extreme-point prefilter: the result must still be the hull, i.e. a
+// strictly convex counter-clockwise polygon of input points that contains every input point.
+TEST(ConvexHullTest, ManyPointsGiveTheExactHullIncludingBoundaryPoints) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.01);
+  for (int trial = 0; trial < 50; ++trial) {
+    std::vector<Eigen::Vector2d> pts;
+    // A rotated, shifted grid (its boundary rows are collinear hull candidates) and a noisy disc.
+    const double a = 0.1 * trial;
+    const Eigen::Rotation2Dd R(a);
+    const Eigen::Vector2d shift(100.0 * trial, -37.5);
+    for (int i = 0; i <= 12; ++i)
+      for (int j = 0; j <= 7; ++j) pts.push_back(shift + R * Eigen::Vector2d(0.01 * i, 0.01 * j));
+    for (int k = 0; k < 200; ++k) {
+      const double t = 2 * M_PI * k / 200;
+      pts.push_back(shift + Eigen::Vector2d(0.06, 0.035) +
+                    (0.05 + noise(rng)) * Eigen::Vector2d(std::cos(t), std::sin(t)));
+    }
+    const auto hull = convexHull2d(pts);
+    ASSERT_GE(hull.size(), 3u);
+    const size_t n = hull.size();
+    for (size_t i = 0; i < n; ++i) {
+      EXPECT_NE(std::find(pts.begin(), pts.end(), hull[i]), pts.end()) << "not an input point";
+      const Eigen::Vector2d e = hull[(i + 1) % n] - hull[i];
+      const Eigen::Vector2d f = hull[(i + 2) % n] - hull[(i + 1) % n];
+      EXPECT_GT(e.x() * f.y() - e.y() * f.x(), 0) << "not strictly convex at " << i;
+      for (const auto& q : pts) {
+        const Eigen::Vector2d d = q - hull[i];
+        ASSERT_GE(e.x() * d.y() - e.y() * d.x(), -1e-9 * e.norm()) << "point outside the hull";
+      }
+    }
+  }
 }
 
 TEST(ConvexPolygonTest, SquareMeasures) {
