@@ -29,7 +29,11 @@ struct UnionFind {
     while (parent[x] != x) x = parent[x] = parent[parent[x]];
     return x;
   }
-  void unite(size_t a, size_t b) { parent[find(a)] = find(b); }
+  // The smaller index becomes the root: a set's root does not depend on the order of unions.
+  void unite(size_t a, size_t b) {
+    const size_t ra = find(a), rb = find(b);
+    parent[std::max(ra, rb)] = std::min(ra, rb);
+  }
 };
 
 }  // namespace
@@ -52,25 +56,62 @@ void PolygonMap::relabel(UpdateStats& stats) {
     for (size_t r = static_cast<size_t>(first); r < refs.size() && refs[r].cell == key; ++r) fn(r);
   };
 
-  // Angle classes.
+  // Angle classes, by the normal's vertical component: the angle to vertical is below a
+  // threshold exactly when |n_z| is above its cosine.
+  auto cos_deg = [](double deg) { return std::cos(deg * kDegToRad); };
+  const double level_cos = cos_deg(lc.level_max_angle_deg);
+  const double vertical_cos = cos_deg(lc.vertical_min_angle_deg);
   std::vector<Label> labels(refs.size(), Label::kUnknown);
   std::vector<Eigen::Vector3d> centroids(refs.size());
   for (size_t r = 0; r < refs.size(); ++r) {
     const ConvexPolygon& p = poly(r).polygon;
     centroids[r] = p.centroid();
-    const double angle_deg = std::acos(std::min(1.0, std::abs(p.plane().normal().z()))) / kDegToRad;
-    if (angle_deg < lc.level_max_angle_deg) {
+    const double nz = std::abs(p.plane().normal().z());
+    if (nz > level_cos) {
       labels[r] = Label::kLevel;
-    } else if (angle_deg > lc.vertical_min_angle_deg) {
+    } else if (nz < vertical_cos) {
       labels[r] = Label::kVertical;
-    } else if (lc.ramp_enabled && angle_deg >= lc.ramp_min_angle_deg &&
-               angle_deg <= lc.ramp_max_angle_deg) {
+    } else if (lc.ramp_enabled && nz <= cos_deg(lc.ramp_min_angle_deg) &&
+               nz >= cos_deg(lc.ramp_max_angle_deg)) {
       labels[r] = Label::kRamp;
     }
   }
 
-  // Ground: level polygons within ground_seed_height_m of z = 0, grown to neighbours within
-  // the grow angle and distance.
+  // Level polygons in neighbouring cells, each pair once (from the 13 neighbours that follow a
+  // cell): the ground wave crosses between those within the grow angle and distance, and
+  // those similar belong to one level region.
+  const double grow_cos = cos_deg(lc.ground_grow_angle_deg);
+  std::vector<std::pair<uint32_t, uint32_t>> ground_links;
+  UnionFind regions(refs.size());
+  for (size_t r = 0; r < refs.size(); ++r) {
+    if (labels[r] != Label::kLevel) continue;
+    const ConvexPolygon& p = poly(r).polygon;
+    const auto neighbours = allNeighbours(refs[r].cell);
+    for (size_t k = neighbours.size() / 2; k < neighbours.size(); ++k) {
+      for_each_in_cell(neighbours[k], [&](size_t q) {
+        if (labels[q] != Label::kLevel) return;
+        const ConvexPolygon& other = poly(q).polygon;
+        const double cos_angle = p.plane().normal().dot(other.plane().normal());
+        const bool may_grow = cos_angle > grow_cos, may_join = cos_angle > merge_cos_;
+        if (!may_grow && !may_join) return;
+        const double distance = polygonDistance(p, other);
+        if (may_grow && distance < lc.ground_grow_distance_m) {
+          ground_links.emplace_back(static_cast<uint32_t>(r), static_cast<uint32_t>(q));
+        }
+        if (may_join && distance < config_.merge_distance_m) regions.unite(r, q);
+      });
+    }
+  }
+  // The wave's links per polygon, both ways (compressed rows).
+  std::vector<uint32_t> link_begin(refs.size() + 1, 0), linked_to(2 * ground_links.size());
+  for (const auto& [a, b] : ground_links) ++link_begin[a + 1], ++link_begin[b + 1];
+  std::partial_sum(link_begin.begin(), link_begin.end(), link_begin.begin());
+  {
+    std::vector<uint32_t> fill(link_begin.begin(), link_begin.end() - 1);
+    for (const auto& [a, b] : ground_links) linked_to[fill[a]++] = b, linked_to[fill[b]++] = a;
+  }
+
+  // Ground: level polygons within ground_seed_height_m of z = 0, grown along the links.
   std::queue<size_t> wave;
   for (size_t r = 0; r < refs.size(); ++r) {
     if (labels[r] == Label::kLevel && std::abs(centroids[r].z()) < lc.ground_seed_height_m) {
@@ -81,33 +122,14 @@ void PolygonMap::relabel(UpdateStats& stats) {
   while (!wave.empty()) {
     const size_t r = wave.front();
     wave.pop();
-    const ConvexPolygon& p = poly(r).polygon;
-    for (const CellKey& n : allNeighbours(refs[r].cell)) {
-      for_each_in_cell(n, [&](size_t q) {
-        if (labels[q] != Label::kLevel) return;
-        const ConvexPolygon& other = poly(q).polygon;
-        if (p.plane().angleTo(other.plane()) < lc.ground_grow_angle_deg * kDegToRad &&
-            polygonDistance(p, other) < lc.ground_grow_distance_m) {
-          labels[q] = Label::kGround;
-          wave.push(q);
-        }
-      });
+    for (uint32_t i = link_begin[r]; i < link_begin[r + 1]; ++i) {
+      const uint32_t q = linked_to[i];
+      if (labels[q] != Label::kLevel) continue;
+      labels[q] = Label::kGround;
+      wave.push(q);
     }
   }
 
-  // Stairs. Level regions: level or ground polygons joined through similar neighbours.
-  UnionFind regions(refs.size());
-  for (size_t r = 0; r < refs.size(); ++r) {
-    if (labels[r] != Label::kLevel && labels[r] != Label::kGround) continue;
-    for (const CellKey& n : allNeighbours(refs[r].cell)) {
-      for_each_in_cell(n, [&](size_t q) {
-        if ((labels[q] == Label::kLevel || labels[q] == Label::kGround) &&
-            similar(poly(r).polygon, poly(q).polygon)) {
-          regions.unite(r, q);
-        }
-      });
-    }
-  }
   // Tread candidates: level (not ground) regions narrow in their minor horizontal direction.
   std::map<size_t, std::vector<size_t>> members;
   for (size_t r = 0; r < refs.size(); ++r) {

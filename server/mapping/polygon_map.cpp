@@ -31,7 +31,10 @@ std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t sup
 
 }  // namespace
 
-PolygonMap::PolygonMap(const MappingConfig& config) : config_(config), local_builder_(config) {}
+PolygonMap::PolygonMap(const MappingConfig& config)
+    : config_(config),
+      merge_cos_(std::cos(config.merge_angle_deg * kDegToRad)),
+      local_builder_(config) {}
 
 const MapCell* PolygonMap::cell(const CellKey& key) const {
   const auto it = cells_.find(key);
@@ -39,7 +42,7 @@ const MapCell* PolygonMap::cell(const CellKey& key) const {
 }
 
 bool PolygonMap::similar(const ConvexPolygon& a, const ConvexPolygon& b) const {
-  return a.plane().angleTo(b.plane()) < config_.merge_angle_deg * kDegToRad &&
+  return a.plane().normal().dot(b.plane().normal()) > merge_cos_ &&
          polygonDistance(a, b) < config_.merge_distance_m;
 }
 
