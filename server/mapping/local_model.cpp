@@ -89,48 +89,48 @@ LocalModelBuilder::LocalModelBuilder(const MappingConfig& config) : config_(conf
 std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cells, uint32_t seed) {
   std::mt19937 rng(seed);
   std::vector<LocalPolygon> out;
+  // A cell's points not yet explained by a plane, with their weights; the first plane is
+  // sought in the cell's own arrays, later ones in copies without the inliers.
   std::vector<Eigen::Vector3f> remaining;
-  std::vector<uint8_t> remaining_weight;  // parallel to remaining
+  std::vector<uint8_t> remaining_weight;
   std::vector<Eigen::Vector3d> inlier_points;
   for (size_t c = 0; c < cells.cells.size(); ++c) {
     const uint32_t begin = cells.offsets[c], end = cells.offsets[c + 1];
     if (end - begin <= static_cast<uint32_t>(config_.n_min)) continue;
-    remaining.assign(cells.points_W.begin() + begin, cells.points_W.begin() + end);
-    if (cells.support_weight.empty()) {
-      remaining_weight.assign(remaining.size(), 1);
-    } else {
-      remaining_weight.assign(cells.support_weight.begin() + begin,
-                              cells.support_weight.begin() + end);
-    }
-    for (int k = 0; k < config_.n_poly && remaining.size() > static_cast<size_t>(config_.n_min);
-         ++k) {
-      const RmsacResult fit = fitPlaneRmsac(remaining, config_.rmsac_inlier_m,
+    std::span<const Eigen::Vector3f> points(cells.points_W.data() + begin, end - begin);
+    std::span<const uint8_t> weights;
+    if (!cells.support_weight.empty()) weights = {cells.support_weight.data() + begin, end - begin};
+    for (int k = 0; k < config_.n_poly && points.size() > static_cast<size_t>(config_.n_min); ++k) {
+      const RmsacResult fit = fitPlaneRmsac(points, config_.rmsac_inlier_m,
                                             config_.rmsac_iterations, config_.rmsac_pretest, rng);
       if (!fit.found || fit.inliers.size() <= static_cast<size_t>(config_.n_min)) break;
       if (fit.minor_spread_m < config_.min_polygon_width_m) break;  // a sliver: plane undetermined
       inlier_points.clear();
       int64_t support = 0;
       for (uint32_t i : fit.inliers) {
-        inlier_points.push_back(remaining[i].cast<double>());
-        support += remaining_weight[i];
+        inlier_points.push_back(points[i].cast<double>());
+        support += weights.empty() ? 1 : weights[i];
       }
       auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), inlier_points);
       if (polygon.ok()) {
         out.push_back({cells.cells[c], polygon->simplified(config_.hull_tolerance_m),
                        std::max<int64_t>(support, 1)});
       }
+      if (k + 1 == config_.n_poly) break;
       // Drop the inliers and look for the next plane in what is left.
-      std::vector<bool> used(remaining.size(), false);
+      std::vector<bool> used(points.size(), false);
       for (uint32_t i : fit.inliers) used[i] = true;
-      size_t w = 0;
-      for (size_t i = 0; i < remaining.size(); ++i) {
-        if (!used[i]) {
-          remaining[w] = remaining[i];
-          remaining_weight[w++] = remaining_weight[i];
-        }
+      std::vector<Eigen::Vector3f> kept;
+      std::vector<uint8_t> kept_weight;
+      for (size_t i = 0; i < points.size(); ++i) {
+        if (used[i]) continue;
+        kept.push_back(points[i]);
+        if (!weights.empty()) kept_weight.push_back(weights[i]);
       }
-      remaining.resize(w);
-      remaining_weight.resize(w);
+      remaining = std::move(kept);
+      remaining_weight = std::move(kept_weight);
+      points = remaining;
+      weights = remaining_weight;
     }
   }
   return out;

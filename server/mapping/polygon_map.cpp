@@ -34,6 +34,9 @@ std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t sup
 PolygonMap::PolygonMap(const MappingConfig& config)
     : config_(config),
       merge_cos_(std::cos(config.merge_angle_deg * kDegToRad)),
+      point_cells_per_axis_(
+          std::max(1, static_cast<int>(
+                          std::ceil(config.cell_size_m / config.hybrid.point_cell_size_m - 1e-9)))),
       local_builder_(config) {}
 
 const MapCell* PolygonMap::cell(const CellKey& key) const {
@@ -227,7 +230,7 @@ void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& st
 
 uint8_t PolygonMap::subcellIndex(const Eigen::Vector3f& p_W, const CellKey& key) const {
   const double sub = config_.hybrid.point_cell_size_m;
-  const int per_axis = std::max(1, static_cast<int>(std::ceil(config_.cell_size_m / sub - 1e-9)));
+  const int per_axis = point_cells_per_axis_;
   const Eigen::Vector3d local = (p_W.cast<double>() - key.minCorner(config_.cell_size_m)) / sub;
   const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
   const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);

@@ -131,6 +131,7 @@ class PolygonMap {
 
   MappingConfig config_;
   double merge_cos_;  // cosine of merge_angle_deg: similar normals have a larger dot product
+  int point_cells_per_axis_;  // surfel cells along a map cell's side
   LocalModelBuilder local_builder_;
   std::unordered_map<CellKey, MapCell, CellKeyHash> cells_;
   std::vector<std::pair<uint64_t, CellKey>> change_log_;  // (version, cell), by version

@@ -47,6 +47,30 @@ TEST(RmsacTest, SliversHaveNoSpread) {
   EXPECT_LT(fit.minor_spread_m, 0.001);
 }
 
+// A cell holding a floor and a wall: n_poly 2 finds both (the second plane in the points the
+// first left), each with the support of its own points; n_poly 1 only the larger.
+TEST(LocalModelTest, SecondPlaneOfACellIsFoundInThePointsTheFirstLeft) {
+  std::mt19937 rng(5);
+  auto floor = noisyPlane(Eigen::Vector3d::UnitZ(), -0.02, 300, 0.002, 0, rng);
+  auto wall = noisyPlane(Eigen::Vector3d::UnitX(), -0.07, 240, 0.002, 0, rng);
+  std::erase_if(wall, [](const Eigen::Vector3f& p) { return p.z() < 0.05f; });  // off the floor
+  const size_t wall_points = wall.size();
+  floor.insert(floor.end(), wall.begin(), wall.end());
+  const CellDecomposition cells = decompose(floor, {}, 0.1);
+  ASSERT_EQ(cells.cells.size(), 1u);
+  MappingConfig config;
+  for (int n_poly : {1, 2}) {
+    config.n_poly = n_poly;
+    const std::vector<LocalPolygon> polygons = LocalModelBuilder(config).build(cells, 1);
+    ASSERT_EQ(polygons.size(), static_cast<size_t>(n_poly));
+    EXPECT_GT(std::abs(polygons[0].polygon.plane().normal().z()), std::cos(2 * M_PI / 180));
+    EXPECT_EQ(polygons[0].support, 300);
+    if (n_poly == 1) continue;
+    EXPECT_GT(std::abs(polygons[1].polygon.plane().normal().x()), std::cos(2 * M_PI / 180));
+    EXPECT_EQ(polygons[1].support, static_cast<int64_t>(wall_points));
+  }
+}
+
 TEST(DecomposeTest, GroupsPointsByGlobalCell) {
   const std::vector<Eigen::Vector3f> points = {{0.05f, 0.05f, 0.05f},
                                                {0.15f, 0.05f, 0.05f},
