@@ -165,13 +165,17 @@ BENCHMARK(BM_PclPerCellRmsacHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclOrganizedMultiPlane)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FlatlandFullUpdate)->Unit(benchmark::kMillisecond)->Iterations(40);
 
-// Prints each run's time and its ratio to the Flatland local model.
+// Prints each benchmark's time and its ratio to the Flatland local model.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
     ConsoleReporter::ReportRuns(runs);
+    // With --benchmark_repetitions the median stands for the run (it is reported after the
+    // repetitions); the other aggregates are not times of a run.
     for (const auto& run : runs) {
-      times_[run.benchmark_name()] = run.GetAdjustedRealTime();
+      const bool aggregate = run.run_type == Run::RT_Aggregate;
+      if (aggregate && run.aggregate_name != "median") continue;
+      times_[run.run_name.str()] = run.GetAdjustedRealTime();
     }
   }
   void Finalize() override {
