@@ -139,6 +139,7 @@ void Pipeline::start(bool realtime) {
 
 void Pipeline::sourceLoop(bool realtime) {
   nameThisThread("fl-source");
+  if (config_.source.thread_nice > 0) lowerThisThreadPriority(config_.source.thread_nice, "source");
   auto& timer = registry_.histogram(kStageMetric, kStageHelp, kSourceStage);
   const Clock::time_point wall_start = Clock::now();
   std::optional<double> first_stamp;

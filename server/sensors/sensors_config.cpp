@@ -11,7 +11,8 @@ Status SourceConfig::validate() const {
     return fieldError("uri", "expected KIND:PATH (e.g. synthetic:two_level), got '" + uri + "'");
   }
   return firstError({requireNonNegative("max_frames", static_cast<double>(max_frames)),
-                     requirePositive("playback_speed", playback_speed)});
+                     requirePositive("playback_speed", playback_speed),
+                     requireInRange("thread_nice", thread_nice, 0, 19)});
 }
 
 Status SyntheticNoiseConfig::validate() const {

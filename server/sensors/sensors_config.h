@@ -15,6 +15,9 @@ struct SourceConfig {
   // The recorded rate times this when realtime: 1.5 plays a 10 Hz recording at 15 Hz.
   double playback_speed = 1.0;
   std::string worlds_dir = "config/worlds";
+  // Nice value of the thread that reads frames: reading has slack within a frame's period,
+  // while a keyframe's odometry and map update are its latency.
+  int thread_nice = 5;
 
   template <typename F>
   void fields(F& f) {
@@ -23,6 +26,7 @@ struct SourceConfig {
     f("realtime", realtime);
     f("playback_speed", playback_speed);
     f("worlds_dir", worlds_dir);
+    f("thread_nice", thread_nice);
   }
   Status validate() const;
 };

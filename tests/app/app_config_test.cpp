@@ -109,7 +109,7 @@ TEST(AppConfigTest, EveryValidatorRejectsABadValue) {
         "planning.cost_weights=[1,2]", "streaming.draco_compression_level=11",
         "streaming.point_codec=png", "service.port=70000", "source.uri=nocolon",
         "synthetic_noise.imu_rate_hz=0", "stereo.block_size=4", "logging.level=loud",
-        "threads.opencv=-1"}) {
+        "threads.opencv=-1", "source.thread_nice=20"}) {
     const auto loaded = loadAppConfig(kDefaultYaml, {bad});
     EXPECT_FALSE(loaded.ok()) << bad;
   }
