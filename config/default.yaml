@@ -115,7 +115,8 @@ mapping:                          # JFR 2009 section 5, IROS 2008 section 3
     ground_grow_distance_m: 0.02  # ... and 2 cm of a ground polygon
     stairs_search_radius_m: 0.2   # Algorithm 2: vertical neighbours of horizontal centroids
     stairs_min_steps: 2           # Flatland
-    stairs_min_rise_m: 0.05       # treads of one flight differ in height by 5 ... (Flatland)
+    stairs_min_rise_m: 0.1        # treads of one flight differ in height by 10 ... (Flatland; at 5 cm
+                                  # far floor patches lifted by noise counted as steps)
     stairs_max_rise_m: 0.3        # ... 30 cm (Flatland)
     stairs_max_tread_depth_m: 0.6 # wider level regions are floors or landings (Flatland)
     stairs_max_tread_tilt_deg: 10.0 # treads are level, not noisy patches of a slope (Flatland)

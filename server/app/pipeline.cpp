@@ -225,7 +225,7 @@ void Pipeline::frontendLoop() {
           ++keyframes_gated_;
         }
         const uint64_t keyframe_id = keyframe_id_base_ + static_cast<uint64_t>(f.index);
-        if (loop_closer_) {
+        if (loop_closer_ && !f.gray.empty()) {  // places are recognised by their image
           {
             std::lock_guard lock(mutex_);
             keyframe_ids_.push_back(keyframe_id);
@@ -307,6 +307,23 @@ std::optional<Pose> Pipeline::estimatePose(const sensors::Frame& f,
     if (!r.visual_ok) vo_failures_counter_.increment();
     if (r.imu_fill_in) imu_fill_in_counter_.increment();
     T_W_C = r.T_W_C;
+  } else if (f.gray.empty()) {
+    // A point cloud without images has no odometry: the first cloud's floor is the world
+    // frame (z up, floor at z = 0) and it is mapped there; clouds after it have no pose.
+    if (!T_W_C_) {
+      auto floor = odometry::alignToFloor(cloud.points_C, Eigen::Vector3d(0, -1, 0));
+      if (floor.ok()) {
+        T_W_C = *floor;
+      } else {
+        log::warn("frame {}: no pose for the point cloud: {}", f.index, floor.status().message());
+      }
+    } else if (!warned_unposed_clouds_) {
+      log::warn(
+          "frame {} and later point clouds are not mapped: without images or ground "
+          "truth only the first cloud has a pose",
+          f.index);
+      warned_unposed_clouds_ = true;
+    }
   }
   if (T_W_C) {
     T_W_C_ = T_W_C;

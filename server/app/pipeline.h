@@ -137,6 +137,7 @@ class Pipeline {
   std::unique_ptr<odometry::LoopCloser> loop_closer_;  // owned by the loop-closure thread
   BoundedQueue<std::shared_ptr<LoopItem>> loop_keyframes_{8};
   std::optional<Pose> T_W_C_;           // the frontend's latest pose
+  bool warned_unposed_clouds_ = false;  // point clouds after the first: said once
   bool ground_truth_levelled_ = false;  // T_W_G_ is decided (at the first posed cloud)
   std::optional<Pose> T_W_G_;           // the level world from a tilted ground-truth frame G
   Listeners listeners_;

@@ -140,6 +140,7 @@ void PolygonMap::relabel(UpdateStats& stats) {
     bool tread = false;
     bool ground = false;
     double z = 0;
+    double area_m2 = 0;
     Eigen::Vector2d center = Eigen::Vector2d::Zero();
   };
   std::map<size_t, Region> region_info;
@@ -159,6 +160,7 @@ void PolygonMap::relabel(UpdateStats& stats) {
     }
     mean /= area;
     info.z = z / area;
+    info.area_m2 = area;
     info.center = mean;
     Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
     double min_extent = 0;
@@ -227,24 +229,52 @@ void PolygonMap::relabel(UpdateStats& stats) {
     std::sort(list.begin(), list.end(),
               [&](size_t a, size_t b) { return region_info[a].z < region_info[b].z; });
     // Steps are the rises between the distinct heights of the flight (treads, the floor it
-    // starts from and the landing it reaches); regions closer than a minimum rise are one level.
-    int levels = 1;
-    for (size_t i = 1; i < list.size(); ++i) {
-      if (region_info[list[i]].z - region_info[list[i - 1]].z >= lc.stairs_min_rise_m) ++levels;
+    // starts from and the landing it reaches). A height level holds the regions within a
+    // minimum rise of its lowest one (gaps chained region to region would merge a noisy
+    // flight into one level); a level with less area than a tread is noise.
+    struct Level {
+      double z_sum = 0, area_m2 = 0;  // area-weighted
+      Eigen::Vector2d tread_center_sum = Eigen::Vector2d::Zero();
+      double tread_area_m2 = 0;
+    };
+    std::vector<Level> levels;
+    double level_base_z = 0;
+    for (size_t root : list) {
+      const Region& r = region_info[root];
+      if (levels.empty() || r.z - level_base_z >= lc.stairs_min_rise_m) {
+        levels.emplace_back();
+        level_base_z = r.z;
+      }
+      Level& level = levels.back();
+      level.z_sum += r.area_m2 * r.z;
+      level.area_m2 += r.area_m2;
+      if (r.tread) {
+        level.tread_center_sum += r.area_m2 * r.center;
+        level.tread_area_m2 += r.area_m2;
+      }
     }
+    std::vector<double> heights;
+    std::vector<Eigen::Vector2d> tread_centers;  // of the levels with a tread's area of treads
+    for (const Level& level : levels) {
+      if (level.area_m2 < lc.stairs_min_tread_area_m2 || !(level.area_m2 > 0)) continue;
+      heights.push_back(level.z_sum / level.area_m2);
+      if (level.tread_area_m2 >= lc.stairs_min_tread_area_m2 && level.tread_area_m2 > 0)
+        tread_centers.push_back(level.tread_center_sum / level.tread_area_m2);
+    }
+    if (heights.size() < 2) continue;
     StairsFlight f;
-    f.steps = levels - 1;
-    f.rise_m = (region_info[list.back()].z - region_info[list.front()].z) / std::max(1, f.steps);
+    f.steps = static_cast<int>(heights.size()) - 1;
+    f.rise_m = (heights.back() - heights.front()) / f.steps;
+    const Eigen::Vector2d along =
+        tread_centers.size() >= 2 ? Eigen::Vector2d(tread_centers.back() - tread_centers.front())
+                                  : Eigen::Vector2d::Zero();
+    f.run_m = tread_centers.size() >= 2
+                  ? along.norm() / static_cast<double>(tread_centers.size() - 1)
+                  : 0;
     std::vector<size_t> tread_roots;
     for (size_t root : list) {
       if (region_info[root].tread) tread_roots.push_back(root);
     }
-    f.run_m =
-        tread_roots.size() >= 2
-            ? (region_info[tread_roots.back()].center - region_info[tread_roots.front()].center)
-                      .norm() /
-                  static_cast<double>(tread_roots.size() - 1)
-            : 0;
     for (size_t root : tread_roots) {
       for (size_t r : members[root]) {
         labels[r] = Label::kStairs;
@@ -252,8 +282,6 @@ void PolygonMap::relabel(UpdateStats& stats) {
         f.tread_ids.push_back(poly(r).id);
       }
     }
-    const Eigen::Vector2d along =
-        region_info[tread_roots.back()].center - region_info[tread_roots.front()].center;
     flight_direction.push_back(along.norm() > 0 ? Eigen::Vector2d(along.normalized())
                                                 : Eigen::Vector2d::Zero());
     stairs_.push_back(std::move(f));

@@ -16,7 +16,7 @@ struct LabelConfig {
   double ground_grow_distance_m = 0.02;  // section 5.4: ... and 2 cm
   double stairs_search_radius_m = 0.2;   // Algorithm 2
   int stairs_min_steps = 2;
-  double stairs_min_rise_m = 0.05;  // height between consecutive treads
+  double stairs_min_rise_m = 0.1;  // height between consecutive treads
   double stairs_max_rise_m = 0.3;
   double stairs_max_tread_depth_m = 0.6;    // wider level regions are floors and landings
   double stairs_max_tread_tilt_deg = 10.0;  // treads are level, not noisy patches of a slope

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <future>
 #include <map>
+#include <optional>
 #include <thread>
 
 #include "mapping/label_evaluation.h"
@@ -122,6 +123,53 @@ TEST(PipelineTest, SevenScenesFloorIsGroundAndItsTableTopsAreLevel) {
   EXPECT_GE(floor_m2[Label::kGround], 0.95 * floor_total_m2);
   EXPECT_GE(tops_m2[Label::kLevel], 1.5);
   EXPECT_GE(tops_m2[Label::kLevel], 0.9 * tops_total_m2);
+}
+
+// PCL's five Kinect views of an open-riser staircase (about 20 cm rise): a point cloud
+// without images is mapped in the frame of its floor. From the tripod (0.85 m up) the two
+// lowest treads show their tops, the ones above are seen edge-on, so each view holds one
+// flight of two steps. Measured: rise 0.158-0.175 m, run 0.15-0.36 m; with 5 cm as the
+// minimum rise, floor patches lifted by noise counted as steps (3-4, rise 0.09-0.12 m). A
+// directory of clouds maps its first only (the others have no pose).
+TEST(PipelineTest, PclStaircaseViewsAreOneFlightOfTwoSteps) {
+  FLATLAND_REQUIRE_DATA();
+  auto mapOf = [](const std::string& uri) -> std::optional<mapping::PolygonMap> {
+    auto config = loadAppConfig(flatland::testing::sourcePath("config/default.yaml"),
+                                {"source.uri=pcd:" + uri});
+    EXPECT_TRUE(config.ok()) << config.status().message();
+    if (!config.ok()) return std::nullopt;
+    metrics::Registry registry;
+    Pipeline pipeline(*config, registry);
+    EXPECT_TRUE(pipeline.open().ok());
+    pipeline.start(/*realtime=*/false);
+    pipeline.waitUntilDone();
+    const std::string path = ::testing::TempDir() + "pipeline_test_pcl_stairs.flmap";
+    EXPECT_TRUE(pipeline.saveMap(path).ok());
+    auto map = mapping::loadMap(path, config->mapping);
+    std::filesystem::remove(path);
+    EXPECT_TRUE(map.ok()) << map.status().message();
+    if (!map.ok()) return std::nullopt;
+    return std::move(map).value();
+  };
+  const std::string dir = flatland::testing::dataPath("clouds/pcl-stairs-pairwise");
+  size_t first_polygons = 0;
+  for (int capture = 1; capture <= 5; ++capture) {
+    const auto map = mapOf(dir + "/capture000" + std::to_string(capture) + ".pcd");
+    ASSERT_TRUE(map);
+    if (capture == 1) first_polygons = map->polygonCount();
+    ASSERT_EQ(map->stairs().size(), 1u) << "capture " << capture;
+    const mapping::StairsFlight& flight = map->stairs()[0];
+    std::printf("capture %d: %d steps, rise %.3f m, run %.3f m\n", capture, flight.steps,
+                flight.rise_m, flight.run_m);
+    EXPECT_EQ(flight.steps, 2) << "capture " << capture;
+    EXPECT_GT(flight.rise_m, 0.14);
+    EXPECT_LT(flight.rise_m, 0.22);
+    EXPECT_GT(flight.run_m, 0.1);
+    EXPECT_LT(flight.run_m, 0.45);
+  }
+  const auto all = mapOf(dir);
+  ASSERT_TRUE(all);
+  EXPECT_EQ(all->polygonCount(), first_polygons);
 }
 
 // Live pacing follows the recorded rate times source.playback_speed: a quarter speed takes at
