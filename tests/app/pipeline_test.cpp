@@ -51,6 +51,26 @@ Replay replay(const std::vector<std::string>& overrides) {
   return r;
 }
 
+// The final map of a replay as fast as possible with these overrides, through the .flmap
+// file --save-map writes; nullopt (and a test failure) if any step fails.
+std::optional<mapping::PolygonMap> replayedMap(const std::vector<std::string>& overrides) {
+  auto config = loadAppConfig(flatland::testing::sourcePath("config/default.yaml"), overrides);
+  EXPECT_TRUE(config.ok()) << config.status().message();
+  if (!config.ok()) return std::nullopt;
+  metrics::Registry registry;
+  Pipeline pipeline(*config, registry);
+  EXPECT_TRUE(pipeline.open().ok());
+  pipeline.start(/*realtime=*/false);
+  pipeline.waitUntilDone();
+  const std::string path = ::testing::TempDir() + "pipeline_test_replayed.flmap";
+  EXPECT_TRUE(pipeline.saveMap(path).ok());
+  auto map = mapping::loadMap(path, config->mapping);
+  std::filesystem::remove(path);
+  EXPECT_TRUE(map.ok()) << map.status().message();
+  if (!map.ok()) return std::nullopt;
+  return std::move(map).value();
+}
+
 // Odometry that drifts on synthetic:loop (RANSAC alone on 150 features: 0.36 m ATE over the
 // 32 m loop). Measured: ATE 0.355 m without loop closure, 0.218 m with it (the correction can
 // only spread the drift over the loop; most of it comes from two corners); the map re-posed
@@ -80,26 +100,15 @@ TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
 // pipeline levels it with the recording's gravity-direction.txt and puts the floor under the
 // first camera at z = 0, so that the kitchen's floor comes out as ground and its table tops as
 // level (JFR 2009 section 5.4 on real data). Measured (500 frames, true poses, 36 keyframes): of
-// the horizontal polygons within 5 cm of z = 0, 98 % of 1.47 m2 are ground; of those between
-// 0.5 and 1.2 m, 95 % of 2.07 m2 are level (the rest stairs). In KinectFusion's frame neither
-// band held a horizontal polygon.
+// the horizontal polygons within 5 cm of z = 0, 98 % of 1.48 m2 are ground; of those between
+// 0.5 and 1.2 m, 100 % of 2.08 m2 are level (95 % with a 5 cm minimum stair rise: the rest
+// were stairs). In KinectFusion's frame neither band held a horizontal polygon.
 TEST(PipelineTest, SevenScenesFloorIsGroundAndItsTableTopsAreLevel) {
   FLATLAND_REQUIRE_DATA();
-  auto config = loadAppConfig(
-      flatland::testing::sourcePath("config/default.yaml"),
+  const auto map = replayedMap(
       {"source.uri=7scenes:" + flatland::testing::dataPath("rgbd/7scenes-redkitchen-dev"),
        "odometry.pose_source=ground_truth", "loop_closure.enabled=false"});
-  ASSERT_TRUE(config.ok()) << config.status().message();
-  metrics::Registry registry;
-  Pipeline pipeline(*config, registry);
-  ASSERT_TRUE(pipeline.open().ok());
-  pipeline.start(/*realtime=*/false);
-  pipeline.waitUntilDone();
-  const std::string path = ::testing::TempDir() + "pipeline_test_7scenes.flmap";
-  ASSERT_TRUE(pipeline.saveMap(path).ok());
-  auto map = mapping::loadMap(path, config->mapping);
-  std::filesystem::remove(path);
-  ASSERT_TRUE(map.ok()) << map.status().message();
+  ASSERT_TRUE(map);
   // Horizontal polygons' area by label, on the floor and at table height.
   std::map<Label, double> floor_m2, tops_m2;
   double floor_total_m2 = 0, tops_total_m2 = 0;
@@ -133,24 +142,7 @@ TEST(PipelineTest, SevenScenesFloorIsGroundAndItsTableTopsAreLevel) {
 // directory of clouds maps its first only (the others have no pose).
 TEST(PipelineTest, PclStaircaseViewsAreOneFlightOfTwoSteps) {
   FLATLAND_REQUIRE_DATA();
-  auto mapOf = [](const std::string& uri) -> std::optional<mapping::PolygonMap> {
-    auto config = loadAppConfig(flatland::testing::sourcePath("config/default.yaml"),
-                                {"source.uri=pcd:" + uri});
-    EXPECT_TRUE(config.ok()) << config.status().message();
-    if (!config.ok()) return std::nullopt;
-    metrics::Registry registry;
-    Pipeline pipeline(*config, registry);
-    EXPECT_TRUE(pipeline.open().ok());
-    pipeline.start(/*realtime=*/false);
-    pipeline.waitUntilDone();
-    const std::string path = ::testing::TempDir() + "pipeline_test_pcl_stairs.flmap";
-    EXPECT_TRUE(pipeline.saveMap(path).ok());
-    auto map = mapping::loadMap(path, config->mapping);
-    std::filesystem::remove(path);
-    EXPECT_TRUE(map.ok()) << map.status().message();
-    if (!map.ok()) return std::nullopt;
-    return std::move(map).value();
-  };
+  auto mapOf = [](const std::string& uri) { return replayedMap({"source.uri=pcd:" + uri}); };
   const std::string dir = flatland::testing::dataPath("clouds/pcl-stairs-pairwise");
   size_t first_polygons = 0;
   for (int capture = 1; capture <= 5; ++capture) {
