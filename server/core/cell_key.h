@@ -17,11 +17,13 @@ struct CellKey {
   // Keys stay within +-2^20 cells on each axis (about +-100 km at 0.1 m) so that they pack.
   static constexpr int32_t kMaxAbsCoordinate = (1 << 20) - 1;
 
-  // The cell containing `point_W`. The point must be finite.
+  // The cell containing `point_W`. The point must be finite. One division, not three: they
+  // were most of the cost of decomposing a keyframe (1 / 0.1 is exactly 10, and a float
+  // coordinate times 10 is exact in double).
   static CellKey fromPoint(const Eigen::Vector3d& point_W, double cell_size_m) {
-    return {static_cast<int32_t>(std::floor(point_W.x() / cell_size_m)),
-            static_cast<int32_t>(std::floor(point_W.y() / cell_size_m)),
-            static_cast<int32_t>(std::floor(point_W.z() / cell_size_m))};
+    const Eigen::Vector3d cell = (point_W * (1.0 / cell_size_m)).array().floor();
+    return {static_cast<int32_t>(cell.x()), static_cast<int32_t>(cell.y()),
+            static_cast<int32_t>(cell.z())};
   }
 
   Eigen::Vector3d minCorner(double cell_size_m) const {

@@ -130,6 +130,18 @@ void ConvexPolygon::liftVertices() {
     vertices_3d_.push_back(toWorld(a));
   }
   area_ = 0.5 * twice_area;
+  // Area-weighted centroid of the fan triangles (relative to vertex 0 for precision).
+  const Eigen::Vector2d o = vertices_2d_[0];
+  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+  double fan_twice_area = 0;
+  for (size_t i = 1; i + 1 < vertices_2d_.size(); ++i) {
+    const Eigen::Vector2d a = vertices_2d_[i] - o;
+    const Eigen::Vector2d b = vertices_2d_[i + 1] - o;
+    const double w = a.x() * b.y() - b.x() * a.y();
+    sum += w * (a + b) / 3.0;
+    fan_twice_area += w;
+  }
+  centroid_ = toWorld(o + sum / fan_twice_area);
 }
 
 ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const {
@@ -173,21 +185,6 @@ double ConvexPolygon::perimeter() const {
     total += (vertices_2d_[(i + 1) % n] - vertices_2d_[i]).norm();
   }
   return total;
-}
-
-Eigen::Vector3d ConvexPolygon::centroid() const {
-  // Area-weighted centroid of the fan triangles (relative to vertex 0 for precision).
-  const Eigen::Vector2d o = vertices_2d_[0];
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-  double twice_area = 0;
-  for (size_t i = 1; i + 1 < vertices_2d_.size(); ++i) {
-    const Eigen::Vector2d a = vertices_2d_[i] - o;
-    const Eigen::Vector2d b = vertices_2d_[i + 1] - o;
-    const double w = a.x() * b.y() - b.x() * a.y();
-    sum += w * (a + b) / 3.0;
-    twice_area += w;
-  }
-  return toWorld(o + sum / twice_area);
 }
 
 bool ConvexPolygon::containsProjection(const Eigen::Vector3d& point) const {

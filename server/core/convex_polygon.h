@@ -39,7 +39,7 @@ class ConvexPolygon {
 
   double area() const { return area_; }
   double perimeter() const;
-  Eigen::Vector3d centroid() const;
+  const Eigen::Vector3d& centroid() const { return centroid_; }  // of the area
   // Signed distance of a point to the polygon's plane.
   double distanceToPlane(const Eigen::Vector3d& point) const {
     return plane_.signedDistance(point);
@@ -49,7 +49,7 @@ class ConvexPolygon {
 
  private:
   ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d);
-  void liftVertices();  // vertices_3d_ and area_ from vertices_2d_
+  void liftVertices();  // vertices_3d_, area_ and centroid_ from vertices_2d_
 
   Plane plane_;
   Eigen::Vector3d origin_, u_, v_;
@@ -57,6 +57,7 @@ class ConvexPolygon {
   // Derived once: polygons are immutable and these are read in every merge and label pass.
   std::vector<Eigen::Vector3d> vertices_3d_;
   double area_ = 0;
+  Eigen::Vector3d centroid_ = Eigen::Vector3d::Zero();
 };
 
 // The polygon "distance" of JFR 2009 section 5.3: the mean absolute distance, along the

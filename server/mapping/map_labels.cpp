@@ -130,22 +130,33 @@ void PolygonMap::relabel(UpdateStats& stats) {
     }
   }
 
-  // Tread candidates: level (not ground) regions narrow in their minor horizontal direction.
-  std::map<size_t, std::vector<size_t>> members;
+  // Level regions (those with a ground polygon are floors), numbered in order of their roots;
+  // tread candidates are the others narrow in their minor horizontal direction.
+  std::vector<int32_t> region_of(refs.size(), -1);  // polygon -> region, -1 if not level
+  std::vector<std::vector<size_t>> members;         // region -> its polygons
   for (size_t r = 0; r < refs.size(); ++r) {
-    if (labels[r] == Label::kLevel || labels[r] == Label::kGround)
-      members[regions.find(r)].push_back(r);
+    if (labels[r] != Label::kLevel && labels[r] != Label::kGround) continue;
+    const size_t root = regions.find(r);  // the smallest index: root <= r
+    if (region_of[root] < 0) {
+      region_of[root] = static_cast<int32_t>(members.size());
+      members.emplace_back();
+    }
+    region_of[r] = region_of[root];
+    members[region_of[r]].push_back(r);
   }
   struct Region {
     bool tread = false;
     bool ground = false;
+    bool linked = false;  // has a rise link to another region
     double z = 0;
     double area_m2 = 0;
     Eigen::Vector2d center = Eigen::Vector2d::Zero();
   };
-  std::map<size_t, Region> region_info;
-  for (const auto& [root, list] : members) {
-    Region info;
+  std::vector<Region> region_info(members.size());
+  std::vector<Eigen::Vector2d> vs;
+  for (size_t g = 0; g < members.size(); ++g) {
+    const std::vector<size_t>& list = members[g];
+    Region& info = region_info[g];
     Eigen::Vector2d mean = Eigen::Vector2d::Zero();
     double z = 0, area = 0;
     Eigen::Vector3d mean_normal = Eigen::Vector3d::Zero();
@@ -162,26 +173,22 @@ void PolygonMap::relabel(UpdateStats& stats) {
     info.z = z / area;
     info.area_m2 = area;
     info.center = mean;
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    double min_extent = 0;
-    {
-      // Extent along the minor axis of the region's vertices.
-      std::vector<Eigen::Vector2d> vs;
-      for (size_t r : list) {
-        for (const auto& v : poly(r).polygon.vertices3d()) vs.push_back(v.head<2>());
-      }
-      for (const auto& v : vs) cov += (v - mean) * (v - mean).transpose();
-      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
-      const Eigen::Vector2d minor = solver.eigenvectors().col(0);
-      double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-      for (const auto& v : vs) lo = std::min(lo, minor.dot(v)), hi = std::max(hi, minor.dot(v));
-      min_extent = hi - lo;
+    // Extent along the minor axis of the region's vertices.
+    vs.clear();
+    for (size_t r : list) {
+      for (const auto& v : poly(r).polygon.vertices3d()) vs.push_back(v.head<2>());
     }
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (const auto& v : vs) cov += (v - mean) * (v - mean).transpose();
+    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(cov);
+    const Eigen::Vector2d minor = solver.eigenvectors().col(0);
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (const auto& v : vs) lo = std::min(lo, minor.dot(v)), hi = std::max(hi, minor.dot(v));
+    const double min_extent = hi - lo;
     // A tread is narrow but not a speck: at least two polygons.
     const double tilt_deg = std::acos(std::min(1.0, mean_normal.normalized().z())) / kDegToRad;
     info.tread = !info.ground && list.size() >= 2 && min_extent <= lc.stairs_max_tread_depth_m &&
                  tilt_deg <= lc.stairs_max_tread_tilt_deg;
-    region_info[root] = info;
   }
   // Rise links: a tread polygon and a level polygon of another region, horizontally within the
   // search radius (plus a cell, centroids sit inside cells) and a rise apart, up or down.
@@ -189,42 +196,36 @@ void PolygonMap::relabel(UpdateStats& stats) {
   const double reach = lc.stairs_search_radius_m + config_.cell_size_m;
   const int dxy = static_cast<int>(std::ceil(reach / config_.cell_size_m));
   const int dz = static_cast<int>(std::ceil(lc.stairs_max_rise_m / config_.cell_size_m)) + 1;
-  UnionFind flights(refs.size());
-  std::map<std::pair<size_t, size_t>, bool> linked;
+  UnionFind flights(members.size());
   for (size_t r = 0; r < refs.size(); ++r) {
-    const auto rit = region_info.find(regions.find(r));
-    if (rit == region_info.end() || !rit->second.tread) continue;
+    if (region_of[r] < 0 || !region_info[region_of[r]].tread) continue;
     const CellKey& c = refs[r].cell;
     for (int x = -dxy; x <= dxy; ++x) {
       for (int y = -dxy; y <= dxy; ++y) {
         for (int z = -dz; z <= dz; ++z) {
           if (z == 0) continue;
           for_each_in_cell(c.offset(x, y, z), [&](size_t q) {
-            const auto qit = region_info.find(regions.find(q));
-            if (qit == region_info.end() || qit->first == rit->first) return;
+            if (region_of[q] < 0 || region_of[q] == region_of[r]) return;
             const double rise = std::abs(centroids[q].z() - centroids[r].z());
             if (rise < lc.stairs_min_rise_m || rise > lc.stairs_max_rise_m) return;
             if ((centroids[q].head<2>() - centroids[r].head<2>()).norm() > reach) return;
-            flights.unite(rit->first, qit->first);
-            linked[{std::min(rit->first, qit->first), std::max(rit->first, qit->first)}] = true;
+            flights.unite(region_of[r], region_of[q]);
+            region_info[region_of[r]].linked = region_info[region_of[q]].linked = true;
           });
         }
       }
     }
   }
   std::map<size_t, std::vector<size_t>> flight_regions;
-  for (const auto& [root, info] : region_info) {
-    bool any_link = false;
-    for (const auto& [pair, yes] : linked)
-      any_link = any_link || pair.first == root || pair.second == root;
-    if (any_link) flight_regions[flights.find(root)].push_back(root);
+  for (size_t g = 0; g < region_info.size(); ++g) {
+    if (region_info[g].linked) flight_regions[flights.find(g)].push_back(g);
   }
   stairs_.clear();
   std::vector<int> flight_of(refs.size(), -1);
   std::vector<Eigen::Vector2d> flight_direction;  // horizontal, bottom to top
   for (auto& [flight, list] : flight_regions) {
     size_t treads = 0;
-    for (size_t root : list) treads += region_info[root].tread ? 1 : 0;
+    for (size_t g : list) treads += region_info[g].tread ? 1 : 0;
     if (static_cast<int>(treads) < lc.stairs_min_steps) continue;
     std::sort(list.begin(), list.end(),
               [&](size_t a, size_t b) { return region_info[a].z < region_info[b].z; });
@@ -239,8 +240,8 @@ void PolygonMap::relabel(UpdateStats& stats) {
     };
     std::vector<Level> levels;
     double level_base_z = 0;
-    for (size_t root : list) {
-      const Region& r = region_info[root];
+    for (size_t g : list) {
+      const Region& r = region_info[g];
       if (levels.empty() || r.z - level_base_z >= lc.stairs_min_rise_m) {
         levels.emplace_back();
         level_base_z = r.z;
@@ -271,12 +272,9 @@ void PolygonMap::relabel(UpdateStats& stats) {
     f.run_m = tread_centers.size() >= 2
                   ? along.norm() / static_cast<double>(tread_centers.size() - 1)
                   : 0;
-    std::vector<size_t> tread_roots;
-    for (size_t root : list) {
-      if (region_info[root].tread) tread_roots.push_back(root);
-    }
-    for (size_t root : tread_roots) {
-      for (size_t r : members[root]) {
+    for (size_t g : list) {
+      if (!region_info[g].tread) continue;
+      for (size_t r : members[g]) {
         labels[r] = Label::kStairs;
         flight_of[r] = static_cast<int>(stairs_.size());
         f.tread_ids.push_back(poly(r).id);

@@ -65,7 +65,8 @@ UpdateStats PolygonMap::repose(const std::unordered_map<uint64_t, Pose>& correct
 void PolygonMap::insertSurfel(const Surfel& surfel) {
   const CellKey key = CellKey::fromPoint(surfel.position_W.cast<double>(), config_.cell_size_m);
   MapCell& cell = cells_[key];
-  const uint8_t index = subcellIndex(surfel.position_W, key);
+  const uint8_t index =
+      subcellIndex(surfel.position_W - key.minCorner(config_.cell_size_m).cast<float>());
   const auto same = std::find_if(cell.surfels.begin(), cell.surfels.end(),
                                  [&](const Surfel& s) { return s.subcell == index; });
   if (same == cell.surfels.end()) {

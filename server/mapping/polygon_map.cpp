@@ -37,6 +37,7 @@ PolygonMap::PolygonMap(const MappingConfig& config)
       point_cells_per_axis_(
           std::max(1, static_cast<int>(
                           std::ceil(config.cell_size_m / config.hybrid.point_cell_size_m - 1e-9)))),
+      inverse_point_cell_size_(static_cast<float>(1.0 / config.hybrid.point_cell_size_m)),
       local_builder_(config) {}
 
 const MapCell* PolygonMap::cell(const CellKey& key) const {
@@ -107,14 +108,21 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   std::vector<int32_t> grid_cell(grid_rows * grid_cols, -1);
   std::vector<uint32_t> grid_count;
   FlatIndex cell_of;
+  uint64_t previous_key = kNoCell;
+  int32_t previous_cell = -1;  // neighbouring pixels mostly share a cell: skip the lookup
   for (size_t g = 0; g < grid_key.size(); ++g) {
     const size_t pixel = (g / grid_cols) * stride * width + (g % grid_cols) * stride;
     grid_key[g] = locate(pixel, grid_point_W[g]);
     if (grid_key[g] == kNoCell) continue;
-    const auto [cell, fresh] = cell_of.insert(grid_key[g], static_cast<int32_t>(grid_count.size()));
-    if (fresh) grid_count.push_back(0);
-    ++grid_count[cell];
-    grid_cell[g] = cell;
+    if (grid_key[g] != previous_key) {
+      const auto [cell, fresh] =
+          cell_of.insert(grid_key[g], static_cast<int32_t>(grid_count.size()));
+      if (fresh) grid_count.push_back(0);
+      previous_key = grid_key[g];
+      previous_cell = cell;
+    }
+    ++grid_count[previous_cell];
+    grid_cell[g] = previous_cell;
   }
   // What each grid pixel's stride x stride block gives, by the grid count of the pixel's cell:
   // a sparse cell every pixel, a dense one the grid pixels of every other grid row and column
@@ -228,14 +236,13 @@ void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& st
   touch(key, cell);
 }
 
-uint8_t PolygonMap::subcellIndex(const Eigen::Vector3f& p_W, const CellKey& key) const {
-  const double sub = config_.hybrid.point_cell_size_m;
+uint8_t PolygonMap::subcellIndex(const Eigen::Vector3f& offset_in_cell_m) const {
   const int per_axis = point_cells_per_axis_;
-  const Eigen::Vector3d local = (p_W.cast<double>() - key.minCorner(config_.cell_size_m)) / sub;
+  const Eigen::Vector3f local = offset_in_cell_m * inverse_point_cell_size_;
   const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
   const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);
   const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
-  return static_cast<uint8_t>(std::min(255, (sz * per_axis + sy) * per_axis + sx));
+  return static_cast<uint8_t>((sz * per_axis + sy) * per_axis + sx);
 }
 
 void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
@@ -259,10 +266,11 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
     slot.fill(-1);
     for (size_t s = 0; s < cell.surfels.size(); ++s)
       slot[cell.surfels[s].subcell] = static_cast<int16_t>(s);
+    const Eigen::Vector3f corner_W = d.cells[c].minCorner(config_.cell_size_m).cast<float>();
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
       if (!surfel_point(i)) continue;
       const Eigen::Vector3f& p = d.points_W[i];
-      const uint8_t index = subcellIndex(p, d.cells[c]);
+      const uint8_t index = subcellIndex(p - corner_W);
       if (slot[index] < 0) {
         if (cell.surfels.size() >= static_cast<size_t>(config_.hybrid.max_points_per_cell)) {
           continue;

@@ -126,12 +126,14 @@ class PolygonMap {
   void addSurfels(const CellDecomposition& cells, uint64_t keyframe_id);
   // Adds a whole surfel (a re-posed one) to the cell and point cell its position falls in.
   void insertSurfel(const Surfel& surfel);
-  uint8_t subcellIndex(const Eigen::Vector3f& p_W, const CellKey& key) const;
+  // The point cell of a point at `offset_in_cell_m` from its map cell's minimum corner.
+  uint8_t subcellIndex(const Eigen::Vector3f& offset_in_cell_m) const;
   void compactChangeLog();
 
   MappingConfig config_;
   double merge_cos_;  // cosine of merge_angle_deg: similar normals have a larger dot product
-  int point_cells_per_axis_;  // surfel cells along a map cell's side
+  int point_cells_per_axis_;       // surfel cells along a map cell's side
+  float inverse_point_cell_size_;  // 1 / hybrid.point_cell_size_m
   LocalModelBuilder local_builder_;
   std::unordered_map<CellKey, MapCell, CellKeyHash> cells_;
   std::vector<std::pair<uint64_t, CellKey>> change_log_;  // (version, cell), by version
