@@ -25,8 +25,14 @@ int hamming(const OrbDescriptor& a, const OrbDescriptor& b) {
 
 // Quantising a keyframe compares each of its descriptors with every word. Debian builds for
 // x86-64 without the popcnt instruction, where std::popcount is a library call: a clone with
-// popcnt, picked at load time on CPUs that have it, does this 4.6 times faster.
-#if defined(__x86_64__)
+// popcnt, picked at load time on CPUs that have it, does this 4.6 times faster. Not under
+// ThreadSanitizer: the clone's resolver runs before its runtime is up and crashes the program.
+#if defined(__has_feature)
+#if __has_feature(thread_sanitizer)
+#define FLATLAND_THREAD_SANITIZER 1
+#endif
+#endif
+#if defined(__x86_64__) && !defined(__SANITIZE_THREAD__) && !defined(FLATLAND_THREAD_SANITIZER)
 __attribute__((target_clones("popcnt", "default")))
 #endif
 size_t
