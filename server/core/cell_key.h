@@ -18,7 +18,7 @@ struct CellKey {
   static constexpr int32_t kMaxAbsCoordinate = (1 << 20) - 1;
 
   // The cell containing `point_W`. The point must be finite. One division, not three: they
-  // were most of the cost of decomposing a keyframe (1 / 0.1 is exactly 10, and a float
+  // were most of the time of keying a keyframe's points (1 / 0.1 is exactly 10, and a float
   // coordinate times 10 is exact in double).
   static CellKey fromPoint(const Eigen::Vector3d& point_W, double cell_size_m) {
     const Eigen::Vector3d cell = (point_W * (1.0 / cell_size_m)).array().floor();
