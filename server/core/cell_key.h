@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -17,13 +18,13 @@ struct CellKey {
   // Keys stay within +-2^20 cells on each axis (about +-100 km at 0.1 m) so that they pack.
   static constexpr int32_t kMaxAbsCoordinate = (1 << 20) - 1;
 
-  // The cell containing `point_W`. The point must be finite. One division, not three: they
-  // were most of the time of keying a keyframe's points (1 / 0.1 is exactly 10, and a float
-  // coordinate times 10 is exact in double).
+  // The cell containing `point_W`. The point must be finite. One division, not three, and
+  // hoisted out of loops once inlined (1 / 0.1 is exactly 10, and a float coordinate times 10
+  // is exact in double).
   static CellKey fromPoint(const Eigen::Vector3d& point_W, double cell_size_m) {
-    const Eigen::Vector3d cell = (point_W * (1.0 / cell_size_m)).array().floor();
-    return {static_cast<int32_t>(cell.x()), static_cast<int32_t>(cell.y()),
-            static_cast<int32_t>(cell.z())};
+    const double inverse_size = 1.0 / cell_size_m;
+    return {floorToInt(point_W.x() * inverse_size), floorToInt(point_W.y() * inverse_size),
+            floorToInt(point_W.z() * inverse_size)};
   }
 
   Eigen::Vector3d minCorner(double cell_size_m) const {
@@ -65,6 +66,17 @@ struct CellKey {
 
   friend bool operator==(const CellKey&, const CellKey&) = default;
   friend auto operator<=>(const CellKey&, const CellKey&) = default;
+
+ private:
+  // floor() of a finite value as an integer: truncate, then step down below zero. Generic
+  // x86-64 has no rounding instruction, and std::floor's emulation was most of keying a
+  // point. The clamp keeps the cast defined; anything clamped is out of packable range.
+  static int32_t floorToInt(double v) {
+    constexpr double kLimit = 1 << 30;
+    v = std::clamp(v, -kLimit, kLimit);
+    const auto truncated = static_cast<int32_t>(v);
+    return truncated - (v < truncated ? 1 : 0);
+  }
 };
 
 // The 6 face neighbours or all 26 face, edge and corner neighbours (the cell itself excluded).

@@ -7,49 +7,38 @@
 #include <limits>
 #include <numeric>
 
-#include "core/flat_index.h"
-
 namespace flatland::mapping {
 
+CellNumbering::CellNumbering(size_t expected_cells) : previous_key_(kNoCell) {
+  number_of_key_.clear(expected_cells);
+}
+
 CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
-                              std::span<const uint64_t> packed_keys, std::span<const Rgb8> colors,
+                              std::span<const int32_t> cell_numbers, const CellNumbering& numbering,
+                              std::span<const Rgb8> colors,
                               std::span<const uint8_t> support_weight) {
   const bool colored = colors.size() == points_W.size();
   const bool weighted = support_weight.size() == points_W.size();
-  // A counting sort: each point's cell numbered in the order first seen, the cells put in key
-  // order, the points scattered into them in their own order. The result is that of sorting
-  // (key, index) pairs, in linear time (the sort took a fifth of the map update).
-  std::vector<int32_t> number_of_point(points_W.size(), -1);
-  std::vector<uint64_t> keys;  // per cell number
-  std::vector<uint32_t> count;
-  FlatIndex number_of_key;
-  number_of_key.clear(points_W.size() / 16);
-  uint64_t previous_key = kNoCell;
-  int32_t previous = -1;  // neighbouring pixels mostly share a cell: skip the lookup
-  for (size_t i = 0; i < points_W.size(); ++i) {
-    const uint64_t key = packed_keys[i];
-    if (key == kNoCell) continue;
-    if (key != previous_key) {
-      const auto [number, fresh] = number_of_key.insert(key, static_cast<int32_t>(keys.size()));
-      if (fresh) {
-        keys.push_back(key);
-        count.push_back(0);
-      }
-      previous = number;
-      previous_key = key;
-    }
-    number_of_point[i] = previous;
-    ++count[previous];
+  // A counting sort: the cells put in key order, the points scattered into them in their own
+  // order. The result is that of sorting (key, index) pairs, in linear time (the sort took a
+  // fifth of the map update).
+  const std::vector<uint64_t>& keys = numbering.keys();
+  std::vector<uint32_t> count(keys.size(), 0);  // per cell number
+  for (const int32_t number : cell_numbers) {
+    if (number >= 0) ++count[number];
   }
-  std::vector<uint32_t> by_key(keys.size());
-  std::iota(by_key.begin(), by_key.end(), 0u);
+  std::vector<uint32_t> by_key;
+  by_key.reserve(keys.size());
+  for (uint32_t number = 0; number < keys.size(); ++number) {
+    if (count[number] > 0) by_key.push_back(number);
+  }
   std::sort(by_key.begin(), by_key.end(),
             [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
 
   CellDecomposition out;
   std::vector<uint32_t> next_slot(keys.size());  // per cell number
-  out.cells.reserve(keys.size());
-  out.offsets.reserve(keys.size() + 1);
+  out.cells.reserve(by_key.size());
+  out.offsets.reserve(by_key.size() + 1);
   uint32_t total = 0;
   for (uint32_t number : by_key) {
     out.cells.push_back(CellKey::unpack(keys[number]));
@@ -62,8 +51,8 @@ CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
   if (colored) out.colors.resize(total);
   if (weighted) out.support_weight.resize(total);
   for (size_t i = 0; i < points_W.size(); ++i) {
-    if (number_of_point[i] < 0) continue;
-    const uint32_t slot = next_slot[number_of_point[i]]++;
+    if (cell_numbers[i] < 0) continue;
+    const uint32_t slot = next_slot[cell_numbers[i]]++;
     out.points_W[slot] = points_W[i];
     if (colored) out.colors[slot] = colors[i];
     if (weighted) out.support_weight[slot] = support_weight[i];
@@ -71,17 +60,15 @@ CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
   return out;
 }
 
-uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m) {
-  if (!point_W.allFinite()) return kNoCell;
-  const CellKey key = CellKey::fromPoint(point_W.cast<double>(), cell_size_m);
-  return key.inPackableRange() ? key.packed() : kNoCell;
-}
-
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
                             double cell_size_m, std::span<const uint8_t> support_weight) {
-  std::vector<uint64_t> keys(points_W.size());
-  for (size_t i = 0; i < points_W.size(); ++i) keys[i] = packedCellOf(points_W[i], cell_size_m);
-  return groupByCell(points_W, keys, colors, support_weight);
+  CellNumbering numbering(points_W.size() / 16);
+  std::vector<int32_t> numbers(points_W.size());
+  for (size_t i = 0; i < points_W.size(); ++i) {
+    const uint64_t key = packedCellOf(points_W[i], cell_size_m);
+    numbers[i] = key == kNoCell ? -1 : numbering.numberOf(key);
+  }
+  return groupByCell(points_W, numbers, numbering, colors, support_weight);
 }
 
 LocalModelBuilder::LocalModelBuilder(const MappingConfig& config) : config_(config) {}

@@ -11,6 +11,7 @@
 
 #include "core/cell_key.h"
 #include "core/convex_polygon.h"
+#include "core/flat_index.h"
 #include "core/image.h"
 #include "core/rmsac.h"
 #include "mapping/mapping_config.h"
@@ -42,13 +43,45 @@ struct CellDecomposition {
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
                             double cell_size_m, std::span<const uint8_t> support_weight = {});
 
-// The same with each point's cell given: CellKey::packed(), or kNoCell to skip the point
-// (packedCellOf computes it). Each cell keeps its points in their order.
 constexpr uint64_t kNoCell = ~uint64_t{0};  // never a packed key (those have 63 bits)
-uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m);
+
+// Numbers cells in the order their keys (CellKey::packed()) are first seen. Neighbouring
+// pixels mostly share a cell, so a key equal to the previous one skips the lookup.
+class CellNumbering {
+ public:
+  explicit CellNumbering(size_t expected_cells);
+  int32_t numberOf(uint64_t packed_key) {
+    if (packed_key != previous_key_) {
+      const auto [number, fresh] =
+          number_of_key_.insert(packed_key, static_cast<int32_t>(keys_.size()));
+      if (fresh) keys_.push_back(packed_key);
+      previous_key_ = packed_key;
+      previous_number_ = number;
+    }
+    return previous_number_;
+  }
+  const std::vector<uint64_t>& keys() const { return keys_; }  // per number
+
+ private:
+  FlatIndex number_of_key_;
+  std::vector<uint64_t> keys_;
+  uint64_t previous_key_;
+  int32_t previous_number_ = -1;
+};
+
+// The same with each point's cell given as its number in `numbering`, or -1 to skip the
+// point. Each cell keeps its points in their order; cells without points are left out.
 CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
-                              std::span<const uint64_t> packed_keys, std::span<const Rgb8> colors,
+                              std::span<const int32_t> cell_numbers, const CellNumbering& numbering,
+                              std::span<const Rgb8> colors,
                               std::span<const uint8_t> support_weight);
+
+// CellKey::packed() of the point's cell, or kNoCell when it is not finite or out of range.
+inline uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m) {
+  if (!point_W.allFinite()) return kNoCell;
+  const CellKey key = CellKey::fromPoint(point_W.cast<double>(), cell_size_m);
+  return key.inPackableRange() ? key.packed() : kNoCell;
+}
 
 class LocalModelBuilder {
  public:

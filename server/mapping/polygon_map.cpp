@@ -4,8 +4,6 @@
 #include <cmath>
 #include <unordered_set>
 
-#include "core/flat_index.h"
-
 namespace flatland::mapping {
 namespace {
 
@@ -70,23 +68,25 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const bool thin = organized && config.thin_above_points > 0;
 
   std::vector<Eigen::Vector3f> points_W;
-  std::vector<uint64_t> keys;
+  std::vector<int32_t> numbers;  // of the points' cells
   std::vector<Rgb8> colors;
   std::vector<uint8_t> weights;  // left empty (all 1) when no cell is densified or thinned
   points_W.reserve(keyframe.points_C.size() / (stride * stride));
-  keys.reserve(points_W.capacity());
-  auto take = [&](size_t pixel, const Eigen::Vector3f& p_W, uint64_t key, uint8_t weight) {
+  numbers.reserve(points_W.capacity());
+  CellNumbering numbering(points_W.capacity() / 16);
+  auto take = [&](size_t pixel, const Eigen::Vector3f& p_W, int32_t number, uint8_t weight) {
     points_W.push_back(p_W);
-    keys.push_back(key);
+    numbers.push_back(number);
     if (colored) colors.push_back(keyframe.colors[pixel]);
     if (densify || thin) weights.push_back(weight);
   };
-  // The pixel's point in W and its cell, kNoCell when unusable.
+  // The pixel's point in W and its cell's number, -1 when unusable.
   auto locate = [&](size_t pixel, Eigen::Vector3f& p_W) {
     const Eigen::Vector3f& p_C = keyframe.points_C[pixel];
-    if (!p_C.allFinite() || p_C.squaredNorm() > max_range2) return kNoCell;
+    if (!p_C.allFinite() || p_C.squaredNorm() > max_range2) return -1;
     p_W = R * p_C + t;
-    return packedCellOf(p_W, config.cell_size_m);
+    const uint64_t key = packedCellOf(p_W, config.cell_size_m);
+    return key == kNoCell ? -1 : numbering.numberOf(key);
   };
 
   if (!densify && !thin) {
@@ -94,42 +94,31 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
     for (size_t row = 0; row < rows; row += stride) {
       for (size_t col = 0; col < width; col += stride) {
         const size_t pixel = row * width + col;
-        if (const uint64_t key = locate(pixel, p_W); key != kNoCell) take(pixel, p_W, key, 1);
+        if (const int32_t number = locate(pixel, p_W); number >= 0) take(pixel, p_W, number, 1);
       }
     }
-    return groupByCell(points_W, keys, colors, weights);
+    return groupByCell(points_W, numbers, numbering, colors, weights);
   }
 
   // The grid's points, their cells, and the grid's point count per cell.
   const size_t grid_cols = (width + stride - 1) / stride;
   const size_t grid_rows = (rows + stride - 1) / stride;
   std::vector<Eigen::Vector3f> grid_point_W(grid_rows * grid_cols);
-  std::vector<uint64_t> grid_key(grid_rows * grid_cols);
-  std::vector<int32_t> grid_cell(grid_rows * grid_cols, -1);
-  std::vector<uint32_t> grid_count;
-  FlatIndex cell_of;
-  uint64_t previous_key = kNoCell;
-  int32_t previous_cell = -1;  // neighbouring pixels mostly share a cell: skip the lookup
-  for (size_t g = 0; g < grid_key.size(); ++g) {
+  std::vector<int32_t> grid_cell(grid_rows * grid_cols);
+  std::vector<uint32_t> grid_count;  // per cell number
+  for (size_t g = 0; g < grid_cell.size(); ++g) {
     const size_t pixel = (g / grid_cols) * stride * width + (g % grid_cols) * stride;
-    grid_key[g] = locate(pixel, grid_point_W[g]);
-    if (grid_key[g] == kNoCell) continue;
-    if (grid_key[g] != previous_key) {
-      const auto [cell, fresh] =
-          cell_of.insert(grid_key[g], static_cast<int32_t>(grid_count.size()));
-      if (fresh) grid_count.push_back(0);
-      previous_key = grid_key[g];
-      previous_cell = cell;
-    }
-    ++grid_count[previous_cell];
-    grid_cell[g] = previous_cell;
+    grid_cell[g] = locate(pixel, grid_point_W[g]);
+    if (grid_cell[g] < 0) continue;
+    if (static_cast<size_t>(grid_cell[g]) == grid_count.size()) grid_count.push_back(0);
+    ++grid_count[grid_cell[g]];
   }
   // What each grid pixel's stride x stride block gives, by the grid count of the pixel's cell:
   // a sparse cell every pixel, a dense one the grid pixels of every other grid row and column
   // (each standing for 4), the others their grid pixel.
   enum Block : uint8_t { kGridPixel, kEveryPixel, kThinned };
-  std::vector<uint8_t> block(grid_key.size(), kGridPixel);
-  for (size_t g = 0; g < grid_key.size(); ++g) {
+  std::vector<uint8_t> block(grid_cell.size(), kGridPixel);
+  for (size_t g = 0; g < grid_cell.size(); ++g) {
     if (grid_cell[g] < 0) continue;
     const uint32_t count = grid_count[grid_cell[g]];
     if (densify && count < static_cast<uint32_t>(config.densify_below_points)) {
@@ -146,11 +135,11 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
       const size_t g = grid_row * grid_cols + gc;
       const size_t first_col = gc * stride;
       if (block[g] != kEveryPixel) {
-        if (!on_grid_row || grid_key[g] == kNoCell) continue;
+        if (!on_grid_row || grid_cell[g] < 0) continue;
         if (block[g] == kGridPixel) {
-          take(row * width + first_col, grid_point_W[g], grid_key[g], 1);
+          take(row * width + first_col, grid_point_W[g], grid_cell[g], 1);
         } else if (grid_row % 2 == 0 && gc % 2 == 0) {
-          take(row * width + first_col, grid_point_W[g], grid_key[g], 4);
+          take(row * width + first_col, grid_point_W[g], grid_cell[g], 4);
         }
         continue;
       }
@@ -158,14 +147,14 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
       for (size_t col = first_col; col < std::min(width, first_col + stride); ++col) {
         const size_t pixel = row * width + col;
         if (on_grid_row && col == first_col) {
-          take(pixel, grid_point_W[g], grid_key[g], 1);
-        } else if (const uint64_t key = locate(pixel, p_W); key != kNoCell) {
-          take(pixel, p_W, key, 0);
+          take(pixel, grid_point_W[g], grid_cell[g], 1);
+        } else if (const int32_t number = locate(pixel, p_W); number >= 0) {
+          take(pixel, p_W, number, 0);
         }
       }
     }
   }
-  return groupByCell(points_W, keys, colors, weights);
+  return groupByCell(points_W, numbers, numbering, colors, weights);
 }
 
 UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {

@@ -14,6 +14,11 @@ TEST(CellKeyTest, SnapsToTheGlobalGrid) {
   const CellKey k{3, -4, 5};
   EXPECT_EQ(CellKey::fromPoint(k.center(0.25), 0.25), k);
   EXPECT_TRUE(k.minCorner(0.5).isApprox(Eigen::Vector3d(1.5, -2, 2.5)));
+  // Cell boundaries belong to the cell above them, negative ones too.
+  EXPECT_EQ(CellKey::fromPoint({-0.2, 0.2, -1.0}, 0.1), (CellKey{-2, 2, -10}));
+  EXPECT_EQ(CellKey::fromPoint({-0.25, -0.75, 0.5}, 0.25), (CellKey{-1, -3, 2}));
+  // Far beyond the packable range stays beyond it rather than wrapping into it.
+  EXPECT_FALSE(CellKey::fromPoint({1e12, -1e15, 0}, 0.1).inPackableRange());
 }
 
 TEST(CellKeyTest, PackRoundTripsAndOrders) {
