@@ -23,10 +23,22 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   if (n < 3) return best;
   const float threshold = static_cast<float>(inlier_m);
   const float threshold2 = threshold * threshold;
+  // The points as columns x, y, z about the first one: each score and sweep below is a few
+  // packet operations over the columns, where the array of points left them to scalar code.
+  // In float: a cell spans decimetres, so the sums keep six digits where the noise needs three.
+  const Eigen::Vector3f origin = points[0];
+  const Eigen::Map<const Eigen::Matrix3Xf> points_3xn(points.data()->data(), 3,
+                                                      static_cast<Eigen::Index>(n));
+  const Eigen::ArrayX3f p = (points_3xn.colwise() - origin).transpose().array();
+  auto residuals = [&](const Eigen::Vector3f& normal, float offset) {
+    return normal.x() * p.col(0) + normal.y() * p.col(1) + normal.z() * p.col(2) + offset;
+  };
+
   std::uniform_int_distribution<size_t> pick(0, n - 1);
   float best_cost = std::numeric_limits<float>::infinity();
   Eigen::Vector3f best_normal = Eigen::Vector3f::UnitZ();
-  float best_offset = 0;
+  float best_offset = 0;  // about origin
+  Eigen::ArrayXf squared(n);
   int needed = iterations;
   for (int it = 0; it < needed && it < iterations; ++it) {
     const size_t a = pick(rng), b = pick(rng), c = pick(rng);
@@ -35,27 +47,19 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
     const float norm = normal.norm();
     if (!(norm > 1e-9f)) continue;  // collinear sample
     normal /= norm;
-    const float offset = -normal.dot(points[a]);
+    const float offset = -normal.dot(points[a] - origin);
     if (pretest) {  // T(1,1): one random point must agree before all are scored
       const size_t d = pick(rng);
-      if (std::abs(normal.dot(points[d]) + offset) > threshold) continue;
+      if (std::abs(normal.dot(points[d] - origin) + offset) > threshold) continue;
     }
-    // Branch-free in float: a cell's few hundred truncated squares lose nothing to rounding
-    // that matters for ranking hypotheses.
-    float cost = 0;
-    size_t inliers = 0;
-    for (const auto& p : points) {
-      const float e = normal.dot(p) + offset;
-      const float e2 = e * e;
-      inliers += e2 < threshold2 ? 1 : 0;
-      cost += std::min(e2, threshold2);
-    }
+    squared = residuals(normal, offset).square();
+    const float cost = squared.min(threshold2).sum();  // MSAC: truncated squares
     if (cost < best_cost) {
       best_cost = cost;
       best_normal = normal;
       best_offset = offset;
       // Adaptive stop: enough iterations to draw an all-inlier sample with 99% probability.
-      const double w = static_cast<double>(inliers) / n;
+      const double w = static_cast<double>((squared < threshold2).count()) / n;
       const double p_good = w * w * w;
       if (p_good > 0.999999) {
         needed = it + 1;
@@ -67,34 +71,25 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   }
   if (!std::isfinite(best_cost)) return best;
 
-  // Least-squares refinement on the inliers, then the final inlier set. One sweep collects a
-  // plane's inliers and their moments, in float about the cell's first point: a cell spans
-  // decimetres, so the sums keep six digits where the noise needs three.
-  std::vector<uint32_t> inliers;
-  inliers.reserve(n);
-  const Eigen::Vector3f origin = points[0];
-  Eigen::Vector3f sum;
-  float xx, xy, xz, yy, yz, zz;
+  // Least-squares refinement on the inliers: one sweep gives a plane's inliers (as 1 or 0)
+  // and their moments.
+  Eigen::ArrayXf inside(n);
+  double count = 0;
+  Eigen::Vector3d sum_d;
+  Eigen::Matrix3d moment;
   auto sweep = [&](const Eigen::Vector3f& normal, float offset) {
-    inliers.clear();
-    sum.setZero();
-    xx = xy = xz = yy = yz = zz = 0;
-    for (uint32_t i = 0; i < n; ++i) {
-      if (!(std::abs(normal.dot(points[i]) + offset) < threshold)) continue;
-      inliers.push_back(i);
-      const Eigen::Vector3f d = points[i] - origin;
-      sum += d;
-      xx += d.x() * d.x(), xy += d.x() * d.y(), xz += d.x() * d.z();
-      yy += d.y() * d.y(), yz += d.y() * d.z(), zz += d.z() * d.z();
+    inside = (residuals(normal, offset).abs() < threshold).cast<float>();
+    count = inside.sum();
+    for (int i = 0; i < 3; ++i) {
+      sum_d(i) = (p.col(i) * inside).sum();
+      for (int j = i; j < 3; ++j)
+        moment(i, j) = moment(j, i) = (p.col(i) * inside * p.col(j)).sum();
     }
   };
   sweep(best_normal, best_offset);
-  for (int pass = 0; pass < kRefinePasses && inliers.size() >= 3; ++pass) {
+  for (int pass = 0; pass < kRefinePasses && count >= 3; ++pass) {
     const Eigen::Vector3d normal_before = best_normal.cast<double>();
-    const double count = static_cast<double>(inliers.size());
-    const Eigen::Vector3d mean_d = sum.cast<double>() / count;
-    Eigen::Matrix3d moment;
-    moment << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+    const Eigen::Vector3d mean_d = sum_d / count;
     const Eigen::Matrix3d cov = moment / count - mean_d * mean_d.transpose();
     const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(cov);
     best.minor_spread_m = std::sqrt(std::max(0.0, solver.eigenvalues()(1)));
@@ -102,14 +97,17 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
     Eigen::Vector3d normal = solver.eigenvectors().col(0);
     if (normal.dot(normal_before) < 0) normal = -normal;
     best_normal = normal.cast<float>();
-    best_offset = static_cast<float>(-normal.dot(origin.cast<double>() + mean_d));
+    best_offset = static_cast<float>(-normal.dot(mean_d));
     sweep(best_normal, best_offset);
     if (normal.dot(normal_before) > kSettledCos) break;
   }
-  best.found = inliers.size() >= 3;
+  best.inliers.reserve(static_cast<size_t>(count));
+  for (uint32_t i = 0; i < n; ++i) {
+    if (inside(i) != 0) best.inliers.push_back(i);
+  }
+  best.found = best.inliers.size() >= 3;
   best.normal = best_normal.cast<double>();
-  best.offset = best_offset;
-  best.inliers = std::move(inliers);
+  best.offset = best_offset - best.normal.dot(origin.cast<double>());
   return best;
 }
 
