@@ -7,6 +7,8 @@ flatland_module(core
           core/allocator.cpp core/threads.cpp
   DEPS Eigen3::Eigen yaml-cpp::yaml-cpp spdlog::spdlog Threads::Threads
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
+# RMSAC's scoring loops are `omp simd` reductions: vectorised, without the OpenMP runtime.
+set_source_files_properties(core/rmsac.cpp PROPERTIES COMPILE_OPTIONS -fopenmp-simd)
 
 flatland_module(sensors
   SOURCES sensors/sensors_config.cpp sensors/camera.cpp sensors/frame_source.cpp

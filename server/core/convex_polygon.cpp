@@ -54,22 +54,27 @@ std::vector<Eigen::Vector2d> hullCandidates(std::span<const Eigen::Vector2d> poi
   // Each edge of the extremes' polygon as a half-plane n.q > c, c moved in by a nanometre so
   // that rounding never drops a point on the boundary.
   constexpr double kMarginM = 1e-9;
-  std::vector<Eigen::Vector3d> edges;  // (n, c)
+  std::array<double, 8> nx, ny, c;
+  size_t edges = 0;
   for (size_t d = 0; d < extreme.size(); ++d) {
     const Eigen::Vector2d& a = p[extreme[d]];
     const Eigen::Vector2d& b = p[extreme[(d + 1) % extreme.size()]];
     if (a == b) continue;
-    const Eigen::Vector2d n(a.y() - b.y(), b.x() - a.x());  // the edge turned left
-    edges.emplace_back(n.x(), n.y(), n.dot(a) + kMarginM * n.norm());
+    nx[edges] = a.y() - b.y();  // the edge turned left
+    ny[edges] = b.x() - a.x();
+    c[edges] = nx[edges] * a.x() + ny[edges] * a.y() + kMarginM * std::hypot(nx[edges], ny[edges]);
+    ++edges;
   }
-  if (edges.size() < 3) return p;
-  auto strictly_inside = [&](const Eigen::Vector2d& q) {
-    for (const Eigen::Vector3d& e : edges) {
-      if (e.x() * q.x() + e.y() * q.y() <= e.z()) return false;
-    }
-    return true;
-  };
-  std::erase_if(p, strictly_inside);
+  if (edges < 3) return p;
+  // Branch-free: interior and boundary points interleave, so a branch per point mispredicts.
+  size_t kept = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    bool inside = true;
+    for (size_t e = 0; e < edges; ++e) inside &= nx[e] * p[i].x() + ny[e] * p[i].y() > c[e];
+    p[kept] = p[i];
+    kept += inside ? 0 : 1;
+  }
+  p.resize(kept);
   return p;
 }
 }  // namespace
@@ -105,11 +110,8 @@ ConvexPolygon::ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> ve
 StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
                                                   std::span<const Eigen::Vector3d> points) {
   ConvexPolygon polygon(plane, {});
-  std::vector<Eigen::Vector2d> projected;
-  projected.reserve(points.size());
-  for (const auto& p : points) {
-    if (p.allFinite()) projected.push_back(polygon.toPlane(p));
-  }
+  std::vector<Eigen::Vector2d> projected(points.size());  // non-finite ones stay non-finite
+  for (size_t i = 0; i < points.size(); ++i) projected[i] = polygon.toPlane(points[i]);
   polygon.vertices_2d_ = convexHull2d(projected);
   if (polygon.vertices_2d_.size() < 3) {
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
@@ -172,11 +174,6 @@ ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const {
   }
   out.liftVertices();
   return out;
-}
-
-Eigen::Vector2d ConvexPolygon::toPlane(const Eigen::Vector3d& point) const {
-  const Eigen::Vector3d d = point - origin_;
-  return {u_.dot(d), v_.dot(d)};
 }
 
 double ConvexPolygon::perimeter() const {

@@ -30,7 +30,10 @@ class ConvexPolygon {
   Eigen::Vector3d toWorld(const Eigen::Vector2d& uv) const {
     return origin_ + u_ * uv.x() + v_ * uv.y();
   }
-  Eigen::Vector2d toPlane(const Eigen::Vector3d& point) const;
+  Eigen::Vector2d toPlane(const Eigen::Vector3d& point) const {
+    const Eigen::Vector3d d = point - origin_;
+    return {u_.dot(d), v_.dot(d)};
+  }
 
   // Drops, smallest first, the vertices that lie closer than `tolerance_m` to the chord of
   // their neighbours (keeping at least 3): the result stays convex, lies inside this polygon

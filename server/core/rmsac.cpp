@@ -23,22 +23,22 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   if (n < 3) return best;
   const float threshold = static_cast<float>(inlier_m);
   const float threshold2 = threshold * threshold;
-  // The points as columns x, y, z about the first one: each score and sweep below is a few
-  // packet operations over the columns, where the array of points left them to scalar code.
-  // In float: a cell spans decimetres, so the sums keep six digits where the noise needs three.
+  // The points as columns x, y, z about the first one, so that each score and sweep below is
+  // one vectorised pass (omp simd reductions: -fopenmp-simd, no OpenMP runtime); the array of
+  // points left them to scalar code. In float: a cell spans decimetres, so the sums keep six
+  // digits where the noise needs three.
   const Eigen::Vector3f origin = points[0];
   const Eigen::Map<const Eigen::Matrix3Xf> points_3xn(points.data()->data(), 3,
                                                       static_cast<Eigen::Index>(n));
-  const Eigen::ArrayX3f p = (points_3xn.colwise() - origin).transpose().array();
-  auto residuals = [&](const Eigen::Vector3f& normal, float offset) {
-    return normal.x() * p.col(0) + normal.y() * p.col(1) + normal.z() * p.col(2) + offset;
-  };
+  const Eigen::ArrayX3f columns = (points_3xn.colwise() - origin).transpose().array();
+  const float* x = columns.col(0).data();
+  const float* y = columns.col(1).data();
+  const float* z = columns.col(2).data();
 
   std::uniform_int_distribution<size_t> pick(0, n - 1);
   float best_cost = std::numeric_limits<float>::infinity();
   Eigen::Vector3f best_normal = Eigen::Vector3f::UnitZ();
   float best_offset = 0;  // about origin
-  Eigen::ArrayXf squared(n);
   int needed = iterations;
   for (int it = 0; it < needed && it < iterations; ++it) {
     const size_t a = pick(rng), b = pick(rng), c = pick(rng);
@@ -52,14 +52,21 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
       const size_t d = pick(rng);
       if (std::abs(normal.dot(points[d] - origin) + offset) > threshold) continue;
     }
-    squared = residuals(normal, offset).square();
-    const float cost = squared.min(threshold2).sum();  // MSAC: truncated squares
+    const float nx = normal.x(), ny = normal.y(), nz = normal.z();
+    float cost = 0, inliers = 0;  // MSAC: the sum of truncated squares
+#pragma omp simd reduction(+ : cost, inliers)
+    for (size_t i = 0; i < n; ++i) {
+      const float e = nx * x[i] + ny * y[i] + nz * z[i] + offset;
+      const float e2 = e * e;
+      cost += std::min(e2, threshold2);
+      inliers += e2 < threshold2 ? 1.0f : 0.0f;
+    }
     if (cost < best_cost) {
       best_cost = cost;
       best_normal = normal;
       best_offset = offset;
       // Adaptive stop: enough iterations to draw an all-inlier sample with 99% probability.
-      const double w = static_cast<double>((squared < threshold2).count()) / n;
+      const double w = inliers / static_cast<double>(n);
       const double p_good = w * w * w;
       if (p_good > 0.999999) {
         needed = it + 1;
@@ -71,20 +78,29 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   }
   if (!std::isfinite(best_cost)) return best;
 
-  // Least-squares refinement on the inliers: one sweep gives a plane's inliers (as 1 or 0)
-  // and their moments.
-  Eigen::ArrayXf inside(n);
+  // Least-squares refinement on the inliers: one sweep marks a plane's inliers (1 or 0) and
+  // sums their moments.
+  std::vector<float> inside(n);
   double count = 0;
   Eigen::Vector3d sum_d;
   Eigen::Matrix3d moment;
   auto sweep = [&](const Eigen::Vector3f& normal, float offset) {
-    inside = (residuals(normal, offset).abs() < threshold).cast<float>();
-    count = inside.sum();
-    for (int i = 0; i < 3; ++i) {
-      sum_d(i) = (p.col(i) * inside).sum();
-      for (int j = i; j < 3; ++j)
-        moment(i, j) = moment(j, i) = (p.col(i) * inside * p.col(j)).sum();
+    const float nx = normal.x(), ny = normal.y(), nz = normal.z();
+    float c = 0, sx = 0, sy = 0, sz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
+#pragma omp simd reduction(+ : c, sx, sy, sz, xx, xy, xz, yy, yz, zz)
+    for (size_t i = 0; i < n; ++i) {
+      const float in =
+          std::abs(nx * x[i] + ny * y[i] + nz * z[i] + offset) < threshold ? 1.0f : 0.0f;
+      inside[i] = in;
+      const float ix = in * x[i], iy = in * y[i], iz = in * z[i];
+      c += in;
+      sx += ix, sy += iy, sz += iz;
+      xx += ix * x[i], xy += ix * y[i], xz += ix * z[i];
+      yy += iy * y[i], yz += iy * z[i], zz += iz * z[i];
     }
+    count = c;
+    sum_d = Eigen::Vector3d(sx, sy, sz);
+    moment << xx, xy, xz, xy, yy, yz, xz, yz, zz;
   };
   sweep(best_normal, best_offset);
   for (int pass = 0; pass < kRefinePasses && count >= 3; ++pass) {
@@ -103,7 +119,7 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   }
   best.inliers.reserve(static_cast<size_t>(count));
   for (uint32_t i = 0; i < n; ++i) {
-    if (inside(i) != 0) best.inliers.push_back(i);
+    if (inside[i] != 0) best.inliers.push_back(i);
   }
   best.found = best.inliers.size() >= 3;
   best.normal = best_normal.cast<double>();
