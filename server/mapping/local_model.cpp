@@ -8,9 +8,7 @@
 
 namespace flatland::mapping {
 
-CellNumbering::CellNumbering(size_t expected_cells) : previous_key_(kNoCell) {
-  number_of_key_.clear(expected_cells);
-}
+CellNumbering::CellNumbering(size_t expected_cells) { number_of_key_.clear(expected_cells); }
 
 CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
                               std::span<const int32_t> cell_numbers, const CellNumbering& numbering,

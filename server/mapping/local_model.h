@@ -65,7 +65,7 @@ class CellNumbering {
  private:
   FlatIndex number_of_key_;
   std::vector<uint64_t> keys_;
-  uint64_t previous_key_;
+  uint64_t previous_key_ = kNoCell;
   int32_t previous_number_ = -1;
 };
 

@@ -110,6 +110,7 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
     const size_t pixel = (g / grid_cols) * stride * width + (g % grid_cols) * stride;
     grid_cell[g] = locate(pixel, grid_point_W[g]);
     if (grid_cell[g] < 0) continue;
+    // Only this pass has numbered cells yet, so a new number is the next one.
     if (static_cast<size_t>(grid_cell[g]) == grid_count.size()) grid_count.push_back(0);
     ++grid_count[grid_cell[g]];
   }
