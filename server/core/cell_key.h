@@ -12,6 +12,8 @@
 
 namespace flatland {
 
+constexpr uint64_t kNoCell = ~uint64_t{0};  // never a packed key (those have 63 bits)
+
 struct CellKey {
   int32_t x = 0, y = 0, z = 0;
 
@@ -32,6 +34,20 @@ struct CellKey {
   }
   Eigen::Vector3d center(double cell_size_m) const {
     return (Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(0.5)) * cell_size_m;
+  }
+
+  // packed() of the cell holding a point given in cells (its coordinates in W times 1 / cell
+  // size), or kNoCell when that cell is out of packable range or the point is not finite. For
+  // keying many points: the range test comes before the floor, so no clamp, and fails a NaN.
+  static uint64_t packedOfScaled(const Eigen::Vector3d& point_in_cells) {
+    constexpr double kLow = -kMaxAbsCoordinate, kHigh = kMaxAbsCoordinate + 1.0;
+    const double x = point_in_cells.x(), y = point_in_cells.y(), z = point_in_cells.z();
+    // One branch for the six tests.
+    const bool in_range = static_cast<int>(x >= kLow) & static_cast<int>(x < kHigh) &
+                          static_cast<int>(y >= kLow) & static_cast<int>(y < kHigh) &
+                          static_cast<int>(z >= kLow) & static_cast<int>(z < kHigh);
+    if (!in_range) return kNoCell;
+    return CellKey{floorInIntRange(x), floorInIntRange(y), floorInIntRange(z)}.packed();
   }
 
   // 21 bits per axis, offset to be non-negative; ordering is z-major, then y, then x.
@@ -73,7 +89,9 @@ struct CellKey {
   // point. The clamp keeps the cast defined; anything clamped is out of packable range.
   static int32_t floorToInt(double v) {
     constexpr double kLimit = 1 << 30;
-    v = std::clamp(v, -kLimit, kLimit);
+    return floorInIntRange(std::clamp(v, -kLimit, kLimit));
+  }
+  static int32_t floorInIntRange(double v) {  // v within int32_t's range
     const auto truncated = static_cast<int32_t>(v);
     return truncated - (v < truncated ? 1 : 0);
   }

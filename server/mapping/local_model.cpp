@@ -10,62 +10,63 @@ namespace flatland::mapping {
 
 CellNumbering::CellNumbering(size_t expected_cells) { number_of_key_.clear(expected_cells); }
 
-CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
-                              std::span<const int32_t> cell_numbers, const CellNumbering& numbering,
-                              std::span<const Rgb8> colors,
-                              std::span<const uint8_t> support_weight) {
-  const bool colored = colors.size() == points_W.size();
-  const bool weighted = support_weight.size() == points_W.size();
-  // A counting sort: the cells put in key order, the points scattered into them in their own
-  // order. The result is that of sorting (key, index) pairs, in linear time (the sort took a
-  // fifth of the map update).
+std::vector<uint32_t> layOutCells(const CellNumbering& numbering,
+                                  std::span<const uint32_t> point_count, bool colored,
+                                  bool weighted, CellDecomposition& out) {
+  // The cells in key order, their points in their own order after them: the result of sorting
+  // (key, index) pairs, in linear time (the sort took a fifth of the map update).
   const std::vector<uint64_t>& keys = numbering.keys();
-  std::vector<uint32_t> count(keys.size(), 0);  // per cell number
-  for (const int32_t number : cell_numbers) {
-    if (number >= 0) ++count[number];
-  }
   std::vector<uint32_t> by_key;
-  by_key.reserve(keys.size());
-  for (uint32_t number = 0; number < keys.size(); ++number) {
-    if (count[number] > 0) by_key.push_back(number);
+  by_key.reserve(point_count.size());
+  for (uint32_t number = 0; number < point_count.size(); ++number) {
+    if (point_count[number] > 0) by_key.push_back(number);
   }
   std::sort(by_key.begin(), by_key.end(),
             [&](uint32_t a, uint32_t b) { return keys[a] < keys[b]; });
 
-  CellDecomposition out;
-  std::vector<uint32_t> next_slot(keys.size());  // per cell number
+  std::vector<uint32_t> first_slot(point_count.size());  // per cell number
   out.cells.reserve(by_key.size());
   out.offsets.reserve(by_key.size() + 1);
   uint32_t total = 0;
   for (uint32_t number : by_key) {
     out.cells.push_back(CellKey::unpack(keys[number]));
     out.offsets.push_back(total);
-    next_slot[number] = total;
-    total += count[number];
+    first_slot[number] = total;
+    total += point_count[number];
   }
   out.offsets.push_back(total);
   out.points_W.resize(total);
   if (colored) out.colors.resize(total);
   if (weighted) out.support_weight.resize(total);
+  return first_slot;
+}
+
+CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
+                            double cell_size_m, std::span<const uint8_t> support_weight) {
+  const bool colored = colors.size() == points_W.size();
+  const bool weighted = support_weight.size() == points_W.size();
+  const double cells_per_m = 1.0 / cell_size_m;
+  CellNumbering numbering(points_W.size() / 16);
+  std::vector<int32_t> numbers(points_W.size());
+  std::vector<uint32_t> count;  // per cell number
   for (size_t i = 0; i < points_W.size(); ++i) {
-    if (cell_numbers[i] < 0) continue;
-    const uint32_t slot = next_slot[cell_numbers[i]]++;
+    const uint64_t key = packedCellOf(points_W[i], cells_per_m);
+    numbers[i] = key == kNoCell ? -1 : numbering.numberOf(key);
+    if (numbers[i] < 0) continue;
+    // Numbers come in order, so a new one is the next.
+    if (static_cast<size_t>(numbers[i]) == count.size()) count.push_back(0);
+    ++count[numbers[i]];
+  }
+  CellDecomposition out;
+  std::vector<uint32_t> next_slot = layOutCells(numbering, count, colored, weighted, out);
+  for (size_t i = 0; i < points_W.size(); ++i) {
+    if (numbers[i] < 0) continue;
+    const uint32_t slot = next_slot[numbers[i]]++;
     out.points_W[slot] = points_W[i];
     if (colored) out.colors[slot] = colors[i];
     if (weighted) out.support_weight[slot] = support_weight[i];
   }
   return out;
-}
-
-CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
-                            double cell_size_m, std::span<const uint8_t> support_weight) {
-  CellNumbering numbering(points_W.size() / 16);
-  std::vector<int32_t> numbers(points_W.size());
-  for (size_t i = 0; i < points_W.size(); ++i) {
-    const uint64_t key = packedCellOf(points_W[i], cell_size_m);
-    numbers[i] = key == kNoCell ? -1 : numbering.numberOf(key);
-  }
-  return groupByCell(points_W, numbers, numbering, colors, support_weight);
 }
 
 LocalModelBuilder::LocalModelBuilder(const MappingConfig& config) : config_(config) {}

@@ -43,8 +43,6 @@ struct CellDecomposition {
 CellDecomposition decompose(std::span<const Eigen::Vector3f> points_W, std::span<const Rgb8> colors,
                             double cell_size_m, std::span<const uint8_t> support_weight = {});
 
-constexpr uint64_t kNoCell = ~uint64_t{0};  // never a packed key (those have 63 bits)
-
 // Numbers cells in the order their keys (CellKey::packed()) are first seen. Neighbouring
 // pixels mostly share a cell, so a key equal to the previous one skips the lookup.
 class CellNumbering {
@@ -69,18 +67,18 @@ class CellNumbering {
   int32_t previous_number_ = -1;
 };
 
-// The same with each point's cell given as its number in `numbering`, or -1 to skip the
-// point. Each cell keeps its points in their order; cells without points are left out.
-CellDecomposition groupByCell(std::span<const Eigen::Vector3f> points_W,
-                              std::span<const int32_t> cell_numbers, const CellNumbering& numbering,
-                              std::span<const Rgb8> colors,
-                              std::span<const uint8_t> support_weight);
+// The first step of grouping points by cell, a counting sort: from each numbered cell's point
+// count, puts the cells with points in `out` in key order with their offsets, sizes its point
+// arrays (colors and weights when asked), and returns the slot of each number's first point.
+// The caller then scatters the points, each cell's in their own order.
+std::vector<uint32_t> layOutCells(const CellNumbering& numbering,
+                                  std::span<const uint32_t> point_count, bool colored,
+                                  bool weighted, CellDecomposition& out);
 
-// CellKey::packed() of the point's cell, or kNoCell when it is not finite or out of range.
-inline uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cell_size_m) {
-  if (!point_W.allFinite()) return kNoCell;
-  const CellKey key = CellKey::fromPoint(point_W.cast<double>(), cell_size_m);
-  return key.inPackableRange() ? key.packed() : kNoCell;
+// CellKey::packed() of the point's cell, or kNoCell when it is not finite or out of range;
+// `cells_per_m` is 1 / cell size, computed once for many points.
+inline uint64_t packedCellOf(const Eigen::Vector3f& point_W, double cells_per_m) {
+  return CellKey::packedOfScaled(point_W.cast<double>() * cells_per_m);
 }
 
 class LocalModelBuilder {

@@ -58,6 +58,7 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const Eigen::Matrix3f R = keyframe.T_W_C.rotationMatrix().cast<float>();
   const Eigen::Vector3f t = keyframe.T_W_C.translation().cast<float>();
   const float max_range2 = static_cast<float>(config.max_range_m * config.max_range_m);
+  const double cells_per_m = 1.0 / config.cell_size_m;
   const bool colored = keyframe.colors.size() == keyframe.points_C.size();
   // Organized clouds are subsampled on their pixel grid; unorganized ones are taken whole.
   const bool organized = keyframe.width > 0 && keyframe.points_C.size() % keyframe.width == 0;
@@ -66,96 +67,125 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const size_t rows = width > 0 ? keyframe.points_C.size() / width : 0;
   const bool densify = stride > 1 && config.densify_below_points > 0;
   const bool thin = organized && config.thin_above_points > 0;
+  const size_t grid_cols = (width + stride - 1) / stride;
+  const size_t grid_rows = (rows + stride - 1) / stride;
 
-  std::vector<Eigen::Vector3f> points_W;
-  std::vector<int32_t> numbers;  // of the points' cells
-  std::vector<Rgb8> colors;
-  std::vector<uint8_t> weights;  // left empty (all 1) when no cell is densified or thinned
-  points_W.reserve(keyframe.points_C.size() / (stride * stride));
-  numbers.reserve(points_W.capacity());
-  CellNumbering numbering(points_W.capacity() / 16);
-  auto take = [&](size_t pixel, const Eigen::Vector3f& p_W, int32_t number, uint8_t weight) {
-    points_W.push_back(p_W);
-    numbers.push_back(number);
-    if (colored) colors.push_back(keyframe.colors[pixel]);
-    if (densify || thin) weights.push_back(weight);
-  };
+  CellNumbering numbering(grid_rows * grid_cols / 16);
   // The pixel's point in W and its cell's number, -1 when unusable.
   auto locate = [&](size_t pixel, Eigen::Vector3f& p_W) {
     const Eigen::Vector3f& p_C = keyframe.points_C[pixel];
-    if (!p_C.allFinite() || p_C.squaredNorm() > max_range2) return -1;
+    // Also false when a coordinate is NaN or infinite.
+    if (!(p_C.squaredNorm() <= max_range2)) return -1;
     p_W = R * p_C + t;
-    const uint64_t key = packedCellOf(p_W, config.cell_size_m);
+    const uint64_t key = packedCellOf(p_W, cells_per_m);
     return key == kNoCell ? -1 : numbering.numberOf(key);
   };
+  // Grid pixel g is on grid row g / grid_cols and column g % grid_cols; the loops keep both
+  // rather than divide.
+  auto grid_pixel = [&](size_t grid_row, size_t grid_col) {
+    return grid_row * stride * width + grid_col * stride;
+  };
+  auto on_even_lines = [](size_t grid_row, size_t grid_col) {
+    return grid_row % 2 == 0 && grid_col % 2 == 0;
+  };
 
-  if (!densify && !thin) {
-    Eigen::Vector3f p_W;
-    for (size_t row = 0; row < rows; row += stride) {
-      for (size_t col = 0; col < width; col += stride) {
-        const size_t pixel = row * width + col;
-        if (const int32_t number = locate(pixel, p_W); number >= 0) take(pixel, p_W, number, 1);
-      }
-    }
-    return groupByCell(points_W, numbers, numbering, colors, weights);
-  }
-
-  // The grid's points, their cells, and the grid's point count per cell.
-  const size_t grid_cols = (width + stride - 1) / stride;
-  const size_t grid_rows = (rows + stride - 1) / stride;
+  // The grid's points, their cells, and per cell the grid's points and those on every other
+  // grid row and column.
   std::vector<Eigen::Vector3f> grid_point_W(grid_rows * grid_cols);
   std::vector<int32_t> grid_cell(grid_rows * grid_cols);
-  std::vector<uint32_t> grid_count;  // per cell number
-  for (size_t g = 0; g < grid_cell.size(); ++g) {
-    const size_t pixel = (g / grid_cols) * stride * width + (g % grid_cols) * stride;
-    grid_cell[g] = locate(pixel, grid_point_W[g]);
-    if (grid_cell[g] < 0) continue;
-    // Only this pass has numbered cells yet, so a new number is the next one.
-    if (static_cast<size_t>(grid_cell[g]) == grid_count.size()) grid_count.push_back(0);
-    ++grid_count[grid_cell[g]];
+  std::vector<uint32_t> grid_count, even_count;  // per cell number
+  for (size_t grid_row = 0, g = 0; grid_row < grid_rows; ++grid_row) {
+    for (size_t grid_col = 0; grid_col < grid_cols; ++grid_col, ++g) {
+      const int32_t number = locate(grid_pixel(grid_row, grid_col), grid_point_W[g]);
+      grid_cell[g] = number;
+      if (number < 0) continue;
+      // Only this pass has numbered cells yet, so a new number is the next one.
+      if (static_cast<size_t>(number) == grid_count.size()) {
+        grid_count.push_back(0);
+        even_count.push_back(0);
+      }
+      ++grid_count[number];
+      if (on_even_lines(grid_row, grid_col)) ++even_count[number];
+    }
   }
-  // What each grid pixel's stride x stride block gives, by the grid count of the pixel's cell:
-  // a sparse cell every pixel, a dense one the grid pixels of every other grid row and column
-  // (each standing for 4), the others their grid pixel.
+  // What a cell takes of each grid pixel's stride x stride block, by its grid count: a sparse
+  // cell every pixel, a dense one the grid pixels of every other grid row and column (each
+  // standing for 4), the others their grid pixel.
   enum Block : uint8_t { kGridPixel, kEveryPixel, kThinned };
-  std::vector<uint8_t> block(grid_cell.size(), kGridPixel);
-  for (size_t g = 0; g < grid_cell.size(); ++g) {
-    if (grid_cell[g] < 0) continue;
-    const uint32_t count = grid_count[grid_cell[g]];
-    if (densify && count < static_cast<uint32_t>(config.densify_below_points)) {
-      block[g] = kEveryPixel;
-    } else if (thin && count > static_cast<uint32_t>(config.thin_above_points)) {
-      block[g] = kThinned;
+  std::vector<Block> block(grid_count.size(), kGridPixel);  // per cell number
+  std::vector<uint32_t> taken_count(grid_count.size());     // per cell number
+  size_t dense_grid_points = 0;
+  for (size_t n = 0; n < grid_count.size(); ++n) {
+    if (densify && grid_count[n] < static_cast<uint32_t>(config.densify_below_points)) {
+      block[n] = kEveryPixel;
+      dense_grid_points += grid_count[n];
+    } else if (thin && grid_count[n] > static_cast<uint32_t>(config.thin_above_points)) {
+      block[n] = kThinned;
+    }
+    taken_count[n] = block[n] == kThinned ? even_count[n] : grid_count[n];
+  }
+
+  // The other pixels of sparse cells' blocks, in pixel order (row by row).
+  std::vector<uint32_t> extra_pixel;
+  std::vector<Eigen::Vector3f> extra_point_W;
+  std::vector<int32_t> extra_cell;
+  // Growing them would copy Eigen vectors one by one.
+  const size_t max_extra = dense_grid_points * (stride * stride - 1);
+  extra_pixel.reserve(max_extra);
+  extra_point_W.reserve(max_extra);
+  extra_cell.reserve(max_extra);
+  std::vector<uint32_t> dense_cols;  // of one grid row's sparse cells' blocks
+  for (size_t grid_row = 0; grid_row < grid_rows && dense_grid_points > 0; ++grid_row) {
+    dense_cols.clear();
+    for (size_t grid_col = 0; grid_col < grid_cols; ++grid_col) {
+      const int32_t number = grid_cell[grid_row * grid_cols + grid_col];
+      if (number >= 0 && block[number] == kEveryPixel) dense_cols.push_back(grid_col);
+    }
+    for (size_t row = grid_row * stride; row < std::min(rows, (grid_row + 1) * stride); ++row) {
+      for (const uint32_t grid_col : dense_cols) {
+        const size_t first_col = grid_col * stride;
+        for (size_t col = first_col; col < std::min(width, first_col + stride); ++col) {
+          if (row == grid_row * stride && col == first_col) continue;  // the grid pixel
+          const size_t pixel = row * width + col;
+          Eigen::Vector3f p_W;
+          const int32_t number = locate(pixel, p_W);
+          if (number < 0) continue;
+          if (static_cast<size_t>(number) == taken_count.size()) taken_count.push_back(0);
+          ++taken_count[number];
+          extra_pixel.push_back(static_cast<uint32_t>(pixel));
+          extra_point_W.push_back(p_W);
+          extra_cell.push_back(number);
+        }
+      }
     }
   }
-  // Row by row, so that each cell's points keep the pixel order RMSAC's sampling saw before.
-  for (size_t row = 0; row < rows; ++row) {
-    const size_t grid_row = row / stride;
-    const bool on_grid_row = row % stride == 0;
-    for (size_t gc = 0; gc < grid_cols; ++gc) {
-      const size_t g = grid_row * grid_cols + gc;
-      const size_t first_col = gc * stride;
-      if (block[g] != kEveryPixel) {
-        if (!on_grid_row || grid_cell[g] < 0) continue;
-        if (block[g] == kGridPixel) {
-          take(row * width + first_col, grid_point_W[g], grid_cell[g], 1);
-        } else if (grid_row % 2 == 0 && gc % 2 == 0) {
-          take(row * width + first_col, grid_point_W[g], grid_cell[g], 4);
-        }
-        continue;
-      }
-      Eigen::Vector3f p_W;
-      for (size_t col = first_col; col < std::min(width, first_col + stride); ++col) {
-        const size_t pixel = row * width + col;
-        if (on_grid_row && col == first_col) {
-          take(pixel, grid_point_W[g], grid_cell[g], 1);
-        } else if (const int32_t number = locate(pixel, p_W); number >= 0) {
-          take(pixel, p_W, number, 0);
-        }
-      }
+
+  // Scattered into their cells in pixel order, so that each cell's points keep the order
+  // RMSAC's sampling saw before: the grid's points merged with the extra ones.
+  CellDecomposition out;
+  const bool weighted = densify || thin;
+  std::vector<uint32_t> next_slot = layOutCells(numbering, taken_count, colored, weighted, out);
+  auto put = [&](size_t pixel, const Eigen::Vector3f& p_W, int32_t number, uint8_t weight) {
+    const uint32_t slot = next_slot[number]++;
+    out.points_W[slot] = p_W;
+    if (colored) out.colors[slot] = keyframe.colors[pixel];
+    if (weighted) out.support_weight[slot] = weight;
+  };
+  size_t extra = 0;
+  for (size_t grid_row = 0, g = 0; grid_row < grid_rows; ++grid_row) {
+    for (size_t grid_col = 0; grid_col < grid_cols; ++grid_col, ++g) {
+      const int32_t number = grid_cell[g];
+      if (number < 0) continue;
+      if (block[number] == kThinned && !on_even_lines(grid_row, grid_col)) continue;
+      const size_t pixel = grid_pixel(grid_row, grid_col);
+      for (; extra < extra_pixel.size() && extra_pixel[extra] < pixel; ++extra)
+        put(extra_pixel[extra], extra_point_W[extra], extra_cell[extra], 0);
+      put(pixel, grid_point_W[g], number, block[number] == kThinned ? 4 : 1);
     }
   }
-  return groupByCell(points_W, numbers, numbering, colors, weights);
+  for (; extra < extra_pixel.size(); ++extra)
+    put(extra_pixel[extra], extra_point_W[extra], extra_cell[extra], 0);
+  return out;
 }
 
 UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <set>
 #include <unordered_set>
 
@@ -19,6 +20,24 @@ TEST(CellKeyTest, SnapsToTheGlobalGrid) {
   EXPECT_EQ(CellKey::fromPoint({-0.25, -0.75, 0.5}, 0.25), (CellKey{-1, -3, 2}));
   // Far beyond the packable range stays beyond it rather than wrapping into it.
   EXPECT_FALSE(CellKey::fromPoint({1e12, -1e15, 0}, 0.1).inPackableRange());
+}
+
+// The many-point keying agrees with fromPoint + packed() inside the range, including negative
+// cell boundaries and the range's edges, and names every other point kNoCell.
+TEST(CellKeyTest, PackedOfScaledMatchesFromPointAndRejectsTheRest) {
+  const double max = CellKey::kMaxAbsCoordinate;
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(0.5, 1.5, -0.5), Eigen::Vector3d(-2, 2, -10),
+        Eigen::Vector3d(-0.001, 0, 2.999), Eigen::Vector3d(-max, max + 0.999, -max + 0.5)}) {
+    EXPECT_EQ(CellKey::packedOfScaled(p), CellKey::fromPoint(p, 1.0).packed()) << p.transpose();
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3d& p :
+       {Eigen::Vector3d(max + 1, 0, 0), Eigen::Vector3d(0, -max - 0.001, 0),
+        Eigen::Vector3d(0, 0, 1e15), Eigen::Vector3d(nan, 0, 0), Eigen::Vector3d(0, 0, -inf)}) {
+    EXPECT_EQ(CellKey::packedOfScaled(p), kNoCell) << p.transpose();
+  }
 }
 
 TEST(CellKeyTest, PackRoundTripsAndOrders) {
