@@ -256,15 +256,6 @@ void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& st
   touch(key, cell);
 }
 
-uint8_t PolygonMap::subcellIndex(const Eigen::Vector3f& offset_in_cell_m) const {
-  const int per_axis = point_cells_per_axis_;
-  const Eigen::Vector3f local = offset_in_cell_m * inverse_point_cell_size_;
-  const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
-  const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);
-  const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
-  return static_cast<uint8_t>((sz * per_axis + sy) * per_axis + sx);
-}
-
 void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   const bool colored = !d.colors.empty();
   // Pixels a sparse cell took between the stride grid's serve its plane fit: the grid alone
@@ -272,20 +263,25 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   auto surfel_point = [&](uint32_t i) {
     return d.support_weight.empty() || d.support_weight[i] != 0;
   };
+  // The keyframe's points per surfel of a cell, summed, then folded into the running means:
+  // the mean one point at a time gives, with a division per surfel rather than per point.
+  struct Sum {
+    Eigen::Vector3f position_W = Eigen::Vector3f::Zero();
+    Eigen::Vector3f color = Eigen::Vector3f::Zero();
+    uint32_t count = 0;
+  };
+  std::vector<Sum> sums;  // per surfel of the cell
   for (size_t c = 0; c < d.cells.size(); ++c) {
     // A cell of such pixels alone gets no surfels and, unless it gets a polygon, no entry.
     bool any = false;
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1] && !any; ++i) any = surfel_point(i);
     if (!any) continue;
     MapCell& cell = cells_[d.cells[c]];
-    Eigen::Vector3f normal = Eigen::Vector3f::Zero();
-    if (!cell.polygons.empty())
-      normal = cell.polygons.front().polygon.plane().normal().cast<float>();
-    bool changed = false;
     std::array<int16_t, 256> slot;  // point cell index -> position in cell.surfels, or -1
     slot.fill(-1);
     for (size_t s = 0; s < cell.surfels.size(); ++s)
       slot[cell.surfels[s].subcell] = static_cast<int16_t>(s);
+    sums.assign(cell.surfels.size(), Sum{});
     const Eigen::Vector3f corner_W = d.cells[c].minCorner(config_.cell_size_m).cast<float>();
     for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i) {
       if (!surfel_point(i)) continue;
@@ -299,16 +295,27 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
         cell.surfels.push_back(Surfel{});
         cell.surfels.back().subcell = index;
         cell.surfels.back().keyframe_id = static_cast<uint32_t>(keyframe_id);
+        sums.emplace_back();
       }
-      Surfel* it = &cell.surfels[slot[index]];
+      Sum& sum = sums[slot[index]];
+      sum.position_W += p;
+      if (colored) sum.color += Eigen::Vector3f(d.colors[i].r, d.colors[i].g, d.colors[i].b);
+      ++sum.count;
+    }
+    Eigen::Vector3f normal = Eigen::Vector3f::Zero();
+    if (!cell.polygons.empty())
+      normal = cell.polygons.front().polygon.plane().normal().cast<float>();
+    bool changed = false;
+    for (size_t s = 0; s < sums.size(); ++s) {
+      if (sums[s].count == 0) continue;
       // Running means: revisits refine the surfel instead of adding a duplicate.
-      const float w = 1.0f / static_cast<float>(++it->count);
-      it->position_W += w * (p - it->position_W);
-      if (colored) {
-        const Rgb8& rgb = d.colors[i];
-        it->color += w * (Eigen::Vector3f(rgb.r, rgb.g, rgb.b) - it->color);
-      }
-      it->normal_W = normal;
+      Surfel& surfel = cell.surfels[s];
+      const auto added = static_cast<float>(sums[s].count);
+      surfel.count += sums[s].count;
+      const float w = 1.0f / static_cast<float>(surfel.count);
+      surfel.position_W += w * (sums[s].position_W - added * surfel.position_W);
+      if (colored) surfel.color += w * (sums[s].color - added * surfel.color);
+      surfel.normal_W = normal;
       changed = true;
     }
     if (changed) touch(d.cells[c], cell);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
 #include <cstdint>
 #include <memory>
@@ -127,7 +128,14 @@ class PolygonMap {
   // Adds a whole surfel (a re-posed one) to the cell and point cell its position falls in.
   void insertSurfel(const Surfel& surfel);
   // The point cell of a point at `offset_in_cell_m` from its map cell's minimum corner.
-  uint8_t subcellIndex(const Eigen::Vector3f& offset_in_cell_m) const;
+  uint8_t subcellIndex(const Eigen::Vector3f& offset_in_cell_m) const {
+    const int per_axis = point_cells_per_axis_;
+    const Eigen::Vector3f local = offset_in_cell_m * inverse_point_cell_size_;
+    const int sx = std::clamp(static_cast<int>(local.x()), 0, per_axis - 1);
+    const int sy = std::clamp(static_cast<int>(local.y()), 0, per_axis - 1);
+    const int sz = std::clamp(static_cast<int>(local.z()), 0, per_axis - 1);
+    return static_cast<uint8_t>((sz * per_axis + sy) * per_axis + sx);
+  }
   void compactChangeLog();
 
   MappingConfig config_;
