@@ -264,7 +264,7 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
     return d.support_weight.empty() || d.support_weight[i] != 0;
   };
   // The keyframe's points per surfel of a cell, summed, then folded into the running means:
-  // the mean one point at a time gives, with a division per surfel rather than per point.
+  // the mean that adding them one at a time gives, with a division per surfel, not per point.
   struct Sum {
     Eigen::Vector3f position_W = Eigen::Vector3f::Zero();
     Eigen::Vector3f color = Eigen::Vector3f::Zero();
