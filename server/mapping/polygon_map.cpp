@@ -89,8 +89,8 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
     return grid_row % 2 == 0 && grid_col % 2 == 0;
   };
 
-  // The grid's points, their cells, and per cell the grid's points and those on every other
-  // grid row and column.
+  // The grid's points, their cells, and per cell the grid's points and (when thinning) those on
+  // every other grid row and column.
   std::vector<Eigen::Vector3f> grid_point_W(grid_rows * grid_cols);
   std::vector<int32_t> grid_cell(grid_rows * grid_cols);
   std::vector<uint32_t> grid_count, even_count;  // per cell number
@@ -105,7 +105,7 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
         even_count.push_back(0);
       }
       ++grid_count[number];
-      if (on_even_lines(grid_row, grid_col)) ++even_count[number];
+      if (thin && on_even_lines(grid_row, grid_col)) ++even_count[number];
     }
   }
   // What a cell takes of each grid pixel's stride x stride block, by its grid count: a sparse

@@ -1,7 +1,7 @@
 // Map update per 640x480 keyframe on synthetic:two_level (stereo noise, true poses), side by
 // side with the obvious PCL implementations of the same local model:
-//  - Flatland: local model (per-cell RMSAC + hull) and the full update (merge, refinement,
-//    labels, points);
+//  - Flatland: decomposition into cells, local model (per-cell RMSAC + hull) and the full
+//    update (merge, refinement, labels, points);
 //  - PCL per cell: pcl::RandomizedMEstimatorSampleConsensus + pcl::ProjectInliers +
 //    pcl::ConvexHull on the same cells;
 //  - PCL organized multi-plane segmentation (integral-image normals +
@@ -59,6 +59,20 @@ const std::vector<KeyframeData>& keyframes() {
     return out;
   }();
   return data;
+}
+
+// The keyframe's points transformed, subsampled and grouped by cell, as the full update does.
+void BM_FlatlandDecomposition(benchmark::State& state) {
+  const auto& kfs = keyframes();
+  size_t i = 0, points = 0;
+  for (auto _ : state) {
+    const KeyframeData& kf = kfs[i % kfs.size()];
+    const CellDecomposition d = decomposeKeyframe(
+        Keyframe{i, kf.T_W_C, kf.cloud.points_C, kf.cloud.colors, kf.cloud.width}, config());
+    points += d.points_W.size();
+    ++i;
+  }
+  state.counters["points_per_keyframe"] = static_cast<double>(points) / state.iterations();
 }
 
 void BM_FlatlandLocalModel(benchmark::State& state) {
@@ -160,6 +174,7 @@ void BM_FlatlandFullUpdate(benchmark::State& state) {
   state.counters["map_polygons"] = static_cast<double>(map.polygonCount());
 }
 
+BENCHMARK(BM_FlatlandDecomposition)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FlatlandLocalModel)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclPerCellRmsacHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclOrganizedMultiPlane)->Unit(benchmark::kMillisecond);
