@@ -29,12 +29,10 @@ double absLinearIntegral(double d0, double d1, double length) {
 // The points a hull can have as vertices: all but those strictly inside the polygon of the
 // extreme points in eight directions (Akl and Toussaint 1978). A plane patch's inliers are
 // mostly interior, so the sort that follows gets a few dozen points instead of hundreds.
-std::vector<Eigen::Vector2d> hullCandidates(std::span<const Eigen::Vector2d> points) {
-  std::vector<Eigen::Vector2d> p;
-  p.reserve(points.size());
-  for (const auto& q : points) {
-    if (q.allFinite()) p.push_back(q);
-  }
+// Filters `p` in place.
+std::vector<Eigen::Vector2d> hullCandidates(std::vector<Eigen::Vector2d> p) {
+  p.erase(std::remove_if(p.begin(), p.end(), [](const auto& q) { return !q.allFinite(); }),
+          p.end());
   if (p.size() < 16) return p;
   // Extremes along x, y, x + y and x - y, counter-clockwise from +x: the order they follow
   // round the hull.
@@ -52,9 +50,11 @@ std::vector<Eigen::Vector2d> hullCandidates(std::span<const Eigen::Vector2d> poi
     }
   }
   // Each edge of the extremes' polygon as a half-plane n.q > c, c moved in by a nanometre so
-  // that rounding never drops a point on the boundary.
+  // that rounding never drops a point on the boundary. Always eight: a repeated extreme's edge
+  // is 0 > -1, which every point passes, so the test below has a fixed length and vectorises.
   constexpr double kMarginM = 1e-9;
-  std::array<double, 8> nx, ny, c;
+  using Array8d = Eigen::Array<double, 8, 1>;
+  Array8d nx = Array8d::Zero(), ny = Array8d::Zero(), c = Array8d::Constant(-1);
   size_t edges = 0;
   for (size_t d = 0; d < extreme.size(); ++d) {
     const Eigen::Vector2d& a = p[extreme[d]];
@@ -69,18 +69,17 @@ std::vector<Eigen::Vector2d> hullCandidates(std::span<const Eigen::Vector2d> poi
   // Branch-free: interior and boundary points interleave, so a branch per point mispredicts.
   size_t kept = 0;
   for (size_t i = 0; i < p.size(); ++i) {
-    bool inside = true;
-    for (size_t e = 0; e < edges; ++e) inside &= nx[e] * p[i].x() + ny[e] * p[i].y() > c[e];
+    const bool outside = (nx * p[i].x() + ny * p[i].y() - c).minCoeff() <= 0;
     p[kept] = p[i];
-    kept += inside ? 0 : 1;
+    kept += outside ? 1 : 0;
   }
   p.resize(kept);
   return p;
 }
 }  // namespace
 
-std::vector<Eigen::Vector2d> convexHull2d(std::span<const Eigen::Vector2d> points) {
-  std::vector<Eigen::Vector2d> p = hullCandidates(points);
+std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points) {
+  std::vector<Eigen::Vector2d> p = hullCandidates(std::move(points));
   std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
     return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
   });
@@ -112,7 +111,23 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
   ConvexPolygon polygon(plane, {});
   std::vector<Eigen::Vector2d> projected(points.size());  // non-finite ones stay non-finite
   for (size_t i = 0; i < points.size(); ++i) projected[i] = polygon.toPlane(points[i]);
-  polygon.vertices_2d_ = convexHull2d(projected);
+  return withHullOf(std::move(polygon), std::move(projected));
+}
+
+StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
+                                                  std::span<const Eigen::Vector3f> points,
+                                                  std::span<const uint32_t> indices) {
+  ConvexPolygon polygon(plane, {});
+  std::vector<Eigen::Vector2d> projected(indices.size());
+  for (size_t i = 0; i < indices.size(); ++i) {
+    projected[i] = polygon.toPlane(points[indices[i]].cast<double>());
+  }
+  return withHullOf(std::move(polygon), std::move(projected));
+}
+
+StatusOr<ConvexPolygon> ConvexPolygon::withHullOf(ConvexPolygon polygon,
+                                                  std::vector<Eigen::Vector2d> points_2d) {
+  polygon.vertices_2d_ = convexHull2d(std::move(points_2d));
   if (polygon.vertices_2d_.size() < 3) {
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
                            std::to_string(polygon.vertices_2d_.size()));

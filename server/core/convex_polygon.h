@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -15,7 +16,7 @@ namespace flatland {
 
 // Andrew's monotone chain. Non-finite and duplicate points are dropped and collinear points
 // on the boundary are removed. Returns the hull CCW; fewer than 3 points when degenerate.
-std::vector<Eigen::Vector2d> convexHull2d(std::span<const Eigen::Vector2d> points);
+std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points);
 
 class ConvexPolygon {
  public:
@@ -23,6 +24,10 @@ class ConvexPolygon {
   // when fewer than 3 non-collinear finite points remain (the hull would have no area).
   static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
                                             std::span<const Eigen::Vector3d> points);
+  // The same for the points of `points` at `indices` (a fit's inliers, without copying them).
+  static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
+                                            std::span<const Eigen::Vector3f> points,
+                                            std::span<const uint32_t> indices);
 
   const Plane& plane() const { return plane_; }
   const std::vector<Eigen::Vector2d>& vertices2d() const { return vertices_2d_; }
@@ -52,6 +57,9 @@ class ConvexPolygon {
 
  private:
   ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d);
+  // `polygon` (plane and basis set) with the convex hull of `points_2d` as its outline.
+  static StatusOr<ConvexPolygon> withHullOf(ConvexPolygon polygon,
+                                            std::vector<Eigen::Vector2d> points_2d);
   void liftVertices();  // vertices_3d_, area_ and centroid_ from vertices_2d_
 
   Plane plane_;

@@ -78,7 +78,6 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
   // sought in the cell's own arrays, later ones in copies without the inliers.
   std::vector<Eigen::Vector3f> remaining;
   std::vector<uint8_t> remaining_weight;
-  std::vector<Eigen::Vector3d> inlier_points;
   for (size_t c = 0; c < cells.cells.size(); ++c) {
     const uint32_t begin = cells.offsets[c], end = cells.offsets[c + 1];
     if (end - begin <= static_cast<uint32_t>(config_.n_min)) continue;
@@ -90,13 +89,9 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
                                             config_.rmsac_iterations, config_.rmsac_pretest, rng);
       if (!fit.found || fit.inliers.size() <= static_cast<size_t>(config_.n_min)) break;
       if (fit.minor_spread_m < config_.min_polygon_width_m) break;  // a sliver: plane undetermined
-      inlier_points.clear();
       int64_t support = 0;
-      for (uint32_t i : fit.inliers) {
-        inlier_points.push_back(points[i].cast<double>());
-        support += weights.empty() ? 1 : weights[i];
-      }
-      auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), inlier_points);
+      for (uint32_t i : fit.inliers) support += weights.empty() ? 1 : weights[i];
+      auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), points, fit.inliers);
       if (polygon.ok()) {
         out.push_back({cells.cells[c], polygon->simplified(config_.hull_tolerance_m),
                        std::max<int64_t>(support, 1)});
