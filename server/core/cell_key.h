@@ -79,6 +79,14 @@ struct CellKey {
   }
 
   CellKey offset(int32_t dx, int32_t dy, int32_t dz) const { return {x + dx, y + dy, z + dz}; }
+  // What offset(dx, dy, dz) adds to packed(), for searches over many neighbours: when a key
+  // and its neighbour are both in packable range, the neighbour's packed() is the key's plus
+  // this (modulo 2^64; the fields neither borrow nor carry). Otherwise the sum is some other
+  // cell's key, or none.
+  static uint64_t packedOffset(int32_t dx, int32_t dy, int32_t dz) {
+    auto bits = [](int32_t d) { return static_cast<uint64_t>(static_cast<int64_t>(d)); };
+    return bits(dx) + (bits(dy) << 21) + (bits(dz) << 42);
+  }
 
   friend bool operator==(const CellKey&, const CellKey&) = default;
   friend auto operator<=>(const CellKey&, const CellKey&) = default;

@@ -49,11 +49,40 @@ void PolygonMap::relabel(UpdateStats& stats) {
     for (MapPolygon& polygon : cell.polygons) refs.push_back({key, &polygon});
   }
   auto poly = [&](size_t r) -> const MapPolygon& { return *refs[r].polygon; };
-  auto for_each_in_cell = [&](const CellKey& key, auto&& fn) {
-    if (!key.inPackableRange()) return;  // a neighbour beyond the grid's range
-    const int32_t first = first_ref.find(key.packed());
+  // Visits the refs of cell `key`, looked up by `packed_key`: its packed() or, in the box
+  // searches, the searching cell's plus a packed offset. Beyond the packable range that sum
+  // names another cell or none; the refs found are then not `key`'s, and none are visited.
+  auto for_each_in = [&](const CellKey& key, uint64_t packed_key, auto&& fn) {
+    const int32_t first = first_ref.find(packed_key);
     if (first < 0) return;
     for (size_t r = static_cast<size_t>(first); r < refs.size() && refs[r].cell == key; ++r) fn(r);
+  };
+  auto for_each_in_cell = [&](const CellKey& key, auto&& fn) {
+    if (key.inPackableRange()) for_each_in(key, key.packed(), fn);
+  };
+  // The cells of the box reaching dxy cells horizontally and dz vertically around the cell
+  // (without its own layer when `other_layers_only`).
+  struct BoxCell {
+    int32_t dx, dy, dz;
+    uint64_t packed_offset;
+  };
+  auto box = [](int32_t dxy, int32_t dz, bool other_layers_only) {
+    std::vector<BoxCell> cells;
+    for (int32_t x = -dxy; x <= dxy; ++x) {
+      for (int32_t y = -dxy; y <= dxy; ++y) {
+        for (int32_t z = -dz; z <= dz; ++z) {
+          if (z != 0 || !other_layers_only)
+            cells.push_back({x, y, z, CellKey::packedOffset(x, y, z)});
+        }
+      }
+    }
+    return cells;
+  };
+  auto for_each_in_box = [&](const CellKey& key, const std::vector<BoxCell>& cells, auto&& fn) {
+    const uint64_t packed_key = key.packed();
+    for (const BoxCell& c : cells) {
+      for_each_in(key.offset(c.dx, c.dy, c.dz), packed_key + c.packed_offset, fn);
+    }
   };
 
   // Angle classes, by the normal's vertical component: the angle to vertical is below a
@@ -196,25 +225,18 @@ void PolygonMap::relabel(UpdateStats& stats) {
   const double reach = lc.stairs_search_radius_m + config_.cell_size_m;
   const int dxy = static_cast<int>(std::ceil(reach / config_.cell_size_m));
   const int dz = static_cast<int>(std::ceil(lc.stairs_max_rise_m / config_.cell_size_m)) + 1;
+  const std::vector<BoxCell> rise_box = box(dxy, dz, true);
   UnionFind flights(members.size());
   for (size_t r = 0; r < refs.size(); ++r) {
     if (region_of[r] < 0 || !region_info[region_of[r]].tread) continue;
-    const CellKey& c = refs[r].cell;
-    for (int x = -dxy; x <= dxy; ++x) {
-      for (int y = -dxy; y <= dxy; ++y) {
-        for (int z = -dz; z <= dz; ++z) {
-          if (z == 0) continue;
-          for_each_in_cell(c.offset(x, y, z), [&](size_t q) {
-            if (region_of[q] < 0 || region_of[q] == region_of[r]) return;
-            const double rise = std::abs(centroids[q].z() - centroids[r].z());
-            if (rise < lc.stairs_min_rise_m || rise > lc.stairs_max_rise_m) return;
-            if ((centroids[q].head<2>() - centroids[r].head<2>()).norm() > reach) return;
-            flights.unite(region_of[r], region_of[q]);
-            region_info[region_of[r]].linked = region_info[region_of[q]].linked = true;
-          });
-        }
-      }
-    }
+    for_each_in_box(refs[r].cell, rise_box, [&](size_t q) {
+      if (region_of[q] < 0 || region_of[q] == region_of[r]) return;
+      const double rise = std::abs(centroids[q].z() - centroids[r].z());
+      if (rise < lc.stairs_min_rise_m || rise > lc.stairs_max_rise_m) return;
+      if ((centroids[q].head<2>() - centroids[r].head<2>()).norm() > reach) return;
+      flights.unite(region_of[r], region_of[q]);
+      region_info[region_of[r]].linked = region_info[region_of[q]].linked = true;
+    });
   }
   std::map<size_t, std::vector<size_t>> flight_regions;
   for (size_t g = 0; g < region_info.size(); ++g) {
@@ -288,23 +310,17 @@ void PolygonMap::relabel(UpdateStats& stats) {
   // radius of one of its treads; searched from the treads, which are few.
   const double riser_alignment = std::cos(30.0 * kDegToRad);
   const int dr = static_cast<int>(std::ceil(lc.stairs_search_radius_m / config_.cell_size_m));
+  const std::vector<BoxCell> riser_box = box(dr, dr, false);
   for (size_t t = 0; t < refs.size(); ++t) {
     if (flight_of[t] < 0) continue;
-    const CellKey& c = refs[t].cell;
-    for (int x = -dr; x <= dr; ++x) {
-      for (int y = -dr; y <= dr; ++y) {
-        for (int z = -dr; z <= dr; ++z) {
-          for_each_in_cell(c.offset(x, y, z), [&](size_t r) {
-            if (labels[r] != Label::kVertical) return;
-            if ((centroids[t] - centroids[r]).norm() > lc.stairs_search_radius_m) return;
-            const Eigen::Vector3d n = poly(r).polygon.plane().normal();
-            if (std::abs(flight_direction[flight_of[t]].dot(n.head<2>())) > riser_alignment) {
-              labels[r] = Label::kStairs;
-            }
-          });
-        }
+    for_each_in_box(refs[t].cell, riser_box, [&](size_t r) {
+      if (labels[r] != Label::kVertical) return;
+      if ((centroids[t] - centroids[r]).norm() > lc.stairs_search_radius_m) return;
+      const Eigen::Vector3d n = poly(r).polygon.plane().normal();
+      if (std::abs(flight_direction[flight_of[t]].dot(n.head<2>())) > riser_alignment) {
+        labels[r] = Label::kStairs;
       }
-    }
+    });
   }
 
   for (size_t r = 0; r < refs.size(); ++r) {

@@ -40,6 +40,25 @@ TEST(CellKeyTest, PackedOfScaledMatchesFromPointAndRejectsTheRest) {
   }
 }
 
+// Adding a packed offset moves the key across its fields' boundaries: negative offsets borrow
+// from no field, neighbours at the range's edges are reached, and a neighbour beyond the range
+// is some other key (the searches check the cell they find).
+TEST(CellKeyTest, PackedOffsetAddsToThePackedKey) {
+  const int32_t max = CellKey::kMaxAbsCoordinate;
+  for (const CellKey k : {CellKey{0, 0, 0}, CellKey{-1, 0, 1}, CellKey{5, -7, -3},
+                          CellKey{max - 2, -max + 2, max - 1}}) {
+    for (const auto& [dx, dy, dz] :
+         {std::array<int32_t, 3>{1, 0, 0}, {-1, -1, -1}, {2, -2, 1}, {-5, 5, -1}, {0, 0, 0}}) {
+      const CellKey neighbour = k.offset(dx, dy, dz);
+      if (!neighbour.inPackableRange()) continue;
+      EXPECT_EQ(k.packed() + CellKey::packedOffset(dx, dy, dz), neighbour.packed())
+          << k.x << " " << k.y << " " << k.z << " + " << dx << " " << dy << " " << dz;
+    }
+  }
+  const CellKey edge{max, 0, 0};
+  EXPECT_NE(CellKey::unpack(edge.packed() + CellKey::packedOffset(1, 0, 0)), edge.offset(1, 0, 0));
+}
+
 TEST(CellKeyTest, PackRoundTripsAndOrders) {
   for (const CellKey k : {CellKey{0, 0, 0}, CellKey{-1, 2, -3},
                           CellKey{CellKey::kMaxAbsCoordinate, -CellKey::kMaxAbsCoordinate, 7}}) {
