@@ -216,13 +216,16 @@ double polygonDistance(const ConvexPolygon& a, const ConvexPolygon& b) {
   const Plane& other_plane = (a_smaller ? b : a).plane();
   const std::vector<Eigen::Vector3d>& boundary = smaller.vertices3d();
   double integral = 0, perimeter = 0;
-  for (size_t i = 0, n = boundary.size(); i < n; ++i) {
-    const Eigen::Vector3d& p0 = boundary[i];
-    const Eigen::Vector3d& p1 = boundary[(i + 1) % n];
-    const double length = (p1 - p0).norm();
-    integral +=
-        absLinearIntegral(other_plane.signedDistance(p0), other_plane.signedDistance(p1), length);
+  // Edge by edge from the last vertex round to it, each vertex's distance computed once.
+  const Eigen::Vector3d* p0 = &boundary.back();
+  double d0 = other_plane.signedDistance(*p0);
+  for (const Eigen::Vector3d& p1 : boundary) {
+    const double d1 = other_plane.signedDistance(p1);
+    const double length = (p1 - *p0).norm();
+    integral += absLinearIntegral(d0, d1, length);
     perimeter += length;
+    p0 = &p1;
+    d0 = d1;
   }
   return integral / perimeter;
 }
