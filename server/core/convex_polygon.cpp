@@ -175,17 +175,18 @@ ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const {
     const Eigen::Vector2d d = v[i] - a;
     return std::abs(chord.x() * d.y() - chord.y() * d.x()) / length;
   };
+  std::vector<double> cuts(v.size());
+  for (size_t i = 0; i < v.size(); ++i) cuts[i] = cut(i);
   while (v.size() > 3) {
-    size_t best = 0;
-    double best_cut = cut(0);
-    for (size_t i = 1; i < v.size(); ++i) {
-      if (const double c = cut(i); c < best_cut) {
-        best = i;
-        best_cut = c;
-      }
-    }
-    if (best_cut >= tolerance_m) break;
-    v.erase(v.begin() + static_cast<std::ptrdiff_t>(best));
+    const auto smallest = std::min_element(cuts.begin(), cuts.end());  // the first if tied
+    if (*smallest >= tolerance_m) break;
+    const auto best = smallest - cuts.begin();
+    v.erase(v.begin() + best);
+    cuts.erase(smallest);
+    // Only the chords of the dropped vertex's neighbours changed.
+    const size_t n = v.size(), after = static_cast<size_t>(best) % n, before = (after + n - 1) % n;
+    cuts[before] = cut(before);
+    cuts[after] = cut(after);
   }
   out.liftVertices();
   return out;
