@@ -97,6 +97,32 @@ TEST(ConvexPolygonTest, TiltedPlaneKeepsCcwAndArea) {
   for (const auto& p : pts) EXPECT_TRUE(poly->containsProjection(p + 1e-9 * tilted.normal()));
 }
 
+// The hull of a fit's inliers, taken by index from float points, is the hull of those points
+// in double: the points left out (here the outer ring) do not count.
+TEST(ConvexPolygonTest, FromPointsAtIndicesTakesOnlyThosePoints) {
+  std::vector<Eigen::Vector3f> cloud;
+  std::vector<uint32_t> inner;
+  std::vector<Eigen::Vector3d> inner_points;
+  for (int i = 0; i < 40; ++i) {
+    const double angle = 2 * M_PI * i / 40;
+    const double radius = i % 2 == 0 ? 0.05 : 0.02;  // every other point on the outer ring
+    cloud.emplace_back(static_cast<float>(1 + radius * std::cos(angle)),
+                       static_cast<float>(-2 + radius * std::sin(angle)), 0.5f);
+    if (i % 2 == 1) {
+      inner.push_back(static_cast<uint32_t>(i));
+      inner_points.push_back(cloud.back().cast<double>());
+    }
+  }
+  const Plane plane(Eigen::Vector3d::UnitZ(), -0.5);
+  const auto by_index = ConvexPolygon::fromPoints(plane, cloud, inner);
+  const auto copied = ConvexPolygon::fromPoints(plane, inner_points);
+  ASSERT_TRUE(by_index.ok() && copied.ok());
+  EXPECT_EQ(by_index->vertices2d(), copied->vertices2d());
+  EXPECT_EQ(by_index->vertices2d().size(), 20u);
+  EXPECT_NEAR(by_index->area(), 20 * 0.5 * 0.02 * 0.02 * std::sin(2 * M_PI / 20), 1e-6);
+  EXPECT_FALSE(ConvexPolygon::fromPoints(plane, cloud, std::vector<uint32_t>{0, 1}).ok());
+}
+
 TEST(ConvexPolygonTest, DegenerateInputsFail) {
   const std::vector<Eigen::Vector3d> collinear = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
   EXPECT_FALSE(ConvexPolygon::fromPoints(kGround, collinear).ok());
