@@ -8,6 +8,7 @@
 #include <map>
 #include <numeric>
 #include <queue>
+#include <span>
 
 #include "core/flat_index.h"
 #include "mapping/polygon_map.h"
@@ -49,19 +50,8 @@ void PolygonMap::relabel(UpdateStats& stats) {
     for (MapPolygon& polygon : cell.polygons) refs.push_back({key, &polygon});
   }
   auto poly = [&](size_t r) -> const MapPolygon& { return *refs[r].polygon; };
-  // Visits the refs of cell `key`, looked up by `packed_key`: its packed() or, in the box
-  // searches, the searching cell's plus a packed offset. Beyond the packable range that sum
-  // names another cell or none; the refs found are then not `key`'s, and none are visited.
-  auto for_each_in = [&](const CellKey& key, uint64_t packed_key, auto&& fn) {
-    const int32_t first = first_ref.find(packed_key);
-    if (first < 0) return;
-    for (size_t r = static_cast<size_t>(first); r < refs.size() && refs[r].cell == key; ++r) fn(r);
-  };
-  auto for_each_in_cell = [&](const CellKey& key, auto&& fn) {
-    if (key.inPackableRange()) for_each_in(key, key.packed(), fn);
-  };
-  // The cells of the box reaching dxy cells horizontally and dz vertically around the cell
-  // (without its own layer when `other_layers_only`).
+  // The cells of a box reaching dxy cells horizontally and dz vertically around a cell
+  // (without its own layer when `other_layers_only`), in x, y, z order.
   struct BoxCell {
     int32_t dx, dy, dz;
     uint64_t packed_offset;
@@ -78,10 +68,18 @@ void PolygonMap::relabel(UpdateStats& stats) {
     }
     return cells;
   };
-  auto for_each_in_box = [&](const CellKey& key, const std::vector<BoxCell>& cells, auto&& fn) {
+  // Visits the refs of the box's cells around `key`. Each cell is looked up by the key's
+  // packed() plus the packed offset; beyond the packable range that sum names another cell or
+  // none, whose refs are then not the intended cell's, and none are visited.
+  auto for_each_in_box = [&](const CellKey& key, std::span<const BoxCell> cells, auto&& fn) {
     const uint64_t packed_key = key.packed();
     for (const BoxCell& c : cells) {
-      for_each_in(key.offset(c.dx, c.dy, c.dz), packed_key + c.packed_offset, fn);
+      const CellKey cell = key.offset(c.dx, c.dy, c.dz);
+      const int32_t first = first_ref.find(packed_key + c.packed_offset);
+      if (first < 0) continue;
+      for (size_t r = static_cast<size_t>(first); r < refs.size() && refs[r].cell == cell; ++r) {
+        fn(r);
+      }
     }
   };
 
@@ -107,29 +105,29 @@ void PolygonMap::relabel(UpdateStats& stats) {
   }
 
   // Level polygons in neighbouring cells, each pair once (from the 13 neighbours that follow a
-  // cell): the ground wave crosses between those within the grow angle and distance, and
-  // those similar belong to one level region.
+  // cell in its 3x3x3 box): the ground wave crosses between those within the grow angle and
+  // distance, and those similar belong to one level region.
+  const std::vector<BoxCell> neighbour_box = box(1, 1, false);
+  const std::span<const BoxCell> following_neighbours(neighbour_box.begin() + 14,
+                                                      neighbour_box.end());
   const double grow_cos = cos_deg(lc.ground_grow_angle_deg);
   std::vector<std::pair<uint32_t, uint32_t>> ground_links;
   UnionFind regions(refs.size());
   for (size_t r = 0; r < refs.size(); ++r) {
     if (labels[r] != Label::kLevel) continue;
     const ConvexPolygon& p = poly(r).polygon;
-    const auto neighbours = allNeighbours(refs[r].cell);
-    for (size_t k = neighbours.size() / 2; k < neighbours.size(); ++k) {
-      for_each_in_cell(neighbours[k], [&](size_t q) {
-        if (labels[q] != Label::kLevel) return;
-        const ConvexPolygon& other = poly(q).polygon;
-        const double cos_angle = p.plane().normal().dot(other.plane().normal());
-        const bool may_grow = cos_angle > grow_cos, may_join = cos_angle > merge_cos_;
-        if (!may_grow && !may_join) return;
-        const double distance = polygonDistance(p, other);
-        if (may_grow && distance < lc.ground_grow_distance_m) {
-          ground_links.emplace_back(static_cast<uint32_t>(r), static_cast<uint32_t>(q));
-        }
-        if (may_join && distance < config_.merge_distance_m) regions.unite(r, q);
-      });
-    }
+    for_each_in_box(refs[r].cell, following_neighbours, [&](size_t q) {
+      if (labels[q] != Label::kLevel) return;
+      const ConvexPolygon& other = poly(q).polygon;
+      const double cos_angle = p.plane().normal().dot(other.plane().normal());
+      const bool may_grow = cos_angle > grow_cos, may_join = cos_angle > merge_cos_;
+      if (!may_grow && !may_join) return;
+      const double distance = polygonDistance(p, other);
+      if (may_grow && distance < lc.ground_grow_distance_m) {
+        ground_links.emplace_back(static_cast<uint32_t>(r), static_cast<uint32_t>(q));
+      }
+      if (may_join && distance < config_.merge_distance_m) regions.unite(r, q);
+    });
   }
   // The wave's links per polygon, both ways (compressed rows).
   std::vector<uint32_t> link_begin(refs.size() + 1, 0), linked_to(2 * ground_links.size());
