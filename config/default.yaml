@@ -33,6 +33,8 @@ synthetic_noise:                  # sensor models of the synthetic renderer (Fla
   accel_noise_m_s2: 2.0e-3
   accel_bias_m_s2: 3.0e-2
   imu_rate_hz: 200
+  render_right_image: false       # also render the stereo pair's right image (a second render):
+                                  # stereo matching reads it, the rendered depth does not need it
 
 stereo:                           # OpenCV StereoSGBM / StereoBM (JFR 2009 section 4 uses dense stereo)
   algorithm: sgbm_3way            # sgbm | sgbm_3way | hh | bm

@@ -143,7 +143,9 @@ int runStereo(const CommonOptions& o) {
   sensors::SourceConfig source_config = config->source;
   source_config.uri = o.source;
   source_config.max_frames = o.max_frames;
-  auto source = sensors::openSource(source_config, config->synthetic_noise);
+  sensors::SyntheticNoiseConfig noise = config->synthetic_noise;
+  noise.render_right_image = true;  // a synthetic world's stereo pair
+  auto source = sensors::openSource(source_config, noise);
   if (!source.ok()) {
     std::cerr << "flatland-eval: " << source.status().message() << "\n";
     return kExitFailure;

@@ -44,6 +44,9 @@ struct SyntheticNoiseConfig {
   double accel_noise_m_s2 = 2e-3;
   double accel_bias_m_s2 = 3e-2;
   double imu_rate_hz = 200;
+  // The right image of the stereo pair costs a second render and only stereo matching on
+  // synthetic worlds reads it (the depth image is rendered, not matched).
+  bool render_right_image = false;
 
   template <typename F>
   void fields(F& f) {
@@ -59,6 +62,7 @@ struct SyntheticNoiseConfig {
     f("accel_noise_m_s2", accel_noise_m_s2);
     f("accel_bias_m_s2", accel_bias_m_s2);
     f("imu_rate_hz", imu_rate_hz);
+    f("render_right_image", render_right_image);
   }
   Status validate() const;
 };

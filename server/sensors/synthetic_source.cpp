@@ -55,7 +55,8 @@ SyntheticSource::SyntheticSource(std::unique_ptr<SyntheticWorld> world,
   info_.kind = "synthetic";
   info_.camera = world_->camera();
   info_.baseline_m = world_->spec().camera.baseline_m;
-  info_.has_color = info_.has_depth = info_.has_right = true;
+  info_.has_color = info_.has_depth = true;
+  info_.has_right = noise_.render_right_image;
   info_.has_imu = info_.has_ground_truth = true;
   info_.gravity_W = Eigen::Vector3d(0, 0, -1);
   info_.T_B_C = world_->T_B_C();
@@ -77,9 +78,11 @@ StatusOr<bool> SyntheticSource::next(Frame& frame) {
   const double baseline = *info_.baseline_m;
 
   renderer_.render(camera, T_W_C, left_);
-  renderer_.render(camera,
-                   T_W_C * Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(baseline, 0, 0)),
-                   right_);
+  if (info_.has_right) {
+    renderer_.render(camera,
+                     T_W_C * Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(baseline, 0, 0)),
+                     right_);
+  }
 
   FastRandom rng(static_cast<uint64_t>(noise_.seed) * 1000003ull + static_cast<uint64_t>(k) + 7);
   frame.index = k;
@@ -87,12 +90,18 @@ StatusOr<bool> SyntheticSource::next(Frame& frame) {
   frame.T_W_C_true = T_W_C;
   frame.gray = left_.gray;
   frame.color = left_.color;
-  frame.right_gray = right_.gray;
+  frame.right_gray = info_.has_right ? right_.gray : GrayImage{};
   frame.surface_id = left_.surface_id;
   frame.label = left_.label;
   frame.cloud = {};
   addImageNoise(frame.gray, noise_.image_noise_sigma, rng);
-  addImageNoise(frame.right_gray, noise_.image_noise_sigma, rng);
+  // The right image's noise is drawn or skipped, so that the depth noise after it, and so the
+  // left frame, is the same whether or not the right image is rendered.
+  if (info_.has_right) {
+    addImageNoise(frame.right_gray, noise_.image_noise_sigma, rng);
+  } else if (noise_.image_noise_sigma > 0) {
+    rng.discard(frame.gray.size());
+  }
 
   frame.depth = left_.depth;
   const double fb = camera.fx * baseline;

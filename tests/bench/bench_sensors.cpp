@@ -12,15 +12,17 @@ std::string worldPath(const std::string& name) {
   return std::string(FLATLAND_SOURCE_DIR) + "/config/worlds/" + name + ".yaml";
 }
 
-void BM_SyntheticFrame(benchmark::State& state, const std::string& world) {
-  auto source = SyntheticSource::open(worldPath(world), SyntheticNoiseConfig{}, 0);
+void BM_SyntheticFrame(benchmark::State& state, const std::string& world, bool right_image) {
+  SyntheticNoiseConfig noise;
+  noise.render_right_image = right_image;
+  auto source = SyntheticSource::open(worldPath(world), noise, 0);
   if (!source.ok()) return state.SkipWithError(source.status().message().c_str());
   Frame frame;
   for (auto _ : state) {
     auto got = (*source)->next(frame);
     if (!got.ok() || !*got) {
       state.PauseTiming();
-      source = SyntheticSource::open(worldPath(world), SyntheticNoiseConfig{}, 0);
+      source = SyntheticSource::open(worldPath(world), noise, 0);
       state.ResumeTiming();
     }
     benchmark::DoNotOptimize(frame.depth.data());
@@ -45,9 +47,12 @@ void BM_RenderView(benchmark::State& state, const std::string& world, int thread
   }
 }
 
-BENCHMARK_CAPTURE(BM_SyntheticFrame, two_level, std::string("two_level"))
+BENCHMARK_CAPTURE(BM_SyntheticFrame, two_level, std::string("two_level"), false)
     ->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_SyntheticFrame, loop, std::string("loop"))->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SyntheticFrame, two_level_stereo_pair, std::string("two_level"), true)
+    ->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_SyntheticFrame, loop, std::string("loop"), false)
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RenderView, two_level_1thread, std::string("two_level"), 1)
     ->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_RenderView, two_level_2threads, std::string("two_level"), 2)

@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 
@@ -206,6 +208,49 @@ TEST(SyntheticTest, HolesAndDeterminism) {
   EXPECT_EQ(0, std::memcmp(fa.gray.data(), fb.gray.data(), fa.gray.size()));
 }
 
+// The right image is rendered only when asked for; the left frame (its noise, depth noise and
+// holes) is the same either way, and each left pixel reappears in the right image shifted by
+// its disparity f b / z.
+TEST(SyntheticTest, RightImageOnlyWhenAskedAndShiftedByTheDisparity) {
+  SyntheticNoiseConfig noise;  // defaults: image and stereo depth noise, 1 % holes
+  auto left_only = SyntheticSource::open(worldPath("two_level"), noise, 1);
+  noise.render_right_image = true;
+  auto pair = SyntheticSource::open(worldPath("two_level"), noise, 1);
+  ASSERT_TRUE(left_only.ok() && pair.ok());
+  EXPECT_FALSE((*left_only)->info().has_right);
+  EXPECT_TRUE((*pair)->info().has_right);
+  Frame a, b;
+  ASSERT_TRUE((*left_only)->next(a).value() && (*pair)->next(b).value());
+  EXPECT_TRUE(a.right_gray.empty());
+  ASSERT_EQ(b.right_gray.width(), b.gray.width());
+  ASSERT_EQ(b.right_gray.height(), b.gray.height());
+  EXPECT_EQ(0, std::memcmp(a.gray.data(), b.gray.data(), a.gray.size()));
+  for (size_t i = 0; i < a.depth.size(); ++i) {
+    const float da = a.depth.data()[i], db = b.depth.data()[i];
+    ASSERT_TRUE((std::isnan(da) && std::isnan(db)) || da == db) << "pixel " << i;
+  }
+
+  const auto& info = (*pair)->info();
+  const double fb = info.camera.fx * *info.baseline_m;
+  std::vector<int> shifted_difference;
+  for (int y = 0; y < b.gray.height(); y += 4) {
+    for (int x = 0; x < b.gray.width(); x += 4) {
+      const float z = b.depth.at(x, y);
+      if (!(z > 0)) continue;
+      const long x_right = std::lround(x - fb / z);
+      if (x_right < 0) continue;
+      shifted_difference.push_back(
+          std::abs(int{b.gray.at(x, y)} - int{b.right_gray.at(static_cast<int>(x_right), y)}));
+    }
+  }
+  ASSERT_GT(shifted_difference.size(), 5000u);
+  auto median = shifted_difference.begin() + shifted_difference.size() / 2;
+  std::nth_element(shifted_difference.begin(), median, shifted_difference.end());
+  // Two images with grey-level noise of sigma 2: the difference's median is about 2.
+  std::printf("median |left - right shifted by the disparity|: %d grey levels\n", *median);
+  EXPECT_LE(*median, 4);
+}
+
 TEST(SyntheticTest, IdealImuIntegratesToTheLoopsFullTurn) {
   auto world = SyntheticWorld::load(worldPath("loop"));
   ASSERT_TRUE(world.ok());
@@ -320,7 +365,7 @@ TEST(SyntheticTest, MaxFramesAndSourceUri) {
   while ((*source)->next(frame).value()) {
     EXPECT_GT(frame.timestamp_s, last_t);
     last_t = frame.timestamp_s;
-    EXPECT_EQ(frame.right_gray.width(), 640);
+    EXPECT_TRUE(frame.right_gray.empty());  // not asked for
     ++n;
   }
   EXPECT_EQ(n, 4);

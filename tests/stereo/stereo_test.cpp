@@ -66,6 +66,7 @@ DepthAccuracy syntheticPairAccuracy(StereoConfig stereo) {
   sensors::SyntheticNoiseConfig noise;
   noise.depth_model = "none";
   noise.hole_fraction = 0;
+  noise.render_right_image = true;
   auto source = sensors::openSource(config, noise);
   EXPECT_TRUE(source.ok());
   sensors::Frame frame;

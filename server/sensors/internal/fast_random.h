@@ -12,11 +12,13 @@ class FastRandom {
   explicit FastRandom(uint64_t seed) : state_(seed) {}
 
   uint64_t nextU64() {  // splitmix64
-    uint64_t z = (state_ += 0x9E3779B97F4A7C15ull);
+    uint64_t z = (state_ += kGamma);
     z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
     z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
     return z ^ (z >> 31);
   }
+  // Skips n draws of nextU64 (a splitmix64 state is a counter).
+  void discard(uint64_t n) { state_ += n * kGamma; }
   // Uniform in (0, 1).
   double uniform() { return ((nextU64() >> 11) + 0.5) * (1.0 / 9007199254740992.0); }
   // Exact standard normal (Box-Muller): for noise whose tails matter (IMU).
@@ -36,6 +38,7 @@ class FastRandom {
   }
 
  private:
+  static constexpr uint64_t kGamma = 0x9E3779B97F4A7C15ull;
   uint64_t state_;
 };
 
