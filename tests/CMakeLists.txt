@@ -14,11 +14,12 @@ if(FLATLAND_SANITIZER_SUBSET)
   endif()
 endif()
 
-# flatland_test(NAME LABEL SOURCES... DEPS... [ASAN filter] [TSAN filter] [NEEDS_SERVER]): a
-# GoogleTest binary discovered by CTest. ASAN / TSAN: the gtest filter of its cases that run in
-# the sanitizer subsets ("*" for all). NEEDS_SERVER: it starts bin/flatland-server.
+# flatland_test(NAME LABEL SOURCES... DEPS... [ASAN filter] [TSAN filter] [NEEDS_SERVER]
+#               [PROPERTIES...]): a GoogleTest binary discovered by CTest. ASAN / TSAN: the gtest
+# filter of its cases that run in the sanitizer subsets ("*" for all). NEEDS_SERVER: it starts
+# bin/flatland-server. PROPERTIES: more CTest properties of every case.
 function(flatland_test name label)
-  cmake_parse_arguments(ARG "NEEDS_SERVER" "ASAN;TSAN" "SOURCES;DEPS" ${ARGN})
+  cmake_parse_arguments(ARG "NEEDS_SERVER" "ASAN;TSAN" "SOURCES;DEPS;PROPERTIES" ${ARGN})
   set(filter "*")
   if(flatland_subset)
     set(filter "${ARG_${flatland_subset}}")
@@ -42,7 +43,7 @@ function(flatland_test name label)
     set(discovery PRE_TEST)
   endif()
   gtest_discover_tests(${name} TEST_FILTER "${filter}" DISCOVERY_MODE ${discovery}
-    PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+    PROPERTIES LABELS ${label} ${ARG_PROPERTIES} DISCOVERY_TIMEOUT 60)
 endfunction()
 
 flatland_test(core_test unit
@@ -85,10 +86,16 @@ flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/loc
   ASAN "PolygonMapTest.MemoryBytes*:RmsacTest.*:DecomposeTest.*:PolygonMapUnitTest.*:MapFileTest.*:MapJournalTest.*")
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
   DEPS flatland::odometry)
+# The planning tests' processes share the synthetic worlds they map (planning/terrain_maps.h)
+# through a folder that each ctest run starts empty.
+set(mapped_worlds ${PROJECT_BINARY_DIR}/mapped_worlds)
+add_test(NAME planning_mapped_worlds_reset COMMAND ${CMAKE_COMMAND} -E rm -rf ${mapped_worlds})
+set_tests_properties(planning_mapped_worlds_reset PROPERTIES FIXTURES_SETUP mapped_worlds)
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
   planning/multi_region_planner_test.cpp
   DEPS flatland::app
-  ASAN "RobotProfileTest.*:TerrainTest.*:RlsCostModelTest.*")
+  ASAN "RobotProfileTest.*:TerrainTest.*:RlsCostModelTest.*"
+  PROPERTIES FIXTURES_REQUIRED mapped_worlds ENVIRONMENT FLATLAND_MAPPED_WORLDS=${mapped_worlds})
 flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp
   DEPS flatland::streaming nlohmann_json::nlohmann_json
   ASAN "LatticeCodeTest.*:Codecs/*:MapStreamerTest.Replica*")
