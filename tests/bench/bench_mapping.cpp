@@ -1,15 +1,21 @@
 // Map update per 640x480 keyframe on synthetic:two_level (stereo noise, true poses), side by
-// side with the obvious PCL implementations of the same local model:
+// side with the obvious PCL implementations of the same steps:
 //  - Flatland: decomposition into cells, local model (per-cell RMSAC + hull) and the full
 //    update (merge, refinement, labels, points);
+//  - PCL decomposition: pcl::transformPointCloud of the stride grid's pixels, then
+//    pcl::octree::OctreePointCloudPointVector with cell-sized leaves (PCL centres its grid on
+//    the points' box, so they are not the map's cells: the same work on a shifted grid),
+//    beside our decomposition of those pixels alone;
 //  - PCL per cell: pcl::RandomizedMEstimatorSampleConsensus + pcl::ProjectInliers +
 //    pcl::ConvexHull on the same cells;
 //  - PCL organized multi-plane segmentation (integral-image normals +
 //    pcl::OrganizedMultiPlaneSegmentation) on the whole organized cloud.
 #include <benchmark/benchmark.h>
+#include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/filters/project_inliers.h>
+#include <pcl/octree/octree_pointcloud_pointvector.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/rmsac.h>
@@ -61,18 +67,65 @@ const std::vector<KeyframeData>& keyframes() {
   return data;
 }
 
-// The keyframe's points transformed, subsampled and grouped by cell, as the full update does.
-void BM_FlatlandDecomposition(benchmark::State& state) {
+// The keyframe's points transformed, subsampled and grouped by cell: as the full update does
+// (with colours, sparse cells' extra pixels), or only the stride grid's pixels without colours,
+// the work of the PCL peer below.
+void decompositionBenchmark(benchmark::State& state, bool grid_only) {
   const auto& kfs = keyframes();
-  size_t i = 0, points = 0;
+  MappingConfig grid_config = config();
+  grid_config.densify_below_points = 0;
+  grid_config.thin_above_points = 0;
+  size_t i = 0, points = 0, cells = 0;
   for (auto _ : state) {
     const KeyframeData& kf = kfs[i % kfs.size()];
-    const CellDecomposition d = decomposeKeyframe(
-        Keyframe{i, kf.T_W_C, kf.cloud.points_C, kf.cloud.colors, kf.cloud.width}, config());
+    const std::span<const Rgb8> colors = grid_only ? std::span<const Rgb8>{} : kf.cloud.colors;
+    const CellDecomposition d =
+        decomposeKeyframe(Keyframe{i, kf.T_W_C, kf.cloud.points_C, colors, kf.cloud.width},
+                          grid_only ? grid_config : config());
     points += d.points_W.size();
+    cells += d.cells.size();
     ++i;
   }
   state.counters["points_per_keyframe"] = static_cast<double>(points) / state.iterations();
+  state.counters["cells_per_keyframe"] = static_cast<double>(cells) / state.iterations();
+}
+void BM_FlatlandDecomposition(benchmark::State& state) { decompositionBenchmark(state, false); }
+void BM_FlatlandDecompositionGridOnly(benchmark::State& state) {
+  decompositionBenchmark(state, true);
+}
+
+// The PCL peer of the grid-only decomposition: the stride grid's pixels within range.
+void BM_PclTransformOctreeCells(benchmark::State& state) {
+  const auto& kfs = keyframes();
+  const double size_m = config().cell_size_m;
+  const auto stride = static_cast<size_t>(config().point_stride);
+  const auto max_range2 = static_cast<float>(config().max_range_m * config().max_range_m);
+  size_t i = 0, points = 0, cells = 0;
+  pcl::Indices indices;
+  for (auto _ : state) {
+    const KeyframeData& kf = kfs[i++ % kfs.size()];
+    const size_t width = kf.cloud.width, rows = kf.cloud.points_C.size() / width;
+    pcl::PointCloud<pcl::PointXYZ> grid_C;
+    for (size_t row = 0; row < rows; row += stride) {
+      for (size_t col = 0; col < width; col += stride) {
+        const Eigen::Vector3f& p = kf.cloud.points_C[row * width + col];
+        if (p.squaredNorm() <= max_range2) grid_C.push_back({p.x(), p.y(), p.z()});
+      }
+    }
+    auto grid_W = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    pcl::transformPointCloud(grid_C, *grid_W, kf.T_W_C.matrix().cast<float>());
+    pcl::octree::OctreePointCloudPointVector<pcl::PointXYZ> octree(size_m);
+    octree.setInputCloud(grid_W);
+    octree.addPointsFromInputCloud();
+    for (auto leaf = octree.leaf_depth_begin(); leaf != octree.leaf_depth_end(); ++leaf) {
+      indices.clear();
+      leaf.getLeafContainer().getPointIndices(indices);
+      points += indices.size();
+      ++cells;
+    }
+  }
+  state.counters["points_per_keyframe"] = static_cast<double>(points) / state.iterations();
+  state.counters["cells_per_keyframe"] = static_cast<double>(cells) / state.iterations();
 }
 
 void BM_FlatlandLocalModel(benchmark::State& state) {
@@ -175,12 +228,14 @@ void BM_FlatlandFullUpdate(benchmark::State& state) {
 }
 
 BENCHMARK(BM_FlatlandDecomposition)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FlatlandDecompositionGridOnly)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PclTransformOctreeCells)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FlatlandLocalModel)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclPerCellRmsacHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclOrganizedMultiPlane)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FlatlandFullUpdate)->Unit(benchmark::kMillisecond)->Iterations(40);
 
-// Prints each benchmark's time and its ratio to the Flatland local model.
+// Prints each benchmark's time and its ratio to the Flatland step it stands beside.
 class RatioReporter : public benchmark::ConsoleReporter {
  public:
   void ReportRuns(const std::vector<Run>& runs) override {
@@ -190,15 +245,23 @@ class RatioReporter : public benchmark::ConsoleReporter {
     for (const auto& run : runs) {
       const bool aggregate = run.run_type == Run::RT_Aggregate;
       if (aggregate && run.aggregate_name != "median") continue;
-      times_[run.run_name.str()] = run.GetAdjustedRealTime();
+      times_[run.run_name.function_name] = run.GetAdjustedRealTime();
     }
   }
   void Finalize() override {
     ConsoleReporter::Finalize();
-    const double ours = times_["BM_FlatlandLocalModel"];
-    std::printf("\n| per keyframe | ms | ratio to Flatland local model |\n|---|---|---|\n");
-    for (const auto& [name, ms] : times_)
-      std::printf("| %s | %.2f | %.2f |\n", name.c_str(), ms, ms / ours);
+    const std::map<std::string, std::string> flatland_step = {
+        {"BM_PclTransformOctreeCells", "BM_FlatlandDecompositionGridOnly"},
+        {"BM_PclPerCellRmsacHull", "BM_FlatlandLocalModel"},
+        {"BM_PclOrganizedMultiPlane", "BM_FlatlandLocalModel"},
+        {"BM_FlatlandFullUpdate", "BM_FlatlandLocalModel"}};
+    std::printf("\n| per keyframe | ms | ratio | to |\n|---|---|---|---|\n");
+    for (const auto& [name, ms] : times_) {
+      const auto step = flatland_step.find(name);
+      const std::string& to = step == flatland_step.end() ? name : step->second;
+      if (times_.count(to) == 0) continue;  // filtered out
+      std::printf("| %s | %.2f | %.2f | %s |\n", name.c_str(), ms, ms / times_[to], to.c_str());
+    }
     std::printf("(JFR 2009 reports about 250 ms per map update)\n");
   }
 
