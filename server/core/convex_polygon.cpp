@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <limits>
+#include <utility>
 
 namespace flatland {
 namespace {
@@ -161,9 +162,13 @@ void ConvexPolygon::liftVertices() {
   centroid_ = toWorld(o + sum / fan_twice_area);
 }
 
-ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const {
-  ConvexPolygon out = *this;
-  auto& v = out.vertices_2d_;
+ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const& {
+  return ConvexPolygon(*this).simplified(tolerance_m);
+}
+
+ConvexPolygon ConvexPolygon::simplified(double tolerance_m) && {
+  auto& v = vertices_2d_;
+  const size_t vertex_count = v.size();
   // Distance of vertex i from the chord of its neighbours: what dropping it cuts off.
   auto cut = [&v](size_t i) {
     const size_t n = v.size();
@@ -188,8 +193,8 @@ ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const {
     cuts[before] = cut(before);
     cuts[after] = cut(after);
   }
-  out.liftVertices();
-  return out;
+  if (v.size() < vertex_count) liftVertices();
+  return std::move(*this);
 }
 
 double ConvexPolygon::perimeter() const {

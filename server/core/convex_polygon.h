@@ -43,7 +43,9 @@ class ConvexPolygon {
   // Drops, smallest first, the vertices that lie closer than `tolerance_m` to the chord of
   // their neighbours (keeping at least 3): the result stays convex, lies inside this polygon
   // and within `tolerance_m` of its outline. Hulls of dense inliers carry many such vertices.
-  ConvexPolygon simplified(double tolerance_m) const;
+  // On a polygon about to be dropped (std::move), it reuses its vertex arrays.
+  ConvexPolygon simplified(double tolerance_m) const&;
+  ConvexPolygon simplified(double tolerance_m) &&;
 
   double area() const { return area_; }
   double perimeter() const;

@@ -93,7 +93,7 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
       for (uint32_t i : fit.inliers) support += weights.empty() ? 1 : weights[i];
       auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), points, fit.inliers);
       if (polygon.ok()) {
-        out.push_back({cells.cells[c], polygon->simplified(config_.hull_tolerance_m),
+        out.push_back({cells.cells[c], std::move(*polygon).simplified(config_.hull_tolerance_m),
                        std::max<int64_t>(support, 1)});
       }
       if (k + 1 == config_.n_poly) break;

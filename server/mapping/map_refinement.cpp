@@ -128,7 +128,7 @@ std::vector<MapPolygon> PolygonMap::refinedPolygons() const {
       if (auto plane = Plane::fit(vertices, weights); plane.ok()) {
         auto hull = ConvexPolygon::fromPoints(
             plane->orientedTowards(members[0]->polygon.plane().normal()), vertices);
-        if (hull.ok()) super = hull->simplified(config_.hull_tolerance_m);
+        if (hull.ok()) super = std::move(*hull).simplified(config_.hull_tolerance_m);
       }
     }
     if (!super) {

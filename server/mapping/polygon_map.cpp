@@ -24,7 +24,7 @@ std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t sup
   if (!plane.ok()) return std::nullopt;
   auto merged = ConvexPolygon::fromPoints(plane->orientedTowards(a.plane().normal()), vertices);
   if (!merged.ok()) return std::nullopt;
-  return merged->simplified(hull_tolerance_m);
+  return std::move(*merged).simplified(hull_tolerance_m);
 }
 
 }  // namespace
