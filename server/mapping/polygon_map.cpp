@@ -265,9 +265,11 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   };
   // The keyframe's points per surfel of a cell, summed, then folded into the running means:
   // the mean that adding them one at a time gives, with a division per surfel, not per point.
+  // Scalars, not Eigen 3-vectors, which the compiler shuffles through SSE registers point by
+  // point; colours in integers (exact, as the float sums were: under 2^24).
   struct Sum {
-    Eigen::Vector3f position_W = Eigen::Vector3f::Zero();
-    Eigen::Vector3f color = Eigen::Vector3f::Zero();
+    float x = 0, y = 0, z = 0;
+    uint32_t r = 0, g = 0, b = 0;
     uint32_t count = 0;
   };
   std::vector<Sum> sums;  // per surfel of the cell
@@ -298,8 +300,8 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
         sums.emplace_back();
       }
       Sum& sum = sums[slot[index]];
-      sum.position_W += p;
-      if (colored) sum.color += Eigen::Vector3f(d.colors[i].r, d.colors[i].g, d.colors[i].b);
+      sum.x += p.x(), sum.y += p.y(), sum.z += p.z();
+      if (colored) sum.r += d.colors[i].r, sum.g += d.colors[i].g, sum.b += d.colors[i].b;
       ++sum.count;
     }
     Eigen::Vector3f normal = Eigen::Vector3f::Zero();
@@ -307,14 +309,19 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
       normal = cell.polygons.front().polygon.plane().normal().cast<float>();
     bool changed = false;
     for (size_t s = 0; s < sums.size(); ++s) {
-      if (sums[s].count == 0) continue;
+      const Sum& sum = sums[s];
+      if (sum.count == 0) continue;
       // Running means: revisits refine the surfel instead of adding a duplicate.
       Surfel& surfel = cell.surfels[s];
-      const auto added = static_cast<float>(sums[s].count);
-      surfel.count += sums[s].count;
+      const auto added = static_cast<float>(sum.count);
+      surfel.count += sum.count;
       const float w = 1.0f / static_cast<float>(surfel.count);
-      surfel.position_W += w * (sums[s].position_W - added * surfel.position_W);
-      if (colored) surfel.color += w * (sums[s].color - added * surfel.color);
+      surfel.position_W += w * (Eigen::Vector3f(sum.x, sum.y, sum.z) - added * surfel.position_W);
+      if (colored) {
+        const Eigen::Vector3f color_sum(static_cast<float>(sum.r), static_cast<float>(sum.g),
+                                        static_cast<float>(sum.b));
+        surfel.color += w * (color_sum - added * surfel.color);
+      }
       surfel.normal_W = normal;
       changed = true;
     }
