@@ -101,6 +101,68 @@ std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points) {
   return hull;
 }
 
+std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> points,
+                                               double max_error_m) {
+  std::vector<Eigen::Vector2d>& p = points;
+  auto finite = [](const Eigen::Vector2d& q) {
+    return std::isfinite(q.x()) && std::isfinite(q.y());
+  };
+  if (!std::all_of(p.begin(), p.end(), finite)) {
+    p.erase(std::remove_if(p.begin(), p.end(), [&](const auto& q) { return !finite(q); }), p.end());
+  }
+  if (!(max_error_m > 0) || p.size() < 16) return convexHull2d(std::move(points));
+  double x_min = p[0].x(), x_max = p[0].x();
+  for (const Eigen::Vector2d& q : p) x_min = std::min(x_min, q.x()), x_max = std::max(x_max, q.x());
+  const double width = x_max - x_min;
+  if (!(width > 0)) return convexHull2d(std::move(points));  // all on one vertical line
+  const size_t strips =
+      std::clamp<size_t>(static_cast<size_t>(std::ceil(width / max_error_m)), 1, p.size());
+  const double strips_per_m = static_cast<double>(strips) / width;
+  // Each strip's lowest and highest point, and (the chains' ends) the lowest and highest of
+  // the leftmost points and of the rightmost.
+  struct Extremes {
+    double low_y = std::numeric_limits<double>::infinity(), high_y = -low_y;
+    uint32_t low = 0, high = 0;
+    void add(double y, uint32_t i) {
+      if (y < low_y) low_y = y, low = i;
+      if (y > high_y) high_y = y, high = i;
+    }
+  };
+  std::vector<Extremes> strip(strips);
+  Extremes left, right;
+  for (uint32_t i = 0; i < p.size(); ++i) {
+    const double x = p[i].x(), y = p[i].y();
+    strip[std::min(strips - 1, static_cast<size_t>((x - x_min) * strips_per_m))].add(y, i);
+    if (x == x_min) left.add(y, i);
+    if (x == x_max) right.add(y, i);
+  }
+  // The lower chain left to right, then the upper chain right to left; a point that does not
+  // turn left is dropped, as in convexHull2d (the candidates are already in x order).
+  std::vector<Eigen::Vector2d> hull;
+  hull.reserve(2 * strips + 4);
+  auto chain = [&](uint32_t first, bool upper, uint32_t last) {
+    const size_t base = hull.size();
+    auto push = [&](const Eigen::Vector2d& q) {
+      while (hull.size() >= base + 2 && cross(hull[hull.size() - 2], hull.back(), q) <= 0)
+        hull.pop_back();
+      if (hull.size() == base || hull.back() != q) hull.push_back(q);
+    };
+    push(p[first]);
+    for (size_t k = 0; k < strips; ++k) {
+      const Extremes& e = strip[upper ? strips - 1 - k : k];
+      if (e.low_y <= e.high_y) push(p[upper ? e.high : e.low]);  // else empty
+    }
+    push(p[last]);
+  };
+  // Each chain ends where the other begins unless the leftmost or rightmost points are a
+  // vertical edge.
+  chain(left.low, false, right.low);
+  if (hull.back() == p[right.high]) hull.pop_back();
+  chain(right.high, true, left.high);
+  if (hull.size() > 1 && hull.back() == hull.front()) hull.pop_back();
+  return hull;
+}
+
 ConvexPolygon::ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d)
     : plane_(plane), vertices_2d_(std::move(vertices_2d)) {
   planeBasis(plane_.normal(), u_, v_);
@@ -117,18 +179,20 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
 
 StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
                                                   std::span<const Eigen::Vector3f> points,
-                                                  std::span<const uint32_t> indices) {
+                                                  std::span<const uint32_t> indices,
+                                                  double max_hull_error_m) {
   ConvexPolygon polygon(plane, {});
   std::vector<Eigen::Vector2d> projected(indices.size());
   for (size_t i = 0; i < indices.size(); ++i) {
     projected[i] = polygon.toPlane(points[indices[i]].cast<double>());
   }
-  return withHullOf(std::move(polygon), std::move(projected));
+  return withHullOf(std::move(polygon), std::move(projected), max_hull_error_m);
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::withHullOf(ConvexPolygon polygon,
-                                                  std::vector<Eigen::Vector2d> points_2d) {
-  polygon.vertices_2d_ = convexHull2d(std::move(points_2d));
+                                                  std::vector<Eigen::Vector2d> points_2d,
+                                                  double max_hull_error_m) {
+  polygon.vertices_2d_ = approximateHull2d(std::move(points_2d), max_hull_error_m);
   if (polygon.vertices_2d_.size() < 3) {
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
                            std::to_string(polygon.vertices_2d_.size()));

@@ -18,16 +18,26 @@ namespace flatland {
 // on the boundary are removed. Returns the hull CCW; fewer than 3 points when degenerate.
 std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points);
 
+// The convex hull to within `max_error_m`, in linear time (Bentley, Faust and Preparata
+// 1982): x is cut into strips at most that wide, and the monotone chain runs, in strip order
+// and without a sort, over the lowest and highest point of each strip and the extremes in x.
+// Its vertices are input points, so it lies inside the exact hull, and every point lies
+// within `max_error_m` of it. CCW like convexHull2d; the exact hull when max_error_m <= 0.
+std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> points,
+                                               double max_error_m);
+
 class ConvexPolygon {
  public:
   // Projects `points` onto `plane` and takes their convex hull. Fails with InvalidArgument
   // when fewer than 3 non-collinear finite points remain (the hull would have no area).
   static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
                                             std::span<const Eigen::Vector3d> points);
-  // The same for the points of `points` at `indices` (a fit's inliers, without copying them).
+  // The same for the points of `points` at `indices` (a fit's inliers, without copying them),
+  // with the hull traced to within `max_hull_error_m` (approximateHull2d; 0: exact).
   static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
                                             std::span<const Eigen::Vector3f> points,
-                                            std::span<const uint32_t> indices);
+                                            std::span<const uint32_t> indices,
+                                            double max_hull_error_m = 0);
 
   const Plane& plane() const { return plane_; }
   const std::vector<Eigen::Vector2d>& vertices2d() const { return vertices_2d_; }
@@ -59,9 +69,11 @@ class ConvexPolygon {
 
  private:
   ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d);
-  // `polygon` (plane and basis set) with the convex hull of `points_2d` as its outline.
+  // `polygon` (plane and basis set) with the convex hull of `points_2d`, to within
+  // `max_hull_error_m`, as its outline.
   static StatusOr<ConvexPolygon> withHullOf(ConvexPolygon polygon,
-                                            std::vector<Eigen::Vector2d> points_2d);
+                                            std::vector<Eigen::Vector2d> points_2d,
+                                            double max_hull_error_m = 0);
   void liftVertices();  // vertices_3d_, area_ and centroid_ from vertices_2d_
 
   Plane plane_;

@@ -71,6 +71,63 @@ TEST(ConvexHullTest, ManyPointsGiveTheExactHullIncludingBoundaryPoints) {
   }
 }
 
+// The strip hull: a convex polygon of input points inside the exact hull, within the error
+// bound of every point; on a grid (vertical left and right edges) exactly its corners.
+TEST(ConvexHullTest, ApproximateHullIsWithinItsBoundOfEveryPoint) {
+  std::vector<Eigen::Vector2d> grid;
+  for (int i = 0; i <= 12; ++i)
+    for (int j = 0; j <= 7; ++j) grid.emplace_back(0.01 * i, 0.01 * j);
+  const std::vector<Eigen::Vector2d> corners = {{0, 0}, {0.12, 0}, {0.12, 0.07}, {0, 0.07}};
+  EXPECT_EQ(approximateHull2d(grid, 0.005), corners);
+
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 0.004);
+  std::uniform_real_distribution<double> uniform(-0.06, 0.06);
+  constexpr double kMaxErrorM = 0.0025;
+  for (int trial = 0; trial < 50; ++trial) {
+    const Eigen::Rotation2Dd R(0.1 * trial);
+    const Eigen::Vector2d shift(10.0 * trial, -3.5);
+    std::vector<Eigen::Vector2d> pts;
+    for (int k = 0; k < 150; ++k) {
+      const Eigen::Vector2d q(uniform(rng), 0.5 * uniform(rng) + noise(rng));
+      pts.push_back(shift + R * q);
+    }
+    pts.emplace_back(std::nan(""), 0);
+    EXPECT_EQ(approximateHull2d(pts, 0), convexHull2d(pts));
+    const auto exact = convexHull2d(pts);
+    const auto hull = approximateHull2d(pts, kMaxErrorM);
+    ASSERT_GE(hull.size(), 3u);
+    const size_t n = hull.size();
+    double twice_area = 0, twice_exact_area = 0, exact_perimeter = 0;
+    for (size_t i = 0; i < n; ++i) {
+      EXPECT_NE(std::find(pts.begin(), pts.end(), hull[i]), pts.end()) << "not an input point";
+      const Eigen::Vector2d e = hull[(i + 1) % n] - hull[i];
+      const Eigen::Vector2d f = hull[(i + 2) % n] - hull[(i + 1) % n];
+      EXPECT_GT(e.x() * f.y() - e.y() * f.x(), 0) << "not strictly convex at " << i;
+      twice_area += hull[i].x() * hull[(i + 1) % n].y() - hull[(i + 1) % n].x() * hull[i].y();
+    }
+    for (size_t i = 0, m = exact.size(); i < m; ++i) {
+      const Eigen::Vector2d& a = exact[i];
+      const Eigen::Vector2d& b = exact[(i + 1) % m];
+      twice_exact_area += a.x() * b.y() - b.x() * a.y();
+      exact_perimeter += (b - a).norm();
+    }
+    // Every point within the bound of each edge's inner side (so of the polygon).
+    for (const auto& q : pts) {
+      if (!q.allFinite()) continue;
+      double outside_m = 0;
+      for (size_t i = 0; i < n; ++i) {
+        const Eigen::Vector2d e = hull[(i + 1) % n] - hull[i];
+        const Eigen::Vector2d d = q - hull[i];
+        outside_m = std::max(outside_m, -(e.x() * d.y() - e.y() * d.x()) / e.norm());
+      }
+      ASSERT_LE(outside_m, kMaxErrorM) << "trial " << trial;
+    }
+    EXPECT_LE(twice_area, twice_exact_area + 1e-12);
+    EXPECT_GE(0.5 * twice_area, 0.5 * twice_exact_area - kMaxErrorM * exact_perimeter);
+  }
+}
+
 TEST(ConvexPolygonTest, SquareMeasures) {
   const auto poly = ConvexPolygon::fromPoints(kGround, squareWithInterior(2.0, 0.3));
   ASSERT_TRUE(poly.ok());
