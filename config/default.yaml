@@ -103,8 +103,8 @@ mapping:                          # JFR 2009 section 5, IROS 2008 section 3
   rmsac_inlier_m: 0.02            # Algorithm 1 inlier distance (value: Flatland)
   rmsac_pretest: true             # T(d,d) pre-test, Chum and Matas 2002 (JFR 2009 section 5.2)
   min_polygon_width_m: 0.01       # slivers (nearly collinear inliers) give no polygon (Flatland)
-  hull_tolerance_m: 0.005         # a cell's inlier hull is traced to half this (strips: Bentley, Faust
-                                  # and Preparata 1982), then its vertices within this of their
+  hull_tolerance_m: 0.005         # a cell's inlier hull is traced to this (strips: Bentley, Faust and
+                                  # Preparata 1982), then its vertices within this of their
                                   # neighbours' chord are dropped (Flatland)
   merge_angle_deg: 15.0           # similar polygons: normals within 15 deg (JFR 2009 section 5.3)
   merge_distance_m: 0.02          # ... and polygon distance under 2 cm (JFR 2009 section 5.3)

@@ -91,9 +91,9 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
       if (fit.minor_spread_m < config_.min_polygon_width_m) break;  // a sliver: plane undetermined
       int64_t support = 0;
       for (uint32_t i : fit.inliers) support += weights.empty() ? 1 : weights[i];
-      // The hull traced to within half the simplification tolerance, in linear time.
+      // The hull traced to within the simplification's tolerance, in linear time.
       auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), points, fit.inliers,
-                                               0.5 * config_.hull_tolerance_m);
+                                               config_.hull_tolerance_m);
       if (polygon.ok()) {
         out.push_back({cells.cells[c], std::move(*polygon).simplified(config_.hull_tolerance_m),
                        std::max<int64_t>(support, 1)});

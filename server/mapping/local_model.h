@@ -1,7 +1,7 @@
 // The local model of one keyframe (JFR 2009 Algorithm 1): its registered points decomposed
 // into grid cells of `cell_size_m` (the one global grid of W), up to `n_poly` planes per cell
-// found with RMSAC, each turned into the convex hull of its projected inliers (traced to half
-// of hull_tolerance_m in linear time, then simplified to hull_tolerance_m).
+// found with RMSAC, each turned into the convex hull of its projected inliers (traced to
+// within hull_tolerance_m in linear time, then simplified to it).
 #pragma once
 
 #include <Eigen/Core>

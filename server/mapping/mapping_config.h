@@ -75,8 +75,8 @@ struct MappingConfig {
   double rmsac_inlier_m = 0.02;       // Algorithm 1: inlier distance
   bool rmsac_pretest = true;          // T(d,d) pre-test (Chum and Matas 2002)
   double min_polygon_width_m = 0.01;  // inlier spread across a polygon's short axis
-  double hull_tolerance_m = 0.005;    // inlier hulls traced to half this, then vertices this
-                                      // close to a chord dropped
+  double hull_tolerance_m = 0.005;    // inlier hulls traced to this, then vertices this close
+                                      // to a chord dropped
   double merge_angle_deg = 15.0;      // section 5.3
   double merge_distance_m = 0.02;     // section 5.3
   bool refine_remove_lone = true;     // section 5.3
