@@ -27,13 +27,17 @@ double absLinearIntegral(double d0, double d1, double length) {
   return length * 0.5 * (d0 * d0 + d1 * d1) / sum;
 }
 
+void dropNonFinite(std::vector<Eigen::Vector2d>& p) {
+  p.erase(std::remove_if(p.begin(), p.end(), [](const auto& q) { return !q.allFinite(); }),
+          p.end());
+}
+
 // The points a hull can have as vertices: all but those strictly inside the polygon of the
 // extreme points in eight directions (Akl and Toussaint 1978). A plane patch's inliers are
 // mostly interior, so the sort that follows gets a few dozen points instead of hundreds.
 // Filters `p` in place.
 std::vector<Eigen::Vector2d> hullCandidates(std::vector<Eigen::Vector2d> p) {
-  p.erase(std::remove_if(p.begin(), p.end(), [](const auto& q) { return !q.allFinite(); }),
-          p.end());
+  dropNonFinite(p);
   if (p.size() < 16) return p;
   // Extremes along x, y, x + y and x - y, counter-clockwise from +x: the order they follow
   // round the hull.
@@ -103,14 +107,10 @@ std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points) {
 
 std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> points,
                                                double max_error_m) {
+  if (!(max_error_m > 0)) return convexHull2d(std::move(points));
   std::vector<Eigen::Vector2d>& p = points;
-  auto finite = [](const Eigen::Vector2d& q) {
-    return std::isfinite(q.x()) && std::isfinite(q.y());
-  };
-  if (!std::all_of(p.begin(), p.end(), finite)) {
-    p.erase(std::remove_if(p.begin(), p.end(), [&](const auto& q) { return !finite(q); }), p.end());
-  }
-  if (!(max_error_m > 0) || p.size() < 16) return convexHull2d(std::move(points));
+  dropNonFinite(p);
+  if (p.size() < 16) return convexHull2d(std::move(points));
   double x_min = p[0].x(), x_max = p[0].x();
   for (const Eigen::Vector2d& q : p) x_min = std::min(x_min, q.x()), x_max = std::max(x_max, q.x());
   const double width = x_max - x_min;

@@ -93,25 +93,24 @@ TEST(ConvexHullTest, ApproximateHullIsWithinItsBoundOfEveryPoint) {
       pts.push_back(shift + R * q);
     }
     pts.emplace_back(std::nan(""), 0);
-    EXPECT_EQ(approximateHull2d(pts, 0), convexHull2d(pts));
     const auto exact = convexHull2d(pts);
+    EXPECT_EQ(approximateHull2d(pts, 0), exact);
     const auto hull = approximateHull2d(pts, kMaxErrorM);
     ASSERT_GE(hull.size(), 3u);
     const size_t n = hull.size();
-    double twice_area = 0, twice_exact_area = 0, exact_perimeter = 0;
     for (size_t i = 0; i < n; ++i) {
       EXPECT_NE(std::find(pts.begin(), pts.end(), hull[i]), pts.end()) << "not an input point";
       const Eigen::Vector2d e = hull[(i + 1) % n] - hull[i];
       const Eigen::Vector2d f = hull[(i + 2) % n] - hull[(i + 1) % n];
       EXPECT_GT(e.x() * f.y() - e.y() * f.x(), 0) << "not strictly convex at " << i;
-      twice_area += hull[i].x() * hull[(i + 1) % n].y() - hull[(i + 1) % n].x() * hull[i].y();
     }
-    for (size_t i = 0, m = exact.size(); i < m; ++i) {
-      const Eigen::Vector2d& a = exact[i];
-      const Eigen::Vector2d& b = exact[(i + 1) % m];
-      twice_exact_area += a.x() * b.y() - b.x() * a.y();
-      exact_perimeter += (b - a).norm();
-    }
+    // Areas and perimeter through ConvexPolygon, on the ground plane (x, y as they are).
+    auto polygon = [](const std::vector<Eigen::Vector2d>& outline) {
+      std::vector<Eigen::Vector3d> corners;
+      for (const auto& v : outline) corners.emplace_back(v.x(), v.y(), 0);
+      return ConvexPolygon::fromPoints(kGround, corners).value();
+    };
+    const ConvexPolygon exact_polygon = polygon(exact), approximate_polygon = polygon(hull);
     // Every point within the bound of each edge's inner side (so of the polygon).
     for (const auto& q : pts) {
       if (!q.allFinite()) continue;
@@ -123,8 +122,9 @@ TEST(ConvexHullTest, ApproximateHullIsWithinItsBoundOfEveryPoint) {
       }
       ASSERT_LE(outside_m, kMaxErrorM) << "trial " << trial;
     }
-    EXPECT_LE(twice_area, twice_exact_area + 1e-12);
-    EXPECT_GE(0.5 * twice_area, 0.5 * twice_exact_area - kMaxErrorM * exact_perimeter);
+    EXPECT_LE(approximate_polygon.area(), exact_polygon.area() + 1e-12);
+    EXPECT_GE(approximate_polygon.area(),
+              exact_polygon.area() - kMaxErrorM * exact_polygon.perimeter());
   }
 }
 
