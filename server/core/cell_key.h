@@ -47,7 +47,13 @@ struct CellKey {
                           static_cast<int>(y >= kLow) & static_cast<int>(y < kHigh) &
                           static_cast<int>(z >= kLow) & static_cast<int>(z < kHigh);
     if (!in_range) return kNoCell;
-    return CellKey{floorInIntRange(x), floorInIntRange(y), floorInIntRange(z)}.packed();
+    return packedOfScaledInRange(point_in_cells);
+  }
+  // packedOfScaled() of a point known to be finite and in packable range: no tests.
+  static uint64_t packedOfScaledInRange(const Eigen::Vector3d& point_in_cells) {
+    return CellKey{floorInIntRange(point_in_cells.x()), floorInIntRange(point_in_cells.y()),
+                   floorInIntRange(point_in_cells.z())}
+        .packed();
   }
 
   // 21 bits per axis, offset to be non-negative; ordering is z-major, then y, then x.

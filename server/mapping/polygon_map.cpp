@@ -27,6 +27,40 @@ std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t sup
   return std::move(*merged).simplified(hull_tolerance_m);
 }
 
+// Where a keyframe's points go: into W, and into the cell holding them. Inline and call-free,
+// so a loop over many points keeps the rotation, translation and scale in registers.
+class PixelLocator {
+ public:
+  PixelLocator(const Pose& T_W_C, const MappingConfig& config)
+      : R_W_C_(T_W_C.rotationMatrix().cast<float>()),
+        t_W_C_(T_W_C.translation().cast<float>()),
+        max_range2_(static_cast<float>(config.max_range_m * config.max_range_m)),
+        cells_per_m_(1.0 / config.cell_size_m) {
+    // Every point within range is in packable range when the camera's reach is, with a cell
+    // to spare for float rounding: then no point needs the test.
+    const Eigen::Array3d reach_cells =
+        (T_W_C.translation().array().abs() + config.max_range_m) * cells_per_m_;
+    reach_packable_ = (reach_cells < CellKey::kMaxAbsCoordinate - 1).all();
+  }
+  // The packed key of the point's cell, with the point in W; kNoCell when it is beyond range
+  // or not finite, or its cell out of packable range.
+  uint64_t keyOf(const Eigen::Vector3f& p_C, Eigen::Vector3f& p_W) const {
+    p_W = R_W_C_ * p_C + t_W_C_;
+    // Also false when a coordinate is NaN or infinite.
+    if (!(p_C.squaredNorm() <= max_range2_)) return kNoCell;
+    const Eigen::Vector3d p_cells = p_W.cast<double>() * cells_per_m_;
+    return reach_packable_ ? CellKey::packedOfScaledInRange(p_cells)
+                           : CellKey::packedOfScaled(p_cells);
+  }
+
+ private:
+  Eigen::Matrix3f R_W_C_;
+  Eigen::Vector3f t_W_C_;
+  float max_range2_;
+  double cells_per_m_;
+  bool reach_packable_;  // every point within range is in packable range
+};
+
 }  // namespace
 
 PolygonMap::PolygonMap(const MappingConfig& config)
@@ -55,10 +89,7 @@ void PolygonMap::touch(const CellKey& key, MapCell& cell) {
 }
 
 CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfig& config) {
-  const Eigen::Matrix3f R = keyframe.T_W_C.rotationMatrix().cast<float>();
-  const Eigen::Vector3f t = keyframe.T_W_C.translation().cast<float>();
-  const float max_range2 = static_cast<float>(config.max_range_m * config.max_range_m);
-  const double cells_per_m = 1.0 / config.cell_size_m;
+  const PixelLocator locator(keyframe.T_W_C, config);
   const bool colored = keyframe.colors.size() == keyframe.points_C.size();
   // Organized clouds are subsampled on their pixel grid; unorganized ones are taken whole.
   const bool organized = keyframe.width > 0 && keyframe.points_C.size() % keyframe.width == 0;
@@ -69,17 +100,6 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const bool thin = organized && config.thin_above_points > 0;
   const size_t grid_cols = (width + stride - 1) / stride;
   const size_t grid_rows = (rows + stride - 1) / stride;
-
-  CellNumbering numbering(grid_rows * grid_cols / 16);
-  // The pixel's point in W and its cell's number, -1 when unusable.
-  auto locate = [&](size_t pixel, Eigen::Vector3f& p_W) {
-    const Eigen::Vector3f& p_C = keyframe.points_C[pixel];
-    // Also false when a coordinate is NaN or infinite.
-    if (!(p_C.squaredNorm() <= max_range2)) return -1;
-    p_W = R * p_C + t;
-    const uint64_t key = packedCellOf(p_W, cells_per_m);
-    return key == kNoCell ? -1 : numbering.numberOf(key);
-  };
   // Grid pixel g is on grid row g / grid_cols and column g % grid_cols; the loops keep both
   // rather than divide.
   auto grid_pixel = [&](size_t grid_row, size_t grid_col) {
@@ -89,14 +109,23 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
     return grid_row % 2 == 0 && grid_col % 2 == 0;
   };
 
-  // The grid's points, their cells, and per cell the grid's points and (when thinning) those on
-  // every other grid row and column.
+  // The grid's points in W and their cells' keys.
   std::vector<Eigen::Vector3f> grid_point_W(grid_rows * grid_cols);
+  std::vector<uint64_t> grid_key(grid_rows * grid_cols);
+  for (size_t grid_row = 0, g = 0; grid_row < grid_rows; ++grid_row) {
+    for (size_t grid_col = 0; grid_col < grid_cols; ++grid_col, ++g) {
+      grid_key[g] =
+          locator.keyOf(keyframe.points_C[grid_pixel(grid_row, grid_col)], grid_point_W[g]);
+    }
+  }
+  // Their cells' numbers (-1: unusable), and per cell the grid's points and (when thinning)
+  // those on every other grid row and column.
+  CellNumbering numbering(grid_rows * grid_cols / 16);
   std::vector<int32_t> grid_cell(grid_rows * grid_cols);
   std::vector<uint32_t> grid_count, even_count;  // per cell number
   for (size_t grid_row = 0, g = 0; grid_row < grid_rows; ++grid_row) {
     for (size_t grid_col = 0; grid_col < grid_cols; ++grid_col, ++g) {
-      const int32_t number = locate(grid_pixel(grid_row, grid_col), grid_point_W[g]);
+      const int32_t number = grid_key[g] == kNoCell ? -1 : numbering.numberOf(grid_key[g]);
       grid_cell[g] = number;
       if (number < 0) continue;
       // Only this pass has numbered cells yet, so a new number is the next one.
@@ -114,28 +143,20 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   enum Block : uint8_t { kGridPixel, kEveryPixel, kThinned };
   std::vector<Block> block(grid_count.size(), kGridPixel);  // per cell number
   std::vector<uint32_t> taken_count(grid_count.size());     // per cell number
-  size_t dense_grid_points = 0;
   for (size_t n = 0; n < grid_count.size(); ++n) {
     if (densify && grid_count[n] < static_cast<uint32_t>(config.densify_below_points)) {
       block[n] = kEveryPixel;
-      dense_grid_points += grid_count[n];
     } else if (thin && grid_count[n] > static_cast<uint32_t>(config.thin_above_points)) {
       block[n] = kThinned;
     }
     taken_count[n] = block[n] == kThinned ? even_count[n] : grid_count[n];
   }
 
-  // The other pixels of sparse cells' blocks, in pixel order (row by row).
+  // The other pixels of sparse cells' blocks, in pixel order (row by row), their points and
+  // cells (-1: unusable).
   std::vector<uint32_t> extra_pixel;
-  std::vector<Eigen::Vector3f> extra_point_W;
-  std::vector<int32_t> extra_cell;
-  // Growing them would copy Eigen vectors one by one.
-  const size_t max_extra = dense_grid_points * (stride * stride - 1);
-  extra_pixel.reserve(max_extra);
-  extra_point_W.reserve(max_extra);
-  extra_cell.reserve(max_extra);
   std::vector<uint32_t> dense_cols;  // of one grid row's sparse cells' blocks
-  for (size_t grid_row = 0; grid_row < grid_rows && dense_grid_points > 0; ++grid_row) {
+  for (size_t grid_row = 0; grid_row < grid_rows && densify; ++grid_row) {
     dense_cols.clear();
     for (size_t grid_col = 0; grid_col < grid_cols; ++grid_col) {
       const int32_t number = grid_cell[grid_row * grid_cols + grid_col];
@@ -146,18 +167,22 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
         const size_t first_col = grid_col * stride;
         for (size_t col = first_col; col < std::min(width, first_col + stride); ++col) {
           if (row == grid_row * stride && col == first_col) continue;  // the grid pixel
-          const size_t pixel = row * width + col;
-          Eigen::Vector3f p_W;
-          const int32_t number = locate(pixel, p_W);
-          if (number < 0) continue;
-          if (static_cast<size_t>(number) == taken_count.size()) taken_count.push_back(0);
-          ++taken_count[number];
-          extra_pixel.push_back(static_cast<uint32_t>(pixel));
-          extra_point_W.push_back(p_W);
-          extra_cell.push_back(number);
+          extra_pixel.push_back(static_cast<uint32_t>(row * width + col));
         }
       }
     }
+  }
+  std::vector<Eigen::Vector3f> extra_point_W(extra_pixel.size());
+  std::vector<uint64_t> extra_key(extra_pixel.size());
+  for (size_t e = 0; e < extra_pixel.size(); ++e)
+    extra_key[e] = locator.keyOf(keyframe.points_C[extra_pixel[e]], extra_point_W[e]);
+  std::vector<int32_t> extra_cell(extra_pixel.size());
+  for (size_t e = 0; e < extra_pixel.size(); ++e) {
+    const int32_t number = extra_key[e] == kNoCell ? -1 : numbering.numberOf(extra_key[e]);
+    extra_cell[e] = number;
+    if (number < 0) continue;
+    if (static_cast<size_t>(number) == taken_count.size()) taken_count.push_back(0);
+    ++taken_count[number];
   }
 
   // Scattered into their cells in pixel order, so that each cell's points keep the order
@@ -166,6 +191,7 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
   const bool weighted = densify || thin;
   std::vector<uint32_t> next_slot = layOutCells(numbering, taken_count, colored, weighted, out);
   auto put = [&](size_t pixel, const Eigen::Vector3f& p_W, int32_t number, uint8_t weight) {
+    if (number < 0) return;
     const uint32_t slot = next_slot[number]++;
     out.points_W[slot] = p_W;
     if (colored) out.colors[slot] = keyframe.colors[pixel];

@@ -132,6 +132,25 @@ TEST(DecomposeTest, SparseCellsGetEveryPixelCountingOnlyTheGrids) {
   EXPECT_EQ(decomposeKeyframe(keyframe, config).points_W.size(), 8u);
 }
 
+// A camera near the edge of the packable range: the points beyond it are dropped, the others
+// keyed as CellKey::fromPoint keys them (the keying skips the range test only when the
+// camera's whole reach is inside).
+TEST(DecomposeTest, PointsBeyondThePackableRangeAreDropped) {
+  MappingConfig config;
+  config.point_stride = 1;
+  const double edge_m = (CellKey::kMaxAbsCoordinate + 1) * config.cell_size_m;
+  std::vector<Eigen::Vector3f> points_C;
+  for (int i = 0; i < 8; ++i) points_C.emplace_back(0.25f * static_cast<float>(i) - 1, 0, 0);
+  const Pose T_W_C(Eigen::Quaterniond::Identity(), Eigen::Vector3d(edge_m - 0.5, 0, 0));
+  const CellDecomposition d = decomposeKeyframe(Keyframe{1, T_W_C, points_C, {}, 8}, config);
+  EXPECT_EQ(d.points_W.size(), 6u);  // x_C 0.5 and 0.75 land beyond the edge
+  for (size_t c = 0; c < d.cells.size(); ++c) {
+    EXPECT_TRUE(d.cells[c].inPackableRange());
+    for (uint32_t i = d.offsets[c]; i < d.offsets[c + 1]; ++i)
+      EXPECT_EQ(CellKey::fromPoint(d.points_W[i].cast<double>(), config.cell_size_m), d.cells[c]);
+  }
+}
+
 TEST(DecomposeTest, DenseCellsKeepEveryOtherGridRowAndColumnEachStandingForFour) {
   const std::vector<Eigen::Vector3f> points_C = nearAndFarHalves(16);
   MappingConfig config;
