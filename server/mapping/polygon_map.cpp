@@ -1,6 +1,7 @@
 #include "mapping/polygon_map.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <unordered_set>
 
@@ -217,7 +218,15 @@ CellDecomposition decomposeKeyframe(const Keyframe& keyframe, const MappingConfi
 UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
   ++version_;
   UpdateStats stats;
+  auto lap = std::chrono::steady_clock::now();
+  auto lap_ms = [&lap] {  // since the last lap
+    const auto now = std::chrono::steady_clock::now();
+    const double ms = std::chrono::duration<double, std::milli>(now - lap).count();
+    lap = now;
+    return ms;
+  };
   const CellDecomposition decomposition = decomposeKeyframe(keyframe, config_);
+  stats.times.decompose_ms = lap_ms();
 
   std::vector<LocalPolygon> local =
       local_builder_.build(decomposition, static_cast<uint32_t>(keyframe.id));
@@ -231,6 +240,7 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
     lp.polygon = std::move(flipped).value();
     return false;
   });
+  stats.times.local_model_ms = lap_ms();
   std::vector<CellKey> updated;
   for (const LocalPolygon& lp : local) updated.push_back(lp.cell);
   // Polygons that stay new get their ids in Z-order of their cells: those a keyframe adds to
@@ -242,9 +252,13 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
     merge(lp.cell,
           MapPolygon{0, std::move(lp.polygon), lp.support, Label::kUnknown, version_, keyframe.id},
           stats);
+  stats.times.merge_ms = lap_ms();
   refine(updated, stats);
+  stats.times.refine_ms = lap_ms();
   addSurfels(decomposition, keyframe.id);
+  stats.times.points_ms = lap_ms();
   relabel(stats);
+  stats.times.labels_ms = lap_ms();
   stats.cells_changed = changedSince(version_ - 1).size();
   if (change_log_.size() > 2 * cells_.size() + 1024) compactChangeLog();
   return stats;

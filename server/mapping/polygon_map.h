@@ -66,10 +66,17 @@ struct StairsFlight {
   double rise_m = 0, run_m = 0;
 };
 
+// Wall time of each step of one update (steady clock), for benchmarks and profiles.
+struct UpdateTimes {
+  double decompose_ms = 0, local_model_ms = 0, merge_ms = 0, refine_ms = 0, points_ms = 0,
+         labels_ms = 0;
+};
+
 struct UpdateStats {
   size_t local_polygons = 0, merged = 0, added = 0, replaced = 0;
   size_t removed_lone = 0, removed_duplicates = 0, relabelled = 0;
   size_t cells_changed = 0;
+  UpdateTimes times;
 };
 
 // The keyframe's points the map uses, in W, grouped by cell: those within max_range_m,

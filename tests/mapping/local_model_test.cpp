@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <random>
 
 #include "mapping/polygon_map.h"
@@ -194,6 +195,29 @@ std::vector<Eigen::Vector3f> floorPatch(double z, double x0, std::mt19937& rng,
     for (double y = 0.005; y < 1; y += 0.01) points.emplace_back(x, y, z + g(rng));
   }
   return points;
+}
+
+// The steps' times are each measured once: together they fit in the update's own time.
+TEST(PolygonMapUnitTest, StepTimesAddUpWithinTheUpdate) {
+  MappingConfig config;
+  config.max_range_m = 100;
+  PolygonMap map(config);
+  std::mt19937 rng(6);
+  const auto floor = floorPatch(0.0, 0, rng);
+  const auto start = std::chrono::steady_clock::now();
+  const UpdateTimes t = map.integrate(Keyframe{1, Pose(), floor, {}, 0}).times;
+  const double update_ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+  const double steps_ms[] = {t.decompose_ms, t.local_model_ms, t.merge_ms,
+                             t.refine_ms,    t.points_ms,      t.labels_ms};
+  double sum_ms = 0;
+  for (const double ms : steps_ms) {
+    EXPECT_GE(ms, 0);
+    sum_ms += ms;
+  }
+  EXPECT_GT(t.decompose_ms, 0);    // 10,000 points
+  EXPECT_GT(t.local_model_ms, 0);  // 100 planes
+  EXPECT_LE(sum_ms, update_ms);
 }
 
 TEST(PolygonMapUnitTest, MergeVersionsAndChangedCells) {
