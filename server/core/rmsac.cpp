@@ -82,6 +82,9 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
   // sums their moments.
   std::vector<float> inside(n);
   double count = 0;
+  auto inlier = [&](size_t i, float nx, float ny, float nz, float offset) {  // 1 or 0
+    return std::abs(nx * x[i] + ny * y[i] + nz * z[i] + offset) < threshold ? 1.0f : 0.0f;
+  };
   Eigen::Vector3d sum_d;
   Eigen::Matrix3d moment;
   auto sweep = [&](const Eigen::Vector3f& normal, float offset) {
@@ -89,8 +92,7 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
     float c = 0, sx = 0, sy = 0, sz = 0, xx = 0, xy = 0, xz = 0, yy = 0, yz = 0, zz = 0;
 #pragma omp simd reduction(+ : c, sx, sy, sz, xx, xy, xz, yy, yz, zz)
     for (size_t i = 0; i < n; ++i) {
-      const float in =
-          std::abs(nx * x[i] + ny * y[i] + nz * z[i] + offset) < threshold ? 1.0f : 0.0f;
+      const float in = inlier(i, nx, ny, nz, offset);
       inside[i] = in;
       const float ix = in * x[i], iy = in * y[i], iz = in * z[i];
       c += in;
@@ -101,6 +103,18 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
     count = c;
     sum_d = Eigen::Vector3d(sx, sy, sz);
     moment << xx, xy, xz, xy, yy, yz, xz, yz, zz;
+  };
+  // The last plane's inliers alone, without the moments no pass will use.
+  auto mark = [&](const Eigen::Vector3f& normal, float offset) {
+    const float nx = normal.x(), ny = normal.y(), nz = normal.z();
+    float c = 0;
+#pragma omp simd reduction(+ : c)
+    for (size_t i = 0; i < n; ++i) {
+      const float in = inlier(i, nx, ny, nz, offset);
+      inside[i] = in;
+      c += in;
+    }
+    count = c;
   };
   sweep(best_normal, best_offset);
   for (int pass = 0; pass < kRefinePasses && count >= 3; ++pass) {
@@ -114,13 +128,20 @@ RmsacResult fitPlaneRmsac(std::span<const Eigen::Vector3f> points, double inlier
     if (normal.dot(normal_before) < 0) normal = -normal;
     best_normal = normal.cast<float>();
     best_offset = static_cast<float>(-normal.dot(mean_d));
+    if (normal.dot(normal_before) > kSettledCos || pass + 1 == kRefinePasses) {
+      mark(best_normal, best_offset);
+      break;
+    }
     sweep(best_normal, best_offset);
-    if (normal.dot(normal_before) > kSettledCos) break;
   }
-  best.inliers.reserve(static_cast<size_t>(count));
+  // Compacted without a branch: inliers and outliers interleave at the plane's edges.
+  best.inliers.resize(n);
+  size_t kept = 0;
   for (uint32_t i = 0; i < n; ++i) {
-    if (inside[i] != 0) best.inliers.push_back(i);
+    best.inliers[kept] = i;
+    kept += inside[i] != 0 ? 1 : 0;
   }
+  best.inliers.resize(kept);
   best.found = best.inliers.size() >= 3;
   best.normal = best_normal.cast<double>();
   best.offset = best_offset - best.normal.dot(origin.cast<double>());
