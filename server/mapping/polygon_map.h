@@ -12,6 +12,7 @@
 #include <memory>
 #include <span>
 #include <unordered_map>
+#include <utility>
 #include <vector>
 
 #include "core/cell_key.h"
@@ -70,6 +71,15 @@ struct StairsFlight {
 struct UpdateTimes {
   double decompose_ms = 0, local_model_ms = 0, merge_ms = 0, refine_ms = 0, points_ms = 0,
          labels_ms = 0;
+  // The steps in order, each with its field's name, for reports that go over all of them.
+  constexpr std::array<std::pair<const char*, double>, 6> steps() const {
+    return {{{"decompose_ms", decompose_ms},
+             {"local_model_ms", local_model_ms},
+             {"merge_ms", merge_ms},
+             {"refine_ms", refine_ms},
+             {"points_ms", points_ms},
+             {"labels_ms", labels_ms}}};
+  }
 };
 
 struct UpdateStats {

@@ -23,6 +23,7 @@
 #include <pcl/segmentation/organized_multi_plane_segmentation.h>
 #include <pcl/surface/convex_hull.h>
 
+#include <array>
 #include <cstdio>
 #include <map>
 
@@ -219,27 +220,21 @@ void BM_FlatlandFullUpdate(benchmark::State& state) {
   const auto& kfs = keyframes();
   PolygonMap map{config()};
   size_t i = 0;
-  UpdateTimes total;  // the steps' times, summed
+  std::array<double, UpdateTimes{}.steps().size()> total_ms{};  // per step, summed
   for (auto _ : state) {
     const KeyframeData& kf = kfs[i % kfs.size()];
     const UpdateTimes t =
         map.integrate(Keyframe{i, kf.T_W_C, kf.cloud.points_C, kf.cloud.colors, kf.cloud.width})
             .times;
-    total.decompose_ms += t.decompose_ms, total.local_model_ms += t.local_model_ms;
-    total.merge_ms += t.merge_ms, total.refine_ms += t.refine_ms;
-    total.points_ms += t.points_ms, total.labels_ms += t.labels_ms;
+    const auto steps = t.steps();
+    for (size_t k = 0; k < steps.size(); ++k) total_ms[k] += steps[k].second;
     ++i;
   }
   state.counters["map_polygons"] = static_cast<double>(map.polygonCount());
   // Each step's mean per keyframe.
-  const auto n = static_cast<double>(state.iterations());
-  for (const auto& [name, ms] : {std::pair{"decompose_ms", total.decompose_ms},
-                                 {"local_model_ms", total.local_model_ms},
-                                 {"merge_ms", total.merge_ms},
-                                 {"refine_ms", total.refine_ms},
-                                 {"points_ms", total.points_ms},
-                                 {"labels_ms", total.labels_ms}})
-    state.counters[name] = ms / n;
+  const auto names = UpdateTimes{}.steps();
+  for (size_t k = 0; k < names.size(); ++k)
+    state.counters[names[k].first] = total_ms[k] / static_cast<double>(state.iterations());
 }
 
 BENCHMARK(BM_FlatlandDecomposition)->Unit(benchmark::kMillisecond);

@@ -208,11 +208,9 @@ TEST(PolygonMapUnitTest, StepTimesAddUpWithinTheUpdate) {
   const UpdateTimes t = map.integrate(Keyframe{1, Pose(), floor, {}, 0}).times;
   const double update_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-  const double steps_ms[] = {t.decompose_ms, t.local_model_ms, t.merge_ms,
-                             t.refine_ms,    t.points_ms,      t.labels_ms};
   double sum_ms = 0;
-  for (const double ms : steps_ms) {
-    EXPECT_GE(ms, 0);
+  for (const auto& [name, ms] : t.steps()) {
+    EXPECT_GE(ms, 0) << name;
     sum_ms += ms;
   }
   EXPECT_GT(t.decompose_ms, 0);    // 10,000 points
