@@ -32,7 +32,7 @@ flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajector
   DEPS flatland::stereo PRIVATE_DEPS flatland::opencv Ceres::ceres)
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp
-          mapping/map_refinement.cpp mapping/map_labels.cpp mapping/label_evaluation.cpp
+          mapping/map_refinement.cpp mapping/label_graph.cpp mapping/label_evaluation.cpp
           mapping/terrain_evaluation.cpp mapping/map_file.cpp mapping/map_repose.cpp
           mapping/map_journal.cpp mapping/internal/stored_cell.cpp
   DEPS flatland::odometry PRIVATE_DEPS flatland::proto Boost::headers nlohmann_json::nlohmann_json)

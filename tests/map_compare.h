@@ -44,4 +44,29 @@ inline void expectSameMap(const mapping::PolygonMap& expected, const mapping::Po
   }
 }
 
+// Checks that the map's labels and flights, kept up to date update by update, are those that
+// labelling its whole content afresh gives.
+inline void expectLabelsOfAFreshLabelling(const mapping::PolygonMap& map) {
+  mapping::PolygonMap fresh(map.config());
+  fresh.restore(map.cells(), map.version(), map.nextPolygonId());
+  size_t polygons = 0, different = 0;
+  for (const auto& [key, cell] : map.cells()) {
+    const mapping::MapCell* other = fresh.cell(key);
+    ASSERT_NE(other, nullptr);
+    ASSERT_EQ(cell.polygons.size(), other->polygons.size());
+    for (size_t i = 0; i < cell.polygons.size(); ++i) {
+      ++polygons;
+      if (cell.polygons[i].label != other->polygons[i].label) ++different;
+    }
+  }
+  EXPECT_EQ(different, 0u) << "of " << polygons << " polygons at map version " << map.version();
+  ASSERT_EQ(map.stairs().size(), fresh.stairs().size());
+  for (size_t f = 0; f < map.stairs().size(); ++f) {
+    EXPECT_EQ(map.stairs()[f].tread_ids, fresh.stairs()[f].tread_ids);
+    EXPECT_EQ(map.stairs()[f].steps, fresh.stairs()[f].steps);
+    EXPECT_NEAR(map.stairs()[f].rise_m, fresh.stairs()[f].rise_m, 1e-9);
+    EXPECT_NEAR(map.stairs()[f].run_m, fresh.stairs()[f].run_m, 1e-9);
+  }
+}
+
 }  // namespace flatland::testing

@@ -57,7 +57,7 @@ UpdateStats PolygonMap::repose(const std::unordered_map<uint64_t, Pose>& correct
     insertSurfel(surfel);
   }
   refine(updated, stats);
-  relabel(stats);
+  relabel(changedSince(version_ - 1), stats);
   stats.cells_changed = changedSince(version_ - 1).size();
   return stats;
 }

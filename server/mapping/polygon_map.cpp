@@ -71,7 +71,8 @@ PolygonMap::PolygonMap(const MappingConfig& config)
           std::max(1, static_cast<int>(
                           std::ceil(config.cell_size_m / config.hybrid.point_cell_size_m - 1e-9)))),
       inverse_point_cell_size_(static_cast<float>(1.0 / config.hybrid.point_cell_size_m)),
-      local_builder_(config) {}
+      local_builder_(config),
+      labels_(config) {}
 
 const MapCell* PolygonMap::cell(const CellKey& key) const {
   const auto it = cells_.find(key);
@@ -257,7 +258,7 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
   stats.times.refine_ms = lap_ms();
   addSurfels(decomposition, keyframe.id);
   stats.times.points_ms = lap_ms();
-  relabel(stats);
+  relabel(changedSince(version_ - 1), stats);
   stats.times.labels_ms = lap_ms();
   stats.cells_changed = changedSince(version_ - 1).size();
   if (change_log_.size() > 2 * cells_.size() + 1024) compactChangeLog();
@@ -369,6 +370,19 @@ void PolygonMap::addSurfels(const CellDecomposition& d, uint64_t keyframe_id) {
   }
 }
 
+void PolygonMap::relabel(std::span<const CellKey> changed, UpdateStats& stats) {
+  for (const LabelChange& change : labels_.update(cells_, changed)) {
+    MapCell& cell = cells_.at(change.cell);
+    const auto polygon =
+        std::find_if(cell.polygons.begin(), cell.polygons.end(),
+                     [&](const MapPolygon& p) { return p.id == change.polygon_id; });
+    polygon->label = change.label;
+    polygon->version = version_;
+    touch(change.cell, cell);
+    ++stats.relabelled;
+  }
+}
+
 std::vector<CellKey> PolygonMap::changedSince(uint64_t since) const {
   const auto first =
       std::upper_bound(change_log_.begin(), change_log_.end(), since,
@@ -408,8 +422,7 @@ size_t PolygonMap::memoryBytes() const {
   // A hash node holds the key, the cell and a next pointer (plus the cached hash).
   constexpr size_t kNodeOverhead = 2 * sizeof(void*);
   size_t bytes = cells_.bucket_count() * sizeof(void*) +
-                 change_log_.capacity() * sizeof(change_log_[0]) +
-                 stairs_.capacity() * sizeof(StairsFlight);
+                 change_log_.capacity() * sizeof(change_log_[0]) + labels_.memoryBytes();
   for (const auto& [key, cell] : cells_) {
     bytes += sizeof(std::pair<const CellKey, MapCell>) + kNodeOverhead;
     bytes +=
@@ -422,8 +435,7 @@ size_t PolygonMap::memoryBytes() const {
   return bytes;
 }
 
-void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version,
-                         uint64_t next_polygon_id) {
+void PolygonMap::restore(CellMap cells, uint64_t version, uint64_t next_polygon_id) {
   cells_ = std::move(cells);
   version_ = version;
   change_log_.clear();
@@ -435,9 +447,11 @@ void PolygonMap::restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells
   next_polygon_id_ = std::max(next_polygon_id_, next_polygon_id);
   std::sort(change_log_.begin(), change_log_.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
-  stairs_.clear();
+  labels_.clear();
+  std::vector<CellKey> all;
+  for (const auto& [key, cell] : cells_) all.push_back(key);
   UpdateStats ignored;
-  relabel(ignored);
+  relabel(all, ignored);
 }
 
 std::vector<CellSnapshot> changedCells(const PolygonMap& map, uint64_t since) {

@@ -20,36 +20,12 @@
 #include "core/image.h"
 #include "core/label.h"
 #include "core/pose.h"
+#include "mapping/label_graph.h"
 #include "mapping/local_model.h"
+#include "mapping/map_cell.h"
 #include "mapping/mapping_config.h"
 
 namespace flatland::mapping {
-
-struct MapPolygon {
-  uint64_t id = 0;        // stable across merges
-  ConvexPolygon polygon;  // in W
-  int64_t support = 0;    // inliers accumulated over merges
-  Label label = Label::kUnknown;
-  uint64_t version = 0;      // map version of its last change
-  uint64_t keyframe_id = 0;  // the keyframe it is anchored to
-};
-
-// An accumulated point of the hybrid model: running means per point cell (Henry et al.).
-struct Surfel {
-  Eigen::Vector3f position_W = Eigen::Vector3f::Zero();
-  Eigen::Vector3f normal_W = Eigen::Vector3f::Zero();  // zero when unknown
-  Eigen::Vector3f color = Eigen::Vector3f::Zero();     // RGB in [0, 255]
-  uint32_t count = 0;
-  uint32_t keyframe_id = 0;  // the keyframe that first saw it (keyframe ids are frame indices)
-  uint8_t subcell = 0;       // index of its point cell inside the map cell
-};
-
-struct MapCell {
-  std::vector<MapPolygon> polygons;
-  std::vector<Surfel> surfels;
-  uint64_t version = 0;  // map version of its last change (polygons, labels or points)
-  bool empty() const { return polygons.empty() && surfels.empty(); }
-};
 
 // One keyframe as the mapper receives it: an organized (width > 0) or unorganized cloud in
 // its camera frame C and the camera pose.
@@ -59,12 +35,6 @@ struct Keyframe {
   std::span<const Eigen::Vector3f> points_C;
   std::span<const Rgb8> colors;  // empty or one per point
   int width = 0;                 // row length of an organized cloud, 0 if unorganized
-};
-
-struct StairsFlight {
-  std::vector<uint64_t> tread_ids;  // bottom to top
-  int steps = 0;
-  double rise_m = 0, run_m = 0;
 };
 
 // Wall time of each step of one update (steady clock), for benchmarks and profiles.
@@ -105,7 +75,7 @@ class PolygonMap {
 
   uint64_t version() const { return version_; }
   const MappingConfig& config() const { return config_; }
-  const std::unordered_map<CellKey, MapCell, CellKeyHash>& cells() const { return cells_; }
+  const CellMap& cells() const { return cells_; }
   const MapCell* cell(const CellKey& key) const;
   // Cells whose content changed after `since` (including cells that became empty).
   std::vector<CellKey> changedSince(uint64_t since) const;
@@ -114,7 +84,7 @@ class PolygonMap {
   // Heap bytes the map holds (cells, polygons with their vertices, surfels, change log), for
   // the memory figures of JFR 2009 (about 50 MB per 3000 frames).
   size_t memoryBytes() const;
-  const std::vector<StairsFlight>& stairs() const { return stairs_; }
+  const std::vector<StairsFlight>& stairs() const { return labels_.stairs(); }
 
   // The refined view of section 5.3: every 2x2x2 block of cells whose polygons are mutually
   // similar becomes one "super" polygon. Returns all polygons of that view.
@@ -128,8 +98,7 @@ class PolygonMap {
 
   // Replaces the whole content (map files, the journal): cells, version, and the next polygon
   // id (0: one past the largest).
-  void restore(std::unordered_map<CellKey, MapCell, CellKeyHash> cells, uint64_t version,
-               uint64_t next_polygon_id = 0);
+  void restore(CellMap cells, uint64_t version, uint64_t next_polygon_id = 0);
   uint64_t nextPolygonId() const { return next_polygon_id_; }
 
  private:
@@ -140,7 +109,8 @@ class PolygonMap {
   void merge(const CellKey& key, MapPolygon candidate, UpdateStats& stats);
   void refine(const std::vector<CellKey>& updated, UpdateStats& stats);
   void removeBoundaryGhosts(const CellKey& key, MapCell& cell, UpdateStats& stats);
-  void relabel(UpdateStats& stats);
+  // Brings the labels up to date after the polygons of `changed` cells changed.
+  void relabel(std::span<const CellKey> changed, UpdateStats& stats);
   void addSurfels(const CellDecomposition& cells, uint64_t keyframe_id);
   // Adds a whole surfel (a re-posed one) to the cell and point cell its position falls in.
   void insertSurfel(const Surfel& surfel);
@@ -160,9 +130,9 @@ class PolygonMap {
   int point_cells_per_axis_;       // surfel cells along a map cell's side
   float inverse_point_cell_size_;  // 1 / hybrid.point_cell_size_m
   LocalModelBuilder local_builder_;
-  std::unordered_map<CellKey, MapCell, CellKeyHash> cells_;
+  CellMap cells_;
   std::vector<std::pair<uint64_t, CellKey>> change_log_;  // (version, cell), by version
-  std::vector<StairsFlight> stairs_;
+  LabelGraph labels_;
   uint64_t version_ = 0;
   uint64_t next_polygon_id_ = 1;
 };

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 
+#include "map_compare.h"
 #include "mapping/label_evaluation.h"
 #include "mapping/polygon_map.h"
 #include "sensors/synthetic_source.h"
@@ -62,6 +63,7 @@ TEST(MapReposeTest, CorrectedKeyframesRemoveTheDuplicateSurfaces) {
   EXPECT_FALSE(map.changedSince(version).empty());
   EXPECT_NEAR(static_cast<double>(map.polygonCount()), static_cast<double>(truth.polygonCount()),
               0.1 * truth.polygonCount());
+  flatland::testing::expectLabelsOfAFreshLabelling(map);
   // Re-posing nothing changes nothing.
   EXPECT_EQ(map.repose({}).cells_changed, 0u);
   EXPECT_EQ(map.version(), version + 1);

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "map_compare.h"
 #include "mapping/label_evaluation.h"
 #include "sensors/synthetic_source.h"
 #include "stereo/stereo_matcher.h"
@@ -182,6 +183,44 @@ TEST(PolygonMapTest, IdsAreDenseAndInZOrderOfTheirCells) {
     for (size_t i = 1; i < by_cell.size(); ++i) EXPECT_LT(by_cell[i - 1].second, by_cell[i].second);
   }
   EXPECT_EQ(map.nextPolygonId(), fresh + 1);
+}
+
+// Labels are kept up to date from update to update, relabelling only what an update reached:
+// after every keyframe they are those of labelling the whole map afresh, while floors grow,
+// treads join flights and labels change.
+void expectIncrementalLabelsOfAFreshLabelling(const MappingConfig& config) {
+  auto source = sensors::SyntheticSource::open(sourcePath("config/worlds/two_level.yaml"), {}, 0);
+  ASSERT_TRUE(source.ok()) << source.status();
+  PolygonMap map{config};
+  sensors::Frame frame;
+  size_t relabelled = 0;
+  constexpr int64_t kStride = 12;
+  for (int64_t k = 0; (*source)->next(frame).value(); k += kStride) {
+    (*source)->seek(k + kStride);
+    const sensors::PointCloud cloud =
+        stereo::depthToCloud(frame.depth, (*source)->info().camera, frame.color);
+    relabelled += map.integrate(Keyframe{static_cast<uint64_t>(frame.index), *frame.T_W_C_true,
+                                         cloud.points_C, cloud.colors, cloud.width})
+                      .relabelled;
+    SCOPED_TRACE("frame " + std::to_string(frame.index));
+    flatland::testing::expectLabelsOfAFreshLabelling(map);
+    if (::testing::Test::HasFailure()) break;
+  }
+  EXPECT_GT(relabelled, 1000u);
+  EXPECT_EQ(map.stairs().size(), 1u);
+}
+
+TEST(PolygonMapTest, IncrementalLabelsAreThoseOfAFreshLabelling) {
+  expectIncrementalLabelsOfAFreshLabelling(MappingConfig{});
+}
+
+// With the defaults, the ground wave crosses the links that join level regions. A wave that
+// reaches farther changes the ground of regions no polygon of the update is in.
+TEST(PolygonMapTest, IncrementalLabelsWhenTheGroundWaveReachesFartherThanRegions) {
+  MappingConfig config;
+  config.labels.ground_grow_distance_m = 0.04;
+  config.labels.ground_grow_angle_deg = 20;
+  expectIncrementalLabelsOfAFreshLabelling(config);
 }
 
 // The memory figure counts at least every polygon, vertex and surfel, and not wildly more.

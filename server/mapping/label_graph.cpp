@@ -1,0 +1,533 @@
+#include "mapping/label_graph.h"
+
+#include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <numeric>
+
+#include "core/check.h"
+
+namespace flatland::mapping {
+namespace {
+
+constexpr double kDegToRad = M_PI / 180.0;
+double cosDeg(double deg) { return std::cos(deg * kDegToRad); }
+
+// Union-find over 0..n-1, grown one element at a time.
+struct UnionFind {
+  std::vector<uint32_t> parent;
+  uint32_t add() {
+    parent.push_back(static_cast<uint32_t>(parent.size()));
+    return parent.back();
+  }
+  uint32_t find(uint32_t x) {
+    while (parent[x] != x) x = parent[x] = parent[parent[x]];
+    return x;
+  }
+  // The smaller index becomes the root: a set's root does not depend on the order of unions.
+  void unite(uint32_t a, uint32_t b) {
+    const uint32_t ra = find(a), rb = find(b);
+    parent[std::max(ra, rb)] = std::min(ra, rb);
+  }
+};
+
+}  // namespace
+
+LabelGraph::LabelGraph(const MappingConfig& config) : config_(config) {
+  const LabelConfig& lc = config.labels;
+  level_cos_ = cosDeg(lc.level_max_angle_deg);
+  vertical_cos_ = cosDeg(lc.vertical_min_angle_deg);
+  ramp_min_cos_ = cosDeg(lc.ramp_min_angle_deg);
+  ramp_max_cos_ = cosDeg(lc.ramp_max_angle_deg);
+  grow_cos_ = cosDeg(lc.ground_grow_angle_deg);
+  merge_cos_ = cosDeg(config.merge_angle_deg);
+  // The cells of a box reaching dxy cells horizontally and dz vertically around a cell, without
+  // the cell itself, and without its whole layer when `other_layers_only`.
+  auto box = [](int32_t dxy, int32_t dz, bool other_layers_only) {
+    std::vector<BoxCell> cells;
+    for (int32_t x = -dxy; x <= dxy; ++x) {
+      for (int32_t y = -dxy; y <= dxy; ++y) {
+        for (int32_t z = -dz; z <= dz; ++z) {
+          if (z == 0 && (other_layers_only || (x == 0 && y == 0))) continue;
+          cells.push_back({x, y, z});
+        }
+      }
+    }
+    return cells;
+  };
+  neighbours_ = box(1, 1, false);
+  // Rise links reach the search radius horizontally, plus a cell (centroids sit inside cells),
+  // and a rise vertically.
+  const double cell_m = config.cell_size_m;
+  const double reach_m = lc.stairs_search_radius_m + cell_m;
+  rise_box_ = box(static_cast<int32_t>(std::ceil(reach_m / cell_m)),
+                  static_cast<int32_t>(std::ceil(lc.stairs_max_rise_m / cell_m)) + 1, true);
+  const auto riser_cells = static_cast<int32_t>(std::ceil(lc.stairs_search_radius_m / cell_m));
+  riser_box_ = box(riser_cells, riser_cells, false);
+  riser_box_.push_back({0, 0, 0});
+}
+
+void LabelGraph::clear() { *this = LabelGraph(config_); }
+
+std::vector<LabelChange> LabelGraph::update(const CellMap& cells,
+                                            std::span<const CellKey> changed_cells) {
+  // Nodes whose links changed: the components to recompute are those reached from them.
+  std::vector<uint32_t> dirty, stale_regions;
+  for (const CellKey& key : changed_cells) removeCell(key, dirty, stale_regions);
+  std::vector<std::pair<uint32_t, const MapPolygon*>> added;
+  for (const CellKey& key : changed_cells) {
+    const auto cell = cells.find(key);
+    if (cell == cells.end() || cell->second.polygons.empty()) continue;
+    const auto [list, inserted] = cell_nodes_.try_emplace(key);
+    if (!inserted) continue;  // listed twice
+    for (const MapPolygon& polygon : cell->second.polygons) {
+      const uint32_t n = addNode(key, polygon);
+      list->second.push_back(n);
+      added.emplace_back(n, &polygon);
+      dirty.push_back(n);
+    }
+  }
+  link(added, cells);
+
+  // Nodes whose label may change: the new ones, those whose ground flag changed and those
+  // whose stairs flag may have.
+  std::vector<uint32_t> relabel;
+  for (const auto& [n, polygon] : added) relabel.push_back(n);
+  std::vector<uint32_t> ground_changed;
+  updateGround(dirty, ground_changed);
+  relabel.insert(relabel.end(), ground_changed.begin(), ground_changed.end());
+  // A region knows whether it holds ground.
+  dirty.insert(dirty.end(), ground_changed.begin(), ground_changed.end());
+  updateRegions(dirty, stale_regions, cells);
+  findFlights(relabel);
+
+  std::vector<LabelChange> changes;
+  const uint32_t pass = ++pass_;
+  for (const uint32_t n : relabel) {
+    Node& node = nodes_[n];
+    if (!node.alive || !mark(n, pass)) continue;
+    const Label label = labelOf(node);
+    if (label == node.label) continue;
+    node.label = label;
+    changes.push_back({node.cell, node.polygon_id, label});
+  }
+  return changes;
+}
+
+uint32_t LabelGraph::addNode(const CellKey& key, const MapPolygon& polygon) {
+  uint32_t n;
+  if (free_nodes_.empty()) {
+    n = static_cast<uint32_t>(nodes_.size());
+    nodes_.emplace_back();
+    marks_.push_back(0);
+  } else {
+    n = free_nodes_.back();
+    free_nodes_.pop_back();
+  }
+  Node& node = nodes_[n];
+  const ConvexPolygon& p = polygon.polygon;
+  node.cell = key;
+  node.polygon_id = polygon.id;
+  node.label = polygon.label;
+  node.alive = true;
+  node.ground = node.stairs = false;
+  node.region = -1;
+  node.centroid_W = p.centroid();
+  const Eigen::Vector3d& normal = p.plane().normal();
+  node.up_normal_W = normal.z() < 0 ? Eigen::Vector3d(-normal) : normal;
+  node.area_m2 = p.area();
+  // Angle classes, by the normal's vertical component: the angle to vertical is below a
+  // threshold exactly when |n_z| is above its cosine.
+  const double nz = std::abs(normal.z());
+  node.angle_class = Label::kUnknown;
+  if (nz > level_cos_) {
+    node.angle_class = Label::kLevel;
+  } else if (nz < vertical_cos_) {
+    node.angle_class = Label::kVertical;
+  } else if (config_.labels.ramp_enabled && nz <= ramp_min_cos_ && nz >= ramp_max_cos_) {
+    node.angle_class = Label::kRamp;
+  }
+  VertexScatter& v = node.vertices;
+  v = VertexScatter{};
+  for (const Eigen::Vector3d& vertex : p.vertices3d()) v.mean += vertex.head<2>();
+  v.count = static_cast<double>(p.vertices3d().size());
+  v.mean /= v.count;
+  for (const Eigen::Vector3d& vertex : p.vertices3d()) {
+    const Eigen::Vector2d d = vertex.head<2>() - v.mean;
+    v.scatter += d * d.transpose();
+  }
+  return n;
+}
+
+void LabelGraph::removeCell(const CellKey& key, std::vector<uint32_t>& dirty,
+                            std::vector<uint32_t>& stale_regions) {
+  const auto it = cell_nodes_.find(key);
+  if (it == cell_nodes_.end()) return;
+  for (const uint32_t n : it->second) {
+    Node& node = nodes_[n];
+    for (const uint32_t m : node.ground_links) {
+      std::erase(nodes_[m].ground_links, n);
+      dirty.push_back(m);
+    }
+    for (const uint32_t m : node.region_links) {
+      std::erase(nodes_[m].region_links, n);
+      dirty.push_back(m);
+    }
+    if (node.region >= 0) stale_regions.push_back(static_cast<uint32_t>(node.region));
+    node.alive = false;
+    node.ground_links.clear();
+    node.region_links.clear();
+    free_nodes_.push_back(n);
+  }
+  cell_nodes_.erase(it);
+}
+
+void LabelGraph::link(std::span<const std::pair<uint32_t, const MapPolygon*>> added,
+                      const CellMap& cells) {
+  // Each pair of new polygons is linked once, when the second of them is.
+  const uint32_t pending = ++pass_;
+  for (const auto& [n, polygon] : added) marks_[n] = pending;
+  const LabelConfig& lc = config_.labels;
+  for (const auto& [n, polygon] : added) {
+    marks_[n] = 0;
+    if (nodes_[n].angle_class != Label::kLevel) continue;
+    const ConvexPolygon& p = polygon->polygon;
+    for (const BoxCell& c : neighbours_) {
+      const CellKey key = nodes_[n].cell.offset(c.dx, c.dy, c.dz);
+      const auto others = cell_nodes_.find(key);
+      if (others == cell_nodes_.end()) continue;
+      const std::vector<MapPolygon>& polygons = cells.at(key).polygons;
+      FLATLAND_CHECK(polygons.size() == others->second.size(), "labels out of step with the map");
+      for (size_t i = 0; i < polygons.size(); ++i) {
+        const uint32_t m = others->second[i];
+        if (marks_[m] == pending || nodes_[m].angle_class != Label::kLevel) continue;
+        const ConvexPolygon& other = polygons[i].polygon;
+        const double cos_angle = p.plane().normal().dot(other.plane().normal());
+        const bool may_grow = cos_angle > grow_cos_, may_join = cos_angle > merge_cos_;
+        if (!may_grow && !may_join) continue;
+        const double distance_m = polygonDistance(p, other);
+        if (may_grow && distance_m < lc.ground_grow_distance_m) {
+          nodes_[n].ground_links.push_back(m);
+          nodes_[m].ground_links.push_back(n);
+        }
+        if (may_join && distance_m < config_.merge_distance_m) {
+          nodes_[n].region_links.push_back(m);
+          nodes_[m].region_links.push_back(n);
+        }
+      }
+    }
+  }
+}
+
+void LabelGraph::updateGround(std::span<const uint32_t> dirty, std::vector<uint32_t>& changed) {
+  // Ground: the level polygons of the components (by ground links) that hold a seed, a level
+  // polygon within ground_seed_height_m of z = 0. The wave from the seeds reaches no others.
+  const uint32_t pass = ++pass_;
+  std::vector<uint32_t> component;
+  for (const uint32_t start : dirty) {
+    if (!nodes_[start].alive || nodes_[start].angle_class != Label::kLevel || !mark(start, pass))
+      continue;
+    component.assign(1, start);
+    bool seeded = false;
+    for (size_t i = 0; i < component.size(); ++i) {
+      const Node& node = nodes_[component[i]];
+      seeded = seeded || std::abs(node.centroid_W.z()) < config_.labels.ground_seed_height_m;
+      for (const uint32_t m : node.ground_links) {
+        if (mark(m, pass)) component.push_back(m);
+      }
+    }
+    for (const uint32_t n : component) {
+      if (nodes_[n].ground == seeded) continue;
+      nodes_[n].ground = seeded;
+      changed.push_back(n);
+    }
+  }
+}
+
+void LabelGraph::updateRegions(std::span<const uint32_t> dirty,
+                               std::span<const uint32_t> stale_regions, const CellMap& cells) {
+  // The regions reached from `dirty`, node by node, each starting at begins[i]. Every piece
+  // of a region that lost a polygon or a link holds a dirty node, so the regions they had are
+  // all replaced.
+  const uint32_t pass = ++pass_;
+  std::vector<uint32_t> reached, begins;
+  std::vector<uint32_t> stale(stale_regions.begin(), stale_regions.end());
+  for (const uint32_t start : dirty) {
+    if (!nodes_[start].alive || nodes_[start].angle_class != Label::kLevel || !mark(start, pass))
+      continue;
+    begins.push_back(static_cast<uint32_t>(reached.size()));
+    reached.push_back(start);
+    for (size_t i = begins.back(); i < reached.size(); ++i) {
+      const Node& node = nodes_[reached[i]];
+      if (node.region >= 0) stale.push_back(static_cast<uint32_t>(node.region));
+      for (const uint32_t m : node.region_links) {
+        if (mark(m, pass)) reached.push_back(m);
+      }
+    }
+  }
+  begins.push_back(static_cast<uint32_t>(reached.size()));
+  for (const uint32_t r : stale) {
+    Region& region = regions_[r];
+    if (!region.alive) continue;
+    for (const uint32_t m : region.members) {
+      FLATLAND_CHECK(
+          !nodes_[m].alive || nodes_[m].region != static_cast<int32_t>(r) || marks_[m] == pass,
+          "a level region was left out of its update");
+    }
+    region.alive = region.tread = false;
+    region.members.clear();
+    free_regions_.push_back(r);
+  }
+  for (size_t c = 0; c + 1 < begins.size(); ++c) {
+    uint32_t r;
+    if (free_regions_.empty()) {
+      r = static_cast<uint32_t>(regions_.size());
+      regions_.emplace_back();
+    } else {
+      r = free_regions_.back();
+      free_regions_.pop_back();
+    }
+    Region& region = regions_[r];
+    region.alive = true;
+    region.members.assign(reached.begin() + begins[c], reached.begin() + begins[c + 1]);
+    for (const uint32_t m : region.members) nodes_[m].region = static_cast<int32_t>(r);
+    measureRegion(r, cells);
+    if (region.tread) tread_regions_.push_back(r);
+  }
+}
+
+void LabelGraph::measureRegion(uint32_t r, const CellMap& cells) {
+  const LabelConfig& lc = config_.labels;
+  Region& region = regions_[r];
+  double area_m2 = 0, z_sum = 0;
+  Eigen::Vector2d center_sum = Eigen::Vector2d::Zero();
+  Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
+  region.ground = false;
+  for (const uint32_t m : region.members) {
+    const Node& node = nodes_[m];
+    const double a = node.area_m2;
+    normal_sum += a * node.up_normal_W;
+    center_sum += a * node.centroid_W.head<2>();
+    z_sum += a * node.centroid_W.z();
+    area_m2 += a;
+    region.ground = region.ground || node.ground;
+  }
+  region.center_W = center_sum / area_m2;
+  region.z_m = z_sum / area_m2;
+  region.area_m2 = area_m2;
+  // A tread is a level region that is not ground, narrow along its minor horizontal axis but
+  // not a speck: at least two polygons.
+  region.tread = false;
+  const double tilt_deg = std::acos(std::min(1.0, normal_sum.normalized().z())) / kDegToRad;
+  if (region.ground || region.members.size() < 2 || tilt_deg > lc.stairs_max_tread_tilt_deg) return;
+  // The minor axis of the region's vertices about its center.
+  Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  Eigen::Vector2d vertex_sum = Eigen::Vector2d::Zero();
+  double vertex_count = 0;
+  for (const uint32_t m : region.members) {
+    const VertexScatter& v = nodes_[m].vertices;
+    const Eigen::Vector2d d = v.mean - region.center_W;
+    scatter += v.scatter + v.count * d * d.transpose();
+    vertex_sum += v.count * v.mean;
+    vertex_count += v.count;
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(scatter);
+  const Eigen::Vector2d minor = solver.eigenvectors().col(0);
+  // Values with variance s^2 span at least 2 s (Popoviciu's inequality): a region spread that
+  // wide along the axis is no tread, and its vertices need not be read.
+  const double offset = minor.dot(vertex_sum / vertex_count - region.center_W);
+  const double variance = minor.dot(scatter * minor) / vertex_count - offset * offset;
+  const double max_depth_m = lc.stairs_max_tread_depth_m;
+  if (4 * variance > max_depth_m * max_depth_m * (1 + 1e-9)) return;
+  double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+  for (const uint32_t m : region.members) {
+    for (const Eigen::Vector3d& v : polygonOf(m, cells).polygon.vertices3d()) {
+      lo = std::min(lo, minor.dot(v.head<2>()));
+      hi = std::max(hi, minor.dot(v.head<2>()));
+    }
+  }
+  region.tread = hi - lo <= max_depth_m;
+}
+
+void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
+  const LabelConfig& lc = config_.labels;
+  for (const uint32_t n : stairs_nodes_) {
+    nodes_[n].stairs = false;
+    changed.push_back(n);
+  }
+  stairs_nodes_.clear();
+  std::sort(tread_regions_.begin(), tread_regions_.end());
+  tread_regions_.erase(std::unique(tread_regions_.begin(), tread_regions_.end()),
+                       tread_regions_.end());
+  std::erase_if(tread_regions_, [&](uint32_t r) { return !regions_[r].tread; });
+
+  // Rise links: a tread polygon and a level polygon of another region, horizontally within the
+  // search radius (plus a cell) and a rise apart, up or down. Only treads are searched from:
+  // floors are large, treads few. Flights are the regions the links join.
+  const double reach_m = lc.stairs_search_radius_m + config_.cell_size_m;
+  std::unordered_map<uint32_t, uint32_t> position;  // linked region -> its index in `linked`
+  std::vector<uint32_t> linked;
+  UnionFind flights;
+  auto position_of = [&](uint32_t region) {
+    const auto [it, inserted] = position.try_emplace(region, static_cast<uint32_t>(linked.size()));
+    if (inserted) linked.push_back(region), flights.add();
+    return it->second;
+  };
+  for (const uint32_t t : tread_regions_) {
+    for (const uint32_t r : regions_[t].members) {
+      const Node& tread = nodes_[r];
+      forEachInBox(tread.cell, rise_box_, [&](uint32_t q) {
+        const Node& other = nodes_[q];
+        if (other.region < 0 || other.region == static_cast<int32_t>(t)) return;
+        const double rise_m = std::abs(other.centroid_W.z() - tread.centroid_W.z());
+        if (rise_m < lc.stairs_min_rise_m || rise_m > lc.stairs_max_rise_m) return;
+        if ((other.centroid_W.head<2>() - tread.centroid_W.head<2>()).norm() > reach_m) return;
+        const uint32_t a = position_of(t), b = position_of(static_cast<uint32_t>(other.region));
+        flights.unite(a, b);
+      });
+    }
+  }
+  std::map<uint32_t, std::vector<uint32_t>> flight_regions;  // root -> its regions
+  for (uint32_t i = 0; i < linked.size(); ++i) flight_regions[flights.find(i)].push_back(linked[i]);
+
+  struct Found {
+    StairsFlight flight;
+    Eigen::Vector2d direction;     // horizontal, bottom to top
+    std::vector<uint32_t> treads;  // nodes
+  };
+  std::vector<Found> found;
+  for (auto& [root, list] : flight_regions) {
+    size_t treads = 0;
+    for (const uint32_t g : list) treads += regions_[g].tread ? 1 : 0;
+    if (static_cast<int>(treads) < lc.stairs_min_steps) continue;
+    std::sort(list.begin(), list.end(), [&](uint32_t a, uint32_t b) {
+      return std::pair(regions_[a].z_m, a) < std::pair(regions_[b].z_m, b);
+    });
+    // Steps are the rises between the distinct heights of the flight (treads, the floor it
+    // starts from and the landing it reaches). A height level holds the regions within a
+    // minimum rise of its lowest one (gaps chained region to region would merge a noisy
+    // flight into one level); a level with less area than a tread is noise.
+    struct Level {
+      double z_sum = 0, area_m2 = 0;  // area-weighted
+      Eigen::Vector2d tread_center_sum = Eigen::Vector2d::Zero();
+      double tread_area_m2 = 0;
+    };
+    std::vector<Level> levels;
+    double level_base_z = 0;
+    for (const uint32_t g : list) {
+      const Region& r = regions_[g];
+      if (levels.empty() || r.z_m - level_base_z >= lc.stairs_min_rise_m) {
+        levels.emplace_back();
+        level_base_z = r.z_m;
+      }
+      Level& level = levels.back();
+      level.z_sum += r.area_m2 * r.z_m;
+      level.area_m2 += r.area_m2;
+      if (r.tread) {
+        level.tread_center_sum += r.area_m2 * r.center_W;
+        level.tread_area_m2 += r.area_m2;
+      }
+    }
+    std::vector<double> heights;
+    std::vector<Eigen::Vector2d> tread_centers;  // of the levels with a tread's area of treads
+    for (const Level& level : levels) {
+      if (level.area_m2 < lc.stairs_min_tread_area_m2 || !(level.area_m2 > 0)) continue;
+      heights.push_back(level.z_sum / level.area_m2);
+      if (level.tread_area_m2 >= lc.stairs_min_tread_area_m2 && level.tread_area_m2 > 0)
+        tread_centers.push_back(level.tread_center_sum / level.tread_area_m2);
+    }
+    if (heights.size() < 2) continue;
+    Found f;
+    f.flight.steps = static_cast<int>(heights.size()) - 1;
+    f.flight.rise_m = (heights.back() - heights.front()) / f.flight.steps;
+    const Eigen::Vector2d along =
+        tread_centers.size() >= 2 ? Eigen::Vector2d(tread_centers.back() - tread_centers.front())
+                                  : Eigen::Vector2d::Zero();
+    f.flight.run_m = tread_centers.size() >= 2
+                         ? along.norm() / static_cast<double>(tread_centers.size() - 1)
+                         : 0;
+    f.direction = along.norm() > 0 ? Eigen::Vector2d(along.normalized()) : Eigen::Vector2d::Zero();
+    for (const uint32_t g : list) {
+      if (!regions_[g].tread) continue;
+      std::vector<uint32_t> members = regions_[g].members;
+      std::sort(members.begin(), members.end(), [&](uint32_t a, uint32_t b) {
+        return nodes_[a].polygon_id < nodes_[b].polygon_id;
+      });
+      for (const uint32_t r : members) {
+        nodes_[r].stairs = true;
+        stairs_nodes_.push_back(r);
+        f.flight.tread_ids.push_back(nodes_[r].polygon_id);
+        f.treads.push_back(r);
+      }
+    }
+    found.push_back(std::move(f));
+  }
+  // Risers: vertical polygons facing along a flight (not its side walls) within the search
+  // radius of one of its treads; searched from the treads, which are few.
+  const double riser_alignment = std::cos(30.0 * kDegToRad);
+  for (const Found& f : found) {
+    for (const uint32_t t : f.treads) {
+      forEachInBox(nodes_[t].cell, riser_box_, [&](uint32_t r) {
+        Node& riser = nodes_[r];
+        if (riser.angle_class != Label::kVertical || riser.stairs) return;
+        if ((nodes_[t].centroid_W - riser.centroid_W).norm() > lc.stairs_search_radius_m) return;
+        if (std::abs(f.direction.dot(riser.up_normal_W.head<2>())) <= riser_alignment) return;
+        riser.stairs = true;
+        stairs_nodes_.push_back(r);
+      });
+    }
+  }
+  changed.insert(changed.end(), stairs_nodes_.begin(), stairs_nodes_.end());
+  // Flights in the order of their first polygon ids, whatever the history of the map.
+  std::sort(found.begin(), found.end(),
+            [](const Found& a, const Found& b) { return a.flight.tread_ids < b.flight.tread_ids; });
+  stairs_.clear();
+  for (Found& f : found) stairs_.push_back(std::move(f.flight));
+}
+
+template <typename Fn>
+void LabelGraph::forEachInBox(const CellKey& key, std::span<const BoxCell> box, Fn&& fn) const {
+  for (const BoxCell& c : box) {
+    const auto it = cell_nodes_.find(key.offset(c.dx, c.dy, c.dz));
+    if (it == cell_nodes_.end()) continue;
+    for (const uint32_t n : it->second) fn(n);
+  }
+}
+
+const MapPolygon& LabelGraph::polygonOf(uint32_t n, const CellMap& cells) const {
+  const auto cell = cells.find(nodes_[n].cell);
+  FLATLAND_CHECK(cell != cells.end(), "labels out of step with the map");
+  const std::vector<MapPolygon>& polygons = cell->second.polygons;
+  const auto it = std::find_if(polygons.begin(), polygons.end(),
+                               [&](const MapPolygon& p) { return p.id == nodes_[n].polygon_id; });
+  FLATLAND_CHECK(it != polygons.end(), "labels out of step with the map");
+  return *it;
+}
+
+Label LabelGraph::labelOf(const Node& node) const {
+  if (node.stairs) return Label::kStairs;
+  if (node.angle_class == Label::kLevel && node.ground) return Label::kGround;
+  return node.angle_class;
+}
+
+size_t LabelGraph::memoryBytes() const {
+  size_t bytes = nodes_.capacity() * sizeof(Node) + marks_.capacity() * sizeof(uint32_t) +
+                 (free_nodes_.capacity() + free_regions_.capacity() + tread_regions_.capacity() +
+                  stairs_nodes_.capacity()) *
+                     sizeof(uint32_t) +
+                 regions_.capacity() * sizeof(Region);
+  for (const Node& node : nodes_)
+    bytes += (node.ground_links.capacity() + node.region_links.capacity()) * sizeof(uint32_t);
+  for (const Region& region : regions_) bytes += region.members.capacity() * sizeof(uint32_t);
+  // A hash node holds the key, the list and a next pointer (plus the cached hash).
+  bytes += cell_nodes_.bucket_count() * sizeof(void*);
+  for (const auto& [key, list] : cell_nodes_) {
+    bytes += sizeof(std::pair<const CellKey, std::vector<uint32_t>>) + 2 * sizeof(void*) +
+             list.capacity() * sizeof(uint32_t);
+  }
+  return bytes;
+}
+
+}  // namespace flatland::mapping

@@ -1,0 +1,121 @@
+// Semantic labels (JFR 2009 section 5.4), kept up to date from map update to map update:
+// level / vertical / unknown by normal angle, ground by a wave from the seeds at z = 0, stairs
+// by Algorithm 2 (level treads linked by a rise; open risers count too).
+//
+// The map grows without bound, so an update must not relabel all of it. The graph keeps, per
+// polygon, its angle class and its links to the level polygons of the neighbouring cells. An
+// update links again only the polygons of the cells it changed, and recomputes only the
+// ground components and level regions those reach. Flights are found again from the treads,
+// which are few. The labels are those a relabelling of the whole map gives.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <span>
+#include <unordered_map>
+#include <vector>
+
+#include "core/cell_key.h"
+#include "core/label.h"
+#include "mapping/map_cell.h"
+#include "mapping/mapping_config.h"
+
+namespace flatland::mapping {
+
+struct LabelChange {
+  CellKey cell;
+  uint64_t polygon_id = 0;
+  Label label = Label::kUnknown;
+};
+
+class LabelGraph {
+ public:
+  explicit LabelGraph(const MappingConfig& config);
+
+  // Brings the labels up to date with `cells` after the polygons of `changed_cells` were
+  // added, merged, replaced or removed; every other cell's polygons must be as at the last
+  // call (a cell touched in any way may be listed). Returns the polygons whose label changes:
+  // the caller sets them.
+  std::vector<LabelChange> update(const CellMap& cells, std::span<const CellKey> changed_cells);
+  // Forgets every polygon: the next update lists all cells.
+  void clear();
+
+  const std::vector<StairsFlight>& stairs() const { return stairs_; }
+  size_t memoryBytes() const;
+
+ private:
+  // The 2D scatter of a polygon's vertices (x and y in W) about their mean, which sums
+  // polygon by polygon into a region's without the cancellation of raw moments.
+  struct VertexScatter {
+    double count = 0;
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+  };
+  struct Node {  // one polygon of the map
+    CellKey cell;
+    uint64_t polygon_id = 0;
+    Label angle_class = Label::kUnknown;  // kLevel, kVertical, kRamp or kUnknown
+    Label label = Label::kUnknown;        // as the map has it
+    bool alive = false;
+    bool ground = false;
+    bool stairs = false;  // a tread of a flight, or a riser
+    int32_t region = -1;  // level polygons: their level region
+    Eigen::Vector3d centroid_W = Eigen::Vector3d::Zero();
+    Eigen::Vector3d up_normal_W = Eigen::Vector3d::Zero();  // the normal, turned upwards
+    double area_m2 = 0;
+    VertexScatter vertices;
+    // Level polygons: the level polygons of neighbouring cells the ground wave crosses to, and
+    // those in the same level region (similar and close), both ways.
+    std::vector<uint32_t> ground_links, region_links;
+  };
+  struct Region {  // level polygons joined by region links
+    std::vector<uint32_t> members;
+    bool alive = false;
+    bool ground = false;
+    bool tread = false;
+    double z_m = 0, area_m2 = 0;  // area-weighted
+    Eigen::Vector2d center_W = Eigen::Vector2d::Zero();
+  };
+  struct BoxCell {
+    int32_t dx, dy, dz;
+  };
+
+  uint32_t addNode(const CellKey& key, const MapPolygon& polygon);
+  void removeCell(const CellKey& key, std::vector<uint32_t>& dirty,
+                  std::vector<uint32_t>& stale_regions);
+  void link(std::span<const std::pair<uint32_t, const MapPolygon*>> added, const CellMap& cells);
+  // Ground flags of the components reached from `dirty`; appends the nodes whose flag changed.
+  void updateGround(std::span<const uint32_t> dirty, std::vector<uint32_t>& changed);
+  void updateRegions(std::span<const uint32_t> dirty, std::span<const uint32_t> stale_regions,
+                     const CellMap& cells);
+  void measureRegion(uint32_t region, const CellMap& cells);
+  // Stairs flags of all nodes, from the tread regions; appends the nodes whose flag may have
+  // changed.
+  void findFlights(std::vector<uint32_t>& changed);
+  template <typename Fn>
+  void forEachInBox(const CellKey& key, std::span<const BoxCell> box, Fn&& fn) const;
+  const MapPolygon& polygonOf(uint32_t node, const CellMap& cells) const;
+  Label labelOf(const Node& node) const;
+  // Marks `node` for the pass numbered `pass`; false when it already was.
+  bool mark(uint32_t node, uint32_t pass) {
+    if (marks_[node] == pass) return false;
+    marks_[node] = pass;
+    return true;
+  }
+
+  MappingConfig config_;
+  double level_cos_, vertical_cos_, ramp_min_cos_, ramp_max_cos_, grow_cos_, merge_cos_;
+  std::vector<BoxCell> neighbours_, rise_box_, riser_box_;
+  std::vector<Node> nodes_;
+  std::vector<uint32_t> free_nodes_;
+  std::unordered_map<CellKey, std::vector<uint32_t>, CellKeyHash> cell_nodes_;  // in polygon order
+  std::vector<Region> regions_;
+  std::vector<uint32_t> free_regions_;
+  std::vector<uint32_t> tread_regions_;  // may hold dead or repeated entries until compacted
+  std::vector<uint32_t> stairs_nodes_;   // those with the stairs flag at the last update
+  std::vector<uint32_t> marks_;          // per node: the last pass that marked it
+  uint32_t pass_ = 0;
+  std::vector<StairsFlight> stairs_;
+};
+
+}  // namespace flatland::mapping
