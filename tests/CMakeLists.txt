@@ -80,10 +80,11 @@ flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
   ASAN "AteTest.*:RpeTest.*:TrajectoryFileTest.*:FloorAlignmentTest.*:KeyframeGateTest.*:PoseGraphTest.*:PlaceRecognitionTest.*:RgbdIcpTest.RecoversTheMotion*")
 flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.cpp
   DEPS flatland::odometry)
-flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/local_model_test.cpp
-  mapping/map_file_test.cpp mapping/map_repose_test.cpp mapping/map_journal_test.cpp
+flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/label_graph_test.cpp
+  mapping/local_model_test.cpp mapping/map_file_test.cpp mapping/map_repose_test.cpp
+  mapping/map_journal_test.cpp
   DEPS flatland::mapping
-  ASAN "PolygonMapTest.MemoryBytes*:RmsacTest.*:DecomposeTest.*:PolygonMapUnitTest.*:MapFileTest.*:MapJournalTest.*")
+  ASAN "LabelGraphTest.*:*LabelGraphUpdateTest.*:PolygonMapTest.MemoryBytes*:RmsacTest.*:DecomposeTest.*:PolygonMapUnitTest.*:MapFileTest.*:MapJournalTest.*")
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
   DEPS flatland::odometry)
 # The planning tests' processes share the synthetic worlds they map (planning/terrain_maps.h)

@@ -73,34 +73,21 @@ void LabelGraph::clear() { *this = LabelGraph(config_); }
 
 std::vector<LabelChange> LabelGraph::update(const CellMap& cells,
                                             std::span<const CellKey> changed_cells) {
-  // Nodes whose links changed: the components to recompute are those reached from them.
-  std::vector<uint32_t> dirty, stale_regions;
-  for (const CellKey& key : changed_cells) removeCell(key, dirty, stale_regions);
-  std::vector<std::pair<uint32_t, const MapPolygon*>> added;
-  for (const CellKey& key : changed_cells) {
-    const auto cell = cells.find(key);
-    if (cell == cells.end() || cell->second.polygons.empty()) continue;
-    const auto [list, inserted] = cell_nodes_.try_emplace(key);
-    if (!inserted) continue;  // listed twice
-    for (const MapPolygon& polygon : cell->second.polygons) {
-      const uint32_t n = addNode(key, polygon);
-      list->second.push_back(n);
-      added.emplace_back(n, &polygon);
-      dirty.push_back(n);
-    }
-  }
-  link(added, cells);
+  Work work;
+  for (const CellKey& key : changed_cells) syncCell(key, cells, work);
+  link(work.relink, cells);
+  for (Work::Before& before : work.changed) compareLinks(before, work);
 
-  // Nodes whose label may change: the new ones, those whose ground flag changed and those
-  // whose stairs flag may have.
+  // Nodes whose label may change: the new and changed ones, those whose ground flag changed
+  // and those whose stairs flag may have.
   std::vector<uint32_t> relabel;
-  for (const auto& [n, polygon] : added) relabel.push_back(n);
+  for (const auto& [n, polygon] : work.relink) relabel.push_back(n);
   std::vector<uint32_t> ground_changed;
-  updateGround(dirty, ground_changed);
+  updateGround(work.dirty, ground_changed);
   relabel.insert(relabel.end(), ground_changed.begin(), ground_changed.end());
   // A region knows whether it holds ground.
-  dirty.insert(dirty.end(), ground_changed.begin(), ground_changed.end());
-  updateRegions(dirty, stale_regions, cells);
+  work.dirty.insert(work.dirty.end(), ground_changed.begin(), ground_changed.end());
+  updateRegions(work, cells);
   findFlights(relabel);
 
   std::vector<LabelChange> changes;
@@ -116,7 +103,86 @@ std::vector<LabelChange> LabelGraph::update(const CellMap& cells,
   return changes;
 }
 
-uint32_t LabelGraph::addNode(const CellKey& key, const MapPolygon& polygon) {
+void LabelGraph::syncCell(const CellKey& key, const CellMap& cells, Work& work) {
+  const auto cell = cells.find(key);
+  const std::span<const MapPolygon> polygons =
+      cell == cells.end() ? std::span<const MapPolygon>{} : cell->second.polygons;
+  const auto listed = cell_nodes_.find(key);
+  std::vector<uint32_t> before;
+  if (listed != cell_nodes_.end()) before = std::move(listed->second);
+  for (const uint32_t n : before) {
+    const bool kept = std::any_of(polygons.begin(), polygons.end(), [&](const MapPolygon& p) {
+      return p.id == nodes_[n].polygon_id;
+    });
+    if (!kept) removeNode(n, work);
+  }
+  std::vector<uint32_t> now;  // in polygon order
+  for (const MapPolygon& polygon : polygons) {
+    const auto kept = std::find_if(before.begin(), before.end(),
+                                   [&](uint32_t n) { return nodes_[n].polygon_id == polygon.id; });
+    if (kept == before.end()) {
+      const uint32_t n = newNode();
+      setPolygon(n, key, polygon);
+      work.relink.emplace_back(n, &polygon);
+      work.dirty.push_back(n);
+      now.push_back(n);
+      continue;
+    }
+    const uint32_t n = *kept;
+    now.push_back(n);
+    // Merging adds support: a polygon with the support it had is unchanged.
+    if (nodes_[n].support == polygon.support) continue;
+    Node& node = nodes_[n];
+    Work::Before& old = work.changed.emplace_back(Work::Before{n, node.angle_class, isSeed(node),
+                                                               std::move(node.ground_links),
+                                                               std::move(node.region_links)});
+    node.ground_links.clear();
+    node.region_links.clear();
+    for (const uint32_t m : old.ground_links) std::erase(nodes_[m].ground_links, n);
+    for (const uint32_t m : old.region_links) std::erase(nodes_[m].region_links, n);
+    setPolygon(n, key, polygon);
+    work.relink.emplace_back(n, &polygon);
+  }
+  if (now.empty()) {
+    if (listed != cell_nodes_.end()) cell_nodes_.erase(listed);
+  } else if (listed != cell_nodes_.end()) {
+    listed->second = std::move(now);
+  } else {
+    cell_nodes_.emplace(key, std::move(now));
+  }
+}
+
+void LabelGraph::compareLinks(Work::Before& before, Work& work) {
+  // A changed polygon whose class, seed and links stay changes no component: only the shape of
+  // its region, whose measures are taken again.
+  const uint32_t n = before.node;
+  Node& node = nodes_[n];
+  bool same = node.angle_class == before.angle_class && isSeed(node) == before.seed;
+  auto same_links = [&](std::vector<uint32_t>& old_links, std::vector<uint32_t> links) {
+    std::sort(old_links.begin(), old_links.end());
+    std::sort(links.begin(), links.end());
+    std::vector<uint32_t> difference;
+    std::set_symmetric_difference(old_links.begin(), old_links.end(), links.begin(), links.end(),
+                                  std::back_inserter(difference));
+    // The other ends' links changed too.
+    work.dirty.insert(work.dirty.end(), difference.begin(), difference.end());
+    return difference.empty();
+  };
+  same = same_links(before.ground_links, node.ground_links) && same;
+  same = same_links(before.region_links, node.region_links) && same;
+  if (same) {
+    if (node.region >= 0) work.remeasure.push_back(static_cast<uint32_t>(node.region));
+    return;
+  }
+  work.dirty.push_back(n);
+  if (node.angle_class != Label::kLevel) {
+    if (node.region >= 0) work.stale_regions.push_back(static_cast<uint32_t>(node.region));
+    node.region = -1;
+    node.ground = false;
+  }
+}
+
+uint32_t LabelGraph::newNode() {
   uint32_t n;
   if (free_nodes_.empty()) {
     n = static_cast<uint32_t>(nodes_.size());
@@ -127,13 +193,19 @@ uint32_t LabelGraph::addNode(const CellKey& key, const MapPolygon& polygon) {
     free_nodes_.pop_back();
   }
   Node& node = nodes_[n];
-  const ConvexPolygon& p = polygon.polygon;
-  node.cell = key;
-  node.polygon_id = polygon.id;
-  node.label = polygon.label;
-  node.alive = true;
   node.ground = node.stairs = false;
   node.region = -1;
+  return n;
+}
+
+void LabelGraph::setPolygon(uint32_t n, const CellKey& key, const MapPolygon& polygon) {
+  Node& node = nodes_[n];
+  const ConvexPolygon& p = polygon.polygon;
+  if (!node.alive) node.label = polygon.label;
+  node.alive = true;
+  node.cell = key;
+  node.polygon_id = polygon.id;
+  node.support = polygon.support;
   node.centroid_W = p.centroid();
   const Eigen::Vector3d& normal = p.plane().normal();
   node.up_normal_W = normal.z() < 0 ? Eigen::Vector3d(-normal) : normal;
@@ -158,30 +230,23 @@ uint32_t LabelGraph::addNode(const CellKey& key, const MapPolygon& polygon) {
     const Eigen::Vector2d d = vertex.head<2>() - v.mean;
     v.scatter += d * d.transpose();
   }
-  return n;
 }
 
-void LabelGraph::removeCell(const CellKey& key, std::vector<uint32_t>& dirty,
-                            std::vector<uint32_t>& stale_regions) {
-  const auto it = cell_nodes_.find(key);
-  if (it == cell_nodes_.end()) return;
-  for (const uint32_t n : it->second) {
-    Node& node = nodes_[n];
-    for (const uint32_t m : node.ground_links) {
-      std::erase(nodes_[m].ground_links, n);
-      dirty.push_back(m);
-    }
-    for (const uint32_t m : node.region_links) {
-      std::erase(nodes_[m].region_links, n);
-      dirty.push_back(m);
-    }
-    if (node.region >= 0) stale_regions.push_back(static_cast<uint32_t>(node.region));
-    node.alive = false;
-    node.ground_links.clear();
-    node.region_links.clear();
-    free_nodes_.push_back(n);
+void LabelGraph::removeNode(uint32_t n, Work& work) {
+  Node& node = nodes_[n];
+  for (const uint32_t m : node.ground_links) {
+    std::erase(nodes_[m].ground_links, n);
+    work.dirty.push_back(m);
   }
-  cell_nodes_.erase(it);
+  for (const uint32_t m : node.region_links) {
+    std::erase(nodes_[m].region_links, n);
+    work.dirty.push_back(m);
+  }
+  if (node.region >= 0) work.stale_regions.push_back(static_cast<uint32_t>(node.region));
+  node.alive = false;
+  node.ground_links.clear();
+  node.region_links.clear();
+  free_nodes_.push_back(n);
 }
 
 void LabelGraph::link(std::span<const std::pair<uint32_t, const MapPolygon*>> added,
@@ -222,39 +287,65 @@ void LabelGraph::link(std::span<const std::pair<uint32_t, const MapPolygon*>> ad
 }
 
 void LabelGraph::updateGround(std::span<const uint32_t> dirty, std::vector<uint32_t>& changed) {
-  // Ground: the level polygons of the components (by ground links) that hold a seed, a level
-  // polygon within ground_seed_height_m of z = 0. The wave from the seeds reaches no others.
-  const uint32_t pass = ++pass_;
-  std::vector<uint32_t> component;
+  // Ground: the level polygons of the components (by ground links) that hold a seed. A
+  // component with a dirty node is searched from it until a seed turns up, which on a floor is
+  // at once; then the nodes not yet ground that the wave reaches from there become ground. A
+  // search that finds no seed has gone through its whole component, which is not ground.
+  const uint32_t seeded = ++pass_;    // in a component with a seed
+  const uint32_t unseeded = ++pass_;  // in one without
+  auto level = [&](uint32_t n) {
+    return nodes_[n].alive && nodes_[n].angle_class == Label::kLevel;
+  };
+  std::vector<uint32_t> reached;
   for (const uint32_t start : dirty) {
-    if (!nodes_[start].alive || nodes_[start].angle_class != Label::kLevel || !mark(start, pass))
-      continue;
-    component.assign(1, start);
-    bool seeded = false;
-    for (size_t i = 0; i < component.size(); ++i) {
-      const Node& node = nodes_[component[i]];
-      seeded = seeded || std::abs(node.centroid_W.z()) < config_.labels.ground_seed_height_m;
-      for (const uint32_t m : node.ground_links) {
-        if (mark(m, pass)) component.push_back(m);
+    if (!level(start) || marks_[start] == unseeded) continue;
+    if (marks_[start] != seeded) {
+      const uint32_t search = ++pass_;
+      reached.assign(1, start);
+      marks_[start] = search;
+      bool found = isSeed(nodes_[start]);
+      for (size_t i = 0; i < reached.size() && !found; ++i) {
+        for (const uint32_t m : nodes_[reached[i]].ground_links) {
+          if (marks_[m] == seeded || isSeed(nodes_[m])) {
+            found = true;
+            break;
+          }
+          if (mark(m, search)) reached.push_back(m);
+        }
       }
+      for (const uint32_t n : reached) {
+        marks_[n] = found ? seeded : unseeded;
+        if (!found && nodes_[n].ground) {
+          nodes_[n].ground = false;
+          changed.push_back(n);
+        }
+      }
+      if (!found) continue;
     }
-    for (const uint32_t n : component) {
-      if (nodes_[n].ground == seeded) continue;
-      nodes_[n].ground = seeded;
-      changed.push_back(n);
+    if (nodes_[start].ground) continue;
+    reached.assign(1, start);
+    nodes_[start].ground = true;
+    changed.push_back(start);
+    for (size_t i = 0; i < reached.size(); ++i) {
+      for (const uint32_t m : nodes_[reached[i]].ground_links) {
+        marks_[m] = seeded;
+        if (nodes_[m].ground) continue;
+        nodes_[m].ground = true;
+        changed.push_back(m);
+        reached.push_back(m);
+      }
     }
   }
 }
 
-void LabelGraph::updateRegions(std::span<const uint32_t> dirty,
-                               std::span<const uint32_t> stale_regions, const CellMap& cells) {
-  // The regions reached from `dirty`, node by node, each starting at begins[i]. Every piece
-  // of a region that lost a polygon or a link holds a dirty node, so the regions they had are
-  // all replaced.
+void LabelGraph::updateRegions(Work& work, const CellMap& cells) {
+  // The regions reached from the dirty nodes, each starting at begins[i]. Every piece of a
+  // region that lost a polygon or a link holds a dirty node, so the regions they had are all
+  // replaced.
   const uint32_t pass = ++pass_;
   std::vector<uint32_t> reached, begins;
-  std::vector<uint32_t> stale(stale_regions.begin(), stale_regions.end());
-  for (const uint32_t start : dirty) {
+  std::vector<uint32_t>& stale = work.stale_regions;
+  for (const uint32_t start : work.dirty) {
     if (!nodes_[start].alive || nodes_[start].angle_class != Label::kLevel || !mark(start, pass))
       continue;
     begins.push_back(static_cast<uint32_t>(reached.size()));
@@ -293,6 +384,12 @@ void LabelGraph::updateRegions(std::span<const uint32_t> dirty,
     region.alive = true;
     region.members.assign(reached.begin() + begins[c], reached.begin() + begins[c + 1]);
     for (const uint32_t m : region.members) nodes_[m].region = static_cast<int32_t>(r);
+    work.remeasure.push_back(r);
+  }
+  for (const uint32_t r : work.remeasure) {
+    Region& region = regions_[r];
+    if (!region.alive || region.measured_pass == pass) continue;
+    region.measured_pass = pass;
     measureRegion(r, cells);
     if (region.tread) tread_regions_.push_back(r);
   }
@@ -402,8 +499,15 @@ void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
     size_t treads = 0;
     for (const uint32_t g : list) treads += regions_[g].tread ? 1 : 0;
     if (static_cast<int>(treads) < lc.stairs_min_steps) continue;
+    // By height, and regions of one height by their first polygon id, whatever the history.
+    std::unordered_map<uint32_t, uint64_t> first_id;
+    for (const uint32_t g : list) {
+      uint64_t id = std::numeric_limits<uint64_t>::max();
+      for (const uint32_t m : regions_[g].members) id = std::min(id, nodes_[m].polygon_id);
+      first_id[g] = id;
+    }
     std::sort(list.begin(), list.end(), [&](uint32_t a, uint32_t b) {
-      return std::pair(regions_[a].z_m, a) < std::pair(regions_[b].z_m, b);
+      return std::pair(regions_[a].z_m, first_id[a]) < std::pair(regions_[b].z_m, first_id[b]);
     });
     // Steps are the rises between the distinct heights of the flight (treads, the floor it
     // starts from and the landing it reaches). A height level holds the regions within a

@@ -10,6 +10,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstdint>
 #include <span>
 #include <unordered_map>
@@ -54,6 +55,7 @@ class LabelGraph {
   struct Node {  // one polygon of the map
     CellKey cell;
     uint64_t polygon_id = 0;
+    int64_t support = 0;                  // the polygon's, when last seen: merging adds to it
     Label angle_class = Label::kUnknown;  // kLevel, kVertical, kRamp or kUnknown
     Label label = Label::kUnknown;        // as the map has it
     bool alive = false;
@@ -73,6 +75,7 @@ class LabelGraph {
     bool alive = false;
     bool ground = false;
     bool tread = false;
+    uint32_t measured_pass = 0;   // the pass that last measured it
     double z_m = 0, area_m2 = 0;  // area-weighted
     Eigen::Vector2d center_W = Eigen::Vector2d::Zero();
   };
@@ -80,14 +83,37 @@ class LabelGraph {
     int32_t dx, dy, dz;
   };
 
-  uint32_t addNode(const CellKey& key, const MapPolygon& polygon);
-  void removeCell(const CellKey& key, std::vector<uint32_t>& dirty,
-                  std::vector<uint32_t>& stale_regions);
-  void link(std::span<const std::pair<uint32_t, const MapPolygon*>> added, const CellMap& cells);
+  // What one update works through.
+  struct Work {
+    // Nodes whose class, seed or links changed, and new ones: the components that changed are
+    // those they reach.
+    std::vector<uint32_t> dirty;
+    std::vector<uint32_t> stale_regions;  // regions that lost a polygon
+    std::vector<uint32_t> remeasure;      // regions whose polygons changed shape only
+    std::vector<std::pair<uint32_t, const MapPolygon*>> relink;  // new and changed polygons
+    struct Before {  // a changed polygon's node as it was
+      uint32_t node;
+      Label angle_class;
+      bool seed;
+      std::vector<uint32_t> ground_links, region_links;
+    };
+    std::vector<Before> changed;
+  };
+
+  // Brings the cell's nodes in step with its polygons: new, changed (more support) and gone.
+  void syncCell(const CellKey& key, const CellMap& cells, Work& work);
+  uint32_t newNode();
+  void setPolygon(uint32_t node, const CellKey& key, const MapPolygon& polygon);
+  void removeNode(uint32_t node, Work& work);
+  void link(std::span<const std::pair<uint32_t, const MapPolygon*>> nodes, const CellMap& cells);
+  void compareLinks(Work::Before& before, Work& work);
+  bool isSeed(const Node& node) const {
+    return node.angle_class == Label::kLevel &&
+           std::abs(node.centroid_W.z()) < config_.labels.ground_seed_height_m;
+  }
   // Ground flags of the components reached from `dirty`; appends the nodes whose flag changed.
   void updateGround(std::span<const uint32_t> dirty, std::vector<uint32_t>& changed);
-  void updateRegions(std::span<const uint32_t> dirty, std::span<const uint32_t> stale_regions,
-                     const CellMap& cells);
+  void updateRegions(Work& work, const CellMap& cells);
   void measureRegion(uint32_t region, const CellMap& cells);
   // Stairs flags of all nodes, from the tread regions; appends the nodes whose flag may have
   // changed.
