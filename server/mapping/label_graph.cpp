@@ -82,13 +82,21 @@ std::vector<LabelChange> LabelGraph::update(const CellMap& cells,
   // and those whose stairs flag may have.
   std::vector<uint32_t> relabel;
   for (const auto& [n, polygon] : work.relink) relabel.push_back(n);
-  std::vector<uint32_t> ground_changed;
-  updateGround(work.dirty, ground_changed);
-  relabel.insert(relabel.end(), ground_changed.begin(), ground_changed.end());
-  // A region knows whether it holds ground.
-  work.dirty.insert(work.dirty.end(), ground_changed.begin(), ground_changed.end());
-  updateRegions(work, cells);
-  findFlights(relabel);
+  updateRegions(work);
+  updateGround(work.dirty, relabel);
+  // Regions that changed are measured again, or when they hold ground, when a flight needs it.
+  std::sort(changed_regions_.begin(), changed_regions_.end());
+  changed_regions_.erase(std::unique(changed_regions_.begin(), changed_regions_.end()),
+                         changed_regions_.end());
+  for (const uint32_t r : changed_regions_) {
+    Region& region = regions_[r];
+    region.measured = region.tread = false;
+    if (!region.alive || region.ground_count > 0) continue;
+    measureRegion(r, cells);
+    if (region.tread) tread_regions_.push_back(r);
+  }
+  changed_regions_.clear();
+  findFlights(cells, relabel);
 
   std::vector<LabelChange> changes;
   const uint32_t pass = ++pass_;
@@ -153,33 +161,38 @@ void LabelGraph::syncCell(const CellKey& key, const CellMap& cells, Work& work) 
 }
 
 void LabelGraph::compareLinks(Work::Before& before, Work& work) {
-  // A changed polygon whose class, seed and links stay changes no component: only the shape of
-  // its region, whose measures are taken again.
+  // A changed polygon changes the shape of its region; when its class, seed and links stay, it
+  // changes no component.
   const uint32_t n = before.node;
   Node& node = nodes_[n];
   bool same = node.angle_class == before.angle_class && isSeed(node) == before.seed;
-  auto same_links = [&](std::vector<uint32_t>& old_links, std::vector<uint32_t> links) {
+  // Sorts both, and appends the links lost to `lost`.
+  auto same_links = [&](std::vector<uint32_t>& old_links, std::vector<uint32_t>& links,
+                        std::vector<uint32_t>& lost) {
     std::sort(old_links.begin(), old_links.end());
     std::sort(links.begin(), links.end());
-    std::vector<uint32_t> difference;
-    std::set_symmetric_difference(old_links.begin(), old_links.end(), links.begin(), links.end(),
-                                  std::back_inserter(difference));
+    std::set_difference(old_links.begin(), old_links.end(), links.begin(), links.end(),
+                        std::back_inserter(lost));
+    const size_t lost_count = lost.size();
     // The other ends' links changed too.
-    work.dirty.insert(work.dirty.end(), difference.begin(), difference.end());
-    return difference.empty();
+    std::set_symmetric_difference(old_links.begin(), old_links.end(), links.begin(), links.end(),
+                                  std::back_inserter(work.dirty));
+    return lost_count == 0 && old_links.size() == links.size();
   };
-  same = same_links(before.ground_links, node.ground_links) && same;
-  same = same_links(before.region_links, node.region_links) && same;
-  if (same) {
-    if (node.region >= 0) work.remeasure.push_back(static_cast<uint32_t>(node.region));
-    return;
-  }
+  std::vector<uint32_t> lost_ground, lost_region;
+  same = same_links(before.ground_links, node.ground_links, lost_ground) && same;
+  same = same_links(before.region_links, node.region_links, lost_region) && same;
+  if (node.region >= 0) changed_regions_.push_back(static_cast<uint32_t>(node.region));
+  if (same) return;
   work.dirty.push_back(n);
   if (node.angle_class != Label::kLevel) {
-    if (node.region >= 0) work.stale_regions.push_back(static_cast<uint32_t>(node.region));
-    node.region = -1;
+    leaveRegion(n);
     node.ground = false;
+  } else {
+    lost_region.push_back(n);
   }
+  work.split_begins.push_back(static_cast<uint32_t>(work.split_nodes.size()));
+  work.split_nodes.insert(work.split_nodes.end(), lost_region.begin(), lost_region.end());
 }
 
 uint32_t LabelGraph::newNode() {
@@ -188,6 +201,7 @@ uint32_t LabelGraph::newNode() {
     n = static_cast<uint32_t>(nodes_.size());
     nodes_.emplace_back();
     marks_.push_back(0);
+    owner_.push_back(0);
   } else {
     n = free_nodes_.back();
     free_nodes_.pop_back();
@@ -242,7 +256,11 @@ void LabelGraph::removeNode(uint32_t n, Work& work) {
     std::erase(nodes_[m].region_links, n);
     work.dirty.push_back(m);
   }
-  if (node.region >= 0) work.stale_regions.push_back(static_cast<uint32_t>(node.region));
+  // The polygons it joined may no longer be one region.
+  work.split_begins.push_back(static_cast<uint32_t>(work.split_nodes.size()));
+  work.split_nodes.insert(work.split_nodes.end(), node.region_links.begin(),
+                          node.region_links.end());
+  leaveRegion(n);
   node.alive = false;
   node.ground_links.clear();
   node.region_links.clear();
@@ -316,7 +334,7 @@ void LabelGraph::updateGround(std::span<const uint32_t> dirty, std::vector<uint3
       for (const uint32_t n : reached) {
         marks_[n] = found ? seeded : unseeded;
         if (!found && nodes_[n].ground) {
-          nodes_[n].ground = false;
+          setGround(n, false);
           changed.push_back(n);
         }
       }
@@ -324,13 +342,13 @@ void LabelGraph::updateGround(std::span<const uint32_t> dirty, std::vector<uint3
     }
     if (nodes_[start].ground) continue;
     reached.assign(1, start);
-    nodes_[start].ground = true;
+    setGround(start, true);
     changed.push_back(start);
     for (size_t i = 0; i < reached.size(); ++i) {
       for (const uint32_t m : nodes_[reached[i]].ground_links) {
         marks_[m] = seeded;
         if (nodes_[m].ground) continue;
-        nodes_[m].ground = true;
+        setGround(m, true);
         changed.push_back(m);
         reached.push_back(m);
       }
@@ -338,78 +356,170 @@ void LabelGraph::updateGround(std::span<const uint32_t> dirty, std::vector<uint3
   }
 }
 
-void LabelGraph::updateRegions(Work& work, const CellMap& cells) {
-  // The regions reached from the dirty nodes, each starting at begins[i]. Every piece of a
-  // region that lost a polygon or a link holds a dirty node, so the regions they had are all
-  // replaced.
-  const uint32_t pass = ++pass_;
-  std::vector<uint32_t> reached, begins;
-  std::vector<uint32_t>& stale = work.stale_regions;
-  for (const uint32_t start : work.dirty) {
-    if (!nodes_[start].alive || nodes_[start].angle_class != Label::kLevel || !mark(start, pass))
-      continue;
-    begins.push_back(static_cast<uint32_t>(reached.size()));
-    reached.push_back(start);
-    for (size_t i = begins.back(); i < reached.size(); ++i) {
-      const Node& node = nodes_[reached[i]];
-      if (node.region >= 0) stale.push_back(static_cast<uint32_t>(node.region));
-      for (const uint32_t m : node.region_links) {
-        if (mark(m, pass)) reached.push_back(m);
+void LabelGraph::updateRegions(Work& work) {
+  for (const auto& [n, polygon] : work.relink) {
+    if (nodes_[n].angle_class == Label::kLevel && nodes_[n].region < 0) joinRegion(n, newRegion());
+  }
+  for (const auto& [n, polygon] : work.relink) {
+    for (const uint32_t m : nodes_[n].region_links) {
+      auto a = static_cast<uint32_t>(nodes_[n].region), b = static_cast<uint32_t>(nodes_[m].region);
+      if (a == b) continue;
+      if (regions_[a].size < regions_[b].size) std::swap(a, b);
+      for (const uint32_t k : std::vector<uint32_t>(membersOf(b))) {
+        leaveRegion(k);
+        joinRegion(k, a);
       }
     }
   }
-  begins.push_back(static_cast<uint32_t>(reached.size()));
-  for (const uint32_t r : stale) {
-    Region& region = regions_[r];
-    if (!region.alive) continue;
-    for (const uint32_t m : region.members) {
-      FLATLAND_CHECK(
-          !nodes_[m].alive || nodes_[m].region != static_cast<int32_t>(r) || marks_[m] == pass,
-          "a level region was left out of its update");
+  // Each group a lost link or polygon joined is searched. A region whose polygons were kept
+  // together only by lost links holds two groups' survivors, or more: those are searched
+  // together again, so that only one of them keeps the region.
+  work.split_begins.push_back(static_cast<uint32_t>(work.split_nodes.size()));
+  std::unordered_map<int32_t, std::vector<uint32_t>> survivors;  // by region
+  for (size_t g = 0; g + 1 < work.split_begins.size(); ++g) {
+    const int64_t survivor = splitCheck(
+        std::span(work.split_nodes)
+            .subspan(work.split_begins[g], work.split_begins[g + 1] - work.split_begins[g]));
+    if (survivor >= 0)
+      survivors[nodes_[survivor].region].push_back(static_cast<uint32_t>(survivor));
+  }
+  for (auto& [region, nodes] : survivors) {
+    std::erase_if(nodes, [&](uint32_t n) { return nodes_[n].region != region; });
+    if (nodes.size() >= 2) splitCheck(nodes);
+  }
+}
+
+int64_t LabelGraph::splitCheck(std::span<const uint32_t> group) {
+  const uint32_t pass = ++pass_;
+  std::vector<std::vector<uint32_t>> reached;  // per search, in order; the head is next
+  std::vector<size_t> head;
+  for (const uint32_t n : group) {
+    if (!nodes_[n].alive || nodes_[n].region < 0 || !mark(n, pass)) continue;
+    owner_[n] = static_cast<uint32_t>(reached.size());
+    reached.push_back({n});
+    head.push_back(0);
+  }
+  if (reached.empty()) return -1;
+  UnionFind sets;
+  for (size_t i = 0; i < reached.size(); ++i) sets.add();
+  std::vector<bool> finished(reached.size(), false);  // per set root
+  size_t running = reached.size();
+  while (running > 1) {
+    for (uint32_t i = 0; i < reached.size(); ++i) {
+      if (head[i] == reached[i].size()) continue;
+      const uint32_t n = reached[i][head[i]++];
+      for (const uint32_t m : nodes_[n].region_links) {
+        if (mark(m, pass)) {
+          owner_[m] = i;
+          reached[i].push_back(m);
+        } else if (sets.find(owner_[m]) != sets.find(i)) {
+          sets.unite(owner_[m], i);
+          --running;
+        }
+      }
     }
-    region.alive = region.tread = false;
-    region.members.clear();
-    free_regions_.push_back(r);
-  }
-  for (size_t c = 0; c + 1 < begins.size(); ++c) {
-    uint32_t r;
-    if (free_regions_.empty()) {
-      r = static_cast<uint32_t>(regions_.size());
-      regions_.emplace_back();
-    } else {
-      r = free_regions_.back();
-      free_regions_.pop_back();
+    // Sets whose searches all ran out.
+    for (uint32_t i = 0; i < reached.size() && running > 1; ++i) {
+      const uint32_t root = sets.find(i);
+      if (root != i || finished[root]) continue;
+      bool out = true;
+      for (uint32_t j = 0; j < reached.size() && out; ++j)
+        out = sets.find(j) != root || head[j] == reached[j].size();
+      if (!out) continue;
+      finished[root] = true;
+      --running;
+      const uint32_t r = newRegion();
+      for (uint32_t j = 0; j < reached.size(); ++j) {
+        if (sets.find(j) != root) continue;
+        for (const uint32_t k : reached[j]) {
+          leaveRegion(k);
+          joinRegion(k, r);
+        }
+      }
     }
-    Region& region = regions_[r];
-    region.alive = true;
-    region.members.assign(reached.begin() + begins[c], reached.begin() + begins[c + 1]);
-    for (const uint32_t m : region.members) nodes_[m].region = static_cast<int32_t>(r);
-    work.remeasure.push_back(r);
   }
-  for (const uint32_t r : work.remeasure) {
-    Region& region = regions_[r];
-    if (!region.alive || region.measured_pass == pass) continue;
-    region.measured_pass = pass;
-    measureRegion(r, cells);
-    if (region.tread) tread_regions_.push_back(r);
+  for (uint32_t i = 0; i < reached.size(); ++i) {
+    if (!finished[sets.find(i)]) return reached[i].front();
   }
+  return -1;
+}
+
+uint32_t LabelGraph::newRegion() {
+  uint32_t r;
+  if (free_regions_.empty()) {
+    r = static_cast<uint32_t>(regions_.size());
+    regions_.emplace_back();
+  } else {
+    r = free_regions_.back();
+    free_regions_.pop_back();
+  }
+  Region& region = regions_[r];
+  region.members.clear();
+  region.size = region.ground_count = 0;
+  region.alive = true;
+  region.tread = region.measured = false;
+  return r;
+}
+
+void LabelGraph::joinRegion(uint32_t n, uint32_t r) {
+  Region& region = regions_[r];
+  nodes_[n].region = static_cast<int32_t>(r);
+  region.members.push_back(n);
+  ++region.size;
+  region.ground_count += nodes_[n].ground ? 1 : 0;
+  changed_regions_.push_back(r);
+}
+
+void LabelGraph::leaveRegion(uint32_t n) {
+  if (nodes_[n].region < 0) return;
+  const auto r = static_cast<uint32_t>(nodes_[n].region);
+  Region& region = regions_[r];
+  nodes_[n].region = -1;
+  --region.size;
+  region.ground_count -= nodes_[n].ground ? 1 : 0;
+  changed_regions_.push_back(r);
+  if (region.size > 0) return;
+  region.alive = region.tread = false;
+  region.members.clear();
+  free_regions_.push_back(r);
+}
+
+void LabelGraph::setGround(uint32_t n, bool ground) {
+  Node& node = nodes_[n];
+  if (node.ground == ground) return;
+  node.ground = ground;
+  if (node.region < 0) return;
+  regions_[node.region].ground_count += ground ? 1 : -1;
+  changed_regions_.push_back(static_cast<uint32_t>(node.region));
+}
+
+const std::vector<uint32_t>& LabelGraph::membersOf(uint32_t r) {
+  std::vector<uint32_t>& members = regions_[r].members;
+  if (members.size() > regions_[r].size) {
+    // Those that left, and those that came back (listed twice).
+    const uint32_t pass = ++pass_;
+    std::erase_if(members, [&](uint32_t n) {
+      return !nodes_[n].alive || nodes_[n].region != static_cast<int32_t>(r) || !mark(n, pass);
+    });
+  }
+  return members;
 }
 
 void LabelGraph::measureRegion(uint32_t r, const CellMap& cells) {
   const LabelConfig& lc = config_.labels;
+  const std::vector<uint32_t>& members = membersOf(r);
   Region& region = regions_[r];
+  region.measured = true;
   double area_m2 = 0, z_sum = 0;
   Eigen::Vector2d center_sum = Eigen::Vector2d::Zero();
   Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
-  region.ground = false;
-  for (const uint32_t m : region.members) {
+  for (const uint32_t m : members) {
     const Node& node = nodes_[m];
     const double a = node.area_m2;
     normal_sum += a * node.up_normal_W;
     center_sum += a * node.centroid_W.head<2>();
     z_sum += a * node.centroid_W.z();
     area_m2 += a;
-    region.ground = region.ground || node.ground;
   }
   region.center_W = center_sum / area_m2;
   region.z_m = z_sum / area_m2;
@@ -418,12 +528,13 @@ void LabelGraph::measureRegion(uint32_t r, const CellMap& cells) {
   // not a speck: at least two polygons.
   region.tread = false;
   const double tilt_deg = std::acos(std::min(1.0, normal_sum.normalized().z())) / kDegToRad;
-  if (region.ground || region.members.size() < 2 || tilt_deg > lc.stairs_max_tread_tilt_deg) return;
+  if (region.ground_count > 0 || members.size() < 2 || tilt_deg > lc.stairs_max_tread_tilt_deg)
+    return;
   // The minor axis of the region's vertices about its center.
   Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
   Eigen::Vector2d vertex_sum = Eigen::Vector2d::Zero();
   double vertex_count = 0;
-  for (const uint32_t m : region.members) {
+  for (const uint32_t m : members) {
     const VertexScatter& v = nodes_[m].vertices;
     const Eigen::Vector2d d = v.mean - region.center_W;
     scatter += v.scatter + v.count * d * d.transpose();
@@ -439,7 +550,7 @@ void LabelGraph::measureRegion(uint32_t r, const CellMap& cells) {
   const double max_depth_m = lc.stairs_max_tread_depth_m;
   if (4 * variance > max_depth_m * max_depth_m * (1 + 1e-9)) return;
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-  for (const uint32_t m : region.members) {
+  for (const uint32_t m : members) {
     for (const Eigen::Vector3d& v : polygonOf(m, cells).polygon.vertices3d()) {
       lo = std::min(lo, minor.dot(v.head<2>()));
       hi = std::max(hi, minor.dot(v.head<2>()));
@@ -448,7 +559,7 @@ void LabelGraph::measureRegion(uint32_t r, const CellMap& cells) {
   region.tread = hi - lo <= max_depth_m;
 }
 
-void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
+void LabelGraph::findFlights(const CellMap& cells, std::vector<uint32_t>& changed) {
   const LabelConfig& lc = config_.labels;
   for (const uint32_t n : stairs_nodes_) {
     nodes_[n].stairs = false;
@@ -473,7 +584,7 @@ void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
     return it->second;
   };
   for (const uint32_t t : tread_regions_) {
-    for (const uint32_t r : regions_[t].members) {
+    for (const uint32_t r : membersOf(t)) {
       const Node& tread = nodes_[r];
       forEachInBox(tread.cell, rise_box_, [&](uint32_t q) {
         const Node& other = nodes_[q];
@@ -496,6 +607,9 @@ void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
   };
   std::vector<Found> found;
   for (auto& [root, list] : flight_regions) {
+    for (const uint32_t g : list) {
+      if (!regions_[g].measured) measureRegion(g, cells);
+    }
     size_t treads = 0;
     for (const uint32_t g : list) treads += regions_[g].tread ? 1 : 0;
     if (static_cast<int>(treads) < lc.stairs_min_steps) continue;
@@ -503,7 +617,7 @@ void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
     std::unordered_map<uint32_t, uint64_t> first_id;
     for (const uint32_t g : list) {
       uint64_t id = std::numeric_limits<uint64_t>::max();
-      for (const uint32_t m : regions_[g].members) id = std::min(id, nodes_[m].polygon_id);
+      for (const uint32_t m : membersOf(g)) id = std::min(id, nodes_[m].polygon_id);
       first_id[g] = id;
     }
     std::sort(list.begin(), list.end(), [&](uint32_t a, uint32_t b) {
@@ -555,7 +669,7 @@ void LabelGraph::findFlights(std::vector<uint32_t>& changed) {
     f.direction = along.norm() > 0 ? Eigen::Vector2d(along.normalized()) : Eigen::Vector2d::Zero();
     for (const uint32_t g : list) {
       if (!regions_[g].tread) continue;
-      std::vector<uint32_t> members = regions_[g].members;
+      std::vector<uint32_t> members = membersOf(g);
       std::sort(members.begin(), members.end(), [&](uint32_t a, uint32_t b) {
         return nodes_[a].polygon_id < nodes_[b].polygon_id;
       });

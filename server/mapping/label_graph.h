@@ -70,12 +70,13 @@ class LabelGraph {
     // those in the same level region (similar and close), both ways.
     std::vector<uint32_t> ground_links, region_links;
   };
-  struct Region {  // level polygons joined by region links
-    std::vector<uint32_t> members;
+  struct Region {                   // level polygons joined by region links
+    std::vector<uint32_t> members;  // may still hold polygons that left it (see membersOf)
+    uint32_t size = 0;              // polygons in it
+    uint32_t ground_count = 0;      // of them, ground
     bool alive = false;
-    bool ground = false;
     bool tread = false;
-    uint32_t measured_pass = 0;   // the pass that last measured it
+    bool measured = false;        // its measures below are those of its polygons now
     double z_m = 0, area_m2 = 0;  // area-weighted
     Eigen::Vector2d center_W = Eigen::Vector2d::Zero();
   };
@@ -88,8 +89,9 @@ class LabelGraph {
     // Nodes whose class, seed or links changed, and new ones: the components that changed are
     // those they reach.
     std::vector<uint32_t> dirty;
-    std::vector<uint32_t> stale_regions;  // regions that lost a polygon
-    std::vector<uint32_t> remeasure;      // regions whose polygons changed shape only
+    // Groups of nodes that a lost link or polygon joined, which a region may no longer join:
+    // group g is split_nodes[split_begins[g]] up to the next group's first.
+    std::vector<uint32_t> split_nodes, split_begins;
     std::vector<std::pair<uint32_t, const MapPolygon*>> relink;  // new and changed polygons
     struct Before {  // a changed polygon's node as it was
       uint32_t node;
@@ -113,11 +115,25 @@ class LabelGraph {
   }
   // Ground flags of the components reached from `dirty`; appends the nodes whose flag changed.
   void updateGround(std::span<const uint32_t> dirty, std::vector<uint32_t>& changed);
-  void updateRegions(Work& work, const CellMap& cells);
+  // Regions follow the new and lost links: regions a new link joins merge (the smaller into
+  // the larger), and a region that may have split is searched (splitCheck).
+  void updateRegions(Work& work);
+  // Searches the region links from every node of `group` at once, a node each in turn;
+  // searches that meet join. Joined searches that run out have gone through a whole region,
+  // which gets a region of its own. Stops when one set of searches is left running, and
+  // returns a node of it (-1: none), which keeps its region.
+  int64_t splitCheck(std::span<const uint32_t> group);
+  uint32_t newRegion();
+  void joinRegion(uint32_t node, uint32_t region);
+  void leaveRegion(uint32_t node);
+  void setGround(uint32_t node, bool ground);
+  // The region's polygons, first dropping those that left it.
+  const std::vector<uint32_t>& membersOf(uint32_t region);
+  // Height, area and center; tread or not when it holds no ground.
   void measureRegion(uint32_t region, const CellMap& cells);
   // Stairs flags of all nodes, from the tread regions; appends the nodes whose flag may have
   // changed.
-  void findFlights(std::vector<uint32_t>& changed);
+  void findFlights(const CellMap& cells, std::vector<uint32_t>& changed);
   template <typename Fn>
   void forEachInBox(const CellKey& key, std::span<const BoxCell> box, Fn&& fn) const;
   const MapPolygon& polygonOf(uint32_t node, const CellMap& cells) const;
@@ -137,9 +153,11 @@ class LabelGraph {
   std::unordered_map<CellKey, std::vector<uint32_t>, CellKeyHash> cell_nodes_;  // in polygon order
   std::vector<Region> regions_;
   std::vector<uint32_t> free_regions_;
-  std::vector<uint32_t> tread_regions_;  // may hold dead or repeated entries until compacted
-  std::vector<uint32_t> stairs_nodes_;   // those with the stairs flag at the last update
-  std::vector<uint32_t> marks_;          // per node: the last pass that marked it
+  std::vector<uint32_t> tread_regions_;    // may hold dead or repeated entries until compacted
+  std::vector<uint32_t> stairs_nodes_;     // those with the stairs flag at the last update
+  std::vector<uint32_t> marks_;            // per node: the last pass that marked it
+  std::vector<uint32_t> owner_;            // per node: the search that reached it (splitCheck)
+  std::vector<uint32_t> changed_regions_;  // in this update: joined, left, moved or reground
   uint32_t pass_ = 0;
   std::vector<StairsFlight> stairs_;
 };

@@ -161,6 +161,7 @@ TEST_P(LabelGraphUpdateTest, UpdatesGiveTheLabelsOfAFreshLabelling) {
       EXPECT_EQ(graph.stairs()[f].tread_ids, flights[f].tread_ids);
       EXPECT_EQ(graph.stairs()[f].steps, flights[f].steps);
       EXPECT_NEAR(graph.stairs()[f].rise_m, flights[f].rise_m, 1e-9);
+      EXPECT_NEAR(graph.stairs()[f].run_m, flights[f].run_m, 1e-9);
     }
     const int steps = flights.empty() ? 0 : flights[0].steps;
     flight_changes += steps != last_steps;
