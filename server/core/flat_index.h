@@ -36,6 +36,7 @@ class FlatIndex {
     }
   }
   size_t size() const { return size_; }
+  size_t memoryBytes() const { return slots_.capacity() * sizeof(Slot); }
   // Empties the index, keeping room for `capacity` keys without growing.
   void clear(size_t capacity = 0) {
     size_t slots = 1024;

@@ -46,16 +46,16 @@ LabelGraph::LabelGraph(const MappingConfig& config) : config_(config) {
   // The cells of a box reaching dxy cells horizontally and dz vertically around a cell, without
   // the cell itself, and without its whole layer when `other_layers_only`.
   auto box = [](int32_t dxy, int32_t dz, bool other_layers_only) {
-    std::vector<BoxCell> cells;
+    Box b{{}, std::max(dxy, dz)};
     for (int32_t x = -dxy; x <= dxy; ++x) {
       for (int32_t y = -dxy; y <= dxy; ++y) {
         for (int32_t z = -dz; z <= dz; ++z) {
           if (z == 0 && (other_layers_only || (x == 0 && y == 0))) continue;
-          cells.push_back({x, y, z});
+          b.cells.push_back({x, y, z, CellKey::packedOffset(x, y, z)});
         }
       }
     }
-    return cells;
+    return b;
   };
   neighbours_ = box(1, 1, false);
   // Rise links reach the search radius horizontally, plus a cell (centroids sit inside cells),
@@ -66,7 +66,7 @@ LabelGraph::LabelGraph(const MappingConfig& config) : config_(config) {
                   static_cast<int32_t>(std::ceil(lc.stairs_max_rise_m / cell_m)) + 1, true);
   const auto riser_cells = static_cast<int32_t>(std::ceil(lc.stairs_search_radius_m / cell_m));
   riser_box_ = box(riser_cells, riser_cells, false);
-  riser_box_.push_back({0, 0, 0});
+  riser_box_.cells.push_back({0, 0, 0, 0});
 }
 
 void LabelGraph::clear() { *this = LabelGraph(config_); }
@@ -115,9 +115,18 @@ void LabelGraph::syncCell(const CellKey& key, const CellMap& cells, Work& work) 
   const auto cell = cells.find(key);
   const std::span<const MapPolygon> polygons =
       cell == cells.end() ? std::span<const MapPolygon>{} : cell->second.polygons;
-  const auto listed = cell_nodes_.find(key);
-  std::vector<uint32_t> before;
-  if (listed != cell_nodes_.end()) before = std::move(listed->second);
+  const std::vector<uint32_t>* listed = nodesOf(key);
+  // Most cells an update touches only got points.
+  if (listed && listed->size() == polygons.size() &&
+      std::equal(polygons.begin(), polygons.end(), listed->begin(),
+                 [&](const MapPolygon& p, uint32_t n) {
+                   return p.id == nodes_[n].polygon_id && p.support == nodes_[n].support;
+                 })) {
+    return;
+  }
+  if (!listed && polygons.empty()) return;
+  std::vector<uint32_t>& list = nodesFor(key);
+  std::vector<uint32_t> before = std::move(list);
   for (const uint32_t n : before) {
     const bool kept = std::any_of(polygons.begin(), polygons.end(), [&](const MapPolygon& p) {
       return p.id == nodes_[n].polygon_id;
@@ -151,13 +160,7 @@ void LabelGraph::syncCell(const CellKey& key, const CellMap& cells, Work& work) 
     setPolygon(n, key, polygon);
     work.relink.emplace_back(n, &polygon);
   }
-  if (now.empty()) {
-    if (listed != cell_nodes_.end()) cell_nodes_.erase(listed);
-  } else if (listed != cell_nodes_.end()) {
-    listed->second = std::move(now);
-  } else {
-    cell_nodes_.emplace(key, std::move(now));
-  }
+  list = std::move(now);
 }
 
 void LabelGraph::compareLinks(Work::Before& before, Work& work) {
@@ -277,30 +280,28 @@ void LabelGraph::link(std::span<const std::pair<uint32_t, const MapPolygon*>> ad
     marks_[n] = 0;
     if (nodes_[n].angle_class != Label::kLevel) continue;
     const ConvexPolygon& p = polygon->polygon;
-    for (const BoxCell& c : neighbours_) {
-      const CellKey key = nodes_[n].cell.offset(c.dx, c.dy, c.dz);
-      const auto others = cell_nodes_.find(key);
-      if (others == cell_nodes_.end()) continue;
-      const std::vector<MapPolygon>& polygons = cells.at(key).polygons;
-      FLATLAND_CHECK(polygons.size() == others->second.size(), "labels out of step with the map");
-      for (size_t i = 0; i < polygons.size(); ++i) {
-        const uint32_t m = others->second[i];
-        if (marks_[m] == pending || nodes_[m].angle_class != Label::kLevel) continue;
-        const ConvexPolygon& other = polygons[i].polygon;
-        const double cos_angle = p.plane().normal().dot(other.plane().normal());
-        const bool may_grow = cos_angle > grow_cos_, may_join = cos_angle > merge_cos_;
-        if (!may_grow && !may_join) continue;
-        const double distance_m = polygonDistance(p, other);
-        if (may_grow && distance_m < lc.ground_grow_distance_m) {
-          nodes_[n].ground_links.push_back(m);
-          nodes_[m].ground_links.push_back(n);
-        }
-        if (may_join && distance_m < config_.merge_distance_m) {
-          nodes_[n].region_links.push_back(m);
-          nodes_[m].region_links.push_back(n);
-        }
-      }
-    }
+    forEachCellInBox(
+        nodes_[n].cell, neighbours_, [&](const CellKey& key, const std::vector<uint32_t>& others) {
+          const std::vector<MapPolygon>& polygons = cells.at(key).polygons;
+          FLATLAND_CHECK(polygons.size() == others.size(), "labels out of step with the map");
+          for (size_t i = 0; i < polygons.size(); ++i) {
+            const uint32_t m = others[i];
+            if (marks_[m] == pending || nodes_[m].angle_class != Label::kLevel) continue;
+            const ConvexPolygon& other = polygons[i].polygon;
+            const double cos_angle = p.plane().normal().dot(other.plane().normal());
+            const bool may_grow = cos_angle > grow_cos_, may_join = cos_angle > merge_cos_;
+            if (!may_grow && !may_join) continue;
+            const double distance_m = polygonDistance(p, other);
+            if (may_grow && distance_m < lc.ground_grow_distance_m) {
+              nodes_[n].ground_links.push_back(m);
+              nodes_[m].ground_links.push_back(n);
+            }
+            if (may_join && distance_m < config_.merge_distance_m) {
+              nodes_[n].region_links.push_back(m);
+              nodes_[m].region_links.push_back(n);
+            }
+          }
+        });
   }
 }
 
@@ -705,13 +706,49 @@ void LabelGraph::findFlights(const CellMap& cells, std::vector<uint32_t>& change
   for (Found& f : found) stairs_.push_back(std::move(f.flight));
 }
 
-template <typename Fn>
-void LabelGraph::forEachInBox(const CellKey& key, std::span<const BoxCell> box, Fn&& fn) const {
-  for (const BoxCell& c : box) {
-    const auto it = cell_nodes_.find(key.offset(c.dx, c.dy, c.dz));
-    if (it == cell_nodes_.end()) continue;
-    for (const uint32_t n : it->second) fn(n);
+const std::vector<uint32_t>* LabelGraph::nodesOf(const CellKey& key) const {
+  int64_t slot = -1;
+  if (key.inPackableRange()) {
+    slot = slot_of_.find(key.packed());
+  } else if (const auto it = far_slot_of_.find(key); it != far_slot_of_.end()) {
+    slot = it->second;
   }
+  return slot < 0 ? nullptr : &cell_slots_[static_cast<size_t>(slot)].nodes;
+}
+
+std::vector<uint32_t>& LabelGraph::nodesFor(const CellKey& key) {
+  const auto next = static_cast<int32_t>(cell_slots_.size());
+  const int32_t slot = key.inPackableRange() ? slot_of_.insert(key.packed(), next).first
+                                             : far_slot_of_.try_emplace(key, next).first->second;
+  if (slot == next) cell_slots_.push_back({key, {}});
+  return cell_slots_[static_cast<size_t>(slot)].nodes;
+}
+
+template <typename Fn>
+void LabelGraph::forEachCellInBox(const CellKey& key, const Box& box, Fn&& fn) const {
+  // Well inside the packable range, a box cell's packed key is the key's plus its offset.
+  auto deep = [&](int32_t v) { return std::abs(v) + box.reach < CellKey::kMaxAbsCoordinate; };
+  if (deep(key.x) && deep(key.y) && deep(key.z)) {
+    const uint64_t packed = key.packed();
+    for (const BoxCell& c : box.cells) {
+      const int32_t slot = slot_of_.find(packed + c.packed_offset);
+      if (slot < 0 || cell_slots_[static_cast<size_t>(slot)].nodes.empty()) continue;
+      fn(key.offset(c.dx, c.dy, c.dz), cell_slots_[static_cast<size_t>(slot)].nodes);
+    }
+    return;
+  }
+  for (const BoxCell& c : box.cells) {
+    const CellKey cell = key.offset(c.dx, c.dy, c.dz);
+    const std::vector<uint32_t>* nodes = nodesOf(cell);
+    if (nodes && !nodes->empty()) fn(cell, *nodes);
+  }
+}
+
+template <typename Fn>
+void LabelGraph::forEachInBox(const CellKey& key, const Box& box, Fn&& fn) const {
+  forEachCellInBox(key, box, [&](const CellKey&, const std::vector<uint32_t>& nodes) {
+    for (const uint32_t n : nodes) fn(n);
+  });
 }
 
 const MapPolygon& LabelGraph::polygonOf(uint32_t n, const CellMap& cells) const {
@@ -739,12 +776,11 @@ size_t LabelGraph::memoryBytes() const {
   for (const Node& node : nodes_)
     bytes += (node.ground_links.capacity() + node.region_links.capacity()) * sizeof(uint32_t);
   for (const Region& region : regions_) bytes += region.members.capacity() * sizeof(uint32_t);
-  // A hash node holds the key, the list and a next pointer (plus the cached hash).
-  bytes += cell_nodes_.bucket_count() * sizeof(void*);
-  for (const auto& [key, list] : cell_nodes_) {
-    bytes += sizeof(std::pair<const CellKey, std::vector<uint32_t>>) + 2 * sizeof(void*) +
-             list.capacity() * sizeof(uint32_t);
-  }
+  bytes += cell_slots_.capacity() * sizeof(CellNodes) + slot_of_.memoryBytes();
+  for (const CellNodes& slot : cell_slots_) bytes += slot.nodes.capacity() * sizeof(uint32_t);
+  // A far key's hash node holds the key, the slot and a next pointer (plus the cached hash).
+  bytes += far_slot_of_.bucket_count() * sizeof(void*) +
+           far_slot_of_.size() * (sizeof(std::pair<const CellKey, uint32_t>) + 2 * sizeof(void*));
   return bytes;
 }
 

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "core/cell_key.h"
+#include "core/flat_index.h"
 #include "core/label.h"
 #include "mapping/map_cell.h"
 #include "mapping/mapping_config.h"
@@ -82,6 +83,11 @@ class LabelGraph {
   };
   struct BoxCell {
     int32_t dx, dy, dz;
+    uint64_t packed_offset;  // CellKey::packedOffset(dx, dy, dz)
+  };
+  struct Box {
+    std::vector<BoxCell> cells;
+    int32_t reach = 0;  // cells, along any axis
   };
 
   // What one update works through.
@@ -134,8 +140,14 @@ class LabelGraph {
   // Stairs flags of all nodes, from the tread regions; appends the nodes whose flag may have
   // changed.
   void findFlights(const CellMap& cells, std::vector<uint32_t>& changed);
+  // The cell's nodes (null: none ever); nodesFor makes its slot.
+  const std::vector<uint32_t>* nodesOf(const CellKey& key) const;
+  std::vector<uint32_t>& nodesFor(const CellKey& key);
+  // Calls fn(cell, its nodes) for the cells of the box around `key` that have nodes.
   template <typename Fn>
-  void forEachInBox(const CellKey& key, std::span<const BoxCell> box, Fn&& fn) const;
+  void forEachCellInBox(const CellKey& key, const Box& box, Fn&& fn) const;
+  template <typename Fn>
+  void forEachInBox(const CellKey& key, const Box& box, Fn&& fn) const;
   const MapPolygon& polygonOf(uint32_t node, const CellMap& cells) const;
   Label labelOf(const Node& node) const;
   // Marks `node` for the pass numbered `pass`; false when it already was.
@@ -147,10 +159,19 @@ class LabelGraph {
 
   MappingConfig config_;
   double level_cos_, vertical_cos_, ramp_min_cos_, ramp_max_cos_, grow_cos_, merge_cos_;
-  std::vector<BoxCell> neighbours_, rise_box_, riser_box_;
+  Box neighbours_, rise_box_, riser_box_;
   std::vector<Node> nodes_;
   std::vector<uint32_t> free_nodes_;
-  std::unordered_map<CellKey, std::vector<uint32_t>, CellKeyHash> cell_nodes_;  // in polygon order
+  // Per cell its nodes, in polygon order, in a slot that stays when the cell empties. Keys in
+  // packable range find their slot by an open-addressing index, the others (far beyond any
+  // map, as a corrupt file may hold) by a hash map.
+  struct CellNodes {
+    CellKey key;
+    std::vector<uint32_t> nodes;
+  };
+  std::vector<CellNodes> cell_slots_;
+  FlatIndex slot_of_;  // packed key -> slot
+  std::unordered_map<CellKey, uint32_t, CellKeyHash> far_slot_of_;
   std::vector<Region> regions_;
   std::vector<uint32_t> free_regions_;
   std::vector<uint32_t> tread_regions_;    // may hold dead or repeated entries until compacted

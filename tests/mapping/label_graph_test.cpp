@@ -13,8 +13,8 @@ namespace {
 constexpr double kCellM = 0.1;
 
 // A horizontal square filling most of cell (x, y) at height z_m, or a vertical one facing -x.
-MapPolygon square(uint64_t id, int32_t x, int32_t y, double z_m, bool vertical = false) {
-  const double x0 = x * kCellM + 0.005, y0 = y * kCellM + 0.005, side = 0.09;
+MapPolygon square(uint64_t id, int64_t x, int32_t y, double z_m, bool vertical = false) {
+  const double x0 = static_cast<double>(x) * kCellM + 0.005, y0 = y * kCellM + 0.005, side = 0.09;
   std::vector<Eigen::Vector3d> corners;
   if (vertical) {
     for (const auto& [dy, dz] : {std::pair{0.0, 0.0}, {side, 0.0}, {side, side}, {0.0, side}})
@@ -32,14 +32,14 @@ MapPolygon square(uint64_t id, int32_t x, int32_t y, double z_m, bool vertical =
 
 // The scene's polygons by cell: a floor whose first two cells are its only ground seeds
 // (within 2 cm of z = 0) and whose other cells are 1.8 cm higher, four treads 17 cm apart,
-// each a row of cells, a landing, and risers in front of the treads.
-std::map<CellKey, MapPolygon> scene() {
+// each a row of cells, a landing, and risers in front of the treads; `x0` cells along x.
+std::map<CellKey, MapPolygon> scene(int32_t x0 = 0) {
   std::map<CellKey, MapPolygon> polygons;
   uint64_t id = 1;
   auto add = [&](int32_t x, int32_t y, double z_m, bool vertical = false) {
     const double centroid_z_m = z_m + (vertical ? 0.045 : 0);
     const auto z_cell = static_cast<int32_t>(std::floor(centroid_z_m / kCellM));
-    polygons.emplace(CellKey{x, y, z_cell}, square(id++, x, y, z_m, vertical));
+    polygons.emplace(CellKey{x0 + x, y, z_cell}, square(id++, int64_t{x0} + x, y, z_m, vertical));
   };
   for (int32_t x = 0; x < 4; ++x)
     for (int32_t y = 0; y < 8; ++y) add(x, y, x == 0 && y < 2 ? 0.012 : 0.03);
@@ -75,9 +75,9 @@ std::pair<std::map<uint64_t, Label>, std::vector<StairsFlight>> freshLabels(
   return {labels, graph.stairs()};
 }
 
-TEST(LabelGraphTest, TheSceneHasGroundStairsAndALanding) {
+void expectTheSceneLabels(int32_t x0) {
   CellMap cells;
-  for (auto& [key, polygon] : scene()) cells[key].polygons.push_back(polygon);
+  for (auto& [key, polygon] : scene(x0)) cells[key].polygons.push_back(polygon);
   const auto [labels, flights] = freshLabels(cells);
   std::map<Label, int> count;
   for (const auto& [id, label] : labels) ++count[label];
@@ -88,7 +88,16 @@ TEST(LabelGraphTest, TheSceneHasGroundStairsAndALanding) {
   EXPECT_EQ(flights[0].steps, 5);
   // From the floor's mean height (2 of its 32 cells at 1.2 cm, the rest at 3 cm) to the landing.
   EXPECT_NEAR(flights[0].rise_m, (0.88 - (2 * 0.012 + 30 * 0.03) / 32) / 5, 1e-9);
-  EXPECT_NEAR(flights[0].run_m, kCellM, 1e-9);
+  EXPECT_NEAR(flights[0].run_m, kCellM, 1e-6);
+}
+
+TEST(LabelGraphTest, TheSceneHasGroundStairsAndALanding) { expectTheSceneLabels(0); }
+
+// Cells are found by their packed keys within the packable range, and by a hash map beyond it,
+// where packed keys repeat: a scene across its edge, or far beyond it, is labelled the same.
+TEST(LabelGraphTest, CellsBeyondThePackableRangeAreLabelledTheSame) {
+  expectTheSceneLabels(CellKey::kMaxAbsCoordinate - 5);
+  expectTheSceneLabels(3 * CellKey::kMaxAbsCoordinate);
 }
 
 // Polygons come, go and change (more support, up to 2 cm up or down), a few cells an update:
