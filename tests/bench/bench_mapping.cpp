@@ -9,7 +9,10 @@
 //  - PCL per cell: pcl::RandomizedMEstimatorSampleConsensus + pcl::ProjectInliers +
 //    pcl::ConvexHull on the same cells;
 //  - PCL organized multi-plane segmentation (integral-image normals +
-//    pcl::OrganizedMultiPlaneSegmentation) on the whole organized cloud.
+//    pcl::OrganizedMultiPlaneSegmentation) on the whole organized cloud;
+//  - the labels step on a map that has grown (synthetic:loop, 140 keyframes, about 10k
+//    polygons), kept up to date from update to update, beside labelling the whole map afresh
+//    at every update, as JFR 2009 does.
 #include <benchmark/benchmark.h>
 #include <pcl/common/transforms.h>
 #include <pcl/console/print.h>
@@ -237,6 +240,68 @@ void BM_FlatlandFullUpdate(benchmark::State& state) {
     state.counters[names[k].first] = total_ms[k] / static_cast<double>(state.iterations());
 }
 
+// The loop world's map after 140 keyframes (every 6th frame), and the next 20 keyframes.
+struct GrowingMap {
+  PolygonMap map{config()};
+  std::vector<sensors::PointCloud> clouds;
+  std::vector<Pose> poses;
+  std::vector<uint64_t> ids;
+};
+const GrowingMap& growingMap() {
+  static const GrowingMap grown = [] {
+    GrowingMap g;
+    auto source = sensors::SyntheticSource::open(
+        std::string(FLATLAND_SOURCE_DIR) + "/config/worlds/loop.yaml",
+        sensors::SyntheticNoiseConfig{}, 0);
+    FLATLAND_CHECK(source.ok(), source.status().toString());
+    sensors::Frame frame;
+    constexpr int64_t kStride = 6;
+    for (int64_t k = 0; (*source)->next(frame).value() && k < 160 * kStride; k += kStride) {
+      (*source)->seek(k + kStride);
+      sensors::PointCloud cloud =
+          stereo::depthToCloud(frame.depth, (*source)->info().camera, frame.color);
+      const auto id = static_cast<uint64_t>(frame.index);
+      if (k < 140 * kStride) {
+        g.map.integrate(Keyframe{id, *frame.T_W_C_true, cloud.points_C, cloud.colors, cloud.width});
+        continue;
+      }
+      g.clouds.push_back(std::move(cloud));
+      g.poses.push_back(*frame.T_W_C_true);
+      g.ids.push_back(id);
+    }
+    return g;
+  }();
+  return grown;
+}
+
+// The labels step of the next 20 updates (manual time: the step's own clock).
+void BM_FlatlandLabelsGrowingMap(benchmark::State& state) {
+  const GrowingMap& grown = growingMap();
+  PolygonMap map = grown.map;
+  size_t i = 0;
+  for (auto _ : state) {
+    const sensors::PointCloud& cloud = grown.clouds[i % grown.clouds.size()];
+    const UpdateStats stats =
+        map.integrate(Keyframe{grown.ids[i % grown.ids.size()], grown.poses[i % grown.poses.size()],
+                               cloud.points_C, cloud.colors, cloud.width});
+    state.SetIterationTime(stats.times.labels_ms / 1000);
+    ++i;
+  }
+  state.counters["map_polygons"] = static_cast<double>(map.polygonCount());
+}
+
+// Labelling that whole map afresh, as an update would without the label graph.
+void BM_FreshLabelsGrowingMap(benchmark::State& state) {
+  const PolygonMap& map = growingMap().map;
+  std::vector<CellKey> all;
+  for (const auto& [key, cell] : map.cells()) all.push_back(key);
+  for (auto _ : state) {
+    LabelGraph graph{config()};
+    benchmark::DoNotOptimize(graph.update(map.cells(), all).data());
+  }
+  state.counters["map_polygons"] = static_cast<double>(map.polygonCount());
+}
+
 BENCHMARK(BM_FlatlandDecomposition)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FlatlandDecompositionGridOnly)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclTransformOctreeCells)->Unit(benchmark::kMillisecond);
@@ -244,6 +309,11 @@ BENCHMARK(BM_FlatlandLocalModel)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclPerCellRmsacHull)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PclOrganizedMultiPlane)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_FlatlandFullUpdate)->Unit(benchmark::kMillisecond)->Iterations(40);
+BENCHMARK(BM_FlatlandLabelsGrowingMap)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(20)
+    ->UseManualTime();
+BENCHMARK(BM_FreshLabelsGrowingMap)->Unit(benchmark::kMillisecond);
 
 // Prints each benchmark's time and its ratio to the Flatland step it stands beside.
 class RatioReporter : public benchmark::ConsoleReporter {
@@ -264,7 +334,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
         {"BM_PclTransformOctreeCells", "BM_FlatlandDecompositionGridOnly"},
         {"BM_PclPerCellRmsacHull", "BM_FlatlandLocalModel"},
         {"BM_PclOrganizedMultiPlane", "BM_FlatlandLocalModel"},
-        {"BM_FlatlandFullUpdate", "BM_FlatlandLocalModel"}};
+        {"BM_FlatlandFullUpdate", "BM_FlatlandLocalModel"},
+        {"BM_FreshLabelsGrowingMap", "BM_FlatlandLabelsGrowingMap"}};
     std::printf("\n| per keyframe | ms | ratio | to |\n|---|---|---|---|\n");
     for (const auto& [name, ms] : times_) {
       const auto step = flatland_step.find(name);
