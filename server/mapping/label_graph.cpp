@@ -5,7 +5,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <numeric>
 
 #include "core/check.h"
 
@@ -276,7 +275,8 @@ void LabelGraph::link(std::span<const std::pair<uint32_t, const MapPolygon*>> ad
   const uint32_t pending = ++pass_;
   for (const auto& [n, polygon] : added) marks_[n] = pending;
   const LabelConfig& lc = config_.labels;
-  for (const auto& [n, polygon] : added) {
+  for (const auto& [node, polygon] : added) {
+    const uint32_t n = node;  // lambdas capture variables, not bindings
     marks_[n] = 0;
     if (nodes_[n].angle_class != Label::kLevel) continue;
     const ConvexPolygon& p = polygon->polygon;
@@ -385,7 +385,8 @@ void LabelGraph::updateRegions(Work& work) {
       survivors[nodes_[survivor].region].push_back(static_cast<uint32_t>(survivor));
   }
   for (auto& [region, nodes] : survivors) {
-    std::erase_if(nodes, [&](uint32_t n) { return nodes_[n].region != region; });
+    const int32_t r = region;  // lambdas capture variables, not bindings
+    std::erase_if(nodes, [&](uint32_t n) { return nodes_[n].region != r; });
     if (nodes.size() >= 2) splitCheck(nodes);
   }
 }
