@@ -261,6 +261,24 @@ ConvexPolygon ConvexPolygon::simplified(double tolerance_m) && {
   return std::move(*this);
 }
 
+ConvexPolygon ConvexPolygon::flipped() && {
+  // planeBasis(-n) is (-u, v) exactly, and the origin stays: x changes sign, and the mirrored
+  // outline runs the other way round. It starts, as a hull does, at its lowest (x, y).
+  plane_ = plane_.flipped();
+  u_ = -u_;
+  for (Eigen::Vector2d& q : vertices_2d_) q.x() = -q.x();
+  std::reverse(vertices_2d_.begin(), vertices_2d_.end());
+  std::reverse(vertices_3d_.begin(), vertices_3d_.end());
+  const auto first = std::min_element(vertices_2d_.begin(), vertices_2d_.end(),
+                                      [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+                                        return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+                                      });
+  const auto shift = first - vertices_2d_.begin();
+  std::rotate(vertices_2d_.begin(), first, vertices_2d_.end());
+  std::rotate(vertices_3d_.begin(), vertices_3d_.begin() + shift, vertices_3d_.end());
+  return std::move(*this);
+}
+
 double ConvexPolygon::perimeter() const {
   double total = 0;
   for (size_t i = 0, n = vertices_2d_.size(); i < n; ++i) {

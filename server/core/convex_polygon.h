@@ -56,6 +56,8 @@ class ConvexPolygon {
   // On a polygon about to be dropped (std::move), it reuses its vertex arrays.
   ConvexPolygon simplified(double tolerance_m) const&;
   ConvexPolygon simplified(double tolerance_m) &&;
+  // The same outline on the flipped plane (normal and offset negated): exact, without a hull.
+  ConvexPolygon flipped() &&;
 
   double area() const { return area_; }
   double perimeter() const;

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <unordered_set>
 
 namespace flatland::mapping {
 namespace {
@@ -233,26 +232,27 @@ UpdateStats PolygonMap::integrate(const Keyframe& keyframe) {
       local_builder_.build(decomposition, static_cast<uint32_t>(keyframe.id));
   stats.local_polygons = local.size();
   const Eigen::Vector3d camera_W = keyframe.T_W_C.translation();
-  std::erase_if(local, [&](LocalPolygon& lp) {
+  for (LocalPolygon& lp : local) {
     // Normals face the camera that saw the surface, so the two sides of a slab stay apart.
-    if (lp.polygon.plane().signedDistance(camera_W) >= 0) return false;
-    auto flipped = ConvexPolygon::fromPoints(lp.polygon.plane().flipped(), lp.polygon.vertices3d());
-    if (!flipped.ok()) return true;
-    lp.polygon = std::move(flipped).value();
-    return false;
-  });
+    if (lp.polygon.plane().signedDistance(camera_W) < 0)
+      lp.polygon = std::move(lp.polygon).flipped();
+  }
   stats.times.local_model_ms = lap_ms();
   std::vector<CellKey> updated;
   for (const LocalPolygon& lp : local) updated.push_back(lp.cell);
   // Polygons that stay new get their ids in Z-order of their cells: those a keyframe adds to
-  // a block of cells carry consecutive ids, which the wire codes in a few bits each.
-  std::stable_sort(local.begin(), local.end(), [](const LocalPolygon& a, const LocalPolygon& b) {
-    return a.cell.mortonCode() < b.cell.mortonCode();
-  });
-  for (LocalPolygon& lp : local)
+  // a block of cells carry consecutive ids, which the wire codes in a few bits each. The
+  // order is sorted, not the polygons, which are large to move.
+  std::vector<std::pair<uint64_t, uint32_t>> z_order;  // (Morton code, index in local)
+  z_order.reserve(local.size());
+  for (uint32_t i = 0; i < local.size(); ++i) z_order.emplace_back(local[i].cell.mortonCode(), i);
+  std::sort(z_order.begin(), z_order.end());
+  for (const auto& [code, i] : z_order) {
+    LocalPolygon& lp = local[i];
     merge(lp.cell,
           MapPolygon{0, std::move(lp.polygon), lp.support, Label::kUnknown, version_, keyframe.id},
           stats);
+  }
   stats.times.merge_ms = lap_ms();
   refine(updated, stats);
   stats.times.refine_ms = lap_ms();
@@ -387,10 +387,12 @@ std::vector<CellKey> PolygonMap::changedSince(uint64_t since) const {
   const auto first =
       std::upper_bound(change_log_.begin(), change_log_.end(), since,
                        [](uint64_t v, const auto& entry) { return v < entry.first; });
-  std::unordered_set<CellKey, CellKeyHash> seen;
+  // Cells stay once made, and touch() logs each cell's version as it sets it, so an entry is
+  // a cell's latest when it carries the cell's version: the list has each cell once, without
+  // a set of those seen.
   std::vector<CellKey> out;
   for (auto it = first; it != change_log_.end(); ++it) {
-    if (seen.insert(it->second).second) out.push_back(it->second);
+    if (cells_.at(it->second).version == it->first) out.push_back(it->second);
   }
   return out;
 }

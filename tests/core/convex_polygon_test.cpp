@@ -154,6 +154,32 @@ TEST(ConvexPolygonTest, TiltedPlaneKeepsCcwAndArea) {
   for (const auto& p : pts) EXPECT_TRUE(poly->containsProjection(p + 1e-9 * tilted.normal()));
 }
 
+// Flipping keeps the outline and gives the polygon a hull of its vertices on the flipped
+// plane would: the same vertices, in the same order, counter-clockwise about the new normal.
+TEST(ConvexPolygonTest, FlippedIsTheHullOfItsVerticesOnTheFlippedPlane) {
+  const Plane tilted(Eigen::Vector3d(0.3, -1, 0.8), 0.4);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 100; ++i) pts.push_back(tilted.project({u(rng), u(rng), u(rng)}));
+  const auto poly = ConvexPolygon::fromPoints(tilted, pts);
+  ASSERT_TRUE(poly.ok());
+  const auto rebuilt = ConvexPolygon::fromPoints(tilted.flipped(), poly->vertices3d());
+  ASSERT_TRUE(rebuilt.ok());
+  const ConvexPolygon flipped = ConvexPolygon(*poly).flipped();
+  EXPECT_TRUE(flipped.plane().normal().isApprox(-tilted.normal()));
+  EXPECT_NEAR(flipped.plane().offset(), -tilted.offset(), 1e-15);
+  ASSERT_EQ(flipped.vertices2d().size(), rebuilt->vertices2d().size());
+  for (size_t i = 0; i < flipped.vertices2d().size(); ++i) {
+    EXPECT_TRUE(flipped.vertices2d()[i].isApprox(rebuilt->vertices2d()[i], 1e-12)) << i;
+    EXPECT_TRUE(flipped.vertices3d()[i].isApprox(rebuilt->vertices3d()[i], 1e-12)) << i;
+    EXPECT_TRUE(flipped.toWorld(flipped.vertices2d()[i]).isApprox(flipped.vertices3d()[i], 1e-12));
+  }
+  EXPECT_NEAR(flipped.area(), poly->area(), 1e-12);
+  EXPECT_GT(flipped.area(), 0);
+  EXPECT_TRUE(flipped.centroid().isApprox(poly->centroid(), 1e-12));
+}
+
 // The hull of a fit's inliers, taken by index from float points, is the hull of those points
 // in double: the points left out (here the outer ring) do not count.
 TEST(ConvexPolygonTest, FromPointsAtIndicesTakesOnlyThosePoints) {
