@@ -105,16 +105,17 @@ std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points) {
   return hull;
 }
 
-std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> points,
-                                               double max_error_m) {
-  if (!(max_error_m > 0)) return convexHull2d(std::move(points));
-  std::vector<Eigen::Vector2d>& p = points;
-  dropNonFinite(p);
-  if (p.size() < 16) return convexHull2d(std::move(points));
-  double x_min = p[0].x(), x_max = p[0].x();
-  for (const Eigen::Vector2d& q : p) x_min = std::min(x_min, q.x()), x_max = std::max(x_max, q.x());
+namespace {
+
+// approximateHull2d of finite points whose x spans [x_min, x_max].
+std::vector<Eigen::Vector2d> approximateHullOfFinite(std::vector<Eigen::Vector2d> points,
+                                                     double x_min, double x_max,
+                                                     double max_error_m) {
+  const std::vector<Eigen::Vector2d>& p = points;
   const double width = x_max - x_min;
-  if (!(width > 0)) return convexHull2d(std::move(points));  // all on one vertical line
+  if (!(max_error_m > 0) || p.size() < 16 || !(width > 0)) {  // width 0: one vertical line
+    return convexHull2d(std::move(points));
+  }
   const size_t strips =
       std::clamp<size_t>(static_cast<size_t>(std::ceil(width / max_error_m)), 1, p.size());
   const double strips_per_m = static_cast<double>(strips) / width;
@@ -163,6 +164,20 @@ std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> poin
   return hull;
 }
 
+}  // namespace
+
+std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> points,
+                                               double max_error_m) {
+  dropNonFinite(points);
+  if (points.empty()) return points;
+  double x_min = points[0].x(), x_max = points[0].x();
+  for (const Eigen::Vector2d& q : points) {
+    x_min = std::min(x_min, q.x());
+    x_max = std::max(x_max, q.x());
+  }
+  return approximateHullOfFinite(std::move(points), x_min, x_max, max_error_m);
+}
+
 ConvexPolygon::ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d)
     : plane_(plane), vertices_2d_(std::move(vertices_2d)) {
   planeBasis(plane_.normal(), u_, v_);
@@ -182,17 +197,32 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
                                                   std::span<const uint32_t> indices,
                                                   double max_hull_error_m) {
   ConvexPolygon polygon(plane, {});
+  // A fit's inliers are finite: the pass that projects them also takes their range in x,
+  // and the check for non-finite ones is a sum, so the hull needs no passes of its own.
   std::vector<Eigen::Vector2d> projected(indices.size());
+  double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+  bool finite = true;
   for (size_t i = 0; i < indices.size(); ++i) {
-    projected[i] = polygon.toPlane(points[indices[i]].cast<double>());
+    const Eigen::Vector2d q = polygon.toPlane(points[indices[i]].cast<double>());
+    projected[i] = q;
+    x_min = std::min(x_min, q.x());
+    x_max = std::max(x_max, q.x());
+    finite &= std::isfinite(q.x() + q.y());  // float inputs: the sum cannot overflow
   }
-  return withHullOf(std::move(polygon), std::move(projected), max_hull_error_m);
+  if (!finite) return withHullOf(std::move(polygon), std::move(projected), max_hull_error_m);
+  return withOutline(std::move(polygon),
+                     approximateHullOfFinite(std::move(projected), x_min, x_max, max_hull_error_m));
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::withHullOf(ConvexPolygon polygon,
                                                   std::vector<Eigen::Vector2d> points_2d,
                                                   double max_hull_error_m) {
-  polygon.vertices_2d_ = approximateHull2d(std::move(points_2d), max_hull_error_m);
+  return withOutline(std::move(polygon), approximateHull2d(std::move(points_2d), max_hull_error_m));
+}
+
+StatusOr<ConvexPolygon> ConvexPolygon::withOutline(ConvexPolygon polygon,
+                                                   std::vector<Eigen::Vector2d> hull_2d) {
+  polygon.vertices_2d_ = std::move(hull_2d);
   if (polygon.vertices_2d_.size() < 3) {
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
                            std::to_string(polygon.vertices_2d_.size()));

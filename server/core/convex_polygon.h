@@ -76,6 +76,9 @@ class ConvexPolygon {
   static StatusOr<ConvexPolygon> withHullOf(ConvexPolygon polygon,
                                             std::vector<Eigen::Vector2d> points_2d,
                                             double max_hull_error_m = 0);
+  // `polygon` with `hull_2d` (a convex hull, CCW) as its outline; fails below 3 vertices.
+  static StatusOr<ConvexPolygon> withOutline(ConvexPolygon polygon,
+                                             std::vector<Eigen::Vector2d> hull_2d);
   void liftVertices();  // vertices_3d_, area_ and centroid_ from vertices_2d_
 
   Plane plane_;
