@@ -42,29 +42,25 @@ LabelGraph::LabelGraph(const MappingConfig& config) : config_(config) {
   ramp_max_cos_ = cosDeg(lc.ramp_max_angle_deg);
   grow_cos_ = cosDeg(lc.ground_grow_angle_deg);
   merge_cos_ = cosDeg(config.merge_angle_deg);
-  // The cells of a box reaching dxy cells horizontally and dz vertically around a cell, without
-  // the cell itself, and without its whole layer when `other_layers_only`.
-  auto box = [](int32_t dxy, int32_t dz, bool other_layers_only) {
-    Box b{{}, std::max(dxy, dz)};
-    for (int32_t x = -dxy; x <= dxy; ++x) {
-      for (int32_t y = -dxy; y <= dxy; ++y) {
-        for (int32_t z = -dz; z <= dz; ++z) {
-          if (z == 0 && (other_layers_only || (x == 0 && y == 0))) continue;
+  // The cells of the cube reaching `reach` cells around a cell, without the cell itself.
+  auto box = [](int32_t reach) {
+    Box b{{}, reach};
+    for (int32_t x = -reach; x <= reach; ++x) {
+      for (int32_t y = -reach; y <= reach; ++y) {
+        for (int32_t z = -reach; z <= reach; ++z) {
+          if (x == 0 && y == 0 && z == 0) continue;
           b.cells.push_back({x, y, z, CellKey::packedOffset(x, y, z)});
         }
       }
     }
     return b;
   };
-  neighbours_ = box(1, 1, false);
-  // Rise links reach the search radius horizontally, plus a cell (centroids sit inside cells),
-  // and a rise vertically.
+  neighbours_ = box(1);
+  // Rise links reach the search radius horizontally, plus a cell (centroids sit inside cells).
   const double cell_m = config.cell_size_m;
-  const double reach_m = lc.stairs_search_radius_m + cell_m;
-  rise_box_ = box(static_cast<int32_t>(std::ceil(reach_m / cell_m)),
-                  static_cast<int32_t>(std::ceil(lc.stairs_max_rise_m / cell_m)) + 1, true);
-  const auto riser_cells = static_cast<int32_t>(std::ceil(lc.stairs_search_radius_m / cell_m));
-  riser_box_ = box(riser_cells, riser_cells, false);
+  rise_reach_columns_ =
+      static_cast<int32_t>(std::ceil((lc.stairs_search_radius_m + cell_m) / cell_m));
+  riser_box_ = box(static_cast<int32_t>(std::ceil(lc.stairs_search_radius_m / cell_m)));
   riser_box_.cells.push_back({0, 0, 0, 0});
 }
 
@@ -217,6 +213,7 @@ uint32_t LabelGraph::newNode() {
 void LabelGraph::setPolygon(uint32_t n, const CellKey& key, const MapPolygon& polygon) {
   Node& node = nodes_[n];
   const ConvexPolygon& p = polygon.polygon;
+  if (node.alive && node.angle_class == Label::kLevel) removeFromColumn(n);
   if (!node.alive) node.label = polygon.label;
   node.alive = true;
   node.cell = key;
@@ -237,6 +234,7 @@ void LabelGraph::setPolygon(uint32_t n, const CellKey& key, const MapPolygon& po
   } else if (config_.labels.ramp_enabled && nz <= ramp_min_cos_ && nz >= ramp_max_cos_) {
     node.angle_class = Label::kRamp;
   }
+  if (node.angle_class == Label::kLevel) addToColumn(n);
   VertexScatter& v = node.vertices;
   v = VertexScatter{};
   for (const Eigen::Vector3d& vertex : p.vertices3d()) v.mean += vertex.head<2>();
@@ -263,6 +261,7 @@ void LabelGraph::removeNode(uint32_t n, Work& work) {
   work.split_nodes.insert(work.split_nodes.end(), node.region_links.begin(),
                           node.region_links.end());
   leaveRegion(n);
+  if (node.angle_class == Label::kLevel) removeFromColumn(n);
   node.alive = false;
   node.ground_links.clear();
   node.region_links.clear();
@@ -588,7 +587,7 @@ void LabelGraph::findFlights(const CellMap& cells, std::vector<uint32_t>& change
   for (const uint32_t t : tread_regions_) {
     for (const uint32_t r : membersOf(t)) {
       const Node& tread = nodes_[r];
-      forEachInBox(tread.cell, rise_box_, [&](uint32_t q) {
+      forEachLevelNodeInColumns(tread.cell, rise_reach_columns_, [&](uint32_t q) {
         const Node& other = nodes_[q];
         if (other.region < 0 || other.region == static_cast<int32_t>(t)) return;
         const double rise_m = std::abs(other.centroid_W.z() - tread.centroid_W.z());
@@ -707,22 +706,65 @@ void LabelGraph::findFlights(const CellMap& cells, std::vector<uint32_t>& change
   for (Found& f : found) stairs_.push_back(std::move(f.flight));
 }
 
+int32_t LabelGraph::SlotIndex::find(const CellKey& key) const {
+  if (key.inPackableRange()) return packed_.find(key.packed());
+  const auto it = far_.find(key);
+  return it == far_.end() ? -1 : static_cast<int32_t>(it->second);
+}
+
+int32_t LabelGraph::SlotIndex::findOrInsert(const CellKey& key, int32_t next) {
+  if (key.inPackableRange()) return packed_.insert(key.packed(), next).first;
+  return static_cast<int32_t>(far_.try_emplace(key, next).first->second);
+}
+
+size_t LabelGraph::SlotIndex::memoryBytes() const {
+  // A far key's hash node holds the key, the slot and a next pointer (plus the cached hash).
+  return packed_.memoryBytes() + far_.bucket_count() * sizeof(void*) +
+         far_.size() * (sizeof(std::pair<const CellKey, uint32_t>) + 2 * sizeof(void*));
+}
+
 const std::vector<uint32_t>* LabelGraph::nodesOf(const CellKey& key) const {
-  int64_t slot = -1;
-  if (key.inPackableRange()) {
-    slot = slot_of_.find(key.packed());
-  } else if (const auto it = far_slot_of_.find(key); it != far_slot_of_.end()) {
-    slot = it->second;
-  }
+  const int32_t slot = cell_slot_of_.find(key);
   return slot < 0 ? nullptr : &cell_slots_[static_cast<size_t>(slot)].nodes;
 }
 
 std::vector<uint32_t>& LabelGraph::nodesFor(const CellKey& key) {
   const auto next = static_cast<int32_t>(cell_slots_.size());
-  const int32_t slot = key.inPackableRange() ? slot_of_.insert(key.packed(), next).first
-                                             : far_slot_of_.try_emplace(key, next).first->second;
+  const int32_t slot = cell_slot_of_.findOrInsert(key, next);
   if (slot == next) cell_slots_.push_back({key, {}});
   return cell_slots_[static_cast<size_t>(slot)].nodes;
+}
+
+void LabelGraph::addToColumn(uint32_t n) {
+  const auto next = static_cast<int32_t>(column_nodes_.size());
+  const int32_t slot = column_slot_of_.findOrInsert(columnOf(nodes_[n].cell), next);
+  if (slot == next) column_nodes_.emplace_back();
+  column_nodes_[static_cast<size_t>(slot)].push_back(n);
+}
+
+void LabelGraph::removeFromColumn(uint32_t n) {
+  const int32_t slot = column_slot_of_.find(columnOf(nodes_[n].cell));
+  FLATLAND_CHECK(slot >= 0, "a level node outside the column index");
+  std::erase(column_nodes_[static_cast<size_t>(slot)], n);
+}
+
+template <typename Fn>
+void LabelGraph::forEachLevelNodeInColumns(const CellKey& key, int32_t reach, Fn&& fn) const {
+  auto visit = [&](int32_t slot) {
+    if (slot < 0) return;
+    for (const uint32_t n : column_nodes_[static_cast<size_t>(slot)]) fn(n);
+  };
+  // Well inside the packable range a column's packed key is the key's plus an offset, as in
+  // forEachCellInBox.
+  auto deep = [&](int32_t v) { return std::abs(v) + reach < CellKey::kMaxAbsCoordinate; };
+  const bool fast = deep(key.x) && deep(key.y);
+  const uint64_t packed = fast ? columnOf(key).packed() : 0;
+  for (int32_t dx = -reach; dx <= reach; ++dx) {
+    for (int32_t dy = -reach; dy <= reach; ++dy) {
+      visit(fast ? column_slot_of_.findPacked(packed + CellKey::packedOffset(dx, dy, 0))
+                 : column_slot_of_.find(columnOf(key.offset(dx, dy, 0))));
+    }
+  }
 }
 
 template <typename Fn>
@@ -732,7 +774,7 @@ void LabelGraph::forEachCellInBox(const CellKey& key, const Box& box, Fn&& fn) c
   if (deep(key.x) && deep(key.y) && deep(key.z)) {
     const uint64_t packed = key.packed();
     for (const BoxCell& c : box.cells) {
-      const int32_t slot = slot_of_.find(packed + c.packed_offset);
+      const int32_t slot = cell_slot_of_.findPacked(packed + c.packed_offset);
       if (slot < 0 || cell_slots_[static_cast<size_t>(slot)].nodes.empty()) continue;
       fn(key.offset(c.dx, c.dy, c.dz), cell_slots_[static_cast<size_t>(slot)].nodes);
     }
@@ -777,11 +819,10 @@ size_t LabelGraph::memoryBytes() const {
   for (const Node& node : nodes_)
     bytes += (node.ground_links.capacity() + node.region_links.capacity()) * sizeof(uint32_t);
   for (const Region& region : regions_) bytes += region.members.capacity() * sizeof(uint32_t);
-  bytes += cell_slots_.capacity() * sizeof(CellNodes) + slot_of_.memoryBytes();
+  bytes += cell_slots_.capacity() * sizeof(CellNodes) + cell_slot_of_.memoryBytes();
   for (const CellNodes& slot : cell_slots_) bytes += slot.nodes.capacity() * sizeof(uint32_t);
-  // A far key's hash node holds the key, the slot and a next pointer (plus the cached hash).
-  bytes += far_slot_of_.bucket_count() * sizeof(void*) +
-           far_slot_of_.size() * (sizeof(std::pair<const CellKey, uint32_t>) + 2 * sizeof(void*));
+  bytes += column_nodes_.capacity() * sizeof(column_nodes_[0]) + column_slot_of_.memoryBytes();
+  for (const auto& column : column_nodes_) bytes += column.capacity() * sizeof(uint32_t);
   return bytes;
 }
 

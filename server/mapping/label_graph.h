@@ -148,6 +148,13 @@ class LabelGraph {
   void forEachCellInBox(const CellKey& key, const Box& box, Fn&& fn) const;
   template <typename Fn>
   void forEachInBox(const CellKey& key, const Box& box, Fn&& fn) const;
+  // The column index of level nodes follows a node's class and cell (setPolygon, removeNode).
+  static CellKey columnOf(const CellKey& cell) { return {cell.x, cell.y, 0}; }
+  void addToColumn(uint32_t node);
+  void removeFromColumn(uint32_t node);
+  // Calls fn(node) for the level nodes of the columns within `reach` columns of `key`'s.
+  template <typename Fn>
+  void forEachLevelNodeInColumns(const CellKey& key, int32_t reach, Fn&& fn) const;
   const MapPolygon& polygonOf(uint32_t node, const CellMap& cells) const;
   Label labelOf(const Node& node) const;
   // Marks `node` for the pass numbered `pass`; false when it already was.
@@ -157,21 +164,39 @@ class LabelGraph {
     return true;
   }
 
+  // Slots by cell key, which stay when they empty: keys in packable range find theirs by an
+  // open-addressing index on packed keys, the others (far beyond any map, as a corrupt file
+  // may hold) by a hash map.
+  class SlotIndex {
+   public:
+    int32_t find(const CellKey& key) const;  // -1: none
+    int32_t findPacked(uint64_t packed_key) const { return packed_.find(packed_key); }
+    // The key's slot, which is `next` when it had none.
+    int32_t findOrInsert(const CellKey& key, int32_t next);
+    size_t memoryBytes() const;
+
+   private:
+    FlatIndex packed_;
+    std::unordered_map<CellKey, uint32_t, CellKeyHash> far_;
+  };
+
   MappingConfig config_;
   double level_cos_, vertical_cos_, ramp_min_cos_, ramp_max_cos_, grow_cos_, merge_cos_;
-  Box neighbours_, rise_box_, riser_box_;
+  Box neighbours_, riser_box_;
+  int32_t rise_reach_columns_;  // a tread's rise links reach this many columns
   std::vector<Node> nodes_;
   std::vector<uint32_t> free_nodes_;
-  // Per cell its nodes, in polygon order, in a slot that stays when the cell empties. Keys in
-  // packable range find their slot by an open-addressing index, the others (far beyond any
-  // map, as a corrupt file may hold) by a hash map.
+  // Per cell its nodes, in polygon order.
   struct CellNodes {
     CellKey key;
     std::vector<uint32_t> nodes;
   };
   std::vector<CellNodes> cell_slots_;
-  FlatIndex slot_of_;  // packed key -> slot
-  std::unordered_map<CellKey, uint32_t, CellKeyHash> far_slot_of_;
+  SlotIndex cell_slot_of_;
+  // Per column of cells (one x and y, every z) its level nodes: a tread's rise links are
+  // sought in 7 x 7 columns instead of the 392 cells around it a rise away, each a probe.
+  std::vector<std::vector<uint32_t>> column_nodes_;
+  SlotIndex column_slot_of_;  // by columnOf(cell)
   std::vector<Region> regions_;
   std::vector<uint32_t> free_regions_;
   std::vector<uint32_t> tread_regions_;    // may hold dead or repeated entries until compacted
