@@ -1,6 +1,7 @@
 // Refinement of updated cells (JFR 2009 section 5.3): lone polygons and duplicates are
 // removed; the refined view replaces 2x2x2 blocks of mutually similar polygons by one.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 #include <unordered_set>
@@ -11,39 +12,42 @@ namespace flatland::mapping {
 
 void PolygonMap::refine(const std::vector<CellKey>& updated, UpdateStats& stats) {
   std::unordered_set<CellKey, CellKeyHash> todo(updated.begin(), updated.end());
-  auto has_polygons = [&](const CellKey& key) {
-    const auto it = cells_.find(key);
-    return it != cells_.end() && !it->second.polygons.empty();
-  };
+  // A cell's neighbours with polygons, looked up once for both tests below (erasing polygons
+  // adds none).
+  std::array<std::pair<CellKey, MapCell*>, 26> neighbours;
   for (const CellKey& key : todo) {
     MapCell& cell = cells_[key];
     if (cell.polygons.empty()) continue;
-    if (config_.refine_remove_lone) {
-      const auto neighbours = allNeighbours(key);
-      if (std::none_of(neighbours.begin(), neighbours.end(), has_polygons)) {
-        stats.removed_lone += cell.polygons.size();
-        cell.polygons.clear();
-        touch(key, cell);
-        continue;
-      }
+    size_t neighbour_count = 0;
+    for (const CellKey& other_key : allNeighbours(key)) {
+      const auto it = cells_.find(other_key);
+      if (it != cells_.end() && !it->second.polygons.empty())
+        neighbours[neighbour_count++] = {other_key, &it->second};
+    }
+    if (config_.refine_remove_lone && neighbour_count == 0) {
+      stats.removed_lone += cell.polygons.size();
+      cell.polygons.clear();
+      touch(key, cell);
+      continue;
     }
     if (!config_.refine_remove_duplicates) continue;
     removeBoundaryGhosts(key, cell, stats);
     // A duplicate is the same surface seen in two neighbouring cells (e.g. a floor on a cell
-    // boundary): similar, and one's centroid projects inside the other. The smaller support goes.
-    for (const CellKey& other_key : allNeighbours(key)) {
-      const auto other_it = cells_.find(other_key);
-      if (other_it == cells_.end()) continue;
-      MapCell& other = other_it->second;
+    // boundary): similar, and one's centroid projects inside the other. The smaller support
+    // goes. The centroid is tested first: most neighbours' polygons lie beside it, and the
+    // test costs less than the polygons' distance.
+    for (size_t k = 0; k < neighbour_count; ++k) {
+      const auto& [other_key, other_cell] = neighbours[k];
+      MapCell& other = *other_cell;
       for (size_t i = 0; i < cell.polygons.size(); ++i) {
         for (size_t j = 0; j < other.polygons.size(); ++j) {
           MapPolygon& a = cell.polygons[i];
           MapPolygon& b = other.polygons[j];
-          if (!similar(a.polygon, b.polygon)) continue;
           const bool a_smaller = a.polygon.area() <= b.polygon.area();
           const ConvexPolygon& small = a_smaller ? a.polygon : b.polygon;
           const ConvexPolygon& large = a_smaller ? b.polygon : a.polygon;
           if (!large.containsProjection(small.centroid())) continue;
+          if (!similar(a.polygon, b.polygon)) continue;
           ++stats.removed_duplicates;
           if (a.support < b.support) {
             cell.polygons.erase(cell.polygons.begin() + static_cast<long>(i));
