@@ -185,11 +185,12 @@ ConvexPolygon::ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> ve
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
-                                                  std::span<const Eigen::Vector3d> points) {
+                                                  std::span<const Eigen::Vector3d> points,
+                                                  double simplify_tolerance_m) {
   ConvexPolygon polygon(plane, {});
   std::vector<Eigen::Vector2d> projected(points.size());  // non-finite ones stay non-finite
   for (size_t i = 0; i < points.size(); ++i) projected[i] = polygon.toPlane(points[i]);
-  return withHullOf(std::move(polygon), std::move(projected));
+  return withOutline(std::move(polygon), convexHull2d(std::move(projected)), simplify_tolerance_m);
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
@@ -209,9 +210,11 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
     x_max = std::max(x_max, q.x());
     finite &= std::isfinite(q.x() + q.y());  // float inputs: the sum cannot overflow
   }
-  if (!finite) return withHullOf(std::move(polygon), std::move(projected), max_hull_error_m);
-  return withOutline(std::move(polygon),
-                     approximateHullOfFinite(std::move(projected), x_min, x_max, max_hull_error_m));
+  std::vector<Eigen::Vector2d> hull =
+      finite ? approximateHullOfFinite(std::move(projected), x_min, x_max, max_hull_error_m)
+             : approximateHull2d(std::move(projected), max_hull_error_m);
+  // Simplified before the vertices are lifted to 3D, which then happens once, for the few.
+  return withOutline(std::move(polygon), std::move(hull), max_hull_error_m);
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::withHullOf(ConvexPolygon polygon,
@@ -221,8 +224,10 @@ StatusOr<ConvexPolygon> ConvexPolygon::withHullOf(ConvexPolygon polygon,
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::withOutline(ConvexPolygon polygon,
-                                                   std::vector<Eigen::Vector2d> hull_2d) {
+                                                   std::vector<Eigen::Vector2d> hull_2d,
+                                                   double tolerance_m) {
   polygon.vertices_2d_ = std::move(hull_2d);
+  if (tolerance_m > 0) polygon.simplifyOutline(tolerance_m);
   if (polygon.vertices_2d_.size() < 3) {
     return invalidArgument("convex polygon needs 3 non-collinear finite points, got a hull of " +
                            std::to_string(polygon.vertices_2d_.size()));
@@ -261,6 +266,11 @@ ConvexPolygon ConvexPolygon::simplified(double tolerance_m) const& {
 }
 
 ConvexPolygon ConvexPolygon::simplified(double tolerance_m) && {
+  if (simplifyOutline(tolerance_m)) liftVertices();
+  return std::move(*this);
+}
+
+bool ConvexPolygon::simplifyOutline(double tolerance_m) {
   auto& v = vertices_2d_;
   const size_t vertex_count = v.size();
   // Distance of vertex i from the chord of its neighbours: what dropping it cuts off.
@@ -287,8 +297,7 @@ ConvexPolygon ConvexPolygon::simplified(double tolerance_m) && {
     cuts[before] = cut(before);
     cuts[after] = cut(after);
   }
-  if (v.size() < vertex_count) liftVertices();
-  return std::move(*this);
+  return v.size() < vertex_count;
 }
 
 ConvexPolygon ConvexPolygon::flipped() && {
@@ -346,6 +355,21 @@ double polygonDistance(const ConvexPolygon& a, const ConvexPolygon& b) {
     d0 = d1;
   }
   return integral / perimeter;
+}
+
+StatusOr<ConvexPolygon> weightedAverage(std::span<const ConvexPolygon* const> polygons,
+                                        std::span<const double> weights, double tolerance_m) {
+  std::vector<Eigen::Vector3d> vertices;
+  std::vector<double> vertex_weights;
+  for (size_t i = 0; i < polygons.size(); ++i) {
+    const std::vector<Eigen::Vector3d>& v = polygons[i]->vertices3d();
+    vertices.insert(vertices.end(), v.begin(), v.end());
+    vertex_weights.insert(vertex_weights.end(), v.size(), weights[i]);
+  }
+  auto plane = Plane::fit(vertices, vertex_weights);
+  if (!plane.ok()) return plane.status();
+  return ConvexPolygon::fromPoints(plane->orientedTowards(polygons[0]->plane().normal()), vertices,
+                                   tolerance_m);
 }
 
 }  // namespace flatland

@@ -28,12 +28,15 @@ std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> poin
 
 class ConvexPolygon {
  public:
-  // Projects `points` onto `plane` and takes their convex hull. Fails with InvalidArgument
-  // when fewer than 3 non-collinear finite points remain (the hull would have no area).
+  // Projects `points` onto `plane` and takes their convex hull, simplified to
+  // `simplify_tolerance_m` (simplified(); 0: not). Fails with InvalidArgument when fewer than
+  // 3 non-collinear finite points remain (the hull would have no area).
   static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
-                                            std::span<const Eigen::Vector3d> points);
+                                            std::span<const Eigen::Vector3d> points,
+                                            double simplify_tolerance_m = 0);
   // The same for the points of `points` at `indices` (a fit's inliers, without copying them),
-  // with the hull traced to within `max_hull_error_m` (approximateHull2d; 0: exact).
+  // with the hull traced to within `max_hull_error_m` (approximateHull2d; 0: exact) and then
+  // simplified to it (simplified()).
   static StatusOr<ConvexPolygon> fromPoints(const Plane& plane,
                                             std::span<const Eigen::Vector3f> points,
                                             std::span<const uint32_t> indices,
@@ -76,9 +79,13 @@ class ConvexPolygon {
   static StatusOr<ConvexPolygon> withHullOf(ConvexPolygon polygon,
                                             std::vector<Eigen::Vector2d> points_2d,
                                             double max_hull_error_m = 0);
-  // `polygon` with `hull_2d` (a convex hull, CCW) as its outline; fails below 3 vertices.
+  // `polygon` with `hull_2d` (a convex hull, CCW) as its outline, simplified to
+  // `tolerance_m`; fails below 3 vertices.
   static StatusOr<ConvexPolygon> withOutline(ConvexPolygon polygon,
-                                             std::vector<Eigen::Vector2d> hull_2d);
+                                             std::vector<Eigen::Vector2d> hull_2d,
+                                             double tolerance_m = 0);
+  // simplified() on vertices_2d_ alone; true when it dropped any.
+  bool simplifyOutline(double tolerance_m);
   void liftVertices();  // vertices_3d_, area_ and centroid_ from vertices_2d_
 
   Plane plane_;
@@ -89,6 +96,13 @@ class ConvexPolygon {
   double area_ = 0;
   Eigen::Vector3d centroid_ = Eigen::Vector3d::Zero();
 };
+
+// The support-weighted average of polygons (JFR 2009 section 5.3): the plane fitted to all
+// their vertices, each weighted by its polygon's weight, facing the first polygon's way, and
+// the hull of the vertices projected onto it, simplified to `tolerance_m`. Fails when the
+// vertices span no plane or their hull no area.
+StatusOr<ConvexPolygon> weightedAverage(std::span<const ConvexPolygon* const> polygons,
+                                        std::span<const double> weights, double tolerance_m);
 
 // The polygon "distance" of JFR 2009 section 5.3: the mean absolute distance, along the
 // boundary of the smaller polygon (by area), to the plane of the other one, i.e. the line

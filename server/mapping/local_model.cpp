@@ -91,12 +91,12 @@ std::vector<LocalPolygon> LocalModelBuilder::build(const CellDecomposition& cell
       if (fit.minor_spread_m < config_.min_polygon_width_m) break;  // a sliver: plane undetermined
       int64_t support = 0;
       for (uint32_t i : fit.inliers) support += weights.empty() ? 1 : weights[i];
-      // The hull traced to within the simplification's tolerance, in linear time.
+      // The hull traced to within the simplification's tolerance, in linear time, and
+      // simplified to it.
       auto polygon = ConvexPolygon::fromPoints(Plane(fit.normal, fit.offset), points, fit.inliers,
                                                config_.hull_tolerance_m);
       if (polygon.ok()) {
-        out.push_back({cells.cells[c], std::move(*polygon).simplified(config_.hull_tolerance_m),
-                       std::max<int64_t>(support, 1)});
+        out.push_back({cells.cells[c], std::move(*polygon), std::max<int64_t>(support, 1)});
       }
       if (k + 1 == config_.n_poly) break;
       // Drop the inliers and look for the next plane in what is left.

@@ -121,19 +121,15 @@ std::vector<MapPolygon> PolygonMap::refinedPolygons() const {
     }
     std::optional<ConvexPolygon> super;
     if (mutually_similar) {
-      std::vector<Eigen::Vector3d> vertices;
-      std::vector<double> weights;
+      std::vector<const ConvexPolygon*> polygons;
+      std::vector<double> supports;
       for (const MapPolygon* m : members) {
-        for (const auto& v : m->polygon.vertices3d()) {
-          vertices.push_back(v);
-          weights.push_back(static_cast<double>(m->support));
-        }
+        polygons.push_back(&m->polygon);
+        supports.push_back(static_cast<double>(m->support));
       }
-      if (auto plane = Plane::fit(vertices, weights); plane.ok()) {
-        auto hull = ConvexPolygon::fromPoints(
-            plane->orientedTowards(members[0]->polygon.plane().normal()), vertices);
-        if (hull.ok()) super = std::move(*hull).simplified(config_.hull_tolerance_m);
-      }
+      if (auto average = weightedAverage(polygons, supports, config_.hull_tolerance_m);
+          average.ok())
+        super = std::move(*average);
     }
     if (!super) {
       for (const MapPolygon* m : members) out.push_back(*m);

@@ -1,6 +1,7 @@
 #include "mapping/polygon_map.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 
@@ -8,24 +9,6 @@ namespace flatland::mapping {
 namespace {
 
 constexpr double kDegToRad = M_PI / 180.0;
-
-// Support-weighted average of two polygons (section 5.3): the plane re-fitted to the vertices
-// of both, weighted by their supports, and the hull of all vertices projected onto it.
-std::optional<ConvexPolygon> weightedAverage(const ConvexPolygon& a, int64_t support_a,
-                                             const ConvexPolygon& b, int64_t support_b,
-                                             double hull_tolerance_m) {
-  std::vector<Eigen::Vector3d> vertices = a.vertices3d();
-  std::vector<double> weights(vertices.size(), static_cast<double>(support_a));
-  for (const auto& v : b.vertices3d()) {
-    vertices.push_back(v);
-    weights.push_back(static_cast<double>(support_b));
-  }
-  auto plane = Plane::fit(vertices, weights);
-  if (!plane.ok()) return std::nullopt;
-  auto merged = ConvexPolygon::fromPoints(plane->orientedTowards(a.plane().normal()), vertices);
-  if (!merged.ok()) return std::nullopt;
-  return std::move(*merged).simplified(hull_tolerance_m);
-}
 
 // Where a keyframe's points go: into W, and into the cell holding them. Inline and call-free,
 // so a loop over many points keeps the rotation, translation and scale in registers.
@@ -269,9 +252,11 @@ void PolygonMap::merge(const CellKey& key, MapPolygon candidate, UpdateStats& st
   MapCell& cell = cells_[key];
   for (MapPolygon& global : cell.polygons) {
     if (!similar(global.polygon, candidate.polygon)) continue;
-    auto merged = weightedAverage(global.polygon, global.support, candidate.polygon,
-                                  candidate.support, config_.hull_tolerance_m);
-    if (!merged) continue;
+    const std::array<const ConvexPolygon*, 2> pair = {&global.polygon, &candidate.polygon};
+    const std::array<double, 2> supports = {static_cast<double>(global.support),
+                                            static_cast<double>(candidate.support)};
+    auto merged = weightedAverage(pair, supports, config_.hull_tolerance_m);
+    if (!merged.ok()) continue;
     global.polygon = std::move(*merged);
     global.support += candidate.support;
     global.version = version_;

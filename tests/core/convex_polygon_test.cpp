@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -204,6 +205,29 @@ TEST(ConvexPolygonTest, FromPointsAtIndicesTakesOnlyThosePoints) {
   EXPECT_EQ(by_index->vertices2d().size(), 20u);
   EXPECT_NEAR(by_index->area(), 20 * 0.5 * 0.02 * 0.02 * std::sin(2 * M_PI / 20), 1e-6);
   EXPECT_FALSE(ConvexPolygon::fromPoints(plane, cloud, std::vector<uint32_t>{0, 1}).ok());
+}
+
+// One square seen twice, 1 cm apart, with supports 1 and 3: the plane lies at the weighted
+// height and faces the first polygon's way; the outline is the square's. Without weight,
+// there is no plane.
+TEST(ConvexPolygonTest, WeightedAverageFitsThePlaneBySupport) {
+  auto square = [](double x0, double z, const Eigen::Vector3d& normal) {
+    const std::vector<Eigen::Vector3d> corners = {
+        {x0, 0, z}, {x0 + 1, 0, z}, {x0 + 1, 1, z}, {x0, 1, z}};
+    return *ConvexPolygon::fromPoints(Plane::throughPoint(normal, corners[0]), corners);
+  };
+  const ConvexPolygon a = square(0, 0, -Eigen::Vector3d::UnitZ());
+  const ConvexPolygon b = square(0, 0.01, Eigen::Vector3d::UnitZ());
+  const std::array<const ConvexPolygon*, 2> both = {&a, &b};
+  const auto average = weightedAverage(both, std::array<double, 2>{1, 3}, 0.005);
+  ASSERT_TRUE(average.ok()) << average.status().toString();
+  EXPECT_TRUE(average->plane().normal().isApprox(-Eigen::Vector3d::UnitZ(), 1e-9));
+  EXPECT_NEAR(average->centroid().z(), 0.0075, 1e-9);
+  EXPECT_NEAR(average->area(), 1, 1e-9);
+  EXPECT_EQ(average->vertices3d().size(), 4u);
+  const std::array<const ConvexPolygon*, 1> one = {&b};
+  EXPECT_TRUE(weightedAverage(one, std::array<double, 1>{1}, 0).ok());
+  EXPECT_FALSE(weightedAverage(one, std::array<double, 1>{0}, 0).ok());
 }
 
 TEST(ConvexPolygonTest, DegenerateInputsFail) {
