@@ -142,12 +142,18 @@ TEST(ConvexPolygonTest, SquareMeasures) {
   EXPECT_FALSE(poly->containsProjection({2.5, 0.5, 0}));
 }
 
+// `count` points of the cube [-1, 1]^3 projected onto `plane`.
+std::vector<Eigen::Vector3d> randomPointsOn(const Plane& plane, int count, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1, 1);
+  std::vector<Eigen::Vector3d> points;
+  for (int i = 0; i < count; ++i) points.push_back(plane.project({u(rng), u(rng), u(rng)}));
+  return points;
+}
+
 TEST(ConvexPolygonTest, TiltedPlaneKeepsCcwAndArea) {
   const Plane tilted(Eigen::Vector3d(1, 1, 1), -1);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::vector<Eigen::Vector3d> pts;
-  for (int i = 0; i < 200; ++i) pts.push_back(tilted.project({u(rng), u(rng), u(rng)}));
+  const std::vector<Eigen::Vector3d> pts = randomPointsOn(tilted, 200, 3);
   const auto poly = ConvexPolygon::fromPoints(tilted, pts);
   ASSERT_TRUE(poly.ok());
   EXPECT_GT(poly->area(), 0);
@@ -159,10 +165,7 @@ TEST(ConvexPolygonTest, TiltedPlaneKeepsCcwAndArea) {
 // plane would: the same vertices, in the same order, counter-clockwise about the new normal.
 TEST(ConvexPolygonTest, FlippedIsTheHullOfItsVerticesOnTheFlippedPlane) {
   const Plane tilted(Eigen::Vector3d(0.3, -1, 0.8), 0.4);
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-1, 1);
-  std::vector<Eigen::Vector3d> pts;
-  for (int i = 0; i < 100; ++i) pts.push_back(tilted.project({u(rng), u(rng), u(rng)}));
+  const std::vector<Eigen::Vector3d> pts = randomPointsOn(tilted, 100, 5);
   const auto poly = ConvexPolygon::fromPoints(tilted, pts);
   ASSERT_TRUE(poly.ok());
   const auto rebuilt = ConvexPolygon::fromPoints(tilted.flipped(), poly->vertices3d());
