@@ -238,6 +238,9 @@ void BM_FlatlandFullUpdate(benchmark::State& state) {
   const auto names = UpdateTimes{}.steps();
   for (size_t k = 0; k < names.size(); ++k)
     state.counters[names[k].first] = total_ms[k] / static_cast<double>(state.iterations());
+  // JFR 2009's steps, whose sum the 5 ms goal is for: all but decomposition and points.
+  state.counters["paper_steps_ms"] = state.counters["local_model_ms"] + state.counters["merge_ms"] +
+                                     state.counters["refine_ms"] + state.counters["labels_ms"];
 }
 
 // The loop world's map after 140 keyframes (every 6th frame), and the next 20 keyframes.
@@ -326,6 +329,8 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const bool aggregate = run.run_type == Run::RT_Aggregate;
       if (aggregate && run.aggregate_name != "median") continue;
       times_[run.run_name.function_name] = run.GetAdjustedRealTime();
+      if (const auto it = run.counters.find("paper_steps_ms"); it != run.counters.end())
+        paper_steps_ms_ = it->second.value;
     }
   }
   void Finalize() override {
@@ -343,11 +348,18 @@ class RatioReporter : public benchmark::ConsoleReporter {
       if (times_.count(to) == 0) continue;  // filtered out
       std::printf("| %s | %.2f | %.2f | %s |\n", name.c_str(), ms, ms / times_[to], to.c_str());
     }
+    if (paper_steps_ms_ > 0) {
+      std::printf(
+          "the paper's steps (local model, merge, refinement, labels) of the full update: "
+          "%.2f ms (goal: under 5)\n",
+          paper_steps_ms_);
+    }
     std::printf("(JFR 2009 reports about 250 ms per map update)\n");
   }
 
  private:
   std::map<std::string, double> times_;
+  double paper_steps_ms_ = 0;  // the full update's, its median with repetitions
 };
 
 }  // namespace
