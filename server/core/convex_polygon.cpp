@@ -107,35 +107,48 @@ std::vector<Eigen::Vector2d> convexHull2d(std::vector<Eigen::Vector2d> points) {
 
 namespace {
 
-// approximateHull2d of finite points whose x spans [x_min, x_max].
-std::vector<Eigen::Vector2d> approximateHullOfFinite(std::vector<Eigen::Vector2d> points,
-                                                     double x_min, double x_max,
-                                                     double max_error_m) {
-  const std::vector<Eigen::Vector2d>& p = points;
-  const double width = x_max - x_min;
-  if (!(max_error_m > 0) || p.size() < 16 || !(width > 0)) {  // width 0: one vertical line
+// Points in plane coordinates as two columns: of Vector2d points (stride 2) or of floats.
+template <typename Real>
+using Column = Eigen::Map<const Eigen::Array<Real, Eigen::Dynamic, 1>, 0, Eigen::InnerStride<>>;
+
+// approximateHull2d of the finite points (x[i], y[i]), x spanning [x_min, x_max].
+template <typename Real>
+std::vector<Eigen::Vector2d> approximateHullOfFinite(Column<Real> x, Column<Real> y, Real x_min,
+                                                     Real x_max, double max_error_m) {
+  const auto n = static_cast<uint32_t>(x.size());
+  auto point = [&](uint32_t i) { return Eigen::Vector2d(x[i], y[i]); };
+  const Real width = x_max - x_min;
+  if (!(max_error_m > 0) || n < 16 || !(width > 0)) {  // width 0: one vertical line
+    std::vector<Eigen::Vector2d> points(n);
+    for (uint32_t i = 0; i < n; ++i) points[i] = point(i);
     return convexHull2d(std::move(points));
   }
   const size_t strips =
-      std::clamp<size_t>(static_cast<size_t>(std::ceil(width / max_error_m)), 1, p.size());
-  const double strips_per_m = static_cast<double>(strips) / width;
+      std::clamp<size_t>(static_cast<size_t>(std::ceil(width / max_error_m)), 1, n);
+  const Real strips_per_m = static_cast<Real>(strips) / width;
   // Each strip's lowest and highest point, and (the chains' ends) the lowest and highest of
-  // the leftmost points and of the rightmost.
+  // the leftmost points and of the rightmost. Updated by masks, not branches: whether a
+  // point is its strip's lowest so far is a coin toss for a branch predictor (the branches
+  // mispredicted every other point).
   struct Extremes {
-    double low_y = std::numeric_limits<double>::infinity(), high_y = -low_y;
+    Real low_y = std::numeric_limits<Real>::infinity(), high_y = -low_y;
     uint32_t low = 0, high = 0;
-    void add(double y, uint32_t i) {
-      if (y < low_y) low_y = y, low = i;
-      if (y > high_y) high_y = y, high = i;
+    void add(Real y, uint32_t i) {
+      const uint32_t lower = 0u - static_cast<uint32_t>(y < low_y);  // all ones or zero
+      const uint32_t higher = 0u - static_cast<uint32_t>(y > high_y);
+      low ^= (low ^ i) & lower;
+      high ^= (high ^ i) & higher;
+      low_y = std::min(y, low_y);
+      high_y = std::max(y, high_y);
     }
   };
   std::vector<Extremes> strip(strips);
   Extremes left, right;
-  for (uint32_t i = 0; i < p.size(); ++i) {
-    const double x = p[i].x(), y = p[i].y();
-    strip[std::min(strips - 1, static_cast<size_t>((x - x_min) * strips_per_m))].add(y, i);
-    if (x == x_min) left.add(y, i);
-    if (x == x_max) right.add(y, i);
+  for (uint32_t i = 0; i < n; ++i) {
+    const Real xi = x[i], yi = y[i];
+    strip[std::min(strips - 1, static_cast<size_t>((xi - x_min) * strips_per_m))].add(yi, i);
+    if (xi == x_min) left.add(yi, i);
+    if (xi == x_max) right.add(yi, i);
   }
   // The lower chain left to right, then the upper chain right to left; a point that does not
   // turn left is dropped, as in convexHull2d (the candidates are already in x order).
@@ -148,17 +161,17 @@ std::vector<Eigen::Vector2d> approximateHullOfFinite(std::vector<Eigen::Vector2d
         hull.pop_back();
       if (hull.size() == base || hull.back() != q) hull.push_back(q);
     };
-    push(p[first]);
+    push(point(first));
     for (size_t k = 0; k < strips; ++k) {
       const Extremes& e = strip[upper ? strips - 1 - k : k];
-      if (e.low_y <= e.high_y) push(p[upper ? e.high : e.low]);  // else empty
+      if (e.low_y <= e.high_y) push(point(upper ? e.high : e.low));  // else empty
     }
-    push(p[last]);
+    push(point(last));
   };
   // Each chain ends where the other begins unless the leftmost or rightmost points are a
   // vertical edge.
   chain(left.low, false, right.low);
-  if (hull.back() == p[right.high]) hull.pop_back();
+  if (hull.back() == point(right.high)) hull.pop_back();
   chain(right.high, true, left.high);
   if (hull.size() > 1 && hull.back() == hull.front()) hull.pop_back();
   return hull;
@@ -175,7 +188,10 @@ std::vector<Eigen::Vector2d> approximateHull2d(std::vector<Eigen::Vector2d> poin
     x_min = std::min(x_min, q.x());
     x_max = std::max(x_max, q.x());
   }
-  return approximateHullOfFinite(std::move(points), x_min, x_max, max_error_m);
+  const auto n = static_cast<Eigen::Index>(points.size());
+  const Eigen::InnerStride<> stride(2);
+  return approximateHullOfFinite<double>({&points[0].x(), n, stride}, {&points[0].y(), n, stride},
+                                         x_min, x_max, max_error_m);
 }
 
 ConvexPolygon::ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d)
@@ -198,29 +214,41 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
                                                   std::span<const uint32_t> indices,
                                                   double max_hull_error_m) {
   ConvexPolygon polygon(plane, {});
-  // A fit's inliers are finite: the pass that projects them also takes their range in x,
-  // and the check for non-finite ones is a sum, so the hull needs no passes of its own.
-  std::vector<Eigen::Vector2d> projected(indices.size());
-  double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+  if (indices.empty()) return withOutline(std::move(polygon), {});
+  // In float, about the first point: a fit's inliers span a cell, decimetres, where float
+  // keeps 10 nm, and float points go through this pass and the strip hull's twice as fast.
+  // The pass also takes their range in x, and checks them for non-finite values by a sum
+  // (the float sum of a cell's coordinates cannot overflow), so the hull needs no passes of
+  // its own.
+  const Eigen::Vector3f first = points[indices[0]];
+  const Eigen::Vector2d first_2d = polygon.toPlane(first.cast<double>());
+  const Eigen::Vector3f u = polygon.u_.cast<float>(), v = polygon.v_.cast<float>();
+  const auto n = static_cast<Eigen::Index>(indices.size());
+  Eigen::ArrayX2f projected(n, 2);
+  float x_min = std::numeric_limits<float>::infinity(), x_max = -x_min;
   bool finite = true;
-  for (size_t i = 0; i < indices.size(); ++i) {
-    const Eigen::Vector2d q = polygon.toPlane(points[indices[i]].cast<double>());
-    projected[i] = q;
-    x_min = std::min(x_min, q.x());
-    x_max = std::max(x_max, q.x());
-    finite &= std::isfinite(q.x() + q.y());  // float inputs: the sum cannot overflow
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Vector3f d = points[indices[i]] - first;
+    const float x = u.dot(d), y = v.dot(d);
+    projected(i, 0) = x;
+    projected(i, 1) = y;
+    x_min = std::min(x_min, x);
+    x_max = std::max(x_max, x);
+    finite &= std::isfinite(x + y);
   }
-  std::vector<Eigen::Vector2d> hull =
-      finite ? approximateHullOfFinite(std::move(projected), x_min, x_max, max_hull_error_m)
-             : approximateHull2d(std::move(projected), max_hull_error_m);
+  std::vector<Eigen::Vector2d> hull;
+  if (finite) {
+    hull = approximateHullOfFinite<float>({projected.col(0).data(), n, Eigen::InnerStride<>(1)},
+                                          {projected.col(1).data(), n, Eigen::InnerStride<>(1)},
+                                          x_min, x_max, max_hull_error_m);
+  } else {
+    hull.resize(indices.size());
+    for (Eigen::Index i = 0; i < n; ++i) hull[i] = projected.row(i).transpose().cast<double>();
+    hull = approximateHull2d(std::move(hull), max_hull_error_m);
+  }
+  for (Eigen::Vector2d& q : hull) q += first_2d;
   // Simplified before the vertices are lifted to 3D, which then happens once, for the few.
   return withOutline(std::move(polygon), std::move(hull), max_hull_error_m);
-}
-
-StatusOr<ConvexPolygon> ConvexPolygon::withHullOf(ConvexPolygon polygon,
-                                                  std::vector<Eigen::Vector2d> points_2d,
-                                                  double max_hull_error_m) {
-  return withOutline(std::move(polygon), approximateHull2d(std::move(points_2d), max_hull_error_m));
 }
 
 StatusOr<ConvexPolygon> ConvexPolygon::withOutline(ConvexPolygon polygon,

@@ -74,11 +74,6 @@ class ConvexPolygon {
 
  private:
   ConvexPolygon(const Plane& plane, std::vector<Eigen::Vector2d> vertices_2d);
-  // `polygon` (plane and basis set) with the convex hull of `points_2d`, to within
-  // `max_hull_error_m`, as its outline.
-  static StatusOr<ConvexPolygon> withHullOf(ConvexPolygon polygon,
-                                            std::vector<Eigen::Vector2d> points_2d,
-                                            double max_hull_error_m = 0);
   // `polygon` with `hull_2d` (a convex hull, CCW) as its outline, simplified to
   // `tolerance_m`; fails below 3 vertices.
   static StatusOr<ConvexPolygon> withOutline(ConvexPolygon polygon,

@@ -210,6 +210,31 @@ TEST(ConvexPolygonTest, FromPointsAtIndicesTakesOnlyThosePoints) {
   EXPECT_FALSE(ConvexPolygon::fromPoints(plane, cloud, std::vector<uint32_t>{0, 1}).ok());
 }
 
+// A cell's inliers are projected in float about the first one: on a tilted plane 30 m from
+// the origin, the hull is that of the same points in double to within a micrometre.
+TEST(ConvexPolygonTest, FromFloatPointsFarFromTheOriginIsTheHullInDouble) {
+  const Eigen::Vector3d cell_m(30, -12, 4);
+  const Eigen::Vector3d normal = Eigen::Vector3d(0.2, -0.5, 1).normalized();
+  const Plane tilted = Plane::throughPoint(normal, cell_m);
+  std::vector<Eigen::Vector3f> cloud;
+  std::vector<Eigen::Vector3d> cloud_d;
+  std::vector<uint32_t> all;
+  for (const Eigen::Vector3d& offset : randomPointsOn(Plane(normal, 0), 300, 7)) {
+    // A 10 cm patch about the cell's point, as float.
+    cloud.push_back((cell_m + 0.05 * offset).cast<float>());
+    cloud_d.push_back(cloud.back().cast<double>());
+    all.push_back(static_cast<uint32_t>(all.size()));
+  }
+  const auto in_float = ConvexPolygon::fromPoints(tilted, cloud, all);
+  const auto in_double = ConvexPolygon::fromPoints(tilted, cloud_d);
+  ASSERT_TRUE(in_float.ok() && in_double.ok());
+  ASSERT_EQ(in_float->vertices2d().size(), in_double->vertices2d().size());
+  for (size_t i = 0; i < in_float->vertices2d().size(); ++i) {
+    EXPECT_LT((in_float->vertices2d()[i] - in_double->vertices2d()[i]).norm(), 1e-6) << i;
+  }
+  EXPECT_NEAR(in_float->area(), in_double->area(), 1e-8);
+}
+
 // One square seen twice, 1 cm apart, with supports 1 and 3: the plane lies at the weighted
 // height and faces the first polygon's way; the outline is the square's. Without weight,
 // there is no plane.
