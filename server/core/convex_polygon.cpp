@@ -143,10 +143,13 @@ std::vector<Eigen::Vector2d> approximateHullOfFinite(Column<Real> x, Column<Real
     }
   };
   std::vector<Extremes> strip(strips);
+  const auto last_strip = static_cast<int64_t>(strips) - 1;
   Extremes left, right;
   for (uint32_t i = 0; i < n; ++i) {
     const Real xi = x[i], yi = y[i];
-    strip[std::min(strips - 1, static_cast<size_t>((xi - x_min) * strips_per_m))].add(yi, i);
+    // Through a signed integer: one instruction, where size_t takes a test and a branch.
+    const auto k = static_cast<int64_t>((xi - x_min) * strips_per_m);
+    strip[std::min(last_strip, k)].add(yi, i);
     if (xi == x_min) left.add(yi, i);
     if (xi == x_max) right.add(yi, i);
   }
@@ -216,17 +219,15 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
   ConvexPolygon polygon(plane, {});
   if (indices.empty()) return withOutline(std::move(polygon), {});
   // In float, about the first point: a fit's inliers span a cell, decimetres, where float
-  // keeps 10 nm, and float points go through this pass and the strip hull's twice as fast.
-  // The pass also takes their range in x, and checks them for non-finite values by a sum
-  // (the float sum of a cell's coordinates cannot overflow), so the hull needs no passes of
-  // its own.
+  // keeps 10 nm. The pass also takes their range in x, and sums them: a sum that is not
+  // finite (a non-finite point, or one so far off that the sum overflows) sends them to the
+  // general path, so the strip hull needs no passes of its own.
   const Eigen::Vector3f first = points[indices[0]];
   const Eigen::Vector2d first_2d = polygon.toPlane(first.cast<double>());
   const Eigen::Vector3f u = polygon.u_.cast<float>(), v = polygon.v_.cast<float>();
   const auto n = static_cast<Eigen::Index>(indices.size());
   Eigen::ArrayX2f projected(n, 2);
-  float x_min = std::numeric_limits<float>::infinity(), x_max = -x_min;
-  bool finite = true;
+  float x_min = std::numeric_limits<float>::infinity(), x_max = -x_min, sum = 0;
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::Vector3f d = points[indices[i]] - first;
     const float x = u.dot(d), y = v.dot(d);
@@ -234,8 +235,9 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
     projected(i, 1) = y;
     x_min = std::min(x_min, x);
     x_max = std::max(x_max, x);
-    finite &= std::isfinite(x + y);
+    sum += x + y;
   }
+  const bool finite = std::isfinite(sum);
   std::vector<Eigen::Vector2d> hull;
   if (finite) {
     hull = approximateHullOfFinite<float>({projected.col(0).data(), n, Eigen::InnerStride<>(1)},
