@@ -148,8 +148,11 @@ void LabelGraph::syncCell(const CellKey& key, const CellMap& cells, Work& work) 
     Work::Before& old = work.changed.emplace_back(Work::Before{n, node.angle_class, isSeed(node),
                                                                std::move(node.ground_links),
                                                                std::move(node.region_links)});
+    // About as many links again: reserved at once rather than grown by doubling.
     node.ground_links.clear();
+    node.ground_links.reserve(old.ground_links.size());
     node.region_links.clear();
+    node.region_links.reserve(old.region_links.size());
     for (const uint32_t m : old.ground_links) std::erase(nodes_[m].ground_links, n);
     for (const uint32_t m : old.region_links) std::erase(nodes_[m].region_links, n);
     setPolygon(n, key, polygon);
