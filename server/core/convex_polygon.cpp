@@ -237,17 +237,16 @@ StatusOr<ConvexPolygon> ConvexPolygon::fromPoints(const Plane& plane,
     x_max = std::max(x_max, x);
     sum += x + y;
   }
-  const bool finite = std::isfinite(sum);
-  std::vector<Eigen::Vector2d> hull;
-  if (finite) {
-    hull = approximateHullOfFinite<float>({projected.col(0).data(), n, Eigen::InnerStride<>(1)},
-                                          {projected.col(1).data(), n, Eigen::InnerStride<>(1)},
-                                          x_min, x_max, max_hull_error_m);
-  } else {
-    hull.resize(indices.size());
-    for (Eigen::Index i = 0; i < n; ++i) hull[i] = projected.row(i).transpose().cast<double>();
-    hull = approximateHull2d(std::move(hull), max_hull_error_m);
+  if (!std::isfinite(sum)) {  // in double, as given: the non-finite points are dropped
+    std::vector<Eigen::Vector2d> projected_d(indices.size());
+    for (size_t i = 0; i < indices.size(); ++i)
+      projected_d[i] = polygon.toPlane(points[indices[i]].cast<double>());
+    std::vector<Eigen::Vector2d> hull = approximateHull2d(std::move(projected_d), max_hull_error_m);
+    return withOutline(std::move(polygon), std::move(hull), max_hull_error_m);
   }
+  std::vector<Eigen::Vector2d> hull = approximateHullOfFinite<float>(
+      {projected.col(0).data(), n, Eigen::InnerStride<>(1)},
+      {projected.col(1).data(), n, Eigen::InnerStride<>(1)}, x_min, x_max, max_hull_error_m);
   for (Eigen::Vector2d& q : hull) q += first_2d;
   // Simplified before the vertices are lifted to 3D, which then happens once, for the few.
   return withOutline(std::move(polygon), std::move(hull), max_hull_error_m);

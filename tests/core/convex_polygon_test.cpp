@@ -233,6 +233,13 @@ TEST(ConvexPolygonTest, FromFloatPointsFarFromTheOriginIsTheHullInDouble) {
     EXPECT_LT((in_float->vertices2d()[i] - in_double->vertices2d()[i]).norm(), 1e-6) << i;
   }
   EXPECT_NEAR(in_float->area(), in_double->area(), 1e-8);
+  // A non-finite point among them, even the first, is dropped.
+  std::vector<uint32_t> with_nan = {static_cast<uint32_t>(cloud.size())};
+  with_nan.insert(with_nan.end(), all.begin(), all.end());
+  cloud.push_back(Eigen::Vector3f::Constant(std::nanf("")));
+  const auto without_nan = ConvexPolygon::fromPoints(tilted, cloud, with_nan);
+  ASSERT_TRUE(without_nan.ok());
+  EXPECT_EQ(without_nan->vertices2d(), in_double->vertices2d());
 }
 
 // One square seen twice, 1 cm apart, with supports 1 and 3: the plane lies at the weighted
