@@ -6,12 +6,30 @@
 #include <map>
 #include <unordered_set>
 
+#include "core/flat_index.h"
 #include "mapping/polygon_map.h"
 
 namespace flatland::mapping {
 
 void PolygonMap::refine(const std::vector<CellKey>& updated, UpdateStats& stats) {
   std::unordered_set<CellKey, CellKeyHash> todo(updated.begin(), updated.end());
+  // Each cell is found in the map's hash map once: an updated cell's neighbours are mostly
+  // those of other updated cells too, and the map's nodes lie scattered through memory, a
+  // cache miss or two each. Keys out of packable range (where packed() aliases) are found
+  // every time.
+  FlatIndex looked_up;  // packed key -> index in `found`
+  looked_up.clear(4 * todo.size());
+  std::vector<MapCell*> found;  // null: no such cell
+  auto find = [&](const CellKey& key) -> MapCell* {
+    auto in_map = [&] {
+      const auto it = cells_.find(key);
+      return it == cells_.end() ? nullptr : &it->second;
+    };
+    if (!key.inPackableRange()) return in_map();
+    const auto [index, fresh] = looked_up.insert(key.packed(), static_cast<int32_t>(found.size()));
+    if (fresh) found.push_back(in_map());
+    return found[index];
+  };
   // A cell's neighbours with polygons, looked up once for both tests below (erasing polygons
   // adds none).
   std::array<std::pair<CellKey, MapCell*>, 26> neighbours;
@@ -20,9 +38,9 @@ void PolygonMap::refine(const std::vector<CellKey>& updated, UpdateStats& stats)
     if (cell.polygons.empty()) continue;
     size_t neighbour_count = 0;
     for (const CellKey& other_key : allNeighbours(key)) {
-      const auto it = cells_.find(other_key);
-      if (it != cells_.end() && !it->second.polygons.empty())
-        neighbours[neighbour_count++] = {other_key, &it->second};
+      MapCell* other = find(other_key);
+      if (other != nullptr && !other->polygons.empty())
+        neighbours[neighbour_count++] = {other_key, other};
     }
     if (config_.refine_remove_lone && neighbour_count == 0) {
       stats.removed_lone += cell.polygons.size();
