@@ -233,6 +233,16 @@ TEST(ConvexPolygonTest, FromFloatPointsFarFromTheOriginIsTheHullInDouble) {
     EXPECT_LT((in_float->vertices2d()[i] - in_double->vertices2d()[i]).norm(), 1e-6) << i;
   }
   EXPECT_NEAR(in_float->area(), in_double->area(), 1e-8);
+  // Traced by strips in float (and simplified) to 2.5 mm: inside the exact hull, short of it
+  // by at most the strips' and the simplification's error along its outline.
+  constexpr double kToleranceM = 0.0025;
+  const auto traced = ConvexPolygon::fromPoints(tilted, cloud, all, kToleranceM);
+  ASSERT_TRUE(traced.ok());
+  EXPECT_LT(traced->vertices2d().size(), in_double->vertices2d().size());
+  EXPECT_LE(traced->area(), in_double->area() + 1e-9);
+  EXPECT_GE(traced->area(), in_double->area() - 2 * kToleranceM * in_double->perimeter());
+  for (const Eigen::Vector3d& v : traced->vertices3d())
+    EXPECT_NEAR(tilted.signedDistance(v), 0, 1e-9);
   // A non-finite point among them, even the first, is dropped.
   std::vector<uint32_t> with_nan = {static_cast<uint32_t>(cloud.size())};
   with_nan.insert(with_nan.end(), all.begin(), all.end());
