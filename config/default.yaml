@@ -139,6 +139,7 @@ planning:                         # JFR 2009 sections 6 and 7
   astar_theta_bins: 16            # A* heading lattice (JFR 2009 section 6.3; value: Flatland)
   astar_max_expansions: 200000    # A* budget at aggressiveness 1, a quarter at 0 (section 7)
   line_horizon_m: 3.0             # joystick: virtual goal on the farthest ground this far along the line (section 7)
+  max_goal_outside_map_m: 5.0     # a point goal farther outside the mapped terrain is refused (Flatland)
   # Weights of the seven execution-cost features of JFR 2009 section 6.3: roll/tilt of the
   # plane under the robot, mean squared deviation, max deviation, normal pitch/roll, normal
   # spread, projected-area ratio (missing data), gait constant.
@@ -178,6 +179,7 @@ service:
   max_http_body_bytes: 65536      # largest HTTP request body accepted
   max_send_queue_bytes: 8388608   # per client, before coalescing and dropping
   max_write_stall_ms: 10000       # a client that reads nothing: dropped when a write stalls this long
+  request_timeout_ms: 10000       # a connection whose handshake or next request takes longer closes
   socket_send_buffer_bytes: 131072  # kernel send buffer per client (0: the kernel's); small keeps
                                   # a weak link's backlog in the server's nearest-first queue
   deadman_timeout_ms: 500         # stop the robot without fresh teleop commands (JFR 2009 section 7)

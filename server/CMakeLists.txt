@@ -1,6 +1,7 @@
-# One library target per module; dependencies point one way:
-# app -> service -> streaming -> {planning, mapping} -> odometry -> stereo -> sensors -> core;
-# streaming -> protocol (the wire codec and map replica, shared with the client library) -> core.
+# One library target per module; dependencies point one way (docs/design.md, checked by
+# tests/layout_test.sh): app -> service -> streaming -> {planning, mapping, protocol} -> core;
+# app -> odometry -> stereo -> sensors -> core; evaluation (scoring against ground truth, for
+# flatland-eval and the tests) -> {mapping, sensors}.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
           core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp core/rmsac.cpp
@@ -32,10 +33,9 @@ flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajector
   DEPS flatland::stereo PRIVATE_DEPS flatland::opencv Ceres::ceres)
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp
-          mapping/map_refinement.cpp mapping/label_graph.cpp mapping/label_evaluation.cpp
-          mapping/terrain_evaluation.cpp mapping/map_file.cpp mapping/map_repose.cpp
+          mapping/map_refinement.cpp mapping/label_graph.cpp mapping/map_file.cpp mapping/map_repose.cpp
           mapping/map_journal.cpp mapping/internal/stored_cell.cpp
-  DEPS flatland::odometry PRIVATE_DEPS flatland::proto Boost::headers nlohmann_json::nlohmann_json)
+  DEPS flatland::core PRIVATE_DEPS flatland::proto Boost::headers nlohmann_json::nlohmann_json)
 flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_profile.cpp
   planning/terrain.cpp planning/execution_cost.cpp planning/astar_planner.cpp
   planning/ompl_planner.cpp planning/multi_region_planner.cpp
@@ -47,20 +47,25 @@ flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replic
 flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
   DEPS flatland::planning flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
-  service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/ws_session.cpp
+  service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/client_messages.cpp
+  service/hub.cpp service/server_state.cpp service/ws_session.cpp
   DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers OpenSSL::SSL)
 target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_line.cpp
-  app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp app/terrain_snapshot.cpp app/local_map_service.cpp
-  DEPS flatland::service Boost::program_options PRIVATE_DEPS flatland::opencv)
+  app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp app/state_identity.cpp
+  app/terrain_snapshot.cpp app/local_map_service.cpp
+  DEPS flatland::service flatland::odometry Boost::program_options PRIVATE_DEPS flatland::opencv)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
+
+flatland_module(evaluation SOURCES evaluation/label_evaluation.cpp evaluation/terrain_evaluation.cpp
+  DEPS flatland::mapping flatland::sensors)
 
 add_executable(flatland-server app/server_main.cpp)
 target_link_libraries(flatland-server PRIVATE flatland::app flatland_warnings)
 set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 add_executable(flatland-eval app/eval_main.cpp)
-target_link_libraries(flatland-eval PRIVATE flatland::app flatland_warnings)
+target_link_libraries(flatland-eval PRIVATE flatland::app flatland::evaluation flatland_warnings)
 set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

@@ -46,6 +46,12 @@ function(flatland_test name label)
     PROPERTIES LABELS ${label} ${ARG_PROPERTIES} DISCOVERY_TIMEOUT 60)
 endfunction()
 
+# The layout and dependency rules of docs/design.md.
+if(NOT flatland_subset)
+  add_test(NAME layout COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout_test.sh ${PROJECT_SOURCE_DIR})
+  set_tests_properties(layout PROPERTIES LABELS unit)
+endif()
+
 flatland_test(core_test unit
   SOURCES core/status_test.cpp core/config_test.cpp core/metrics_test.cpp core/pose_test.cpp
           core/plane_test.cpp core/convex_polygon_test.cpp core/cell_key_test.cpp
@@ -53,9 +59,11 @@ flatland_test(core_test unit
   DEPS flatland::core ASAN "*" TSAN "BoundedQueueTest.*:MetricsTest.*")
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto ASAN "*")
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/bench_report_test.cpp
-  app/command_line_test.cpp app/planner_service_test.cpp app/terrain_evaluation_test.cpp
-  DEPS flatland::app NEEDS_SERVER ASAN "*")
-flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp DEPS flatland::app
+  app/command_line_test.cpp app/planner_service_test.cpp app/state_identity_test.cpp
+  app/terrain_evaluation_test.cpp
+  DEPS flatland::app flatland::evaluation NEEDS_SERVER ASAN "*:-*StreetStereoGetsItsProfile*")
+flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp
+  DEPS flatland::app flatland::evaluation
   ASAN "PipelineTest.LivePacing*" TSAN "PipelineTest.LivePacing*")
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
   service/ws_bad_input_test.cpp service/teleop_lease_test.cpp
@@ -83,7 +91,7 @@ flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.c
 flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/label_graph_test.cpp
   mapping/local_model_test.cpp mapping/map_file_test.cpp mapping/map_repose_test.cpp
   mapping/map_journal_test.cpp
-  DEPS flatland::mapping
+  DEPS flatland::mapping flatland::evaluation flatland::stereo
   ASAN "LabelGraphTest.*:*LabelGraphUpdateTest.*:PolygonMapTest.MemoryBytes*:RmsacTest.*:DecomposeTest.*:PolygonMapUnitTest.*:MapFileTest.*:MapJournalTest.*")
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
   DEPS flatland::odometry)
@@ -98,7 +106,7 @@ flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/asta
   ASAN "RobotProfileTest.*:TerrainTest.*:RlsCostModelTest.*"
   PROPERTIES FIXTURES_REQUIRED mapped_worlds ENVIRONMENT FLATLAND_MAPPED_WORLDS=${mapped_worlds})
 flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp
-  DEPS flatland::streaming nlohmann_json::nlohmann_json
+  DEPS flatland::streaming flatland::stereo nlohmann_json::nlohmann_json
   ASAN "LatticeCodeTest.*:Codecs/*:MapStreamerTest.Replica*")
 flatland_test(client_test integration SOURCES client/client_test.cpp
   DEPS flatland::client flatland::mapping Boost::headers NEEDS_SERVER
@@ -144,7 +152,8 @@ endfunction()
 
 flatland_bench(bench_sensors SOURCES bench/bench_sensors.cpp DEPS flatland::sensors)
 flatland_bench(bench_stereo SOURCES bench/bench_stereo.cpp DEPS flatland::app flatland::opencv)
-flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::pcl)
+flatland_bench(bench_mapping SOURCES bench/bench_mapping.cpp DEPS flatland::mapping flatland::stereo
+  flatland::pcl)
 if(TARGET opencv_rgbd)
   flatland_bench(bench_odometry SOURCES bench/bench_odometry.cpp DEPS flatland::odometry opencv_rgbd flatland::opencv)
 endif()

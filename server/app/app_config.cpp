@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 
 #include "core/config.h"
 #include "core/log.h"
@@ -35,6 +36,12 @@ StatusOr<AppConfig> loadAppConfig(const std::string& path,
         std::to_string(static_cast<int64_t>(cell_steps)) +
         " (use point_codec: draco, or a coarser quantisation)");
   return config;
+}
+
+std::optional<std::string> sourceProfile(const std::string& source_uri,
+                                         const std::string& default_path) {
+  if (!source_uri.starts_with("kitti:")) return std::nullopt;
+  return (std::filesystem::path(default_path).parent_path() / "street.yaml").string();
 }
 
 service::ServiceConfig withTokensFromEnvironment(service::ServiceConfig service) {

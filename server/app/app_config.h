@@ -2,6 +2,7 @@
 // config/default.yaml. Each module is built from its own section by the app.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -90,6 +91,11 @@ struct AppConfig {
 // Loads `path` with `overrides` applied ("section.key=value"); every error names file:line.
 StatusOr<AppConfig> loadAppConfig(const std::string& path,
                                   const std::vector<std::string>& overrides);
+
+// The configuration file made for a source's kind, beside `default_path` (a street stereo
+// profile, street.yaml, for kitti: sources), or none: used when no --config is given.
+std::optional<std::string> sourceProfile(const std::string& source_uri,
+                                         const std::string& default_path);
 
 // `service` with the tokens of FLATLAND_VIEW_TOKEN / FLATLAND_CONTROL_TOKEN where the
 // configuration leaves them empty (secrets stay out of files and command lines).

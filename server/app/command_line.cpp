@@ -18,7 +18,7 @@ po::options_description describeOptions(ServerOptions& o) {
       "override one config value, e.g. --set mapping.cell_size_m=0.05 (repeatable)");
   add("source", po::value<std::string>()->value_name("KIND:PATH"),
       "frame source: synthetic:NAME, 7scenes:DIR, tum:DIR, kitti:DIR, euroc:DIR, "
-      "middlebury:DIR, pcd:DIR");
+      "middlebury:DIR, pcd:DIR, or none (serve a --load-map or --state-dir map alone)");
   add("max-frames", po::value<int64_t>()->value_name("N"), "stop after N frames");
   add("headless", po::bool_switch(&o.headless),
       "no server: replay as fast as possible, write the outputs, exit after the last frame");
@@ -63,6 +63,7 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
   } catch (const po::error& e) {
     return invalidArgument(e.what());
   }
+  o.config_given = !vm["config"].defaulted() && vm.count("config");
   if (vm.count("source")) o.source = vm["source"].as<std::string>();
   if (vm.count("report")) o.report_path = vm["report"].as<std::string>();
   if (vm.count("trace")) o.trace_path = vm["trace"].as<std::string>();

@@ -16,6 +16,7 @@ struct ServerOptions {
   bool headless = false;  // replay as fast as possible, write outputs, exit after the last frame
   bool realtime = false;  // with headless: at the recorded rate instead, dropping when behind
   std::string config_path = "config/default.yaml";
+  bool config_given = false;                     // --config was on the command line
   std::vector<std::string> overrides;            // --set section.key=value, in order
   std::optional<std::string> source;             // --source KIND:PATH (= --set source.uri=...)
   std::optional<int64_t> max_frames;             // --max-frames N

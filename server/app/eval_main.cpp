@@ -20,9 +20,9 @@
 #include "app/app_config.h"
 #include "app/bench_report.h"
 #include "core/text_file.h"
-#include "mapping/label_evaluation.h"
+#include "evaluation/label_evaluation.h"
+#include "evaluation/terrain_evaluation.h"
 #include "mapping/map_file.h"
-#include "mapping/terrain_evaluation.h"
 #include "odometry/trajectory_evaluation.h"
 #include "sensors/frame_source.h"
 #include "stereo/stereo_evaluation.h"
@@ -186,6 +186,19 @@ int fail(const Status& status) {
   return status.code() == StatusCode::kInvalidArgument ? kExitUsage : kExitFailure;
 }
 
+// A pairing that leaves most estimated poses without a true one compares the wrong poses
+// (KITTI files without both timestamp files): refused rather than scored.
+Status checkPairing(size_t pairs, size_t estimated, size_t truth, const CommonOptions& o) {
+  if (2 * pairs >= std::min(estimated, truth)) return okStatus();
+  std::string hint;
+  if (o.gt_times.empty() != o.est_times.empty())
+    hint = "; KITTI files need both --gt-times and --est-times";
+  return failedPrecondition("only " + std::to_string(pairs) + " of " + std::to_string(estimated) +
+                            " estimated and " + std::to_string(truth) +
+                            " true poses pair within --max-dt " + std::to_string(o.max_dt) +
+                            " s: the timestamps do not match" + hint);
+}
+
 int runTrajectory(const std::string& command, const CommonOptions& o) {
   const auto gt = odometry::readTrajectory(o.gt, o.gt_times);
   if (!gt.ok()) return fail(gt.status());
@@ -198,6 +211,7 @@ int runTrajectory(const std::string& command, const CommonOptions& o) {
     if (!alignment.ok()) return fail(alignment.status());
     const auto ate = odometry::computeAte(*est, *gt, o.max_dt, *alignment);
     if (!ate.ok()) return fail(ate.status());
+    if (Status s = checkPairing(ate->pairs, est->size(), gt->size(), o); !s.ok()) return fail(s);
     if (o.json) {
       std::cout << nlohmann::json{{"pairs", ate->pairs},   {"rmse_m", ate->rmse_m},
                                   {"mean_m", ate->mean_m}, {"median_m", ate->median_m},
@@ -252,8 +266,8 @@ int runLabels(const CommonOptions& o) {
   for (const auto& [key, cell] : map->cells()) {
     polygons.insert(polygons.end(), cell.polygons.begin(), cell.polygons.end());
   }
-  const mapping::LabelEvaluation e =
-      mapping::evaluateLabels(polygons, *world, 2 * config->mapping.merge_distance_m + 0.01);
+  const evaluation::LabelEvaluation e =
+      evaluation::evaluateLabels(polygons, *world, 2 * config->mapping.merge_distance_m + 0.01);
   const double reduction =
       static_cast<double>(map->polygonCount()) / std::max<size_t>(1, map->refinedPolygons().size());
   nlohmann::json json = {{"polygons", map->polygonCount()},
@@ -309,9 +323,9 @@ int runLabels(const CommonOptions& o) {
 int runGround(const CommonOptions& o) {
   const auto config = app::loadAppConfig(o.config_path, o.overrides);
   if (!config.ok()) return fail(config.status());
-  const auto e = mapping::evaluateTerrain(o.cloud, o.reference, config->mapping);
+  const auto e = evaluation::evaluateTerrain(o.cloud, o.reference, config->mapping);
   if (!e.ok()) return fail(e.status());
-  const mapping::GroundPointEvaluation& p = e->points;
+  const evaluation::GroundPointEvaluation& p = e->points;
   if (o.json) {
     std::cout << nlohmann::json{{"cloud", o.cloud},
                                 {"points", p.points()},
@@ -421,6 +435,12 @@ int main(int argc, char** argv) {
     return argc < 2 ? kExitUsage : 0;
   }
   const std::string command = argv[1];
+  for (int i = 2; i < argc; ++i) {
+    if (std::string(argv[i]) == "--help" || std::string(argv[i]) == "-h") {
+      std::cout << kUsage;
+      return 0;
+    }
+  }
   const auto options = parseCommon(command, argc - 1, argv + 1);
   if (!options.ok()) {
     std::cerr << "flatland-eval " << command << ": " << options.status().message() << "\n\n"

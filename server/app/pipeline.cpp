@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <opencv2/core/utility.hpp>
 
+#include "app/state_identity.h"
 #include "app/terrain_snapshot.h"
 #include "core/log.h"
 #include "core/text_file.h"
@@ -69,6 +70,11 @@ Status Pipeline::open() {
   cv::setNumThreads(config_.threads.opencv == 0 ? -1 : config_.threads.opencv);
   ASSIGN_OR_RETURN(source_, sensors::openSource(config_.source, config_.synthetic_noise));
   const auto& info = source_->info();
+  if (info.kind == "none") {
+    log::info("source none: serving the stored map only");
+    if (!config_.persistence.state_dir.empty()) RETURN_IF_ERROR(openState());
+    return okStatus();
+  }
   if (info.has_right && !info.has_depth) {
     matcher_ = std::make_unique<stereo::StereoMatcher>(config_.stereo);
   }
@@ -82,14 +88,19 @@ Status Pipeline::open() {
     return failedPrecondition("odometry.pose_source is ground_truth but source " + info.kind + ":" +
                               info.path + " has no ground truth");
   }
-  log::info("source {}:{} opened: {}x{}, {} frames{}{}", info.kind, info.path, info.camera.width,
-            info.camera.height, info.frame_count ? std::to_string(*info.frame_count) : "?",
-            info.has_imu ? ", IMU" : "", info.has_ground_truth ? ", ground truth" : "");
+  const std::string images =
+      info.camera.width > 0
+          ? std::to_string(info.camera.width) + "x" + std::to_string(info.camera.height) + " images"
+          : std::string("point clouds");
+  log::info("source {}:{} opened: {}, {} frames{}{}", info.kind, info.path, images,
+            info.frame_count ? std::to_string(*info.frame_count) : "?", info.has_imu ? ", IMU" : "",
+            info.has_ground_truth ? ", ground truth" : "");
   if (!config_.persistence.state_dir.empty()) RETURN_IF_ERROR(openState());
   return okStatus();
 }
 
 Status Pipeline::openState() {
+  RETURN_IF_ERROR(checkStateIdentity(config_.persistence.state_dir, config_));
   ASSIGN_OR_RETURN(journal_, mapping::MapJournal::open(config_.persistence.state_dir,
                                                        config_.persistence.snapshot_every_keyframes,
                                                        *map_, &journal_errors_counter_));
@@ -99,7 +110,7 @@ Status Pipeline::openState() {
             journal_->tornBytes() > 0
                 ? ", a torn last record of " + std::to_string(journal_->tornBytes()) + " bytes cut"
                 : std::string());
-  if (!position || !source_->info().frame_count) {
+  if (!position || !source_->info().frame_count || source_->info().kind == "none") {
     startKeyframeIdsAfterMap();  // a live source: a new session on the restored map
     return okStatus();
   }
@@ -374,7 +385,21 @@ void Pipeline::mapperLoop() {
     }
     published_version = map_->version();
   };
-  if (map_->version() > 0) publish(-1);                 // a loaded or restored map
+  // The map's figures as /api/v1/status reports them.
+  auto recordMapStatus = [&](size_t map_bytes) {
+    map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
+    std::lock_guard lock(mutex_);
+    map_version_ = map_->version();
+    map_cells_ = map_->cells().size();
+    map_polygons_ = map_->polygonCount();
+    map_stairs_ = map_->stairs().size();
+    map_bytes_ = map_bytes;
+    map_points_ = map_->surfelCount();
+  };
+  if (map_->version() > 0) {  // a loaded or restored map
+    publish(-1);
+    recordMapStatus(map_->memoryBytes());
+  }
   std::unordered_map<uint64_t, Pose> integrated_T_W_C;  // keyframe id -> pose it was mapped at
   while (auto item = keyframes_.pop()) {
     if (applyPoseCorrection(integrated_T_W_C)) publish(-1);
@@ -393,7 +418,7 @@ void Pipeline::mapperLoop() {
       if (loop_closer_) integrated_T_W_C[kf.id] = T_W_C;
     }
     keyframes_counter_.increment();
-    map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
+    if (map_->cells().empty()) warnIfNothingMapped(kf.cloud.points_C);
     last_keyframe = {kf.id, frame, T_W_C};
     publish(frame);
     const size_t map_bytes = map_->memoryBytes();
@@ -402,16 +427,33 @@ void Pipeline::mapperLoop() {
                      static_cast<int64_t>(map_->polygonCount()),
                      static_cast<int64_t>(map_->cells().size()));
     }
+    recordMapStatus(map_bytes);
     std::lock_guard lock(mutex_);
     ++keyframes_mapped_;
-    map_version_ = map_->version();
-    map_cells_ = map_->cells().size();
-    map_polygons_ = map_->polygonCount();
-    map_stairs_ = map_->stairs().size();
-    map_bytes_ = map_bytes;
-    map_points_ = map_->surfelCount();
   }
   if (applyPoseCorrection(integrated_T_W_C)) publish(-1);  // the last loop closure
+}
+
+void Pipeline::warnIfNothingMapped(const std::vector<Eigen::Vector3f>& points_C) {
+  ++keyframes_without_cells_;
+  if (keyframes_without_cells_ != kKeyframesBeforeEmptyMapWarning) return;
+  const double max_range_m = config_.mapping.max_range_m;
+  size_t finite = 0, beyond = 0;
+  for (const Eigen::Vector3f& p : points_C) {
+    if (!p.allFinite()) continue;
+    ++finite;
+    beyond += p.squaredNorm() > max_range_m * max_range_m;
+  }
+  if (finite == 0) {
+    log::warn("{} keyframes mapped into no cells: their clouds hold no valid depth",
+              keyframes_without_cells_);
+  } else {
+    log::warn(
+        "{} keyframes mapped into no cells: {:.0f} % of the last one's points lie beyond "
+        "mapping.max_range_m ({} m){}",
+        keyframes_without_cells_, 100.0 * beyond / finite, max_range_m,
+        source_->info().has_right ? " (a street seen in stereo: --config config/street.yaml)" : "");
+  }
 }
 
 bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C) {

@@ -1,5 +1,5 @@
-// The onboard pipeline of flatland-server (DESIGN "Data flow and threads"): a source thread
-// reads frames (at the recorded rate unless headless), a frontend thread turns them into
+// The onboard pipeline of flatland-server (docs/design.md, "Data flow and threads"): a source
+// thread reads frames (at the recorded rate unless headless), a frontend thread turns them into
 // depth and organized clouds, tracks the camera (visual odometry, or the source's ground truth
 // with odometry.pose_source) and gates keyframes, a mapper thread integrates keyframes into
 // the polygon map. Every queue is bounded, drops its oldest item and counts it. The world
@@ -109,6 +109,11 @@ class Pipeline {
   };
   // Applies a pending correction to the map (mapper thread); true when the map changed.
   bool applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C);
+  // Mapper thread: after a few keyframes that left the map empty, says which setting dropped
+  // their points.
+  void warnIfNothingMapped(const std::vector<Eigen::Vector3f>& points_C);
+  static constexpr int kKeyframesBeforeEmptyMapWarning = 5;
+  int keyframes_without_cells_ = 0;  // mapper thread
   // Restores the state folder's map; resumes a recorded source after its last keyframe.
   Status openState();
   // Keyframe ids of this session start past every anchor of the map (loaded or restored).

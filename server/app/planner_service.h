@@ -1,5 +1,5 @@
-// The planner thread of flatland-server (DESIGN "Data flow and threads"): plans requests from
-// the HTTP API (and later the WebSocket teleop) on the newest map the mapper published, from
+// The planner thread of flatland-server (docs/design.md, "Data flow and threads"): plans requests
+// from the HTTP API (and later the WebSocket teleop) on the newest map the mapper published, from
 // the robot's pose. The terrain includes the footprints of the poses the robot has stood on,
 // which its own cameras never see; it is decomposed again only when the map changed, or the
 // robot stands off the decomposed terrain on ground it has stood on since. Requests queue

@@ -50,6 +50,22 @@ flatland::StatusOr<std::string> exportMap(const flatland::streaming::MapStreamer
   return mapping::mapBytes(map, format);
 }
 
+// Every output file of the run can be written: checked at start, not after a whole replay.
+flatland::Status checkOutputPaths(const flatland::app::ServerOptions& options) {
+  const std::pair<const char*, const std::optional<std::string>*> outputs[] = {
+      {"--save-map", &options.save_map_path},
+      {"--trajectory", &options.trajectory_path},
+      {"--ground-truth", &options.ground_truth_path},
+      {"--report", &options.report_path},
+      {"--trace", &options.trace_path}};
+  for (const auto& [flag, path] : outputs) {
+    if (!*path) continue;
+    if (flatland::Status status = flatland::checkWritableFile(**path); !status.ok())
+      return flatland::invalidArgument(std::string(flag) + " " + **path + ": " + status.message());
+  }
+  return flatland::okStatus();
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,7 +86,16 @@ int main(int argc, char** argv) {
     return 0;
   }
 
-  const auto config = app::loadAppConfig(options.config_path, app::effectiveOverrides(options));
+  const std::vector<std::string> overrides = app::effectiveOverrides(options);
+  std::string config_path = options.config_path;
+  auto config = app::loadAppConfig(config_path, overrides);
+  // Without --config, a source kind with a profile of its own (a street seen in stereo) gets it.
+  if (config.ok() && !options.config_given) {
+    if (auto profile = app::sourceProfile(config->source.uri, config_path)) {
+      config_path = *profile;
+      config = app::loadAppConfig(config_path, overrides);
+    }
+  }
   if (!config.ok()) {
     std::cerr << "flatland-server: invalid configuration:\n" << config.status().message() << "\n";
     return kExitUsage;
@@ -79,8 +104,12 @@ int main(int argc, char** argv) {
     std::cout << config::toYaml(*config) << "\n";
     return 0;
   }
+  if (Status status = checkOutputPaths(options); !status.ok()) {
+    std::cerr << "flatland-server: " << status.message() << "\n";
+    return kExitUsage;
+  }
   log::initStderr(*log::parseLevel(config->logging.level));
-  log::info("flatland-server {} starting, config {}, source {}", app::kVersion, options.config_path,
+  log::info("flatland-server {} starting, config {}, source {}", app::kVersion, config_path,
             config->source.uri);
 
   // Block the stop signals before any thread starts, so only sigwait() below receives them.

@@ -1,7 +1,7 @@
 // A bounded multi-producer multi-consumer queue. Live producers never block: when full,
-// push() drops the oldest item and counts it (DESIGN: every queue has a bound, a drop policy
-// and a counter). Replays that must lose nothing use pushWait(), which waits for room.
-// pop() waits until an item arrives or the queue is closed.
+// push() drops the oldest item and counts it (docs/design.md: every queue has a bound, a drop
+// policy and a counter). Replays that must lose nothing use pushWait(), which waits for room. pop()
+// waits until an item arrives or the queue is closed.
 #pragma once
 
 #include <condition_variable>

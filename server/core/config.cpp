@@ -1,10 +1,27 @@
 #include "core/config.h"
 
 #include <algorithm>
+#include <array>
+#include <charconv>
+#include <cmath>
 #include <fstream>
 #include <sstream>
 
 namespace flatland::config {
+
+namespace detail {
+
+std::string shortestDecimal(double value) {
+  if (std::isnan(value)) return ".nan";
+  if (std::isinf(value)) return value > 0 ? ".inf" : "-.inf";
+  std::array<char, 32> text{};
+  const auto end = std::to_chars(text.data(), text.data() + text.size(), value).ptr;
+  std::string out(text.data(), end);
+  if (out.find_first_of(".e") == std::string::npos) out += ".0";
+  return out;
+}
+
+}  // namespace detail
 
 StatusOr<Source> Source::fromFile(const std::string& path) {
   std::ifstream in(path);

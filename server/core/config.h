@@ -212,6 +212,10 @@ class Reader {
 };
 
 // Writes a struct back to YAML (used by --print-config and the report).
+// The shortest text that reads back as `value` ("0.05", not "0.050000000000000003"), with a
+// ".0" on whole numbers so the YAML stays a float; YAML's .inf / .nan otherwise.
+std::string shortestDecimal(double value);
+
 struct Writer {
   YAML::Emitter& out;
   template <typename T>
@@ -229,6 +233,8 @@ struct Writer {
       out << YAML::Flow << YAML::BeginSeq;
       for (const auto& v : value) write(v);
       out << YAML::EndSeq;
+    } else if constexpr (std::is_floating_point_v<T>) {
+      out << shortestDecimal(static_cast<double>(value));
     } else {
       out << value;
     }

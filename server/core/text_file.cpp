@@ -89,6 +89,18 @@ Pose poseFromTum(const std::vector<double>& v) {
   return Pose(Eigen::Quaterniond(v[6], v[3], v[4], v[5]), Eigen::Vector3d(v[0], v[1], v[2]));
 }
 
+Status checkWritableFile(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return invalidArgument("is a folder");
+  const std::string temp = path + ".tmp";
+  const bool existed = std::filesystem::exists(temp, ec);
+  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_CLOEXEC, 0644);
+  if (fd < 0) return permissionDenied("cannot create " + temp + ": " + std::strerror(errno));
+  ::close(fd);
+  if (!existed) ::unlink(temp.c_str());
+  return okStatus();
+}
+
 Status writeFileAtomically(const std::string& path, const std::string& bytes) {
   const std::string temp = path + ".tmp";
   const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);

@@ -39,4 +39,8 @@ Pose poseFromTum(const std::vector<double>& v);
 // a reader sees the old file or the whole new one, also after a crash.
 Status writeFileAtomically(const std::string& path, const std::string& bytes);
 
+// Whether writeFileAtomically(path, ...) could write there now: creates and removes its
+// temporary file. An error says why not (no such folder, a folder at `path`, no permission).
+Status checkWritableFile(const std::string& path);
+
 }  // namespace flatland

@@ -1,6 +1,6 @@
-// The world frame W from gravity and the floor (DESIGN "Frames and units"): z up, along the
-// floor normal when a floor is seen (else along the accelerometer's up), the floor at z = 0,
-// x along the camera's forward direction projected on the floor.
+// The world frame W from gravity and the floor (docs/design.md, "Frames and units"): z up, along
+// the floor normal when a floor is seen (else along the accelerometer's up), the floor at z = 0, x
+// along the camera's forward direction projected on the floor.
 #pragma once
 
 #include <Eigen/Core>

@@ -1,5 +1,7 @@
 #include "planning/multi_region_planner.h"
 
+#include <fmt/format.h>
+
 #include <Eigen/Dense>
 #include <algorithm>
 #include <chrono>
@@ -271,6 +273,19 @@ StatusOr<Plan> MultiRegionPlanner::solveEdge(PrimitiveKind kind, const RobotStat
   return invalidArgument("plan: unknown primitive planner");
 }
 
+Status MultiRegionPlanner::checkGoalNearTerrain(const Eigen::Vector3d& goal_W) const {
+  const TerrainGrid& grid = terrain_.grid;
+  const double outside_m = grid.distanceOutside(goal_W.head<2>());
+  if (outside_m <= config_.max_goal_outside_map_m) return okStatus();
+  const Eigen::Vector2d lo = grid.minCorner(), hi = grid.maxCorner();
+  return failedPrecondition(
+      fmt::format("plan: the goal ({:.6g}, {:.6g}, {:.6g}) is {:.3g} m outside the mapped terrain "
+                  "(x {:.2f} to {:.2f}, y {:.2f} to {:.2f} m; planning.max_goal_outside_map_m "
+                  "is {:g})",
+                  goal_W.x(), goal_W.y(), goal_W.z(), outside_m, lo.x(), hi.x(), lo.y(), hi.y(),
+                  config_.max_goal_outside_map_m));
+}
+
 StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionStats* stats) {
   const auto started = std::chrono::steady_clock::now();
   MultiRegionStats local;
@@ -286,6 +301,7 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
   const int start_region = terrain_.regionAt(request.start.position_W, tolerance);
   if (start_region < 0)
     return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
+  if (!request.direction) RETURN_IF_ERROR(checkGoalNearTerrain(request.goal_W));
 
   auto fallBack = [&]() -> StatusOr<Plan> {
     st.fell_back_to_astar = true;

@@ -58,7 +58,8 @@ class MultiRegionPlanner {
   const RobotProfile& robot() const { return robot_; }
 
   // Plans for `request`; InvalidArgument for a malformed request, FailedPrecondition when
-  // the start is off the terrain. Not thread-safe: the cost models learn from every plan.
+  // the start is off the terrain or a point goal far outside it. Not thread-safe: the cost models
+  // learn from every plan.
   StatusOr<Plan> plan(const PlanRequest& request, MultiRegionStats* stats = nullptr);
 
   const RlsCostModel& costModel(PrimitiveKind kind) const { return cost_models_[int(kind)]; }
@@ -66,6 +67,7 @@ class MultiRegionPlanner {
 
  private:
   struct Transition;
+  Status checkGoalNearTerrain(const Eigen::Vector3d& goal_W) const;
   StatusOr<Plan> solveEdge(PrimitiveKind kind, const RobotState& from, const RobotState& to,
                            std::vector<int> allowed, const PlanRequest& request) const;
   StatusOr<Plan> planStairs(const RobotState& from, const RobotState& to,

@@ -17,6 +17,7 @@ Status PlanningConfig::validate() const {
        requireInRange("astar_theta_bins", astar_theta_bins, 4, 255),
        requirePositive("astar_max_expansions", astar_max_expansions),
        requirePositive("line_horizon_m", line_horizon_m),
+       requireNonNegative("max_goal_outside_map_m", max_goal_outside_map_m),
        requirePositive("sbl_range_m", sbl_range_m),
        requireOneOf("flat_ground_curves", flat_ground_curves, {"reeds_shepp", "dubins"}),
        requirePositive("max_planning_time_ms", max_planning_time_ms),

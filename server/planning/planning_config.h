@@ -15,6 +15,8 @@ struct PlanningConfig {
   int astar_theta_bins = 16;          // heading discretisation of the A* lattice
   int astar_max_expansions = 200000;  // search budget at aggressiveness 1 (a quarter at 0)
   double line_horizon_m = 3.0;        // joystick: the virtual goal at most this far along the line
+  // A point goal farther than this (x-y) outside the mapped terrain is refused, not searched.
+  double max_goal_outside_map_m = 5.0;
   // Weights of the seven execution-cost features of section 6.3, in the paper's order:
   // roll/tilt of the plane under the robot, mean squared deviation, max deviation, mean normal
   // pitch and roll, normal spread, projected-area ratio (missing data), gait constant.
@@ -37,6 +39,7 @@ struct PlanningConfig {
     f("astar_theta_bins", astar_theta_bins);
     f("astar_max_expansions", astar_max_expansions);
     f("line_horizon_m", line_horizon_m);
+    f("max_goal_outside_map_m", max_goal_outside_map_m);
     f("cost_weights", cost_weights);
     f("sbl_range_m", sbl_range_m);
     f("flat_ground_curves", flat_ground_curves);

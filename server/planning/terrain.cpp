@@ -73,6 +73,12 @@ std::span<ColumnSurface> TerrainGrid::column(int ix, int iy) {
   return {surfaces_.data() + surface_offsets_[c], surfaces_.data() + surface_offsets_[c + 1]};
 }
 
+double TerrainGrid::distanceOutside(const Eigen::Vector2d& xy_m) const {
+  const Eigen::Vector2d below = (minCorner() - xy_m).cwiseMax(0.0);
+  const Eigen::Vector2d above = (xy_m - maxCorner()).cwiseMax(0.0);
+  return (below + above).norm();
+}
+
 int TerrainGrid::surfaceNear(int ix, int iy, double z_m, double tolerance_m) const {
   const auto surfaces = column(ix, iy);
   int best = -1;

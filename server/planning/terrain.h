@@ -73,6 +73,12 @@ class TerrainGrid {
   std::optional<GridCell> cellAt(const Eigen::Vector2d& xy_m) const {
     return cellAtGrid(toGrid(xy_m));
   }
+  // x-y distance in metres from `xy_m` to the grid's box, 0 inside.
+  double distanceOutside(const Eigen::Vector2d& xy_m) const;
+  Eigen::Vector2d minCorner() const { return origin_m_; }
+  Eigen::Vector2d maxCorner() const {
+    return origin_m_ + resolution_m_ * Eigen::Vector2d(nx_, ny_);
+  }
   Eigen::Vector2d centre(int ix, int iy) const {
     return origin_m_ + resolution_m_ * Eigen::Vector2d(ix + 0.5, iy + 0.5);
   }

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 
+#include "protocol/lattice_chunk_reader.h"
 #include "protocol/range_coder.h"
 
 namespace flatland::protocol {
@@ -237,19 +238,12 @@ StatusOr<std::string> encodeLatticePoints(const CellKey& block_origin, int block
 StatusOr<LatticeDecoded> decodeLatticePoints(std::string_view code, const CellKey& block_origin,
                                              int block_cells, double step_m, uint32_t cell_steps,
                                              uint32_t point_count) {
-  if (Status status = checkLatticeChunk("lattice point chunk", step_m, cell_steps,
-                                        kMaxPointCellSteps, block_cells);
-      !status.ok())
-    return status;
-  const auto corrupt = [](const std::string& what) {
-    return dataLoss("lattice point chunk: " + what);
-  };
-  RangeDecoder decoder(code);
-  RangeReader io{decoder};
+  LatticeChunkReader chunk("lattice point chunk", code);
+  RETURN_IF_ERROR(chunk.check(step_m, cell_steps, kMaxPointCellSteps, block_cells));
+  RangeReader& io = chunk.io();
   Models m;
   const int n = block_cells;
-  std::vector<int> named(static_cast<size_t>(n * n * n), 0);
-  codeNamedCells(io, m.named_cell, n, named);
+  const std::vector<int> named = chunk.namedCells(m.named_cell, n);
   const uint32_t edge = voxelsPerEdge(cell_steps);
   LatticeDecoded out;
   Previous previous;
@@ -262,35 +256,36 @@ StatusOr<LatticeDecoded> decodeLatticePoints(std::string_view code, const CellKe
     uint32_t count = 0, off_grid_count = 0;
     if (!io.value(m.point_count, count) || count > kMaxPointsPerCell ||
         out.points.size() + count > point_count)
-      return corrupt("holds more than the " + std::to_string(point_count) + " points it declares");
+      return chunk.corrupt("holds more than the " + std::to_string(point_count) +
+                           " points it declares");
     if (!io.value(m.off_grid_count, off_grid_count) || off_grid_count > count)
-      return corrupt("a cell's count of points off its grid is out of range");
+      return chunk.corrupt("a cell's count of points off its grid is out of range");
     points.assign(count, LocalPoint{});
     if (count > off_grid_count) {
       GridBox box;
       voxels.clear();
       if (!codeGrid(io, m, edge, box, voxels,
                     std::span<LocalPoint>(points).first(count - off_grid_count), previous))
-        return corrupt("a cell's voxel grid is out of range");
+        return chunk.corrupt("a cell's voxel grid is out of range");
     }
     if (!codeOffGrid(io, m, std::span<LocalPoint>(points).last(off_grid_count), previous))
-      return corrupt("a point off its cell's grid is out of range");
+      return chunk.corrupt("a point off its cell's grid is out of range");
     const Lattice3 corner = cellCorner(key, cell_steps);
     for (const LocalPoint& p : points) {
       Lattice3 q;
       for (int k = 0; k < 3; ++k) {
         q[k] = corner[k] + p.offset[k];
         if (q[k] <= -kMaxLattice || q[k] >= kMaxLattice)
-          return corrupt("a point is off the lattice");
+          return chunk.corrupt("a point is off the lattice");
       }
       out.points.push_back({latticePosition(q, step_m), p.color, static_cast<Label>(p.label)});
     }
-    if (decoder.overrun()) return corrupt("the code is truncated");
+    if (chunk.overrun()) return chunk.corrupt("the code is truncated");
   }
-  if (decoder.overrun()) return corrupt("the code is truncated");
+  if (chunk.overrun()) return chunk.corrupt("the code is truncated");
   if (out.points.size() != point_count)
-    return corrupt("declares " + std::to_string(point_count) + " points but holds " +
-                   std::to_string(out.points.size()));
+    return chunk.corrupt("declares " + std::to_string(point_count) + " points but holds " +
+                         std::to_string(out.points.size()));
   return out;
 }
 

@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "protocol/lattice_cells.h"
+#include "protocol/lattice_chunk_reader.h"
 
 namespace flatland::protocol {
 namespace {
@@ -364,36 +365,29 @@ StatusOr<std::string> encodeLatticePolygons(const CellKey& block_origin, int blo
 StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const CellKey& block_origin,
                                                int block_cells, double step_m, uint32_t cell_steps,
                                                uint32_t polygon_count) {
-  if (Status status = checkLatticeChunk("lattice polygon chunk", step_m, cell_steps, kMaxCellSteps,
-                                        block_cells);
-      !status.ok())
-    return status;
-  const auto corrupt = [](const std::string& what) {
-    return dataLoss("lattice polygon chunk: " + what);
-  };
-  RangeDecoder decoder(code);
-  RangeReader io{decoder};
+  LatticeChunkReader chunk("lattice polygon chunk", code);
+  RETURN_IF_ERROR(chunk.check(step_m, cell_steps, kMaxCellSteps, block_cells));
+  RangeReader& io = chunk.io();
   Models m;
   const int n = block_cells;
-  std::vector<int> named(static_cast<size_t>(n * n * n), 0);
-  codeNamedCells(io, m.named_cell, n, named);
+  const std::vector<int> named = chunk.namedCells(m.named_cell, n);
   LatticeDecoded out;
   uint32_t previous_label = 0;
   for (int i = 0; i < n * n * n; ++i)
     if (named[static_cast<size_t>(i)]) out.cells.push_back(cellAtMaskIndex(block_origin, n, i));
   IdRuns ids;
   CodedPlanes planes(n);
-  if (!ids.codeWidth(io, m.id, 0)) return corrupt("the id width is out of range");
+  if (!ids.codeWidth(io, m.id, 0)) return chunk.corrupt("the id width is out of range");
   std::vector<Lattice3> q;
   for (const int i : zOrder(n)) {
     if (!named[static_cast<size_t>(i)]) continue;
     const CellKey key = cellAtMaskIndex(block_origin, n, i);
     uint32_t count = 0;
     if (!io.value(m.polygon_count, count) || count > kMaxPolygonsPerCell)
-      return corrupt("a cell's polygon count is out of range");
+      return chunk.corrupt("a cell's polygon count is out of range");
     if (out.polygons.size() + count > polygon_count)
-      return corrupt("holds more than the " + std::to_string(polygon_count) +
-                     " polygons it declares");
+      return chunk.corrupt("holds more than the " + std::to_string(polygon_count) +
+                           " polygons it declares");
     const Lattice3 corner = cellCorner(key, cell_steps);
     for (uint32_t p = 0; p < count; ++p) {
       WirePolygon polygon;
@@ -404,33 +398,35 @@ StatusOr<LatticeDecoded> decodeLatticePolygons(std::string_view code, const Cell
       const CodedPlane* reference = planes.reference(i, axes.a);
       uint32_t label = 0;
       io.symbol(m.label[labelContext(is_z, reference, previous_label)], label);
-      if (label >= kLabelCount) return corrupt("label " + std::to_string(label) + " is unknown");
+      if (label >= kLabelCount)
+        return chunk.corrupt("label " + std::to_string(label) + " is unknown");
       polygon.label = static_cast<Label>(label);
       previous_label = label;
       int64_t id = 0;
-      if (!ids.code(io, m.id, id)) return corrupt("a polygon id is out of range");
+      if (!ids.code(io, m.id, id)) return chunk.corrupt("a polygon id is out of range");
       polygon.id = static_cast<uint32_t>(id);
       uint32_t vertices_minus_one = 0;
       if (!io.value(m.vertex_count, vertices_minus_one) || vertices_minus_one >= kMaxVertices)
-        return corrupt("polygon " + std::to_string(polygon.id) + " has too many vertices");
+        return chunk.corrupt("polygon " + std::to_string(polygon.id) + " has too many vertices");
       q.assign(vertices_minus_one + 1, Lattice3{});
       std::optional<std::array<Lattice3, 3>> widest;
       if (!codeVertices(io, m, corner, cell_steps, axes, reference, q, widest))
-        return corrupt("a vertex is out of range");
+        return chunk.corrupt("a vertex is out of range");
       if (widest) planes.add(i, {axes.a, label, *widest});
       for (const Lattice3& point : q) {
         for (int64_t c : point)
-          if (c <= -kMaxLattice || c >= kMaxLattice) return corrupt("a vertex is off the lattice");
+          if (c <= -kMaxLattice || c >= kMaxLattice)
+            return chunk.corrupt("a vertex is off the lattice");
         polygon.vertices_W.push_back(latticePosition(point, step_m));
       }
-      if (decoder.overrun()) return corrupt("the code is truncated");
+      if (chunk.overrun()) return chunk.corrupt("the code is truncated");
       out.polygons.push_back(std::move(polygon));
     }
   }
-  if (decoder.overrun()) return corrupt("the code is truncated");
+  if (chunk.overrun()) return chunk.corrupt("the code is truncated");
   if (out.polygons.size() != polygon_count)
-    return corrupt("declares " + std::to_string(polygon_count) + " polygons but holds " +
-                   std::to_string(out.polygons.size()));
+    return chunk.corrupt("declares " + std::to_string(polygon_count) + " polygons but holds " +
+                         std::to_string(out.polygons.size()));
   return out;
 }
 

@@ -52,7 +52,8 @@ struct Frame {
 
 // What a source is, known before the first frame.
 struct SourceInfo {
-  std::string kind;  // "synthetic", "7scenes", "tum", "kitti", "euroc", "middlebury", "pcd"
+  // "synthetic", "7scenes", "tum", "kitti", "euroc", "middlebury", "pcd", "none"
+  std::string kind;
   std::string path;
   PinholeCamera camera;              // of `gray` (rectified for stereo sources)
   std::optional<double> baseline_m;  // stereo sources

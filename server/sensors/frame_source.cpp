@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "sensors/internal/adapters.h"
+#include "sensors/internal/no_source.h"
 #include "sensors/synthetic_source.h"
 
 namespace flatland::sensors {
@@ -18,6 +19,7 @@ Status FrameSource::skipTo(int64_t index) {
 
 StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
                                                   const SyntheticNoiseConfig& noise) {
+  if (config.uri == "none") return std::unique_ptr<FrameSource>(new internal::NoSource());
   const size_t colon = config.uri.find(':');
   if (colon == std::string::npos) {
     return invalidArgument("source '" + config.uri + "': expected KIND:PATH");
@@ -27,9 +29,9 @@ StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
   if (path.empty()) return invalidArgument("source '" + config.uri + "': empty path");
   const int64_t max = config.max_frames;
   using namespace internal;
-  StatusOr<SourcePtr> source =
-      invalidArgument("unknown source kind '" + kind +
-                      "' (expected synthetic, 7scenes, tum, kitti, euroc, middlebury or pcd)");
+  StatusOr<SourcePtr> source = invalidArgument(
+      "unknown source kind '" + kind +
+      "' (expected synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd, or none)");
   if (kind == "synthetic") {
     // NAME (looked up in worlds_dir) or a path to a world file.
     const std::string file =

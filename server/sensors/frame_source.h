@@ -26,7 +26,8 @@ class FrameSource {
   virtual Status skipTo(int64_t index);
 };
 
-// Opens `config.uri` ("KIND:PATH"); honours max_frames. `noise` configures synthetic worlds.
+// Opens `config.uri` ("KIND:PATH", or "none": no frames); honours max_frames. `noise` configures
+// synthetic worlds.
 StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
                                                   const SyntheticNoiseConfig& noise);
 

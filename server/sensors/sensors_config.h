@@ -8,7 +8,8 @@
 namespace flatland::sensors {
 
 struct SourceConfig {
-  // KIND:PATH, e.g. "synthetic:two_level", "7scenes:../shared/data/rgbd/...", "tum:DIR".
+  // KIND:PATH, e.g. "synthetic:two_level", "7scenes:../shared/data/rgbd/...", "tum:DIR"; or
+  // "none": no frames, the server serves a stored map.
   std::string uri = "synthetic:two_level";
   int64_t max_frames = 0;  // 0 = all frames
   bool realtime = true;    // replay at the recorded rate (false: as fast as possible)

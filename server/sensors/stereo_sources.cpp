@@ -1,8 +1,10 @@
 // Rectified stereo dataset adapters: Karlsruhe / KITTI-style folders and Middlebury pairs.
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
+#include <optional>
 
 #include "sensors/internal/adapters.h"
 #include "sensors/internal/dataset_io.h"
@@ -59,6 +61,22 @@ std::string findBySuffix(const std::string& dir, const std::vector<std::string>&
   return {};
 }
 
+// The lowest N of the folder's I1_NNNNNN.png files.
+std::optional<int> firstKarlsruheIndex(const std::string& dir) {
+  std::optional<int> first;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.size() != 13 || name.rfind("I1_", 0) != 0 || name.substr(9) != ".png") continue;
+    const std::string digits = name.substr(3, 6);
+    if (!std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+      continue;
+    const int index = std::stoi(digits);
+    if (!first || index < *first) first = index;
+  }
+  return first;
+}
+
 }  // namespace
 
 StatusOr<SourcePtr> openKarlsruhe(const std::string& dir, int64_t max_frames) {
@@ -77,8 +95,11 @@ StatusOr<SourcePtr> openKarlsruhe(const std::string& dir, int64_t max_frames) {
                            "focal length and baseline");
   }
 
+  // A cut of a recording starts at its first frame number, not necessarily 000000.
+  const std::optional<int> first_index = firstKarlsruheIndex(dir);
+  if (!first_index) return notFound("kitti: no left image I1_NNNNNN.png in " + dir);
   std::vector<FrameFiles> frames;
-  for (int i = 0;; ++i) {
+  for (int i = *first_index;; ++i) {
     char left[32], right[32];
     std::snprintf(left, sizeof left, "I1_%06d.png", i);
     std::snprintf(right, sizeof right, "I2_%06d.png", i);
@@ -90,7 +111,6 @@ StatusOr<SourcePtr> openKarlsruhe(const std::string& dir, int64_t max_frames) {
     f.timestamp_s = i / kKarlsruheRate_hz;
     frames.push_back(std::move(f));
   }
-  if (frames.empty()) return notFound("kitti: no I1_000000.png in " + dir);
 
   SourceInfo info;
   info.kind = "kitti";
@@ -105,15 +125,19 @@ StatusOr<SourcePtr> openKarlsruhe(const std::string& dir, int64_t max_frames) {
   const std::string ins_path = joinPath(dir, "insdata.txt");
   if (fs::exists(ins_path)) {
     ASSIGN_OR_RETURN(auto lines, readLines(ins_path));
-    if (lines.size() < frames.size()) {
-      return invalidArgument(ins_path + ": " + std::to_string(lines.size()) + " lines for " +
-                             std::to_string(frames.size()) + " frames");
+    // One line per frame number of the whole recording; a cut's own file may instead hold
+    // exactly one line per frame present.
+    const size_t first_line = lines.size() == frames.size() ? 0 : size_t(*first_index);
+    if (lines.size() < first_line + frames.size()) {
+      return invalidArgument(ins_path + ": " + std::to_string(lines.size()) + " lines for frames " +
+                             std::to_string(*first_index) + " to " +
+                             std::to_string(*first_index + frames.size() - 1));
     }
     for (size_t i = 0; i < frames.size(); ++i) {
-      ASSIGN_OR_RETURN(auto v,
-                       parseNumbers(splitFields(lines[i].text), 0, ins_path, lines[i].number));
+      const auto& line = lines[first_line + i];
+      ASSIGN_OR_RETURN(auto v, parseNumbers(splitFields(line.text), 0, ins_path, line.number));
       if (v.size() != 10) {
-        return invalidArgument(ins_path + ":" + std::to_string(lines[i].number) +
+        return invalidArgument(ins_path + ":" + std::to_string(line.number) +
                                ": expected 'timestamp_ns lat lon alt x y z roll pitch yaw'");
       }
       frames[i].timestamp_s = v[0] * 1e-9;

@@ -27,7 +27,6 @@ using tcp = net::ip::tcp;
 
 namespace {
 
-constexpr auto kIdleTimeout = std::chrono::seconds(30);
 // After an error answer the client may still be sending (a body over the limit): read and drop
 // that much for that long before closing, or closing with unread input resets the connection
 // and the client loses the answer.
@@ -166,7 +165,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void handshake() {
     auto* tls = std::get_if<TlsStream>(&stream_);
     if (!tls) return read();
-    lowest().expires_after(kIdleTimeout);
+    lowest().expires_after(std::chrono::milliseconds(shared_.config.request_timeout_ms));
     tls->async_handshake(net::ssl::stream_base::server,
                          [self = shared_from_this()](beast::error_code ec) {
                            if (!ec) return self->read();
@@ -179,7 +178,7 @@ class Session : public std::enable_shared_from_this<Session> {
   void read() {
     parser_.emplace();
     parser_->body_limit(shared_.config.max_http_body_bytes);
-    lowest().expires_after(kIdleTimeout);
+    lowest().expires_after(std::chrono::milliseconds(shared_.config.request_timeout_ms));
     std::visit(
         [&](auto& s) {
           http::async_read(
@@ -191,6 +190,12 @@ class Session : public std::enable_shared_from_this<Session> {
 
   void onRead(beast::error_code ec) {
     // A client that goes between requests: plain EOF, or over TLS without close_notify.
+    if (ec == beast::error::timeout && parser_->got_some()) {
+      // Headers or a body trickling in (a slow-loris client), not an idle keep-alive.
+      shared_.request_timeouts.increment();
+      log::debug("closed a connection whose request was unfinished after {} ms",
+                 shared_.config.request_timeout_ms);
+    }
     if (ec == http::error::end_of_stream || ec == net::ssl::error::stream_truncated ||
         ec == beast::error::timeout || ec == net::error::operation_aborted) {
       return close();

@@ -1,4 +1,4 @@
-// The network front end of flatland-server (Boost.Beast, DESIGN "Protocol"): HTTP
+// The network front end of flatland-server (Boost.Beast, docs/design.md, "Protocol"): HTTP
 // (GET /api/v1/status, POST /api/v1/plan, GET /api/v1/map?format=flmap|ply|glb, GET /metrics,
 // the built web UI from `static_dir`)
 // and the WebSocket at /ws (subprotocol flatland.v1: Hello, Subscribe, budgeted map deltas,

@@ -17,6 +17,7 @@ Status ServiceConfig::validate() const {
        requireInRange("max_http_body_bytes", max_http_body_bytes, 1024, 1 << 28),
        requirePositive("max_send_queue_bytes", static_cast<double>(max_send_queue_bytes)),
        requirePositive("max_write_stall_ms", max_write_stall_ms),
+       requirePositive("request_timeout_ms", request_timeout_ms),
        requireInRange("socket_send_buffer_bytes", socket_send_buffer_bytes, 0, 1 << 28),
        requirePositive("deadman_timeout_ms", deadman_timeout_ms),
        requirePositive("lease_timeout_ms", lease_timeout_ms),

@@ -24,6 +24,8 @@ struct ServiceConfig {
   int max_http_body_bytes = 1 << 16;
   int64_t max_send_queue_bytes = 8 << 20;  // per client, before coalescing and dropping
   int max_write_stall_ms = 10000;          // a client whose write stalls longer is dropped
+  // A connection whose TLS handshake or next request (headers and body) takes longer closes.
+  int request_timeout_ms = 10000;
   // Kernel send buffer per connection (0: the kernel's, megabytes on Linux): small, so a weak
   // link's backlog waits in the server's coalescing, nearest-first queue, not the kernel's.
   int socket_send_buffer_bytes = 131072;
@@ -45,6 +47,7 @@ struct ServiceConfig {
     f("max_http_body_bytes", max_http_body_bytes);
     f("max_send_queue_bytes", max_send_queue_bytes);
     f("max_write_stall_ms", max_write_stall_ms);
+    f("request_timeout_ms", request_timeout_ms);
     f("socket_send_buffer_bytes", socket_send_buffer_bytes);
     f("deadman_timeout_ms", deadman_timeout_ms);
     f("lease_timeout_ms", lease_timeout_ms);

@@ -1,5 +1,5 @@
-// The control lease of assisted teleoperation (DESIGN "Protocol"): one holder at a time, who
-// must present the control token and keep commanding. A holder silent for the deadman timeout
+// The control lease of assisted teleoperation (docs/design.md, "Protocol"): one holder at a time,
+// who must present the control token and keep commanding. A holder silent for the deadman timeout
 // stops the robot (JFR 2009 section 7: the robot must not run on a stale command); silent for
 // the lease timeout, it loses the lease. Not thread-safe: the service calls it on one strand.
 #pragma once

@@ -1,5 +1,5 @@
-// Map streaming (DESIGN "Data flow and threads"): the mapper publishes the cells each keyframe
-// changed; every client pulls deltas from the version it has, block by block (cubes of
+// Map streaming (docs/design.md, "Data flow and threads"): the mapper publishes the cells each
+// keyframe changed; every client pulls deltas from the version it has, block by block (cubes of
 // `chunk_block_cells` cells, the unit of a geometry chunk), nearest to the robot and its
 // planned path first, under its byte budget. A block's chunks are cached per block version
 // and shared by every viewer, and by the view modes that show the same cells alike (hybrid

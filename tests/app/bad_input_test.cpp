@@ -60,6 +60,8 @@ TEST(BadInputTest, HostileRequestsGetNamedErrorsAndTheServerKeepsMapping) {
       {"start off the terrain", verb::post, "/api/v1/plan",
        "{\"goal\": [3, 0, 0], \"start\": {\"x\": 400, \"y\": 400, \"z\": 0, \"theta\": 0}}", 422,
        "start"},
+      {"goal far outside the map", verb::post, "/api/v1/plan", "{\"goal\": [1e308, 0, 0]}", 422,
+       "outside the mapped terrain"},
       {"start of the wrong shape", verb::post, "/api/v1/plan",
        "{\"goal\": [3, 0, 0], \"start\": [1, 2, 0, 0]}", 400, "'start' must be an object"},
   };

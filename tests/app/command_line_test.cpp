@@ -100,6 +100,44 @@ TEST(ServerBinaryTest, BadConfigValueExitsWithUsageCode) {
   EXPECT_NE(print.output.find("n_min: 9"), std::string::npos) << print.output;
 }
 
+TEST(CommandLineTest, KnowsWhetherTheConfigWasGiven) {
+  EXPECT_FALSE(parse({"--headless"})->config_given);
+  EXPECT_TRUE(parse({"--config", "config/default.yaml"})->config_given);
+}
+
+// A KITTI-layout street replay: without --config the source's street profile maps it; with
+// the default configuration explicitly (3 m range) nothing is mapped, and the server says
+// which setting dropped the points.
+TEST(ServerBinaryTest, StreetStereoGetsItsProfileOrAWarningNamingTheRange) {
+  FLATLAND_REQUIRE_DATA();
+  const std::string source =
+      "--source kitti:" + flatland::testing::dataPath("stereo/karlsruhe-2010-03-09-drive-0023-dev");
+  const std::string report = std::string(FLATLAND_BINARY_DIR) + "/street_profile_report.json";
+  const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
+  FILE* pipe = popen(("cd " + std::string(FLATLAND_SOURCE_DIR) + " && " + server +
+                      " --headless --max-frames 6 " + source + " --report " + report + " 2>&1")
+                         .c_str(),
+                     "r");
+  ASSERT_NE(pipe, nullptr);
+  std::string output;
+  std::array<char, 4096> buffer{};
+  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
+  ASSERT_EQ(pclose(pipe), 0) << output;
+  EXPECT_NE(output.find("config config/street.yaml"), std::string::npos) << output;
+  std::ifstream in(report);
+  ASSERT_TRUE(in.good());
+  EXPECT_GT(nlohmann::json::parse(in)["status"]["map"]["cells"].get<int64_t>(), 100);
+
+  const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
+  const ProcessResult explicit_default =
+      runServer("--config " + config + " --headless --max-frames 6 " + source);
+  EXPECT_EQ(explicit_default.exit_code, 0) << explicit_default.output;
+  EXPECT_NE(explicit_default.output.find("5 keyframes mapped into no cells"), std::string::npos)
+      << explicit_default.output;
+  EXPECT_NE(explicit_default.output.find("beyond mapping.max_range_m (3 m)"), std::string::npos)
+      << explicit_default.output;
+}
+
 TEST(ServerBinaryTest, HeadlessWritesReport) {
   const std::string config = std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml";
   const std::string report = std::string(FLATLAND_BINARY_DIR) + "/headless_report.json";
@@ -190,6 +228,28 @@ TEST(EvalBinaryTest, GroundScoresAnIsprsSampleAndNamesMissingOptions) {
   EXPECT_EQ(json["points"].get<int>(), 7492);
   EXPECT_GT(json["precision"].get<double>(), 0.9);
   EXPECT_GT(json["recall"].get<double>(), 0.7);
+}
+
+// KITTI trajectories (12 numbers a line) with the ground truth's timestamps alone pair
+// wrongly: refused, naming the missing flag; with both, the estimate is scored. `--help`
+// after a command prints the usage.
+TEST(EvalBinaryTest, AteRefusesAPairingThatLeavesMostPosesUnmatched) {
+  const ProcessResult help = runBinary("flatland-eval", "rpe --help");
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  EXPECT_NE(help.output.find("--delta-unit"), std::string::npos) << help.output;
+  FLATLAND_REQUIRE_DATA();
+  const std::string dir = testing::dataPath("trajectories/evo-test-data") + "/";
+  const std::string files = "ate --gt " + dir + "KITTI_00_gt.txt --est " + dir +
+                            "KITTI_00_ORB.txt --gt-times " + dir + "KITTI_00_gt_times.txt";
+  const ProcessResult one_sided = runBinary("flatland-eval", files);
+  EXPECT_EQ(one_sided.exit_code, 1) << one_sided.output;
+  EXPECT_NE(one_sided.output.find("of 4541 estimated"), std::string::npos) << one_sided.output;
+  EXPECT_NE(one_sided.output.find("both --gt-times and --est-times"), std::string::npos)
+      << one_sided.output;
+  const ProcessResult both =
+      runBinary("flatland-eval", files + " --est-times " + dir + "KITTI_00_gt_times.txt --json");
+  ASSERT_EQ(both.exit_code, 0) << both.output;
+  EXPECT_EQ(nlohmann::json::parse(both.output)["pairs"].get<int>(), 4541);
 }
 
 // A traced replay has one row per frame with the stage times that add up, and the benchmark

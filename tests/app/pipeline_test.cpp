@@ -12,7 +12,7 @@
 #include <optional>
 #include <thread>
 
-#include "mapping/label_evaluation.h"
+#include "evaluation/label_evaluation.h"
 #include "mapping/map_file.h"
 #include "odometry/trajectory_evaluation.h"
 #include "test_data.h"
@@ -46,7 +46,7 @@ Replay replay(const std::vector<std::string>& overrides) {
   EXPECT_TRUE(pipeline.saveMap(path).ok());
   auto map = mapping::loadMap(path, config->mapping);
   EXPECT_TRUE(map.ok()) << map.status().message();
-  r.duplicate_surfaces = mapping::countDuplicateSurfaces(*map, 0.01, 0.05, 15 * M_PI / 180);
+  r.duplicate_surfaces = evaluation::countDuplicateSurfaces(*map, 0.01, 0.05, 15 * M_PI / 180);
   std::filesystem::remove(path);
   return r;
 }

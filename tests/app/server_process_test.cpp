@@ -78,12 +78,86 @@ TEST(ServerProcessTest, PlansThroughTheRestApi) {
            R"({"goal": [4, 0, 0], "start": {"x": 90, "y": 0, "z": 0, "theta": 0}})");
   EXPECT_EQ(code, 422);
   EXPECT_NE(body.find("start"), std::string::npos);
-  // A goal far off the map: the best partial plan towards it.
-  std::tie(code, body) = post(server.port(), "/api/v1/plan", R"({"goal": [60, 0, 0]})");
+  // A goal a few metres past the mapped terrain (about x = 5 m after 120 frames): the best
+  // partial plan towards it; one far outside: refused at once, named.
+  std::tie(code, body) = post(server.port(), "/api/v1/plan", R"({"goal": [8.5, 0, 0]})");
   ASSERT_EQ(code, 200) << body;
   EXPECT_FALSE(nlohmann::json::parse(body)["reached_goal"].get<bool>());
+  std::tie(code, body) = post(server.port(), "/api/v1/plan", R"({"goal": [60, 0, 0]})");
+  EXPECT_EQ(code, 422) << body;
+  EXPECT_NE(body.find("(60, 0, 0) is"), std::string::npos) << body;
   EXPECT_NE(get(server.port(), "/metrics").find("flatland_plans_total"), std::string::npos);
   EXPECT_EQ(server.stop(), 0);
+}
+
+// Output files that cannot be written are refused before the replay starts, naming the flag.
+TEST(ServerProcessTest, UnwritableOutputsAreRefusedAtStart) {
+  const std::string log = std::string(FLATLAND_BINARY_DIR) + "/server_unwritable_outputs.log";
+  for (const char* flag : {"--save-map", "--trajectory", "--report"}) {
+    const pid_t pid = flatland::testing::spawnServer(
+        {"--headless", "--source", "synthetic:two_level", flag, "/nonexistent-folder/out"}, log);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 2) << flag;
+    std::ifstream in(log);
+    const std::string text((std::istreambuf_iterator<char>(in)), {});
+    EXPECT_NE(text.find(std::string(flag) + " /nonexistent-folder/out: cannot create"),
+              std::string::npos)
+        << text;
+    EXPECT_EQ(text.find("frames"), std::string::npos) << "nothing was replayed: " << text;
+  }
+}
+
+// --source none serves a stored map alone: nothing is replayed on top of it.
+TEST(ServerProcessTest, SourceNoneServesAStoredMapAlone) {
+  const std::string map = std::string(FLATLAND_BINARY_DIR) + "/source_none.flmap";
+  std::filesystem::remove(map);
+  {
+    const std::string log = std::string(FLATLAND_BINARY_DIR) + "/server_source_none_save.log";
+    const pid_t pid = flatland::testing::spawnServer(
+        {"--headless", "--source", "synthetic:flat", "--max-frames", "30", "--set",
+         "odometry.pose_source=ground_truth", "--save-map", map},
+        log);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  }
+  ServerProcess server("flat", 0, {"--source", "none", "--load-map", map});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  const auto status = nlohmann::json::parse(get(server.port(), "/api/v1/status"));
+  EXPECT_EQ(status["frames_processed"].get<int64_t>(), 0) << status.dump();
+  EXPECT_GT(status["map"]["polygons"].get<int64_t>(), 0) << status.dump();
+  // No robot pose: a plan gives its start.
+  auto [code, body] =
+      post(server.port(), "/api/v1/plan",
+           R"({"goal": [2.5, 0, 0], "start": {"x": 1, "y": 0, "z": 0, "theta": 0}})");
+  EXPECT_EQ(code, 200) << body;
+  EXPECT_EQ(server.stop(), 0);
+  std::filesystem::remove(map);
+}
+
+// A state folder made from one source is refused under another, before anything is mapped.
+TEST(ServerProcessTest, AStateFolderOfAnotherSourceIsRefused) {
+  const std::string dir = std::string(FLATLAND_BINARY_DIR) + "/state_of_another_source";
+  std::filesystem::remove_all(dir);
+  auto run = [&](const std::string& world, const std::string& log) {
+    const pid_t pid = flatland::testing::spawnServer(
+        {"--headless", "--source", "synthetic:" + world, "--max-frames", "5", "--state-dir", dir},
+        log);
+    int status = 0;
+    waitpid(pid, &status, 0);
+    return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  };
+  const std::string log = std::string(FLATLAND_BINARY_DIR) + "/server_state_other_source.log";
+  ASSERT_EQ(run("two_level", log), 0);
+  EXPECT_EQ(run("flat", log), 1);
+  std::ifstream in(log);
+  const std::string text((std::istreambuf_iterator<char>(in)), {});
+  EXPECT_NE(text.find("holds a map made from source synthetic:two_level"), std::string::npos)
+      << text;
+  EXPECT_EQ(text.find("resuming"), std::string::npos) << text;
+  std::filesystem::remove_all(dir);
 }
 
 }  // namespace

@@ -1,6 +1,6 @@
 // The ground label scored against a bare-earth reference: a synthetic terrain with a
 // building and trees at UTM-sized coordinates, and the ISPRS filter-test samples.
-#include "mapping/terrain_evaluation.h"
+#include "evaluation/terrain_evaluation.h"
 
 #include <gtest/gtest.h>
 
@@ -15,6 +15,7 @@
 
 namespace flatland::mapping {
 namespace {
+using evaluation::evaluateTerrain;
 
 namespace fs = std::filesystem;
 
@@ -118,7 +119,7 @@ TEST_F(TerrainEvaluationTest, RejectsAReferenceThatIsNotASubsetOfTheCloud) {
 
 // The ISPRS urban samples (Stuttgart, 1 to 1.5 m point spacing): streets, courtyards and
 // gardens between buildings. The rural ones (5x to 7x) have long slopes over 15 degrees and
-// breaklines the ground wave does not cross; their figures are in the README.
+// breaklines the ground wave does not cross; their figures are in docs/evaluation.md.
 TEST(TerrainEvaluationRealDataTest, IsprsUrbanSamplesGroundPrecisionAndRecall) {
   FLATLAND_REQUIRE_DATA();
   const MappingConfig config = terrainConfig();

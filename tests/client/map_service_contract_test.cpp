@@ -108,9 +108,15 @@ TEST_P(MapServiceContractTest, PlansAndRefusals) {
   EXPECT_NEAR(end->x(), 3, 0.2);
   EXPECT_NEAR(end->y(), 0, 0.2);
 
-  auto far = service->requestPlan({60, 0, 0}, 0.5, 30s);  // off the map: the best partial plan
+  // Just past the mapped terrain (about x = 5 m): the best partial plan; far outside it:
+  // refused at once, naming the goal.
+  auto past = service->requestPlan({8.5, 0, 0}, 0.5, 30s);
+  ASSERT_TRUE(past.ok()) << past.status().toString();
+  EXPECT_EQ(past->status(), v1::PLAN_STATUS_PARTIAL);
+  auto far = service->requestPlan({60, 0, 0}, 0.5, 30s);
   ASSERT_TRUE(far.ok()) << far.status().toString();
-  EXPECT_EQ(far->status(), v1::PLAN_STATUS_PARTIAL);
+  EXPECT_EQ(far->status(), v1::PLAN_STATUS_NO_PATH);
+  EXPECT_NE(far->message().find("outside the mapped terrain"), std::string::npos) << far->message();
 
   auto nan_goal = service->requestPlan({NAN, 0, 0}, 0.5, 10s);
   ASSERT_FALSE(nan_goal.ok());

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 namespace flatland::config {
 namespace {
 
@@ -157,6 +159,22 @@ TEST(ConfigTest, ToYamlRoundTrips) {
   ASSERT_TRUE(load(toYaml(root), again).ok());
   EXPECT_DOUBLE_EQ(again.mapping.cell_size_m, 0.25);
   EXPECT_EQ(again.mapping.inner.labels, root.mapping.inner.labels);
+}
+
+// Floats print in their shortest round-trip form: 0.05, not 0.050000000000000003.
+TEST(ConfigTest, ToYamlPrintsTheShortestRoundTripDecimal) {
+  Root root;
+  root.mapping.cell_size_m = 0.05;
+  root.mapping.inner.angle_deg = 15;
+  const std::string yaml = toYaml(root);
+  EXPECT_NE(yaml.find("cell_size_m: 0.05\n"), std::string::npos) << yaml;
+  EXPECT_NE(yaml.find("angle_deg: 15.0\n"), std::string::npos) << yaml;
+  for (double value : {0.1, 1e-7, 123456.789, 1.0 / 3, -2.5e300}) {
+    const std::string text = detail::shortestDecimal(value);
+    EXPECT_EQ(std::stod(text), value) << text;
+    EXPECT_LE(text.size(), 24u) << text;
+  }
+  EXPECT_EQ(detail::shortestDecimal(std::numeric_limits<double>::infinity()), ".inf");
 }
 
 TEST(ConfigTest, EditDistance) {

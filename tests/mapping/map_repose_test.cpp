@@ -2,8 +2,8 @@
 
 #include <cstdio>
 
+#include "evaluation/label_evaluation.h"
 #include "map_compare.h"
-#include "mapping/label_evaluation.h"
 #include "mapping/polygon_map.h"
 #include "sensors/synthetic_source.h"
 #include "stereo/stereo_matcher.h"
@@ -11,6 +11,7 @@
 
 namespace flatland::mapping {
 namespace {
+using evaluation::countDuplicateSurfaces;
 
 constexpr int64_t kFrames = 300, kStride = 3, kDriftFrom = 150;
 

@@ -8,14 +8,16 @@
 #include <filesystem>
 #include <fstream>
 
+#include "evaluation/label_evaluation.h"
 #include "map_compare.h"
-#include "mapping/label_evaluation.h"
 #include "sensors/synthetic_source.h"
 #include "stereo/stereo_matcher.h"
 #include "test_data.h"
 
 namespace flatland::mapping {
 namespace {
+using evaluation::evaluateLabels;
+using evaluation::LabelEvaluation;
 
 using flatland::testing::sourcePath;
 

@@ -184,14 +184,26 @@ TEST(MultiRegionPlannerTest, BadRequests) {
   request.aggressiveness = 0.5;
   request.start.position_W = {50, 50, 0};
   EXPECT_EQ(planner.plan(request).status().code(), StatusCode::kFailedPrecondition);
-  // A goal off the map: the best partial plan towards it.
+  // A goal just off the map: the best partial plan towards it.
   request.start.position_W = {1, 0, 0};
-  request.goal_W = {40, 0, 0};
+  const double map_end_x = planner.terrain().grid.maxCorner().x();
+  request.goal_W = {map_end_x + 2, 0, 0};
   MultiRegionStats stats;
   const auto partial = planner.plan(request, &stats);
   ASSERT_TRUE(partial.ok()) << partial.status();
   EXPECT_FALSE(partial->reached_goal);
   EXPECT_TRUE(stats.fell_back_to_astar);
+  // Goals far outside the mapped terrain are refused at once, naming the goal.
+  for (const Eigen::Vector3d& far : {Eigen::Vector3d(map_end_x + 6, 0, 0),
+                                     Eigen::Vector3d(1e308, 0, 0), Eigen::Vector3d(1, -1e6, 0)}) {
+    request.goal_W = far;
+    stats = {};
+    const auto refused = planner.plan(request, &stats);
+    EXPECT_EQ(refused.status().code(), StatusCode::kFailedPrecondition) << far.transpose();
+    EXPECT_NE(refused.status().message().find("outside the mapped terrain"), std::string::npos)
+        << refused.status();
+    EXPECT_FALSE(stats.fell_back_to_astar) << "refused before any search";
+  }
 }
 
 }  // namespace

@@ -200,6 +200,61 @@ TEST(KarlsruheTest, ReadsStereoPairsCalibrationAndIns) {
   EXPECT_NEAR((frame.timestamp_s - t0) / 59, 0.1, 0.02);  // about 10 Hz
 }
 
+// A cut of the recording (frames 10 to 19) starts at its first frame number, with the
+// recording's INS file or one cut to the same frames.
+TEST(KarlsruheTest, ReadsACutThatStartsPastTheFirstFrame) {
+  FLATLAND_REQUIRE_DATA();
+  const fs::path full = dataPath("stereo/karlsruhe-2010-03-09-drive-0023-dev");
+  const fs::path dir = scratchDir("karlsruhe_cut");
+  fs::copy_file(full / "calib.txt", dir / "calib.txt");
+  for (int i = 10; i < 20; ++i) {
+    char name[32];
+    for (const char* side : {"I1", "I2"}) {
+      std::snprintf(name, sizeof name, "%s_%06d.png", side, i);
+      fs::create_symlink(full / name, dir / name);
+    }
+  }
+  auto reference = open("kitti:" + full.string());
+  ASSERT_TRUE(reference.ok()) << reference.status();
+  Frame frame10;
+  for (int i = 0; i <= 10; ++i) ASSERT_TRUE((*reference)->next(frame10).value());
+
+  std::ifstream ins(full / "insdata.txt");
+  std::vector<std::string> lines;
+  for (std::string line; std::getline(ins, line);) lines.push_back(line);
+  ASSERT_EQ(lines.size(), 60u);
+  for (bool cut_ins : {false, true}) {
+    std::ofstream out(dir / "insdata.txt", std::ios::trunc);
+    for (size_t i = cut_ins ? 10 : 0; i < (cut_ins ? 20 : lines.size()); ++i)
+      out << lines[i] << "\n";
+    out.close();
+    auto source = open("kitti:" + dir.string());
+    ASSERT_TRUE(source.ok()) << source.status();
+    EXPECT_EQ((*source)->info().frame_count.value(), 10);
+    Frame frame;
+    ASSERT_TRUE((*source)->next(frame).value());
+    EXPECT_DOUBLE_EQ(frame.timestamp_s, frame10.timestamp_s) << "cut INS file: " << cut_ins;
+    ASSERT_TRUE(frame.T_W_C_true);
+    EXPECT_TRUE(frame.T_W_C_true->translation().isApprox(frame10.T_W_C_true->translation()));
+    EXPECT_EQ(countFrames(**source), 9);
+  }
+  fs::copy_file(full / "insdata.txt", dir / "insdata.txt", fs::copy_options::overwrite_existing);
+  fs::remove(dir / "I1_000010.png");
+  fs::remove(dir / "I1_000011.png");
+  auto gap = open("kitti:" + dir.string());
+  ASSERT_TRUE(gap.ok()) << gap.status();
+  EXPECT_EQ((*gap)->info().frame_count.value(), 8) << "from I1_000012.png on";
+  for (int i = 12; i < 20; ++i) {
+    char name[32];
+    std::snprintf(name, sizeof name, "I1_%06d.png", i);
+    fs::remove(dir / name);
+  }
+  auto none = open("kitti:" + dir.string());
+  EXPECT_NE(none.status().message().find("no left image I1_NNNNNN.png"), std::string::npos)
+      << none.status();
+  fs::remove_all(dir);
+}
+
 TEST(EurocTest, RectifiesAndReadsImu) {
   FLATLAND_REQUIRE_DATA();
   auto source = open("euroc:" + dataPath("stereo-imu/euroc-v1-01-micro"));

@@ -100,6 +100,48 @@ TEST_F(HttpServerTest, WrongMethodAndOversizedBody) {
   EXPECT_EQ(request(server_->port(), http::verb::get, "/api/v1/status").result(), http::status::ok);
 }
 
+// Slow-loris clients that never finish their request headers are closed after
+// service.request_timeout_ms and counted; an idle connection is closed but not counted.
+TEST(HttpServerTimeoutTest, UnfinishedRequestsAreClosedAndCounted) {
+  namespace net = boost::asio;
+  metrics::Registry registry;
+  ServiceConfig config;
+  config.port = 0;
+  config.request_timeout_ms = 200;
+  Backend backend;
+  backend.status = [] { return nlohmann::json{}; };
+  HttpServer server(config, registry, std::move(backend));
+  ASSERT_TRUE(server.start().ok());
+  net::io_context io;
+  constexpr int kSlowClients = 20;
+  std::vector<beast::tcp_stream> streams;
+  for (int i = 0; i <= kSlowClients; ++i) {
+    streams.emplace_back(io);
+    streams.back().connect(
+        {net::ip::make_address("127.0.0.1"), static_cast<uint16_t>(server.port())});
+    // The last one sends nothing at all.
+    if (i < kSlowClients)
+      net::write(streams.back(), net::buffer(std::string("GET / HTTP/1.1\r\nHo")));
+  }
+  // Each read completes when the server closes its connection; the stream's own deadline
+  // fails the test instead of hanging if it never does.
+  std::vector<beast::error_code> results(streams.size());
+  std::vector<char> bytes(streams.size());
+  for (size_t i = 0; i < streams.size(); ++i) {
+    streams[i].expires_after(std::chrono::seconds(30));
+    streams[i].async_read_some(net::buffer(&bytes[i], 1),
+                               [&results, i](beast::error_code ec, size_t) { results[i] = ec; });
+  }
+  io.run();
+  for (const beast::error_code& ec : results) EXPECT_EQ(ec, net::error::eof) << ec.message();
+  const auto metrics = request(server.port(), http::verb::get, "/metrics");
+  EXPECT_NE(
+      metrics.body().find("flatland_http_request_timeouts_total " + std::to_string(kSlowClients)),
+      std::string::npos)
+      << metrics.body();
+  server.stop();
+}
+
 TEST(StaticPathTest, Resolution) {
   EXPECT_EQ(resolveStaticPath("/srv", "relative").status().code(), StatusCode::kInvalidArgument);
   EXPECT_EQ(resolveStaticPath("/srv", "/a/../b").status().code(), StatusCode::kInvalidArgument);

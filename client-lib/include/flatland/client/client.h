@@ -5,9 +5,11 @@
 // messages that arrive meanwhile.
 //
 //   auto client = flatland::client::Client::connect({.url = "ws://127.0.0.1:8080/ws"});
-//   (*client)->subscribe(0, flatland::v1::VIEW_MODE_HYBRID);
-//   (*client)->syncMap((*client)->hello().map_version(), std::chrono::seconds(10));
-//   auto plan = (*client)->requestPlan({3, 0, 0}, 0.5, std::chrono::seconds(5));
+//   if (!client.ok()) return client.status();
+//   RETURN_IF_ERROR((*client)->subscribe(0, flatland::v1::VIEW_MODE_HYBRID));
+//   RETURN_IF_ERROR((*client)->syncMap((*client)->hello().map_version(),
+//   std::chrono::seconds(10))); auto plan = (*client)->requestPlan({3, 0, 0}, 0.5,
+//   std::chrono::seconds(5)); if (!plan.ok()) return plan.status();
 #pragma once
 
 #include <Eigen/Core>

@@ -1,4 +1,4 @@
-#include "mapping/terrain_evaluation.h"
+#include "evaluation/terrain_evaluation.h"
 
 #include <algorithm>
 #include <array>
@@ -9,7 +9,7 @@
 
 #include "sensors/frame_source.h"
 
-namespace flatland::mapping {
+namespace flatland::evaluation {
 namespace {
 
 StatusOr<std::vector<Eigen::Vector3f>> readCloud(const std::string& path) {
@@ -34,15 +34,15 @@ Bits bitsOf(const Eigen::Vector3f& p) {
 
 }  // namespace
 
-GroundPointEvaluation evaluateGroundPoints(const PolygonMap& map,
+GroundPointEvaluation evaluateGroundPoints(const mapping::PolygonMap& map,
                                            std::span<const Eigen::Vector3f> points_W,
                                            const std::vector<bool>& is_ground,
                                            double max_distance_m) {
   GroundPointEvaluation e;
   for (size_t i = 0; i < points_W.size(); ++i) {
     const Eigen::Vector3d p = points_W[i].cast<double>();
-    const MapCell* cell = map.cell(CellKey::fromPoint(p, map.config().cell_size_m));
-    const MapPolygon* nearest = nullptr;
+    const mapping::MapCell* cell = map.cell(CellKey::fromPoint(p, map.config().cell_size_m));
+    const mapping::MapPolygon* nearest = nullptr;
     double nearest_m = max_distance_m;
     for (size_t k = 0; cell && k < cell->polygons.size(); ++k) {
       const double distance = std::abs(cell->polygons[k].polygon.distanceToPlane(p));
@@ -60,7 +60,7 @@ GroundPointEvaluation evaluateGroundPoints(const PolygonMap& map,
 
 StatusOr<TerrainEvaluation> evaluateTerrain(const std::string& cloud_pcd,
                                             const std::string& reference_pcd,
-                                            const MappingConfig& config) {
+                                            const mapping::MappingConfig& config) {
   ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3f> cloud, readCloud(cloud_pcd));
   ASSIGN_OR_RETURN(const std::vector<Eigen::Vector3f> reference, readCloud(reference_pcd));
   std::vector<Bits> cloud_bits(cloud.size());
@@ -101,8 +101,8 @@ StatusOr<TerrainEvaluation> evaluateTerrain(const std::string& cloud_pcd,
   result.reference_ground_points =
       static_cast<size_t>(std::count(is_ground.begin(), is_ground.end(), true));
 
-  PolygonMap map(config);
-  Keyframe keyframe;
+  mapping::PolygonMap map(config);
+  mapping::Keyframe keyframe;
   keyframe.id = 1;
   keyframe.points_C = points_W;  // the camera's frame is W
   const auto start = std::chrono::steady_clock::now();
@@ -110,7 +110,7 @@ StatusOr<TerrainEvaluation> evaluateTerrain(const std::string& cloud_pcd,
   result.map_ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   for (const auto& [key, cell] : map.cells()) {
-    for (const MapPolygon& polygon : cell.polygons) {
+    for (const mapping::MapPolygon& polygon : cell.polygons) {
       ++result.polygons;
       result.ground_polygons += polygon.label == Label::kGround;
     }
@@ -119,4 +119,4 @@ StatusOr<TerrainEvaluation> evaluateTerrain(const std::string& cloud_pcd,
   return result;
 }
 
-}  // namespace flatland::mapping
+}  // namespace flatland::evaluation

@@ -10,7 +10,7 @@
 #include "mapping/polygon_map.h"
 #include "sensors/synthetic_world.h"
 
-namespace flatland::mapping {
+namespace flatland::evaluation {
 
 struct Mislabel {
   uint64_t polygon_id;
@@ -40,14 +40,14 @@ struct LabelEvaluation {
 };
 
 // `max_distance_m`: how far from a face (and beyond its edges) a polygon centroid may be.
-LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
+LabelEvaluation evaluateLabels(const std::vector<mapping::MapPolygon>& polygons,
                                const sensors::SyntheticWorld& world, double max_distance_m);
 
 // The duplicate-surface measure of loop closure: pairs of polygons in the same or neighbouring
 // cells that are parallel (within `max_angle_rad`), face the same way, overlap in projection
 // (either centroid projects inside the other) and lie between `min_offset_m` and
 // `max_offset_m` apart along the normal -- one surface mapped twice by drifted poses.
-size_t countDuplicateSurfaces(const PolygonMap& map, double min_offset_m, double max_offset_m,
-                              double max_angle_rad);
+size_t countDuplicateSurfaces(const mapping::PolygonMap& map, double min_offset_m,
+                              double max_offset_m, double max_angle_rad);
 
-}  // namespace flatland::mapping
+}  // namespace flatland::evaluation

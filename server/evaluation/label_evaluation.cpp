@@ -1,16 +1,16 @@
-#include "mapping/label_evaluation.h"
+#include "evaluation/label_evaluation.h"
 
 #include <cmath>
 #include <limits>
 
-namespace flatland::mapping {
+namespace flatland::evaluation {
 
-LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
+LabelEvaluation evaluateLabels(const std::vector<mapping::MapPolygon>& polygons,
                                const sensors::SyntheticWorld& world, double max_distance_m) {
   LabelEvaluation e;
   double squared = 0;
   size_t vertices = 0;
-  for (const MapPolygon& p : polygons) {
+  for (const mapping::MapPolygon& p : polygons) {
     ++e.polygons;
     const double area = p.polygon.area();
     const Eigen::Vector3d c = p.polygon.centroid();
@@ -68,10 +68,10 @@ LabelEvaluation evaluateLabels(const std::vector<MapPolygon>& polygons,
   return e;
 }
 
-size_t countDuplicateSurfaces(const PolygonMap& map, double min_offset_m, double max_offset_m,
-                              double max_angle_rad) {
+size_t countDuplicateSurfaces(const mapping::PolygonMap& map, double min_offset_m,
+                              double max_offset_m, double max_angle_rad) {
   size_t pairs = 0;
-  auto duplicates = [&](const MapPolygon& a, const MapPolygon& b) {
+  auto duplicates = [&](const mapping::MapPolygon& a, const mapping::MapPolygon& b) {
     if (a.polygon.plane().normal().dot(b.polygon.plane().normal()) <= 0) return false;
     if (a.polygon.plane().angleTo(b.polygon.plane()) > max_angle_rad) return false;
     const double offset = std::abs(a.polygon.distanceToPlane(b.polygon.centroid()));
@@ -80,13 +80,13 @@ size_t countDuplicateSurfaces(const PolygonMap& map, double min_offset_m, double
             b.polygon.containsProjection(a.polygon.centroid()));
   };
   for (const auto& [key, cell] : map.cells()) {
-    std::vector<const MapCell*> around{&cell};
+    std::vector<const mapping::MapCell*> around{&cell};
     for (const CellKey& n : allNeighbours(key)) {
-      if (const MapCell* other = map.cell(n)) around.push_back(other);
+      if (const mapping::MapCell* other = map.cell(n)) around.push_back(other);
     }
-    for (const MapPolygon& a : cell.polygons) {
-      for (const MapCell* other : around) {
-        for (const MapPolygon& b : other->polygons) {
+    for (const mapping::MapPolygon& a : cell.polygons) {
+      for (const mapping::MapCell* other : around) {
+        for (const mapping::MapPolygon& b : other->polygons) {
           if (a.id < b.id && duplicates(a, b)) ++pairs;  // each pair once
         }
       }
@@ -95,4 +95,4 @@ size_t countDuplicateSurfaces(const PolygonMap& map, double min_offset_m, double
   return pairs;
 }
 
-}  // namespace flatland::mapping
+}  // namespace flatland::evaluation

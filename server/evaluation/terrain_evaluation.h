@@ -15,7 +15,7 @@
 #include "mapping/mapping_config.h"
 #include "mapping/polygon_map.h"
 
-namespace flatland::mapping {
+namespace flatland::evaluation {
 
 struct GroundPointEvaluation {
   size_t true_ground = 0;    // reference ground, labelled ground
@@ -35,7 +35,7 @@ struct GroundPointEvaluation {
 };
 
 // `is_ground[i]` is the reference class of `points_W[i]`.
-GroundPointEvaluation evaluateGroundPoints(const PolygonMap& map,
+GroundPointEvaluation evaluateGroundPoints(const mapping::PolygonMap& map,
                                            std::span<const Eigen::Vector3f> points_W,
                                            const std::vector<bool>& is_ground,
                                            double max_distance_m);
@@ -55,6 +55,6 @@ struct TerrainEvaluation {
 // that cannot be read, an empty cloud, reference points that are not in the cloud.
 StatusOr<TerrainEvaluation> evaluateTerrain(const std::string& cloud_pcd,
                                             const std::string& reference_pcd,
-                                            const MappingConfig& config);
+                                            const mapping::MappingConfig& config);
 
-}  // namespace flatland::mapping
+}  // namespace flatland::evaluation

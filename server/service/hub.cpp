@@ -1,0 +1,194 @@
+#include "service/internal/hub.h"
+
+#include "core/log.h"
+#include "service/internal/client_messages.h"
+#include "service/internal/ws_session.h"
+#include "service/plan_proto.h"
+
+namespace flatland::service::internal {
+using Clock = std::chrono::steady_clock;
+
+Hub::Hub(const ServiceConfig& config, Backend& backend, metrics::Registry& registry)
+    : backend_(backend),
+      plan_rate_limit_per_s_(config.plan_rate_limit_per_s),
+      lease_(config.control_token, std::chrono::milliseconds(config.deadman_timeout_ms),
+             std::chrono::milliseconds(config.lease_timeout_ms)),
+      plan_tokens_(config.plan_rate_limit_per_s),
+      teleop_commands_(registry.counter("teleop_commands", "Teleop commands accepted")),
+      teleop_refused_(registry.counter("teleop_refused", "Teleop commands refused (token, lease)")),
+      deadman_stops_(registry.counter("deadman_stops", "Robot stops by the deadman timeout")),
+      plans_broadcast_(registry.counter("plans_broadcast", "Plans sent to every viewer")) {}
+
+void Hub::join(uint64_t id, const std::shared_ptr<WsSession>& session) {
+  std::lock_guard lock(mutex_);
+  sessions_[id] = session;
+}
+
+void Hub::leave(uint64_t id) {
+  std::shared_ptr<const v1::ServerMessage> stopped;
+  {
+    std::lock_guard lock(mutex_);
+    sessions_.erase(id);
+    const bool was_driving = lease_.holder() == id && !lease_.stopped();
+    lease_.disconnect(id);
+    if (was_driving) stopped = robotStateMessage();
+  }
+  if (stopped) broadcast(stopped);
+}
+
+void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uint64_t requester) {
+  std::vector<std::shared_ptr<WsSession>> sessions;
+  {
+    std::lock_guard lock(mutex_);
+    for (const auto& [id, weak] : sessions_)
+      if (auto session = weak.lock()) sessions.push_back(std::move(session));
+  }
+  // request_seq numbers the requester's messages: other viewers get the plan without it.
+  std::shared_ptr<v1::ServerMessage> anonymous;
+  if (message->has_plan() && message->plan().request_seq() != 0) {
+    anonymous = std::make_shared<v1::ServerMessage>(*message);
+    anonymous->mutable_plan()->set_request_seq(0);
+  }
+  for (const auto& session : sessions)
+    session->post(anonymous && session->id() != requester ? anonymous : message);
+}
+
+v1::RobotState Hub::robotState() const {
+  v1::RobotState state;
+  if (const auto robot = backend_.robot ? backend_.robot() : std::nullopt) {
+    v1::PoseMsg* pose = state.mutable_t_w_b();
+    pose->mutable_translation()->set_x(robot->position_W.x());
+    pose->mutable_translation()->set_y(robot->position_W.y());
+    pose->mutable_translation()->set_z(robot->position_W.z());
+    pose->mutable_rotation()->set_w(std::cos(robot->theta_rad / 2));
+    pose->mutable_rotation()->set_z(std::sin(robot->theta_rad / 2));
+    state.set_tracking("ok");
+  } else {
+    state.set_tracking("unknown");
+  }
+  state.set_stamp_s(std::chrono::duration<double>(Clock::now().time_since_epoch()).count());
+  state.set_stopped(lease_.stopped());
+  state.set_stop_reason(lease_.stopReason());
+  return state;
+}
+
+std::shared_ptr<const v1::ServerMessage> Hub::robotStateMessage() const {
+  auto message = std::make_shared<v1::ServerMessage>();
+  *message->mutable_robot_state() = robotState();
+  return message;
+}
+
+void Hub::expire(Clock::time_point now) {
+  std::shared_ptr<const v1::ServerMessage> stopped;
+  {
+    std::lock_guard lock(mutex_);
+    if (lease_.expire(now)) {
+      deadman_stops_.increment();
+      stopped = robotStateMessage();
+    }
+  }
+  if (stopped) broadcast(stopped);
+}
+
+Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
+  {
+    std::lock_guard lock(mutex_);
+    if (Status granted = lease_.command(id, command.control_token(), Clock::now()); !granted.ok()) {
+      teleop_refused_.increment();
+      return granted;
+    }
+    teleop_commands_.increment();
+  }
+  if (command.has_stop()) {
+    std::shared_ptr<const v1::ServerMessage> stopped;
+    {
+      std::lock_guard lock(mutex_);
+      lease_.stop(id, "operator stop");
+      stopped = robotStateMessage();
+    }
+    broadcast(stopped);
+    return okStatus();
+  }
+  if (!backend_.plan) return unavailable("planning is not available on this server");
+  auto request = planRequestFromTeleop(command, backend_.robot ? backend_.robot() : std::nullopt);
+  if (!request.ok()) return request.status();
+  submitTeleopPlan(id, std::move(*request), seq);
+  return okStatus();
+}
+
+// One teleop plan in flight; a newer command replaces the one waiting, so the planner always
+// works on the operator's latest intent.
+void Hub::submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t seq) {
+  {
+    std::lock_guard lock(mutex_);
+    if (teleop_plan_in_flight_) {
+      teleop_waiting_ = TeleopJob{id, std::move(request), seq};
+      return;
+    }
+    teleop_plan_in_flight_ = true;
+  }
+  auto done = [this, id, seq](StatusOr<planning::Plan> plan) {
+    deliver(id, seq, std::move(plan));
+    std::optional<TeleopJob> next;
+    {
+      std::lock_guard lock(mutex_);
+      teleop_plan_in_flight_ = false;
+      next.swap(teleop_waiting_);
+    }
+    if (next) submitTeleopPlan(next->session, std::move(next->request), next->seq);
+  };
+  if (Status queued = backend_.plan(request, done); !queued.ok()) {
+    {
+      std::lock_guard lock(mutex_);
+      teleop_plan_in_flight_ = false;
+    }
+    deliver(id, seq, queued);
+  }
+}
+
+// A plan goes to every viewer; a failure only to the client that asked.
+void Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
+  if (plan.ok()) {
+    auto message = std::make_shared<v1::ServerMessage>();
+    *message->mutable_plan() = planToProto(*plan);
+    message->mutable_plan()->set_request_seq(seq);
+    {
+      std::lock_guard lock(mutex_);
+      message->mutable_plan()->set_plan_id(++plans_sent_);
+    }
+    plans_broadcast_.increment();
+    broadcast(message, id);
+    return;
+  }
+  std::shared_ptr<WsSession> session;
+  {
+    std::lock_guard lock(mutex_);
+    if (const auto it = sessions_.find(id); it != sessions_.end()) session = it->second.lock();
+  }
+  if (session) session->post(planFailureMessage(plan.status(), seq));
+}
+
+Status Hub::plan(uint64_t id, const v1::PlanRequest& request, uint64_t seq) {
+  {
+    std::lock_guard lock(mutex_);
+    const auto now = Clock::now();
+    plan_tokens_ =
+        std::min(plan_rate_limit_per_s_,
+                 plan_tokens_ + plan_rate_limit_per_s_ *
+                                    std::chrono::duration<double>(now - plan_tokens_at_).count());
+    plan_tokens_at_ = now;
+    if (plan_tokens_ < 1)
+      return resourceExhausted("plan requests are limited to " +
+                               std::to_string(plan_rate_limit_per_s_) + " per second");
+    plan_tokens_ -= 1;
+  }
+  if (!backend_.plan) return unavailable("planning is not available on this server");
+  auto converted = planRequestFromProto(request, backend_.robot ? backend_.robot() : std::nullopt);
+  if (!converted.ok()) return converted.status();
+  const Status queued = backend_.plan(*converted, [this, id, seq](StatusOr<planning::Plan> plan) {
+    deliver(id, seq, std::move(plan));
+  });
+  return queued;
+}
+
+}  // namespace flatland::service::internal
