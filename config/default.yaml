@@ -189,3 +189,4 @@ service:
 persistence:
   state_dir: ""                   # map snapshot + journal (one fsynced record per keyframe); "" = off
   snapshot_every_keyframes: 100   # a new snapshot (and an empty journal) after this many records
+  snapshot_every_journal_mb: 64   # or once the journal holds this many MiB

@@ -54,7 +54,8 @@ target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_line.cpp
-  app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp app/state_identity.cpp
+  app/flatland_home.cpp app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp
+  app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
   DEPS flatland::service flatland::odometry Boost::program_options PRIVATE_DEPS flatland::opencv)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
@@ -69,3 +70,13 @@ set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJ
 add_executable(flatland-eval app/eval_main.cpp)
 target_link_libraries(flatland-eval PRIVATE flatland::app flatland::evaluation flatland_warnings)
 set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+# `cmake --install` puts the server and flatland-eval in bin/, and what they read by relative
+# paths (config/, the built UI) in share/flatland/, their home there (app/flatland_home.h).
+include(GNUInstallDirs)
+install(TARGETS flatland-server flatland-eval COMPONENT server
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ COMPONENT server
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/flatland/config)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/web/dist/ COMPONENT server OPTIONAL
+  DESTINATION ${CMAKE_INSTALL_DATADIR}/flatland/web/dist)

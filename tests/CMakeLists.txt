@@ -124,6 +124,10 @@ add_test(NAME client_package_consumer
           -DSOURCE_DIR=${CMAKE_CURRENT_SOURCE_DIR}/client/consumer
           -P ${CMAKE_CURRENT_SOURCE_DIR}/client/consumer_test.cmake)
 set_tests_properties(client_package_consumer PROPERTIES LABELS integration TIMEOUT 300)
+add_test(NAME server_install
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/app/server_install_test.cmake)
+set_tests_properties(server_install PROPERTIES LABELS integration TIMEOUT 300)
 
 # The browser UI (web/, built by ./flatland build): Vitest unit tests, and the end-to-end test
 # in Debian's Chromium against a real flatland-server (screenshots in build/<type>/e2e/).

@@ -17,7 +17,10 @@ Status LoggingConfig::validate() const {
 Status ThreadsConfig::validate() const { return config::requireInRange("opencv", opencv, 0, 256); }
 
 Status PersistenceConfig::validate() const {
-  return config::requirePositive("snapshot_every_keyframes", snapshot_every_keyframes);
+  return config::firstError(
+      {config::requirePositive("snapshot_every_keyframes", snapshot_every_keyframes),
+       config::requirePositive("snapshot_every_journal_mb",
+                               static_cast<double>(snapshot_every_journal_mb))});
 }
 
 StatusOr<AppConfig> loadAppConfig(const std::string& path,

@@ -32,11 +32,13 @@ struct LoggingConfig {
 struct PersistenceConfig {
   std::string state_dir;  // empty: off
   int snapshot_every_keyframes = 100;
+  int64_t snapshot_every_journal_mb = 64;  // or once the journal holds this many MiB
 
   template <typename F>
   void fields(F& f) {
     f("state_dir", state_dir);
     f("snapshot_every_keyframes", snapshot_every_keyframes);
+    f("snapshot_every_journal_mb", snapshot_every_journal_mb);
   }
   Status validate() const;
 };

@@ -19,6 +19,7 @@
 
 #include "app/app_config.h"
 #include "app/bench_report.h"
+#include "app/flatland_home.h"
 #include "core/text_file.h"
 #include "evaluation/label_evaluation.h"
 #include "evaluation/terrain_evaluation.h"
@@ -127,6 +128,8 @@ StatusOr<CommonOptions> parseCommon(const std::string& command, int argc, char**
     po::variables_map vm;
     po::store(po::command_line_parser(argc, argv).options(options).run(), vm);
     po::notify(vm);
+    // The default configuration comes from the Flatland home when it is not in this folder.
+    if (!vm.count("config")) o.config_path = app::resolveDataPath(o.config_path);
   } catch (const po::error& e) {
     return invalidArgument(e.what());
   }

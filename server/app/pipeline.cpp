@@ -101,9 +101,11 @@ Status Pipeline::open() {
 
 Status Pipeline::openState() {
   RETURN_IF_ERROR(checkStateIdentity(config_.persistence.state_dir, config_));
-  ASSIGN_OR_RETURN(journal_, mapping::MapJournal::open(config_.persistence.state_dir,
-                                                       config_.persistence.snapshot_every_keyframes,
-                                                       *map_, &journal_errors_counter_));
+  ASSIGN_OR_RETURN(journal_,
+                   mapping::MapJournal::open(config_.persistence.state_dir,
+                                             {config_.persistence.snapshot_every_keyframes,
+                                              config_.persistence.snapshot_every_journal_mb << 20},
+                                             *map_, &journal_errors_counter_));
   const auto& position = journal_->position();
   log::info("state folder {}: map version {} restored ({} journal records{})",
             config_.persistence.state_dir, map_->version(), journal_->recordsRestored(),

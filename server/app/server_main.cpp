@@ -10,6 +10,7 @@
 
 #include "app/app_config.h"
 #include "app/command_line.h"
+#include "app/flatland_home.h"
 #include "app/pipeline.h"
 #include "app/planner_service.h"
 #include "app/version.h"
@@ -87,7 +88,9 @@ int main(int argc, char** argv) {
   }
 
   const std::vector<std::string> overrides = app::effectiveOverrides(options);
-  std::string config_path = options.config_path;
+  // The default configuration comes from the Flatland home when it is not in this folder.
+  std::string config_path =
+      options.config_given ? options.config_path : app::resolveDataPath(options.config_path);
   auto config = app::loadAppConfig(config_path, overrides);
   // Without --config, a source kind with a profile of its own (a street seen in stereo) gets it.
   if (config.ok() && !options.config_given) {
@@ -100,6 +103,7 @@ int main(int argc, char** argv) {
     std::cerr << "flatland-server: invalid configuration:\n" << config.status().message() << "\n";
     return kExitUsage;
   }
+  app::resolveDataPaths(*config);
   if (options.print_config) {
     std::cout << config::toYaml(*config) << "\n";
     return 0;

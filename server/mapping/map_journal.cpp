@@ -64,10 +64,10 @@ std::string errnoText() { return std::strerror(errno); }
 
 }  // namespace
 
-MapJournal::MapJournal(std::string dir, int snapshot_every, double cell_size_m,
+MapJournal::MapJournal(std::string dir, SnapshotPolicy snapshots, double cell_size_m,
                        metrics::Counter* write_errors)
     : dir_(std::move(dir)),
-      snapshot_every_(snapshot_every),
+      snapshots_(snapshots),
       cell_size_m_(cell_size_m),
       write_errors_(write_errors) {}
 
@@ -77,15 +77,20 @@ MapJournal::~MapJournal() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir, int snapshot_every,
-                                                       PolygonMap& map,
+StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir,
+                                                       SnapshotPolicy snapshots, PolygonMap& map,
                                                        metrics::Counter* write_errors) {
-  if (snapshot_every < 1) return invalidArgument("snapshot_every must be at least 1");
+  if (snapshots.every_records < 1)
+    return invalidArgument("a snapshot every " + std::to_string(snapshots.every_records) +
+                           " records: must be at least 1");
+  if (snapshots.every_journal_bytes < 1)
+    return invalidArgument("a snapshot every " + std::to_string(snapshots.every_journal_bytes) +
+                           " journal bytes: must be at least 1");
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) return unavailable("cannot create the state folder " + dir + ": " + ec.message());
   std::unique_ptr<MapJournal> journal(
-      new MapJournal(dir, snapshot_every, map.config().cell_size_m, write_errors));
+      new MapJournal(dir, snapshots, map.config().cell_size_m, write_errors));
   const std::string snapshot_path = (fs::path(dir) / kSnapshotName).string();
   const std::string journal_path = (fs::path(dir) / kJournalName).string();
 
@@ -135,6 +140,7 @@ StatusOr<std::unique_ptr<MapJournal>> MapJournal::open(const std::string& dir, i
       at += kRecordHeaderBytes + length;
     }
     journal->torn_bytes_ = static_cast<int64_t>(bytes.size() - at);
+    journal->journal_bytes_ = static_cast<int64_t>(at);
     if (journal->torn_bytes_ > 0 && ::truncate(journal_path.c_str(), static_cast<off_t>(at)) != 0)
       return unavailable("cannot cut the torn record off " + journal_path + ": " + errnoText());
     journal->fd_ = ::open(journal_path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
@@ -158,7 +164,7 @@ void MapJournal::append(uint64_t version, uint64_t next_polygon_id,
   if (version <= appended_version_) return;  // e.g. a restored map published again
   appended_version_ = version;
   position_ = keyframe;
-  const bool snapshot = ++records_since_snapshot_ >= snapshot_every_;
+  const bool snapshot = ++records_since_snapshot_ >= snapshots_.every_records;
   if (snapshot) {
     records_since_snapshot_ = 0;
     ++snapshots_requested_;
@@ -174,7 +180,9 @@ Status MapJournal::write(const Write& w) {
       cells_.erase(key);
     }
   }
-  if (w.snapshot) {
+  const bool by_size = !w.snapshot && journal_bytes_ >= snapshots_.every_journal_bytes;
+  if (by_size) snapshots_by_size_.fetch_add(1);
+  if (w.snapshot || by_size) {
     v1::MapFile file;
     file.set_cell_size_m(cell_size_m_);
     file.set_map_version(w.version);
@@ -217,6 +225,7 @@ Status MapJournal::appendToJournal(const std::string& bytes) {
     if (n <= 0)
       return unavailable("cannot append to the map journal in " + dir_ + ": " + errnoText());
     written += static_cast<size_t>(n);
+    journal_bytes_ += n;
   }
   if (::fdatasync(fd_) != 0)
     return unavailable("cannot sync the map journal in " + dir_ + ": " + errnoText());
@@ -242,6 +251,7 @@ Status MapJournal::replaceJournal(const std::string& bytes) {
   // One rename (fsynced file and folder) replaces the old journal.
   const std::string path = (fs::path(dir_) / kJournalName).string();
   RETURN_IF_ERROR(writeFileAtomically(path, bytes));
+  journal_bytes_ = static_cast<int64_t>(bytes.size());
   if (fd_ >= 0) ::close(fd_);
   fd_ = ::open(path.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
   if (fd_ < 0) return unavailable("cannot open " + path + ": " + errnoText());

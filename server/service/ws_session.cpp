@@ -269,7 +269,7 @@ void WsSession::tick() {
 }
 
 void WsSession::sendHeld() {
-  while (!held_.empty() && stream_ && stream_->withinBudget(Clock::now())) {
+  while (!held_.empty() && stream_ && stream_->extrasWithinBudget(Clock::now())) {
     const v1::ServerMessage message = std::move(held_.begin()->second);
     held_.erase(held_.begin());
     send(message);
@@ -303,7 +303,7 @@ void WsSession::send(const v1::ServerMessage& message) {
   // spent, the newest of each kind (answers to its own requests always go).
   const bool deferrable = message.has_robot_state() || message.has_stats() ||
                           (message.has_plan() && message.plan().request_seq() == 0);
-  if (deferrable && stream_ && !stream_->withinBudget(Clock::now())) {
+  if (deferrable && stream_ && !stream_->extrasWithinBudget(Clock::now())) {
     held_[message.body_case()] = message;
     return;
   }
@@ -312,6 +312,7 @@ void WsSession::send(const v1::ServerMessage& message) {
   stamped.mutable_header()->set_sent_unix_us(unixMicros());
   auto bytes = std::make_shared<std::string>();
   stamped.SerializeToString(bytes.get());
+  if (deferrable && stream_) stream_->onExtraSent(bytes->size(), Clock::now());
   const auto body = stamped.body_case();
   // Coalesce: a newer robot state or stats replaces one still waiting (not in flight).
   if (body == v1::ServerMessage::kRobotState || body == v1::ServerMessage::kStats) {

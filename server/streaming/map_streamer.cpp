@@ -255,6 +255,21 @@ void ClientStream::refill(Clock::time_point now) {
   const double capacity = kBurstSeconds * static_cast<double>(budget_bytes_per_s_);
   tokens_bytes_ =
       std::min(capacity, tokens_bytes_ + elapsed_s * static_cast<double>(budget_bytes_per_s_));
+  extras_tokens_bytes_ = std::min(
+      kExtrasShare * capacity,
+      extras_tokens_bytes_ + kExtrasShare * elapsed_s * static_cast<double>(budget_bytes_per_s_));
+}
+
+bool ClientStream::extrasWithinBudget(Clock::time_point now) {
+  if (!withinBudget(now)) return false;
+  const bool map_pending =
+      !pending_.empty() || full_snapshot_pending_ || streamer_.version() > target_version_;
+  return budget_bytes_per_s_ == 0 || !map_pending || extras_tokens_bytes_ > 0;
+}
+
+void ClientStream::onExtraSent(size_t bytes, Clock::time_point now) {
+  refill(now);
+  if (budget_bytes_per_s_ > 0) extras_tokens_bytes_ -= static_cast<double>(bytes);
 }
 
 void ClientStream::onSent(size_t bytes, Clock::time_point now) {

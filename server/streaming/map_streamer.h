@@ -126,6 +126,13 @@ class ClientStream {
   // Whether the budget allows another message now (always when unlimited): poses, plans and
   // stats for an overdrawn client wait, the newest of each kind, until it does.
   bool withinBudget(Clock::time_point now);
+  // Whether a message other than the map (a pose, stats, another client's plan) may go now:
+  // within the budget and, while map blocks are pending, within kExtrasShare of it, so that a
+  // low budget is never all spent on poses and plans while the map waits.
+  bool extrasWithinBudget(Clock::time_point now);
+  // Such a message was sent (besides onSent when it is written).
+  void onExtraSent(size_t bytes, Clock::time_point now);
+  static constexpr double kExtrasShare = 0.5;
 
   v1::ViewMode mode() const { return mode_; }
 
@@ -137,6 +144,7 @@ class ClientStream {
   uint64_t budget_bytes_per_s_;
   size_t max_delta_bytes_;
   double tokens_bytes_ = 0;
+  double extras_tokens_bytes_ = 0;  // the share of the budget for other messages
   Clock::time_point refilled_;
   uint64_t complete_version_ = 0;  // the client holds this version in full
   uint64_t target_version_ = 0;    // pending brings it to this version

@@ -10,6 +10,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -72,7 +73,12 @@ TEST(PersistenceTest, KillNineAtRandomMomentsLosesNothingAndTheReplayResumes) {
 
   const std::regex acknowledged(R"(map version (\d+) persisted)");
   const std::regex restored(R"(state folder .*: map version (\d+) restored)");
-  std::mt19937 rng(std::random_device{}());
+  // The kill moments are random; FLATLAND_TEST_SEED replays a run's.
+  const char* seed_text = std::getenv("FLATLAND_TEST_SEED");
+  const unsigned seed =
+      seed_text ? static_cast<unsigned>(std::stoul(seed_text)) : std::random_device{}();
+  std::printf("seed %u (FLATLAND_TEST_SEED=%u replays these kill moments)\n", seed, seed);
+  std::mt19937 rng(seed);
   std::uniform_int_distribution<int> delay_ms(300, 3000);
   int64_t acked = 0;
   int kills = 0;

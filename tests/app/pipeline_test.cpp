@@ -186,9 +186,10 @@ TEST(PipelineTest, LivePacingFollowsThePlaybackSpeed) {
 }
 
 // Loop closure runs beside the mapper, never on its critical path: live, three laps of
-// synthetic:loop, the first loop closure holds the loop-closure thread for 3 s (far longer than
-// an optimisation, 10 ms in bench_odometry), and the mapper must keep mapping the keyframes the
-// frontend gates meanwhile. Were the mapper waiting for loop closure, it would map none of them.
+// synthetic:loop, the first loop closure holds the loop-closure thread until the frontend has
+// gated 15 more keyframes (seconds, where an optimisation takes 10 ms in bench_odometry), and
+// the mapper must map them meanwhile. Were the mapper waiting for loop closure, it would map
+// none of them; were the frontend waiting, the hold would never end.
 TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
   // Three laps, so that the first closure leaves time for the hold before the source ends,
   // even on a busy machine.
@@ -220,16 +221,16 @@ TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
                   status["map"]["keyframes"].get<int64_t>()};
   };
   std::optional<Counts> before, after;
-  double seconds_before_hold = 0;
+  constexpr int64_t kHeldKeyframes = 15;
   std::promise<void> held;
-  const auto start = std::chrono::steady_clock::now();
   Pipeline::Listeners listeners;
   listeners.loop_closure = [&](const std::vector<odometry::LoopClosure>&) {
     if (before) return;
     before = counts();
-    seconds_before_hold =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::this_thread::sleep_for(std::chrono::seconds(3));
+    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (counts().gated < before->gated + kHeldKeyframes &&
+           std::chrono::steady_clock::now() < deadline)
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
     after = counts();
     held.set_value();
   };
@@ -240,16 +241,13 @@ TEST(PipelineTest, TheMapperKeepsItsKeyframeRateWhileLoopClosureIsBusy) {
   ASSERT_TRUE(before && after) << "no loop closed";
   const int64_t gated = after->gated - before->gated, mapped = after->mapped - before->mapped;
   std::printf(
-      "before the first loop closure (%.1f s): %lld keyframes gated, %lld mapped; in the 3 s "
-      "it held loop closure: %lld gated, %lld mapped\n",
-      seconds_before_hold, static_cast<long long>(before->gated),
-      static_cast<long long>(before->mapped), static_cast<long long>(gated),
-      static_cast<long long>(mapped));
-  // The frontend goes on gating at its rate (the loop-closure queue drops its oldest keyframe),
-  // and the mapper maps what it gates (but the one it may be mapping as the hold ends).
-  const double gated_per_s_before = static_cast<double>(before->gated) / seconds_before_hold;
-  EXPECT_GE(static_cast<double>(gated), 0.5 * 3 * gated_per_s_before)
-      << "the frontend waits for loop closure";
+      "before the first loop closure: %lld keyframes gated, %lld mapped; while it held loop "
+      "closure: %lld gated, %lld mapped\n",
+      static_cast<long long>(before->gated), static_cast<long long>(before->mapped),
+      static_cast<long long>(gated), static_cast<long long>(mapped));
+  // The frontend goes on gating (the loop-closure queue drops its oldest keyframe), and the
+  // mapper maps what it gates (but the one it may be mapping as the hold ends).
+  EXPECT_GE(gated, kHeldKeyframes) << "the frontend waits for loop closure";
   EXPECT_GE(mapped + 1, 0.9 * static_cast<double>(gated));
   EXPECT_GT(registry.counter("map_reposes", "").value(), 0)
       << "the correction never reached the map";

@@ -56,8 +56,16 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
   command.set_control_token("driver");
   command.set_aggressiveness(0.5);
   std::vector<double> latency_ms;
-  std::this_thread::sleep_for(1s);  // every viewer subscribed and past its first message
-  const std::vector<uint64_t> before = swarm.bytesPerViewer();
+  // Measured from when every reading viewer has had its first bytes (it is subscribed).
+  std::vector<uint64_t> before = swarm.bytesPerViewer();
+  for (const auto deadline = std::chrono::steady_clock::now() + 30s;;
+       before = swarm.bytesPerViewer()) {
+    bool all = true;
+    for (size_t v = 0; v < specs.size(); ++v) all &= !specs[v].reads || before[v] > 0;
+    if (all) break;
+    ASSERT_LT(std::chrono::steady_clock::now(), deadline) << "a viewer received nothing in 30 s";
+    std::this_thread::sleep_for(10ms);
+  }
   const auto start = std::chrono::steady_clock::now();
   for (int i = 0; std::chrono::steady_clock::now() - start < 20s; ++i) {
     command.set_direction_rad(0.3 * std::sin(0.5 * i));  // a joystick swaying left and right

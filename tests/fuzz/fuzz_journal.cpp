@@ -12,7 +12,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::filesystem::remove_all(dir);
   flatland::fuzz::writeInput("state/journal.fljournal", data, size);
   PolygonMap map(config);
-  auto journal = MapJournal::open(dir, 100, map);
+  auto journal = MapJournal::open(dir, {}, map);
   if (!journal.ok()) return 0;
   const std::string path = (flatland::fuzz::scratchDir() / "restored.flmap").string();
   if (!saveMap(map, path).ok()) __builtin_trap();

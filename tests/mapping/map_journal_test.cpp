@@ -65,14 +65,14 @@ TEST(MapJournalTest, AcknowledgedKeyframesSurviveACrashAndSnapshots) {
     PolygonMap map(config());
     std::vector<Eigen::Vector3f> points;
     {
-      auto journal = MapJournal::open(dir.string(), snapshot_every, map);
+      auto journal = MapJournal::open(dir.string(), {snapshot_every}, map);
       ASSERT_TRUE(journal.ok()) << journal.status();
       EXPECT_FALSE((*journal)->position());
       for (int k = 0; k < 7; ++k) integrate(**journal, map, k, points);
       EXPECT_EQ((*journal)->snapshotsRequested(), snapshot_every == 3 ? 2 : 0);
     }  // the writer finishes; then a crash: nothing but the records is on disk
     PolygonMap restored(config());
-    auto journal = MapJournal::open(dir.string(), snapshot_every, restored);
+    auto journal = MapJournal::open(dir.string(), {snapshot_every}, restored);
     ASSERT_TRUE(journal.ok()) << journal.status();
     flatland::testing::expectSameMap(map, restored);
     ASSERT_TRUE((*journal)->position());
@@ -85,9 +85,39 @@ TEST(MapJournalTest, AcknowledgedKeyframesSurviveACrashAndSnapshots) {
     map.integrate(keyframe(7, points));
     journal->reset();
     PolygonMap again(config());
-    ASSERT_TRUE(MapJournal::open(dir.string(), snapshot_every, again).ok());
+    ASSERT_TRUE(MapJournal::open(dir.string(), {snapshot_every}, again).ok());
     SCOPED_TRACE("after a keyframe more and another restart");
     flatland::testing::expectSameMap(map, again);
+    fs::remove_all(dir);
+  }
+}
+
+// A journal past its byte bound is replaced by a snapshot at the next record, whatever the
+// record count: the folder stays within about a snapshot and the bound.
+TEST(MapJournalTest, AJournalPastItsByteBoundIsReplacedByASnapshot) {
+  for (const int64_t bound : {int64_t{64} << 20, int64_t{1}}) {
+    SCOPED_TRACE("bound " + std::to_string(bound) + " bytes");
+    const fs::path dir = freshDir("bound" + std::to_string(bound));
+    PolygonMap map(config());
+    std::vector<Eigen::Vector3f> points;
+    {
+      auto journal = MapJournal::open(dir.string(), {100, bound}, map);
+      ASSERT_TRUE(journal.ok()) << journal.status();
+      for (int k = 0; k < 5; ++k) integrate(**journal, map, k, points);
+    }  // the writer finishes what is pending
+    const auto journal_bytes = fs::file_size(dir / "journal.fljournal");
+    if (bound == 1) {
+      EXPECT_LT(journal_bytes, 1024u) << "the last record became a snapshot";
+      EXPECT_TRUE(fs::exists(dir / "map.flmap"));
+    } else {
+      EXPECT_GT(journal_bytes, 100u << 10) << "five records of whole cells";
+      EXPECT_FALSE(fs::exists(dir / "map.flmap"));
+    }
+    PolygonMap restored(config());
+    auto journal = MapJournal::open(dir.string(), {100, bound}, restored);
+    ASSERT_TRUE(journal.ok()) << journal.status();
+    flatland::testing::expectSameMap(map, restored);
+    EXPECT_EQ((*journal)->position()->keyframe_id, 104u);
     fs::remove_all(dir);
   }
 }
@@ -97,7 +127,7 @@ TEST(MapJournalTest, ATornLastRecordIsCutAndTheOneBeforeRestored) {
   PolygonMap map(config()), before_last(config());
   std::vector<Eigen::Vector3f> points;
   {
-    auto journal = MapJournal::open(dir.string(), 100, map);
+    auto journal = MapJournal::open(dir.string(), {}, map);
     ASSERT_TRUE(journal.ok());
     for (int k = 0; k < 3; ++k) integrate(**journal, map, k, points);
   }
@@ -105,7 +135,7 @@ TEST(MapJournalTest, ATornLastRecordIsCutAndTheOneBeforeRestored) {
   before_last.restore(map.cells(), map.version(), map.nextPolygonId());
   {
     PolygonMap continued(config());
-    auto journal = MapJournal::open(dir.string(), 100, continued);
+    auto journal = MapJournal::open(dir.string(), {}, continued);
     ASSERT_TRUE(journal.ok());
     integrate(**journal, continued, 3, points);
   }
@@ -113,7 +143,7 @@ TEST(MapJournalTest, ATornLastRecordIsCutAndTheOneBeforeRestored) {
   // The crash came in the middle of the last write: its first 100 bytes reached the disk.
   fs::resize_file(dir / "journal.fljournal", size_before_last + 100);
   PolygonMap restored(config());
-  auto journal = MapJournal::open(dir.string(), 100, restored);
+  auto journal = MapJournal::open(dir.string(), {}, restored);
   ASSERT_TRUE(journal.ok()) << journal.status();
   EXPECT_EQ((*journal)->tornBytes(), 100);
   EXPECT_EQ(fs::file_size(dir / "journal.fljournal"), size_before_last);
@@ -128,7 +158,7 @@ TEST(MapJournalTest, ATornLastRecordIsCutAndTheOneBeforeRestored) {
     f.put('\x5a');
   }
   PolygonMap two(config());
-  journal = MapJournal::open(dir.string(), 100, two);
+  journal = MapJournal::open(dir.string(), {}, two);
   ASSERT_TRUE(journal.ok());
   EXPECT_GT((*journal)->tornBytes(), 0);
   EXPECT_EQ((*journal)->position()->keyframe_id, 101u);
@@ -140,17 +170,18 @@ TEST(MapJournalTest, UnreadableStateIsANamedError) {
   fs::create_directories(dir);
   std::ofstream(dir / "journal.fljournal") << "not a journal at all";
   PolygonMap map(config());
-  auto journal = MapJournal::open(dir.string(), 100, map);
+  auto journal = MapJournal::open(dir.string(), {}, map);
   ASSERT_FALSE(journal.ok());
   EXPECT_NE(journal.status().message().find("journal.fljournal: not a Flatland map journal"),
             std::string::npos)
       << journal.status();
   fs::remove(dir / "journal.fljournal");
   std::ofstream(dir / "map.flmap") << "FLMAP\r\n\x1a truncated";
-  journal = MapJournal::open(dir.string(), 100, map);
+  journal = MapJournal::open(dir.string(), {}, map);
   ASSERT_FALSE(journal.ok());
   EXPECT_NE(journal.status().message().find("map.flmap"), std::string::npos);
-  EXPECT_FALSE(MapJournal::open(dir.string(), 0, map).ok()) << "snapshot_every 0";
+  EXPECT_FALSE(MapJournal::open(dir.string(), {0}, map).ok()) << "a snapshot every 0 records";
+  EXPECT_FALSE(MapJournal::open(dir.string(), {100, 0}, map).ok()) << "every 0 bytes";
   fs::remove_all(dir);
 }
 

@@ -102,13 +102,16 @@ async function setAggressiveness(page, value) {
   }, value);
 }
 
-// The newest plan after `settleMs` of commanding.
-async function planAfter(page, settleMs) {
-  await page.waitForTimeout(settleMs);
-  return page.evaluate(() => {
-    const p = window.flatland.lastPlan;
-    return p && { id: Number(p.planId), cost: p.totalCost, waypoints: p.segments.flatMap((s) => s.waypoints.map((w) => [w.x, w.y])) };
-  });
+// The first plan that answers a teleop command sent after this call (so with the settings of
+// now, not of a command already in flight).
+async function nextPlan(page) {
+  const sent = await page.evaluate(() => window.flatland.lastTeleopSeq);
+  return waitFor(`a plan answering a command after #${sent}`, () =>
+    page.evaluate((after) => {
+      const p = window.flatland.lastPlan;
+      if (!p || Number(p.requestSeq) <= after) return null;
+      return { id: Number(p.planId), cost: p.totalCost, waypoints: p.segments.flatMap((s) => s.waypoints.map((w) => [w.x, w.y])) };
+    }, sent), 20000);
 }
 
 let { server, port } = await startServer(0);
@@ -125,20 +128,22 @@ try {
     if (errors.length > 0) fail(`console errors: ${errors.join("\n")}`);
     return (await hudNumber(page, "hud-polygons")) > 0;
   });
-  await page.waitForTimeout(3000); // let more of the map arrive and render
-  const pixels = await countLabelPixels(page);
+  // More of the map arrives and renders: enough ground colour on the canvas.
+  const pixels = await waitFor("ground colour on the canvas", async () => {
+    const counted = await countLabelPixels(page);
+    return counted.ground >= 2000 && counted;
+  });
   await page.screenshot({ path: join(out, "ui-map.png") });
   console.log(`map: ${await hudNumber(page, "hud-polygons")} polygons, label pixels ${JSON.stringify(pixels)}`);
-  if (pixels.ground < 2000) fail(`the canvas shows too little ground colour (${pixels.ground} pixels)`);
   // The schematic view draws every polygon in its label's colour: the walls turn red.
   await page.selectOption("#view-mode", "1");
   await waitFor("schematic polygons", async () => (await hudNumber(page, "hud-polygons")) > 0);
-  await page.waitForTimeout(2000);
-  const schematic = await countLabelPixels(page);
+  const schematic = await waitFor("the schematic view's ground and vertical colours", async () => {
+    const counted = await countLabelPixels(page);
+    return counted.ground >= 2000 && counted.vertical >= 200 && counted;
+  });
   await page.screenshot({ path: join(out, "ui-schematic.png") });
   console.log(`schematic view: label pixels ${JSON.stringify(schematic)}`);
-  if (schematic.ground < 2000 || schematic.vertical < 200)
-    fail(`the schematic view lacks the ground or vertical colour: ${JSON.stringify(schematic)}`);
   await page.selectOption("#view-mode", "3");
 
   // Drive: take control, hold the joystick forward.
@@ -158,9 +163,9 @@ try {
 
   // Aggressiveness: low and high give different plans for the same joystick.
   await setAggressiveness(page, 0.05);
-  const low = await planAfter(page, 2000);
+  const low = await nextPlan(page);
   await setAggressiveness(page, 0.95);
-  const high = await planAfter(page, 2000);
+  const high = await nextPlan(page);
   console.log(`plans: aggressiveness 0.05 cost ${low?.cost}, 0.95 cost ${high?.cost}`);
   if (!low || !high || low.id === high.id) fail("no new plan after moving the aggressiveness slider");
   if (JSON.stringify(low.waypoints) === JSON.stringify(high.waypoints) && low.cost === high.cost)
@@ -171,7 +176,7 @@ try {
 
   // A phone-sized viewport keeps the HUD, the panel and the joystick on screen, apart.
   await page.setViewportSize({ width: 390, height: 844 });
-  await page.waitForTimeout(500);
+  await waitFor("the phone layout", () => page.evaluate(() => window.innerWidth === 390));
   const boxes = {};
   for (const id of ["hud", "panel", "joystick"]) boxes[id] = await (await page.$(`#${id}`)).boundingBox();
   await page.screenshot({ path: join(out, "ui-phone.png") });

@@ -28,7 +28,8 @@ const viewToken = page.get("token");
 const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${viewToken ? `?token=${encodeURIComponent(viewToken)}` : ""}`;
 
 // What tests and the console may inspect.
-const state = { map, lastPlan: null, teleopSent: 0, controlling: false, errors: [] };
+// lastTeleopSeq: the sequence number of the newest teleop command sent (plans answer it).
+const state = { map, lastPlan: null, teleopSent: 0, lastTeleopSeq: 0, controlling: false, errors: [] };
 window.flatland = state;
 
 function subscribe() {
@@ -103,8 +104,10 @@ function sendCommand() {
     body = { case: "stop", value: true };
   }
   const speed = intent ? Math.min(1, Math.hypot(intent.x, intent.y)) : 0;
-  if (connection.send({ case: "teleop", value: { controlToken, aggressiveness, speed, intent: body } }) !== null) {
+  const seq = connection.send({ case: "teleop", value: { controlToken, aggressiveness, speed, intent: body } });
+  if (seq !== null) {
     state.teleopSent += 1;
+    state.lastTeleopSeq = Number(seq);
   }
 }
 
