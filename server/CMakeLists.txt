@@ -42,8 +42,8 @@ flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_pro
   DEPS flatland::core PRIVATE_DEPS flatland::ompl)
 flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replica.cpp
   protocol/range_coder.cpp protocol/lattice_cells.cpp protocol/lattice_polygon_code.cpp
-  protocol/lattice_point_code.cpp
-  DEPS flatland::core flatland::proto PRIVATE_DEPS draco::draco)
+  protocol/lattice_point_code.cpp protocol/plan_json.cpp
+  DEPS flatland::core flatland::proto PRIVATE_DEPS draco::draco nlohmann_json::nlohmann_json)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
   DEPS flatland::planning flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp

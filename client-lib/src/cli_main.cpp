@@ -4,7 +4,6 @@
 //     plan --goal x,y,z [--aggressiveness A] [--json]
 //     export --format ply|glb|flmap -o FILE    the current map
 //     watch [--budget B] [--mode hybrid|schematic|actual] [--seconds S]
-#include <google/protobuf/util/json_util.h>
 
 #include <boost/program_options.hpp>
 #include <cstdio>
@@ -13,6 +12,7 @@
 #include <sstream>
 
 #include "flatland/client/client.h"
+#include "protocol/plan_json.h"
 
 namespace {
 
@@ -56,11 +56,7 @@ StatusOr<Eigen::Vector3d> parseGoal(const std::string& text) {
 
 int printPlan(const v1::Plan& plan, bool json) {
   if (json) {
-    std::string text;
-    google::protobuf::util::JsonPrintOptions options;
-    options.preserve_proto_field_names = true;
-    (void)google::protobuf::util::MessageToJsonString(plan, &text, options);
-    std::cout << text << "\n";
+    std::cout << protocol::planToJsonText(plan) << "\n";  // the REST API's schema
   } else {
     std::printf("%s: cost %.2f, %.1f ms (%s)\n", v1::PlanStatus_Name(plan.status()).c_str(),
                 plan.total_cost(), plan.planning_time_ms(), plan.message().c_str());

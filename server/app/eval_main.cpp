@@ -258,6 +258,20 @@ int runTrajectory(const std::string& command, const CommonOptions& o) {
 constexpr Label kReportedLabels[] = {Label::kGround, Label::kLevel, Label::kVertical,
                                      Label::kStairs, Label::kUnknown};
 
+// Why the map at hand (made from `source`, as its file records) cannot be scored against the
+// world file `world`, or empty: it was made from another world, or from no synthetic world.
+std::string worldMismatch(const std::string& source, const std::string& world) {
+  if (source.empty()) return {};  // not recorded
+  const std::string world_name = std::filesystem::path(world).stem().string();
+  if (!source.starts_with("synthetic:"))
+    return "the map was made from " + source + ", not from a synthetic world";
+  const std::string made_in =
+      std::filesystem::path(source.substr(std::string("synthetic:").size())).stem().string();
+  if (made_in == world_name) return {};
+  return "the map was made in world " + made_in + ", not " + world_name +
+         ": these figures compare it with the wrong ground truth";
+}
+
 int runLabels(const CommonOptions& o) {
   const auto config = app::loadAppConfig(o.config_path, o.overrides);
   if (!config.ok()) return fail(config.status());
@@ -265,6 +279,8 @@ int runLabels(const CommonOptions& o) {
   if (!world.ok()) return fail(world.status());
   const auto map = mapping::loadMap(o.map, config->mapping);
   if (!map.ok()) return fail(map.status());
+  const auto source = mapping::storedMapSource(o.map);
+  if (!source.ok()) return fail(source.status());
   std::vector<mapping::MapPolygon> polygons;
   for (const auto& [key, cell] : map->cells()) {
     polygons.insert(polygons.end(), cell.polygons.begin(), cell.polygons.end());
@@ -286,6 +302,10 @@ int runLabels(const CommonOptions& o) {
   }
   for (const auto& f : map->stairs()) {
     json["stairs"].push_back({{"steps", f.steps}, {"rise_m", f.rise_m}, {"run_m", f.run_m}});
+  }
+  if (const std::string warning = worldMismatch(*source, o.world); !warning.empty()) {
+    json["warning"] = warning;
+    std::cerr << "flatland-eval labels: warning: " << warning << "\n";
   }
   if (o.json) {
     std::cout << json.dump(2) << "\n";

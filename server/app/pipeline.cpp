@@ -106,6 +106,7 @@ Status Pipeline::openState() {
                                              {config_.persistence.snapshot_every_keyframes,
                                               config_.persistence.snapshot_every_journal_mb << 20},
                                              *map_, &journal_errors_counter_));
+  recordMapStatus(map_->memoryBytes());
   const auto& position = journal_->position();
   log::info("state folder {}: map version {} restored ({} journal records{})",
             config_.persistence.state_dir, map_->version(), journal_->recordsRestored(),
@@ -387,21 +388,7 @@ void Pipeline::mapperLoop() {
     }
     published_version = map_->version();
   };
-  // The map's figures as /api/v1/status reports them.
-  auto recordMapStatus = [&](size_t map_bytes) {
-    map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
-    std::lock_guard lock(mutex_);
-    map_version_ = map_->version();
-    map_cells_ = map_->cells().size();
-    map_polygons_ = map_->polygonCount();
-    map_stairs_ = map_->stairs().size();
-    map_bytes_ = map_bytes;
-    map_points_ = map_->surfelCount();
-  };
-  if (map_->version() > 0) {  // a loaded or restored map
-    publish(-1);
-    recordMapStatus(map_->memoryBytes());
-  }
+  if (map_->version() > 0) publish(-1);                 // a loaded or restored map
   std::unordered_map<uint64_t, Pose> integrated_T_W_C;  // keyframe id -> pose it was mapped at
   while (auto item = keyframes_.pop()) {
     if (applyPoseCorrection(integrated_T_W_C)) publish(-1);
@@ -456,6 +443,17 @@ void Pipeline::warnIfNothingMapped(const std::vector<Eigen::Vector3f>& points_C)
         keyframes_without_cells_, 100.0 * beyond / finite, max_range_m,
         source_->info().has_right ? " (a street seen in stereo: --config config/street.yaml)" : "");
   }
+}
+
+void Pipeline::recordMapStatus(size_t map_bytes) {
+  map_polygons_gauge_.set(static_cast<double>(map_->polygonCount()));
+  std::lock_guard lock(mutex_);
+  map_version_ = map_->version();
+  map_cells_ = map_->cells().size();
+  map_polygons_ = map_->polygonCount();
+  map_stairs_ = map_->stairs().size();
+  map_bytes_ = map_bytes;
+  map_points_ = map_->surfelCount();
 }
 
 bool Pipeline::applyPoseCorrection(std::unordered_map<uint64_t, Pose>& integrated_T_W_C) {
@@ -549,10 +547,12 @@ Status Pipeline::loadMap(const std::string& path) {
                               config_.persistence.state_dir + ", which holds the map");
   }
   ASSIGN_OR_RETURN(mapping::PolygonMap map, mapping::loadMap(path, config_.mapping));
+  ASSIGN_OR_RETURN(loaded_map_source_, mapping::storedMapSource(path));
   *map_ = std::move(map);
   // This session's keyframe ids come after the anchors of the stored map, so that a loop
   // closure never moves what an earlier session mapped.
   startKeyframeIdsAfterMap();
+  recordMapStatus(map_->memoryBytes());
   log::info("map {} loaded: version {}, {} cells, {} polygons", path, map_->version(),
             map_->cells().size(), map_->polygonCount());
   return okStatus();
@@ -560,7 +560,9 @@ Status Pipeline::loadMap(const std::string& path) {
 
 Status Pipeline::saveMap(const std::string& path) const {
   FLATLAND_CHECK(!mapper_thread_.joinable(), "saveMap() after the mapper has stopped");
-  return mapping::saveMap(*map_, path);
+  // A map only served (source none) keeps the source it was made from.
+  const bool served_only = config_.source.uri == "none";
+  return mapping::saveMap(*map_, path, served_only ? loaded_map_source_ : config_.source.uri);
 }
 
 void Pipeline::stop() {

@@ -112,8 +112,11 @@ class Pipeline {
   // Mapper thread: after a few keyframes that left the map empty, says which setting dropped
   // their points.
   void warnIfNothingMapped(const std::vector<Eigen::Vector3f>& points_C);
+  // The map's figures as /api/v1/status reports them (the mapper thread, or before start()).
+  void recordMapStatus(size_t map_bytes);
   static constexpr int kKeyframesBeforeEmptyMapWarning = 5;
   int keyframes_without_cells_ = 0;  // mapper thread
+  std::string loaded_map_source_;    // the source recorded in a --load-map file
   // Restores the state folder's map; resumes a recorded source after its last keyframe.
   Status openState();
   // Keyframe ids of this session start past every anchor of the map (loaded or restored).

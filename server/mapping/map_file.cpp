@@ -51,8 +51,9 @@ std::string internal::mapFileBytes(const v1::MapFile& file) {
   return bytes;
 }
 
-std::string mapFileBytes(const PolygonMap& map) {
+std::string mapFileBytes(const PolygonMap& map, const std::string& source) {
   v1::MapFile file;
+  file.set_source(source);
   file.set_cell_size_m(map.config().cell_size_m);
   file.set_map_version(map.version());
   file.set_created_by("flatland");
@@ -61,11 +62,14 @@ std::string mapFileBytes(const PolygonMap& map) {
   return internal::mapFileBytes(file);
 }
 
-Status saveMap(const PolygonMap& map, const std::string& path) {
-  return writeFileAtomically(path, mapFileBytes(map));
+Status saveMap(const PolygonMap& map, const std::string& path, const std::string& source) {
+  return writeFileAtomically(path, mapFileBytes(map, source));
 }
 
-StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& config) {
+namespace {
+
+// The checked body of a .flmap file.
+StatusOr<v1::MapFile> readMapFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return notFound("cannot open map file " + path);
   std::stringstream buffer;
@@ -91,6 +95,18 @@ StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& confi
   }
   v1::MapFile file;
   if (!file.ParseFromString(body)) return dataLoss(path + ": cannot decode the map body");
+  return file;
+}
+
+}  // namespace
+
+StatusOr<std::string> storedMapSource(const std::string& path) {
+  ASSIGN_OR_RETURN(v1::MapFile file, readMapFile(path));
+  return file.source();
+}
+
+StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& config) {
+  ASSIGN_OR_RETURN(v1::MapFile file, readMapFile(path));
   if (std::abs(file.cell_size_m() - config.cell_size_m) > 1e-9) {
     return invalidArgument(path + ": the map was built with cell_size_m " +
                            std::to_string(file.cell_size_m()) + ", the configuration says " +
@@ -227,7 +243,7 @@ std::string glbBytes(const PolygonMap& map) {
 }
 
 StatusOr<std::string> mapBytes(const PolygonMap& map, std::string_view format) {
-  if (format == "flmap") return mapFileBytes(map);
+  if (format == "flmap") return mapFileBytes(map, {});
   if (format == "ply") return plyBytes(map);
   if (format == "glb") return glbBytes(map);
   return invalidArgument("map format '" + std::string(format) + "' is not one of flmap, ply, glb");

@@ -14,12 +14,16 @@ namespace flatland::mapping {
 
 inline constexpr uint32_t kMapFormatVersion = 1;
 
-Status saveMap(const PolygonMap& map, const std::string& path);
+// `source`: what the map was made from (flatland-server's source.uri), stored with it.
+Status saveMap(const PolygonMap& map, const std::string& path, const std::string& source = {});
 
 // Fails with NotFound (no file), DataLoss (bad magic, truncated body, checksum mismatch,
 // undecodable body) or InvalidArgument (other format version, cell size differing from
 // `config`), each naming the file.
 StatusOr<PolygonMap> loadMap(const std::string& path, const MappingConfig& config);
+// The source a stored map was made from; empty when the file does not record one. Errors as
+// loadMap's.
+StatusOr<std::string> storedMapSource(const std::string& path);
 
 // Binary little-endian PLY: one face per polygon, vertices with position, colour (the
 // paper's label colours) and a `label` property (flatland.v1.Label numbers).

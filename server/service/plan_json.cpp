@@ -3,6 +3,9 @@
 #include <cmath>
 #include <string>
 
+#include "protocol/plan_json.h"
+#include "service/plan_proto.h"
+
 namespace flatland::service {
 namespace {
 
@@ -84,22 +87,7 @@ StatusOr<planning::PlanRequest> planRequestFromJson(
 }
 
 nlohmann::json planToJson(const planning::Plan& plan) {
-  nlohmann::json segments = nlohmann::json::array();
-  for (const auto& s : plan.segments) {
-    nlohmann::json waypoints = nlohmann::json::array();
-    for (const auto& w : s.waypoints) {
-      waypoints.push_back({w.position_W.x(), w.position_W.y(), w.position_W.z(), w.theta_rad});
-    }
-    segments.push_back({{"gait", std::string(planning::gaitName(s.gait))},
-                        {"terrain", std::string(labelName(s.terrain))},
-                        {"cost", s.cost},
-                        {"length_m", s.length_m},
-                        {"features", s.features},
-                        {"waypoints", std::move(waypoints)}});
-  }
-  return {{"reached_goal", plan.reached_goal}, {"cost", plan.cost},
-          {"planning_ms", plan.planning_ms},   {"planner", plan.planner},
-          {"expansions", plan.expansions},     {"segments", std::move(segments)}};
+  return nlohmann::json::parse(protocol::planToJsonText(planToProto(plan)));
 }
 
 }  // namespace flatland::service

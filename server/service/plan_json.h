@@ -4,8 +4,7 @@
 //   "aggressiveness": a in [0, 1]                          (optional, planning default)
 //   "start": {"x":..,"y":..,"z":..,"theta":..}             (optional: the robot's pose)
 //   "goal_tolerance_m": t                                  (optional)
-// Plan: {"reached_goal", "cost", "planning_ms", "planner", "segments": [{"gait", "terrain",
-// "cost", "length_m", "features": [7], "waypoints": [[x, y, z, theta], ...]}]}.
+// Plan: the JSON of protocol/plan_json.h, which flatland-cli prints too.
 #pragma once
 
 #include <nlohmann/json.hpp>

@@ -1,7 +1,10 @@
 #include "service/plan_proto.h"
 
 #include <cmath>
+#include <iterator>
 #include <string>
+
+#include "protocol/plan_json.h"
 
 namespace flatland::service {
 namespace {
@@ -81,6 +84,8 @@ v1::Plan planToProto(const planning::Plan& plan) {
   v1::Plan out;
   out.set_status(plan.reached_goal ? v1::PLAN_STATUS_SOLVED : v1::PLAN_STATUS_PARTIAL);
   out.set_message(plan.planner);
+  out.set_planner(plan.planner);
+  out.set_expansions(plan.expansions);
   out.set_total_cost(plan.cost);
   out.set_planning_time_ms(plan.planning_ms);
   for (const planning::PlanSegment& s : plan.segments) {
@@ -88,8 +93,10 @@ v1::Plan planToProto(const planning::Plan& plan) {
     segment->set_gait(static_cast<v1::Gait>(s.gait));
     segment->set_terrain(static_cast<v1::Label>(s.terrain));
     segment->set_cost(s.cost);
+    segment->set_length_m(s.length_m);
+    static_assert(std::size(protocol::kCostFeatureNames) == planning::kCostFeatureCount);
     for (int k = 0; k < planning::kCostFeatureCount; ++k)
-      (*segment->mutable_cost_breakdown())[kCostFeatureNames[k]] = s.features[k];
+      (*segment->mutable_cost_breakdown())[protocol::kCostFeatureNames[k]] = s.features[k];
     for (const planning::RobotState& w : s.waypoints) {
       v1::Waypoint* waypoint = segment->add_waypoints();
       waypoint->set_x(w.position_W.x());

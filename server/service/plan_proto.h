@@ -10,12 +10,6 @@
 
 namespace flatland::service {
 
-// The names of the seven execution-cost features in Plan.segments.cost_breakdown, in the order
-// of planning::CostFeatures.
-inline constexpr const char* kCostFeatureNames[planning::kCostFeatureCount] = {
-    "roll_tilt",     "mean_sq_deviation", "max_deviation", "normal_pitch_roll",
-    "normal_spread", "missing_data",      "gait"};
-
 // InvalidArgument naming the bad field (non-finite goal, aggressiveness outside [0, 1]);
 // FailedPrecondition when the robot has no pose yet.
 StatusOr<planning::PlanRequest> planRequestFromProto(

@@ -199,6 +199,15 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
   const auto labels = nlohmann::json::parse(json_text);
   EXPECT_GT(labels["labels"]["ground"]["accuracy"].get<double>(), 0.95);
   EXPECT_GT(labels["polygons"].get<int>(), 100);
+  EXPECT_FALSE(labels.contains("warning")) << labels.dump();
+  // The map records the world it was made in: scored against another, it says so.
+  const ProcessResult wrong_world =
+      runBinary("flatland-eval", "labels --config " + config + " --world " + FLATLAND_SOURCE_DIR +
+                                     "/config/worlds/flat.yaml --map " + map);
+  EXPECT_EQ(wrong_world.exit_code, 0) << wrong_world.output;
+  EXPECT_NE(wrong_world.output.find("warning: the map was made in world two_level, not flat"),
+            std::string::npos)
+      << wrong_world.output;
 
   const ProcessResult bad_map =
       runServer("--config " + config + " --set source.worlds_dir=" + FLATLAND_SOURCE_DIR +

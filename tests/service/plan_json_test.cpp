@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include "protocol/plan_json.h"
+#include "service/plan_proto.h"
+
 namespace flatland::service {
 namespace {
 
@@ -70,12 +73,29 @@ TEST(PlanJsonTest, PlansBecomeJson) {
   segment.length_m = 1.2;
   segment.waypoints = {{{0, 0, 0}, 0}, {{1.2, 0, 0.5}, 0.1}};
   plan.segments.push_back(segment);
+  segment.features[1] = 0.25;
+  plan.segments.push_back(segment);
+  plan.expansions = 42;
   const json out = planToJson(plan);
+  EXPECT_EQ(out["status"], "solved");
   EXPECT_TRUE(out["reached_goal"].get<bool>());
+  EXPECT_EQ(out["planner"], "multi_region");
+  EXPECT_EQ(out["expansions"].get<int>(), 42);
   EXPECT_EQ(out["segments"][0]["gait"], "stair_climb");
   EXPECT_EQ(out["segments"][0]["terrain"], "stairs");
+  EXPECT_EQ(out["segments"][0]["length_m"].get<double>(), 1.2);
   EXPECT_EQ(out["segments"][0]["waypoints"][1][2].get<double>(), 0.5);
   EXPECT_EQ(out["segments"][0]["features"].size(), 7u);
+  EXPECT_EQ(out["segments"][1]["features"][1].get<double>(), 0.25) << "in kCostFeatureNames order";
+  // The WebSocket's Plan, as flatland-cli prints it, is the same JSON.
+  EXPECT_EQ(json::parse(protocol::planToJsonText(planToProto(plan))), out);
+  // A refusal: its status and message, no segments.
+  const auto refused = planOutcomeToProto(failedPrecondition("plan: the goal is far"));
+  ASSERT_TRUE(refused.ok());
+  const json no_path = json::parse(protocol::planToJsonText(*refused));
+  EXPECT_EQ(no_path["status"], "no_path");
+  EXPECT_FALSE(no_path["reached_goal"].get<bool>());
+  EXPECT_EQ(no_path["message"], "plan: the goal is far");
 }
 
 }  // namespace
