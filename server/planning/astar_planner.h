@@ -16,29 +16,17 @@
 #include "planning/execution_cost.h"
 #include "planning/plan.h"
 #include "planning/planning_config.h"
+#include "planning/primitive_planner.h"
 #include "planning/terrain.h"
 
 namespace flatland::planning {
-
-struct PrimitiveQuery {
-  PlanRequest request;
-  std::vector<int> allowed_regions;      // empty: every region
-  std::optional<double> goal_theta_rad;  // heading wanted at the goal (within one lattice bin)
-
-  // A surface of `region` may be used (a region id; -1, no region, never may).
-  bool allows(int region) const {
-    return region >= 0 &&
-           (allowed_regions.empty() || std::find(allowed_regions.begin(), allowed_regions.end(),
-                                                 region) != allowed_regions.end());
-  }
-};
 
 // The penalty weight A of section 7 (cost units per metre short of the target) and the
 // heuristic inflation for an aggressiveness in [0, 1].
 double earlyTerminationWeight(double aggressiveness, double cheapest_cost_per_m);
 double heuristicInflation(double aggressiveness);
 
-class AStarPlanner {
+class AStarPlanner : public PrimitivePlanner {
  public:
   AStarPlanner(const Decomposition& terrain, const RobotProfile& robot,
                const PlanningConfig& config);
@@ -46,7 +34,7 @@ class AStarPlanner {
   // A plan that reaches the goal (reached_goal), the best partial plan when it cannot be
   // reached, or InvalidArgument / FailedPrecondition naming what is wrong with the request
   // (a start off the terrain, or in a wall).
-  StatusOr<Plan> plan(const PrimitiveQuery& query) const;
+  StatusOr<Plan> plan(const PrimitiveQuery& query) const override;
 
  private:
   const Decomposition& terrain_;

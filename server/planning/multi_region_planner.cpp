@@ -9,13 +9,14 @@
 #include <limits>
 #include <map>
 
+#include "planning/internal/transition_graph.h"
 #include "planning/ompl_planner.h"
+#include "planning/stairs_planner.h"
 
 namespace flatland::planning {
 namespace {
 
 constexpr double kTransitionMargin_m = 0.05;  // beyond half a robot length from the boundary
-constexpr double kMaxStairHeadingDeg = 20;    // stairs are climbed along their fall line
 constexpr double kFlatFallLine = 0.09;        // gradients under about 5 degrees are no slope
 constexpr int kMaxRefinements = 200;
 
@@ -162,86 +163,6 @@ std::vector<MultiRegionPlanner::Transition> MultiRegionPlanner::sampleTransition
   return out;
 }
 
-StatusOr<Plan> MultiRegionPlanner::planStairs(const RobotState& from, const RobotState& to,
-                                              const PrimitiveQuery& query) const {
-  const auto started = std::chrono::steady_clock::now();
-  Plan plan;
-  plan.planner = "stairs";
-  const GaitProfile* climb = robot_.find(Gait::kStairClimb);
-  const GaitProfile* turn = robot_.find(Gait::kTurnInPlace);
-  if (!climb) return plan;  // this robot does not climb stairs
-  const Eigen::Vector2d line = (to.position_W - from.position_W).head<2>();
-  const double length = line.norm();
-  if (!(length > 0)) return plan;
-  const Eigen::Vector2d heading_dir = line / length;
-  const double heading = std::atan2(heading_dir.y(), heading_dir.x());
-  // The heading must be up or down the fall line of the stairs crossed.
-  const double cos_max = std::cos(kMaxStairHeadingDeg * M_PI / 180);
-  for (int r : query.allowed_regions) {
-    if (terrain_.regions[r].label != Label::kStairs || fall_line_[r].isZero()) continue;
-    if (std::abs(fall_line_[r].dot(heading_dir)) < cos_max) return plan;
-  }
-  const ExecutionCost cost(terrain_.grid, robot_, config_.cost_weights);
-  const TerrainGrid& grid = terrain_.grid;
-  std::vector<RobotState> states{from};
-  std::vector<Gait> gaits{Gait::kTurnInPlace};
-  std::vector<Label> labels{Label::kUnknown};
-  std::vector<double> costs{0};
-  std::vector<CostFeatures> features{CostFeatures{}};
-  // Turn in place towards the line first.
-  const double dtheta = std::remainder(heading - from.theta_rad, 2 * M_PI);
-  if (std::abs(dtheta) > 1e-3) {
-    if (!turn) return plan;
-    const int steps = static_cast<int>(std::ceil(std::abs(dtheta) / (10 * M_PI / 180)));
-    for (int k = 1; k <= steps; ++k) {
-      const double theta = from.theta_rad + dtheta * k / steps;
-      if (!cost.evaluate(from.position_W.head<2>(), theta, from.position_W.z(), *turn)) return plan;
-    }
-    states.push_back({from.position_W, heading});
-    gaits.push_back(Gait::kTurnInPlace);
-    const int region = terrain_.regionAt(from.position_W, robot_.max_step_m);
-    labels.push_back(region >= 0 ? terrain_.regions[region].label : Label::kUnknown);
-    costs.push_back(std::abs(dtheta) * turn->turn_cost_per_rad);
-    features.push_back(CostFeatures{});
-  }
-  // The 1D check along the line, following the surface height step by step.
-  const double step = grid.resolution();
-  const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
-  double z = from.position_W.z();
-  int gap = 0;  // columns in a row without terrain under the line (riser gaps)
-  for (int k = 1; k <= n; ++k) {
-    const Eigen::Vector2d xy = from.position_W.head<2>() + heading_dir * (length * k / n);
-    const auto cell = grid.cellAt(xy);
-    if (!cell) return plan;
-    const int s = grid.surfaceNear(cell->ix, cell->iy, z, robot_.max_stair_rise_m);
-    if (s < 0) {
-      if (++gap > kMaxGapCells) return plan;
-      continue;
-    }
-    gap = 0;
-    const ColumnSurface& surface = grid.column(cell->ix, cell->iy)[s];
-    if (!standable(surface, robot_) || !query.allows(surface.region)) return plan;
-    const auto footprint = cost.evaluate(xy, heading, surface.z_m, *climb);
-    if (!footprint) return plan;
-    z = surface.z_m;
-    const RobotState state{{xy.x(), xy.y(), z}, heading};
-    const double d = (state.position_W - states.back().position_W).norm();
-    CostFeatures f = footprint->features;
-    for (double& v : f) v *= d;
-    states.push_back(state);
-    gaits.push_back(Gait::kStairClimb);
-    labels.push_back(surface.label);
-    costs.push_back(d * footprint->weighted);
-    features.push_back(f);
-  }
-  plan.segments = segmentsFrom(states, gaits, labels, costs, features);
-  for (const auto& segment : plan.segments) plan.cost += segment.cost;
-  plan.reached_goal = true;
-  plan.expansions = static_cast<size_t>(n);
-  plan.planning_ms = elapsedMs(started);
-  return plan;
-}
-
 double MultiRegionPlanner::expectedCost(PrimitiveKind kind, double distance_m) const {
   // Execution plus planning, divided by the chance that this primitive planner succeeds
   // (Laplace-smoothed), so that routes through unreliable edges are tried last.
@@ -266,7 +187,7 @@ StatusOr<Plan> MultiRegionPlanner::solveEdge(PrimitiveKind kind, const RobotStat
       query.goal_theta_rad = to.theta_rad;
       return OmplPlanner(terrain_, robot_, config_).plan(query);
     case PrimitiveKind::kStairs:
-      return planStairs(from, to, query);
+      return StairsPlanner(terrain_, robot_, config_, fall_line_).plan(query);
     case PrimitiveKind::kAStar:
       return AStarPlanner(terrain_, robot_, config_).plan(query);
   }
@@ -286,167 +207,127 @@ Status MultiRegionPlanner::checkGoalNearTerrain(const Eigen::Vector3d& goal_W) c
                   config_.max_goal_outside_map_m));
 }
 
-StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionStats* stats) {
-  const auto started = std::chrono::steady_clock::now();
-  MultiRegionStats local;
-  MultiRegionStats& st = stats ? *stats : local;
-  st = {};
+Status MultiRegionPlanner::checkRequest(const PlanRequest& request) const {
   if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
     return invalidArgument("plan: the start pose is not finite");
   if (!request.direction && !request.goal_W.allFinite())
     return invalidArgument("plan: the goal is not finite");
   if (!(request.aggressiveness >= 0 && request.aggressiveness <= 1))
     return invalidArgument("plan: aggressiveness must be within [0, 1]");
-  const double tolerance = robot_.max_stair_rise_m;
-  const int start_region = terrain_.regionAt(request.start.position_W, tolerance);
-  if (start_region < 0)
+  if (terrain_.regionAt(request.start.position_W, robot_.max_stair_rise_m) < 0)
     return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
   if (!request.direction) RETURN_IF_ERROR(checkGoalNearTerrain(request.goal_W));
+  return okStatus();
+}
 
-  auto fallBack = [&]() -> StatusOr<Plan> {
-    st.fell_back_to_astar = true;
-    PrimitiveQuery query;
-    query.request = request;
-    ASSIGN_OR_RETURN(Plan plan, AStarPlanner(terrain_, robot_, config_).plan(query));
-    plan.planner = "multi_region/astar";
-    plan.planning_ms = elapsedMs(started);
-    return plan;
-  };
-  const int goal_region = request.direction ? -1 : terrain_.regionAt(request.goal_W, tolerance);
-  if (goal_region < 0) return fallBack();
-
-  // Graph nodes: 0 start, 1 goal, then the transitions.
-  struct Node {
-    std::vector<int> regions;
-    RobotState state;
-    int a = -1;  // for transitions: the region its heading points away from
-  };
-  std::vector<Node> nodes{{{start_region}, request.start, -1},
-                          {{goal_region}, {request.goal_W, 0}, -1}};
+internal::TransitionGraph MultiRegionPlanner::buildGraph(const PlanRequest& request,
+                                                         int start_region, int goal_region) const {
+  std::vector<internal::GraphNode> nodes{{{start_region}, request.start, -1},
+                                         {{goal_region}, {request.goal_W, 0}, -1}};
   for (const Transition& t : sampleTransitions()) nodes.push_back({{t.a, t.b}, t.state, t.a});
-  st.transitions = nodes.size() - 2;
-
-  struct Edge {
-    int from = 0, to = 0, region = 0;
-    double cost = 0;
-    bool solved = false, removed = false;
-    Plan plan;
-  };
-  std::vector<Edge> edges;
-  // Directed edges between nodes sharing a mode; the heading at a transition follows the
-  // direction of travel through it.
-  auto stateAt = [&](int node, int region, bool arriving) {
-    RobotState s = nodes[node].state;
-    if (node >= 2) {
-      const bool towards_b = arriving ? region == nodes[node].a : region != nodes[node].a;
-      if (!towards_b) s.theta_rad = std::remainder(s.theta_rad + M_PI, 2 * M_PI);
-    }
-    return s;
-  };
-  for (int u = 0; u < static_cast<int>(nodes.size()); ++u) {
-    for (int v = 0; v < static_cast<int>(nodes.size()); ++v) {
-      if (u == v || v == 0 || u == 1) continue;  // nothing leaves the goal or enters the start
+  internal::TransitionGraph graph(std::move(nodes));
+  const int n = graph.nodeCount();
+  using G = internal::TransitionGraph;
+  for (int u = 0; u < n; ++u) {
+    for (int v = 0; v < n; ++v) {
+      if (u == v || v == G::kStart || u == G::kGoal) continue;  // nothing leaves the goal
+      const std::vector<int>& from_regions = graph.node(u).regions;
+      const std::vector<int>& to_regions = graph.node(v).regions;
       // Moving along one boundary (two transitions of the same region pair) gets nowhere.
-      if (u >= 2 && v >= 2 && nodes[u].regions == nodes[v].regions) continue;
-      for (int m : nodes[u].regions) {
-        if (std::find(nodes[v].regions.begin(), nodes[v].regions.end(), m) ==
-            nodes[v].regions.end())
-          continue;
+      if (u >= 2 && v >= 2 && from_regions == to_regions) continue;
+      for (int m : from_regions) {
+        if (std::find(to_regions.begin(), to_regions.end(), m) == to_regions.end()) continue;
         const PrimitiveKind kind = kindOf(terrain_.regions[m].label);
-        const Eigen::Vector3d line = nodes[v].state.position_W - nodes[u].state.position_W;
-        const double d = line.norm();
+        const Eigen::Vector3d line =
+            graph.node(v).state.position_W - graph.node(u).state.position_W;
         // VALID for the stairs mode: a line up or down the fall line.
         if (kind == PrimitiveKind::kStairs && !fall_line_[m].isZero() &&
             std::abs(fall_line_[m].dot(line.head<2>().normalized())) <
                 std::cos(kMaxStairHeadingDeg * M_PI / 180))
           continue;
-        Edge edge;
-        edge.from = u, edge.to = v, edge.region = m;
-        edge.cost = expectedCost(kind, d);
-        edges.push_back(std::move(edge));
+        graph.addEdge({u, v, m, expectedCost(kind, line.norm())});
       }
     }
   }
-  st.graph_edges = edges.size();
+  return graph;
+}
 
-  std::vector<std::vector<int>> out_edges(nodes.size());
-  for (int e = 0; e < static_cast<int>(edges.size()); ++e) out_edges[edges[e].from].push_back(e);
-  auto dijkstra = [&]() {
-    std::vector<double> dist(nodes.size(), std::numeric_limits<double>::infinity());
-    std::vector<int> via(nodes.size(), -1);
-    std::vector<bool> done(nodes.size(), false);
-    dist[0] = 0;
-    for (size_t iteration = 0; iteration < nodes.size(); ++iteration) {
-      int u = -1;
-      for (int k = 0; k < static_cast<int>(nodes.size()); ++k) {
-        if (!done[k] && (u < 0 || dist[k] < dist[u])) u = k;
-      }
-      if (u < 0 || std::isinf(dist[u])) break;
-      done[u] = true;
-      if (u == 1) break;
-      for (int e : out_edges[u]) {
-        if (edges[e].removed) continue;
-        if (dist[u] + edges[e].cost < dist[edges[e].to]) {
-          dist[edges[e].to] = dist[u] + edges[e].cost;
-          via[edges[e].to] = e;
-        }
-      }
+bool MultiRegionPlanner::solveRoute(const std::vector<int>& route, internal::TransitionGraph& graph,
+                                    const PlanRequest& request, MultiRegionStats& stats,
+                                    size_t& expansions) {
+  bool complete = true;
+  for (int e : route) {
+    internal::GraphEdge& edge = graph.edge(e);
+    if (edge.solved) continue;
+    const PrimitiveKind kind = kindOf(terrain_.regions[edge.region].label);
+    std::vector<int> allowed = graph.node(edge.from).regions;
+    const std::vector<int>& to_regions = graph.node(edge.to).regions;
+    allowed.insert(allowed.end(), to_regions.begin(), to_regions.end());
+    const RobotState from = graph.stateAt(edge.from, edge.region, false);
+    const RobotState to = graph.stateAt(edge.to, edge.region, true);
+    const auto solve_started = std::chrono::steady_clock::now();
+    auto solved = solveEdge(kind, from, to, std::move(allowed), request);
+    const double ms = elapsedMs(solve_started);
+    ++stats.refinements;
+    const double d = (to.position_W - from.position_W).norm();
+    time_models_[int(kind)].update(d, ms);
+    attempts_[int(kind)] += 1;
+    if (!solved.ok() || !solved->reached_goal) {
+      edge.removed = true;
+      ++stats.failed_edges;
+      return false;
     }
-    std::vector<int> route;
-    if (via[1] < 0) return route;
-    for (int v = 1; v != 0; v = edges[via[v]].from) route.push_back(via[v]);
-    std::reverse(route.begin(), route.end());
-    return route;
-  };
-
-  // Lazy refinement: solve the cheapest route's edges until one route is solved throughout.
-  size_t expansions = 0;
-  for (int round = 0; round < kMaxRefinements; ++round) {
-    const std::vector<int> route = dijkstra();
-    if (route.empty()) break;
-    bool complete = true;
-    for (int e : route) {
-      Edge& edge = edges[e];
-      if (edge.solved) continue;
-      const PrimitiveKind kind = kindOf(terrain_.regions[edge.region].label);
-      std::vector<int> allowed = nodes[edge.from].regions;
-      allowed.insert(allowed.end(), nodes[edge.to].regions.begin(), nodes[edge.to].regions.end());
-      const RobotState from = stateAt(edge.from, edge.region, false);
-      const RobotState to = stateAt(edge.to, edge.region, true);
-      const auto solve_started = std::chrono::steady_clock::now();
-      auto solved = solveEdge(kind, from, to, std::move(allowed), request);
-      const double ms = elapsedMs(solve_started);
-      ++st.refinements;
-      const double d = (to.position_W - from.position_W).norm();
-      time_models_[int(kind)].update(d, ms);
-      attempts_[int(kind)] += 1;
-      if (!solved.ok() || !solved->reached_goal) {
-        edge.removed = true;
-        ++st.failed_edges;
-        complete = false;
-        break;
-      }
-      expansions += solved->expansions;
-      successes_[int(kind)] += 1;
-      cost_models_[int(kind)].update(d, solved->cost);
-      edge.cost = solved->cost;  // its planning time is spent
-      edge.solved = true;
-      edge.plan = std::move(*solved);
-      complete = false;  // its true cost may change the cheapest route: check again
-    }
-    if (!complete) continue;
-    Plan plan;
-    plan.planner = "multi_region";
-    plan.reached_goal = true;
-    for (int e : route) {
-      for (auto& segment : edges[e].plan.segments) plan.segments.push_back(segment);
-      plan.cost += edges[e].plan.cost;
-    }
-    plan.expansions = expansions;
-    plan.planning_ms = elapsedMs(started);
-    return plan;
+    expansions += solved->expansions;
+    successes_[int(kind)] += 1;
+    cost_models_[int(kind)].update(d, solved->cost);
+    edge.cost = solved->cost;  // its planning time is spent
+    edge.solved = true;
+    edge.plan = std::move(*solved);
+    complete = false;  // its true cost may change the cheapest route: check again
   }
-  return fallBack();
+  return complete;
+}
+
+StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionStats* stats) {
+  const auto started = std::chrono::steady_clock::now();
+  MultiRegionStats local;
+  MultiRegionStats& st = stats ? *stats : local;
+  st = {};
+  RETURN_IF_ERROR(checkRequest(request));
+  const double tolerance = robot_.max_stair_rise_m;
+  const int start_region = terrain_.regionAt(request.start.position_W, tolerance);
+  const int goal_region = request.direction ? -1 : terrain_.regionAt(request.goal_W, tolerance);
+  if (goal_region >= 0) {
+    internal::TransitionGraph graph = buildGraph(request, start_region, goal_region);
+    st.transitions = static_cast<size_t>(graph.nodeCount() - 2);
+    st.graph_edges = graph.edgeCount();
+    // Lazy refinement: solve the cheapest route's edges until one route is solved throughout.
+    size_t expansions = 0;
+    for (int round = 0; round < kMaxRefinements; ++round) {
+      const std::vector<int> route = graph.cheapestRoute();
+      if (route.empty()) break;
+      if (!solveRoute(route, graph, request, st, expansions)) continue;
+      Plan plan;
+      plan.planner = "multi_region";
+      plan.reached_goal = true;
+      for (int e : route) {
+        const Plan& part = graph.edge(e).plan;
+        plan.segments.insert(plan.segments.end(), part.segments.begin(), part.segments.end());
+        plan.cost += part.cost;
+      }
+      plan.expansions = expansions;
+      plan.planning_ms = elapsedMs(started);
+      return plan;
+    }
+  }
+  // A joystick direction, a goal off the regions or no route: A* over the whole terrain.
+  st.fell_back_to_astar = true;
+  PrimitiveQuery query;
+  query.request = request;
+  ASSIGN_OR_RETURN(Plan plan, AStarPlanner(terrain_, robot_, config_).plan(query));
+  plan.planner = "multi_region/astar";
+  plan.planning_ms = elapsedMs(started);
+  return plan;
 }
 
 }  // namespace flatland::planning

@@ -24,6 +24,10 @@
 
 namespace flatland::planning {
 
+namespace internal {
+class TransitionGraph;
+}
+
 enum class PrimitiveKind { kFlat = 0, kStairs = 1, kAStar = 2 };
 inline constexpr int kPrimitiveKindCount = 3;
 
@@ -67,11 +71,17 @@ class MultiRegionPlanner {
 
  private:
   struct Transition;
+  Status checkRequest(const PlanRequest& request) const;
   Status checkGoalNearTerrain(const Eigen::Vector3d& goal_W) const;
+  internal::TransitionGraph buildGraph(const PlanRequest& request, int start_region,
+                                       int goal_region) const;
+  // Solves the route's unsolved edges in order, up to the first that fails (removed from the
+  // graph), adding the primitive planners' expansions to `expansions`; true when every edge
+  // was already solved (the route is the plan).
+  bool solveRoute(const std::vector<int>& route, internal::TransitionGraph& graph,
+                  const PlanRequest& request, MultiRegionStats& stats, size_t& expansions);
   StatusOr<Plan> solveEdge(PrimitiveKind kind, const RobotState& from, const RobotState& to,
                            std::vector<int> allowed, const PlanRequest& request) const;
-  StatusOr<Plan> planStairs(const RobotState& from, const RobotState& to,
-                            const PrimitiveQuery& query) const;
   std::vector<Transition> sampleTransitions() const;
   double expectedCost(PrimitiveKind kind, double distance_m) const;
 

@@ -12,7 +12,7 @@ namespace flatland::planning {
 
 enum class SamplingPlanner { kSbl, kRrtConnect };
 
-class OmplPlanner {
+class OmplPlanner : public PrimitivePlanner {
  public:
   OmplPlanner(const Decomposition& terrain, const RobotProfile& robot, const PlanningConfig& config,
               SamplingPlanner algorithm = SamplingPlanner::kSbl);
@@ -20,7 +20,7 @@ class OmplPlanner {
   // A plan reaching the goal (reached_goal), or one with reached_goal false and no segments
   // when none was found within max_planning_time_ms; InvalidArgument / FailedPrecondition for
   // a start or goal off the allowed terrain.
-  StatusOr<Plan> plan(const PrimitiveQuery& query) const;
+  StatusOr<Plan> plan(const PrimitiveQuery& query) const override;
 
  private:
   const Decomposition& terrain_;
