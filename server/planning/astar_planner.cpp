@@ -121,217 +121,274 @@ AStarPlanner::AStarPlanner(const Decomposition& terrain, const RobotProfile& rob
   }
 }
 
-StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
-  const auto started = std::chrono::steady_clock::now();
-  const PlanRequest& request = query.request;
-  const TerrainGrid& grid = terrain_.grid;
-  const int bins = config_.astar_theta_bins;
-  const double bin_rad = 2 * M_PI / bins;
-  if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
-    return invalidArgument("plan: the start pose is not finite");
-  const auto start_cell = grid.cellAt(request.start.position_W.head<2>());
-  const int start_surface =
-      start_cell ? grid.surfaceNear(start_cell->ix, start_cell->iy, request.start.position_W.z(),
-                                    robot_.max_stair_rise_m)
-                 : -1;
-  if (start_surface < 0 ||
-      !standable(grid.column(start_cell->ix, start_cell->iy)[start_surface], robot_)) {
-    return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
+// One search of AStarPlanner::plan: the lattice's moves, the open list, the nodes and the
+// memoised terrain costs of the poses it reaches.
+class AStarPlanner::Search {
+ public:
+  Search(const AStarPlanner& planner, const PrimitiveQuery& query, const Target& target,
+         std::chrono::steady_clock::time_point started)
+      : p_(planner),
+        query_(query),
+        grid_(planner.terrain_.grid),
+        bins_(planner.config_.astar_theta_bins),
+        bin_rad_(2 * M_PI / bins_),
+        footprint_bins_(bins_ % 2 == 0 ? bins_ / 2 : bins_),
+        target_(target),
+        started_(started),
+        slots_(grid_.surfaceCount(), bins_, footprint_bins_) {
+    setLimits();
+    straight_.resize(bins_);
+    arc_.resize(bins_);
+    for (int b = 0; b < bins_; ++b) {
+      const double a = b * bin_rad_, mid = (b + 0.5) * bin_rad_;
+      straight_[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(a))),
+                                     static_cast<int>(std::lround(kStepCells * std::sin(a))));
+      arc_[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(mid))),
+                                static_cast<int>(std::lround(kStepCells * std::sin(mid))));
+    }
+    footprint_at_.resize(footprint_bins_);  // by footprint bin, centred in a cell
+    for (int b = 0; b < footprint_bins_; ++b)
+      footprint_at_[b] = p_.cost_.footprint(b * bin_rad_, Eigen::Vector2d(0.5, 0.5));
   }
 
-  // The target: the goal point, or a virtual goal ahead along the joystick direction (when
-  // the line has no ground to stand on, the horizon point, approached as far as it can be).
-  Eigen::Vector3d target = request.goal_W;
-  Eigen::Vector2d line_direction = Eigen::Vector2d::Zero();
+  // Searches from the start pose (on surface `surface` of `cell`) until the target is
+  // reached, the budget is spent or nothing is left open.
+  void run(const GridCell& cell, int surface);
+  // The plan to the target, or the best partial plan (section 7) when it was not reached.
+  Plan plan() const;
+
+ private:
+  void setLimits();
+  // Opens or improves the successors of node `current` by the five lattice moves.
+  void expand(int32_t current);
+  // The gait (and the memo of its terrain cost) that can make the move onto surface `j` of
+  // column (jx, jy) at `bin`: walking within a step, else climbing; none if no gait can.
+  std::pair<const MoveGait*, int32_t> gaitFor(const Node& n, int jx, int jy, int j, int bin,
+                                              bool turn, const ColumnSurface& t);
+  Eigen::Vector3d positionOf(const Node& n) const {
+    const Eigen::Vector2d c = grid_.centre(n.ix, n.iy);
+    return Eigen::Vector3d(c.x(), c.y(), n.z);
+  }
+  double distanceToTarget(const Eigen::Vector3d& p) const {
+    return (target_.point_W.head<2>() - p.head<2>()).norm() + std::abs(target_.point_W.z() - p.z());
+  }
+  int footprintBin(int bin) const { return bin % footprint_bins_; }
+
+  static constexpr double kImpossible = std::numeric_limits<double>::infinity();
+  const AStarPlanner& p_;
+  const PrimitiveQuery& query_;
+  const TerrainGrid& grid_;
+  const int bins_;
+  const double bin_rad_;
+  const int footprint_bins_;
+  const Target target_;
+  const std::chrono::steady_clock::time_point started_;
+  double heuristic_per_m_ = 0, inflation_ = 1, penalty_per_m_ = 0;
+  size_t max_expansions_ = 0;
+  std::vector<Eigen::Vector2i> straight_, arc_;
+  std::vector<Footprint> footprint_at_;
+  // Nodes and whether each is closed, apart: the closed test of every move's successor
+  // missed the cache in nodes of tens of bytes.
+  std::vector<Node> nodes_;
+  std::vector<uint8_t> closed_;
+  // Terrain under a footprint by pose, the heading modulo a half turn when the bins allow,
+  // and its weighted cost per metre alone (infinite where the robot cannot stand), which is
+  // all the search reads.
+  std::vector<std::optional<FootprintCost>> footprints_;
+  std::vector<double> terrain_per_m_;
+  PoseSlots slots_;
+  using Entry = std::pair<double, int32_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open_;
+  int32_t goal_node_ = -1, best_partial_ = 0;
+  size_t expansions_ = 0;
+};
+
+StatusOr<std::pair<GridCell, int>> AStarPlanner::startOf(const PlanRequest& request) const {
+  const TerrainGrid& grid = terrain_.grid;
+  if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
+    return invalidArgument("plan: the start pose is not finite");
+  const auto cell = grid.cellAt(request.start.position_W.head<2>());
+  const int surface = cell ? grid.surfaceNear(cell->ix, cell->iy, request.start.position_W.z(),
+                                              robot_.max_stair_rise_m)
+                           : -1;
+  if (surface < 0 || !standable(grid.column(cell->ix, cell->iy)[surface], robot_))
+    return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
+  return std::pair{*cell, surface};
+}
+
+StatusOr<AStarPlanner::Target> AStarPlanner::targetOf(const PrimitiveQuery& query) const {
+  // The goal point, or a virtual goal ahead along the joystick direction (when the line has
+  // no ground to stand on, the horizon point, approached as far as it can be).
+  const PlanRequest& request = query.request;
+  Target target{request.goal_W, Eigen::Vector2d::Zero()};
   if (request.direction) {
     if (!(request.direction->norm() > 0))
       return invalidArgument("plan: the joystick direction is zero");
-    line_direction = request.direction->normalized();
-    target = request.start.position_W;
-    target.head<2>() += config_.line_horizon_m * line_direction;
-    if (const auto goal = virtualGoal(grid, robot_, cost_, query, request.start.position_W,
-                                      line_direction, config_.line_horizon_m))
-      target = *goal;
+    target.line_direction = request.direction->normalized();
+    target.point_W = request.start.position_W;
+    target.point_W.head<2>() += config_.line_horizon_m * target.line_direction;
+    if (const auto goal = virtualGoal(terrain_.grid, robot_, cost_, query, request.start.position_W,
+                                      target.line_direction, config_.line_horizon_m))
+      target.point_W = *goal;
   }
-  if (!target.allFinite()) return invalidArgument("plan: the goal is not finite");
+  if (!target.point_W.allFinite()) return invalidArgument("plan: the goal is not finite");
+  return target;
+}
 
+void AStarPlanner::Search::setLimits() {
   // The cheapest cost per metre on any terrain the search may use keeps the straight-line
   // heuristic admissible (on unlabelled terrain: the slow walk, not the fast one).
   double cheapest = std::numeric_limits<double>::infinity();
-  for (const Region& region : terrain_.regions) {
-    if (!query.allows(region.id)) continue;
-    for (const auto& g : robot_.gaits) {
+  for (const Region& region : p_.terrain_.regions) {
+    if (!query_.allows(region.id)) continue;
+    for (const auto& g : p_.robot_.gaits) {
       if (g.gait() != Gait::kTurnInPlace && g.allows(region.label))
         cheapest = std::min(cheapest, g.cost_per_m);
     }
   }
   if (!std::isfinite(cheapest)) cheapest = 1;
-  const double heuristic_per_m = cost_.weight(6) * cheapest;
-  const double inflation = heuristicInflation(request.aggressiveness);
-  const double penalty_per_m = earlyTerminationWeight(request.aggressiveness, cheapest);
-  const size_t max_expansions = static_cast<size_t>(
-      config_.astar_max_expansions * (0.25 + 0.75 * std::clamp(request.aggressiveness, 0.0, 1.0)));
-  const double max_ms = config_.max_planning_time_ms;
+  const double aggressiveness = query_.request.aggressiveness;
+  heuristic_per_m_ = p_.cost_.weight(6) * cheapest;
+  inflation_ = heuristicInflation(aggressiveness);
+  penalty_per_m_ = earlyTerminationWeight(aggressiveness, cheapest);
+  max_expansions_ = static_cast<size_t>(p_.config_.astar_max_expansions *
+                                        (0.25 + 0.75 * std::clamp(aggressiveness, 0.0, 1.0)));
+}
+
+void AStarPlanner::Search::run(const GridCell& cell, int surface) {
+  const PlanRequest& request = query_.request;
+  const double max_ms = p_.config_.max_planning_time_ms;
   // Under half a stair rise: a goal on a tread is reached on that tread, not the one below.
-  const double goal_height_tolerance_m = 0.5 * robot_.max_stair_rise_m;
-
-  std::vector<Eigen::Vector2i> straight(bins), arc(bins);
-  for (int b = 0; b < bins; ++b) {
-    const double a = b * bin_rad, mid = (b + 0.5) * bin_rad;
-    straight[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(a))),
-                                  static_cast<int>(std::lround(kStepCells * std::sin(a))));
-    arc[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(mid))),
-                             static_cast<int>(std::lround(kStepCells * std::sin(mid))));
-  }
-  auto positionOf = [&](const Node& n) {
-    const Eigen::Vector2d c = grid.centre(n.ix, n.iy);
-    return Eigen::Vector3d(c.x(), c.y(), n.z);
-  };
-  auto distanceToTarget = [&](const Eigen::Vector3d& p) {
-    return (target.head<2>() - p.head<2>()).norm() + std::abs(target.z() - p.z());
-  };
-
-  // Nodes and whether each is closed, apart: the closed test of every move's successor
-  // missed the cache in nodes of tens of bytes.
-  std::vector<Node> nodes;
-  std::vector<uint8_t> closed;
-  // Terrain under a footprint by pose, the heading modulo a half turn when the bins allow,
-  // and its weighted cost per metre alone (infinite where the robot cannot stand), which is
-  // all the search reads.
-  std::vector<std::optional<FootprintCost>> footprints;
-  std::vector<double> terrain_per_m;
-  constexpr double kImpossible = std::numeric_limits<double>::infinity();
-  const int footprint_bins = bins % 2 == 0 ? bins / 2 : bins;
-  auto footprint_bin = [&](int bin) { return bin % footprint_bins; };
-  std::vector<Footprint> footprint_at(footprint_bins);  // by footprint bin, centred in a cell
-  for (int b = 0; b < footprint_bins; ++b)
-    footprint_at[b] = cost_.footprint(b * bin_rad, Eigen::Vector2d(0.5, 0.5));
-  PoseSlots slots(grid.surfaceCount(), bins, footprint_bins);
-  using Entry = std::pair<double, int32_t>;
-  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> open;
-  const ColumnSurface& s0 = grid.column(start_cell->ix, start_cell->iy)[start_surface];
+  const double goal_height_tolerance_m = 0.5 * p_.robot_.max_stair_rise_m;
+  const ColumnSurface& s0 = grid_.column(cell.ix, cell.iy)[surface];
   const int start_bin =
-      static_cast<int>(std::lround(wrapAngle(request.start.theta_rad) / bin_rad) + bins) % bins;
-  nodes.push_back({start_cell->ix, start_cell->iy, start_bin, start_surface, s0.z_m, 0, -1, -1,
-                   Gait::kSlowWalk, s0.label, 0, 0});
-  closed.push_back(false);
-  slots.node(grid.surfaceIndex(start_cell->ix, start_cell->iy, start_surface), start_bin) = 0;
-  open.push({inflation * heuristic_per_m * distanceToTarget(positionOf(nodes[0])), 0});
-
-  int32_t goal_node = -1, best_partial = 0;
-  double best_partial_score = penalty_per_m * distanceToTarget(positionOf(nodes[0]));
-  size_t expansions = 0;
-  while (!open.empty()) {
-    const int32_t current = open.top().second;
-    open.pop();
-    if (closed[current]) continue;
-    closed[current] = true;
-    const Node n = nodes[current];
+      static_cast<int>(std::lround(wrapAngle(request.start.theta_rad) / bin_rad_) + bins_) % bins_;
+  nodes_.push_back(
+      {cell.ix, cell.iy, start_bin, surface, s0.z_m, 0, -1, -1, Gait::kSlowWalk, s0.label, 0, 0});
+  closed_.push_back(false);
+  slots_.node(grid_.surfaceIndex(cell.ix, cell.iy, surface), start_bin) = 0;
+  open_.push({inflation_ * heuristic_per_m_ * distanceToTarget(positionOf(nodes_[0])), 0});
+  double best_partial_score = penalty_per_m_ * distanceToTarget(positionOf(nodes_[0]));
+  while (!open_.empty()) {
+    const int32_t current = open_.top().second;
+    open_.pop();
+    if (closed_[current]) continue;
+    closed_[current] = true;
+    const Node& n = nodes_[current];
     const Eigen::Vector3d p = positionOf(n);
     const double remaining = distanceToTarget(p);
-    const bool heading_ok = !query.goal_theta_rad ||
-                            std::abs(wrapAngle(n.bin * bin_rad - *query.goal_theta_rad)) <= bin_rad;
-    if ((target.head<2>() - p.head<2>()).norm() <= request.goal_tolerance_m &&
-        std::abs(target.z() - p.z()) <= goal_height_tolerance_m && heading_ok) {
-      goal_node = current;
+    const bool heading_ok =
+        !query_.goal_theta_rad ||
+        std::abs(wrapAngle(n.bin * bin_rad_ - *query_.goal_theta_rad)) <= bin_rad_;
+    if ((target_.point_W.head<2>() - p.head<2>()).norm() <= request.goal_tolerance_m &&
+        std::abs(target_.point_W.z() - p.z()) <= goal_height_tolerance_m && heading_ok) {
+      goal_node_ = current;
       break;
     }
-    if (const double score = n.g + penalty_per_m * remaining; score < best_partial_score) {
+    if (const double score = n.g + penalty_per_m_ * remaining; score < best_partial_score) {
       best_partial_score = score;
-      best_partial = current;
+      best_partial_ = current;
     }
-    if (++expansions > max_expansions) break;
-    if ((expansions & 255) == 0 &&
-        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
+    if (++expansions_ > max_expansions_) break;
+    if ((expansions_ & 255) == 0 &&
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started_)
                 .count() > max_ms)
       break;
-
-    struct Move {
-      int bin;
-      Eigen::Vector2i displacement;
-    };
-    const Move moves[5] = {{n.bin, straight[n.bin]},
-                           {(n.bin + 1) % bins, arc[n.bin]},
-                           {(n.bin + bins - 1) % bins, arc[(n.bin + bins - 1) % bins]},
-                           {(n.bin + 1) % bins, Eigen::Vector2i::Zero()},
-                           {(n.bin + bins - 1) % bins, Eigen::Vector2i::Zero()}};
-    for (const Move& move : moves) {
-      const int jx = n.ix + move.displacement.x(), jy = n.iy + move.displacement.y();
-      const bool turn = move.displacement.isZero();
-      const int j = turn ? n.surface : grid.surfaceNear(jx, jy, n.z, robot_.max_stair_rise_m);
-      if (j < 0) continue;
-      const ColumnSurface& t = grid.column(jx, jy)[j];
-      if (!standable(t, robot_) || !query.allows(t.region)) continue;
-      const size_t surface = grid.surfaceIndex(jx, jy, j);
-      if (const int32_t known = slots.node(surface, move.bin); known >= 0 && closed[known])
-        continue;
-      // The cheapest gait that can make the move: walking (within a step), else climbing.
-      const auto& gaits = move_gaits_[static_cast<int>(t.label)];
-      const MoveGait* candidates[3] = {nullptr, nullptr, nullptr};
-      if (turn) {
-        candidates[0] = &turn_gaits_[static_cast<int>(t.label)];
-      } else {
-        if (std::abs(t.z_m - n.z) <= robot_.max_step_m) candidates[0] = &gaits[0];
-        candidates[1] = &gaits[1];
-        candidates[2] = &gaits[2];
-      }
-      const MoveGait* gait = nullptr;
-      int32_t footprint = -1;
-      for (const MoveGait* candidate : candidates) {
-        if (!candidate || !candidate->profile) continue;
-        // The terrain under a pose depends on the pose and on whether the gait climbs only,
-        // and a footprint facing the other way covers the same rectangle: up to five moves
-        // and two headings share one evaluation.
-        int32_t& memo = slots.footprint(surface, footprint_bin(move.bin), candidate->climbing);
-        if (memo < 0) {
-          memo = static_cast<int32_t>(footprints.size());
-          footprints.push_back(cost_.evaluateTerrain(
-              {jx, jy}, footprint_at[footprint_bin(move.bin)], t.z_m, candidate->climbing));
-          terrain_per_m.push_back(footprints.back() ? footprints.back()->weighted : kImpossible);
-        }
-        if (std::isfinite(terrain_per_m[memo])) {
-          footprint = memo;
-          gait = candidate;
-          break;
-        }
-      }
-      if (!gait) continue;
-      const Eigen::Vector3d q(grid.centre(jx, jy).x(), grid.centre(jx, jy).y(), t.z_m);
-      const double length = (q - p).norm();
-      double move_cost =
-          length * (terrain_per_m[footprint] + cost_.weight(6) * gait->profile->cost_per_m) +
-          bin_rad * gait->profile->turn_cost_per_rad * (move.bin == n.bin ? 0 : 1);
-      if (request.direction) {
-        const Eigen::Vector2d offset = q.head<2>() - request.start.position_W.head<2>();
-        const double lateral =
-            std::abs(line_direction.x() * offset.y() - line_direction.y() * offset.x());
-        move_cost += config_.line_following_weight * lateral * std::max(length, bin_rad * 0.1);
-      }
-      const double g = n.g + move_cost;
-      int32_t& slot = slots.node(surface, move.bin);
-      const bool fresh = slot < 0;
-      if (fresh) slot = static_cast<int32_t>(nodes.size());
-      const int32_t node = slot;
-      if (!fresh) {
-        Node& old = nodes[node];
-        if (closed[node] || old.g <= g) continue;
-        old.g = g, old.parent = current, old.footprint = footprint, old.gait = gait->gait;
-        old.label = t.label, old.move_cost = move_cost, old.length = length;
-      } else {
-        nodes.push_back({jx, jy, move.bin, j, t.z_m, g, current, footprint, gait->gait, t.label,
-                         move_cost, length});
-        closed.push_back(false);
-      }
-      open.push({g + inflation * heuristic_per_m * distanceToTarget(q), node});
-    }
+    expand(current);
   }
+}
 
+std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
+    const Node& n, int jx, int jy, int j, int bin, bool turn, const ColumnSurface& t) {
+  const size_t surface = grid_.surfaceIndex(jx, jy, j);
+  const auto& gaits = p_.move_gaits_[static_cast<int>(t.label)];
+  const MoveGait* candidates[3] = {nullptr, nullptr, nullptr};
+  if (turn) {
+    candidates[0] = &p_.turn_gaits_[static_cast<int>(t.label)];
+  } else {
+    if (std::abs(t.z_m - n.z) <= p_.robot_.max_step_m) candidates[0] = &gaits[0];
+    candidates[1] = &gaits[1];
+    candidates[2] = &gaits[2];
+  }
+  for (const MoveGait* candidate : candidates) {
+    if (!candidate || !candidate->profile) continue;
+    // The terrain under a pose depends on the pose and on whether the gait climbs only, and a
+    // footprint facing the other way covers the same rectangle: up to five moves and two
+    // headings share one evaluation.
+    int32_t& memo = slots_.footprint(surface, footprintBin(bin), candidate->climbing);
+    if (memo < 0) {
+      memo = static_cast<int32_t>(footprints_.size());
+      footprints_.push_back(p_.cost_.evaluateTerrain({jx, jy}, footprint_at_[footprintBin(bin)],
+                                                     t.z_m, candidate->climbing));
+      terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
+    }
+    if (std::isfinite(terrain_per_m_[memo])) return {candidate, memo};
+  }
+  return {nullptr, -1};
+}
+
+void AStarPlanner::Search::expand(int32_t current) {
+  const Node n = nodes_[current];
+  const Eigen::Vector3d p = positionOf(n);
+  const PlanRequest& request = query_.request;
+  struct Move {
+    int bin;
+    Eigen::Vector2i displacement;
+  };
+  const Move moves[5] = {{n.bin, straight_[n.bin]},
+                         {(n.bin + 1) % bins_, arc_[n.bin]},
+                         {(n.bin + bins_ - 1) % bins_, arc_[(n.bin + bins_ - 1) % bins_]},
+                         {(n.bin + 1) % bins_, Eigen::Vector2i::Zero()},
+                         {(n.bin + bins_ - 1) % bins_, Eigen::Vector2i::Zero()}};
+  for (const Move& move : moves) {
+    const int jx = n.ix + move.displacement.x(), jy = n.iy + move.displacement.y();
+    const bool turn = move.displacement.isZero();
+    const int j = turn ? n.surface : grid_.surfaceNear(jx, jy, n.z, p_.robot_.max_stair_rise_m);
+    if (j < 0) continue;
+    const ColumnSurface& t = grid_.column(jx, jy)[j];
+    if (!standable(t, p_.robot_) || !query_.allows(t.region)) continue;
+    const size_t surface = grid_.surfaceIndex(jx, jy, j);
+    if (const int32_t known = slots_.node(surface, move.bin); known >= 0 && closed_[known])
+      continue;
+    const auto [gait, footprint] = gaitFor(n, jx, jy, j, move.bin, turn, t);
+    if (!gait) continue;
+    const Eigen::Vector3d q(grid_.centre(jx, jy).x(), grid_.centre(jx, jy).y(), t.z_m);
+    const double length = (q - p).norm();
+    double move_cost =
+        length * (terrain_per_m_[footprint] + p_.cost_.weight(6) * gait->profile->cost_per_m) +
+        bin_rad_ * gait->profile->turn_cost_per_rad * (move.bin == n.bin ? 0 : 1);
+    if (request.direction) {
+      const Eigen::Vector2d offset = q.head<2>() - request.start.position_W.head<2>();
+      const Eigen::Vector2d& line = target_.line_direction;
+      const double lateral = std::abs(line.x() * offset.y() - line.y() * offset.x());
+      move_cost += p_.config_.line_following_weight * lateral * std::max(length, bin_rad_ * 0.1);
+    }
+    const double g = n.g + move_cost;
+    int32_t& slot = slots_.node(surface, move.bin);
+    const bool fresh = slot < 0;
+    if (fresh) slot = static_cast<int32_t>(nodes_.size());
+    const int32_t node = slot;
+    if (!fresh) {
+      Node& old = nodes_[node];
+      if (closed_[node] || old.g <= g) continue;
+      old.g = g, old.parent = current, old.footprint = footprint, old.gait = gait->gait;
+      old.label = t.label, old.move_cost = move_cost, old.length = length;
+    } else {
+      nodes_.push_back({jx, jy, move.bin, j, t.z_m, g, current, footprint, gait->gait, t.label,
+                        move_cost, length});
+      closed_.push_back(false);
+    }
+    open_.push({g + inflation_ * heuristic_per_m_ * distanceToTarget(q), node});
+  }
+}
+
+Plan AStarPlanner::Search::plan() const {
   Plan plan;
   plan.planner = "astar";
-  plan.expansions = expansions;
-  plan.reached_goal = goal_node >= 0;
+  plan.expansions = expansions_;
+  plan.reached_goal = goal_node_ >= 0;
   std::vector<int32_t> chain;
-  for (int32_t k = plan.reached_goal ? goal_node : best_partial; k >= 0; k = nodes[k].parent)
+  for (int32_t k = plan.reached_goal ? goal_node_ : best_partial_; k >= 0; k = nodes_[k].parent)
     chain.push_back(k);
   std::reverse(chain.begin(), chain.end());
   std::vector<RobotState> states;
@@ -340,23 +397,33 @@ StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
   std::vector<double> costs;
   std::vector<CostFeatures> features;
   for (int32_t k : chain) {
-    const Node& n = nodes[k];
-    states.push_back({positionOf(n), wrapAngle(n.bin * bin_rad)});
+    const Node& n = nodes_[k];
+    states.push_back({positionOf(n), wrapAngle(n.bin * bin_rad_)});
     gaits.push_back(n.gait);
     labels.push_back(n.label);
     costs.push_back(n.move_cost);
     CostFeatures f{};
     if (n.footprint >= 0)
-      f = cost_.withGait(*footprints[n.footprint], *robot_.find(n.gait)).features;
+      f = p_.cost_.withGait(*footprints_[n.footprint], *p_.robot_.find(n.gait)).features;
     for (double& v : f) v *= n.length;
     features.push_back(f);
   }
-  states.front() = request.start;
+  states.front() = query_.request.start;
   plan.segments = segmentsFrom(states, gaits, labels, costs, features);
   for (const auto& s : plan.segments) plan.cost += s.cost;
   plan.planning_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started).count();
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started_)
+          .count();
   return plan;
+}
+
+StatusOr<Plan> AStarPlanner::plan(const PrimitiveQuery& query) const {
+  const auto started = std::chrono::steady_clock::now();
+  ASSIGN_OR_RETURN(const auto start, startOf(query.request));
+  ASSIGN_OR_RETURN(const Target target, targetOf(query));
+  Search search(*this, query, target, started);
+  search.run(start.first, start.second);
+  return search.plan();
 }
 
 std::vector<PlanSegment> segmentsFrom(const std::vector<RobotState>& states,

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <array>
 #include <optional>
+#include <utility>
 #include <vector>
 
 #include "planning/execution_cost.h"
@@ -37,6 +38,17 @@ class AStarPlanner : public PrimitivePlanner {
   StatusOr<Plan> plan(const PrimitiveQuery& query) const override;
 
  private:
+  class Search;
+  // Where the search heads: a point goal or a joystick's virtual goal (with its line).
+  struct Target {
+    Eigen::Vector3d point_W;
+    Eigen::Vector2d line_direction;  // unit; zero for a point goal
+  };
+  // The start's grid cell and surface; InvalidArgument or FailedPrecondition when it is not
+  // finite or not on terrain the robot can stand on.
+  StatusOr<std::pair<GridCell, int>> startOf(const PlanRequest& request) const;
+  StatusOr<Target> targetOf(const PrimitiveQuery& query) const;
+
   const Decomposition& terrain_;
   const RobotProfile& robot_;
   const PlanningConfig& config_;

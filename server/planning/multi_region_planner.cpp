@@ -245,7 +245,10 @@ internal::TransitionGraph MultiRegionPlanner::buildGraph(const PlanRequest& requ
             std::abs(fall_line_[m].dot(line.head<2>().normalized())) <
                 std::cos(kMaxStairHeadingDeg * M_PI / 180))
           continue;
-        graph.addEdge({u, v, m, expectedCost(kind, line.norm())});
+        internal::GraphEdge edge;
+        edge.from = u, edge.to = v, edge.region = m;
+        edge.cost = expectedCost(kind, line.norm());
+        graph.addEdge(std::move(edge));
       }
     }
   }
