@@ -127,7 +127,9 @@ Status Pipeline::openState() {
     resumed_at_frame_ = position->frame_index + 1;
   }
   log::info("resuming the replay at frame {}", position->frame_index + 1);
-  return source_->skipTo(position->frame_index + 1);  // not under the lock: it may read frames
+  // The keyframe's own frame is read again, as the odometry's first image (not mapped again).
+  resume_reference_frame_ = position->frame_index;
+  return source_->skipTo(position->frame_index);  // not under the lock: it may read frames
 }
 
 void Pipeline::startKeyframeIdsAfterMap() {
@@ -222,6 +224,17 @@ void Pipeline::frontendLoop() {
       } else if (!f.cloud.points_C.empty()) {
         cloud = std::move(f.cloud);
       }
+    }
+    if (resume_reference_frame_ && f.index == *resume_reference_frame_) {
+      // The last persisted keyframe's frame: the odometry starts from its image at its pose,
+      // as the unbroken replay went on from it. It is in the map already.
+      resume_reference_frame_.reset();
+      if (odometry_ && !f.gray.empty() && !f.depth.empty()) {
+        odometry_->initialise(*resume_T_W_C_);
+        odometry_->track(f.gray, f.depth, f.timestamp_s, f.imu, info.T_C_I);
+        T_W_C_ = *resume_T_W_C_;
+      }
+      continue;
     }
     if (cloud) {
       levelGroundTruth(f, *cloud);

@@ -140,6 +140,7 @@ class Pipeline {
   std::unique_ptr<mapping::PolygonMap> map_;
   std::unique_ptr<mapping::MapJournal> journal_;  // appended to by the mapper thread
   std::optional<Pose> resume_T_W_C_;              // a resumed replay's last persisted keyframe pose
+  std::optional<int64_t> resume_reference_frame_;  // ... and its frame, read again first
   odometry::KeyframeGate gate_;
   std::unique_ptr<odometry::VisualOdometry> odometry_;
   std::unique_ptr<odometry::LoopCloser> loop_closer_;  // owned by the loop-closure thread

@@ -10,6 +10,8 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -26,15 +28,17 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// flatland-server --headless on the first 300 frames of two_level with true poses.
-pid_t startServer(std::vector<std::string> extra, const fs::path& log) {
+// flatland-server --headless on the first 300 frames of two_level, with true poses unless
+// `pose_source` says otherwise.
+pid_t startServer(std::vector<std::string> extra, const fs::path& log,
+                  const std::string& pose_source = "ground_truth") {
   std::vector<std::string> args = {"--headless",
                                    "--max-frames",
                                    "300",
                                    "--set",
                                    "source.uri=synthetic:two_level",
                                    "--set",
-                                   "odometry.pose_source=ground_truth",
+                                   "odometry.pose_source=" + pose_source,
                                    "--set",
                                    "logging.level=debug",
                                    "--set",
@@ -114,6 +118,52 @@ TEST(PersistenceTest, KillNineAtRandomMomentsLosesNothingAndTheReplayResumes) {
   ASSERT_TRUE(expected.ok() && actual.ok());
   EXPECT_GT(expected->polygonCount(), 500u);
   flatland::testing::expectSameMap(*expected, *actual);
+  fs::remove_all(dir);
+}
+
+// With visual odometry, what a resume guarantees (docs/development.md, "The state folder"):
+// no acknowledged version is lost, and tracking restarts from the last persisted keyframe's
+// pose without the frames before it, so the finished map is close to an unbroken run's (within
+// 1 % of its cells and polygons), not equal to it. Killed once after 10 persisted versions.
+TEST(PersistenceTest, WithVisualOdometryAResumedMapIsWithinOnePercentOfAnUnbrokenOne) {
+  const fs::path dir = fs::path(FLATLAND_BINARY_DIR) / "persistence_vo_test";
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  const fs::path state = dir / "state", reference = dir / "reference.flmap",
+                 resumed = dir / "resumed.flmap", killed_log = dir / "killed.log";
+  ASSERT_EQ(
+      waitExit(startServer({"--save-map", reference.string()}, dir / "reference.log", "visual")),
+      0);
+  const std::regex acknowledged(R"(map version (\d+) persisted)");
+  const pid_t pid = startServer({"--state-dir", state.string()}, killed_log, "visual");
+  int64_t acked = -1;
+  for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::minutes(5);
+       acked < 10 && std::chrono::steady_clock::now() < deadline;) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    acked = lastMatch(readAll(killed_log), acknowledged);
+  }
+  ASSERT_GE(acked, 10) << readAll(killed_log);
+  ASSERT_EQ(kill(pid, SIGKILL), 0);
+  waitExit(pid);
+  acked = lastMatch(readAll(killed_log), acknowledged);
+  const fs::path last_log = dir / "last.log";
+  ASSERT_EQ(waitExit(startServer({"--state-dir", state.string(), "--save-map", resumed.string()},
+                                 last_log, "visual")),
+            0);
+  const std::regex restored(R"(state folder .*: map version (\d+) restored)");
+  EXPECT_GE(lastMatch(readAll(last_log), restored), acked) << "an acknowledged version was lost";
+
+  const mapping::MappingConfig config;
+  auto expected = mapping::loadMap(reference.string(), config);
+  auto actual = mapping::loadMap(resumed.string(), config);
+  ASSERT_TRUE(expected.ok() && actual.ok());
+  const auto near = [](double a, double b) { return std::abs(a - b) <= 0.01 * b; };
+  std::printf("unbroken: %zu cells, %zu polygons; resumed: %zu cells, %zu polygons\n",
+              expected->cells().size(), expected->polygonCount(), actual->cells().size(),
+              actual->polygonCount());
+  EXPECT_GT(expected->polygonCount(), 500u);
+  EXPECT_TRUE(near(actual->cells().size(), expected->cells().size()));
+  EXPECT_TRUE(near(actual->polygonCount(), expected->polygonCount()));
   fs::remove_all(dir);
 }
 
