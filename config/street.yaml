@@ -3,6 +3,7 @@
 #   flatland-server --config config/street.yaml --source kitti:DIR
 stereo:
   downsample: 2                   # match at half resolution: SGBM 4-5x faster, depth 2x coarser
+  max_depth_m: 40.0               # far street points pin the odometry's rotation (docs/evaluation.md)
 
 mapping:
   max_range_m: 12.0               # the street's surfaces lie beyond the default 3 m

@@ -143,14 +143,17 @@ TEST(AppConfigTest, TerrainProfileOverridesOnlyTheMapAndItsQuantisation) {
 }
 
 // The street profile (`./flatland bench`'s Karlsruhe replays) loads, and sets only the map's
-// and the stereo matcher's keys: its 25 cm cells with the default 2 cm surfels do not.
-TEST(AppConfigTest, StreetProfileOverridesOnlyTheMapAndTheMatcherResolution) {
+// and the stereo matcher's keys (resolution, depth range): its 25 cm cells with the default
+// 2 cm surfels do not.
+TEST(AppConfigTest, StreetProfileOverridesOnlyTheMapAndTheMatcher) {
   const Profile street = loadProfile("street.yaml");
   EXPECT_EQ(street.config.mapping.cell_size_m, 0.25);
   EXPECT_EQ(street.config.stereo.downsample, 2);
+  EXPECT_EQ(street.config.stereo.max_depth_m, 40);
   AppConfig rest = street.config;
   rest.mapping = street.defaults.mapping;
   rest.stereo.downsample = street.defaults.stereo.downsample;
+  rest.stereo.max_depth_m = street.defaults.stereo.max_depth_m;
   EXPECT_EQ(config::toYaml(rest), config::toYaml(street.defaults));
   const auto fine_surfels = loadAppConfig(street.path, {"mapping.hybrid.point_cell_size_m=0.02"});
   ASSERT_FALSE(fine_surfels.ok());
