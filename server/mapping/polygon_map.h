@@ -87,13 +87,15 @@ class PolygonMap {
   const std::vector<StairsFlight>& stairs() const { return labels_.stairs(); }
 
   // The refined view of section 5.3: every 2x2x2 block of cells whose polygons are mutually
-  // similar becomes one "super" polygon. Returns all polygons of that view.
+  // similar becomes one "super" polygon. Returns all polygons of that view. (In
+  // map_refinement.cpp, with refine() and removeBoundaryGhosts().)
   std::vector<MapPolygon> refinedPolygons() const;
 
   // Loop closure moved keyframes: the polygons and points anchored to each keyframe of
   // `corrections` (id -> T_W'_W, new world pose times old inverse) are moved and merged again
   // into the cells they now fall in, then refined and relabelled, as map version version() + 1;
-  // the cells they left and reached are ordinary changed cells.
+  // the cells they left and reached are ordinary changed cells. (In map_repose.cpp, with
+  // insertSurfel().)
   UpdateStats repose(const std::unordered_map<uint64_t, Pose>& corrections);
 
   // Replaces the whole content (map files, the journal): cells, version, and the next polygon
@@ -107,12 +109,15 @@ class PolygonMap {
   // Merges `candidate` into cell `key`: into a similar polygon, else added, else it replaces
   // the weakest when it has more support; added or replacing, it gets the next polygon id.
   void merge(const CellKey& key, MapPolygon candidate, UpdateStats& stats);
+  // Section 5.3's refinement of the cells an update touched: lone polygons, duplicates and
+  // cell-boundary ghosts removed (map_refinement.cpp).
   void refine(const std::vector<CellKey>& updated, UpdateStats& stats);
   void removeBoundaryGhosts(const CellKey& key, MapCell& cell, UpdateStats& stats);
   // Brings the labels up to date after the polygons of `changed` cells changed.
   void relabel(std::span<const CellKey> changed, UpdateStats& stats);
   void addSurfels(const CellDecomposition& cells, uint64_t keyframe_id);
-  // Adds a whole surfel (a re-posed one) to the cell and point cell its position falls in.
+  // Adds a whole surfel (a re-posed one) to the cell and point cell its position falls in
+  // (map_repose.cpp).
   void insertSurfel(const Surfel& surfel);
   // The point cell of a point at `offset_in_cell_m` from its map cell's minimum corner.
   uint8_t subcellIndex(const Eigen::Vector3f& offset_in_cell_m) const {

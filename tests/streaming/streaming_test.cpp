@@ -791,5 +791,39 @@ TEST(MapStreamerTest, ByteBudgetIsHonouredWithinTenPercentAndNearestBlocksComeFi
   EXPECT_LT(first_distance, 0.6);
 }
 
+// Poses, stats and broadcast plans that would take a budgeted client's whole budget get at
+// most ClientStream::kExtrasShare of it while map blocks are pending, so the map keeps coming
+// (simulated time; the session sends an extra whenever extrasWithinBudget allows).
+TEST(MapStreamerTest, OtherMessagesLeaveTheMapItsShareOfALowBudget) {
+  MappedStream mapped;
+  mapped.integrate(0, 60);
+  const uint64_t budget = 4500;
+  const Clock::time_point start = Clock::now();
+  ClientStream client(mapped.streamer, v1::VIEW_MODE_HYBRID, budget, 0, 1 << 20, start);
+  constexpr size_t kExtraBytes = 300;  // a plan or a robot state
+  size_t map_bytes = 0, extra_bytes = 0;
+  for (int tick = 0; tick < 1000; ++tick) {  // 10 s at 100 Hz
+    const Clock::time_point now = start + std::chrono::milliseconds(10 * tick);
+    // Extras first, as the session's tick sends them, each time they may go.
+    while (client.extrasWithinBudget(now)) {
+      client.onExtraSent(kExtraBytes, now);
+      client.onSent(kExtraBytes, now);
+      extra_bytes += kExtraBytes;
+    }
+    auto delta = client.next(now, {});
+    ASSERT_TRUE(delta.ok());
+    if (!delta->has_value()) continue;
+    const size_t bytes = (*delta)->ByteSizeLong();
+    client.onSent(bytes, now);
+    map_bytes += bytes;
+  }
+  const double map_rate = map_bytes / 10.0, extra_rate = extra_bytes / 10.0;
+  std::printf("budget %lu B/s: map %.0f B/s, other messages %.0f B/s\n", budget, map_rate,
+              extra_rate);
+  EXPECT_LE(extra_rate, 1.1 * ClientStream::kExtrasShare * budget);
+  EXPECT_GE(map_rate, 0.8 * (1 - ClientStream::kExtrasShare) * budget);
+  EXPECT_LE(map_rate + extra_rate, 1.1 * budget);
+}
+
 }  // namespace
 }  // namespace flatland::streaming
