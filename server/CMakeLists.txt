@@ -1,7 +1,7 @@
 # One library target per module; dependencies point one way (docs/design.md, checked by
 # tests/layout_test.sh): app -> service -> streaming -> {planning, mapping, protocol} -> core;
-# app -> odometry -> stereo -> sensors -> core; evaluation (scoring against ground truth, for
-# flatland-eval and the tests) -> {mapping, sensors}.
+# app -> odometry -> stereo -> sensors -> core; evaluation (scoring against ground truth and
+# the benchmark report, for flatland-eval and the tests) -> {app's traces, mapping, sensors}.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
           core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp core/rmsac.cpp
@@ -54,7 +54,7 @@ flatland_module(service SOURCES service/service_config.cpp service/http_server.c
 target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
-flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_line.cpp
+flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/flatland_home.cpp app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp
   app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
@@ -62,14 +62,15 @@ flatland_module(app SOURCES app/app_config.cpp app/bench_report.cpp app/command_
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 flatland_module(evaluation SOURCES evaluation/label_evaluation.cpp evaluation/terrain_evaluation.cpp
-  DEPS flatland::mapping flatland::sensors)
+  evaluation/bench_report.cpp
+  DEPS flatland::mapping flatland::sensors flatland::app)
 
 add_executable(flatland-server app/server_main.cpp)
 target_link_libraries(flatland-server PRIVATE flatland::app flatland_warnings)
 set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
-add_executable(flatland-eval app/eval_main.cpp)
-target_link_libraries(flatland-eval PRIVATE flatland::app flatland::evaluation flatland_warnings)
+add_executable(flatland-eval evaluation/eval_main.cpp)
+target_link_libraries(flatland-eval PRIVATE flatland::evaluation flatland_warnings)
 set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 # `cmake --install` puts the server and flatland-eval in bin/, and what they read by relative

@@ -19,9 +19,9 @@ declare -A allowed=(
   [planning]="core"
   [protocol]="core proto"
   [streaming]="core mapping planning protocol proto"
-  [evaluation]="core sensors mapping"
+  [evaluation]="core sensors stereo odometry mapping planning app"
   [service]="core planning protocol streaming proto"
-  [app]="core sensors stereo odometry mapping planning protocol streaming service evaluation proto"
+  [app]="core sensors stereo odometry mapping planning protocol streaming service proto"
 )
 modules="${!allowed[*]}"
 bad=0

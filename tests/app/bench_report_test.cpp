@@ -1,9 +1,11 @@
-#include "app/bench_report.h"
+#include "evaluation/bench_report.h"
 
 #include <gtest/gtest.h>
 
-namespace flatland::app {
+namespace flatland::evaluation {
 namespace {
+
+using app::FrameRecord;
 
 TEST(BenchReportTest, QuantilesAreNearestRank) {
   std::vector<double> values;
@@ -86,4 +88,4 @@ TEST(BenchReportTest, SummarisesAReplay) {
 }
 
 }  // namespace
-}  // namespace flatland::app
+}  // namespace flatland::evaluation

@@ -12,7 +12,7 @@
 #include <sstream>
 #include <thread>
 
-#include "app/bench_report.h"
+#include "evaluation/bench_report.h"
 #include "test_data.h"
 
 namespace flatland::app {
@@ -273,7 +273,7 @@ TEST(ServerBinaryTest, HeadlessTraceFeedsTheBenchReport) {
                 "/config/worlds --headless --max-frames 40 --trace " + dir +
                 "/two.trace.csv --report " + dir + "/two.report.json");
   ASSERT_EQ(run.exit_code, 0) << run.output;
-  const auto trace = readTrace(dir + "/two.trace.csv");
+  const auto trace = evaluation::readTrace(dir + "/two.trace.csv");
   ASSERT_TRUE(trace.ok()) << trace.status();
   ASSERT_EQ(trace->size(), 40u);
   std::ifstream report_in(dir + "/two.report.json");
@@ -292,7 +292,7 @@ TEST(ServerBinaryTest, HeadlessTraceFeedsTheBenchReport) {
   }
   EXPECT_EQ(keyframes, report["counters"]["keyframes_mapped"].get<int64_t>());
   EXPECT_EQ(trace->back().map_bytes, report["status"]["map"]["memory_bytes"].get<int64_t>());
-  EXPECT_FALSE(readTrace(config).ok());  // not a trace
+  EXPECT_FALSE(evaluation::readTrace(config).ok());  // not a trace
 
   std::ofstream(dir + "/bench_fake.txt")
       << "Fake, one row\n\n| case | ms |\n|---|---|\n| a | 1.5 |\n";

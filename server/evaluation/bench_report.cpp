@@ -1,4 +1,4 @@
-#include "app/bench_report.h"
+#include "evaluation/bench_report.h"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,7 @@
 
 #include "core/text_file.h"
 
-namespace flatland::app {
+namespace flatland::evaluation {
 namespace {
 
 constexpr const char* kTraceHeader =
@@ -19,16 +19,16 @@ constexpr size_t kTraceColumns = 14;
 // Stages timed on every frame, then on keyframes only, in pipeline order.
 struct StageColumn {
   const char* name;
-  double FrameRecord::*ms;
+  double app::FrameRecord::*ms;
   bool per_keyframe;
 };
 constexpr StageColumn kStages[] = {
-    {"source", &FrameRecord::source_ms, false},
-    {"depth", &FrameRecord::depth_ms, false},
-    {"odometry", &FrameRecord::odometry_ms, false},
-    {"mapper", &FrameRecord::mapper_ms, true},
-    {"publish", &FrameRecord::publish_ms, true},
-    {"persistence", &FrameRecord::persistence_ms, true},
+    {"source", &app::FrameRecord::source_ms, false},
+    {"depth", &app::FrameRecord::depth_ms, false},
+    {"odometry", &app::FrameRecord::odometry_ms, false},
+    {"mapper", &app::FrameRecord::mapper_ms, true},
+    {"publish", &app::FrameRecord::publish_ms, true},
+    {"persistence", &app::FrameRecord::persistence_ms, true},
 };
 
 std::string trim(std::string_view text) {
@@ -77,13 +77,13 @@ double megabytes(int64_t bytes) { return static_cast<double>(bytes) / 1e6; }
 
 }  // namespace
 
-StatusOr<std::vector<FrameRecord>> readTrace(const std::string& path) {
+StatusOr<std::vector<app::FrameRecord>> readTrace(const std::string& path) {
   ASSIGN_OR_RETURN(auto lines, readLines(path, /*skip_comments=*/true));
   if (lines.empty() || lines.front().text != kTraceHeader) {
     return invalidArgument(path + ": not a flatland-server trace (expected the header '" +
                            std::string(kTraceHeader) + "')");
   }
-  std::vector<FrameRecord> records;
+  std::vector<app::FrameRecord> records;
   for (size_t i = 1; i < lines.size(); ++i) {
     const auto fields = splitFields(lines[i].text);
     if (fields.size() != kTraceColumns) {
@@ -92,7 +92,7 @@ StatusOr<std::vector<FrameRecord>> readTrace(const std::string& path) {
                              std::to_string(kTraceColumns));
     }
     ASSIGN_OR_RETURN(const std::vector<double> v, parseNumbers(fields, 0, path, lines[i].number));
-    FrameRecord& r = records.emplace_back();
+    app::FrameRecord& r = records.emplace_back();
     r.frame = static_cast<int64_t>(v[0]);
     r.read_s = v[1];
     r.source_ms = v[2];
@@ -129,7 +129,7 @@ Quantiles quantilesOf(std::vector<double> values) {
   return q;
 }
 
-ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& trace,
+ReplaySummary summariseReplay(std::string name, const std::vector<app::FrameRecord>& trace,
                               const nlohmann::json& report) {
   ReplaySummary s;
   s.name = std::move(name);
@@ -145,8 +145,8 @@ ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& 
 
   std::vector<double> latency;
   std::map<std::string, std::vector<double>> stages;
-  std::vector<const FrameRecord*> processed;  // not dropped by the full frontend queue
-  for (const FrameRecord& r : trace) {
+  std::vector<const app::FrameRecord*> processed;  // not dropped by the full frontend queue
+  for (const app::FrameRecord& r : trace) {
     if (r.latency_ms < 0) continue;
     processed.push_back(&r);
     ++s.frames;
@@ -161,8 +161,8 @@ ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& 
   s.latency_ms = quantilesOf(std::move(latency));
   for (auto& [stage, values] : stages) s.stage_ms[stage] = quantilesOf(std::move(values));
   if (!processed.empty()) {
-    const FrameRecord& early = *processed[processed.size() / 10];
-    const FrameRecord& last = *processed.back();
+    const app::FrameRecord& early = *processed[processed.size() / 10];
+    const app::FrameRecord& last = *processed.back();
     if (early.map_bytes > 0) {
       s.map_bytes_growth =
           static_cast<double>(last.map_bytes) / static_cast<double>(early.map_bytes);
@@ -308,4 +308,4 @@ std::string resultsMarkdown(const BenchReport& report) {
   return md.str();
 }
 
-}  // namespace flatland::app
+}  // namespace flatland::evaluation

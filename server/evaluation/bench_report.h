@@ -12,10 +12,10 @@
 #include "app/frame_trace.h"
 #include "core/status.h"
 
-namespace flatland::app {
+namespace flatland::evaluation {
 
 // Reads a trace written by FrameTrace::writeCsv; errors name the file and line.
-StatusOr<std::vector<FrameRecord>> readTrace(const std::string& path);
+StatusOr<std::vector<app::FrameRecord>> readTrace(const std::string& path);
 
 struct Quantiles {
   int64_t count = 0;
@@ -39,7 +39,7 @@ struct ReplaySummary {
 };
 
 // `report`: the JSON of --report (counters, and the final status under "status").
-ReplaySummary summariseReplay(std::string name, const std::vector<FrameRecord>& trace,
+ReplaySummary summariseReplay(std::string name, const std::vector<app::FrameRecord>& trace,
                               const nlohmann::json& report);
 
 struct MarkdownTable {
@@ -66,4 +66,4 @@ std::string pacingOf(const ReplaySummary& s);
 nlohmann::json resultsJson(const BenchReport& report);
 std::string resultsMarkdown(const BenchReport& report);
 
-}  // namespace flatland::app
+}  // namespace flatland::evaluation

@@ -18,9 +18,9 @@
 #include <thread>
 
 #include "app/app_config.h"
-#include "app/bench_report.h"
 #include "app/flatland_home.h"
 #include "core/text_file.h"
+#include "evaluation/bench_report.h"
 #include "evaluation/label_evaluation.h"
 #include "evaluation/terrain_evaluation.h"
 #include "mapping/map_file.h"
@@ -408,14 +408,14 @@ StatusOr<nlohmann::json> readJsonFile(const std::string& path) {
 
 int runBenchReport(const CommonOptions& o) {
   namespace fs = std::filesystem;
-  app::BenchReport report{.machine = machineJson(o.commit), .replays = {}, .benches = {}};
+  evaluation::BenchReport report{.machine = machineJson(o.commit), .replays = {}, .benches = {}};
   for (const std::string& name : o.replays) {
     const std::string base = (fs::path(o.dir) / name).string();
-    const auto trace = app::readTrace(base + ".trace.csv");
+    const auto trace = evaluation::readTrace(base + ".trace.csv");
     if (!trace.ok()) return fail(trace.status());
     const auto json = readJsonFile(base + ".report.json");
     if (!json.ok()) return fail(json.status());
-    report.replays.push_back(app::summariseReplay(name, *trace, *json));
+    report.replays.push_back(evaluation::summariseReplay(name, *trace, *json));
   }
   std::vector<fs::path> outputs;
   std::error_code error;
@@ -430,15 +430,16 @@ int runBenchReport(const CommonOptions& o) {
     std::ifstream in(output);
     std::ostringstream text;
     text << in.rdbuf();
-    app::BenchOutput bench{.binary = output.stem().string(), .text = text.str(), .benchmark = {}};
+    evaluation::BenchOutput bench{
+        .binary = output.stem().string(), .text = text.str(), .benchmark = {}};
     fs::path gbench = output;
     if (auto json = readJsonFile(gbench.replace_extension(".json").string()); json.ok())
       bench.benchmark = json->value("benchmarks", nlohmann::json());
     report.benches.push_back(std::move(bench));
   }
-  const std::string markdown = app::resultsMarkdown(report);
+  const std::string markdown = evaluation::resultsMarkdown(report);
   if (Status status = writeFileAtomically((fs::path(o.dir) / "results.json").string(),
-                                          app::resultsJson(report).dump(2) + "\n");
+                                          evaluation::resultsJson(report).dump(2) + "\n");
       !status.ok()) {
     return fail(status);
   }
