@@ -1,7 +1,7 @@
-# One library target per module; dependencies point one way (docs/design.md, checked by
-# tests/layout_test.sh): app -> service -> streaming -> {planning, mapping, protocol} -> core;
-# app -> odometry -> stereo -> sensors -> core; evaluation (scoring against ground truth and
-# the benchmark report, for flatland-eval and the tests) -> {app's traces, mapping, sensors}.
+# One library target per module, linking what it includes; dependencies point one way
+# (docs/design.md, checked by tests/layout_test.sh): app -> service -> {streaming, planning};
+# streaming -> {mapping, protocol} -> core; app -> {odometry, stereo} -> sensors -> core;
+# evaluation (scoring what the others produce, the benchmark report, flatland-eval) -> all.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
           core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp core/rmsac.cpp
@@ -30,7 +30,7 @@ flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cp
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
   odometry/floor_alignment.cpp odometry/rgbd_icp.cpp odometry/visual_odometry.cpp
   odometry/pose_graph.cpp odometry/place_recognition.cpp odometry/loop_closure.cpp
-  DEPS flatland::stereo PRIVATE_DEPS flatland::opencv Ceres::ceres)
+  DEPS flatland::sensors PRIVATE_DEPS flatland::opencv Ceres::ceres)
 flatland_module(mapping
   SOURCES mapping/mapping_config.cpp mapping/local_model.cpp mapping/polygon_map.cpp
           mapping/map_refinement.cpp mapping/label_graph.cpp mapping/map_file.cpp mapping/map_repose.cpp
@@ -46,11 +46,12 @@ flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replic
   protocol/lattice_point_code.cpp protocol/plan_json.cpp
   DEPS flatland::core flatland::proto PRIVATE_DEPS draco::draco nlohmann_json::nlohmann_json)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
-  DEPS flatland::planning flatland::mapping flatland::protocol)
+  DEPS flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
   service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/client_messages.cpp
   service/hub.cpp service/server_state.cpp service/ws_session.cpp
-  DEPS flatland::streaming nlohmann_json::nlohmann_json Boost::headers OpenSSL::SSL)
+  DEPS flatland::streaming flatland::planning nlohmann_json::nlohmann_json Boost::headers
+  OpenSSL::SSL)
 target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
@@ -58,7 +59,8 @@ flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/flatland_home.cpp app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp
   app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
-  DEPS flatland::service flatland::odometry Boost::program_options PRIVATE_DEPS flatland::opencv)
+  DEPS flatland::service flatland::odometry flatland::stereo Boost::program_options
+  PRIVATE_DEPS flatland::opencv)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
 flatland_module(evaluation SOURCES evaluation/label_evaluation.cpp evaluation/terrain_evaluation.cpp

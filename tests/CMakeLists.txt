@@ -94,7 +94,7 @@ flatland_test(mapping_test unit SOURCES mapping/polygon_map_test.cpp mapping/lab
   DEPS flatland::mapping flatland::evaluation flatland::stereo
   ASAN "LabelGraphTest.*:*LabelGraphUpdateTest.*:PolygonMapTest.MemoryBytes*:RmsacTest.*:DecomposeTest.*:PolygonMapUnitTest.*:MapFileTest.*:MapJournalTest.*")
 flatland_test(odometry_realdata_test realdata SOURCES odometry/visual_odometry_realdata_test.cpp
-  DEPS flatland::odometry)
+  DEPS flatland::odometry flatland::stereo)
 # The planning tests' processes share the synthetic worlds they map (planning/terrain_maps.h)
 # through a folder that each ctest run starts empty.
 set(mapped_worlds ${PROJECT_BINARY_DIR}/mapped_worlds)
