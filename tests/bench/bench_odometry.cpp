@@ -68,15 +68,19 @@ cv::Mat depthMat(const sensors::Frame& f) {
   return out;
 }
 
+// As a user tracks a stream with OpenCV: each frame becomes an OdometryFrame once, and the
+// pyramids compute() caches in it as the destination serve again when it is the next source.
 Outcome runOpenCv(const Frames& data, const cv::Ptr<cv::rgbd::Odometry>& odometry) {
   std::vector<cv::Mat> gray, depth;
   for (const auto& f : data.frames) gray.push_back(grayMat(f)), depth.push_back(depthMat(f));
+  cv::Ptr<cv::rgbd::OdometryFrame> previous;
   return run(data, [&](size_t i) {
+    if (!previous) previous = cv::rgbd::OdometryFrame::create(gray[i - 1], depth[i - 1]);
+    cv::Ptr<cv::rgbd::OdometryFrame> current = cv::rgbd::OdometryFrame::create(gray[i], depth[i]);
     cv::Mat Rt;
-    if (!odometry->compute(gray[i - 1], depth[i - 1], cv::Mat(), gray[i], depth[i], cv::Mat(),
-                           Rt)) {
-      return Pose();  // failed: no motion
-    }
+    const bool tracked = odometry->compute(previous, current, Rt);
+    previous = current;
+    if (!tracked) return Pose();  // failed: no motion
     Eigen::Matrix4d T;
     for (int r = 0; r < 4; ++r) {
       for (int c = 0; c < 4; ++c) T(r, c) = Rt.at<double>(r, c);
