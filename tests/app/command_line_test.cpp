@@ -59,10 +59,12 @@ struct ProcessResult {
   std::string output;
 };
 
-// Runs bin/`binary` with `args`, stdout and stderr together.
-ProcessResult runBinary(const std::string& binary, const std::string& args) {
-  const std::string command =
-      std::string(FLATLAND_BINARY_DIR) + "/bin/" + binary + " " + args + " 2>&1";
+// Runs bin/`binary` with `args` (in folder `cwd` when given), stdout and stderr together.
+ProcessResult runBinary(const std::string& binary, const std::string& args,
+                        const std::string& cwd = {}) {
+  const std::string command = (cwd.empty() ? "" : "cd " + cwd + " && ") +
+                              std::string(FLATLAND_BINARY_DIR) + "/bin/" + binary + " " + args +
+                              " 2>&1";
   ProcessResult run{-1, {}};
   FILE* pipe = popen(command.c_str(), "r");
   if (!pipe) return run;
@@ -113,17 +115,12 @@ TEST(ServerBinaryTest, StreetStereoGetsItsProfileOrAWarningNamingTheRange) {
   const std::string source =
       "--source kitti:" + flatland::testing::dataPath("stereo/karlsruhe-2010-03-09-drive-0023-dev");
   const std::string report = std::string(FLATLAND_BINARY_DIR) + "/street_profile_report.json";
-  const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
-  FILE* pipe = popen(("cd " + std::string(FLATLAND_SOURCE_DIR) + " && " + server +
-                      " --headless --max-frames 6 " + source + " --report " + report + " 2>&1")
-                         .c_str(),
-                     "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string output;
-  std::array<char, 4096> buffer{};
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe)) output.append(buffer.data(), n);
-  ASSERT_EQ(pclose(pipe), 0) << output;
-  EXPECT_NE(output.find("config config/street.yaml"), std::string::npos) << output;
+  const ProcessResult profiled =
+      runBinary("flatland-server", "--headless --max-frames 6 " + source + " --report " + report,
+                FLATLAND_SOURCE_DIR);
+  ASSERT_EQ(profiled.exit_code, 0) << profiled.output;
+  EXPECT_NE(profiled.output.find("config config/street.yaml"), std::string::npos)
+      << profiled.output;
   std::ifstream in(report);
   ASSERT_TRUE(in.good());
   EXPECT_GT(nlohmann::json::parse(in)["status"]["map"]["cells"].get<int64_t>(), 100);
@@ -186,17 +183,11 @@ TEST(ServerBinaryTest, HeadlessWritesReport) {
                 "/config/worlds --headless --max-frames 1 --load-map " + map);
   EXPECT_EQ(reloaded.exit_code, 0) << reloaded.output;
   EXPECT_NE(reloaded.output.find("map " + map + " loaded"), std::string::npos) << reloaded.output;
-  const std::string eval = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-eval";
-  FILE* pipe = popen((eval + " labels --config " + config + " --world " + FLATLAND_SOURCE_DIR +
-                      "/config/worlds/two_level.yaml --map " + map + " --json")
-                         .c_str(),
-                     "r");
-  ASSERT_NE(pipe, nullptr);
-  std::string json_text;
-  std::array<char, 4096> chunk{};
-  while (size_t n = fread(chunk.data(), 1, chunk.size(), pipe)) json_text.append(chunk.data(), n);
-  EXPECT_EQ(pclose(pipe), 0);
-  const auto labels = nlohmann::json::parse(json_text);
+  const ProcessResult scored =
+      runBinary("flatland-eval", "labels --config " + config + " --world " + FLATLAND_SOURCE_DIR +
+                                     "/config/worlds/two_level.yaml --map " + map + " --json");
+  ASSERT_EQ(scored.exit_code, 0) << scored.output;
+  const auto labels = nlohmann::json::parse(scored.output);
   EXPECT_GT(labels["labels"]["ground"]["accuracy"].get<double>(), 0.95);
   EXPECT_GT(labels["polygons"].get<int>(), 100);
   EXPECT_FALSE(labels.contains("warning")) << labels.dump();
