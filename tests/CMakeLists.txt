@@ -111,7 +111,7 @@ flatland_test(streaming_test unit SOURCES streaming/streaming_test.cpp
 flatland_test(client_test integration SOURCES client/client_test.cpp
   DEPS flatland::client flatland::mapping Boost::headers NEEDS_SERVER
   ASAN "*.Tls*")
-flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client Boost::headers
+flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client flatland::streaming Boost::headers
   NEEDS_SERVER)
 flatland_test(map_service_test integration SOURCES client/map_service_contract_test.cpp
   DEPS flatland::app flatland::client ASAN "*" TSAN "*")

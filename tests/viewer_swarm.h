@@ -31,7 +31,7 @@ class ViewerSwarm {
     bool reads = true;
   };
   struct Counters {
-    std::atomic<uint64_t> bytes{0}, messages{0}, map_deltas{0};
+    std::atomic<uint64_t> bytes{0}, messages{0}, map_deltas{0}, largest_message{0};
     std::atomic<bool> connected{false}, closed{false};  // closed: by the server or an error
   };
 
@@ -121,6 +121,10 @@ class ViewerSwarm {
       viewer.buffer.consume(viewer.buffer.size());
       viewer.counters.bytes.fetch_add(bytes);
       viewer.counters.messages.fetch_add(1);
+      uint64_t largest = viewer.counters.largest_message.load();
+      while (bytes > largest &&
+             !viewer.counters.largest_message.compare_exchange_weak(largest, bytes)) {
+      }
       read(viewer);
     });
   }

@@ -8,7 +8,6 @@ namespace flatland::streaming {
 namespace {
 
 // The burst a budgeted client may receive at once, and the size of one budgeted delta.
-constexpr double kBurstSeconds = 0.25;
 
 protocol::WirePolygon wirePolygon(const mapping::MapPolygon& polygon) {
   protocol::WirePolygon wire;
@@ -252,7 +251,7 @@ void ClientStream::refill(Clock::time_point now) {
   if (budget_bytes_per_s_ == 0) return;
   const double elapsed_s = std::chrono::duration<double>(now - refilled_).count();
   refilled_ = now;
-  const double capacity = kBurstSeconds * static_cast<double>(budget_bytes_per_s_);
+  const double capacity = ClientStream::kBurstSeconds * static_cast<double>(budget_bytes_per_s_);
   tokens_bytes_ =
       std::min(capacity, tokens_bytes_ + elapsed_s * static_cast<double>(budget_bytes_per_s_));
   extras_tokens_bytes_ = std::min(
@@ -305,8 +304,8 @@ StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
 
   size_t cap = max_delta_bytes_;
   if (budget_bytes_per_s_ > 0)
-    cap = std::min(cap,
-                   static_cast<size_t>(kBurstSeconds * static_cast<double>(budget_bytes_per_s_)));
+    cap = std::min(cap, static_cast<size_t>(ClientStream::kBurstSeconds *
+                                            static_cast<double>(budget_bytes_per_s_)));
   v1::MapDelta delta;
   delta.set_from_version(complete_version_);
   delta.set_to_version(target_version_);

@@ -133,6 +133,9 @@ class ClientStream {
   // Such a message was sent (besides onSent when it is written).
   void onExtraSent(size_t bytes, Clock::time_point now);
   static constexpr double kExtrasShare = 0.5;
+  // The token bucket holds at most this many seconds of the budget: a client may receive
+  // budget x T + this burst + one message (a block goes whole) over any T seconds.
+  static constexpr double kBurstSeconds = 0.25;
 
   v1::ViewMode mode() const { return mode_; }
 

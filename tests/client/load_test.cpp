@@ -11,6 +11,7 @@
 
 #include "flatland/client/client.h"
 #include "server_process.h"
+#include "streaming/map_streamer.h"
 #include "viewer_swarm.h"
 
 namespace flatland::client {
@@ -104,7 +105,11 @@ TEST(LoadTest, ViewersKeepTheirRatesWhileASlowClientIsDropped) {
     std::printf("viewer %zu: budget %lu B/s, received %.0f B/s\n", i, spec.budget_bytes_per_s,
                 rate);
     EXPECT_GE(rate, 0.9 * static_cast<double>(spec.budget_bytes_per_s)) << "viewer " << i;
-    EXPECT_LE(rate, 1.1 * static_cast<double>(spec.budget_bytes_per_s)) << "viewer " << i;
+    // The token bucket's bound: the budget, a burst, and the one message that overdraws it.
+    const double budget = static_cast<double>(spec.budget_bytes_per_s);
+    const double bound_bytes = budget * seconds + streaming::ClientStream::kBurstSeconds * budget +
+                               static_cast<double>(swarm.counters(i).largest_message.load());
+    EXPECT_LE(static_cast<double>(after[i] - before[i]), bound_bytes) << "viewer " << i;
   }
   EXPECT_EQ(dropped, 1) << "the slow client is dropped, and only it";
   std::sort(latency_ms.begin(), latency_ms.end());
