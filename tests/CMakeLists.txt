@@ -50,6 +50,12 @@ endfunction()
 if(NOT flatland_subset)
   add_test(NAME layout COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/layout_test.sh ${PROJECT_SOURCE_DIR})
   set_tests_properties(layout PROPERTIES LABELS unit)
+  # The locked web toolchain runs on the Node.js Debian 12 ships.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME web_node
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/web_node_test.py
+            ${PROJECT_SOURCE_DIR}/web/package-lock.json)
+  set_tests_properties(web_node PROPERTIES LABELS unit)
 endif()
 
 flatland_test(core_test unit
