@@ -56,7 +56,9 @@ target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
-  app/flatland_home.cpp app/frame_trace.cpp app/pipeline.cpp app/planner_service.cpp
+  app/flatland_home.cpp app/frame_trace.cpp app/frontend_stage.cpp app/loop_closure_stage.cpp
+  app/mapper_stage.cpp app/persistence_stage.cpp app/pipeline.cpp app/source_stage.cpp
+  app/trajectory_log.cpp app/world_correction.cpp app/planner_service.cpp
   app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
   DEPS flatland::service flatland::odometry flatland::stereo Boost::program_options

@@ -155,11 +155,13 @@ int main(int argc, char** argv) {
     streaming::MapStreamer streamer(config->streaming, config->mapping.cell_size_m,
                                     std::move(polygon_labels));
     pipeline.setListeners({
-        .terrain = [&planner](
-                       auto terrain,
-                       uint64_t version) { planner.setTerrain(std::move(terrain), version); },
-        .map = [&streamer](uint64_t version,
-                           auto changed) { streamer.publish(version, std::move(changed)); },
+        .mapper = {
+            .terrain = [&planner](
+                           auto terrain,
+                           uint64_t version) { planner.setTerrain(std::move(terrain), version); },
+            .map = [&streamer](uint64_t version,
+                               auto changed) { streamer.publish(version, std::move(changed)); },
+        },
         .robot = [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); },
         .loop_closure = {},  // the pipeline logs and counts them
     });
