@@ -7,20 +7,23 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 #include <boost/beast/ssl.hpp>
-#include <boost/beast/websocket.hpp>
-#include <boost/beast/websocket/ssl.hpp>
-#include <deque>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <variant>
 
+#include "transport.h"
+#include "ws_connection.h"
+
 namespace flatland::client {
+using internal::prepareTls;
+using internal::refusal;
+using internal::tlsContext;
+using internal::tlsFailure;
+using internal::TlsStream;
 namespace beast = boost::beast;
 namespace http = beast::http;
-namespace websocket = beast::websocket;
 namespace net = boost::asio;
 using tcp = net::ip::tcp;
-using TlsStream = beast::ssl_stream<beast::tcp_stream>;
 
 StatusOr<Url> parseUrl(const std::string& url) {
   Url parts;
@@ -64,120 +67,6 @@ Status statusOf(const v1::Error& error) {
   }
 }
 
-namespace {
-
-// The message of the server's JSON error body, or the HTTP reason.
-std::string reasonOf(const http::response<http::string_body>& response) {
-  const auto body = nlohmann::json::parse(response.body(), nullptr, false);
-  if (body.is_object() && body.contains("error") && body["error"].is_string())
-    return body["error"].get<std::string>();
-  return std::to_string(response.result_int()) + " " + std::string(response.reason());
-}
-
-Status refusal(const http::response<http::string_body>& response) {
-  const std::string reason = "server refused: " + reasonOf(response);
-  switch (response.result()) {
-    case http::status::unauthorized:
-    case http::status::forbidden:
-      return permissionDenied(reason);
-    case http::status::bad_request:
-    case http::status::not_found:
-      return invalidArgument(reason);
-    default:
-      return unavailable(reason);
-  }
-}
-
-// A TLS client context that trusts `ca_file` (PEM; empty: the system's certificates).
-StatusOr<net::ssl::context> tlsContext(const std::string& ca_file) {
-  net::ssl::context tls(net::ssl::context::tls_client);
-  tls.set_options(net::ssl::context::default_workarounds | net::ssl::context::no_sslv2 |
-                  net::ssl::context::no_sslv3 | net::ssl::context::no_tlsv1 |
-                  net::ssl::context::no_tlsv1_1);
-  beast::error_code ec;
-  if (ca_file.empty())
-    tls.set_default_verify_paths(ec);
-  else
-    tls.load_verify_file(ca_file, ec);
-  if (ec)
-    return invalidArgument("CA file '" + (ca_file.empty() ? "(system)" : ca_file) +
-                           "': " + ec.message());
-  tls.set_verify_mode(net::ssl::verify_peer);
-  return tls;
-}
-
-// Names `host` for SNI (a host name, not an address) and has the handshake check that the
-// server's certificate is for it.
-Status prepareTls(TlsStream& stream, const std::string& host) {
-  SSL* ssl = stream.native_handle();
-  X509_VERIFY_PARAM* param = SSL_get0_param(ssl);
-  beast::error_code not_an_address;
-  net::ip::make_address(host, not_an_address);
-  const bool ok = not_an_address ? SSL_set_tlsext_host_name(ssl, host.c_str()) == 1 &&
-                                       X509_VERIFY_PARAM_set1_host(param, host.c_str(), 0) == 1
-                                 : X509_VERIFY_PARAM_set1_ip_asc(param, host.c_str()) == 1;
-  if (!ok) return invalidArgument("TLS: cannot check certificates for host '" + host + "'");
-  return okStatus();
-}
-
-// The message of a failed TLS handshake, with the certificate check's reason when that failed.
-std::string tlsFailure(TlsStream& stream, const beast::error_code& ec) {
-  const long verify = SSL_get_verify_result(stream.native_handle());
-  if (verify != X509_V_OK) return ec.message() + ": " + X509_verify_cert_error_string(verify);
-  return ec.message();
-}
-
-// Runs `io` until `done()` or the deadline; false on timeout.
-template <typename Done>
-bool runUntil(net::io_context& io, Done done, std::chrono::steady_clock::time_point deadline) {
-  while (!done()) {
-    io.restart();
-    if (std::chrono::steady_clock::now() >= deadline) return false;
-    io.run_one_until(deadline);
-  }
-  return true;
-}
-
-}  // namespace
-
-struct Client::Connection {
-  net::io_context io;
-  std::optional<net::ssl::context> tls;  // wss://
-  std::variant<websocket::stream<beast::tcp_stream>, websocket::stream<TlsStream>> ws;
-  beast::flat_buffer buffer;
-  std::deque<std::string> inbox;
-  bool reading = false;
-  beast::error_code error;
-
-  explicit Connection(std::optional<net::ssl::context> tls_context)
-      : tls(std::move(tls_context)),
-        ws(tls ? decltype(ws)(std::in_place_index<1>, io, *tls)
-               : decltype(ws)(std::in_place_index<0>, io)) {}
-
-  template <typename F>
-  decltype(auto) withWs(F&& f) {
-    return std::visit(std::forward<F>(f), ws);
-  }
-
-  // Keeps one read outstanding across polls; received frames queue in `inbox`.
-  void read() {
-    if (reading || error) return;
-    reading = true;
-    withWs([&](auto& stream) {
-      stream.async_read(buffer, [this](beast::error_code ec, size_t) {
-        reading = false;
-        if (ec) {
-          error = ec;
-          return;
-        }
-        inbox.push_back(beast::buffers_to_string(buffer.data()));
-        buffer.consume(buffer.size());
-        read();
-      });
-    });
-  }
-};
-
 Client::Client(ConnectOptions options) : options_(std::move(options)) {}
 
 Client::~Client() { close(); }
@@ -190,69 +79,7 @@ StatusOr<std::unique_ptr<Client>> Client::connect(const ConnectOptions& options)
 
 Status Client::reconnect() {
   close();
-  ASSIGN_OR_RETURN(Url url, parseUrl(options_.url));
-  if (url.scheme != "ws" && url.scheme != "wss")
-    return invalidArgument("WebSocket URL must start with ws:// or wss://");
-  if (!options_.token.empty())
-    url.target +=
-        (url.target.find('?') == std::string::npos ? "?token=" : "&token=") + options_.token;
-  std::optional<net::ssl::context> tls;
-  if (url.secure()) {
-    ASSIGN_OR_RETURN(net::ssl::context context, tlsContext(options_.ca_file));
-    tls.emplace(std::move(context));
-  }
-  auto connection = std::make_unique<Connection>(std::move(tls));
-  const auto deadline = std::chrono::steady_clock::now() + options_.timeout;
-  beast::error_code ec;
-  tcp::resolver resolver(connection->io);
-  const auto endpoints = resolver.resolve(url.host, url.port, ec);
-  if (ec) return unavailable("cannot resolve " + url.host + ": " + ec.message());
-  auto& socket = connection->withWs(
-      [](auto& ws) -> beast::tcp_stream& { return beast::get_lowest_layer(ws); });
-  bool done = false;
-  auto finish = [&](beast::error_code e) {
-    ec = e;
-    done = true;
-  };
-  socket.expires_at(deadline);
-  socket.async_connect(endpoints, [&](beast::error_code e, const tcp::endpoint&) { finish(e); });
-  if (!runUntil(
-          connection->io, [&] { return done; }, deadline) ||
-      ec)
-    return unavailable("cannot connect to " + url.host + ":" + url.port + ": " +
-                       (ec ? ec.message() : "timed out"));
-  if (auto* secure = std::get_if<1>(&connection->ws)) {
-    TlsStream& stream = secure->next_layer();
-    RETURN_IF_ERROR(prepareTls(stream, url.host));
-    done = false;
-    stream.async_handshake(net::ssl::stream_base::client, finish);
-    if (!runUntil(
-            connection->io, [&] { return done; }, deadline))
-      return unavailable("TLS handshake with " + options_.url + " timed out");
-    if (ec)
-      return unavailable("TLS handshake with " + options_.url + ": " + tlsFailure(stream, ec));
-  }
-  websocket::response_type response;
-  done = false;
-  connection->withWs([&](auto& ws) {
-    ws.set_option(websocket::stream_base::decorator([](websocket::request_type& request) {
-      request.set(http::field::sec_websocket_protocol, "flatland.v1");
-    }));
-    ws.async_handshake(response, url.host + ":" + url.port, url.target, finish);
-  });
-  if (!runUntil(
-          connection->io, [&] { return done; }, deadline))
-    return unavailable("WebSocket handshake with " + options_.url + " timed out");
-  if (ec == websocket::error::upgrade_declined) return refusal(response);
-  if (ec) {
-    // A TLS server closes on a plain request before answering anything.
-    const bool closed = ec == http::error::end_of_stream || ec == net::error::connection_reset;
-    return unavailable("WebSocket handshake with " + options_.url + ": " + ec.message() +
-                       (closed && !url.secure() ? " (does the server speak TLS? try wss://)" : ""));
-  }
-  socket.expires_never();
-  connection->withWs([](auto& ws) { ws.binary(true); });
-  connection_ = std::move(connection);
+  ASSIGN_OR_RETURN(connection_, internal::WsConnection::open(options_, "flatland.v1"));
   auto hello = poll(options_.timeout);
   if (!hello.ok()) return hello.status();
   if (!hello->has_hello()) return dataLoss("the server's first message is not Hello");
@@ -263,41 +90,18 @@ Status Client::reconnect() {
 
 Status Client::send(v1::ClientMessage message, uint64_t* seq) {
   if (!connection_) return unavailable("not connected");
-  Connection& c = *connection_;
-  if (c.error) return unavailable("connection lost: " + c.error.message());
   message.mutable_header()->set_seq(++seq_);
   message.mutable_header()->set_sent_unix_us(
       std::chrono::duration_cast<std::chrono::microseconds>(
           std::chrono::system_clock::now().time_since_epoch())
           .count());
   if (seq) *seq = seq_;
-  const std::string bytes = message.SerializeAsString();
-  bool done = false;
-  beast::error_code ec;
-  c.withWs([&](auto& ws) {
-    ws.async_write(net::buffer(bytes), [&](beast::error_code e, size_t) {
-      ec = e;
-      done = true;
-    });
-  });
-  runUntil(
-      c.io, [&] { return done; }, std::chrono::steady_clock::time_point::max());
-  if (ec) return unavailable("sending to the server failed: " + ec.message());
-  return okStatus();
+  return connection_->send(message.SerializeAsString());
 }
 
 StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
   if (!connection_) return unavailable("not connected");
-  Connection& c = *connection_;
-  c.read();
-  const auto deadline = std::chrono::steady_clock::now() + timeout;
-  if (!runUntil(
-          c.io, [&] { return !c.inbox.empty() || c.error; }, deadline))
-    return unavailable("no message from the server within " + std::to_string(timeout.count()) +
-                       " ms");
-  if (c.inbox.empty()) return unavailable("connection lost: " + c.error.message());
-  const std::string bytes = std::move(c.inbox.front());
-  c.inbox.pop_front();
+  ASSIGN_OR_RETURN(const std::string bytes, connection_->receive(timeout));
   bytes_received_ += bytes.size();
   v1::ServerMessage message;
   if (!message.ParseFromString(bytes)) return dataLoss("the server sent a malformed message");
@@ -427,16 +231,7 @@ Status Client::sendTeleop(v1::TeleopCommand command) {
 }
 
 void Client::close() {
-  if (!connection_) return;
-  Connection& c = *connection_;
-  if (!c.error && c.withWs([](auto& ws) { return ws.is_open(); })) {
-    bool done = false;
-    c.withWs([&](auto& ws) {
-      ws.async_close(websocket::close_code::normal, [&](beast::error_code) { done = true; });
-    });
-    runUntil(
-        c.io, [&] { return done; }, std::chrono::steady_clock::now() + std::chrono::seconds(1));
-  }
+  if (connection_) connection_->close();
   connection_.reset();
 }
 

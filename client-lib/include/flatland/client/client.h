@@ -25,6 +25,9 @@
 #include "protocol/map_service.h"
 
 namespace flatland::client {
+namespace internal {
+class WsConnection;
+}
 
 struct ConnectOptions {
   std::string url = "ws://127.0.0.1:8080/ws";  // or wss:// (TLS)
@@ -94,14 +97,13 @@ class Client : public protocol::MapService {
   void close();
 
  private:
-  struct Connection;
   explicit Client(ConnectOptions options);
   Status send(v1::ClientMessage message, uint64_t* seq = nullptr);
   // Polls until a message answering `seq` (Plan or Error) arrives.
   StatusOr<v1::ServerMessage> awaitAnswer(uint64_t seq, std::chrono::milliseconds timeout);
 
   ConnectOptions options_;
-  std::unique_ptr<Connection> connection_;
+  std::unique_ptr<internal::WsConnection> connection_;
   v1::Hello hello_;
   protocol::MapReplica map_;
   std::optional<v1::RobotState> robot_state_;
