@@ -1,5 +1,6 @@
 # flatland::client: the C++ client library of the flatland.v1 WebSocket API, and flatland-cli.
-add_library(flatland_client src/client.cpp src/transport.cpp src/ws_connection.cpp)
+add_library(flatland_client src/client.cpp src/robot_link.cpp src/transport.cpp
+  src/ws_connection.cpp)
 add_library(flatland::client ALIAS flatland_client)
 target_include_directories(flatland_client PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

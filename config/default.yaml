@@ -172,6 +172,7 @@ service:
   static_dir: web/dist            # the built browser UI
   view_token: ""                  # or FLATLAND_VIEW_TOKEN; empty: viewing needs no token
   control_token: ""               # or FLATLAND_CONTROL_TOKEN; empty: teleop disabled
+  robot_token: ""                 # or FLATLAND_ROBOT_TOKEN; the robot's process on /robot; empty: closed
   allowed_origins: []             # empty: same host only
   tls_cert_file: ""               # PEM certificate chain; with tls_key_file: HTTPS/WSS only
   tls_key_file: ""                # PEM private key of tls_cert_file
@@ -185,6 +186,8 @@ service:
   deadman_timeout_ms: 500         # stop the robot without fresh teleop commands (JFR 2009 section 7)
   lease_timeout_ms: 2000          # control lease lapses without heartbeat
   plan_rate_limit_per_s: 10
+  max_robot_message_bytes: 16777216  # largest robot message (a SensorFrame with its images)
+  robot_timeout_ms: 1000          # a robot silent this long is cut off and shown offline
 
 persistence:
   state_dir: ""                   # map snapshot + journal (one fsynced record per keyframe); "" = off

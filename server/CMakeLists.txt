@@ -14,6 +14,7 @@ set_source_files_properties(core/rmsac.cpp PROPERTIES COMPILE_OPTIONS -fopenmp-s
 flatland_module(sensors
   SOURCES sensors/sensors_config.cpp sensors/camera.cpp sensors/frame_source.cpp
           sensors/synthetic_world.cpp sensors/renderer.cpp sensors/trajectory.cpp
+          sensors/image_codec.cpp sensors/internal/mat_images.cpp
           sensors/synthetic_source.cpp sensors/rgbd_sources.cpp sensors/stereo_sources.cpp
           sensors/euroc_source.cpp sensors/pcd_source.cpp sensors/internal/dataset_io.cpp
           sensors/internal/indexed_source.cpp
@@ -43,12 +44,12 @@ flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_pro
   DEPS flatland::core PRIVATE_DEPS flatland::ompl)
 flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replica.cpp
   protocol/range_coder.cpp protocol/lattice_cells.cpp protocol/lattice_polygon_code.cpp
-  protocol/lattice_point_code.cpp protocol/plan_json.cpp
+  protocol/lattice_point_code.cpp protocol/plan_json.cpp protocol/pose_proto.cpp
   DEPS flatland::core flatland::proto PRIVATE_DEPS draco::draco nlohmann_json::nlohmann_json)
 flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_streamer.cpp
   DEPS flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
-  service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/client_messages.cpp
+  service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/client_messages.cpp service/robot_session.cpp
   service/hub.cpp service/server_state.cpp service/ws_session.cpp
   DEPS flatland::streaming flatland::planning nlohmann_json::nlohmann_json Boost::headers
   OpenSSL::SSL)
@@ -57,7 +58,9 @@ target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/flatland_home.cpp app/frame_trace.cpp app/frontend_stage.cpp app/loop_closure_stage.cpp
-  app/mapper_stage.cpp app/persistence_stage.cpp app/pipeline.cpp app/source_stage.cpp
+  app/internal/sensor_messages.cpp app/mapper_stage.cpp app/persistence_stage.cpp app/pipeline.cpp
+  app/robot_frame_source.cpp
+  app/source_stage.cpp
   app/trajectory_log.cpp app/world_correction.cpp app/planner_service.cpp
   app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
@@ -73,6 +76,11 @@ add_executable(flatland-server app/server_main.cpp)
 target_link_libraries(flatland-server PRIVATE flatland::app flatland_warnings)
 set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
+add_executable(flatland-robot app/robot_main.cpp)
+target_link_libraries(flatland-robot PRIVATE flatland::app flatland::client Boost::program_options
+                                             flatland_warnings)
+set_target_properties(flatland-robot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
 add_executable(flatland-eval evaluation/eval_main.cpp)
 target_link_libraries(flatland-eval PRIVATE flatland::evaluation flatland_warnings)
 set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -80,7 +88,7 @@ set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJEC
 # `cmake --install` puts the server and flatland-eval in bin/, and what they read by relative
 # paths (config/, the built UI) in share/flatland/, their home there (app/flatland_home.h).
 include(GNUInstallDirs)
-install(TARGETS flatland-server flatland-eval COMPONENT server
+install(TARGETS flatland-server flatland-eval flatland-robot COMPONENT server
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ COMPONENT server
   DESTINATION ${CMAKE_INSTALL_DATADIR}/flatland/config)

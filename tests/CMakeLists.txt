@@ -87,6 +87,12 @@ flatland_test(persistence_test integration SOURCES app/persistence_test.cpp DEPS
 flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
   DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER
   ASAN "*")
+flatland_test(robot_link_test integration SOURCES app/robot_link_test.cpp
+  DEPS flatland::client flatland::mapping flatland::sensors Boost::headers nlohmann_json::nlohmann_json
+  Threads::Threads NEEDS_SERVER ASAN "*.BadFrames*:*.ASilentRobot*" TSAN "*.BadFrames*")
+if(TARGET robot_link_test)
+  add_dependencies(robot_link_test flatland-robot)
+endif()
 flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
   odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp odometry/pose_graph_test.cpp
   odometry/place_recognition_test.cpp

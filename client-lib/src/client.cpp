@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <variant>
 
+#include "protocol/header.h"
 #include "transport.h"
 #include "ws_connection.h"
 
@@ -90,18 +91,18 @@ Status Client::reconnect() {
 
 Status Client::send(v1::ClientMessage message, uint64_t* seq) {
   if (!connection_) return unavailable("not connected");
-  message.mutable_header()->set_seq(++seq_);
-  message.mutable_header()->set_sent_unix_us(
-      std::chrono::duration_cast<std::chrono::microseconds>(
-          std::chrono::system_clock::now().time_since_epoch())
-          .count());
+  protocol::stampHeader(*message.mutable_header(), ++seq_);
   if (seq) *seq = seq_;
   return connection_->send(message.SerializeAsString());
 }
 
 StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
   if (!connection_) return unavailable("not connected");
-  ASSIGN_OR_RETURN(const std::string bytes, connection_->receive(timeout));
+  ASSIGN_OR_RETURN(const std::optional<std::string> received, connection_->receive(timeout));
+  if (!received)
+    return unavailable("no message from the server within " + std::to_string(timeout.count()) +
+                       " ms");
+  const std::string& bytes = *received;
   bytes_received_ += bytes.size();
   v1::ServerMessage message;
   if (!message.ParseFromString(bytes)) return dataLoss("the server sent a malformed message");

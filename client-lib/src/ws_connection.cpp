@@ -141,26 +141,21 @@ Status WsConnection::send(const std::string& bytes) {
   return okStatus();
 }
 
-bool WsConnection::ready() {
-  Impl& c = *impl_;
-  c.read();
-  c.io.restart();
-  c.io.poll();
-  return !c.inbox.empty() || c.error;
-}
-
-StatusOr<std::string> WsConnection::receive(std::chrono::milliseconds timeout) {
+StatusOr<std::optional<std::string>> WsConnection::receive(std::chrono::milliseconds timeout) {
   Impl& c = *impl_;
   c.read();
   const auto deadline = std::chrono::steady_clock::now() + timeout;
-  if (!runUntil(
-          c.io, [&] { return !c.inbox.empty() || c.error; }, deadline))
-    return unavailable("no message from the server within " + std::to_string(timeout.count()) +
-                       " ms");
-  if (c.inbox.empty()) return unavailable("connection lost: " + c.error.message());
+  runUntil(
+      c.io, [&] { return !c.inbox.empty() || c.error; }, deadline);
+  if (c.inbox.empty()) {
+    if (c.error) return unavailable("connection lost: " + c.error.message());
+    c.io.restart();
+    c.io.poll();  // a zero timeout still handles what has arrived
+    if (c.inbox.empty()) return std::optional<std::string>();
+  }
   std::string bytes = std::move(c.inbox.front());
   c.inbox.pop_front();
-  return bytes;
+  return std::optional<std::string>(std::move(bytes));
 }
 
 void WsConnection::close() {

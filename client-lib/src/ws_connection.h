@@ -5,6 +5,7 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 
 #include "core/status.h"
@@ -24,10 +25,9 @@ class WsConnection {
   WsConnection& operator=(const WsConnection&) = delete;
 
   Status send(const std::string& bytes);
-  // The next frame; Unavailable when none arrives within `timeout` or the connection is gone.
-  StatusOr<std::string> receive(std::chrono::milliseconds timeout);
-  // True when a frame has arrived or the connection failed (receive() will not wait).
-  bool ready();
+  // The next frame, or none when none arrives within `timeout`; Unavailable once the
+  // connection is gone.
+  StatusOr<std::optional<std::string>> receive(std::chrono::milliseconds timeout);
   // Closes with a normal close frame (waiting up to 1 s for the server's answer).
   void close();
 

@@ -54,6 +54,7 @@ service::ServiceConfig withTokensFromEnvironment(service::ServiceConfig service)
   };
   fill(service.view_token, "FLATLAND_VIEW_TOKEN");
   fill(service.control_token, "FLATLAND_CONTROL_TOKEN");
+  fill(service.robot_token, "FLATLAND_ROBOT_TOKEN");
   return service;
 }
 

@@ -18,7 +18,8 @@ po::options_description describeOptions(ServerOptions& o) {
       "override one config value, e.g. --set mapping.cell_size_m=0.05 (repeatable)");
   add("source", po::value<std::string>()->value_name("KIND:PATH"),
       "frame source: synthetic:NAME, 7scenes:DIR, tum:DIR, kitti:DIR, euroc:DIR, "
-      "middlebury:DIR, pcd:DIR, or none (serve a --load-map or --state-dir map alone)");
+      "middlebury:DIR, pcd:DIR, robot (the frames a robot pushes to /robot), or none (serve a "
+      "--load-map or --state-dir map alone)");
   add("max-frames", po::value<int64_t>()->value_name("N"), "stop after N frames");
   add("headless", po::bool_switch(&o.headless),
       "no server: replay as fast as possible, write the outputs, exit after the last frame");
@@ -77,6 +78,9 @@ StatusOr<ServerOptions> parseServerCommandLine(int argc, const char* const* argv
     if (*o.max_frames < 0) return invalidArgument("--max-frames must be >= 0");
   }
   if (o.realtime && !o.headless) return invalidArgument("--realtime goes with --headless");
+  if (o.headless && o.source == "robot")
+    return invalidArgument(
+        "--source robot needs the server for the robot to connect to: drop --headless");
   for (const auto& assignment : o.overrides) {
     if (assignment.find('=') == std::string::npos) {
       return invalidArgument("--set expects KEY=VALUE, got '" + assignment + "'");

@@ -13,7 +13,8 @@ FrontendStage::FrontendStage(const AppConfig& config, const sensors::SourceInfo&
                              TrajectoryLog& trajectory, const WorldCorrection& correction,
                              metrics::Registry& registry)
     : info_(info),
-      max_depth_m_(config.stereo.max_depth_m),
+      stereo_config_(config.stereo),
+      odometry_config_(config.odometry),
       trajectory_(trajectory),
       correction_(correction),
       gate_(config.odometry.keyframe_translation_m, config.odometry.keyframe_rotation_rad),
@@ -30,12 +31,16 @@ FrontendStage::FrontendStage(const AppConfig& config, const sensors::SourceInfo&
       vo_failures_counter_(
           registry.counter("odometry_failures", "Frames whose pose vision could not estimate")),
       imu_fill_in_counter_(
-          registry.counter("odometry_imu_fill_ins", "Frames whose rotation came from the gyro")) {
-  if (info.has_right && !info.has_depth) {
-    matcher_ = std::make_unique<stereo::StereoMatcher>(config.stereo);
+          registry.counter("odometry_imu_fill_ins", "Frames whose rotation came from the gyro")) {}
+
+void FrontendStage::configure() {
+  // A live source's info is complete from its first frame on (docs/design.md).
+  configured_ = true;
+  if (info_.has_right && !info_.has_depth) {
+    matcher_ = std::make_unique<stereo::StereoMatcher>(stereo_config_);
   }
-  if (config.odometry.pose_source == "visual") {
-    odometry_ = std::make_unique<odometry::VisualOdometry>(config.odometry, info.camera);
+  if (odometry_config_.pose_source == "visual") {
+    odometry_ = std::make_unique<odometry::VisualOdometry>(odometry_config_, info_.camera);
   }
 }
 
@@ -50,6 +55,7 @@ void FrontendStage::run(BoundedQueue<std::shared_ptr<sensors::Frame>>& frames,
                         const Outputs& outputs, bool realtime, FrameTrace* trace) {
   nameThisThread("fl-frontend");
   while (auto frame = frames.pop()) {
+    if (!configured_) configure();
     sensors::Frame& f = **frame;
     std::optional<sensors::PointCloud> cloud = cloudOf(f, trace);
     if (resume_reference_frame_ && f.index == *resume_reference_frame_) {
@@ -94,7 +100,7 @@ std::optional<sensors::PointCloud> FrontendStage::cloudOf(sensors::Frame& f, Fra
     auto disparity = matcher_->compute(f.gray, f.right_gray);
     if (disparity.ok()) {
       f.depth = stereo::disparityToDepth(*disparity, info_.camera.fx, info_.baseline_m.value_or(0),
-                                         info_.disparity_offset_px, max_depth_m_);
+                                         info_.disparity_offset_px, stereo_config_.max_depth_m);
     } else {
       log::warn("frame {}: {}", f.index, disparity.status().message());
     }

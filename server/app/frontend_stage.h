@@ -27,7 +27,8 @@ namespace flatland::app {
 
 class FrontendStage {
  public:
-  // `info` must outlive the stage; `correction` poses the robot in the corrected world.
+  // `info` must outlive the stage (a live source completes it before its first frame);
+  // `correction` poses the robot in the corrected world.
   FrontendStage(const AppConfig& config, const sensors::SourceInfo& info, TrajectoryLog& trajectory,
                 const WorldCorrection& correction, metrics::Registry& registry);
 
@@ -66,8 +67,13 @@ class FrontendStage {
   void sendKeyframe(sensors::Frame& f, const Pose& T_W_C, sensors::PointCloud cloud,
                     const Outputs& outputs, bool realtime);
 
+  // Creates the stereo matcher and the odometry the source's info asks for.
+  void configure();
+
   const sensors::SourceInfo& info_;
-  double max_depth_m_;
+  stereo::StereoConfig stereo_config_;
+  odometry::OdometryConfig odometry_config_;
+  bool configured_ = false;
   TrajectoryLog& trajectory_;
   const WorldCorrection& correction_;
   std::unique_ptr<stereo::StereoMatcher> matcher_;

@@ -6,11 +6,13 @@
 
 namespace flatland::app {
 
-LoopClosureStage::LoopClosureStage(const AppConfig& config, const sensors::PinholeCamera& camera,
+LoopClosureStage::LoopClosureStage(const AppConfig& config, const sensors::SourceInfo& info,
                                    TrajectoryLog& trajectory, WorldCorrection& correction,
                                    metrics::Registry& registry)
     : thread_nice_(config.loop_closure.thread_nice),
-      loop_closer_(config.loop_closure, config.odometry, camera),
+      loop_config_(config.loop_closure),
+      odometry_config_(config.odometry),
+      info_(info),
       trajectory_(trajectory),
       correction_(correction),
       timer_(stageHistogram(registry, "loop_closure")),
@@ -26,13 +28,17 @@ void LoopClosureStage::run(
   // On a busy machine the scheduler serves the mapper first.
   lowerThisThreadPriority(thread_nice_, "loop closure");
   while (auto item = keyframes_.pop()) {
+    if (!loop_closer_) {
+      loop_closer_ =
+          std::make_unique<odometry::LoopCloser>(loop_config_, odometry_config_, info_.camera);
+    }
     const LoopItem& kf = **item;
     std::vector<odometry::LoopClosure> closures;
     {
       metrics::ScopedTimer t(timer_);
-      closures = loop_closer_.addKeyframe(kf.id, kf.T_W_C_odometry, kf.gray, kf.depth);
+      closures = loop_closer_->addKeyframe(kf.id, kf.T_W_C_odometry, kf.gray, kf.depth);
     }
-    const odometry::LoopClosureStats& stats = loop_closer_.stats();
+    const odometry::LoopClosureStats& stats = loop_closer_->stats();
     {
       std::lock_guard lock(mutex_);
       rejections_counter_.increment(stats.rejected_by_verification + stats.rejected_by_consistency -
@@ -57,11 +63,11 @@ void LoopClosureStage::run(
 
 std::shared_ptr<PoseCorrection> LoopClosureStage::correction() const {
   auto correction = std::make_shared<PoseCorrection>();
-  for (size_t i = 0; i < loop_closer_.size(); ++i)
-    correction->T_W_C_by_keyframe.emplace_back(loop_closer_.keyframeId(i), loop_closer_.pose(i));
-  const size_t newest = loop_closer_.size() - 1;
+  for (size_t i = 0; i < loop_closer_->size(); ++i)
+    correction->T_W_C_by_keyframe.emplace_back(loop_closer_->keyframeId(i), loop_closer_->pose(i));
+  const size_t newest = loop_closer_->size() - 1;
   correction->odometry_to_world =
-      loop_closer_.pose(newest) * loop_closer_.odometryPose(newest).inverse();
+      loop_closer_->pose(newest) * loop_closer_->odometryPose(newest).inverse();
   return correction;
 }
 

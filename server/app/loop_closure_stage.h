@@ -22,7 +22,8 @@ namespace flatland::app {
 
 class LoopClosureStage {
  public:
-  LoopClosureStage(const AppConfig& config, const sensors::PinholeCamera& camera,
+  // `info` must outlive the stage (a live source completes it before its first frame).
+  LoopClosureStage(const AppConfig& config, const sensors::SourceInfo& info,
                    TrajectoryLog& trajectory, WorldCorrection& correction,
                    metrics::Registry& registry);
 
@@ -43,7 +44,10 @@ class LoopClosureStage {
   std::shared_ptr<PoseCorrection> correction() const;
 
   int thread_nice_;
-  odometry::LoopCloser loop_closer_;  // the thread's own
+  odometry::LoopClosureConfig loop_config_;
+  odometry::OdometryConfig odometry_config_;
+  const sensors::SourceInfo& info_;
+  std::unique_ptr<odometry::LoopCloser> loop_closer_;  // the thread's own, from its first keyframe
   BoundedQueue<std::shared_ptr<LoopItem>> keyframes_{8};
   TrajectoryLog& trajectory_;
   WorldCorrection& correction_;

@@ -18,8 +18,16 @@ Pipeline::~Pipeline() { stop(); }
 Status Pipeline::open() {
   // Process-wide: OpenCV's calls on their caller's thread (threads.opencv) or on its pool.
   cv::setNumThreads(config_.threads.opencv == 0 ? -1 : config_.threads.opencv);
-  ASSIGN_OR_RETURN(std::unique_ptr<sensors::FrameSource> source,
-                   sensors::openSource(config_.source, config_.synthetic_noise));
+  const bool visual = config_.odometry.pose_source == "visual";
+  std::unique_ptr<sensors::FrameSource> source;
+  if (config_.source.uri == "robot") {
+    auto robot = std::make_unique<RobotFrameSource>(/*lossless=*/!config_.source.realtime,
+                                                    /*needs_ground_truth=*/!visual, registry_);
+    robot_ = robot.get();
+    source = std::move(robot);
+  } else {
+    ASSIGN_OR_RETURN(source, sensors::openSource(config_.source, config_.synthetic_noise));
+  }
   source_ = std::make_unique<SourceStage>(std::move(source), config_.source, registry_);
   const auto& info = source_->info();
   if (info.kind == "none") {
@@ -27,17 +35,26 @@ Status Pipeline::open() {
     if (!config_.persistence.state_dir.empty()) RETURN_IF_ERROR(openState());
     return okStatus();
   }
-  const bool visual = config_.odometry.pose_source == "visual";
-  if (!visual && !info.has_ground_truth) {
+  if (!visual && !info.has_ground_truth && !info.live) {
     return failedPrecondition("odometry.pose_source is ground_truth but source " + info.kind + ":" +
                               info.path + " has no ground truth");
   }
   mapper_.setStereoSource(info.has_right);
   frontend_ = std::make_unique<FrontendStage>(config_, info, trajectory_, correction_, registry_);
   if (visual && config_.loop_closure.enabled) {
-    loop_closure_ = std::make_unique<LoopClosureStage>(config_, info.camera, trajectory_,
-                                                       correction_, registry_);
+    loop_closure_ =
+        std::make_unique<LoopClosureStage>(config_, info, trajectory_, correction_, registry_);
   }
+  if (info.live) {
+    log::info("source robot: waiting for a robot on /robot (service.robot_token)");
+  } else {
+    logOpened(info);
+  }
+  if (!config_.persistence.state_dir.empty()) RETURN_IF_ERROR(openState());
+  return okStatus();
+}
+
+void Pipeline::logOpened(const sensors::SourceInfo& info) {
   const std::string images =
       info.camera.width > 0
           ? std::to_string(info.camera.width) + "x" + std::to_string(info.camera.height) + " images"
@@ -45,8 +62,6 @@ Status Pipeline::open() {
   log::info("source {}:{} opened: {}, {} frames{}{}", info.kind, info.path, images,
             info.frame_count ? std::to_string(*info.frame_count) : "?", info.has_imu ? ", IMU" : "",
             info.has_ground_truth ? ", ground truth" : "");
-  if (!config_.persistence.state_dir.empty()) RETURN_IF_ERROR(openState());
-  return okStatus();
 }
 
 Status Pipeline::openState() {
@@ -113,6 +128,7 @@ void Pipeline::waitUntilDone() {
 
 void Pipeline::stop() {
   stopping_ = true;
+  if (source_) source_->interrupt();
   frames_.close();
   waitUntilDone();
 }
@@ -164,6 +180,7 @@ nlohmann::json Pipeline::statusJson() const {
                                                         {"persisted_version", 0},
                                                         {"resumed_at_frame", -1}}},
           {"frames_dropped", frames_.dropped()},
+          {"robot_link", robot_ ? robot_->statusJson() : nlohmann::json{{"state", "none"}}},
           {"source_error", source_status.ok() ? "" : source_status.message()}};
 }
 

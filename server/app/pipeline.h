@@ -19,6 +19,7 @@
 #include "app/loop_closure_stage.h"
 #include "app/mapper_stage.h"
 #include "app/persistence_stage.h"
+#include "app/robot_frame_source.h"
 #include "app/source_stage.h"
 #include "app/trajectory_log.h"
 #include "app/world_correction.h"
@@ -69,10 +70,13 @@ class Pipeline {
   Status loadMap(const std::string& path);
   // Writes the current map (after waitUntilDone() or stop()).
   Status saveMap(const std::string& path) const;
+  // With --source robot (after open()): what /robot feeds; else null.
+  service::RobotLink* robotLink() const { return robot_; }
 
  private:
   // Restores the state folder's map; resumes a recorded source after its last keyframe.
   Status openState();
+  void logOpened(const sensors::SourceInfo& info);
   // Keyframe ids of this session start past every anchor of the map (loaded or restored).
   void startKeyframeIdsAfterMap();
 
@@ -82,6 +86,7 @@ class Pipeline {
   WorldCorrection correction_;
   MapperStage mapper_;
   std::unique_ptr<SourceStage> source_;
+  RobotFrameSource* robot_ = nullptr;                        // the source, with --source robot
   std::unique_ptr<FrontendStage> frontend_;                  // none for source none
   std::unique_ptr<LoopClosureStage> loop_closure_;           // with loop closure only
   std::unique_ptr<PersistenceStage> persistence_;            // with a state folder only

@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
             [&streamer, &config](const std::string& format) {
               return exportMap(streamer, config->mapping, format);
             },
+        .robot_link = pipeline.robotLink(),
     };
     service::HttpServer server(app::withTokensFromEnvironment(config->service),
                                metrics::Registry::global(), std::move(backend));

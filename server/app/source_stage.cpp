@@ -43,7 +43,7 @@ void SourceStage::run(BoundedQueue<std::shared_ptr<sensors::Frame>>& frames, boo
       break;
     }
     if (!*got) break;
-    if (realtime) {  // pace at the recorded rate
+    if (realtime && !source_->info().live) {  // pace at the recorded rate
       if (!first_stamp) first_stamp = frame->timestamp_s;
       const auto due =
           wall_start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(

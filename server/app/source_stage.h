@@ -21,8 +21,10 @@ class SourceStage {
   const sensors::SourceInfo& info() const { return source_->info(); }
   // Before run(): the next frame read is `frame_index` (a resumed replay).
   Status skipTo(int64_t frame_index) { return source_->skipTo(frame_index); }
-  // The thread's body. `realtime`: pace at the frames' timestamps and drop the oldest frame
-  // when the queue is full. Closes `frames` when done.
+  // From any thread: ends run() even while it waits for a live source.
+  void interrupt() { source_->interrupt(); }
+  // The thread's body. `realtime`: pace a recording at its timestamps, and drop the oldest
+  // frame when the queue is full. Closes `frames` when done.
   void run(BoundedQueue<std::shared_ptr<sensors::Frame>>& frames, bool realtime, FrameTrace* trace,
            const std::atomic<bool>& stopping);
 

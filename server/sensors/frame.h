@@ -69,6 +69,9 @@ struct SourceInfo {
   std::optional<Pose> T_B_C;                 // camera mount on the robot base
   double nominal_rate_hz = 0;
   std::optional<int64_t> frame_count;
+  // Frames arrive as they happen (a robot): never paced, and info() is complete only once
+  // the first frame is out (the robot declares its sensors when it connects).
+  bool live = false;
 };
 
 }  // namespace flatland::sensors

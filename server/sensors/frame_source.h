@@ -24,6 +24,9 @@ class FrameSource {
   // Before the first next(): makes frame `index` the next one (a resumed replay), by reading
   // and dropping the frames before it unless the source can seek. Errors as next().
   virtual Status skipTo(int64_t index);
+  // From any thread: a next() waiting for a live source's frame returns false now, and every
+  // later one too (recordings never wait).
+  virtual void interrupt() {}
 };
 
 // Opens `config.uri` ("KIND:PATH", or "none": no frames); honours max_frames. `noise` configures

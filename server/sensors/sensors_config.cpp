@@ -7,9 +7,9 @@ namespace flatland::sensors {
 using namespace config;  // NOLINT: the require* checks
 
 Status SourceConfig::validate() const {
-  if (uri != "none" && uri.find(':') == std::string::npos) {
-    return fieldError("uri",
-                      "expected KIND:PATH (e.g. synthetic:two_level) or none, got '" + uri + "'");
+  if (uri != "none" && uri != "robot" && uri.find(':') == std::string::npos) {
+    return fieldError(
+        "uri", "expected KIND:PATH (e.g. synthetic:two_level), robot or none, got '" + uri + "'");
   }
   return firstError({requireNonNegative("max_frames", static_cast<double>(max_frames)),
                      requirePositive("playback_speed", playback_speed),

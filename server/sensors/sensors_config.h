@@ -9,10 +9,13 @@ namespace flatland::sensors {
 
 struct SourceConfig {
   // KIND:PATH, e.g. "synthetic:two_level", "7scenes:../shared/data/rgbd/...", "tum:DIR"; or
-  // "none": no frames, the server serves a stored map.
+  // "robot": the frames a robot pushes over /robot (the server's robot link); "none": no
+  // frames, the server serves a stored map.
   std::string uri = "synthetic:two_level";
   int64_t max_frames = 0;  // 0 = all frames
-  bool realtime = true;    // replay at the recorded rate (false: as fast as possible)
+  // Replay at the recorded rate, dropping frames when behind (false: as fast as possible,
+  // losing none; a robot is then held back instead).
+  bool realtime = true;
   // The recorded rate times this when realtime: 1.5 plays a 10 Hz recording at 15 Hz.
   double playback_speed = 1.0;
   std::string worlds_dir = "config/worlds";

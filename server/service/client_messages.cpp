@@ -26,12 +26,17 @@ v1::Error::Code errorCode(StatusCode code) {
 
 }  // namespace
 
+v1::Error errorOf(const Status& status, uint64_t seq) {
+  v1::Error error;
+  error.set_code(errorCode(status.code()));
+  error.set_message(status.message());
+  error.set_request_seq(seq);
+  return error;
+}
+
 std::shared_ptr<v1::ServerMessage> errorMessage(const Status& status, uint64_t seq) {
   auto message = std::make_shared<v1::ServerMessage>();
-  v1::Error* error = message->mutable_error();
-  error->set_code(errorCode(status.code()));
-  error->set_message(status.message());
-  error->set_request_seq(seq);
+  *message->mutable_error() = errorOf(status, seq);
   return message;
 }
 

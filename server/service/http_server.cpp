@@ -15,6 +15,7 @@
 
 #include "core/log.h"
 #include "core/threads.h"
+#include "service/internal/robot_session.h"
 #include "service/internal/server_state.h"
 #include "service/internal/ws_session.h"
 #include "service/plan_json.h"
@@ -122,7 +123,7 @@ std::string queryParam(const std::string& target, const std::string& name) {
 }
 
 // The token of `?token=T` or of `Authorization: Bearer T`.
-std::string viewToken(const http::request<http::string_body>& request) {
+std::string requestToken(const http::request<http::string_body>& request) {
   const beast::string_view authorization = request[http::field::authorization];
   if (authorization.starts_with("Bearer ")) return std::string(authorization.substr(7));
   return queryParam(std::string(request.target()), "token");
@@ -215,7 +216,7 @@ class Session : public std::enable_shared_from_this<Session> {
       const std::string& view_token = shared_.config.view_token;
       const bool needs_token = path.starts_with("/api/") || path == "/metrics";
       if (beast::websocket::is_upgrade(request)) return upgrade();
-      if (needs_token && !view_token.empty() && !tokensEqual(viewToken(request), view_token)) {
+      if (needs_token && !view_token.empty() && !tokensEqual(requestToken(request), view_token)) {
         response_ = errorResponse(request, http::status::unauthorized,
                                   "a view token is required: ?token=T or Authorization: Bearer T");
       } else if (path == "/api/v1/plan" && request.method() == http::verb::post) {
@@ -328,14 +329,16 @@ class Session : public std::enable_shared_from_this<Session> {
       response_.keep_alive(false);
       write();
     };
-    if (path != "/ws") return refuse(http::status::not_found, "WebSocket endpoint is /ws");
+    if (path == "/robot") return upgradeRobot(std::move(request), refuse);
+    if (path != "/ws")
+      return refuse(http::status::not_found, "WebSocket endpoints are /ws and /robot");
     if (!shared_.backend.streamer)
       return refuse(http::status::service_unavailable, "this server streams no map");
     if (!offersSubprotocol(request[http::field::sec_websocket_protocol], "flatland.v1"))
       return refuse(http::status::bad_request,
                     "WebSocket subprotocol must be flatland.v1 (Sec-WebSocket-Protocol)");
     const ServiceConfig& config = shared_.config;
-    if (!config.view_token.empty() && !tokensEqual(viewToken(request), config.view_token))
+    if (!config.view_token.empty() && !tokensEqual(requestToken(request), config.view_token))
       return refuse(http::status::unauthorized,
                     "a view token is required: ?token=T or Authorization: Bearer T");
     if (!originAllowed(request, config.allowed_origins))
@@ -345,6 +348,38 @@ class Session : public std::enable_shared_from_this<Session> {
     std::visit(
         [&](auto& s) {
           std::make_shared<internal::WsSession>(std::move(s), shared_)->run(std::move(request));
+        },
+        stream_);
+  }
+
+  // /robot: the robot token, the subprotocol, one robot at a time.
+  template <typename Refuse>
+  void upgradeRobot(http::request<http::string_body> request, Refuse& refuse) {
+    if (!shared_.backend.robot_link)
+      return refuse(http::status::not_found,
+                    "this server maps no robot (start it with --source robot)");
+    if (!offersSubprotocol(request[http::field::sec_websocket_protocol], "flatland.robot.v1"))
+      return refuse(http::status::bad_request,
+                    "robot subprotocol must be flatland.robot.v1 (Sec-WebSocket-Protocol)");
+    const std::string& token = shared_.config.robot_token;
+    if (token.empty()) {
+      shared_.robot_refused.increment();
+      return refuse(http::status::forbidden,
+                    "the robot link is closed: set service.robot_token or FLATLAND_ROBOT_TOKEN");
+    }
+    if (!tokensEqual(requestToken(request), token)) {
+      shared_.robot_refused.increment();
+      return refuse(http::status::unauthorized,
+                    "a robot token is required: ?token=T or Authorization: Bearer T");
+    }
+    if (!shared_.claimRobot()) {
+      shared_.robot_refused.increment();
+      return refuse(http::status::conflict, "a robot is already connected; one robot at a time");
+    }
+    lowest().expires_never();
+    std::visit(
+        [&](auto& s) {
+          std::make_shared<internal::RobotSession>(std::move(s), shared_)->run(std::move(request));
         },
         stream_);
   }

@@ -16,6 +16,7 @@
 #include "core/metrics.h"
 #include "core/status.h"
 #include "planning/plan.h"
+#include "service/robot_link.h"
 #include "service/service_config.h"
 #include "streaming/map_streamer.h"
 
@@ -39,6 +40,8 @@ struct Backend {
   // The current map as a file of `format` (flmap, ply, glb) for GET /api/v1/map; runs on a
   // worker thread, never on the network thread.
   std::function<StatusOr<std::string>(const std::string& format)> export_map;
+  // The robot source (--source robot) that /robot feeds; null: /robot answers 404.
+  RobotLink* robot_link = nullptr;
 };
 
 class HttpServer {

@@ -69,6 +69,7 @@ v1::RobotState Hub::robotState() const {
   state.set_stamp_s(std::chrono::duration<double>(Clock::now().time_since_epoch()).count());
   state.set_stopped(lease_.stopped());
   state.set_stop_reason(lease_.stopReason());
+  state.set_robot_link(backend_.robot_link ? backend_.robot_link->state() : v1::ROBOT_LINK_NONE);
   return state;
 }
 

@@ -21,6 +21,25 @@ ServerState::ServerState(ServiceConfig config_in, metrics::Registry& registry_in
       request_timeouts(registry.counter("http_request_timeouts",
                                         "Connections closed with a request begun but unfinished "
                                         "after service.request_timeout_ms")),
+      robot_bytes_in(registry.counter("robot_bytes_received", "Bytes received on the robot link")),
+      robot_bad_messages(registry.counter(
+          "robot_bad_messages", "Robot link messages refused (malformed, bad field, too big)")),
+      robot_timeouts(registry.counter("robot_link_timeouts",
+                                      "Robot links cut off after service.robot_timeout_ms silent")),
+      robot_refused(registry.counter("robot_links_refused",
+                                     "Robot connections refused (token, a robot already there)")),
       hub(config, backend, registry) {}
+
+bool ServerState::claimRobot() {
+  std::lock_guard lock(robot_mutex_);
+  if (robot_connected_) return false;
+  robot_connected_ = true;
+  return true;
+}
+
+void ServerState::releaseRobot() {
+  std::lock_guard lock(robot_mutex_);
+  robot_connected_ = false;
+}
 
 }  // namespace flatland::service::internal

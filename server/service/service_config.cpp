@@ -21,7 +21,9 @@ Status ServiceConfig::validate() const {
        requireInRange("socket_send_buffer_bytes", socket_send_buffer_bytes, 0, 1 << 28),
        requirePositive("deadman_timeout_ms", deadman_timeout_ms),
        requirePositive("lease_timeout_ms", lease_timeout_ms),
-       requirePositive("plan_rate_limit_per_s", plan_rate_limit_per_s)});
+       requirePositive("plan_rate_limit_per_s", plan_rate_limit_per_s),
+       requireInRange("max_robot_message_bytes", max_robot_message_bytes, 1024, 1 << 30),
+       requirePositive("robot_timeout_ms", robot_timeout_ms)});
 }
 
 }  // namespace flatland::service

@@ -16,6 +16,9 @@ struct ServiceConfig {
   // = viewing needs no token. Control always needs a token: empty disables teleop.
   std::string view_token;
   std::string control_token;
+  // The robot's own process connects to /robot with this token (or FLATLAND_ROBOT_TOKEN);
+  // empty: /robot is closed.
+  std::string robot_token;
   std::vector<std::string> allowed_origins;  // empty: same host only
   // PEM files: with both set every connection speaks TLS (https://, wss://), none plain.
   std::string tls_cert_file;  // the certificate chain, the server's own first
@@ -32,6 +35,8 @@ struct ServiceConfig {
   int deadman_timeout_ms = 500;  // JFR 2009 section 7: stop without commands
   int lease_timeout_ms = 2000;   // control lease expires without heartbeat
   double plan_rate_limit_per_s = 10;
+  int max_robot_message_bytes = 16 << 20;  // a SensorFrame with its images
+  int robot_timeout_ms = 1000;             // a robot silent for longer is cut off
 
   template <typename F>
   void fields(F& f) {
@@ -40,6 +45,7 @@ struct ServiceConfig {
     f("static_dir", static_dir);
     f("view_token", view_token);
     f("control_token", control_token);
+    f("robot_token", robot_token);
     f("allowed_origins", allowed_origins);
     f("tls_cert_file", tls_cert_file);
     f("tls_key_file", tls_key_file);
@@ -52,6 +58,8 @@ struct ServiceConfig {
     f("deadman_timeout_ms", deadman_timeout_ms);
     f("lease_timeout_ms", lease_timeout_ms);
     f("plan_rate_limit_per_s", plan_rate_limit_per_s);
+    f("max_robot_message_bytes", max_robot_message_bytes);
+    f("robot_timeout_ms", robot_timeout_ms);
   }
   Status validate() const;
 };

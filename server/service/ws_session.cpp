@@ -3,7 +3,9 @@
 #include <cmath>
 
 #include "core/log.h"
+#include "protocol/header.h"
 #include "service/internal/client_messages.h"
+#include "service/internal/ws_accept.h"
 #include "service/plan_proto.h"
 
 namespace flatland::service::internal {
@@ -16,12 +18,6 @@ namespace {
 
 constexpr auto kTick = std::chrono::milliseconds(50);
 constexpr size_t kMaxDeltaBytes = 256 << 10;
-
-int64_t unixMicros() {
-  return std::chrono::duration_cast<std::chrono::microseconds>(
-             std::chrono::system_clock::now().time_since_epoch())
-      .count();
-}
 
 }  // namespace
 
@@ -49,19 +45,11 @@ void WsSession::shutdown() {
   state_.ws_clients.set(state_.ws_clients.value() - 1);
 }
 
-void WsSession::run(beast::http::request<beast::http::string_body> request) {
-  auto shared_request =
-      std::make_shared<beast::http::request<beast::http::string_body>>(std::move(request));
+void WsSession::run(UpgradeRequest request) {
   withWs([&](auto& ws) {
-    ws.set_option(websocket::stream_base::timeout::suggested(beast::role_type::server));
-    ws.set_option(websocket::stream_base::decorator([](websocket::response_type& response) {
-      response.set(beast::http::field::server, "flatland");
-      response.set(beast::http::field::sec_websocket_protocol, "flatland.v1");
-    }));
-    ws.read_message_max(static_cast<size_t>(state_.config.max_message_bytes));
-    ws.binary(true);
-    ws.async_accept(*shared_request, [self = shared_from_this(), shared_request](
-                                         beast::error_code ec) { self->onAccept(ec); });
+    acceptWebSocket(ws, std::move(request), "flatland.v1",
+                    static_cast<size_t>(state_.config.max_message_bytes),
+                    [self = shared_from_this()](beast::error_code ec) { self->onAccept(ec); });
   });
 }
 
@@ -308,8 +296,7 @@ void WsSession::send(const v1::ServerMessage& message) {
     return;
   }
   v1::ServerMessage stamped = message;
-  stamped.mutable_header()->set_seq(++seq_);
-  stamped.mutable_header()->set_sent_unix_us(unixMicros());
+  protocol::stampHeader(*stamped.mutable_header(), ++seq_);
   auto bytes = std::make_shared<std::string>();
   stamped.SerializeToString(bytes.get());
   if (deferrable && stream_) stream_->onExtraSent(bytes->size(), Clock::now());

@@ -13,10 +13,14 @@
 #include <thread>
 
 #include "evaluation/bench_report.h"
+#include "run_binary.h"
 #include "test_data.h"
 
 namespace flatland::app {
 namespace {
+
+using testing::ProcessResult;
+using testing::runBinary;
 
 StatusOr<ServerOptions> parse(std::vector<const char*> args) {
   args.insert(args.begin(), "flatland-server");
@@ -52,28 +56,6 @@ TEST(CommandLineTest, RejectsBadFlagsAndValues) {
   EXPECT_FALSE(parse({"--max-frames", "-3"}).ok());
   EXPECT_FALSE(parse({"--set", "novalue"}).ok());
   EXPECT_FALSE(parse({"--config"}).ok());
-}
-
-struct ProcessResult {
-  int exit_code;
-  std::string output;
-};
-
-// Runs bin/`binary` with `args` (in folder `cwd` when given), stdout and stderr together.
-ProcessResult runBinary(const std::string& binary, const std::string& args,
-                        const std::string& cwd = {}) {
-  const std::string command = (cwd.empty() ? "" : "cd " + cwd + " && ") +
-                              std::string(FLATLAND_BINARY_DIR) + "/bin/" + binary + " " + args +
-                              " 2>&1";
-  ProcessResult run{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  if (!pipe) return run;
-  std::array<char, 4096> buffer{};
-  while (size_t n = fread(buffer.data(), 1, buffer.size(), pipe))
-    run.output.append(buffer.data(), n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
 }
 
 ProcessResult runServer(const std::string& args) { return runBinary("flatland-server", args); }

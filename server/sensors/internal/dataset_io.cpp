@@ -9,6 +9,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "sensors/internal/mat_images.h"
+
 namespace flatland::sensors::internal {
 namespace {
 
@@ -29,33 +31,17 @@ StatusOr<cv::Mat> readMat(const std::string& path, int flags) {
 
 StatusOr<GrayImage> readGray(const std::string& path) {
   ASSIGN_OR_RETURN(cv::Mat mat, readMat(path, cv::IMREAD_GRAYSCALE));
-  GrayImage image(mat.cols, mat.rows);
-  cv::Mat wrapped(mat.rows, mat.cols, CV_8UC1, image.data());
-  mat.copyTo(wrapped);  // same size and type: copies into our buffer
-  return image;
+  return grayFromMat(mat);
 }
 
 StatusOr<ColorImage> readColor(const std::string& path) {
   ASSIGN_OR_RETURN(cv::Mat mat, readMat(path, cv::IMREAD_COLOR));
-  ColorImage image(mat.cols, mat.rows);
-  cv::cvtColor(mat, cv::Mat(mat.rows, mat.cols, CV_8UC3, image.data()), cv::COLOR_BGR2RGB);
-  return image;
+  return colorFromBgr(mat);
 }
 
 StatusOr<DepthImage> readDepth16(const std::string& path, double units_per_metre) {
   ASSIGN_OR_RETURN(cv::Mat mat, readMat(path, cv::IMREAD_ANYDEPTH));
-  if (mat.type() != CV_16UC1) {
-    return invalidArgument(path + ": depth image must be 16-bit single channel");
-  }
-  DepthImage depth(mat.cols, mat.rows);
-  const float nan = std::numeric_limits<float>::quiet_NaN();
-  for (int y = 0; y < mat.rows; ++y) {
-    const uint16_t* row = mat.ptr<uint16_t>(y);
-    for (int x = 0; x < mat.cols; ++x) {
-      depth.at(x, y) = row[x] == 0 ? nan : static_cast<float>(row[x] / units_per_metre);
-    }
-  }
-  return depth;
+  return depthFromMat(mat, units_per_metre, path);
 }
 
 StatusOr<Image<float>> readPfm(const std::string& path) {
@@ -94,13 +80,6 @@ StatusOr<Image<float>> readPfm(const std::string& path) {
     }
   }
   return image;
-}
-
-GrayImage toGray(const ColorImage& color) {
-  GrayImage gray(color.width(), color.height());
-  cv::cvtColor(cv::Mat(color.height(), color.width(), CV_8UC3, const_cast<Rgb8*>(color.data())),
-               cv::Mat(gray.height(), gray.width(), CV_8UC1, gray.data()), cv::COLOR_RGB2GRAY);
-  return gray;
 }
 
 std::string joinPath(const std::string& dir, const std::string& name) {

@@ -11,6 +11,7 @@
 #include "core/status.h"
 #include "core/text_file.h"
 #include "sensors/camera.h"
+#include "sensors/image_codec.h"
 
 namespace flatland::sensors::internal {
 
@@ -21,8 +22,6 @@ StatusOr<ColorImage> readColor(const std::string& path);
 StatusOr<DepthImage> readDepth16(const std::string& path, double units_per_metre);
 // A PFM image (single channel) as floats; infinities become NaN.
 StatusOr<Image<float>> readPfm(const std::string& path);
-// GrayImage from a colour image (ITU-R BT.601 weights, as OpenCV's cvtColor).
-GrayImage toGray(const ColorImage& color);
 
 // "DIR/name" with a single separator.
 std::string joinPath(const std::string& dir, const std::string& name);

@@ -8,6 +8,9 @@
 
 namespace flatland::service::internal {
 
+// The Error a status stands for, answering request `seq`.
+v1::Error errorOf(const Status& status, uint64_t seq);
+
 // An Error message with the status's code and message, answering request `seq`.
 std::shared_ptr<v1::ServerMessage> errorMessage(const Status& status, uint64_t seq);
 

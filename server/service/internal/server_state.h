@@ -26,7 +26,8 @@ namespace flatland::service::internal {
 using PlainStream = boost::beast::tcp_stream;
 using TlsStream = boost::beast::ssl_stream<boost::beast::tcp_stream>;
 
-struct ServerState {
+class ServerState {
+ public:
   ServerState(ServiceConfig config, metrics::Registry& registry, Backend backend);
 
   ServiceConfig config;
@@ -41,12 +42,24 @@ struct ServerState {
   metrics::Gauge& ws_clients;
   metrics::Counter& tls_handshake_failures;
   metrics::Counter& request_timeouts;
+  metrics::Counter& robot_bytes_in;
+  metrics::Counter& robot_bad_messages;
+  metrics::Counter& robot_timeouts;
+  metrics::Counter& robot_refused;
   Hub hub;
   // With service.tls_cert_file: every connection speaks TLS (HTTPS, WSS). Set by start().
   std::optional<boost::asio::ssl::context> tls;
   boost::asio::thread_pool workers{1};  // slow jobs (map exports) off the network thread
   std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
   std::atomic<uint64_t> next_session_id{1};
+
+  // One robot at a time on /robot: false when one is connected already.
+  bool claimRobot();
+  void releaseRobot();
+
+ private:
+  std::mutex robot_mutex_;
+  bool robot_connected_ = false;
 };
 
 }  // namespace flatland::service::internal

@@ -23,6 +23,7 @@
 #include <variant>
 
 #include "service/internal/server_state.h"
+#include "service/internal/ws_accept.h"
 #include "streaming/map_streamer.h"
 
 namespace flatland::service::internal {
@@ -35,7 +36,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   ~WsSession();
 
   // Completes the upgrade `request` (already checked: path, subprotocol, token, origin).
-  void run(boost::beast::http::request<boost::beast::http::string_body> request);
+  void run(UpgradeRequest request);
   // Queues `message` from any thread.
   void post(std::shared_ptr<const v1::ServerMessage> message);
   uint64_t id() const { return id_; }
