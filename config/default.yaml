@@ -154,6 +154,7 @@ planning:                         # JFR 2009 sections 6 and 7
   rls_forgetting: 0.98            # recursive least squares of a_p d + b_p (section 6.4)
   default_aggressiveness: 0.5     # section 7
   line_following_weight: 5.0      # joystick-direction penalty per metre off the line (section 7)
+  carrot_lookahead_m: 1.0         # the robot link's carrot: plan waypoints this far ahead of the robot
 
 streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
   position_quantisation_m: 0.01   # vertex lattice of the geometry chunks

@@ -38,6 +38,7 @@ flatland_module(mapping
           mapping/map_journal.cpp mapping/internal/stored_cell.cpp
   DEPS flatland::core PRIVATE_DEPS flatland::proto Boost::headers nlohmann_json::nlohmann_json)
 flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_profile.cpp
+  planning/plan_follower.cpp
   planning/terrain.cpp planning/execution_cost.cpp planning/astar_planner.cpp
   planning/ompl_planner.cpp planning/stairs_planner.cpp planning/transition_graph.cpp
   planning/multi_region_planner.cpp

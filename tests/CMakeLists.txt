@@ -88,8 +88,9 @@ flatland_test(bad_input_test integration SOURCES app/bad_input_test.cpp
   DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER
   ASAN "*")
 flatland_test(robot_link_test integration SOURCES app/robot_link_test.cpp
-  DEPS flatland::client flatland::mapping flatland::sensors Boost::headers nlohmann_json::nlohmann_json
-  Threads::Threads NEEDS_SERVER ASAN "*.BadFrames*:*.ASilentRobot*" TSAN "*.BadFrames*")
+  DEPS flatland::app flatland::client Boost::headers nlohmann_json::nlohmann_json
+  Threads::Threads NEEDS_SERVER ASAN "*.BadFrames*:*.ASilentRobot*"
+  TSAN "*.BadFrames*:*.TheLeaseHolder*")
 if(TARGET robot_link_test)
   add_dependencies(robot_link_test flatland-robot)
 endif()
@@ -113,6 +114,7 @@ set(mapped_worlds ${PROJECT_BINARY_DIR}/mapped_worlds)
 add_test(NAME planning_mapped_worlds_reset COMMAND ${CMAKE_COMMAND} -E rm -rf ${mapped_worlds})
 set_tests_properties(planning_mapped_worlds_reset PROPERTIES FIXTURES_SETUP mapped_worlds)
 flatland_test(planning_test unit SOURCES planning/terrain_test.cpp planning/astar_planner_test.cpp
+  planning/plan_follower_test.cpp
   planning/multi_region_planner_test.cpp
   DEPS flatland::app
   ASAN "RobotProfileTest.*:TerrainTest.*:RlsCostModelTest.*"

@@ -181,6 +181,8 @@ int main(int argc, char** argv) {
               return exportMap(streamer, config->mapping, format);
             },
         .robot_link = pipeline.robotLink(),
+        .robot_profile = &*robot,
+        .carrot_lookahead_m = config->planning.carrot_lookahead_m,
     };
     service::HttpServer server(app::withTokensFromEnvironment(config->service),
                                metrics::Registry::global(), std::move(backend));

@@ -25,7 +25,8 @@ Status PlanningConfig::validate() const {
        requireNonNegative("planning_time_weight", planning_time_weight),
        requireInRange("rls_forgetting", rls_forgetting, 0.5, 1),
        requireInRange("default_aggressiveness", default_aggressiveness, 0, 1),
-       requireNonNegative("line_following_weight", line_following_weight)});
+       requireNonNegative("line_following_weight", line_following_weight),
+       requirePositive("carrot_lookahead_m", carrot_lookahead_m)});
 }
 
 }  // namespace flatland::planning

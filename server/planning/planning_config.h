@@ -31,6 +31,8 @@ struct PlanningConfig {
   double rls_forgetting = 0.98;         // cost model a_p d + b_p, section 6.4
   double default_aggressiveness = 0.5;  // section 7
   double line_following_weight = 5.0;   // section 7: joystick direction penalty
+  // The robot link's carrot: the active plan's waypoints this far ahead of the robot.
+  double carrot_lookahead_m = 1.0;
 
   template <typename F>
   void fields(F& f) {
@@ -51,6 +53,7 @@ struct PlanningConfig {
     f("rls_forgetting", rls_forgetting);
     f("default_aggressiveness", default_aggressiveness);
     f("line_following_weight", line_following_weight);
+    f("carrot_lookahead_m", carrot_lookahead_m);
   }
   Status validate() const;
 };

@@ -16,6 +16,7 @@
 #include "core/metrics.h"
 #include "core/status.h"
 #include "planning/plan.h"
+#include "planning/robot_profile.h"
 #include "service/robot_link.h"
 #include "service/service_config.h"
 #include "streaming/map_streamer.h"
@@ -42,6 +43,10 @@ struct Backend {
   std::function<StatusOr<std::string>(const std::string& format)> export_map;
   // The robot source (--source robot) that /robot feeds; null: /robot answers 404.
   RobotLink* robot_link = nullptr;
+  // The robot the link's motion commands drive (gait speeds), and how far ahead along the
+  // active plan its carrot reaches. Without a profile the robot is only told to stop.
+  const planning::RobotProfile* robot_profile = nullptr;
+  double carrot_lookahead_m = 1.0;
 };
 
 class HttpServer {

@@ -70,6 +70,7 @@ v1::RobotState Hub::robotState() const {
   state.set_stopped(lease_.stopped());
   state.set_stop_reason(lease_.stopReason());
   state.set_robot_link(backend_.robot_link ? backend_.robot_link->state() : v1::ROBOT_LINK_NONE);
+  if (feedback_) *state.mutable_feedback() = *feedback_;
   return state;
 }
 
@@ -105,6 +106,8 @@ Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) 
     {
       std::lock_guard lock(mutex_);
       lease_.stop(id, "operator stop");
+      follower_.reset();
+      held_stop_ = v1::STOP_REASON_OPERATOR;
       stopped = robotStateMessage();
     }
     broadcast(stopped);
@@ -128,11 +131,13 @@ void Hub::submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t 
     }
     teleop_plan_in_flight_ = true;
   }
-  auto done = [this, id, seq](StatusOr<planning::Plan> plan) {
-    deliver(id, seq, std::move(plan));
+  auto done = [this, id, seq, aggressiveness = request.aggressiveness,
+               tolerance_m = request.goal_tolerance_m](StatusOr<planning::Plan> plan) {
+    const uint64_t plan_id = deliver(id, seq, plan);
     std::optional<TeleopJob> next;
     {
       std::lock_guard lock(mutex_);
+      if (plan_id != 0) execute(id, plan_id, *plan, aggressiveness, tolerance_m);
       teleop_plan_in_flight_ = false;
       next.swap(teleop_waiting_);
     }
@@ -148,18 +153,20 @@ void Hub::submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t 
 }
 
 // A plan goes to every viewer; a failure only to the client that asked.
-void Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
+uint64_t Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
   if (plan.ok()) {
     auto message = std::make_shared<v1::ServerMessage>();
     *message->mutable_plan() = planToProto(*plan);
     message->mutable_plan()->set_request_seq(seq);
+    uint64_t plan_id = 0;
     {
       std::lock_guard lock(mutex_);
-      message->mutable_plan()->set_plan_id(++plans_sent_);
+      plan_id = ++plans_sent_;
     }
+    message->mutable_plan()->set_plan_id(plan_id);
     plans_broadcast_.increment();
     broadcast(message, id);
-    return;
+    return plan_id;
   }
   std::shared_ptr<WsSession> session;
   {
@@ -167,6 +174,97 @@ void Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
     if (const auto it = sessions_.find(id); it != sessions_.end()) session = it->second.lock();
   }
   if (session) session->post(planFailureMessage(plan.status(), seq));
+  return 0;
+}
+
+void Hub::execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,
+                  double aggressiveness, double goal_tolerance_m) {
+  // Only the lease holder drives, and not once it stopped or lost the lease.
+  if (!backend_.robot_profile || lease_.holder() != session || lease_.stopped()) return;
+  if (plan.segments.empty() || plan.segments.front().waypoints.empty()) return;
+  follower_.emplace(plan, *backend_.robot_profile, aggressiveness, backend_.carrot_lookahead_m,
+                    goal_tolerance_m);
+  executed_plan_id_ = plan_id;
+}
+
+v1::MotionCommand Hub::stopCommand(v1::StopReason reason) {
+  follower_.reset();
+  held_stop_ = reason;
+  v1::MotionCommand command;
+  command.set_plan_id(executed_plan_id_);
+  command.set_stop(true);
+  command.set_stop_reason(reason);
+  return command;
+}
+
+v1::MotionCommand Hub::motionCommand(Clock::time_point now) {
+  std::shared_ptr<const v1::ServerMessage> stopped;
+  v1::MotionCommand command;
+  {
+    std::lock_guard lock(mutex_);
+    // The deadman holds on the robot's own tick, with or without viewers ticking.
+    if (lease_.expire(now)) {
+      deadman_stops_.increment();
+      stopped = robotStateMessage();
+    }
+    if (lease_.stopped()) {
+      using Cause = TeleopLease::StopCause;
+      switch (lease_.stopCause()) {
+        case Cause::kOperator:
+          command = stopCommand(v1::STOP_REASON_OPERATOR);
+          break;
+        case Cause::kDeadman:
+          command = stopCommand(v1::STOP_REASON_DEADMAN);
+          break;
+        case Cause::kDisconnected:
+          command = stopCommand(v1::STOP_REASON_LEASE_LOST);
+          break;
+        case Cause::kNoController:
+          command = stopCommand(v1::STOP_REASON_NO_PLAN);
+          break;
+      }
+    } else if (!follower_) {
+      command = stopCommand(held_stop_);
+    } else if (const auto robot = backend_.robot ? backend_.robot() : std::nullopt; !robot) {
+      command = stopCommand(v1::STOP_REASON_TRACKING_LOST);
+    } else {
+      const planning::FollowStep step = follower_->step(*robot);
+      if (step.reached) {
+        command = stopCommand(v1::STOP_REASON_GOAL_REACHED);
+      } else {
+        command.set_plan_id(executed_plan_id_);
+        command.set_gait(static_cast<v1::Gait>(step.gait));
+        command.set_speed_limit_m_s(step.speed_limit_m_s);
+        command.set_stop_reason(v1::STOP_REASON_NONE);
+        for (const planning::RobotState& w : step.carrot) {
+          v1::Waypoint* waypoint = command.add_carrot();
+          waypoint->set_x(w.position_W.x());
+          waypoint->set_y(w.position_W.y());
+          waypoint->set_z(w.position_W.z());
+          waypoint->set_theta(w.theta_rad);
+        }
+      }
+    }
+  }
+  if (stopped) broadcast(stopped);
+  return command;
+}
+
+void Hub::robotFeedback(const v1::RobotFeedback& feedback) {
+  std::lock_guard lock(mutex_);
+  feedback_ = feedback;
+  if (feedback.state() == v1::RobotFeedback::STATE_BLOCKED ||
+      feedback.state() == v1::RobotFeedback::STATE_ESTOPPED) {
+    follower_.reset();
+    held_stop_ = v1::STOP_REASON_PLAN_BLOCKED;
+  }
+}
+
+void Hub::robotLinkDown() {
+  std::lock_guard lock(mutex_);
+  follower_.reset();
+  held_stop_ = v1::STOP_REASON_NO_PLAN;
+  feedback_.reset();
 }
 
 Status Hub::plan(uint64_t id, const v1::PlanRequest& request, uint64_t seq) {

@@ -131,7 +131,10 @@ void RobotSession::handle(const v1::RobotMessage& message, size_t bytes) {
                                "robot's sensors first");
       break;
     case v1::RobotMessage::kFeedback:
-      if (declared_) link.feedback(message.feedback());
+      if (declared_) {
+        link.feedback(message.feedback());
+        state_.hub.robotFeedback(message.feedback());
+      }
       break;
     case v1::RobotMessage::BODY_NOT_SET:
       status = invalidArgument("RobotMessage has no body this server knows");
@@ -191,11 +194,8 @@ void RobotSession::tick() {
 }
 
 void RobotSession::sendCommand() {
-  // Until plans are executed on the link, the robot is told to stand still.
   v1::RobotServerMessage message;
-  v1::MotionCommand* command = message.mutable_command();
-  command->set_stop(true);
-  command->set_stop_reason(v1::STOP_REASON_NO_PLAN);
+  *message.mutable_command() = state_.hub.motionCommand(Clock::now());
   send(std::move(message));
 }
 
@@ -212,7 +212,10 @@ void RobotSession::shutdown(const std::string& reason) {
   open_ = false;
   timer_.cancel();
   room_timer_.cancel();
-  if (declared_) state_.backend.robot_link->disconnect(reason);
+  if (declared_) {
+    state_.backend.robot_link->disconnect(reason);
+    state_.hub.robotLinkDown();
+  }
   log::info("robot link: offline ({})", reason);
   state_.releaseRobot();
 }

@@ -38,6 +38,7 @@ void TeleopLease::stop(uint64_t client, const std::string& reason) {
   if (holder_ != client) return;
   stopped_ = true;
   stop_reason_ = reason;
+  stop_cause_ = StopCause::kOperator;
 }
 
 void TeleopLease::disconnect(uint64_t client) {
@@ -46,6 +47,7 @@ void TeleopLease::disconnect(uint64_t client) {
   if (!stopped_) {
     stopped_ = true;
     stop_reason_ = "controller disconnected";
+    stop_cause_ = StopCause::kDisconnected;
   }
 }
 
@@ -57,6 +59,7 @@ bool TeleopLease::expire(Clock::time_point now) {
     stopped_ = true;
     stop_reason_ =
         "deadman: no teleop command for " + std::to_string(deadman_timeout_.count()) + " ms";
+    stop_cause_ = StopCause::kDeadman;
     stopped_now = true;
   }
   if (silent > lease_timeout_) holder_.reset();

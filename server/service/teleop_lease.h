@@ -19,6 +19,8 @@ bool tokensEqual(const std::string& a, const std::string& b);
 class TeleopLease {
  public:
   using Clock = std::chrono::steady_clock;
+  // Why the robot is stopped.
+  enum class StopCause { kNoController, kOperator, kDeadman, kDisconnected };
 
   // An empty `control_token` disables teleoperation.
   TeleopLease(std::string control_token, std::chrono::milliseconds deadman_timeout,
@@ -28,7 +30,7 @@ class TeleopLease {
   // wrong token) or FailedPrecondition (another client holds the lease); on success the
   // client holds the lease and the robot is no longer stopped.
   Status command(uint64_t client, const std::string& token, Clock::time_point now);
-  // The holder stops the robot itself.
+  // The holder stops the robot itself (an operator stop).
   void stop(uint64_t client, const std::string& reason);
   // The client went away: it loses the lease, and the robot stops if it was driving.
   void disconnect(uint64_t client);
@@ -38,6 +40,7 @@ class TeleopLease {
   std::optional<uint64_t> holder() const { return holder_; }
   bool stopped() const { return stopped_; }
   const std::string& stopReason() const { return stop_reason_; }
+  StopCause stopCause() const { return stop_cause_; }
 
  private:
   std::string token_;
@@ -46,6 +49,7 @@ class TeleopLease {
   Clock::time_point last_command_;
   bool stopped_ = true;
   std::string stop_reason_ = "no controller";
+  StopCause stop_cause_ = StopCause::kNoController;
 };
 
 }  // namespace flatland::service

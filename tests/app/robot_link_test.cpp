@@ -13,8 +13,11 @@
 #include <sstream>
 #include <thread>
 
+#include "app/internal/sensor_messages.h"
+#include "flatland/client/client.h"
 #include "mapping/map_file.h"
 #include "run_binary.h"
+#include "sensors/frame_source.h"
 #include "sensors/image_codec.h"
 #include "server_process.h"
 #include "test_data.h"
@@ -281,6 +284,97 @@ TEST(RobotLinkTest, ASilentRobotIsCutOffShownOfflineAndComesBackOnTheSameSensors
       waitForStatus(server, [](const nlohmann::json& s) { return s["frames_processed"] == 2; });
   EXPECT_EQ(back["frames_processed"], 2);
   EXPECT_EQ(back["robot_link"]["connects"], 2);
+}
+
+// Polls `link` (sending feedback, so it is not silent) until a command satisfies `wanted`, or
+// 20 s pass; the last command.
+template <typename Wanted>
+std::optional<v1::MotionCommand> waitForCommand(client::RobotLink& link, Wanted wanted) {
+  v1::RobotFeedback idle;
+  idle.set_state(v1::RobotFeedback::STATE_IDLE);
+  const auto deadline = Clock::now() + std::chrono::seconds(20);
+  while (Clock::now() < deadline) {
+    EXPECT_TRUE(link.sendFeedback(idle).ok());
+    EXPECT_TRUE(link.poll(std::chrono::milliseconds(50)).ok());
+    if (link.command() && wanted(*link.command())) break;
+  }
+  return link.command();
+}
+
+TEST(RobotLinkTest, TheLeaseHoldersPlanDrivesTheRobotUntilAStopOrTheDeadman) {
+  testing::ServerProcess server(
+      "flat", 0,
+      robotServerArgs(
+          {"--set", "service.control_token=driver", "--set",
+           "planning.robot_profile=" + testing::sourcePath("config/robots/rhex.yaml")}));
+  ASSERT_GT(server.port(), 0);
+  // A robot on the flat world: it pushes 40 frames, so the map has ground under it.
+  sensors::SourceConfig world;
+  world.uri = "synthetic:flat";
+  world.worlds_dir = testing::sourcePath("config/worlds");
+  world.max_frames = 40;
+  auto source = sensors::openSource(world, sensors::SyntheticNoiseConfig{});
+  ASSERT_TRUE(source.ok()) << source.status().message();
+  sensors::Frame frame;
+  ASSERT_TRUE(*(*source)->next(frame));
+  auto sensors = app::internal::sensorInfoOf((*source)->info(), frame, "flat-robot");
+  ASSERT_TRUE(sensors.ok()) << sensors.status().message();
+  ASSERT_TRUE(sensors->has_t_b_c());
+  auto robot = client::RobotLink::connect(robotOptions(server), *sensors);
+  ASSERT_TRUE(robot.ok()) << robot.status().message();
+  client::RobotLink& link = **robot;
+  const app::internal::FrameEncoding png{.jpeg = false, .jpeg_quality = 90};
+  int frames = 0;
+  do {
+    ASSERT_TRUE(link.push(app::internal::sensorFrameOf(frame, (*source)->info(), png)).ok());
+    ++frames;
+  } while (*(*source)->next(frame));
+  waitForStatus(server, [&](const nlohmann::json& s) { return s["frames_processed"] == frames; });
+  EXPECT_EQ(link.command()->stop_reason(), v1::STOP_REASON_NO_PLAN);
+
+  client::ConnectOptions viewer;
+  viewer.url = server.wsUrl();
+  auto driver = client::Client::connect(viewer);
+  ASSERT_TRUE(driver.ok()) << driver.status().message();
+  v1::TeleopCommand forward;
+  forward.set_control_token("driver");
+  forward.set_aggressiveness(1.0);
+  forward.set_direction_rad(0);
+  forward.set_speed(1.0);
+  auto plan = (*driver)->teleop(forward, std::chrono::seconds(30));
+  ASSERT_TRUE(plan.ok() && plan->has_value()) << plan.status().message();
+  ASSERT_FALSE((*plan)->segments().empty());
+  const auto moving = waitForCommand(link, [](const v1::MotionCommand& c) { return !c.stop(); });
+  ASSERT_TRUE(moving && !moving->stop()) << "the robot was never told to move";
+  EXPECT_EQ(moving->plan_id(), (*plan)->plan_id());
+  EXPECT_EQ(moving->stop_reason(), v1::STOP_REASON_NONE);
+  EXPECT_NE(moving->gait(), v1::GAIT_UNSPECIFIED);
+  EXPECT_GT(moving->speed_limit_m_s(), 0);
+  ASSERT_GT(moving->carrot_size(), 0);
+  // The carrot is the plan's own waypoints.
+  const v1::Waypoint& last = moving->carrot(moving->carrot_size() - 1);
+  bool on_plan = false;
+  for (const auto& segment : (*plan)->segments())
+    for (const auto& w : segment.waypoints())
+      on_plan |= std::abs(w.x() - last.x()) < 1e-9 && std::abs(w.y() - last.y()) < 1e-9;
+  EXPECT_TRUE(on_plan);
+
+  // The operator stops: the robot is told to stop at once, with the reason.
+  v1::TeleopCommand stop;
+  stop.set_control_token("driver");
+  stop.set_stop(true);
+  ASSERT_TRUE((*driver)->sendTeleop(stop).ok());
+  auto stopped = waitForCommand(link, [](const v1::MotionCommand& c) { return c.stop(); });
+  ASSERT_TRUE(stopped && stopped->stop());
+  EXPECT_EQ(stopped->stop_reason(), v1::STOP_REASON_OPERATOR);
+
+  // Driving again, then silence: the deadman stops the robot.
+  plan = (*driver)->teleop(forward, std::chrono::seconds(30));
+  ASSERT_TRUE(plan.ok() && plan->has_value()) << plan.status().message();
+  ASSERT_TRUE(waitForCommand(link, [](const v1::MotionCommand& c) { return !c.stop(); }));
+  stopped = waitForCommand(link, [](const v1::MotionCommand& c) { return c.stop(); });
+  ASSERT_TRUE(stopped && stopped->stop());
+  EXPECT_EQ(stopped->stop_reason(), v1::STOP_REASON_DEADMAN);
 }
 
 }  // namespace

@@ -1,5 +1,8 @@
 // The hub of a server's WebSocket sessions: broadcasts, the teleop lease, the deadman, plan
-// requests under a rate limit and teleop plans coalesced to the newest.
+// requests under a rate limit, teleop plans coalesced to the newest, and the robot link's
+// executor: the lease holder's latest plan, followed from the robot's pose into motion
+// commands, until a stop (operator, deadman, lost lease, lost tracking, goal reached, the
+// robot blocked).
 #pragma once
 
 #include <chrono>
@@ -10,6 +13,7 @@
 
 #include "core/metrics.h"
 #include "flatland/v1/flatland.pb.h"
+#include "planning/plan_follower.h"
 #include "service/http_server.h"
 #include "service/teleop_lease.h"
 
@@ -38,6 +42,13 @@ class Hub {
 
   v1::RobotState robotState() const;
 
+  // The robot link's command now (called at 10 Hz while a robot is connected).
+  v1::MotionCommand motionCommand(std::chrono::steady_clock::time_point now);
+  // The robot's report; blocked or e-stopped drops the active plan.
+  void robotFeedback(const v1::RobotFeedback& feedback);
+  // The robot link went down: its plan is dropped, so a robot that comes back stands still.
+  void robotLinkDown();
+
  private:
   struct TeleopJob {
     uint64_t session;
@@ -45,7 +56,13 @@ class Hub {
     uint64_t seq;
   };
   void submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t seq);
-  void deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan);
+  // Sends the plan (its id, 0 for a failure).
+  uint64_t deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan);
+  // The lease holder's plan becomes the one the robot follows (with mutex_ held).
+  void execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,
+               double aggressiveness, double goal_tolerance_m);
+  // A stop command for `reason`, dropping the active plan (with mutex_ held).
+  v1::MotionCommand stopCommand(v1::StopReason reason);
   std::shared_ptr<const v1::ServerMessage> robotStateMessage() const;  // with mutex_ held
 
   Backend& backend_;
@@ -62,6 +79,11 @@ class Hub {
   metrics::Counter& teleop_refused_;
   metrics::Counter& deadman_stops_;
   metrics::Counter& plans_broadcast_;
+  // The executor's state.
+  std::optional<planning::PlanFollower> follower_;
+  uint64_t executed_plan_id_ = 0;
+  v1::StopReason held_stop_ = v1::STOP_REASON_NO_PLAN;  // why there is no plan to follow
+  std::optional<v1::RobotFeedback> feedback_;
 };
 
 }  // namespace flatland::service::internal

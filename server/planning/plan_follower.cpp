@@ -1,0 +1,59 @@
+#include "planning/plan_follower.h"
+
+#include <algorithm>
+#include <limits>
+
+#include "core/check.h"
+
+namespace flatland::planning {
+
+PlanFollower::PlanFollower(const Plan& plan, const RobotProfile& robot, double aggressiveness,
+                           double lookahead_m, double goal_tolerance_m)
+    : robot_(robot),
+      speed_scale_(0.5 + 0.5 * std::clamp(aggressiveness, 0.0, 1.0)),
+      lookahead_m_(lookahead_m),
+      goal_tolerance_m_(goal_tolerance_m) {
+  for (const PlanSegment& segment : plan.segments) {
+    for (const RobotState& w : segment.waypoints) {
+      const double along = path_.empty() ? 0
+                                         : path_.back().along_m +
+                                               (w.position_W - path_.back().pose.position_W).norm();
+      path_.push_back({w, segment.gait, along});
+    }
+  }
+  FLATLAND_CHECK(!path_.empty(), "a plan to follow has a waypoint");
+}
+
+FollowStep PlanFollower::step(const RobotState& robot) {
+  // The nearest path point from where the robot has come to, searched as far ahead as the
+  // lookahead plus the robot's distance from that point (so a path that comes back near
+  // itself later is not jumped to).
+  const double window_m =
+      lookahead_m_ + (path_[progress_].pose.position_W - robot.position_W).norm();
+  double best = std::numeric_limits<double>::infinity();
+  size_t nearest = progress_;
+  for (size_t i = progress_; i < path_.size(); ++i) {
+    if (path_[i].along_m - path_[progress_].along_m > window_m) break;
+    const double d = (path_[i].pose.position_W - robot.position_W).norm();
+    if (d < best) {
+      best = d;
+      nearest = i;
+    }
+  }
+  progress_ = nearest;
+  FollowStep step;
+  const PathPoint& here = path_[progress_];
+  step.gait = here.gait;
+  const GaitProfile* gait = robot_.find(here.gait);
+  step.speed_limit_m_s = gait ? gait->speed_m_s * speed_scale_ : 0;
+  step.reached = (path_.back().pose.position_W - robot.position_W).norm() <= goal_tolerance_m_ &&
+                 path_.back().along_m - here.along_m <= goal_tolerance_m_;
+  for (size_t i = progress_ + 1; i < path_.size(); ++i) {
+    step.carrot.push_back(path_[i].pose);
+    if (path_[i].along_m - here.along_m >= lookahead_m_) break;
+  }
+  if (step.carrot.empty()) step.carrot.push_back(path_.back().pose);
+  return step;
+}
+
+}  // namespace flatland::planning

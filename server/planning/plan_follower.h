@@ -1,0 +1,44 @@
+// Follows a plan from the robot's pose, as the robot link's executor does on every command
+// tick (docs/design.md, "The robot link"): the carrot is the plan's waypoints within the
+// lookahead past the nearest one ahead of the robot, the gait that of the segment it is on,
+// the speed limit that gait's speed scaled by the aggressiveness (half of it at 0, all of it
+// at 1). Progress along the plan only moves forward, so a path that passes near itself is
+// followed in order.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "planning/plan.h"
+#include "planning/robot_profile.h"
+
+namespace flatland::planning {
+
+struct FollowStep {
+  Gait gait = Gait::kSlowWalk;
+  std::vector<RobotState> carrot;  // in W, nearest first
+  double speed_limit_m_s = 0;
+  bool reached = false;  // within the goal tolerance of the plan's end
+};
+
+class PlanFollower {
+ public:
+  // `plan` must have a waypoint; gaits the robot does not have get speed 0.
+  PlanFollower(const Plan& plan, const RobotProfile& robot, double aggressiveness,
+               double lookahead_m, double goal_tolerance_m);
+
+  FollowStep step(const RobotState& robot);
+
+ private:
+  struct PathPoint {
+    RobotState pose;
+    Gait gait;
+    double along_m;  // path length from the start
+  };
+  std::vector<PathPoint> path_;
+  const RobotProfile& robot_;
+  double speed_scale_, lookahead_m_, goal_tolerance_m_;
+  size_t progress_ = 0;  // the path point the robot has come to
+};
+
+}  // namespace flatland::planning

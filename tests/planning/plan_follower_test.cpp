@@ -1,0 +1,63 @@
+#include "planning/plan_follower.h"
+
+#include <gtest/gtest.h>
+
+#include "test_data.h"
+
+namespace flatland::planning {
+namespace {
+
+RobotProfile rhex() {
+  return *loadRobotProfile(flatland::testing::sourcePath("config/robots/rhex.yaml"));
+}
+
+RobotState at(double x, double y = 0) { return {Eigen::Vector3d(x, y, 0), 0}; }
+
+// 0..2 m fast walk, then 2..3 m stair climb, waypoints every 0.25 m.
+Plan straightPlan() {
+  Plan plan;
+  PlanSegment walk;
+  walk.gait = Gait::kFastWalk;
+  walk.terrain = Label::kGround;
+  for (int i = 0; i <= 8; ++i) walk.waypoints.push_back(at(0.25 * i));
+  PlanSegment climb;
+  climb.gait = Gait::kStairClimb;
+  climb.terrain = Label::kStairs;
+  for (int i = 8; i <= 12; ++i) climb.waypoints.push_back(at(0.25 * i));
+  plan.segments = {walk, climb};
+  plan.reached_goal = true;
+  return plan;
+}
+
+TEST(PlanFollowerTest, TheCarrotLeadsByTheLookaheadInTheGaitOfTheSegment) {
+  const RobotProfile robot = rhex();
+  PlanFollower follower(straightPlan(), robot, /*aggressiveness=*/1.0, /*lookahead_m=*/1.0,
+                        /*goal_tolerance_m=*/0.15);
+  FollowStep step = follower.step(at(0.1, 0.05));
+  EXPECT_EQ(step.gait, Gait::kFastWalk);
+  EXPECT_DOUBLE_EQ(step.speed_limit_m_s, 0.5);  // the gait's speed at aggressiveness 1
+  ASSERT_FALSE(step.carrot.empty());
+  EXPECT_NEAR(step.carrot.front().position_W.x(), 0.25, 1e-9);
+  EXPECT_NEAR(step.carrot.back().position_W.x(), 1.0, 1e-9);  // 1 m past the nearest point
+  EXPECT_FALSE(step.reached);
+
+  step = follower.step(at(2.4));
+  EXPECT_EQ(step.gait, Gait::kStairClimb);
+  EXPECT_DOUBLE_EQ(step.speed_limit_m_s, 0.15);
+  EXPECT_NEAR(step.carrot.back().position_W.x(), 3.0, 1e-9);
+  EXPECT_FALSE(step.reached);
+  EXPECT_TRUE(follower.step(at(2.95)).reached);
+}
+
+TEST(PlanFollowerTest, ProgressOnlyMovesForwardAndAggressivenessScalesTheSpeed) {
+  const RobotProfile robot = rhex();
+  PlanFollower follower(straightPlan(), robot, /*aggressiveness=*/0.0, 1.0, 0.15);
+  EXPECT_DOUBLE_EQ(follower.step(at(1.5)).speed_limit_m_s, 0.25);  // half the gait's speed
+  // Back near the start: the follower does not lead it back over the path it has done.
+  const FollowStep step = follower.step(at(0.2));
+  ASSERT_FALSE(step.carrot.empty());
+  EXPECT_GT(step.carrot.front().position_W.x(), 1.5);
+}
+
+}  // namespace
+}  // namespace flatland::planning
