@@ -4,10 +4,12 @@
 // Checks: no console errors; the canvas shows the label colours and the HUD polygons > 0;
 // dragging the joystick sends teleop commands (the server counts them) and a path appears;
 // the aggressiveness slider changes the plan; the page reconnects and resumes after the
-// server restarts. Screenshots go to --out.
+// server restarts; on a --source robot server the panel says the robot is offline, online
+// while flatland-robot pushes frames, and offline again when that robot is killed.
+// Screenshots go to --out.
 import { spawn } from "node:child_process";
 import { mkdirSync } from "node:fs";
-import { join } from "node:path";
+import { dirname, join } from "node:path";
 import { chromium } from "playwright-core";
 
 const args = Object.fromEntries(
@@ -23,7 +25,7 @@ function fail(message) {
   throw new Error(message);
 }
 
-function startServer(port) {
+function startServer(port, source = ["--source", "synthetic:two_level"]) {
   const server = spawn(args.server, [
     "--config", join(root, "config/default.yaml"),
     "--set", `service.port=${port}`,
@@ -31,7 +33,7 @@ function startServer(port) {
     "--set", `planning.robot_profile=${join(root, "config/robots/rhex.yaml")}`,
     "--set", `service.static_dir=${join(root, "web/dist")}`,
     "--set", "service.control_token=e2e",
-    "--source", "synthetic:two_level",
+    ...source,
   ], { stdio: ["ignore", "ignore", "pipe"] });
   return new Promise((resolve, reject) => {
     let log = "";
@@ -195,6 +197,23 @@ try {
   await waitFor("polygons after reconnecting", async () => (await hudNumber(page, "hud-polygons")) > 0);
   await page.screenshot({ path: join(out, "ui-reconnected.png") });
   console.log("reconnected and streaming again");
+
+  // A robot's server: offline until a robot pushes, online while it does, offline once killed.
+  await stopServer(server);
+  ({ server } = await startServer(port, ["--source", "robot", "--set", "service.robot_token=e2e-robot"]));
+  const robotState = () => page.textContent("#robot-state");
+  await waitFor("robot offline before any robot", async () => (await robotState()) === "robot offline", 20000);
+  const robot = spawn(join(dirname(args.server), "flatland-robot"), [
+    "--url", `ws://127.0.0.1:${port}/robot`, "--token", "e2e-robot", "--realtime",
+    "--source", `synthetic:${join(root, "config/worlds/flat.yaml")}`,
+  ], { stdio: ["ignore", "ignore", "inherit"] });
+  await waitFor("robot online", async () => (await robotState()).startsWith("robot: online"), 20000);
+  await waitFor("the robot's frames mapped", async () => (await hudNumber(page, "hud-polygons")) > 0);
+  await page.screenshot({ path: join(out, "ui-robot.png") });
+  const killed = Date.now();
+  robot.kill("SIGKILL");
+  await waitFor("robot offline after the kill", async () => (await robotState()) === "robot offline", 10000);
+  console.log(`robot link: online while pushing; "robot offline" ${Date.now() - killed} ms after the kill`);
 } catch (error) {
   console.error(`e2e: ${error.message}`);
   exitCode = 1;

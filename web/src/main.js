@@ -8,7 +8,7 @@ import { Hud } from "./hud.js";
 import { MapState } from "./map_state.js";
 import { DriveInput } from "./controls.js";
 import { MapView } from "./scene.js";
-import { GAIT_COLORS, GAIT_NAMES, LABEL_COLORS, LABEL_NAMES } from "./protocol.js";
+import { GAIT_COLORS, GAIT_NAMES, LABEL_COLORS, LABEL_NAMES, RobotLinkState, robotText } from "./protocol.js";
 
 const $ = (id) => document.getElementById(id);
 const COMMAND_PERIOD_MS = 200; // well inside the server's 500 ms deadman
@@ -57,9 +57,9 @@ const connection = new Connection(wsUrl, {
       });
     } else if (kind === "robotState") {
       if (value.tWB) view.setRobot(value.tWB);
-      const stopped = value.stopped ? ` · stopped: ${value.stopReason}` : "";
-      $("robot-state").textContent = `robot: ${value.tracking}${stopped}`;
-      $("robot-state").className = value.stopped ? "stopped" : "";
+      $("robot-state").textContent = robotText(value);
+      const offline = value.robotLink === RobotLinkState.ROBOT_LINK_OFFLINE;
+      $("robot-state").className = offline ? "offline" : value.stopped ? "stopped" : "";
     } else if (kind === "plan") {
       if (value.segments.length > 0) {
         state.lastPlan = value;

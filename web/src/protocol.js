@@ -6,9 +6,11 @@ import {
   ServerMessageSchema,
   Gait,
   Label,
+  RobotFeedback_State as FeedbackState,
+  RobotLinkState,
 } from "./gen/flatland/v1/flatland_pb.js";
 
-export { Gait, Label };
+export { Gait, Label, RobotLinkState };
 export const SUBPROTOCOL = "flatland.v1";
 
 // The paper's colours (JFR 2009): ground green, level yellow, vertical red, stairs purple,
@@ -43,6 +45,30 @@ export const GAIT_COLORS = {
   [Gait.STAIR_CLIMB]: 0xff40c0,
   [Gait.OBSTACLE_CLIMB]: 0xff8000,
 };
+
+const FEEDBACK_NAMES = {
+  [FeedbackState.IDLE]: "idle",
+  [FeedbackState.EXECUTING]: "executing",
+  [FeedbackState.REACHED]: "reached",
+  [FeedbackState.BLOCKED]: "blocked",
+  [FeedbackState.ESTOPPED]: "e-stopped",
+};
+
+// One line on the robot for the panel: its link (a recording has none), what it reports
+// doing, its tracking, and why it is stopped.
+export function robotText(state) {
+  const parts = [];
+  if (state.robotLink === RobotLinkState.ROBOT_LINK_OFFLINE) return "robot offline";
+  if (state.robotLink === RobotLinkState.ROBOT_LINK_ONLINE) {
+    const doing = state.feedback ? FEEDBACK_NAMES[state.feedback.state] : undefined;
+    parts.push(doing ? `online, ${doing}` : "online");
+  } else {
+    parts.push("recording");
+  }
+  parts.push(`tracking ${state.tracking}`);
+  if (state.stopped) parts.push(`stopped: ${state.stopReason}`);
+  return `robot: ${parts.join(" · ")}`;
+}
 
 export function labelColor(label) {
   return LABEL_COLORS[label] ?? LABEL_COLORS[Label.UNKNOWN];

@@ -1,7 +1,7 @@
 import { describe, expect, it } from "vitest";
 import { create, fromBinary, toBinary } from "@bufbuild/protobuf";
 import { ClientMessageSchema, ServerMessageSchema } from "../src/gen/flatland/v1/flatland_pb.js";
-import { chunkCells, decodeServerMessage, Envelope } from "../src/protocol.js";
+import { chunkCells, decodeServerMessage, Envelope, RobotLinkState, robotText } from "../src/protocol.js";
 
 describe("Envelope", () => {
   it("numbers messages and stamps their send time", () => {
@@ -42,5 +42,15 @@ describe("chunkCells", () => {
   it("refuses a block edge outside [1, 4]", () => {
     expect(() => chunkCells({ blockCells: 9, cellMask: new Uint8Array(92), block: { x: 0, y: 0, z: 0 } })).toThrow(/block_cells 9/);
     expect(() => chunkCells({ blockCells: 4, cellMask: new Uint8Array(2), block: { x: 0, y: 0, z: 0 } })).toThrow(/2 bytes/);
+  });
+});
+
+describe("robotText", () => {
+  it("says whether the robot is offline, what it does and why it is stopped", () => {
+    expect(robotText({ robotLink: RobotLinkState.ROBOT_LINK_OFFLINE, tracking: "ok" })).toBe("robot offline");
+    expect(robotText({ robotLink: RobotLinkState.ROBOT_LINK_NONE, tracking: "ok", stopped: true, stopReason: "no controller" }))
+      .toBe("robot: recording · tracking ok · stopped: no controller");
+    expect(robotText({ robotLink: RobotLinkState.ROBOT_LINK_ONLINE, tracking: "ok", feedback: { state: 2 } }))
+      .toBe("robot: online, executing · tracking ok");
   });
 });
