@@ -60,12 +60,12 @@ configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/versio
 flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/flatland_home.cpp app/frame_trace.cpp app/frontend_stage.cpp app/loop_closure_stage.cpp
   app/internal/sensor_messages.cpp app/mapper_stage.cpp app/persistence_stage.cpp app/pipeline.cpp
-  app/robot_frame_source.cpp
+  app/robot_frame_source.cpp app/sim_body.cpp app/sim_robot.cpp
   app/source_stage.cpp
   app/trajectory_log.cpp app/world_correction.cpp app/planner_service.cpp
   app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
-  DEPS flatland::service flatland::odometry flatland::stereo Boost::program_options
+  DEPS flatland::service flatland::odometry flatland::stereo flatland::client Boost::program_options
   PRIVATE_DEPS flatland::opencv)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 

@@ -18,7 +18,8 @@ po::options_description describeOptions(ServerOptions& o) {
       "override one config value, e.g. --set mapping.cell_size_m=0.05 (repeatable)");
   add("source", po::value<std::string>()->value_name("KIND:PATH"),
       "frame source: synthetic:NAME, 7scenes:DIR, tum:DIR, kitti:DIR, euroc:DIR, "
-      "middlebury:DIR, pcd:DIR, robot (the frames a robot pushes to /robot), or none (serve a "
+      "middlebury:DIR, pcd:DIR, robot (the frames a robot pushes to /robot), sim:WORLD (a "
+      "simulated robot in a synthetic world, driven over /robot), or none (serve a "
       "--load-map or --state-dir map alone)");
   add("max-frames", po::value<int64_t>()->value_name("N"), "stop after N frames");
   add("headless", po::bool_switch(&o.headless),

@@ -20,7 +20,7 @@ Status Pipeline::open() {
   cv::setNumThreads(config_.threads.opencv == 0 ? -1 : config_.threads.opencv);
   const bool visual = config_.odometry.pose_source == "visual";
   std::unique_ptr<sensors::FrameSource> source;
-  if (config_.source.uri == "robot") {
+  if (config_.source.uri == "robot" || config_.source.uri.starts_with("sim:")) {
     auto robot = std::make_unique<RobotFrameSource>(/*lossless=*/!config_.source.realtime,
                                                     /*needs_ground_truth=*/!visual, registry_);
     robot_ = robot.get();
@@ -46,7 +46,7 @@ Status Pipeline::open() {
         std::make_unique<LoopClosureStage>(config_, info, trajectory_, correction_, registry_);
   }
   if (info.live) {
-    log::info("source robot: waiting for a robot on /robot (service.robot_token)");
+    log::info("source {}: waiting for a robot on /robot", config_.source.uri);
   } else {
     logOpened(info);
   }

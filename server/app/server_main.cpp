@@ -5,14 +5,18 @@
 
 #include <csignal>
 #include <cstdio>
+#include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <random>
+#include <sstream>
 
 #include "app/app_config.h"
 #include "app/command_line.h"
 #include "app/flatland_home.h"
 #include "app/pipeline.h"
 #include "app/planner_service.h"
+#include "app/sim_robot.h"
 #include "app/version.h"
 #include "core/allocator.h"
 #include "core/config.h"
@@ -65,6 +69,14 @@ flatland::Status checkOutputPaths(const flatland::app::ServerOptions& options) {
       return flatland::invalidArgument(std::string(flag) + " " + **path + ": " + status.message());
   }
   return flatland::okStatus();
+}
+
+// A robot token for this process's simulated robot, when none is configured.
+std::string randomToken() {
+  std::random_device device;
+  std::ostringstream out;
+  for (int i = 0; i < 4; ++i) out << std::hex << std::setw(8) << std::setfill('0') << device();
+  return out.str();
 }
 
 }  // namespace
@@ -166,9 +178,26 @@ int main(int argc, char** argv) {
         .loop_closure = {},  // the pipeline logs and counts them
     });
     planner.start();
+    std::unique_ptr<app::SimRobot> sim;  // with --source sim:WORLD
+    if (config->source.uri.starts_with("sim:")) {
+      auto opened =
+          app::SimRobot::open(sensors::worldFile(config->source, config->source.uri.substr(4)),
+                              config->synthetic_noise, *robot);
+      if (!opened.ok()) {
+        log::error("{}", opened.status().message());
+        planner.stop();
+        return kExitUsage;
+      }
+      sim = std::move(*opened);
+    }
     service::Backend backend{
         .server_version = app::kVersion,
-        .status = [&pipeline] { return pipeline.statusJson(); },
+        .status =
+            [&pipeline, &sim] {
+              nlohmann::json status = pipeline.statusJson();
+              if (sim) status["sim_robot"] = sim->statusJson();
+              return status;
+            },
         .plan =
             [&planner](const planning::PlanRequest& request, service::Backend::PlanDone done) {
               return planner.submit(request, std::move(done));
@@ -184,8 +213,9 @@ int main(int argc, char** argv) {
         .robot_profile = &*robot,
         .carrot_lookahead_m = config->planning.carrot_lookahead_m,
     };
-    service::HttpServer server(app::withTokensFromEnvironment(config->service),
-                               metrics::Registry::global(), std::move(backend));
+    service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);
+    if (sim && service_config.robot_token.empty()) service_config.robot_token = randomToken();
+    service::HttpServer server(service_config, metrics::Registry::global(), std::move(backend));
     if (Status status = server.start(); !status.ok()) {
       log::error("{}", status.message());
       return kExitRuntime;
@@ -194,9 +224,18 @@ int main(int argc, char** argv) {
               config->service.tls_cert_file.empty() ? "http" : "https",
               config->service.bind_address, server.port());
     pipeline.start(config->source.realtime);
+    if (sim) {
+      const bool tls = !service_config.tls_cert_file.empty();
+      const std::string host =
+          service_config.bind_address == "0.0.0.0" ? "127.0.0.1" : service_config.bind_address;
+      sim->start(std::string(tls ? "wss://" : "ws://") + host + ":" +
+                     std::to_string(server.port()) + "/robot",
+                 service_config.robot_token, tls ? service_config.tls_cert_file : "");
+    }
     int received = 0;
     sigwait(&signals, &received);
     log::info("signal {} received, shutting down", received);
+    if (sim) sim->stop();
     pipeline.stop();
     planner.stop();
     server.stop();

@@ -50,6 +50,7 @@ Status GaitProfile::validate() const {
                                  {"ground", "level", "vertical", "stairs", "unknown", "ramp"}));
   }
   return firstError({requireNonNegative("speed_m_s", speed_m_s),
+                     requirePositive("turn_rate_rad_s", turn_rate_rad_s),
                      requireNonNegative("cost_per_m", cost_per_m),
                      requireNonNegative("turn_cost_per_rad", turn_cost_per_rad)});
 }

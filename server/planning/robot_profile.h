@@ -25,7 +25,8 @@ std::string_view gaitName(Gait gait);
 struct GaitProfile {
   std::string name;  // fast_walk | slow_walk | turn_in_place | stair_climb | obstacle_climb
   double speed_m_s = 0;
-  double cost_per_m = 1;  // the gait constant of the execution cost (section 6.3)
+  double turn_rate_rad_s = 1.0;  // how fast it turns (a simulated robot's kinematics)
+  double cost_per_m = 1;         // the gait constant of the execution cost (section 6.3)
   double turn_cost_per_rad = 0;
   std::vector<std::string> labels;  // terrain labels it may be used on
 
@@ -33,6 +34,7 @@ struct GaitProfile {
   void fields(F& f) {
     f("name", name);
     f("speed_m_s", speed_m_s);
+    f("turn_rate_rad_s", turn_rate_rad_s);
     f("cost_per_m", cost_per_m);
     f("turn_cost_per_rad", turn_cost_per_rad);
     f("labels", labels);

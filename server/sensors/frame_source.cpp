@@ -17,6 +17,12 @@ Status FrameSource::skipTo(int64_t index) {
   return okStatus();
 }
 
+std::string worldFile(const SourceConfig& config, const std::string& name_or_path) {
+  if (name_or_path.find('/') != std::string::npos || name_or_path.ends_with(".yaml"))
+    return name_or_path;
+  return (std::filesystem::path(config.worlds_dir) / (name_or_path + ".yaml")).string();
+}
+
 StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
                                                   const SyntheticNoiseConfig& noise) {
   if (config.uri == "none") return std::unique_ptr<FrameSource>(new internal::NoSource());
@@ -33,12 +39,7 @@ StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
       "unknown source kind '" + kind +
       "' (expected synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd, or none)");
   if (kind == "synthetic") {
-    // NAME (looked up in worlds_dir) or a path to a world file.
-    const std::string file =
-        path.find('/') != std::string::npos || path.ends_with(".yaml")
-            ? path
-            : (std::filesystem::path(config.worlds_dir) / (path + ".yaml")).string();
-    auto synthetic = SyntheticSource::open(file, noise, max);
+    auto synthetic = SyntheticSource::open(worldFile(config, path), noise, max);
     if (!synthetic.ok()) return synthetic.status();
     source = SourcePtr(std::move(synthetic).value());
   } else if (kind == "7scenes") {

@@ -29,6 +29,9 @@ class FrameSource {
   virtual void interrupt() {}
 };
 
+// A synthetic world: NAME (config.worlds_dir/NAME.yaml) or a path to a world file.
+std::string worldFile(const SourceConfig& config, const std::string& name_or_path);
+
 // Opens `config.uri` ("KIND:PATH", or "none": no frames); honours max_frames. `noise` configures
 // synthetic worlds.
 StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,

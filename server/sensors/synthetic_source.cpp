@@ -73,7 +73,32 @@ StatusOr<bool> SyntheticSource::next(Frame& frame) {
   const int64_t k = next_index_++;
   const double rate = info_.nominal_rate_hz;
   const double t = k / rate;
-  const Pose T_W_C = trajectory_.T_W_B(t) * *info_.T_B_C;
+  FastRandom rng = renderAt(trajectory_.T_W_B(t), t, k, frame);
+
+  // IMU samples on the IMU clock in (t_prev, t]; the first frame gets none.
+  frame.imu.clear();
+  if (k > 0) {
+    const double dt = 1.0 / noise_.imu_rate_hz;
+    const double t_prev = (k - 1) / rate;
+    for (int64_t j = static_cast<int64_t>(std::floor(t_prev / dt)) + 1; j * dt <= t + 1e-12; ++j) {
+      ImuSample s = trajectory_.idealImu(j * dt);
+      for (int a = 0; a < 3; ++a) {
+        s.gyro_rad_s[a] += gyro_bias_[a] + noise_.gyro_noise_rad_s * rng.normal();
+        s.accel_m_s2[a] += accel_bias_[a] + noise_.accel_noise_m_s2 * rng.normal();
+      }
+      frame.imu.push_back(s);
+    }
+  }
+  return true;
+}
+
+void SyntheticSource::render(const Pose& T_W_B, double t, int64_t index, Frame& frame) {
+  renderAt(T_W_B, t, index, frame);
+  frame.imu.clear();
+}
+
+FastRandom SyntheticSource::renderAt(const Pose& T_W_B, double t, int64_t k, Frame& frame) {
+  const Pose T_W_C = T_W_B * *info_.T_B_C;
   const PinholeCamera& camera = info_.camera;
   const double baseline = *info_.baseline_m;
 
@@ -119,22 +144,7 @@ StatusOr<bool> SyntheticSource::next(Frame& frame) {
     const bool hole = noise_.hole_fraction > 0 && rng.uniform() < noise_.hole_fraction;
     depth[i] = (hole || !(z > 0) || z > noise_.max_depth_m) ? nan : static_cast<float>(z);
   }
-
-  // IMU samples on the IMU clock in (t_prev, t]; the first frame gets none.
-  frame.imu.clear();
-  if (k > 0) {
-    const double dt = 1.0 / noise_.imu_rate_hz;
-    const double t_prev = (k - 1) / rate;
-    for (int64_t j = static_cast<int64_t>(std::floor(t_prev / dt)) + 1; j * dt <= t + 1e-12; ++j) {
-      ImuSample s = trajectory_.idealImu(j * dt);
-      for (int a = 0; a < 3; ++a) {
-        s.gyro_rad_s[a] += gyro_bias_[a] + noise_.gyro_noise_rad_s * rng.normal();
-        s.accel_m_s2[a] += accel_bias_[a] + noise_.accel_noise_m_s2 * rng.normal();
-      }
-      frame.imu.push_back(s);
-    }
-  }
-  return true;
+  return rng;
 }
 
 }  // namespace flatland::sensors

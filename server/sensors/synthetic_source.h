@@ -8,6 +8,7 @@
 #include <random>
 
 #include "sensors/frame_source.h"
+#include "sensors/internal/fast_random.h"
 #include "sensors/renderer.h"
 #include "sensors/synthetic_world.h"
 #include "sensors/trajectory.h"
@@ -31,12 +32,18 @@ class SyntheticSource : public FrameSource {
     return okStatus();
   }
 
+  // Frame `index` at time `t` seen from the robot base at T_W_B instead of the trajectory's
+  // pose, with the configured noise and no IMU samples (a simulated robot's camera).
+  void render(const Pose& T_W_B, double t, int64_t index, Frame& frame);
+
   const SyntheticWorld& world() const { return *world_; }
   const Trajectory& trajectory() const { return trajectory_; }
 
  private:
   SyntheticSource(std::unique_ptr<SyntheticWorld> world, const SyntheticNoiseConfig& noise,
                   int64_t frame_count);
+  // The images, depth and ground truth of frame `k`; the noise generator, to draw the IMU's.
+  internal::FastRandom renderAt(const Pose& T_W_B, double t, int64_t k, Frame& frame);
 
   std::unique_ptr<SyntheticWorld> world_;  // heap: the renderer keeps a reference
   SyntheticNoiseConfig noise_;

@@ -20,6 +20,7 @@
 #include "sensors/frame_source.h"
 #include "sensors/image_codec.h"
 #include "server_process.h"
+#include "teleop_commands.h"
 #include "test_data.h"
 
 namespace flatland {
@@ -336,11 +337,7 @@ TEST(RobotLinkTest, TheLeaseHoldersPlanDrivesTheRobotUntilAStopOrTheDeadman) {
   viewer.url = server.wsUrl();
   auto driver = client::Client::connect(viewer);
   ASSERT_TRUE(driver.ok()) << driver.status().message();
-  v1::TeleopCommand forward;
-  forward.set_control_token("driver");
-  forward.set_aggressiveness(1.0);
-  forward.set_direction_rad(0);
-  forward.set_speed(1.0);
+  const v1::TeleopCommand forward = testing::joystick("driver", 0, 1.0);
   auto plan = (*driver)->teleop(forward, std::chrono::seconds(30));
   ASSERT_TRUE(plan.ok() && plan->has_value()) << plan.status().message();
   ASSERT_FALSE((*plan)->segments().empty());

@@ -1,0 +1,125 @@
+#include "app/sim_body.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace flatland::app {
+namespace {
+
+constexpr double kCarrotReachM = 0.25;  // a carrot point this near is passed: aim at the next
+constexpr double kTurnFirstRad = 0.6;   // a heading error over this: turn in place first
+constexpr double kClearanceM = 0.01;    // over the surface it stands on
+
+double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+// Where the vertical line at (x, y) enters `box` from above and leaves it below, if it does.
+std::optional<std::pair<double, double>> verticalHit(const sensors::WorldBox& box, double x,
+                                                     double y) {
+  // The line p(t) = (x, y, 0) + t (0, 0, 1) in the box's frame: slabs along each axis.
+  const Eigen::Vector3d origin = box.R_W_B.transpose() * (Eigen::Vector3d(x, y, 0) - box.center_W);
+  const Eigen::Vector3d direction = box.R_W_B.transpose() * Eigen::Vector3d::UnitZ();
+  double t_low = -std::numeric_limits<double>::infinity();
+  double t_high = std::numeric_limits<double>::infinity();
+  for (int a = 0; a < 3; ++a) {
+    const double h = box.half_extent_m[a];
+    if (std::abs(direction[a]) < 1e-12) {
+      if (std::abs(origin[a]) > h) return std::nullopt;
+      continue;
+    }
+    double t0 = (-h - origin[a]) / direction[a], t1 = (h - origin[a]) / direction[a];
+    if (t0 > t1) std::swap(t0, t1);
+    t_low = std::max(t_low, t0);
+    t_high = std::min(t_high, t1);
+    if (t_low > t_high) return std::nullopt;
+  }
+  return std::make_pair(t_high, t_low);  // top z, bottom z (t is z along the line)
+}
+
+}  // namespace
+
+SimBody::SimBody(const sensors::SyntheticWorld& world, const planning::RobotProfile& robot,
+                 const Pose& start_T_W_B)
+    : world_(world), robot_(robot) {
+  const Eigen::Vector3d t = start_T_W_B.translation();
+  const Eigen::Vector3d forward = start_T_W_B.rotation() * Eigen::Vector3d::UnitX();
+  state_.theta_rad = std::atan2(forward.y(), forward.x());
+  state_.position_W = {t.x(), t.y(),
+                       surfaceBelow(t.x(), t.y(), t.z() + robot.max_step_m).value_or(t.z())};
+}
+
+Pose SimBody::T_W_B() const {
+  return Pose(Eigen::Quaterniond(Eigen::AngleAxisd(state_.theta_rad, Eigen::Vector3d::UnitZ())),
+              state_.position_W);
+}
+
+std::optional<double> SimBody::surfaceBelow(double x, double y, double z_max) const {
+  std::optional<double> best;
+  for (const sensors::WorldBox& box : world_.boxes()) {
+    const auto hit = verticalHit(box, x, y);
+    if (!hit || hit->first > z_max) continue;
+    if (!best || hit->first > *best) best = hit->first;
+  }
+  return best;
+}
+
+bool SimBody::occupied(double x, double y, double z_low, double z_high) const {
+  for (const sensors::WorldBox& box : world_.boxes()) {
+    const auto hit = verticalHit(box, x, y);
+    if (hit && hit->first > z_low && hit->second < z_high) return true;
+  }
+  return false;
+}
+
+bool SimBody::blocked(double x, double y, double theta, double z, double rise_m) const {
+  const double c = std::cos(theta), s = std::sin(theta);
+  const double half_l = robot_.length_m / 2, half_w = robot_.width_m / 2;
+  for (double u : {-half_l, 0.0, half_l}) {
+    for (double v : {-half_w, 0.0, half_w}) {
+      const double px = x + c * u - s * v, py = y + s * u + c * v;
+      // Above what the legs can step onto, up to the body's height, must be free.
+      if (occupied(px, py, z + rise_m + kClearanceM, z + robot_.height_m)) return true;
+    }
+  }
+  return false;
+}
+
+bool SimBody::step(const SimCommand& command, double dt_s) {
+  if (command.stop || command.carrot_W.empty() || dt_s <= 0) return true;
+  const planning::GaitProfile* gait = robot_.find(command.gait);
+  if (!gait) return true;
+  Eigen::Vector3d target = command.carrot_W.back();
+  for (const Eigen::Vector3d& p : command.carrot_W) {
+    if ((p.head<2>() - state_.position_W.head<2>()).norm() > kCarrotReachM) {
+      target = p;
+      break;
+    }
+  }
+  const Eigen::Vector2d to_target = target.head<2>() - state_.position_W.head<2>();
+  const double error = wrapAngle(std::atan2(to_target.y(), to_target.x()) - state_.theta_rad);
+  const double max_turn = gait->turn_rate_rad_s * dt_s;
+  const double theta = wrapAngle(state_.theta_rad + std::clamp(error, -max_turn, max_turn));
+  double distance = 0;
+  if (std::abs(error) <= kTurnFirstRad) {
+    distance = std::min({command.speed_limit_m_s, gait->speed_m_s}) * dt_s;
+    distance = std::min(distance, to_target.norm());
+  }
+  const double rise_m =
+      command.gait == planning::Gait::kStairClimb ? robot_.max_stair_rise_m : robot_.max_step_m;
+  const double x = state_.position_W.x() + distance * std::cos(theta);
+  const double y = state_.position_W.y() + distance * std::sin(theta);
+  const std::optional<double> z = surfaceBelow(x, y, state_.position_W.z() + rise_m);
+  // No surface, a drop deeper than a step, or something in the way.
+  if (!z || *z < state_.position_W.z() - rise_m || blocked(x, y, theta, *z, rise_m)) {
+    if (!was_blocked_) ++collisions_;
+    was_blocked_ = true;
+    return false;
+  }
+  was_blocked_ = false;
+  state_.position_W = {x, y, *z};
+  state_.theta_rad = theta;
+  return true;
+}
+
+}  // namespace flatland::app

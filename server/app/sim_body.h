@@ -1,0 +1,57 @@
+// The simulated robot's body (docs/design.md, "The simulated robot"): kinematic, per gait, on
+// a synthetic world's true surfaces. It turns towards the command's carrot at the gait's turn
+// rate and walks at its speed limit; it stands on the highest surface it can step onto (the
+// robot's max_step_m, or max_stair_rise_m in the stair gait, up or down), and anything else
+// in the volume its footprint and height sweep stops it: the move is refused and counted as
+// a collision, never passed through.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "core/pose.h"
+#include "planning/plan.h"
+#include "planning/robot_profile.h"
+#include "sensors/synthetic_world.h"
+
+namespace flatland::app {
+
+struct SimCommand {
+  bool stop = true;
+  planning::Gait gait = planning::Gait::kSlowWalk;
+  std::vector<Eigen::Vector3d> carrot_W;  // nearest first
+  double speed_limit_m_s = 0;
+};
+
+class SimBody {
+ public:
+  // Stands at `start`'s x, y and heading, on the surface under it.
+  SimBody(const sensors::SyntheticWorld& world, const planning::RobotProfile& robot,
+          const Pose& start_T_W_B);
+
+  // Moves for `dt_s` under `command`; false when a collision stopped it.
+  bool step(const SimCommand& command, double dt_s);
+
+  // The base on its surface, x forward and z up.
+  Pose T_W_B() const;
+  const planning::RobotState& state() const { return state_; }
+  int64_t collisions() const { return collisions_; }
+
+ private:
+  // The highest surface at (x, y) no higher than `z_max`, if any.
+  std::optional<double> surfaceBelow(double x, double y, double z_max) const;
+  // Whether something occupies the column at (x, y) between z_low and z_high.
+  bool occupied(double x, double y, double z_low, double z_high) const;
+  // Whether the body at (x, y, heading theta) standing at `z` would overlap something.
+  bool blocked(double x, double y, double theta, double z, double rise_m) const;
+
+  const sensors::SyntheticWorld& world_;
+  const planning::RobotProfile& robot_;
+  planning::RobotState state_;
+  int64_t collisions_ = 0;
+  bool was_blocked_ = false;
+};
+
+}  // namespace flatland::app

@@ -1,0 +1,75 @@
+// The simulated robot's body on the two_level world's true surfaces: it stops at the stairs in
+// a walking gait and climbs them in the stair gait, and walls stop it without it passing
+// through.
+#include "app/sim_body.h"
+
+#include <gtest/gtest.h>
+
+#include "test_data.h"
+
+namespace flatland::app {
+namespace {
+
+struct TwoLevel {
+  sensors::SyntheticWorld world =
+      *sensors::SyntheticWorld::load(testing::sourcePath("config/worlds/two_level.yaml"));
+  planning::RobotProfile robot =
+      *planning::loadRobotProfile(testing::sourcePath("config/robots/rhex.yaml"));
+};
+
+Pose at(double x, double y, double theta = 0) {
+  return Pose(Eigen::Quaterniond(Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ())),
+              Eigen::Vector3d(x, y, 0));
+}
+
+SimCommand towards(planning::Gait gait, Eigen::Vector3d target, double speed_m_s) {
+  SimCommand command;
+  command.stop = false;
+  command.gait = gait;
+  command.carrot_W = {target};
+  command.speed_limit_m_s = speed_m_s;
+  return command;
+}
+
+// Steps `body` for `seconds` of simulated time at 30 Hz.
+void drive(SimBody& body, const SimCommand& command, double seconds) {
+  for (int i = 0; i < static_cast<int>(seconds * 30); ++i) body.step(command, 1.0 / 30);
+}
+
+TEST(SimBodyTest, AWalkingGaitStopsAtTheFirstRiserAndTheStairGaitClimbsToTheUpperFloor) {
+  TwoLevel w;
+  SimBody walker(w.world, w.robot, at(3.4, -1));
+  drive(walker, towards(planning::Gait::kFastWalk, {7, -1, 1.02}, 0.5), 10);
+  EXPECT_LT(walker.state().position_W.x(), 4.2) << "walked into the stair flight";
+  EXPECT_NEAR(walker.state().position_W.z(), 0, 1e-9);
+  EXPECT_GE(walker.collisions(), 1);
+
+  SimBody climber(w.world, w.robot, at(3.4, -1));
+  drive(climber, towards(planning::Gait::kStairClimb, {7, -1, 1.02}, 0.15), 40);
+  EXPECT_GT(climber.state().position_W.x(), 5.7);
+  EXPECT_NEAR(climber.state().position_W.z(), 1.02, 1e-6) << "not on the upper floor";
+  EXPECT_EQ(climber.collisions(), 0);
+}
+
+TEST(SimBodyTest, AWallStopsTheBodyBeforeItAndTurningComesFirst) {
+  TwoLevel w;
+  // Facing away from the wall at y = 5 (0.2 m thick): it turns before it walks.
+  SimBody body(w.world, w.robot, at(0, 3, -M_PI / 2));
+  body.step(towards(planning::Gait::kFastWalk, {0, 8, 0}, 0.5), 0.1);
+  EXPECT_NEAR(body.state().position_W.y(), 3, 1e-9) << "walked before facing its carrot";
+  drive(body, towards(planning::Gait::kFastWalk, {0, 8, 0}, 0.5), 15);
+  EXPECT_LT(body.state().position_W.y() + w.robot.length_m / 2, 4.9 + 1e-6)
+      << "its footprint entered the wall";
+  EXPECT_GE(body.collisions(), 1);
+}
+
+TEST(SimBodyTest, WithoutACommandItStandsStill) {
+  TwoLevel w;
+  SimBody body(w.world, w.robot, at(1, 0));
+  drive(body, SimCommand{}, 5);
+  EXPECT_EQ(body.state().position_W, Eigen::Vector3d(1, 0, 0));
+  EXPECT_EQ(body.collisions(), 0);
+}
+
+}  // namespace
+}  // namespace flatland::app
