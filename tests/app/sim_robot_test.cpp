@@ -26,13 +26,25 @@ Eigen::Vector3d simPosition(const nlohmann::json& s) {
   return {pose[0].get<double>(), pose[1].get<double>(), pose[2].get<double>()};
 }
 
-TEST(SimRobotTest, TheJoystickDrivesTheSimulatedRobotAndLettingGoStopsIt) {
-  testing::ServerProcess server(
-      "flat", 0,
-      {"--set", "source.uri=sim:flat", "--set", "service.control_token=driver", "--set",
-       "planning.robot_profile=" + testing::sourcePath("config/robots/rhex.yaml")});
-  ASSERT_GT(server.port(), 0);
-  // The simulated robot connects by itself and its frames are mapped.
+// Sends `command` every 200 ms (a held joystick) until `done(status)` or `timeout`; the last
+// status.
+template <typename Done>
+nlohmann::json holdJoystick(const testing::ServerProcess& server, client::Client& driver,
+                            const v1::TeleopCommand& command, std::chrono::seconds timeout,
+                            Done done) {
+  nlohmann::json s = status(server);
+  const auto deadline = Clock::now() + timeout;
+  while (!done(s) && Clock::now() < deadline) {
+    EXPECT_TRUE(driver.sendTeleop(command).ok());
+    const auto until = Clock::now() + std::chrono::milliseconds(200);
+    while (Clock::now() < until) (void)driver.poll(std::chrono::milliseconds(50));
+    s = status(server);
+  }
+  return s;
+}
+
+// Waits until the simulated robot is online and its frames are mapped; the status.
+nlohmann::json waitForMapping(const testing::ServerProcess& server) {
   nlohmann::json s = status(server);
   for (int i = 0;
        i < 600 && !(s["robot_link"]["state"] == "online" && s["map"]["polygons"].get<int>() > 0);
@@ -40,6 +52,20 @@ TEST(SimRobotTest, TheJoystickDrivesTheSimulatedRobotAndLettingGoStopsIt) {
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
     s = status(server);
   }
+  return s;
+}
+
+std::vector<std::string> simArgs(const std::string& world) {
+  return {"--set", "source.uri=sim:" + world,
+          "--set", "service.control_token=driver",
+          "--set", "planning.robot_profile=" + testing::sourcePath("config/robots/rhex.yaml")};
+}
+
+TEST(SimRobotTest, TheJoystickDrivesTheSimulatedRobotAndLettingGoStopsIt) {
+  testing::ServerProcess server("flat", 0, simArgs("flat"));
+  ASSERT_GT(server.port(), 0);
+  // The simulated robot connects by itself and its frames are mapped.
+  nlohmann::json s = waitForMapping(server);
   ASSERT_EQ(s["robot_link"]["state"], "online") << s.dump();
   ASSERT_GT(s["map"]["polygons"].get<int>(), 0);
   const Eigen::Vector3d start = simPosition(s);
@@ -49,17 +75,12 @@ TEST(SimRobotTest, TheJoystickDrivesTheSimulatedRobotAndLettingGoStopsIt) {
   auto driver = client::Client::connect(options);
   ASSERT_TRUE(driver.ok()) << driver.status().message();
   const v1::TeleopCommand forward = testing::joystick("driver", 0, 1.0);
-  // Hold the joystick forward (a command every 200 ms) until the robot has walked 1 m.
-  double walked_m = 0;
-  const auto deadline = Clock::now() + std::chrono::seconds(60);
-  while (walked_m < 1.0 && Clock::now() < deadline) {
-    ASSERT_TRUE((*driver)->sendTeleop(forward).ok());
-    const auto until = Clock::now() + std::chrono::milliseconds(200);
-    while (Clock::now() < until) (void)(*driver)->poll(std::chrono::milliseconds(50));
-    s = status(server);
-    walked_m = (simPosition(s) - start).norm();
-  }
-  EXPECT_GE(walked_m, 1.0) << "the simulated robot did not follow the joystick: " << s.dump();
+  // Hold the joystick forward until the robot has walked 1 m.
+  s = holdJoystick(
+      server, **driver, forward, std::chrono::seconds(60),
+      [&](const nlohmann::json& now) { return (simPosition(now) - start).norm() >= 1.0; });
+  EXPECT_GE((simPosition(s) - start).norm(), 1.0)
+      << "the simulated robot did not follow the joystick: " << s.dump();
   EXPECT_EQ(s["sim_robot"]["collisions"], 0);
 
   // Let go: the deadman stops it (viewers see why), and once it has had the stop command it
