@@ -5,6 +5,7 @@
 #include <fcntl.h>
 #include <gtest/gtest.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -25,6 +26,9 @@ namespace flatland::testing {
 inline pid_t spawnServer(std::vector<std::string> args, const std::string& log) {
   const pid_t pid = fork();
   if (pid != 0) return pid;
+  // The server dies with the test: a test that aborts (a failed check, a sanitizer report)
+  // leaves no server behind holding ctest's output pipe open.
+  prctl(PR_SET_PDEATHSIG, SIGKILL);
   const int fd = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
   dup2(fd, 2);
   const std::string server = std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-server";
