@@ -169,7 +169,7 @@ Status RobotFrameSource::checkFrame(const v1::SensorFrame& frame) const {
   return okStatus();
 }
 
-Status RobotFrameSource::push(const v1::SensorFrame& frame, size_t message_bytes) {
+Status RobotFrameSource::push(v1::SensorFrame frame, size_t message_bytes) {
   {
     std::lock_guard lock(mutex_);
     if (Status status = checkFrame(frame); !status.ok()) {
@@ -183,7 +183,7 @@ Status RobotFrameSource::push(const v1::SensorFrame& frame, size_t message_bytes
     frame_bytes_ += message_bytes;
   }
   frames_counter_.increment();
-  auto item = std::make_shared<const v1::SensorFrame>(frame);
+  auto item = std::make_shared<const v1::SensorFrame>(std::move(frame));
   const uint64_t dropped_before = queue_.dropped();
   const bool queued = lossless_ ? queue_.tryPush(std::move(item)) : queue_.push(std::move(item));
   if (!queued || queue_.dropped() > dropped_before) {

@@ -33,7 +33,7 @@ class RobotFrameSource : public sensors::FrameSource, public service::RobotLink 
 
   // RobotLink (the server's network thread).
   Status connect(const v1::SensorInfo& info, std::function<void(const Status&)> report) override;
-  Status push(const v1::SensorFrame& frame, size_t message_bytes) override;
+  Status push(v1::SensorFrame frame, size_t message_bytes) override;
   bool hasRoom() const override;
   void feedback(const v1::RobotFeedback& feedback) override;
   void disconnect(const std::string& reason) override;

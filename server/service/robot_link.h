@@ -17,9 +17,9 @@ class RobotLink {
   // A robot connected and declared its sensors; an error refuses it. `report` gets errors
   // found later about frames push() accepted (an image that does not decode), from any thread.
   virtual Status connect(const v1::SensorInfo& info, std::function<void(const Status&)> report) = 0;
-  // One frame, whose message was `message_bytes` long. An error names the bad field; the
-  // frame is dropped and the link goes on.
-  virtual Status push(const v1::SensorFrame& frame, size_t message_bytes) = 0;
+  // One frame (taken over: images are large), whose message was `message_bytes` long. An
+  // error names the bad field; the frame is dropped and the link goes on.
+  virtual Status push(v1::SensorFrame frame, size_t message_bytes) = 0;
   // False while a lossless source's queue is full: the link then reads no further frames
   // (holding the robot back through TCP) until it is true again.
   virtual bool hasRoom() const = 0;

@@ -96,7 +96,7 @@ void RobotSession::readWhenRoom() {
   });
 }
 
-void RobotSession::handle(const v1::RobotMessage& message, size_t bytes) {
+void RobotSession::handle(v1::RobotMessage& message, size_t bytes) {
   RobotLink& link = *state_.backend.robot_link;
   const uint64_t seq = message.header().seq();
   Status status;
@@ -125,7 +125,7 @@ void RobotSession::handle(const v1::RobotMessage& message, size_t bytes) {
       return sendCommand();  // the first command also tells the robot it was accepted
     }
     case v1::RobotMessage::kSensorFrame:
-      status = declared_ ? link.push(message.sensor_frame(), bytes)
+      status = declared_ ? link.push(std::move(*message.mutable_sensor_frame()), bytes)
                          : failedPrecondition(
                                "sensor_frame before sensor_info: declare the "
                                "robot's sensors first");

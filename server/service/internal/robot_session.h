@@ -44,7 +44,7 @@ class RobotSession : public std::enable_shared_from_this<RobotSession> {
   // Reads on once the link has room for a frame.
   void readWhenRoom();
   void onRead(boost::beast::error_code ec, size_t bytes);
-  void handle(const v1::RobotMessage& message, size_t bytes);
+  void handle(v1::RobotMessage& message, size_t bytes);
   void sendError(const Status& status, uint64_t request_seq);
   // Queues `message` from any thread.
   void post(v1::RobotServerMessage message);
