@@ -4,6 +4,7 @@
 name: rhex
 length_m: 0.55             # footprint along the heading
 width_m: 0.40              # footprint across
+footprint_margin_m: 0.05   # kept clear around the footprint when planning (pose, map errors)
 height_m: 0.30             # clearance it needs: no path under a lower ceiling
 max_step_m: 0.08           # height change between neighbouring cells it walks over
 max_stair_rise_m: 0.22     # largest rise its stair-climbing gait takes

@@ -212,6 +212,7 @@ int main(int argc, char** argv) {
         .robot_link = pipeline.robotLink(),
         .robot_profile = &*robot,
         .carrot_lookahead_m = config->planning.carrot_lookahead_m,
+        .held_replan_remaining_m = config->planning.held_replan_remaining_m,
     };
     service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);
     if (sim && service_config.robot_token.empty()) service_config.robot_token = randomToken();

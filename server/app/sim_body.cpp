@@ -9,6 +9,7 @@ namespace flatland::app {
 namespace {
 
 constexpr double kCarrotReachM = 0.25;  // a carrot point this near is passed: aim at the next
+constexpr double kAtPointM = 0.02;      // a carrot's end this near is where the body is
 constexpr double kTurnFirstRad = 0.6;   // a heading error over this: turn in place first
 constexpr double kClearanceM = 0.01;    // over the surface it stands on
 
@@ -89,22 +90,26 @@ bool SimBody::step(const SimCommand& command, double dt_s) {
   if (command.stop || command.carrot_W.empty() || dt_s <= 0) return true;
   const planning::GaitProfile* gait = robot_.find(command.gait);
   if (!gait) return true;
-  Eigen::Vector3d target = command.carrot_W.back();
-  for (const Eigen::Vector3d& p : command.carrot_W) {
-    if ((p.head<2>() - state_.position_W.head<2>()).norm() > kCarrotReachM) {
-      target = p;
+  // The first carrot point out of reach, or the carrot's end: reached, the body turns to its
+  // heading.
+  const planning::RobotState* target = &command.carrot_W.back();
+  for (const planning::RobotState& p : command.carrot_W) {
+    if ((p.position_W.head<2>() - state_.position_W.head<2>()).norm() > kCarrotReachM) {
+      target = &p;
       break;
     }
   }
-  const Eigen::Vector2d to_target = target.head<2>() - state_.position_W.head<2>();
-  const double error = wrapAngle(std::atan2(to_target.y(), to_target.x()) - state_.theta_rad);
+  const Eigen::Vector2d to_target = target->position_W.head<2>() - state_.position_W.head<2>();
+  const double speed_m_s = std::min(command.speed_limit_m_s, gait->speed_m_s);
+  const bool at_target = speed_m_s <= 0 || to_target.norm() <= kAtPointM;
+  const double error =
+      wrapAngle((at_target ? target->theta_rad : std::atan2(to_target.y(), to_target.x())) -
+                state_.theta_rad);
   const double max_turn = gait->turn_rate_rad_s * dt_s;
   const double theta = wrapAngle(state_.theta_rad + std::clamp(error, -max_turn, max_turn));
   double distance = 0;
-  if (std::abs(error) <= kTurnFirstRad) {
-    distance = std::min({command.speed_limit_m_s, gait->speed_m_s}) * dt_s;
-    distance = std::min(distance, to_target.norm());
-  }
+  if (!at_target && std::abs(error) <= kTurnFirstRad)
+    distance = std::min(speed_m_s * dt_s, to_target.norm());
   const double rise_m =
       command.gait == planning::Gait::kStairClimb ? robot_.max_stair_rise_m : robot_.max_step_m;
   const double x = state_.position_W.x() + distance * std::cos(theta);

@@ -1,6 +1,7 @@
 // The simulated robot's body (docs/design.md, "The simulated robot"): kinematic, per gait, on
 // a synthetic world's true surfaces. It turns towards the command's carrot at the gait's turn
-// rate and walks at its speed limit; it stands on the highest surface it can step onto (the
+// rate and walks at its speed limit (a carrot that ends at the body: it turns to the end's
+// heading, as in a turn in place); it stands on the highest surface it can step onto (the
 // robot's max_step_m, or max_stair_rise_m in the stair gait, up or down), and anything else
 // in the volume its footprint and height sweep stops it: the move is refused and counted as
 // a collision, never passed through.
@@ -21,7 +22,7 @@ namespace flatland::app {
 struct SimCommand {
   bool stop = true;
   planning::Gait gait = planning::Gait::kSlowWalk;
-  std::vector<Eigen::Vector3d> carrot_W;  // nearest first
+  std::vector<planning::RobotState> carrot_W;  // nearest first
   double speed_limit_m_s = 0;
 };
 

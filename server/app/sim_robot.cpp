@@ -19,7 +19,8 @@ SimCommand simCommandOf(const v1::MotionCommand& command) {
   out.stop = command.stop();
   out.gait = static_cast<planning::Gait>(command.gait());
   out.speed_limit_m_s = command.speed_limit_m_s();
-  for (const v1::Waypoint& w : command.carrot()) out.carrot_W.emplace_back(w.x(), w.y(), w.z());
+  for (const v1::Waypoint& w : command.carrot())
+    out.carrot_W.push_back({Eigen::Vector3d(w.x(), w.y(), w.z()), w.theta()});
   return out;
 }
 

@@ -1,6 +1,7 @@
 #include "planning/astar_planner.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -148,7 +149,9 @@ class AStarPlanner::Search {
     }
     footprint_at_.resize(footprint_bins_);  // by footprint bin, centred in a cell
     for (int b = 0; b < footprint_bins_; ++b)
-      footprint_at_[b] = p_.cost_.footprint(b * bin_rad_, Eigen::Vector2d(0.5, 0.5));
+      for (const bool climbing : {false, true})
+        footprint_at_[b][climbing] =
+            p_.cost_.footprint(b * bin_rad_, Eigen::Vector2d(0.5, 0.5), climbing);
   }
 
   // Searches from the start pose (on surface `surface` of `cell`) until the target is
@@ -186,7 +189,7 @@ class AStarPlanner::Search {
   double heuristic_per_m_ = 0, inflation_ = 1, penalty_per_m_ = 0;
   size_t max_expansions_ = 0;
   std::vector<Eigen::Vector2i> straight_, arc_;
-  std::vector<Footprint> footprint_at_;
+  std::vector<std::array<Footprint, 2>> footprint_at_;  // walking, climbing
   // Nodes and whether each is closed, apart: the closed test of every move's successor
   // missed the cache in nodes of tens of bytes.
   std::vector<Node> nodes_;
@@ -207,13 +210,10 @@ StatusOr<std::pair<GridCell, int>> AStarPlanner::startOf(const PlanRequest& requ
   const TerrainGrid& grid = terrain_.grid;
   if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
     return invalidArgument("plan: the start pose is not finite");
-  const auto cell = grid.cellAt(request.start.position_W.head<2>());
-  const int surface = cell ? grid.surfaceNear(cell->ix, cell->iy, request.start.position_W.z(),
-                                              robot_.max_stair_rise_m)
-                           : -1;
-  if (surface < 0 || !standable(grid.column(cell->ix, cell->iy)[surface], robot_))
+  const auto standing = standingSurface(grid, robot_, request.start.position_W);
+  if (!standing)
     return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
-  return std::pair{*cell, surface};
+  return std::pair{standing->cell, standing->index};
 }
 
 StatusOr<AStarPlanner::Target> AStarPlanner::targetOf(const PrimitiveQuery& query) const {
@@ -318,8 +318,9 @@ std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
     int32_t& memo = slots_.footprint(surface, footprintBin(bin), candidate->climbing);
     if (memo < 0) {
       memo = static_cast<int32_t>(footprints_.size());
-      footprints_.push_back(p_.cost_.evaluateTerrain({jx, jy}, footprint_at_[footprintBin(bin)],
-                                                     t.z_m, candidate->climbing));
+      footprints_.push_back(
+          p_.cost_.evaluateTerrain({jx, jy}, footprint_at_[footprintBin(bin)][candidate->climbing],
+                                   t.z_m, candidate->climbing));
       terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
     }
     if (std::isfinite(terrain_per_m_[memo])) return {candidate, memo};

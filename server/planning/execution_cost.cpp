@@ -48,24 +48,28 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const Eigen::Vector2
   const GridCell cell{static_cast<int>(cell_g.x()), static_cast<int>(cell_g.y())};
   // Kept per thread: the sampling planners ask for a new pose every call.
   thread_local Footprint f;
-  fillFootprint(theta, g - cell_g, f);
+  fillFootprint(theta, g - cell_g, climbing, f);
   return evaluateTerrain(cell, f, base_z_m, climbing);
 }
 
-Footprint ExecutionCost::footprint(double theta, const Eigen::Vector2d& offset_g) const {
+Footprint ExecutionCost::footprint(double theta, const Eigen::Vector2d& offset_g,
+                                   bool climbing) const {
   Footprint f;
-  fillFootprint(theta, offset_g, f);
+  fillFootprint(theta, offset_g, climbing, f);
   return f;
 }
 
-void ExecutionCost::fillFootprint(double theta, const Eigen::Vector2d& offset_g,
+void ExecutionCost::fillFootprint(double theta, const Eigen::Vector2d& offset_g, bool climbing,
                                   Footprint& f) const {
   const double step = grid_.resolution();
+  // Climbing takes the footprint as it is: on 0.30 m treads a 0.55 m robot spans two already,
+  // and a margin would stand it on the riser two steps up.
   f.samples.clear();
   f.forward = Eigen::Vector2d(std::cos(theta), std::sin(theta));
   f.left = Eigen::Vector2d(-f.forward.y(), f.forward.x());
-  const int nu = std::max(1, static_cast<int>(std::round(robot_.length_m / step)));
-  const int nv = std::max(1, static_cast<int>(std::round(robot_.width_m / step)));
+  const double margin_m = climbing ? 0 : 2 * robot_.footprint_margin_m;
+  const int nu = std::max(1, static_cast<int>(std::round((robot_.length_m + margin_m) / step)));
+  const int nv = std::max(1, static_cast<int>(std::round((robot_.width_m + margin_m) / step)));
   // Samples one grid cell apart along the robot's axes: in grid units, `forward` and `left`.
   for (int i = 0; i < nu; ++i) {
     const double ui = i + 0.5 - 0.5 * nu;

@@ -52,9 +52,9 @@ class ExecutionCost {
   // walking one, and that cost with a gait's constant added.
   std::optional<FootprintCost> evaluateTerrain(const Eigen::Vector2d& xy, double theta,
                                                double base_z_m, bool climbing) const;
-  // The footprint at heading `theta` centred at `offset_g` (grid units) in its cell, and
-  // evaluateTerrain() for it centred in `cell`.
-  Footprint footprint(double theta, const Eigen::Vector2d& offset_g) const;
+  // The footprint at heading `theta` centred at `offset_g` (grid units) in its cell (walking:
+  // grown by the robot's footprint margin), and evaluateTerrain() for it centred in `cell`.
+  Footprint footprint(double theta, const Eigen::Vector2d& offset_g, bool climbing) const;
   std::optional<FootprintCost> evaluateTerrain(const GridCell& cell, const Footprint& footprint,
                                                double base_z_m, bool climbing) const;
   FootprintCost withGait(FootprintCost terrain, const GaitProfile& gait) const;
@@ -65,7 +65,8 @@ class ExecutionCost {
   const RobotProfile& robot_;
   std::vector<double> weights_;
 
-  void fillFootprint(double theta, const Eigen::Vector2d& offset_g, Footprint& out) const;
+  void fillFootprint(double theta, const Eigen::Vector2d& offset_g, bool climbing,
+                     Footprint& out) const;
 };
 
 }  // namespace flatland::planning

@@ -114,7 +114,7 @@ std::vector<MultiRegionPlanner::Transition> MultiRegionPlanner::sampleTransition
     }
   }
   std::vector<Transition> out;
-  const double back = 0.5 * robot_.length_m + kTransitionMargin_m;
+  const double back = 0.5 * robot_.length_m + robot_.footprint_margin_m + kTransitionMargin_m;
   const ExecutionCost cost(grid, robot_, config_.cost_weights);
   for (auto& [pair, list] : crossings) {
     const auto [a, b] = pair;
@@ -207,6 +207,13 @@ Status MultiRegionPlanner::checkGoalNearTerrain(const Eigen::Vector3d& goal_W) c
                   config_.max_goal_outside_map_m));
 }
 
+int MultiRegionPlanner::startRegion(const Eigen::Vector3d& start_W) const {
+  const auto standing = standingSurface(terrain_.grid, robot_, start_W);
+  return standing
+             ? terrain_.grid.column(standing->cell.ix, standing->cell.iy)[standing->index].region
+             : -1;
+}
+
 Status MultiRegionPlanner::checkRequest(const PlanRequest& request) const {
   if (!request.start.position_W.allFinite() || !std::isfinite(request.start.theta_rad))
     return invalidArgument("plan: the start pose is not finite");
@@ -214,7 +221,7 @@ Status MultiRegionPlanner::checkRequest(const PlanRequest& request) const {
     return invalidArgument("plan: the goal is not finite");
   if (!(request.aggressiveness >= 0 && request.aggressiveness <= 1))
     return invalidArgument("plan: aggressiveness must be within [0, 1]");
-  if (terrain_.regionAt(request.start.position_W, robot_.max_stair_rise_m) < 0)
+  if (startRegion(request.start.position_W) < 0)
     return failedPrecondition("plan: the start is not on mapped terrain the robot can stand on");
   if (!request.direction) RETURN_IF_ERROR(checkGoalNearTerrain(request.goal_W));
   return okStatus();
@@ -298,7 +305,7 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
   st = {};
   RETURN_IF_ERROR(checkRequest(request));
   const double tolerance = robot_.max_stair_rise_m;
-  const int start_region = terrain_.regionAt(request.start.position_W, tolerance);
+  const int start_region = startRegion(request.start.position_W);
   const int goal_region = request.direction ? -1 : terrain_.regionAt(request.goal_W, tolerance);
   if (goal_region >= 0) {
     internal::TransitionGraph graph = buildGraph(request, start_region, goal_region);

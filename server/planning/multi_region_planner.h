@@ -72,6 +72,8 @@ class MultiRegionPlanner {
  private:
   struct Transition;
   Status checkRequest(const PlanRequest& request) const;
+  // The region of the surface the robot standing at `start_W` is on, or -1.
+  int startRegion(const Eigen::Vector3d& start_W) const;
   Status checkGoalNearTerrain(const Eigen::Vector3d& goal_W) const;
   internal::TransitionGraph buildGraph(const PlanRequest& request, int start_region,
                                        int goal_region) const;

@@ -1,11 +1,25 @@
 #include "planning/plan_follower.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "core/check.h"
 
 namespace flatland::planning {
+namespace {
+
+// How far a heading error counts as, when finding where the robot is on the path: a turn in
+// place's waypoints share a position and differ only in heading.
+constexpr double kHeadingWeightMPerRad = 0.25;
+
+double poseDistance(const RobotState& a, const RobotState& b) {
+  const double turn =
+      std::atan2(std::sin(a.theta_rad - b.theta_rad), std::cos(a.theta_rad - b.theta_rad));
+  return (a.position_W - b.position_W).norm() + kHeadingWeightMPerRad * std::abs(turn);
+}
+
+}  // namespace
 
 PlanFollower::PlanFollower(const Plan& plan, const RobotProfile& robot, double aggressiveness,
                            double lookahead_m, double goal_tolerance_m)
@@ -13,12 +27,12 @@ PlanFollower::PlanFollower(const Plan& plan, const RobotProfile& robot, double a
       speed_scale_(0.5 + 0.5 * std::clamp(aggressiveness, 0.0, 1.0)),
       lookahead_m_(lookahead_m),
       goal_tolerance_m_(goal_tolerance_m) {
-  for (const PlanSegment& segment : plan.segments) {
-    for (const RobotState& w : segment.waypoints) {
+  for (size_t k = 0; k < plan.segments.size(); ++k) {
+    for (const RobotState& w : plan.segments[k].waypoints) {
       const double along = path_.empty() ? 0
                                          : path_.back().along_m +
                                                (w.position_W - path_.back().pose.position_W).norm();
-      path_.push_back({w, segment.gait, along});
+      path_.push_back({w, k, plan.segments[k].gait, along});
     }
   }
   FLATLAND_CHECK(!path_.empty(), "a plan to follow has a waypoint");
@@ -28,19 +42,19 @@ FollowStep PlanFollower::step(const RobotState& robot) {
   // The nearest path point from where the robot has come to, searched as far ahead as the
   // lookahead plus the robot's distance from that point (so a path that comes back near
   // itself later is not jumped to).
-  const double window_m =
-      lookahead_m_ + (path_[progress_].pose.position_W - robot.position_W).norm();
+  const double window_m = lookahead_m_ + poseDistance(path_[progress_].pose, robot);
   double best = std::numeric_limits<double>::infinity();
   size_t nearest = progress_;
   for (size_t i = progress_; i < path_.size(); ++i) {
     if (path_[i].along_m - path_[progress_].along_m > window_m) break;
-    const double d = (path_[i].pose.position_W - robot.position_W).norm();
+    const double d = poseDistance(path_[i].pose, robot);
     if (d < best) {
       best = d;
       nearest = i;
     }
   }
   progress_ = nearest;
+  if (lastOfSegment(progress_) && progress_ + 1 < path_.size()) ++progress_;
   FollowStep step;
   const PathPoint& here = path_[progress_];
   step.gait = here.gait;
@@ -48,9 +62,9 @@ FollowStep PlanFollower::step(const RobotState& robot) {
   step.speed_limit_m_s = gait ? gait->speed_m_s * speed_scale_ : 0;
   step.reached = (path_.back().pose.position_W - robot.position_W).norm() <= goal_tolerance_m_ &&
                  path_.back().along_m - here.along_m <= goal_tolerance_m_;
-  for (size_t i = progress_ + 1; i < path_.size(); ++i) {
-    step.carrot.push_back(path_[i].pose);
-    if (path_[i].along_m - here.along_m >= lookahead_m_) break;
+  for (size_t i = progress_; !lastOfSegment(i); ++i) {
+    step.carrot.push_back(path_[i + 1].pose);
+    if (path_[i + 1].along_m - here.along_m >= lookahead_m_) break;
   }
   if (step.carrot.empty()) step.carrot.push_back(path_.back().pose);
   return step;

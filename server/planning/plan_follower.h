@@ -1,9 +1,10 @@
 // Follows a plan from the robot's pose, as the robot link's executor does on every command
-// tick (docs/design.md, "The robot link"): the carrot is the plan's waypoints within the
-// lookahead past the nearest one ahead of the robot, the gait that of the segment it is on,
+// tick (docs/design.md, "The robot link"): the robot is on the path point nearest to its pose
+// (position, and heading so that it moves on through a turn in place); the carrot is the
+// waypoints of that point's segment within the lookahead past it, the gait that segment's,
 // the speed limit that gait's speed scaled by the aggressiveness (half of it at 0, all of it
-// at 1). Progress along the plan only moves forward, so a path that passes near itself is
-// followed in order.
+// at 1). A segment's end hands on to the next segment. Progress along the plan only moves
+// forward, so a path that passes near itself is followed in order.
 #pragma once
 
 #include <cstddef>
@@ -28,13 +29,19 @@ class PlanFollower {
                double lookahead_m, double goal_tolerance_m);
 
   FollowStep step(const RobotState& robot);
+  // The path length from where the robot has come to, to the plan's end.
+  double remainingM() const { return path_.back().along_m - path_[progress_].along_m; }
 
  private:
   struct PathPoint {
     RobotState pose;
+    size_t segment;
     Gait gait;
     double along_m;  // path length from the start
   };
+  bool lastOfSegment(size_t i) const {
+    return i + 1 == path_.size() || path_[i + 1].segment != path_[i].segment;
+  }
   std::vector<PathPoint> path_;
   const RobotProfile& robot_;
   double speed_scale_, lookahead_m_, goal_tolerance_m_;

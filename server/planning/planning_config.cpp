@@ -26,7 +26,8 @@ Status PlanningConfig::validate() const {
        requireInRange("rls_forgetting", rls_forgetting, 0.5, 1),
        requireInRange("default_aggressiveness", default_aggressiveness, 0, 1),
        requireNonNegative("line_following_weight", line_following_weight),
-       requirePositive("carrot_lookahead_m", carrot_lookahead_m)});
+       requirePositive("carrot_lookahead_m", carrot_lookahead_m),
+       requireNonNegative("held_replan_remaining_m", held_replan_remaining_m)});
 }
 
 }  // namespace flatland::planning

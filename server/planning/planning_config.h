@@ -33,6 +33,9 @@ struct PlanningConfig {
   double line_following_weight = 5.0;   // section 7: joystick direction penalty
   // The robot link's carrot: the active plan's waypoints this far ahead of the robot.
   double carrot_lookahead_m = 1.0;
+  // A held joystick's plan is kept until less than this of it is left, so the robot follows
+  // one plan instead of the first steps of a new one from every command.
+  double held_replan_remaining_m = 1.5;
 
   template <typename F>
   void fields(F& f) {
@@ -54,6 +57,7 @@ struct PlanningConfig {
     f("default_aggressiveness", default_aggressiveness);
     f("line_following_weight", line_following_weight);
     f("carrot_lookahead_m", carrot_lookahead_m);
+    f("held_replan_remaining_m", held_replan_remaining_m);
   }
   Status validate() const;
 };

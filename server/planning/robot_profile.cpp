@@ -58,6 +58,7 @@ Status GaitProfile::validate() const {
 Status RobotProfile::validate() const {
   RETURN_IF_ERROR(firstError(
       {requirePositive("length_m", length_m), requirePositive("width_m", width_m),
+       requireNonNegative("footprint_margin_m", footprint_margin_m),
        requirePositive("height_m", height_m), requireNonNegative("max_step_m", max_step_m),
        requireNonNegative("max_stair_rise_m", max_stair_rise_m),
        requireInRange("max_slope_deg", max_slope_deg, 0, 89),

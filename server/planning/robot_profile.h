@@ -47,6 +47,9 @@ struct GaitProfile {
 struct RobotProfile {
   std::string name;
   double length_m = 0.55, width_m = 0.40, height_m = 0.30;
+  // Kept clear around the footprint when planning: the plan must hold with the pose and the
+  // map a few centimetres off, and with the start snapped to the grid.
+  double footprint_margin_m = 0;
   double max_step_m = 0.08;
   double max_stair_rise_m = 0.22;
   double max_slope_deg = 25;
@@ -58,6 +61,7 @@ struct RobotProfile {
     f("name", name);
     f("length_m", length_m);
     f("width_m", width_m);
+    f("footprint_margin_m", footprint_margin_m);
     f("height_m", height_m);
     f("max_step_m", max_step_m);
     f("max_stair_rise_m", max_stair_rise_m);

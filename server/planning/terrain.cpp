@@ -97,6 +97,27 @@ int Decomposition::regionAt(const Eigen::Vector3d& p_W, double tolerance_m) cons
   return s < 0 ? -1 : grid.column(cell->ix, cell->iy)[s].region;
 }
 
+std::optional<SurfaceRef> standingSurface(const TerrainGrid& grid, const RobotProfile& robot,
+                                          const Eigen::Vector3d& p_W) {
+  const auto cell = grid.cellAt(p_W.head<2>());
+  if (!cell) return std::nullopt;
+  const int reach = static_cast<int>(0.5 * robot.width_m / grid.resolution());
+  std::optional<SurfaceRef> best;
+  int best_d2 = std::numeric_limits<int>::max();
+  for (int dy = -reach; dy <= reach; ++dy) {
+    for (int dx = -reach; dx <= reach; ++dx) {
+      const int d2 = dx * dx + dy * dy;
+      const GridCell c{cell->ix + dx, cell->iy + dy};
+      if (d2 >= best_d2 || d2 > reach * reach || !grid.contains(c.ix, c.iy)) continue;
+      const int s = grid.surfaceNear(c.ix, c.iy, p_W.z(), robot.max_stair_rise_m);
+      if (s < 0 || !standable(grid.column(c.ix, c.iy)[s], robot)) continue;
+      best = SurfaceRef{c, s};
+      best_d2 = d2;
+    }
+  }
+  return best;
+}
+
 std::optional<SurfaceRef> neighbourAcrossGap(const TerrainGrid& grid, const RobotProfile& robot,
                                              int ix, int iy, int dx, int dy, double z_m,
                                              double max_dz_m, int max_gap) {

@@ -140,6 +140,12 @@ struct SurfaceRef {
   int index = -1;  // in the column
 };
 
+// The surface the robot standing at `p_W` stands on: in the nearest column within half its
+// width with a standable surface within a stair rise of its height (the map under its centre
+// may be off by a little: a tread's edge, a riser's cell), or none.
+std::optional<SurfaceRef> standingSurface(const TerrainGrid& grid, const RobotProfile& robot,
+                                          const Eigen::Vector3d& p_W);
+
 // The first surface the robot may stand on going from (ix, iy) in direction (dx, dy) whose
 // height is within max_dz_m of z_m, across at most max_gap columns that have none (map
 // polygons leave gaps at stair risers and landing edges); none if there is no such surface.

@@ -47,6 +47,7 @@ struct Backend {
   // active plan its carrot reaches. Without a profile the robot is only told to stop.
   const planning::RobotProfile* robot_profile = nullptr;
   double carrot_lookahead_m = 1.0;
+  double held_replan_remaining_m = 1.5;  // a held joystick keeps its plan until this is left
 };
 
 class HttpServer {

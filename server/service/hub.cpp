@@ -93,13 +93,26 @@ void Hub::expire(Clock::time_point now) {
 }
 
 Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
+  const std::optional<planning::RobotState> robot =
+      backend_.robot ? backend_.robot() : std::nullopt;
+  std::optional<double> reference_heading_W_rad;
+  bool held = false;
   {
     std::lock_guard lock(mutex_);
-    if (Status granted = lease_.command(id, command.control_token(), Clock::now()); !granted.ok()) {
+    const Clock::time_point now = Clock::now();
+    lease_.expire(now);
+    held = lease_.holder() == id && !lease_.stopped();
+    if (Status granted = lease_.command(id, command.control_token(), now); !granted.ok()) {
       teleop_refused_.increment();
       return granted;
     }
     teleop_commands_.increment();
+    // A held joystick keeps the heading the robot had when it was pushed: its line stays put
+    // in W while the robot turns along the plan, instead of turning with it.
+    if (!held || !command.has_direction_rad()) joystick_heading_W_rad_.reset();
+    if (command.has_direction_rad() && !joystick_heading_W_rad_ && robot)
+      joystick_heading_W_rad_ = robot->theta_rad;
+    reference_heading_W_rad = joystick_heading_W_rad_;
   }
   if (command.has_stop()) {
     std::shared_ptr<const v1::ServerMessage> stopped;
@@ -114,10 +127,31 @@ Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) 
     return okStatus();
   }
   if (!backend_.plan) return unavailable("planning is not available on this server");
-  auto request = planRequestFromTeleop(command, backend_.robot ? backend_.robot() : std::nullopt);
+  auto request = planRequestFromTeleop(command, robot, reference_heading_W_rad);
   if (!request.ok()) return request.status();
+  if (held) {
+    if (auto kept = keptPlan(*request)) {
+      // Answered by the plan the robot follows, so that every command has its plan.
+      auto answer = std::make_shared<v1::ServerMessage>(*kept);
+      answer->mutable_plan()->set_request_seq(seq);
+      postTo(id, std::move(answer));
+      return okStatus();
+    }
+  }
   submitTeleopPlan(id, std::move(*request), seq);
   return okStatus();
+}
+
+std::shared_ptr<const v1::ServerMessage> Hub::keptPlan(const planning::PlanRequest& request) const {
+  std::lock_guard lock(mutex_);
+  const bool robot_online =
+      backend_.robot_link && backend_.robot_link->state() == v1::ROBOT_LINK_ONLINE;
+  if (robot_online && follower_ && request.direction && executed_direction_ &&
+      (*request.direction - *executed_direction_).norm() < 1e-9 &&
+      request.aggressiveness == executed_aggressiveness_ &&
+      follower_->remainingM() > backend_.held_replan_remaining_m)
+    return executed_plan_;
+  return nullptr;
 }
 
 // One teleop plan in flight; a newer command replaces the one waiting, so the planner always
@@ -131,13 +165,18 @@ void Hub::submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t 
     }
     teleop_plan_in_flight_ = true;
   }
-  auto done = [this, id, seq, aggressiveness = request.aggressiveness,
+  auto done = [this, id, seq, direction = request.direction,
+               aggressiveness = request.aggressiveness,
                tolerance_m = request.goal_tolerance_m](StatusOr<planning::Plan> plan) {
-    const uint64_t plan_id = deliver(id, seq, plan);
+    const std::shared_ptr<const v1::ServerMessage> sent = deliver(id, seq, plan);
     std::optional<TeleopJob> next;
     {
       std::lock_guard lock(mutex_);
-      if (plan_id != 0) execute(id, plan_id, *plan, aggressiveness, tolerance_m);
+      if (sent && execute(id, sent->plan().plan_id(), *plan, aggressiveness, tolerance_m)) {
+        executed_plan_ = sent;
+        executed_direction_ = direction;
+        executed_aggressiveness_ = aggressiveness;
+      }
       teleop_plan_in_flight_ = false;
       next.swap(teleop_waiting_);
     }
@@ -153,7 +192,8 @@ void Hub::submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t 
 }
 
 // A plan goes to every viewer; a failure only to the client that asked.
-uint64_t Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) {
+std::shared_ptr<const v1::ServerMessage> Hub::deliver(uint64_t id, uint64_t seq,
+                                                      StatusOr<planning::Plan> plan) {
   if (plan.ok()) {
     auto message = std::make_shared<v1::ServerMessage>();
     *message->mutable_plan() = planToProto(*plan);
@@ -166,25 +206,30 @@ uint64_t Hub::deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan) 
     message->mutable_plan()->set_plan_id(plan_id);
     plans_broadcast_.increment();
     broadcast(message, id);
-    return plan_id;
+    return message;
   }
+  postTo(id, planFailureMessage(plan.status(), seq));
+  return nullptr;
+}
+
+void Hub::postTo(uint64_t id, std::shared_ptr<const v1::ServerMessage> message) {
   std::shared_ptr<WsSession> session;
   {
     std::lock_guard lock(mutex_);
     if (const auto it = sessions_.find(id); it != sessions_.end()) session = it->second.lock();
   }
-  if (session) session->post(planFailureMessage(plan.status(), seq));
-  return 0;
+  if (session) session->post(std::move(message));
 }
 
-void Hub::execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,
+bool Hub::execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,
                   double aggressiveness, double goal_tolerance_m) {
   // Only the lease holder drives, and not once it stopped or lost the lease.
-  if (!backend_.robot_profile || lease_.holder() != session || lease_.stopped()) return;
-  if (plan.segments.empty() || plan.segments.front().waypoints.empty()) return;
+  if (!backend_.robot_profile || lease_.holder() != session || lease_.stopped()) return false;
+  if (plan.segments.empty() || plan.segments.front().waypoints.empty()) return false;
   follower_.emplace(plan, *backend_.robot_profile, aggressiveness, backend_.carrot_lookahead_m,
                     goal_tolerance_m);
   executed_plan_id_ = plan_id;
+  return true;
 }
 
 v1::MotionCommand Hub::stopCommand(v1::StopReason reason) {

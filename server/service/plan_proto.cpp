@@ -41,7 +41,8 @@ StatusOr<planning::PlanRequest> planRequestFromProto(
 }
 
 StatusOr<planning::PlanRequest> planRequestFromTeleop(
-    const v1::TeleopCommand& command, const std::optional<planning::RobotState>& robot) {
+    const v1::TeleopCommand& command, const std::optional<planning::RobotState>& robot,
+    std::optional<double> reference_heading_W_rad) {
   RETURN_IF_ERROR(checkAggressiveness(command.aggressiveness(), "teleop"));
   planning::PlanRequest out;
   out.aggressiveness = command.aggressiveness();
@@ -50,7 +51,8 @@ StatusOr<planning::PlanRequest> planRequestFromTeleop(
       if (!std::isfinite(command.direction_rad()))
         return invalidArgument("teleop: direction_rad is not finite");
       ASSIGN_OR_RETURN(out.start, start(robot, "teleop"));
-      const double heading_W = out.start.theta_rad + command.direction_rad();
+      const double heading_W =
+          reference_heading_W_rad.value_or(out.start.theta_rad) + command.direction_rad();
       out.direction = Eigen::Vector2d(std::cos(heading_W), std::sin(heading_W));
       return out;
     }

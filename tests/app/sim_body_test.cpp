@@ -26,7 +26,7 @@ SimCommand towards(planning::Gait gait, Eigen::Vector3d target, double speed_m_s
   SimCommand command;
   command.stop = false;
   command.gait = gait;
-  command.carrot_W = {target};
+  command.carrot_W = {{target, 0}};
   command.speed_limit_m_s = speed_m_s;
   return command;
 }

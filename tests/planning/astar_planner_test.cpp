@@ -151,8 +151,8 @@ TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
           const auto whole = cost.evaluate({x, -1.0}, theta, surface.z_m, *gait);
           const auto centred =
               cost.evaluate(s.terrain.grid.centre(cell->ix, cell->iy), theta, surface.z_m, *gait);
-          const auto in_cell = cost.evaluateTerrain(*cell, cost.footprint(theta, {0.5, 0.5}),
-                                                    surface.z_m, climbs(*gait));
+          const auto in_cell = cost.evaluateTerrain(
+              *cell, cost.footprint(theta, {0.5, 0.5}, climbs(*gait)), surface.z_m, climbs(*gait));
           ASSERT_EQ(one_way.has_value(), other_way.has_value()) << x << " " << k;
           ASSERT_EQ(one_way.has_value(), whole.has_value()) << x << " " << k;
           ASSERT_EQ(centred.has_value(), in_cell.has_value()) << x << " " << k;

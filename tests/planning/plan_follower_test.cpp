@@ -59,5 +59,34 @@ TEST(PlanFollowerTest, ProgressOnlyMovesForwardAndAggressivenessScalesTheSpeed) 
   EXPECT_GT(step.carrot.front().position_W.x(), 1.5);
 }
 
+TEST(PlanFollowerTest, ATurnInPlaceIsFollowedByHeadingThenHandsOnToTheWalk) {
+  const RobotProfile robot = rhex();
+  // Turn in place at the origin from heading 0 to pi/2, then walk 1 m along y.
+  Plan plan;
+  PlanSegment turn;
+  turn.gait = Gait::kTurnInPlace;
+  turn.terrain = Label::kGround;
+  for (double theta : {0.0, M_PI / 4, M_PI / 2}) turn.waypoints.push_back({{0, 0, 0}, theta});
+  PlanSegment walk;
+  walk.gait = Gait::kFastWalk;
+  walk.terrain = Label::kGround;
+  for (int i = 0; i <= 4; ++i) walk.waypoints.push_back({{0, 0.25 * i, 0}, M_PI / 2});
+  plan.segments = {turn, walk};
+  PlanFollower follower(plan, robot, 1.0, 1.0, 0.15);
+
+  FollowStep step = follower.step({{0, 0, 0}, 0});
+  EXPECT_EQ(step.gait, Gait::kTurnInPlace);
+  EXPECT_DOUBLE_EQ(step.speed_limit_m_s, 0);
+  ASSERT_FALSE(step.carrot.empty());
+  // The carrot stays in the turn: its end is the heading to turn to, not the walk ahead.
+  EXPECT_NEAR(step.carrot.back().theta_rad, M_PI / 2, 1e-9);
+  EXPECT_NEAR(step.carrot.back().position_W.norm(), 0, 1e-9);
+
+  // Turned (the position unchanged): the walk.
+  step = follower.step({{0, 0, 0}, M_PI / 2});
+  EXPECT_EQ(step.gait, Gait::kFastWalk);
+  EXPECT_NEAR(step.carrot.back().position_W.y(), 1.0, 1e-9);
+}
+
 }  // namespace
 }  // namespace flatland::planning

@@ -56,10 +56,16 @@ class Hub {
     uint64_t seq;
   };
   void submitTeleopPlan(uint64_t id, planning::PlanRequest request, uint64_t seq);
-  // Sends the plan (its id, 0 for a failure).
-  uint64_t deliver(uint64_t id, uint64_t seq, StatusOr<planning::Plan> plan);
-  // The lease holder's plan becomes the one the robot follows (with mutex_ held).
-  void execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,
+  // Sends the plan; the message sent, null for a failure.
+  std::shared_ptr<const v1::ServerMessage> deliver(uint64_t id, uint64_t seq,
+                                                   StatusOr<planning::Plan> plan);
+  void postTo(uint64_t id, std::shared_ptr<const v1::ServerMessage> message);
+  // The plan a held joystick's `request` keeps, or null: the plan the robot (online) follows,
+  // for the same intent, with more than backend_.held_replan_remaining_m of it left.
+  std::shared_ptr<const v1::ServerMessage> keptPlan(const planning::PlanRequest& request) const;
+  // The lease holder's plan becomes the one the robot follows (with mutex_ held); false when
+  // it does not.
+  bool execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,
                double aggressiveness, double goal_tolerance_m);
   // A stop command for `reason`, dropping the active plan (with mutex_ held).
   v1::MotionCommand stopCommand(v1::StopReason reason);
@@ -72,6 +78,7 @@ class Hub {
   TeleopLease lease_;
   bool teleop_plan_in_flight_ = false;
   std::optional<TeleopJob> teleop_waiting_;
+  std::optional<double> joystick_heading_W_rad_;  // while the joystick is held
   uint64_t plans_sent_ = 0;
   double plan_tokens_ = 0;
   std::chrono::steady_clock::time_point plan_tokens_at_ = std::chrono::steady_clock::now();
@@ -82,6 +89,9 @@ class Hub {
   // The executor's state.
   std::optional<planning::PlanFollower> follower_;
   uint64_t executed_plan_id_ = 0;
+  std::shared_ptr<const v1::ServerMessage> executed_plan_;  // as it was sent
+  std::optional<Eigen::Vector2d> executed_direction_;       // of the followed plan's request
+  double executed_aggressiveness_ = 0;
   v1::StopReason held_stop_ = v1::STOP_REASON_NO_PLAN;  // why there is no plan to follow
   std::optional<v1::RobotFeedback> feedback_;
 };
