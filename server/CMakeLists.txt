@@ -41,7 +41,7 @@ flatland_module(planning SOURCES planning/planning_config.cpp planning/robot_pro
   planning/plan_follower.cpp
   planning/terrain.cpp planning/execution_cost.cpp planning/astar_planner.cpp
   planning/ompl_planner.cpp planning/stairs_planner.cpp planning/transition_graph.cpp
-  planning/multi_region_planner.cpp
+  planning/multi_region_planner.cpp planning/early_termination.cpp
   DEPS flatland::core PRIVATE_DEPS flatland::ompl)
 flatland_module(protocol SOURCES protocol/geometry_codec.cpp protocol/map_replica.cpp
   protocol/range_coder.cpp protocol/lattice_cells.cpp protocol/lattice_polygon_code.cpp

@@ -12,6 +12,7 @@ constexpr double kCarrotReachM = 0.25;  // a carrot point this near is passed: a
 constexpr double kAtPointM = 0.02;      // a carrot's end this near is where the body is
 constexpr double kTurnFirstRad = 0.6;   // a heading error over this: turn in place first
 constexpr double kClearanceM = 0.01;    // over the surface it stands on
+constexpr double kBehindCos = -0.5;     // more than 120 degrees off a carrot's heading: behind
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
@@ -73,14 +74,18 @@ bool SimBody::occupied(double x, double y, double z_low, double z_high) const {
   return false;
 }
 
-bool SimBody::blocked(double x, double y, double theta, double z, double rise_m) const {
+bool SimBody::blocked(double x, double y, double theta, double z, double rise_m,
+                      bool climbing) const {
   const double c = std::cos(theta), s = std::sin(theta);
   const double half_l = robot_.length_m / 2, half_w = robot_.width_m / 2;
   for (double u : {-half_l, 0.0, half_l}) {
+    // On a flight the body pitches with it: its front legs reach a rise above the centre's.
+    const double reach_m = climbing && u > 0 ? 2 * rise_m : rise_m;
     for (double v : {-half_w, 0.0, half_w}) {
       const double px = x + c * u - s * v, py = y + s * u + c * v;
       // Above what the legs can step onto, up to the body's height, must be free.
-      if (occupied(px, py, z + rise_m + kClearanceM, z + robot_.height_m)) return true;
+      if (occupied(px, py, z + reach_m + kClearanceM, z + reach_m - rise_m + robot_.height_m))
+        return true;
     }
   }
   return false;
@@ -102,21 +107,24 @@ bool SimBody::step(const SimCommand& command, double dt_s) {
   const Eigen::Vector2d to_target = target->position_W.head<2>() - state_.position_W.head<2>();
   const double speed_m_s = std::min(command.speed_limit_m_s, gait->speed_m_s);
   const bool at_target = speed_m_s <= 0 || to_target.norm() <= kAtPointM;
-  const double error =
-      wrapAngle((at_target ? target->theta_rad : std::atan2(to_target.y(), to_target.x())) -
-                state_.theta_rad);
+  const double bearing = std::atan2(to_target.y(), to_target.x());
+  // A carrot point that lies well behind its own heading is walked to backwards (the cusp of
+  // a Reeds-Shepp curve).
+  const bool backwards = !at_target && std::cos(bearing - target->theta_rad) < kBehindCos;
+  const double aim = at_target ? target->theta_rad : backwards ? bearing + M_PI : bearing;
+  const double error = wrapAngle(aim - state_.theta_rad);
   const double max_turn = gait->turn_rate_rad_s * dt_s;
   const double theta = wrapAngle(state_.theta_rad + std::clamp(error, -max_turn, max_turn));
   double distance = 0;
   if (!at_target && std::abs(error) <= kTurnFirstRad)
-    distance = std::min(speed_m_s * dt_s, to_target.norm());
-  const double rise_m =
-      command.gait == planning::Gait::kStairClimb ? robot_.max_stair_rise_m : robot_.max_step_m;
+    distance = (backwards ? -1 : 1) * std::min(speed_m_s * dt_s, to_target.norm());
+  const bool climbing = command.gait == planning::Gait::kStairClimb;
+  const double rise_m = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
   const double x = state_.position_W.x() + distance * std::cos(theta);
   const double y = state_.position_W.y() + distance * std::sin(theta);
   const std::optional<double> z = surfaceBelow(x, y, state_.position_W.z() + rise_m);
   // No surface, a drop deeper than a step, or something in the way.
-  if (!z || *z < state_.position_W.z() - rise_m || blocked(x, y, theta, *z, rise_m)) {
+  if (!z || *z < state_.position_W.z() - rise_m || blocked(x, y, theta, *z, rise_m, climbing)) {
     if (!was_blocked_) ++collisions_;
     was_blocked_ = true;
     return false;

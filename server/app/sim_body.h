@@ -1,10 +1,11 @@
 // The simulated robot's body (docs/design.md, "The simulated robot"): kinematic, per gait, on
 // a synthetic world's true surfaces. It turns towards the command's carrot at the gait's turn
-// rate and walks at its speed limit (a carrot that ends at the body: it turns to the end's
-// heading, as in a turn in place); it stands on the highest surface it can step onto (the
-// robot's max_step_m, or max_stair_rise_m in the stair gait, up or down), and anything else
-// in the volume its footprint and height sweep stops it: the move is refused and counted as
-// a collision, never passed through.
+// rate and walks at its speed limit (backwards to a carrot that faces away; a carrot that ends
+// at the body: it turns to the end's heading, as in a turn in place); it stands on the highest
+// surface it can step onto (the robot's max_step_m, or max_stair_rise_m in the stair gait, up or
+// down; climbing, its front pitches up by one more rise), and anything else in the volume its
+// footprint and height sweep stops it: the move is refused and counted as a collision, never passed
+// through.
 #pragma once
 
 #include <Eigen/Core>
@@ -45,8 +46,9 @@ class SimBody {
   std::optional<double> surfaceBelow(double x, double y, double z_max) const;
   // Whether something occupies the column at (x, y) between z_low and z_high.
   bool occupied(double x, double y, double z_low, double z_high) const;
-  // Whether the body at (x, y, heading theta) standing at `z` would overlap something.
-  bool blocked(double x, double y, double theta, double z, double rise_m) const;
+  // Whether the body at (x, y, heading theta) standing at `z` would overlap something; a
+  // climbing body pitches up with the flight.
+  bool blocked(double x, double y, double theta, double z, double rise_m, bool climbing) const;
 
   const sensors::SyntheticWorld& world_;
   const planning::RobotProfile& robot_;

@@ -1,5 +1,6 @@
 #include "app/sim_robot.h"
 
+#include <Eigen/Geometry>
 #include <chrono>
 
 #include "app/internal/sensor_messages.h"
@@ -14,13 +15,28 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr auto kReconnectWait = std::chrono::milliseconds(200);
 
-SimCommand simCommandOf(const v1::MotionCommand& command) {
+// The command in the body's true frame: the carrot is followed relative to the pose the
+// server estimated, as a robot that knows its pose only by odometry would, so the server's
+// tracking error moves the robot as it would a real one.
+SimCommand simCommandOf(const v1::MotionCommand& command, const planning::RobotState& body) {
   SimCommand out;
   out.stop = command.stop();
   out.gait = static_cast<planning::Gait>(command.gait());
   out.speed_limit_m_s = command.speed_limit_m_s();
-  for (const v1::Waypoint& w : command.carrot())
-    out.carrot_W.push_back({Eigen::Vector3d(w.x(), w.y(), w.z()), w.theta()});
+  v1::Waypoint estimated = command.estimated_pose();
+  if (!command.has_estimated_pose()) {  // a carrot in the body's own W
+    estimated.set_x(body.position_W.x());
+    estimated.set_y(body.position_W.y());
+    estimated.set_theta(body.theta_rad);
+  }
+  const Eigen::Vector2d estimated_W(estimated.x(), estimated.y());
+  const double turn_rad = body.theta_rad - estimated.theta();
+  const Eigen::Rotation2Dd estimated_to_true(turn_rad);
+  for (const v1::Waypoint& w : command.carrot()) {
+    const Eigen::Vector2d xy_W = body.position_W.head<2>() +
+                                 estimated_to_true * (Eigen::Vector2d(w.x(), w.y()) - estimated_W);
+    out.carrot_W.push_back({Eigen::Vector3d(xy_W.x(), xy_W.y(), w.z()), w.theta() + turn_rad});
+  }
   return out;
 }
 
@@ -107,7 +123,7 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
     v1::MotionCommand command;
     command.set_stop(true);
     if (link->command()) command = *link->command();
-    const bool moved = body.step(simCommandOf(command), dt_s);
+    const bool moved = body.step(simCommandOf(command, body.state()), dt_s);
     const double t_s = std::chrono::duration<double>(now - start).count();
     camera.render(body.T_W_B(), t_s, frames, frame);
     if (status.ok()) status = link->push(internal::sensorFrameOf(frame, info, encoding));

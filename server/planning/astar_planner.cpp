@@ -235,6 +235,12 @@ StatusOr<AStarPlanner::Target> AStarPlanner::targetOf(const PrimitiveQuery& quer
   return target;
 }
 
+StatusOr<Eigen::Vector3d> AStarPlanner::lineGoal(const PrimitiveQuery& query) const {
+  if (!query.request.direction) return invalidArgument("plan: a line goal needs a direction");
+  ASSIGN_OR_RETURN(const Target target, targetOf(query));
+  return target.point_W;
+}
+
 void AStarPlanner::Search::setLimits() {
   // The cheapest cost per metre on any terrain the search may use keeps the straight-line
   // heuristic admissible (on unlabelled terrain: the slow walk, not the fast one).

@@ -36,6 +36,9 @@ class AStarPlanner : public PrimitivePlanner {
   // reached, or InvalidArgument / FailedPrecondition naming what is wrong with the request
   // (a start off the terrain, or in a wall).
   StatusOr<Plan> plan(const PrimitiveQuery& query) const override;
+  // Where a joystick query's search heads: its virtual goal along the line (section 7), or
+  // the horizon point when the line has no ground to stand on.
+  StatusOr<Eigen::Vector3d> lineGoal(const PrimitiveQuery& query) const;
 
  private:
   class Search;

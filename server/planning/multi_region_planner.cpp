@@ -9,12 +9,23 @@
 #include <limits>
 #include <map>
 
+#include "planning/astar_planner.h"
+#include "planning/early_termination.h"
 #include "planning/internal/transition_graph.h"
 #include "planning/ompl_planner.h"
 #include "planning/stairs_planner.h"
 
 namespace flatland::planning {
 namespace {
+
+// The early-termination penalty's unit, as the A* search takes it: the cheapest cost per
+// metre of any gait that moves.
+double cheapestMovingCostPerM(const RobotProfile& robot) {
+  double cheapest = std::numeric_limits<double>::infinity();
+  for (const GaitProfile& g : robot.gaits)
+    if (g.gait() != Gait::kTurnInPlace) cheapest = std::min(cheapest, g.cost_per_m);
+  return std::isfinite(cheapest) ? cheapest : 1;
+}
 
 constexpr double kTransitionMargin_m = 0.05;  // beyond half a robot length from the boundary
 constexpr double kFlatFallLine = 0.09;        // gradients under about 5 degrees are no slope
@@ -306,9 +317,21 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
   RETURN_IF_ERROR(checkRequest(request));
   const double tolerance = robot_.max_stair_rise_m;
   const int start_region = startRegion(request.start.position_W);
-  const int goal_region = request.direction ? -1 : terrain_.regionAt(request.goal_W, tolerance);
+  // A joystick line that ends in another region (up a flight, down a ramp) is routed there
+  // like a point goal, then cut where the climb stops paying for the aggressiveness.
+  PlanRequest routed = request;
+  std::optional<Eigen::Vector3d> line_goal_W;
+  if (request.direction) {
+    PrimitiveQuery query;
+    query.request = request;
+    ASSIGN_OR_RETURN(line_goal_W, AStarPlanner(terrain_, robot_, config_).lineGoal(query));
+    routed.direction.reset();
+    routed.goal_W = *line_goal_W;
+  }
+  int goal_region = terrain_.regionAt(routed.goal_W, tolerance);
+  if (line_goal_W && goal_region == start_region) goal_region = -1;
   if (goal_region >= 0) {
-    internal::TransitionGraph graph = buildGraph(request, start_region, goal_region);
+    internal::TransitionGraph graph = buildGraph(routed, start_region, goal_region);
     st.transitions = static_cast<size_t>(graph.nodeCount() - 2);
     st.graph_edges = graph.edgeCount();
     // Lazy refinement: solve the cheapest route's edges until one route is solved throughout.
@@ -316,7 +339,7 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
     for (int round = 0; round < kMaxRefinements; ++round) {
       const std::vector<int> route = graph.cheapestRoute();
       if (route.empty()) break;
-      if (!solveRoute(route, graph, request, st, expansions)) continue;
+      if (!solveRoute(route, graph, routed, st, expansions)) continue;
       Plan plan;
       plan.planner = "multi_region";
       plan.reached_goal = true;
@@ -326,6 +349,12 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
         plan.cost += part.cost;
       }
       plan.expansions = expansions;
+      if (line_goal_W) {
+        plan = cutWhereProgressStopsPaying(
+            std::move(plan), *line_goal_W,
+            earlyTerminationWeight(request.aggressiveness, cheapestMovingCostPerM(robot_)));
+        plan.planner = "multi_region/line";
+      }
       plan.planning_ms = elapsedMs(started);
       return plan;
     }

@@ -92,6 +92,28 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
   if (!cost_.evaluate(request.goal_W.head<2>(), goal_theta, z0, *walk))
     return failedPrecondition("plan: the robot does not fit at the goal with its walking gait");
 
+  // A goal within tolerance is reached by turning in place: the curve for a shift of a few
+  // centimetres is a shuffle back and forth.
+  const GaitProfile* turn = robot_.find(Gait::kTurnInPlace);
+  if (turn &&
+      (request.goal_W - request.start.position_W).head<2>().norm() <= request.goal_tolerance_m) {
+    Plan plan;
+    plan.planner = "turn_in_place";
+    plan.reached_goal = true;
+    const double turn_rad = std::remainder(goal_theta - request.start.theta_rad, 2 * M_PI);
+    const ColumnSurface* surface =
+        surfaceUnder(request.start.position_W.x(), request.start.position_W.y(), z0);
+    plan.segments = segmentsFrom({request.start, {request.start.position_W, goal_theta}},
+                                 {walk->gait(), turn->gait()}, {surface->label, surface->label},
+                                 {0, std::abs(turn_rad) * turn->turn_cost_per_rad},
+                                 {CostFeatures{}, CostFeatures{}});
+    for (const auto& segment : plan.segments) plan.cost += segment.cost;
+    plan.planning_ms =
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - started)
+            .count();
+    return plan;
+  }
+
   std::shared_ptr<ob::SE2StateSpace> space;
   if (config_.flat_ground_curves == "dubins") {
     space = std::make_shared<ob::DubinsStateSpace>(robot_.turning_radius_m);

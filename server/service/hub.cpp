@@ -281,6 +281,11 @@ v1::MotionCommand Hub::motionCommand(Clock::time_point now) {
         command.set_gait(static_cast<v1::Gait>(step.gait));
         command.set_speed_limit_m_s(step.speed_limit_m_s);
         command.set_stop_reason(v1::STOP_REASON_NONE);
+        v1::Waypoint* estimated = command.mutable_estimated_pose();
+        estimated->set_x(robot->position_W.x());
+        estimated->set_y(robot->position_W.y());
+        estimated->set_z(robot->position_W.z());
+        estimated->set_theta(robot->theta_rad);
         for (const planning::RobotState& w : step.carrot) {
           v1::Waypoint* waypoint = command.add_carrot();
           waypoint->set_x(w.position_W.x());

@@ -355,6 +355,15 @@ TEST(RobotLinkTest, TheLeaseHoldersPlanDrivesTheRobotUntilAStopOrTheDeadman) {
     for (const auto& w : segment.waypoints())
       on_plan |= std::abs(w.x() - last.x()) < 1e-9 && std::abs(w.y() - last.y()) < 1e-9;
   EXPECT_TRUE(on_plan);
+  // With the pose the server tracks the robot at (the frames ended: it stands still there),
+  // for a robot that follows the carrot by its own odometry.
+  ASSERT_TRUE(moving->has_estimated_pose());
+  for (int i = 0; i < 100 && !(*driver)->robotState(); ++i)
+    (void)(*driver)->poll(std::chrono::milliseconds(50));
+  ASSERT_TRUE((*driver)->robotState());
+  const v1::Vec3& tracked = (*driver)->robotState()->t_w_b().translation();
+  EXPECT_NEAR(moving->estimated_pose().x(), tracked.x(), 1e-6);
+  EXPECT_NEAR(moving->estimated_pose().y(), tracked.y(), 1e-6);
 
   // The operator stops: the robot is told to stop at once, with the reason.
   v1::TeleopCommand stop;

@@ -51,6 +51,20 @@ TEST(SimBodyTest, AWalkingGaitStopsAtTheFirstRiserAndTheStairGaitClimbsToTheUppe
   EXPECT_EQ(climber.collisions(), 0);
 }
 
+TEST(SimBodyTest, ClimbingAcrossTheFlightItPitchesWithItButNotOverTwoRises) {
+  TwoLevel w;
+  // 15 degrees off the fall line: its front corner reaches two treads up, which a body that
+  // pitches with the flight clears.
+  SimBody climber(w.world, w.robot, at(3.6, -1.15));
+  drive(climber, towards(planning::Gait::kStairClimb, {6.2, -0.45, 1.02}, 0.15), 40);
+  EXPECT_NEAR(climber.state().position_W.z(), 1.02, 1e-6) << "not on the upper floor";
+  EXPECT_EQ(climber.collisions(), 0);
+  // Side on (90 degrees), its front and rear span more than two rises: it is stopped.
+  SimBody sideways(w.world, w.robot, at(4.9, -2.4, M_PI / 2));
+  drive(sideways, towards(planning::Gait::kStairClimb, {4.9, 0, 0.68}, 0.15), 20);
+  EXPECT_GE(sideways.collisions(), 1);
+}
+
 TEST(SimBodyTest, AWallStopsTheBodyBeforeItAndTurningComesFirst) {
   TwoLevel w;
   // Facing away from the wall at y = 5 (0.2 m thick): it turns before it walks.
@@ -61,6 +75,16 @@ TEST(SimBodyTest, AWallStopsTheBodyBeforeItAndTurningComesFirst) {
   EXPECT_LT(body.state().position_W.y() + w.robot.length_m / 2, 4.9 + 1e-6)
       << "its footprint entered the wall";
   EXPECT_GE(body.collisions(), 1);
+}
+
+TEST(SimBodyTest, ACarrotBehindThatFacesAwayIsWalkedToBackwards) {
+  TwoLevel w;
+  SimBody body(w.world, w.robot, at(0, 0));
+  SimCommand back = towards(planning::Gait::kSlowWalk, {-0.5, 0, 0}, 0.2);
+  back.carrot_W.front().theta_rad = 0;  // the cusp of a curve: still facing +x
+  drive(body, back, 5);
+  EXPECT_NEAR(body.state().position_W.x(), -0.5, 0.02);  // where it counts as there
+  EXPECT_NEAR(body.state().theta_rad, 0, 1e-9) << "it turned round instead";
 }
 
 TEST(SimBodyTest, WithoutACommandItStandsStill) {

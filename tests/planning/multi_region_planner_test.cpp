@@ -106,6 +106,24 @@ TEST(OmplPlannerTest, DirectCurveWhenItIsFreeSblWhenItIsBlocked) {
   EXPECT_TRUE(passed);
 }
 
+TEST(OmplPlannerTest, AGoalWithinToleranceIsReachedByTurningInPlace) {
+  const RobotProfile robot = rhex();
+  PlanningConfig config;
+  const Decomposition flat =
+      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
+  PrimitiveQuery query;
+  query.request.start = {{1, 0, 0}, 0};
+  query.request.goal_W = {1.02, 0.03, 0};  // 3.6 cm away, well inside the 0.15 m tolerance
+  query.goal_theta_rad = 0.5;
+  const auto plan = OmplPlanner(flat, robot, config).plan(query);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_TRUE(plan->reached_goal);
+  ASSERT_EQ(plan->segments.size(), 1u) << "not one turn in place";
+  EXPECT_EQ(plan->segments[0].gait, Gait::kTurnInPlace);
+  EXPECT_NEAR(plan->segments[0].waypoints.back().theta_rad, 0.5, 1e-9);
+  EXPECT_NEAR(plan->cost, 0.5 * robot.find(Gait::kTurnInPlace)->turn_cost_per_rad, 1e-9);
+}
+
 // JFR 2009's two-level problem: from the ground floor to the upper floor 1.02 m up, over the
 // stairs with the stair gait, the floors with the fast walk.
 TEST(MultiRegionPlannerTest, TwoLevelUpTheStairs) {
@@ -135,6 +153,42 @@ TEST(MultiRegionPlannerTest, TwoLevelUpTheStairs) {
   EXPECT_LT((end - request.goal_W).norm(), 0.25);
   // The planner learned from the edges it solved.
   EXPECT_GT(stats.refinements, 0u);
+}
+
+TEST(MultiRegionPlannerTest, AJoystickTowardsTheStairsClimbsOnlyWhenBold) {
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(testing::mappedWorld("two_level"));
+  PlanRequest request;
+  request.start = {{3.0, -1.0, 0}, 0};
+  request.direction = Eigen::Vector2d::UnitX();  // its line runs up the middle of the flight
+  auto highest = [](const Plan& plan) {
+    double z = -1;
+    for (const auto& s : plan.segments)
+      for (const auto& w : s.waypoints) z = std::max(z, w.position_W.z());
+    return z;
+  };
+  // Bold: routed to the virtual goal on the upper floor, up the flight in the stair gait.
+  request.aggressiveness = 1.0;
+  MultiRegionStats stats;
+  const auto bold = planner.plan(request, &stats);
+  ASSERT_TRUE(bold.ok()) << bold.status();
+  print("joystick, aggressiveness 1", *bold, stats);
+  EXPECT_FALSE(stats.fell_back_to_astar);
+  EXPECT_NEAR(highest(*bold), 1.02, 0.05) << "it does not reach the upper floor";
+  bool climbed = false;
+  for (const auto& s : bold->segments)
+    climbed |= s.terrain == Label::kStairs && s.gait == Gait::kStairClimb && s.length_m > 1;
+  EXPECT_TRUE(climbed);
+  // Timid: the same route, cut at the flight's foot, where climbing stops paying.
+  request.aggressiveness = 0.1;
+  const auto timid = planner.plan(request, &stats);
+  ASSERT_TRUE(timid.ok()) << timid.status();
+  print("joystick, aggressiveness 0.1", *timid, stats);
+  EXPECT_FALSE(timid->reached_goal);
+  EXPECT_LT(highest(*timid), 0.1) << "a timid joystick climbed";
+  ASSERT_FALSE(timid->segments.empty());
+  EXPECT_GT(timid->segments.back().waypoints.back().position_W.x(), 3.5)
+      << "it did not walk on towards the flight";
 }
 
 TEST(MultiRegionPlannerTest, FiveMetresOnFlatGround) {
