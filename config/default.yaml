@@ -155,7 +155,7 @@ planning:                         # JFR 2009 sections 6 and 7
   default_aggressiveness: 0.5     # section 7
   line_following_weight: 5.0      # joystick-direction penalty per metre off the line (section 7)
   carrot_lookahead_m: 1.0         # the robot link's carrot: plan waypoints this far ahead of the robot
-  held_replan_remaining_m: 1.5    # a held joystick's plan is kept until less than this is left
+  held_replan_remaining_m: 1.5    # a held joystick's plan is kept until less than this (or half of a shorter plan) is left
 
 streaming:                        # hybrid model over the wire (JFR 2009 section 5.5)
   position_quantisation_m: 0.01   # vertex lattice of the geometry chunks

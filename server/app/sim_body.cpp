@@ -79,8 +79,9 @@ bool SimBody::blocked(double x, double y, double theta, double z, double rise_m,
   const double c = std::cos(theta), s = std::sin(theta);
   const double half_l = robot_.length_m / 2, half_w = robot_.width_m / 2;
   for (double u : {-half_l, 0.0, half_l}) {
-    // On a flight the body pitches with it: its front legs reach a rise above the centre's.
-    const double reach_m = climbing && u > 0 ? 2 * rise_m : rise_m;
+    // On a flight the body pitches with it (up or down it): its ends reach one more rise, as
+    // the planner's climbing footprint does.
+    const double reach_m = climbing ? rise_m * (1 + std::abs(u) / half_l) : rise_m;
     for (double v : {-half_w, 0.0, half_w}) {
       const double px = x + c * u - s * v, py = y + s * u + c * v;
       // Above what the legs can step onto, up to the body's height, must be free.

@@ -3,7 +3,7 @@
 // rate and walks at its speed limit (backwards to a carrot that faces away; a carrot that ends
 // at the body: it turns to the end's heading, as in a turn in place); it stands on the highest
 // surface it can step onto (the robot's max_step_m, or max_stair_rise_m in the stair gait, up or
-// down; climbing, its front pitches up by one more rise), and anything else in the volume its
+// down; climbing, its ends pitch by one more rise), and anything else in the volume its
 // footprint and height sweep stops it: the move is refused and counted as a collision, never passed
 // through.
 #pragma once
@@ -47,7 +47,7 @@ class SimBody {
   // Whether something occupies the column at (x, y) between z_low and z_high.
   bool occupied(double x, double y, double z_low, double z_high) const;
   // Whether the body at (x, y, heading theta) standing at `z` would overlap something; a
-  // climbing body pitches up with the flight.
+  // climbing body pitches with the flight.
   bool blocked(double x, double y, double theta, double z, double rise_m, bool climbing) const;
 
   const sensors::SyntheticWorld& world_;

@@ -11,8 +11,10 @@ namespace flatland::planning {
 namespace {
 
 constexpr int kStepCells = 3;  // primitive length in grid cells (0.15 m at 5 cm)
-// Early-termination weight at aggressiveness 1, in units of the cheapest cost per metre: a
-// timid robot stops short of costly terrain, a bold one crosses terrain up to this costly.
+// Early-termination weight at aggressiveness 0 and 1, in units of the cheapest cost per
+// metre: a timid robot still walks on unseen ground in its slow gait (2.5) and stops short of
+// a stair flight (about 8), a bold one crosses terrain up to 20 times as costly.
+constexpr double kMinPenaltyRatio = 3;
 constexpr double kMaxPenaltyRatio = 20;
 // A joystick line crosses obstacles and unmapped gaps up to this long to a virtual goal beyond.
 constexpr double kMaxVirtualGoalGap_m = 1.0;
@@ -96,7 +98,8 @@ std::optional<Eigen::Vector3d> virtualGoal(const TerrainGrid& grid, const RobotP
 }  // namespace
 
 double earlyTerminationWeight(double aggressiveness, double cheapest_cost_per_m) {
-  return std::clamp(aggressiveness, 0.0, 1.0) * kMaxPenaltyRatio * cheapest_cost_per_m;
+  const double a = std::clamp(aggressiveness, 0.0, 1.0);
+  return (kMinPenaltyRatio + a * (kMaxPenaltyRatio - kMinPenaltyRatio)) * cheapest_cost_per_m;
 }
 
 double heuristicInflation(double aggressiveness) {

@@ -90,7 +90,6 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
                                                             double base_z_m, bool climbing) const {
   // Climbing gaits take terrain up to a stair rise above the base; walking gaits a step.
   const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
-  const double low = base_z_m + reach, high = base_z_m + robot_.height_m;
   const Eigen::Vector2d &forward = footprint.forward, &left = footprint.left;
 
   // Normal equations of z = a u + b v + c over the support samples, in the robot's frame.
@@ -103,13 +102,18 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
   samples.clear();
   for (const Footprint::Sample& at : footprint.samples) {
     const int ix = cell.ix + at.dx, iy = cell.iy + at.dy;
+    // Climbing, the body pitches with the flight (up or down it, so a footprint costs the same
+    // both ways): its ends reach up to one more rise (as the simulated body does).
+    const double reach_here =
+        climbing ? reach * (1 + std::min(std::abs(at.u_m) / (0.5 * robot_.length_m), 1.0)) : reach;
+    const double low = base_z_m + reach_here, high = low - reach + robot_.height_m;
     for (const ColumnObstacle& o : grid_.obstacles(ix, iy)) {
       if (o.top_m > low && o.bottom_m < high) return std::nullopt;  // a wall in the way
     }
     const ColumnSurface* support = nullptr;
     for (const ColumnSurface& s : grid_.column(ix, iy)) {
       if (s.z_m > low && s.z_m < high) return std::nullopt;  // terrain too high to take
-      if (std::abs(s.z_m - base_z_m) <= reach &&
+      if (s.z_m - base_z_m <= reach_here && base_z_m - s.z_m <= reach &&
           (!support || std::abs(s.z_m - base_z_m) < std::abs(support->z_m - base_z_m)))
         support = &s;
     }

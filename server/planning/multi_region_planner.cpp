@@ -317,8 +317,9 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
   RETURN_IF_ERROR(checkRequest(request));
   const double tolerance = robot_.max_stair_rise_m;
   const int start_region = startRegion(request.start.position_W);
-  // A joystick line that ends in another region (up a flight, down a ramp) is routed there
-  // like a point goal, then cut where the climb stops paying for the aggressiveness.
+  // A joystick line that ends in another region (up a flight, down a ramp) or on the flight
+  // the robot is on is routed there like a point goal, then cut where the climb stops paying
+  // for the aggressiveness.
   PlanRequest routed = request;
   std::optional<Eigen::Vector3d> line_goal_W;
   if (request.direction) {
@@ -329,7 +330,11 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
     routed.goal_W = *line_goal_W;
   }
   int goal_region = terrain_.regionAt(routed.goal_W, tolerance);
-  if (line_goal_W && goal_region == start_region) goal_region = -1;
+  // Within one flat region the A* search follows the line itself; up a flight the stairs
+  // planner climbs it along the fall line.
+  if (line_goal_W && goal_region == start_region && goal_region >= 0 &&
+      kindOf(terrain_.regions[goal_region].label) != PrimitiveKind::kStairs)
+    goal_region = -1;
   if (goal_region >= 0) {
     internal::TransitionGraph graph = buildGraph(routed, start_region, goal_region);
     st.transitions = static_cast<size_t>(graph.nodeCount() - 2);

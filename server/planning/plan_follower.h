@@ -31,6 +31,7 @@ class PlanFollower {
   FollowStep step(const RobotState& robot);
   // The path length from where the robot has come to, to the plan's end.
   double remainingM() const { return path_.back().along_m - path_[progress_].along_m; }
+  double lengthM() const { return path_.back().along_m; }
 
  private:
   struct PathPoint {

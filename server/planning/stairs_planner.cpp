@@ -41,9 +41,10 @@ StatusOr<Plan> StairsPlanner::plan(const PrimitiveQuery& query) const {
   std::vector<Label> labels{Label::kUnknown};
   std::vector<double> costs{0};
   std::vector<CostFeatures> features{CostFeatures{}};
-  // Turn in place towards the line first.
+  // Turn in place towards the line first, unless the climb can steer that little as it goes
+  // (on a flight, where the body spans two treads, it could not turn in place).
   const double dtheta = std::remainder(heading - from.theta_rad, 2 * M_PI);
-  if (std::abs(dtheta) > 1e-3) {
+  if (std::abs(dtheta) > kSteerWhileClimbingDeg * M_PI / 180) {
     if (!turn) return plan;
     const int steps = static_cast<int>(std::ceil(std::abs(dtheta) / (10 * M_PI / 180)));
     for (int k = 1; k <= steps; ++k) {
@@ -66,14 +67,22 @@ StatusOr<Plan> StairsPlanner::plan(const PrimitiveQuery& query) const {
     const Eigen::Vector2d xy = from.position_W.head<2>() + heading_dir * (length * k / n);
     const auto cell = grid.cellAt(xy);
     if (!cell) return plan;
-    const int s = grid.surfaceNear(cell->ix, cell->iy, z, robot_.max_stair_rise_m);
-    if (s < 0) {
+    // The body stands on the highest tread its legs reach, a rise up or down (where two
+    // treads' polygons overlap at a nose, the upper one). A riser's column has none, or only
+    // one the robot cannot stand on (the floor under a tread's nose): a gap the legs step over.
+    const ColumnSurface* reached = nullptr;
+    for (const ColumnSurface& c : grid.column(cell->ix, cell->iy)) {
+      if (std::abs(c.z_m - z) <= robot_.max_stair_rise_m && standable(c, robot_) &&
+          (!reached || c.z_m > reached->z_m))
+        reached = &c;
+    }
+    if (!reached) {
       if (++gap > kMaxGapCells) return plan;
       continue;
     }
     gap = 0;
-    const ColumnSurface& surface = grid.column(cell->ix, cell->iy)[s];
-    if (!standable(surface, robot_) || !query.allows(surface.region)) return plan;
+    const ColumnSurface& surface = *reached;
+    if (!query.allows(surface.region)) return plan;
     const auto footprint = cost.evaluate(xy, heading, surface.z_m, *climb);
     if (!footprint) return plan;
     z = surface.z_m;

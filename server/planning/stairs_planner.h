@@ -15,7 +15,8 @@
 
 namespace flatland::planning {
 
-inline constexpr double kMaxStairHeadingDeg = 20;  // stairs are climbed along their fall line
+inline constexpr double kMaxStairHeadingDeg = 20;     // stairs are climbed along their fall line
+inline constexpr double kSteerWhileClimbingDeg = 10;  // a smaller turn needs no turn in place
 
 class StairsPlanner : public PrimitivePlanner {
  public:

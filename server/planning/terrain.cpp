@@ -422,11 +422,21 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     for (uint32_t m = member_offsets[r]; m < member_offsets[r + 1]; ++m) {
       const ColumnSurface& here = all[members[m]];
       for (int k = 0; k < 4; ++k) {
-        const int32_t j = near(members[m], k, maxStep(robot, here.label));
-        if (j < 0) continue;
-        const ColumnSurface& there = all[j];
-        if (there.region < 0 || there.label != here.label) continue;
-        const int a = root(static_cast<int>(r)), b = root(there.region);
+        int there_region = -1;
+        if (const int32_t j = near(members[m], k, maxStep(robot, here.label)); j >= 0) {
+          if (all[j].label == here.label) there_region = all[j].region;
+        } else if (here.label == Label::kStairs) {
+          // Treads whose riser between them went unseen are one flight, as the stairs
+          // planner climbs them.
+          const uint32_t c = column_of[members[m]];
+          if (const auto next = neighbourAcrossGap(grid, robot, static_cast<int>(c % nx),
+                                                   static_cast<int>(c / nx), kDx[k], kDy[k],
+                                                   here.z_m, robot.max_stair_rise_m, kMaxGapCells);
+              next && grid.column(next->cell.ix, next->cell.iy)[next->index].label == here.label)
+            there_region = grid.column(next->cell.ix, next->cell.iy)[next->index].region;
+        }
+        if (there_region < 0) continue;
+        const int a = root(static_cast<int>(r)), b = root(there_region);
         if (a == b || overlap(a, b)) continue;
         parent[b] = a;
         parts[a].insert(parts[a].end(), parts[b].begin(), parts[b].end());

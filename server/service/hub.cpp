@@ -1,5 +1,7 @@
 #include "service/internal/hub.h"
 
+#include <algorithm>
+
 #include "core/log.h"
 #include "service/internal/client_messages.h"
 #include "service/internal/ws_session.h"
@@ -149,7 +151,10 @@ std::shared_ptr<const v1::ServerMessage> Hub::keptPlan(const planning::PlanReque
   if (robot_online && follower_ && request.direction && executed_direction_ &&
       (*request.direction - *executed_direction_).norm() < 1e-9 &&
       request.aggressiveness == executed_aggressiveness_ &&
-      follower_->remainingM() > backend_.held_replan_remaining_m)
+      // A plan shorter than that is kept until half of it is done: replanned on every
+      // command, the robot would only ever run the first steps of each.
+      follower_->remainingM() >
+          std::min(backend_.held_replan_remaining_m, 0.5 * follower_->lengthM()))
     return executed_plan_;
   return nullptr;
 }

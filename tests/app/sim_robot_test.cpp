@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -104,6 +105,52 @@ TEST(SimRobotTest, TheJoystickDrivesTheSimulatedRobotAndLettingGoStopsIt) {
   const Eigen::Vector3d rest = simPosition(waitForSim("commands", 3));
   const nlohmann::json later = waitForSim("frames", 30);  // a second of the robot's camera
   EXPECT_LT((simPosition(later) - rest).norm(), 1e-9) << later.dump();
+}
+
+// Simulated seconds: the frames the robot's camera rendered, at its rate.
+double simSeconds(const nlohmann::json& s) {
+  return s["sim_robot"]["frames"].get<double>() / s["sim_robot"]["frame_rate_hz"].get<double>();
+}
+
+TEST(SimRobotTest, OnTwoLevelLettingGoStopsTheWalkingRobotWithinTheDeadmanTimeout) {
+  testing::ServerProcess server("two_level", 0, simArgs("two_level"));
+  ASSERT_GT(server.port(), 0);
+  nlohmann::json s = waitForMapping(server);
+  ASSERT_EQ(s["robot_link"]["state"], "online") << s.dump();
+  const Eigen::Vector3d start = simPosition(s);
+
+  client::ConnectOptions options;
+  options.url = server.wsUrl();
+  auto driver = client::Client::connect(options);
+  ASSERT_TRUE(driver.ok()) << driver.status().message();
+  // Straight ahead, towards the flight 5 m away, until it has walked 1.5 m.
+  const v1::TeleopCommand ahead = testing::joystick("driver", 0, 0.5);
+  s = holdJoystick(
+      server, **driver, ahead, std::chrono::seconds(60),
+      [&](const nlohmann::json& now) { return simPosition(now).x() - start.x() >= 1.5; });
+  ASSERT_GE(simPosition(s).x() - start.x(), 1.5) << "it did not walk towards the flight";
+
+  // Let go while it walks: the simulated pose stops changing within the deadman timeout
+  // (500 ms) of the last command, plus the 100 ms motion-command tick and 100 ms for the
+  // command to reach the body and for these status polls.
+  ASSERT_TRUE((*driver)->sendTeleop(ahead).ok());
+  const double released_s = simSeconds(status(server));
+  Eigen::Vector3d last_pose = simPosition(status(server));
+  double last_change_s = released_s;
+  int changes = 0;
+  for (nlohmann::json now = status(server); simSeconds(now) - last_change_s < 2.0;
+       now = status(server)) {
+    if ((simPosition(now) - last_pose).norm() > 1e-9) {
+      last_pose = simPosition(now);
+      last_change_s = simSeconds(now);
+      ++changes;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  std::printf("released at %.2f s, last moved at %.2f s (simulated)\n", released_s, last_change_s);
+  EXPECT_GT(changes, 0) << "it was not moving when released";
+  EXPECT_LE(last_change_s - released_s, 0.5 + 0.1 + 0.1);
+  EXPECT_EQ(status(server)["sim_robot"]["collisions"], 0);
 }
 
 }  // namespace

@@ -191,6 +191,27 @@ TEST(MultiRegionPlannerTest, AJoystickTowardsTheStairsClimbsOnlyWhenBold) {
       << "it did not walk on towards the flight";
 }
 
+TEST(MultiRegionPlannerTest, AJoystickOnTheFlightClimbsOnAlongItsFallLine) {
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(testing::mappedWorld("two_level"));
+  PlanRequest request;
+  // On the first tread, 5 degrees off the fall line: the body spans two treads, so it could
+  // not turn in place; the climb steers as it goes.
+  request.start = {{4.35, -1.0, 0.17}, 5 * M_PI / 180};
+  request.direction = Eigen::Vector2d::UnitX();
+  request.aggressiveness = 1.0;
+  MultiRegionStats stats;
+  const auto plan = planner.plan(request, &stats);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("joystick on the flight", *plan, stats);
+  EXPECT_FALSE(stats.fell_back_to_astar);
+  ASSERT_FALSE(plan->segments.empty());
+  EXPECT_EQ(plan->segments.front().gait, Gait::kStairClimb);
+  for (const auto& s : plan->segments)
+    for (const auto& w : s.waypoints) EXPECT_NEAR(w.position_W.y(), -1.0, 0.1) << "off the line";
+  EXPECT_GT(plan->segments.back().waypoints.back().position_W.z(), 0.8);
+}
+
 TEST(MultiRegionPlannerTest, FiveMetresOnFlatGround) {
   MultiRegionPlanner planner(rhex(), PlanningConfig{});
   planner.setTerrain(testing::mappedWorld("flat"));

@@ -142,6 +142,20 @@ TEST(TerrainTest, RegionsAndAdjacency) {
   EXPECT_NEAR(d.regions[platform].area_m2, 1.0, 0.1);
 }
 
+TEST(TerrainTest, TreadsWithAnUnseenRiserBetweenThemAreOneFlight) {
+  // Two treads 0.17 m apart with 10 cm (2 cells) of nothing mapped between them, and a third
+  // beyond 25 cm (5 cells) of nothing: the first two are one stairs region, the third is not.
+  const std::vector<TerrainPolygon> polygons = {slab(1, Label::kGround, -1, -1, 0, 1, 0),
+                                                slab(2, Label::kStairs, 0, -1, 0.25, 1, 0.17),
+                                                slab(3, Label::kStairs, 0.35, -1, 0.6, 1, 0.34),
+                                                slab(4, Label::kStairs, 0.85, -1, 1.1, 1, 0.51)};
+  const Decomposition d = decompose(polygons, rhex(), 0.05);
+  const int first = surfaceAt(d, 0.1, 0).region, second = surfaceAt(d, 0.5, 0).region;
+  ASSERT_GE(first, 0);
+  EXPECT_EQ(second, first);
+  EXPECT_NE(surfaceAt(d, 1.0, 0).region, first) << "a gap wider than a riser was bridged";
+}
+
 TEST(TerrainTest, EmptyAndAbsurdInput) {
   const Decomposition empty = decompose({}, rhex(), 0.05);
   EXPECT_EQ(empty.grid.nx(), 0);

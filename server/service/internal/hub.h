@@ -61,7 +61,8 @@ class Hub {
                                                    StatusOr<planning::Plan> plan);
   void postTo(uint64_t id, std::shared_ptr<const v1::ServerMessage> message);
   // The plan a held joystick's `request` keeps, or null: the plan the robot (online) follows,
-  // for the same intent, with more than backend_.held_replan_remaining_m of it left.
+  // for the same intent, with more than backend_.held_replan_remaining_m (or half of a shorter
+  // plan) of it left.
   std::shared_ptr<const v1::ServerMessage> keptPlan(const planning::PlanRequest& request) const;
   // The lease holder's plan becomes the one the robot follows (with mutex_ held); false when
   // it does not.
