@@ -81,10 +81,14 @@ std::optional<Eigen::Vector3d> virtualGoal(const TerrainGrid& grid, const RobotP
     if (!cell) break;  // nothing further is mapped
     const int j = grid.surfaceNear(cell->ix, cell->iy, z_m, robot.max_stair_rise_m);
     const ColumnSurface* s = j >= 0 ? &grid.column(cell->ix, cell->iy)[j] : nullptr;
-    const GaitProfile* gait = s ? robot.cheapestOn(s->label) : nullptr;
     const Eigen::Vector2d c = grid.centre(cell->ix, cell->iy);
-    if (!s || !gait || !standable(*s, robot) || !query.allows(s->region) ||
-        !cost.evaluate(c, heading_rad, s->z_m, *gait)) {
+    // Where the cheapest gait does not fit (a tread the map labelled level), the stair gait
+    // may.
+    auto fits = [&](const GaitProfile* gait) {
+      return gait && gait->allows(s->label) && cost.evaluate(c, heading_rad, s->z_m, *gait);
+    };
+    if (!s || !standable(*s, robot) || !query.allows(s->region) ||
+        !(fits(robot.cheapestOn(s->label)) || fits(robot.find(Gait::kStairClimb)))) {
       gap_m += step_m;
       continue;
     }

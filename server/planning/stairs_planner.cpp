@@ -62,6 +62,7 @@ StatusOr<Plan> StairsPlanner::plan(const PrimitiveQuery& query) const {
   const double step = grid.resolution();
   const int n = std::max(1, static_cast<int>(std::ceil(length / step)));
   double z = from.position_W.z();
+  const bool up = to_W.z() >= z;
   int gap = 0;  // columns in a row without terrain under the line (riser gaps)
   for (int k = 1; k <= n; ++k) {
     const Eigen::Vector2d xy = from.position_W.head<2>() + heading_dir * (length * k / n);
@@ -70,9 +71,13 @@ StatusOr<Plan> StairsPlanner::plan(const PrimitiveQuery& query) const {
     // The body stands on the highest tread its legs reach, a rise up or down (where two
     // treads' polygons overlap at a nose, the upper one). A riser's column has none, or only
     // one the robot cannot stand on (the floor under a tread's nose): a gap the legs step over.
+    // Going up, nothing lower than a step below is stood on (going down, nothing higher):
+    // a tread's polygon reaching under the next one is a ghost of the map's, not a way.
     const ColumnSurface* reached = nullptr;
     for (const ColumnSurface& c : grid.column(cell->ix, cell->iy)) {
-      if (std::abs(c.z_m - z) <= robot_.max_stair_rise_m && standable(c, robot_) &&
+      const double dz = c.z_m - z;
+      const bool onward = up ? dz >= -robot_.max_step_m : dz <= robot_.max_step_m;
+      if (std::abs(dz) <= robot_.max_stair_rise_m && onward && standable(c, robot_) &&
           (!reached || c.z_m > reached->z_m))
         reached = &c;
     }

@@ -50,6 +50,24 @@ void print(const char* what, const Plan& plan) {
 }
 
 // Measured: 4.93 m of fast walk on ground, cost 5.5.
+// A tread the map labelled level between two stairs treads (one patch too small to be seen as
+// part of the flight): the joystick's virtual goal lies beyond it, where the stair gait fits.
+TEST(AStarPlannerTest, AJoystickLineGoalPassesATreadMislabelledLevel) {
+  const PlanningSetup s = setup("flat");
+  const std::vector<TerrainPolygon> flight = {
+      testing::slab(1, Label::kGround, -2, -1, 0, 1, 0),
+      testing::slab(2, Label::kStairs, 0, -1, 0.3, 1, 0.17),
+      testing::slab(3, Label::kLevel, 0.3, -1, 0.6, 1, 0.34),
+      testing::slab(4, Label::kStairs, 0.6, -1, 0.9, 1, 0.51)};
+  const Decomposition terrain = decompose(flight, s.robot, s.config.grid_resolution_m);
+  PrimitiveQuery query;
+  query.request.start = {{0.15, 0, 0.17}, 0};
+  query.request.direction = Eigen::Vector2d::UnitX();
+  const auto goal = AStarPlanner(terrain, s.robot, s.config).lineGoal(query);
+  ASSERT_TRUE(goal.ok()) << goal.status();
+  EXPECT_NEAR(goal->z(), 0.51, 0.02) << "the line stopped at " << goal->transpose();
+}
+
 TEST(AStarPlannerTest, FiveMetresOnFlatGround) {
   const PlanningSetup s = setup("flat");
   const auto plan = planFor(s, {1, 0, 0}, 0, {6, 0, 0});

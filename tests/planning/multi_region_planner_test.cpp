@@ -281,5 +281,27 @@ TEST(MultiRegionPlannerTest, BadRequests) {
   }
 }
 
+// A tread polygon that reaches on under the next tread's nose (drift in the map): going up the
+// flight the climb does not step back down onto it.
+TEST(MultiRegionPlannerTest, ClimbingDoesNotStepDownOntoAGhostOfTheTreadBelow) {
+  const std::vector<TerrainPolygon> flight = {
+      testing::slab(1, Label::kGround, -2, -1, 0, 1, 0),
+      testing::slab(2, Label::kStairs, 0, -1, 0.3, 1, 0.17),
+      testing::slab(3, Label::kStairs, 0.3, -1, 0.5, 1, 0.34),
+      testing::slab(4, Label::kStairs, 0.5, -1, 0.6, 1, 0.17),  // the ghost
+      testing::slab(5, Label::kStairs, 0.6, -1, 0.9, 1, 0.51),
+      testing::slab(6, Label::kLevel, 0.9, -1, 3, 1, 0.68)};
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(flight);
+  PlanRequest request;
+  request.start = {{-1.0, 0, 0}, 0};
+  request.goal_W = {2.0, 0, 0.68};
+  MultiRegionStats stats;
+  const auto plan = planner.plan(request, &stats);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("a ghost tread", *plan, stats);
+  EXPECT_TRUE(plan->reached_goal);
+  EXPECT_FALSE(stats.fell_back_to_astar);
+}
 }  // namespace
 }  // namespace flatland::planning

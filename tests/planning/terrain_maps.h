@@ -25,6 +25,15 @@
 
 namespace flatland::planning::testing {
 
+// A horizontal rectangle at height z.
+inline TerrainPolygon slab(uint64_t id, Label label, double x0, double y0, double x1, double y1,
+                           double z) {
+  const std::vector<Eigen::Vector3d> corners = {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}};
+  return {id, label,
+          *ConvexPolygon::fromPoints(Plane::throughPoint(Eigen::Vector3d::UnitZ(), corners[0]),
+                                     corners)};
+}
+
 // The map of `world` from every `stride`-th frame.
 inline mapping::PolygonMap mapWorld(const std::string& world, int stride) {
   auto source = sensors::SyntheticSource::open(

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "terrain_maps.h"
 #include "test_data.h"
 
 namespace flatland::planning {
@@ -16,14 +17,7 @@ RobotProfile rhex() {
   return *robot;
 }
 
-// A horizontal rectangle at height z.
-TerrainPolygon slab(uint64_t id, Label label, double x0, double y0, double x1, double y1,
-                    double z) {
-  const std::vector<Eigen::Vector3d> corners = {{x0, y0, z}, {x1, y0, z}, {x1, y1, z}, {x0, y1, z}};
-  return {id, label,
-          *ConvexPolygon::fromPoints(Plane::throughPoint(Eigen::Vector3d::UnitZ(), corners[0]),
-                                     corners)};
-}
+using testing::slab;
 
 // A vertical wall along x = x0 from y0 to y1, from z0 to z1.
 TerrainPolygon wallAtX(uint64_t id, double x0, double y0, double y1, double z0, double z1) {
