@@ -1,6 +1,7 @@
 #include "planning/early_termination.h"
 
 #include <cmath>
+#include <vector>
 
 namespace flatland::planning {
 namespace {
@@ -9,11 +10,12 @@ double distanceLeft(const Eigen::Vector3d& p, const Eigen::Vector3d& target_W) {
   return (target_W.head<2>() - p.head<2>()).norm() + std::abs(target_W.z() - p.z());
 }
 
-double pathLength(const std::vector<RobotState>& waypoints, size_t last) {
-  double length_m = 0;
-  for (size_t j = 1; j <= last; ++j)
-    length_m += (waypoints[j].position_W - waypoints[j - 1].position_W).norm();
-  return length_m;
+// Path length from the first waypoint to each waypoint.
+std::vector<double> lengthsAlong(const std::vector<RobotState>& waypoints) {
+  std::vector<double> along_m(waypoints.size(), 0);
+  for (size_t j = 1; j < waypoints.size(); ++j)
+    along_m[j] = along_m[j - 1] + (waypoints[j].position_W - waypoints[j - 1].position_W).norm();
+  return along_m;
 }
 
 }  // namespace
@@ -31,11 +33,12 @@ Plan cutWhereProgressStopsPaying(Plan plan, const Eigen::Vector3d& target_W, dou
   for (size_t s = 0; s < plan.segments.size(); ++s) {
     const PlanSegment& segment = plan.segments[s];
     const size_t n = segment.waypoints.size();
-    const double total_m = pathLength(segment.waypoints, n - 1);
+    const std::vector<double> along_m = lengthsAlong(segment.waypoints);
     for (size_t j = 1; j < n; ++j) {
       // A turn in place spends its cost as it turns, waypoint by waypoint.
-      const double fraction = total_m > 0 ? pathLength(segment.waypoints, j) / total_m
-                                          : static_cast<double>(j) / static_cast<double>(n - 1);
+      const double fraction = along_m.back() > 0
+                                  ? along_m[j] / along_m.back()
+                                  : static_cast<double>(j) / static_cast<double>(n - 1);
       const double score = cost_before + fraction * segment.cost +
                            penalty_per_m * distanceLeft(segment.waypoints[j].position_W, target_W);
       if (score < best_score) {
