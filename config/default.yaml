@@ -167,6 +167,9 @@ streaming:                        # hybrid model over the wire (JFR 2009 section
   max_budget_bytes_per_s: 0       # 0 = no server cap
   pose_rate_hz: 10                # robot state messages
   stats_rate_hz: 1
+  camera_width_px: 320            # the robot camera's live view: downscaled to this width,
+  camera_jpeg_quality: 70         #   JPEG-coded,
+  max_camera_rate_hz: 5           #   at most this often per client (it asks in Subscribe)
 
 service:
   bind_address: 127.0.0.1         # loopback only unless changed

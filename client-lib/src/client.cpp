@@ -124,6 +124,9 @@ StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
     case v1::ServerMessage::kPlan:
       if (!message.plan().segments().empty()) last_plan_ = message.plan();
       break;
+    case v1::ServerMessage::kCameraImage:
+      camera_image_ = message.camera_image();
+      break;
     default:
       break;
   }
@@ -131,12 +134,13 @@ StatusOr<v1::ServerMessage> Client::poll(std::chrono::milliseconds timeout) {
 }
 
 Status Client::subscribe(uint64_t budget_bytes_per_s, v1::ViewMode mode,
-                         std::optional<uint64_t> have_version) {
+                         std::optional<uint64_t> have_version, double camera_rate_hz) {
   v1::ClientMessage message;
   v1::Subscribe* subscribe = message.mutable_subscribe();
   subscribe->set_budget_bytes_per_s(budget_bytes_per_s);
   subscribe->set_view_mode(mode);
   subscribe->set_have_version(have_version.value_or(map_.complete() ? map_.version() : 0));
+  subscribe->set_camera_rate_hz(camera_rate_hz);
   return send(std::move(message));
 }
 

@@ -57,6 +57,7 @@ void FrontendStage::run(BoundedQueue<std::shared_ptr<sensors::Frame>>& frames,
   while (auto frame = frames.pop()) {
     if (!configured_) configure();
     sensors::Frame& f = **frame;
+    if (outputs.frame) outputs.frame(f);
     std::optional<sensors::PointCloud> cloud = cloudOf(f, trace);
     if (resume_reference_frame_ && f.index == *resume_reference_frame_) {
       // The odometry starts from the last persisted keyframe's image at its pose, as the

@@ -43,6 +43,8 @@ class FrontendStage {
     BoundedQueue<std::shared_ptr<LoopItem>>* loop_keyframes;  // null: no loop closure
     // The robot base's pose T_W_B after every posed frame, when the source knows the mount.
     std::function<void(const Pose& T_W_B)> robot;
+    // Every frame as it arrives, before it is processed (the robot camera's live view).
+    std::function<void(const sensors::Frame& frame)> frame;
   };
   // The thread's body, until `frames` is closed and empty. `realtime`: full output queues
   // drop their oldest item.

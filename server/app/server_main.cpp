@@ -14,6 +14,7 @@
 #include "app/app_config.h"
 #include "app/command_line.h"
 #include "app/flatland_home.h"
+#include "app/internal/camera_preview.h"
 #include "app/pipeline.h"
 #include "app/planner_service.h"
 #include "app/sim_robot.h"
@@ -166,15 +167,19 @@ int main(int argc, char** argv) {
       polygon_labels.push_back(*parseLabel(name));
     streaming::MapStreamer streamer(config->streaming, config->mapping.cell_size_m,
                                     std::move(polygon_labels));
+    app::internal::CameraPreview camera(config->streaming);
     pipeline.setListeners({
-        .mapper = {
-            .terrain = [&planner](
-                           auto terrain,
-                           uint64_t version) { planner.setTerrain(std::move(terrain), version); },
-            .map = [&streamer](uint64_t version,
-                               auto changed) { streamer.publish(version, std::move(changed)); },
-        },
+        .mapper =
+            {
+                .terrain =
+                    [&planner](auto terrain, uint64_t version) {
+                      planner.setTerrain(std::move(terrain), version);
+                    },
+                .map = [&streamer](uint64_t version,
+                                   auto changed) { streamer.publish(version, std::move(changed)); },
+            },
         .robot = [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); },
+        .frame = [&camera](const sensors::Frame& frame) { camera.offer(frame); },
         .loop_closure = {},  // the pipeline logs and counts them
     });
     planner.start();
@@ -213,6 +218,7 @@ int main(int argc, char** argv) {
         .robot_profile = &*robot,
         .carrot_lookahead_m = config->planning.carrot_lookahead_m,
         .held_replan_remaining_m = config->planning.held_replan_remaining_m,
+        .camera = [&camera] { return camera.latest(); },
     };
     service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);
     if (sim && service_config.robot_token.empty()) service_config.robot_token = randomToken();

@@ -1,5 +1,6 @@
 #include "sensors/image_codec.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
@@ -85,6 +86,25 @@ std::string encodeDepth16Png(const DepthImage& depth, double units_per_metre) {
     }
   }
   return encode(".png", mat);
+}
+
+ColorImage downscaled(const ColorImage& image, int width_px) {
+  if (image.width() <= width_px) return image;
+  const int height_px =
+      std::max(1, static_cast<int>(
+                      std::lround(static_cast<double>(image.height()) * width_px / image.width())));
+  ColorImage small(width_px, height_px);
+  cv::resize(cv::Mat(image.height(), image.width(), CV_8UC3, const_cast<Rgb8*>(image.data())),
+             cv::Mat(height_px, width_px, CV_8UC3, small.data()), cv::Size(width_px, height_px), 0,
+             0, cv::INTER_AREA);
+  return small;
+}
+
+ColorImage toColor(const GrayImage& gray) {
+  ColorImage color(gray.width(), gray.height());
+  cv::cvtColor(cv::Mat(gray.height(), gray.width(), CV_8UC1, const_cast<uint8_t*>(gray.data())),
+               cv::Mat(color.height(), color.width(), CV_8UC3, color.data()), cv::COLOR_GRAY2RGB);
+  return color;
 }
 
 GrayImage toGray(const ColorImage& color) {

@@ -27,6 +27,10 @@ std::string encodeJpeg(const ColorImage& image, int quality);
 // 16-bit range become 0 (no measurement).
 std::string encodeDepth16Png(const DepthImage& depth, double units_per_metre);
 
+// `image` area-averaged down to `width_px` wide, its aspect kept (as it is when not wider).
+ColorImage downscaled(const ColorImage& image, int width_px);
+// A grey image as colour, grey in every channel.
+ColorImage toColor(const GrayImage& gray);
 // GrayImage from a colour image (ITU-R BT.601 weights, as OpenCV's cvtColor).
 GrayImage toGray(const ColorImage& color);
 

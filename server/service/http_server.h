@@ -15,6 +15,7 @@
 
 #include "core/metrics.h"
 #include "core/status.h"
+#include "flatland/v1/flatland.pb.h"
 #include "planning/plan.h"
 #include "planning/robot_profile.h"
 #include "service/robot_link.h"
@@ -48,6 +49,9 @@ struct Backend {
   const planning::RobotProfile* robot_profile = nullptr;
   double carrot_lookahead_m = 1.0;
   double held_replan_remaining_m = 1.5;  // a held joystick keeps its plan until this is left
+  // The robot camera's newest live view, or null (none yet); called on the server thread.
+  // Empty: the server has no camera view.
+  std::function<std::shared_ptr<const v1::CameraImage>()> camera;
 };
 
 class HttpServer {

@@ -1,5 +1,6 @@
 #include "service/internal/ws_session.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include "core/log.h"
@@ -68,6 +69,7 @@ void WsSession::onAccept(beast::error_code ec) {
   h->add_capabilities("map_stream");
   if (state_.backend.plan) h->add_capabilities("plan");
   if (!state_.config.control_token.empty()) h->add_capabilities("teleop");
+  if (state_.backend.camera) h->add_capabilities("camera");
   const streaming::MapStreamer* streamer = state_.backend.streamer;
   h->set_map_version(streamer->version());
   h->set_cell_size_m(streamer->cellSizeM());
@@ -165,6 +167,15 @@ void WsSession::subscribe(const v1::Subscribe& subscribe, uint64_t seq) {
   if (cap > 0 && (budget == 0 || budget > cap)) budget = cap;
   const size_t max_delta =
       std::min(kMaxDeltaBytes, static_cast<size_t>(state_.config.max_message_bytes));
+  if (!std::isfinite(subscribe.camera_rate_hz()) || subscribe.camera_rate_hz() < 0) {
+    state_.ws_bad_messages.increment();
+    return sendError(v1::Error::CODE_INVALID_ARGUMENT,
+                     "subscribe: camera_rate_hz must be a rate >= 0, not " +
+                         std::to_string(subscribe.camera_rate_hz()),
+                     seq);
+  }
+  camera_rate_hz_ = std::min(subscribe.camera_rate_hz(), streamer.config().max_camera_rate_hz);
+  next_camera_ = Clock::now();
   stream_.emplace(streamer, mode, budget, subscribe.have_version(), max_delta, Clock::now());
   pumpMap();
 }
@@ -248,12 +259,25 @@ void WsSession::tick() {
     next_stats_ = now + std::chrono::duration_cast<Clock::duration>(
                             std::chrono::duration<double>(1.0 / streaming.stats_rate_hz));
   }
+  sendCamera(now);
   sendHeld();
   pumpMap();
   timer_.expires_after(kTick);
   timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
     if (!ec) self->tick();
   });
+}
+
+void WsSession::sendCamera(Clock::time_point now) {
+  if (camera_rate_hz_ <= 0 || now < next_camera_ || !state_.backend.camera) return;
+  next_camera_ = now + std::chrono::duration_cast<Clock::duration>(
+                           std::chrono::duration<double>(1.0 / camera_rate_hz_));
+  const std::shared_ptr<const v1::CameraImage> image = state_.backend.camera();
+  if (!image || image->frame_index() == camera_frame_sent_) return;
+  camera_frame_sent_ = image->frame_index();
+  v1::ServerMessage message;
+  *message.mutable_camera_image() = *image;
+  send(message);
 }
 
 void WsSession::sendHeld() {
@@ -287,9 +311,10 @@ void WsSession::pumpMap() {
 
 void WsSession::send(const v1::ServerMessage& message) {
   if (!open_) return;
-  // Robot states, stats and other clients' plans wait while a budgeted client's budget is
-  // spent, the newest of each kind (answers to its own requests always go).
+  // Robot states, stats, camera images and other clients' plans wait while a budgeted client's
+  // budget is spent, the newest of each kind (answers to its own requests always go).
   const bool deferrable = message.has_robot_state() || message.has_stats() ||
+                          message.has_camera_image() ||
                           (message.has_plan() && message.plan().request_seq() == 0);
   if (deferrable && stream_ && !stream_->extrasWithinBudget(Clock::now())) {
     held_[message.body_case()] = message;
@@ -301,8 +326,10 @@ void WsSession::send(const v1::ServerMessage& message) {
   stamped.SerializeToString(bytes.get());
   if (deferrable && stream_) stream_->onExtraSent(bytes->size(), Clock::now());
   const auto body = stamped.body_case();
-  // Coalesce: a newer robot state or stats replaces one still waiting (not in flight).
-  if (body == v1::ServerMessage::kRobotState || body == v1::ServerMessage::kStats) {
+  // Coalesce: a newer robot state, stats or camera image replaces one still waiting (not in
+  // flight).
+  if (body == v1::ServerMessage::kRobotState || body == v1::ServerMessage::kStats ||
+      body == v1::ServerMessage::kCameraImage) {
     for (size_t i = writing_ ? 1 : 0; i < queue_.size(); ++i) {
       if (queue_[i].body != body) continue;
       queued_bytes_ -= queue_[i].bytes->size();

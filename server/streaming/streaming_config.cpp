@@ -17,7 +17,10 @@ Status StreamingConfig::validate() const {
                           static_cast<double>(default_budget_bytes_per_s)),
        requireNonNegative("max_budget_bytes_per_s", static_cast<double>(max_budget_bytes_per_s)),
        requirePositive("pose_rate_hz", pose_rate_hz),
-       requirePositive("stats_rate_hz", stats_rate_hz)});
+       requirePositive("stats_rate_hz", stats_rate_hz),
+       requireInRange("camera_width_px", camera_width_px, 16, 4096),
+       requireInRange("camera_jpeg_quality", camera_jpeg_quality, 1, 100),
+       requireInRange("max_camera_rate_hz", max_camera_rate_hz, 0.0, 30.0)});
 }
 
 protocol::CodecOptions StreamingConfig::codecOptions(double cell_size_m) const {

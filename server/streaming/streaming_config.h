@@ -18,6 +18,11 @@ struct StreamingConfig {
   int64_t max_budget_bytes_per_s = 0;      // 0 = no cap
   double pose_rate_hz = 10;
   double stats_rate_hz = 1;
+  // The robot camera's live view (CameraImage): downscaled to this width, JPEG quality
+  // 1..100, at most this many images per second to any client.
+  int camera_width_px = 320;
+  int camera_jpeg_quality = 70;
+  double max_camera_rate_hz = 5;
 
   template <typename F>
   void fields(F& f) {
@@ -30,6 +35,9 @@ struct StreamingConfig {
     f("max_budget_bytes_per_s", max_budget_bytes_per_s);
     f("pose_rate_hz", pose_rate_hz);
     f("stats_rate_hz", stats_rate_hz);
+    f("camera_width_px", camera_width_px);
+    f("camera_jpeg_quality", camera_jpeg_quality);
+    f("max_camera_rate_hz", max_camera_rate_hz);
   }
   Status validate() const;
   // The codec options of chunks for a map of `cell_size_m` cells.

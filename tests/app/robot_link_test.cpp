@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -285,6 +286,74 @@ TEST(RobotLinkTest, ASilentRobotIsCutOffShownOfflineAndComesBackOnTheSameSensors
       waitForStatus(server, [](const nlohmann::json& s) { return s["frames_processed"] == 2; });
   EXPECT_EQ(back["frames_processed"], 2);
   EXPECT_EQ(back["robot_link"]["connects"], 2);
+}
+
+// A frame of smallRobot() whose colour is a smooth gradient (JPEG keeps it to a few levels).
+v1::SensorFrame gradientFrame(double timestamp_s) {
+  v1::SensorFrame frame = wallFrame(timestamp_s);
+  ColorImage color(64, 48);
+  for (int y = 0; y < 48; ++y)
+    for (int x = 0; x < 64; ++x)
+      color.at(x, y) = {static_cast<uint8_t>(4 * x), static_cast<uint8_t>(5 * y), 128};
+  frame.set_color(sensors::encodePng(color));
+  return frame;
+}
+
+TEST(RobotLinkTest, ViewersWhoAskSeeTheRobotCameraDownscaledAtMostAtTheServersRate) {
+  testing::ServerProcess server("flat", 0,
+                                robotServerArgs({"--set", "streaming.camera_width_px=32", "--set",
+                                                 "streaming.max_camera_rate_hz=5"}));
+  ASSERT_GT(server.port(), 0);
+  client::ConnectOptions view;
+  view.url = server.wsUrl();
+  auto watcher = client::Client::connect(view);
+  auto other = client::Client::connect(view);
+  ASSERT_TRUE(watcher.ok() && other.ok());
+  EXPECT_NE(std::ranges::find((*watcher)->hello().capabilities(), "camera"),
+            (*watcher)->hello().capabilities().end());
+  ASSERT_TRUE((*watcher)->subscribe(0, v1::VIEW_MODE_HYBRID, std::nullopt, 30).ok());
+  ASSERT_TRUE((*other)->subscribe(0, v1::VIEW_MODE_HYBRID).ok());
+  auto robot = client::RobotLink::connect(robotOptions(server), smallRobot());
+  ASSERT_TRUE(robot.ok()) << robot.status().message();
+
+  // Frames 0.1 s apart (source time) until the watcher has seen five camera images.
+  std::vector<v1::CameraImage> seen;
+  int other_images = 0;
+  for (int i = 0; i < 400 && seen.size() < 5; ++i) {
+    ASSERT_TRUE((*robot)->push(gradientFrame(0.1 * i)).ok());
+    const auto until = Clock::now() + std::chrono::milliseconds(50);
+    while (Clock::now() < until) {
+      auto message = (*watcher)->poll(std::chrono::milliseconds(10));
+      if (message.ok() && message->has_camera_image()) seen.push_back(message->camera_image());
+      auto ignored = (*other)->poll(std::chrono::milliseconds(0));
+      if (ignored.ok() && ignored->has_camera_image()) ++other_images;
+    }
+  }
+  ASSERT_EQ(seen.size(), 5u);
+  EXPECT_EQ(other_images, 0) << "a viewer that did not ask got camera images";
+  for (size_t k = 0; k < seen.size(); ++k) {
+    const v1::CameraImage& image = seen[k];
+    EXPECT_EQ(image.width(), 32u);
+    EXPECT_EQ(image.height(), 24u);
+    EXPECT_NEAR(image.stamp_s(), 0.1 * static_cast<double>(image.frame_index()), 1e-9);
+    // At most 5 a second in the robot's own time, though the watcher asked for 30.
+    if (k > 0) EXPECT_GE(image.stamp_s() - seen[k - 1].stamp_s(), 0.2 - 1e-9);
+  }
+  auto decoded = sensors::decodeColor(seen.back().jpeg(), "CameraImage.jpeg");
+  ASSERT_TRUE(decoded.ok()) << decoded.status().message();
+  ASSERT_EQ(decoded->width(), 32);
+  // Each pixel is the mean of a 2x2 block of the gradient.
+  double error = 0;
+  for (int y = 0; y < 24; ++y)
+    for (int x = 0; x < 32; ++x) {
+      const Rgb8 p = decoded->at(x, y);
+      error += std::abs(p.r - 4 * (2 * x + 0.5)) + std::abs(p.g - 5 * (2 * y + 0.5)) +
+               std::abs(p.b - 128.0);
+    }
+  error /= 32 * 24 * 3;
+  std::printf("camera image %u x %u, %zu bytes of JPEG, mean error %.2f levels\n",
+              seen.back().width(), seen.back().height(), seen.back().jpeg().size(), error);
+  EXPECT_LT(error, 4.0);
 }
 
 // Polls `link` (sending feedback, so it is not silent) until a command satisfies `wanted`, or

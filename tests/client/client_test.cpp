@@ -103,7 +103,8 @@ TEST(ClientTest, ByteBudgetIsHonouredWithinTenPercentOverTenSeconds) {
   auto client = connectTo(server);
   ASSERT_TRUE(client);
   constexpr uint64_t kBudget = 8000;
-  ASSERT_TRUE(client->subscribe(kBudget, v1::VIEW_MODE_HYBRID).ok());
+  // The camera's view counts against the budget with everything else.
+  ASSERT_TRUE(client->subscribe(kBudget, v1::VIEW_MODE_HYBRID, std::nullopt, 5).ok());
   const uint64_t before = client->bytesReceived();
   const auto start = std::chrono::steady_clock::now();
   while (std::chrono::steady_clock::now() - start < 10s) (void)client->poll(100ms);
@@ -114,6 +115,9 @@ TEST(ClientTest, ByteBudgetIsHonouredWithinTenPercentOverTenSeconds) {
               rate, seconds, client->map().complete() ? "complete" : "still arriving",
               client->map().version());
   EXPECT_FALSE(client->map().complete()) << "the map must outlast the measurement";
+  ASSERT_TRUE(client->cameraImage().has_value());
+  std::printf("camera image: %zu bytes\n", client->cameraImage()->jpeg().size());
+  EXPECT_EQ(client->cameraImage()->width(), 320u);  // streaming.camera_width_px
   EXPECT_LE(rate, 1.1 * kBudget);
   EXPECT_GE(rate, 0.9 * kBudget);
 }

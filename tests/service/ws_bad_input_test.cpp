@@ -111,6 +111,13 @@ TEST_F(WsBadInputTest, MalformedMessagesGetAnErrorAndTheSessionGoesOn) {
   sendBinary(ws, subscribe.SerializeAsString());
   error = readUntil(ws, v1::ServerMessage::kError);
   EXPECT_NE(error.error().message().find("unknown view mode 42"), std::string::npos);
+  subscribe.mutable_subscribe()->set_view_mode(v1::VIEW_MODE_HYBRID);
+  subscribe.mutable_subscribe()->set_camera_rate_hz(-2);
+  sendBinary(ws, subscribe.SerializeAsString());
+  error = readUntil(ws, v1::ServerMessage::kError);
+  EXPECT_NE(error.error().message().find("camera_rate_hz must be a rate >= 0"), std::string::npos)
+      << error.error().message();
+  subscribe.mutable_subscribe()->set_camera_rate_hz(0);
 
   v1::ClientMessage plan;  // no planner on this server
   plan.mutable_header()->set_seq(5);

@@ -5,7 +5,8 @@
 // dragging the joystick sends teleop commands (the server counts them) and a path appears;
 // the aggressiveness slider changes the plan; the page reconnects and resumes after the
 // server restarts; on a --source robot server the panel says the robot is offline, online
-// while flatland-robot pushes frames, and offline again when that robot is killed.
+// while flatland-robot pushes frames (its camera's view in the panel), and offline again when
+// that robot is killed.
 // Screenshots go to --out.
 import { spawn } from "node:child_process";
 import { mkdirSync } from "node:fs";
@@ -209,6 +210,10 @@ try {
   ], { stdio: ["ignore", "ignore", "inherit"] });
   await waitFor("robot online", async () => (await robotState()).startsWith("robot: online"), 20000);
   await waitFor("the robot's frames mapped", async () => (await hudNumber(page, "hud-polygons")) > 0);
+  // Its camera's view shows in the panel, decoded at the server's preview width.
+  const cameraWidth = await waitFor("the robot's camera in the panel", () =>
+    page.$eval("#robot-camera", (img) => !img.hidden && img.complete && img.naturalWidth), 20000);
+  if (cameraWidth !== 320) fail(`the camera view is ${cameraWidth} px wide, not 320`);
   await page.screenshot({ path: join(out, "ui-robot.png") });
   const killed = Date.now();
   robot.kill("SIGKILL");

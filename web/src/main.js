@@ -29,15 +29,34 @@ const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.hos
 
 // What tests and the console may inspect.
 // lastTeleopSeq: the sequence number of the newest teleop command sent (plans answer it).
-const state = { map, lastPlan: null, teleopSent: 0, lastTeleopSeq: 0, controlling: false, errors: [] };
+const state = { map, lastPlan: null, teleopSent: 0, lastTeleopSeq: 0, controlling: false, errors: [], cameraImages: 0 };
 window.flatland = state;
+
+// The robot camera's view: a few images a second are enough to see where it is going, and
+// they share the viewer's byte budget with the map.
+const CAMERA_RATE_HZ = 2;
 
 function subscribe() {
   const haveVersion = map.complete ? map.version : 0n;
   connection.send({
     case: "subscribe",
-    value: { budgetBytesPerS: BigInt($("budget").value), viewMode: Number($("view-mode").value), haveVersion },
+    value: {
+      budgetBytesPerS: BigInt($("budget").value),
+      viewMode: Number($("view-mode").value),
+      haveVersion,
+      cameraRateHz: CAMERA_RATE_HZ,
+    },
   });
+}
+
+let cameraUrl = null;
+function showCamera(image) {
+  if (cameraUrl) URL.revokeObjectURL(cameraUrl);
+  cameraUrl = URL.createObjectURL(new Blob([image.jpeg], { type: "image/jpeg" }));
+  const img = $("robot-camera");
+  img.src = cameraUrl;
+  img.hidden = false;
+  state.cameraImages += 1;
 }
 
 const connection = new Connection(wsUrl, {
@@ -70,6 +89,8 @@ const connection = new Connection(wsUrl, {
         `${value.planningTimeMs.toFixed(1)} ms${value.message ? ` (${value.message})` : ""}`;
     } else if (kind === "stats") {
       hud.stats(value);
+    } else if (kind === "cameraImage") {
+      showCamera(value);
     } else if (kind === "error") {
       $("control-state").textContent = `refused: ${value.message}`;
       if (value.code === 2 || value.code === 4) stopControlling();

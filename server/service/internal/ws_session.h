@@ -1,10 +1,11 @@
 // One WebSocket client of /ws (flatland.v1): after the upgrade it sends Hello, then serves
 // the client's messages and, on a 50 ms tick, its map stream under the byte budget, the robot
-// state at streaming.pose_rate_hz and stats at stats_rate_hz. Everything runs on the
+// state at streaming.pose_rate_hz, stats at stats_rate_hz and, when it asked, the robot
+// camera's view at its camera_rate_hz. Everything runs on the
 // connection's strand; one write is in flight, robot states and stats waiting to be written
-// are coalesced. A budgeted client's budget covers every message: poses, stats and other
-// clients' plans wait (the newest of each kind) while it is spent, and the map gets what is
-// left. A client whose queue outgrows max_send_queue_bytes, or whose write stalls for
+// are coalesced. A budgeted client's budget covers every message: poses, stats, camera images
+// and other clients' plans wait (the newest of each kind) while it is spent, and the map gets what
+// is left. A client whose queue outgrows max_send_queue_bytes, or whose write stalls for
 // max_write_stall_ms, is dropped.
 #pragma once
 
@@ -50,6 +51,7 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   void sendError(v1::Error::Code code, const std::string& text, uint64_t request_seq);
   void tick();
   void pumpMap();
+  void sendCamera(streaming::Clock::time_point now);
   void sendHeld();  // the messages an overdrawn budget held back, while the budget allows
   void send(const v1::ServerMessage& message);
   void write();
@@ -82,7 +84,9 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
   streaming::Clock::time_point write_started_;  // of the write in flight
   std::optional<streaming::ClientStream> stream_;
   std::vector<Eigen::Vector3d> focus_W_;  // the robot and the latest plan's waypoints
-  streaming::Clock::time_point next_pose_, next_stats_;
+  streaming::Clock::time_point next_pose_, next_stats_, next_camera_;
+  double camera_rate_hz_ = 0;  // 0: this client wants no camera images
+  int64_t camera_frame_sent_ = -1;
   uint64_t bytes_sent_ = 0;
   int64_t frames_at_stats_ = 0;  // frames processed at the last Stats message
   streaming::Clock::time_point stats_at_ = streaming::Clock::now();

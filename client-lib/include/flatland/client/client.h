@@ -61,9 +61,10 @@ class Client : public protocol::MapService {
   Status reconnect();
 
   // Asks for the map at `budget_bytes_per_s` (0: unlimited) in `mode`, from `have_version`
-  // (default: the version the local map is complete at, so a reconnect resumes).
+  // (default: the version the local map is complete at, so a reconnect resumes), and for
+  // `camera_rate_hz` images of the robot's camera a second (within the same budget).
   Status subscribe(uint64_t budget_bytes_per_s, v1::ViewMode mode,
-                   std::optional<uint64_t> have_version = std::nullopt);
+                   std::optional<uint64_t> have_version = std::nullopt, double camera_rate_hz = 0);
   // Reads one message and handles it (map deltas are applied to map()). Unavailable when
   // none arrives within `timeout` or the connection is gone; DataLoss for a bad delta.
   StatusOr<v1::ServerMessage> poll(std::chrono::milliseconds timeout);
@@ -92,6 +93,8 @@ class Client : public protocol::MapService {
   const std::optional<v1::RobotState>& robotState() const { return robot_state_; }
   const std::optional<v1::Stats>& stats() const { return stats_; }
   const std::optional<v1::Plan>& lastPlan() const { return last_plan_; }
+  // The newest view of the robot's camera (when subscribed with a camera rate).
+  const std::optional<v1::CameraImage>& cameraImage() const { return camera_image_; }
   uint64_t bytesReceived() const { return bytes_received_; }
 
   void close();
@@ -109,6 +112,7 @@ class Client : public protocol::MapService {
   std::optional<v1::RobotState> robot_state_;
   std::optional<v1::Stats> stats_;
   std::optional<v1::Plan> last_plan_;
+  std::optional<v1::CameraImage> camera_image_;
   uint64_t seq_ = 0;
   uint64_t announced_version_ = 0;  // the newest map version Hello or Stats named
   std::optional<v1::ViewMode> subscribed_mode_;
