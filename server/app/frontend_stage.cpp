@@ -55,7 +55,10 @@ void FrontendStage::run(BoundedQueue<std::shared_ptr<sensors::Frame>>& frames,
                         const Outputs& outputs, bool realtime, FrameTrace* trace) {
   nameThisThread("fl-frontend");
   while (auto frame = frames.pop()) {
-    if (!configured_) configure();
+    if (!configured_) {
+      configure();
+      if (outputs.sensors) outputs.sensors(info_);
+    }
     sensors::Frame& f = **frame;
     if (outputs.frame) outputs.frame(f);
     std::optional<sensors::PointCloud> cloud = cloudOf(f, trace);
@@ -79,7 +82,8 @@ void FrontendStage::run(BoundedQueue<std::shared_ptr<sensors::Frame>>& frames,
                              std::max<size_t>(1, cloud->points_C.size()));
       const std::optional<Pose> T_W_C = estimatePose(f, *cloud, trace);
       if (T_W_C && outputs.robot && info_.T_B_C) {
-        outputs.robot(correction_.odometryToWorld() * *T_W_C * info_.T_B_C->inverse());
+        outputs.robot(correction_.odometryToWorld() * *T_W_C * info_.T_B_C->inverse(),
+                      f.timestamp_s);
       }
       if (!T_W_C) {
         unposed_frames_counter_.increment();

@@ -41,10 +41,14 @@ class FrontendStage {
   struct Outputs {
     BoundedQueue<std::shared_ptr<KeyframeItem>>& keyframes;
     BoundedQueue<std::shared_ptr<LoopItem>>* loop_keyframes;  // null: no loop closure
-    // The robot base's pose T_W_B after every posed frame, when the source knows the mount.
-    std::function<void(const Pose& T_W_B)> robot;
+    // The robot base's pose T_W_B after every posed frame (of source time stamp_s), when the
+    // source knows the mount.
+    std::function<void(const Pose& T_W_B, double stamp_s)> robot;
     // Every frame as it arrives, before it is processed (the robot camera's live view).
     std::function<void(const sensors::Frame& frame)> frame;
+    // Once, before the first frame is processed: the source's sensors (a live source has
+    // completed them by then).
+    std::function<void(const sensors::SourceInfo& info)> sensors;
   };
   // The thread's body, until `frames` is closed and empty. `realtime`: full output queues
   // drop their oldest item.

@@ -33,8 +33,10 @@ StatusOr<v1::Plan> LocalMapService::requestPlan(const Eigen::Vector3d& goal_W,
   request.mutable_goal()->set_y(goal_W.y());
   request.mutable_goal()->set_z(goal_W.z());
   request.set_aggressiveness(aggressiveness);
-  ASSIGN_OR_RETURN(planning::PlanRequest converted,
-                   service::planRequestFromProto(request, planner_.robot()));
+  const std::optional<planning::RobotEstimate> robot = planner_.robot();
+  ASSIGN_OR_RETURN(
+      planning::PlanRequest converted,
+      service::planRequestFromProto(request, robot ? std::optional(robot->state) : std::nullopt));
   auto promise = std::make_shared<std::promise<StatusOr<planning::Plan>>>();
   auto future = promise->get_future();
   RETURN_IF_ERROR(planner_.submit(converted, [promise](StatusOr<planning::Plan> plan) {

@@ -108,7 +108,7 @@ void Pipeline::start(bool realtime) {
     frontend_thread_ = std::thread([this, realtime] {
       frontend_->run(frames_,
                      {mapper_.keyframes(), loop_closure_ ? &loop_closure_->keyframes() : nullptr,
-                      listeners_.robot, listeners_.frame},
+                      listeners_.robot, listeners_.frame, listeners_.sensors},
                      realtime, trace_);
     });
   }

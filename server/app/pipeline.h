@@ -53,14 +53,15 @@ class Pipeline {
   const sensors::SourceInfo& sourceInfo() const { return source_->info(); }
   // Before start(): `terrain` gets the map's polygons after every keyframe and `map` the cells
   // it changed (mapper thread); `robot` gets the robot base's pose T_W_B after every frame
-  // when the source knows the camera mount and `frame` every frame as it arrives (frontend
-  // thread); `loop_closure` gets the loops a
-  // keyframe closed before the mapper gets the correction (loop-closure thread, so a slow
+  // when the source knows the camera mount, `frame` every frame as it arrives and `sensors`
+  // the source's sensors once, before the first frame (frontend thread); `loop_closure` gets the
+  // loops a keyframe closed before the mapper gets the correction (loop-closure thread, so a slow
   // listener delays only loop closure). Any may be empty.
   struct Listeners {
     MapperStage::Listeners mapper;
-    std::function<void(const Pose& T_W_B)> robot;
+    std::function<void(const Pose& T_W_B, double stamp_s)> robot;
     std::function<void(const sensors::Frame& frame)> frame;
+    std::function<void(const sensors::SourceInfo& info)> sensors;
     std::function<void(const std::vector<odometry::LoopClosure>& closures)> loop_closure;
   };
   void setListeners(Listeners listeners) { listeners_ = std::move(listeners); }

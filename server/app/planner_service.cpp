@@ -12,6 +12,9 @@ namespace {
 constexpr size_t kMaxQueuedPlans = 8;
 constexpr double kFootprintSpacing_m = 0.1;               // poses stood on, decimated
 constexpr uint64_t kFootprintIdBase = uint64_t{1} << 62;  // apart from map polygon ids
+constexpr uint64_t kUnseenStartId = kFootprintIdBase - 1;
+// The unseen ring reaches this far into the ground seen beyond it, across the map's ragged edge.
+constexpr double kUnseenStartOverlap_m = 0.1;
 
 }  // namespace
 
@@ -45,19 +48,24 @@ void PlannerService::setTerrain(Terrain terrain, uint64_t version) {
   terrain_version_ = version;
 }
 
-void PlannerService::setRobotPose(const Pose& T_W_B) {
+void PlannerService::setRobotPose(const Pose& T_W_B, double stamp_s) {
   const Eigen::Vector3d x_W = T_W_B.rotation() * Eigen::Vector3d::UnitX();
   const planning::RobotState state{T_W_B.translation(), std::atan2(x_W.y(), x_W.x())};
   std::lock_guard lock(mutex_);
-  robot_state_ = state;
+  robot_ = planning::RobotEstimate{state, stamp_s};
   if (stood_on_.empty() ||
       (stood_on_.back().position_W - state.position_W).norm() >= kFootprintSpacing_m)
     stood_on_.push_back(state);
 }
 
-std::optional<planning::RobotState> PlannerService::robot() const {
+void PlannerService::setUnseenStartRadius(double radius_m) {
   std::lock_guard lock(mutex_);
-  return robot_state_;
+  unseen_start_radius_m_ = radius_m;
+}
+
+std::optional<planning::RobotEstimate> PlannerService::robot() const {
+  std::lock_guard lock(mutex_);
+  return robot_;
 }
 
 Status PlannerService::submit(const planning::PlanRequest& request, Done done) {
@@ -88,11 +96,13 @@ void PlannerService::loop() {
     Terrain terrain;
     uint64_t version = 0;
     std::vector<planning::RobotState> stood_on;
+    double unseen_start_radius_m = 0;
     {
       std::lock_guard lock(mutex_);
       terrain = terrain_;
       version = terrain_version_;
       stood_on = stood_on_;
+      unseen_start_radius_m = unseen_start_radius_m_;
     }
     if (!terrain) {
       failures_counter_.increment();
@@ -109,6 +119,11 @@ void PlannerService::loop() {
             0;
     if (map_changed || needs_footprints) {
       std::vector<planning::TerrainPolygon> polygons = *terrain;
+      if (unseen_start_radius_m > 0 && !stood_on.empty()) {
+        polygons.push_back(planning::unseenStartPolygon(
+            stood_on.front().position_W, unseen_start_radius_m + kUnseenStartOverlap_m,
+            kUnseenStartId));
+      }
       for (size_t k = 0; k < stood_on.size(); ++k) {
         polygons.push_back(planning::footprintPolygon(stood_on[k].position_W, stood_on[k].theta_rad,
                                                       planner_.robot(), kFootprintIdBase + k));

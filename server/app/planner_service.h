@@ -1,11 +1,11 @@
 // The planner thread of flatland-server (docs/design.md, "Data flow and threads"): plans requests
-// from the HTTP API (and later the WebSocket teleop) on the newest map the mapper published, from
+// from the HTTP API and the WebSocket teleop on the newest map the mapper published, from
 // the robot's pose. The terrain includes the footprints of the poses the robot has stood on,
-// which its own cameras never see; it is decomposed again only when the map changed, or the
-// robot stands off the decomposed terrain on ground it has stood on since. Requests queue
-// (bounded); a full queue is refused. An identical request on the same terrain gets the same answer
-// (the last few plans are kept), so every client asking the same question, over REST or WebSocket,
-// sees the same plan.
+// which its own cameras never see, and the ring around its first pose they could not see; it is
+// decomposed again only when the map changed, or the robot stands off the decomposed terrain on
+// ground it has stood on since. Requests queue (bounded); a full queue is refused. An identical
+// request on the same terrain gets the same answer (the last few plans are kept), so every client
+// asking the same question, over REST or WebSocket, sees the same plan.
 #pragma once
 
 #include <functional>
@@ -35,9 +35,14 @@ class PlannerService {
 
   // A new map version (from the mapper thread).
   void setTerrain(Terrain terrain, uint64_t version);
-  // The robot base's pose T_W_B (from the frontend thread).
-  void setRobotPose(const Pose& T_W_B);
-  std::optional<planning::RobotState> robot() const;
+  // The robot base's pose T_W_B, estimated from the frame of source time `stamp_s` (from the
+  // frontend thread).
+  void setRobotPose(const Pose& T_W_B, double stamp_s);
+  // Its camera sees no ground nearer than `radius_m` to the base (any thread): the ground
+  // around its first pose is taken to reach that far, so that its first plan can leave the
+  // ring it could not see (it stands on ground, and sees the ground go on beyond).
+  void setUnseenStartRadius(double radius_m);
+  std::optional<planning::RobotEstimate> robot() const;
 
   // Queues `request`; `done` runs on the planner thread. Unavailable when the queue is full
   // or the service is stopped.
@@ -58,8 +63,9 @@ class PlannerService {
   uint64_t terrain_version_ = 0, planned_version_ = 0;
   size_t planned_footprints_ = 0;
   bool decomposed_ = false;
-  std::optional<planning::RobotState> robot_state_;
+  std::optional<planning::RobotEstimate> robot_;
   std::vector<planning::RobotState> stood_on_;  // decimated base poses
+  double unseen_start_radius_m_ = 0;
   static constexpr size_t kRecentPlans = 8;
   std::vector<std::pair<planning::PlanRequest, StatusOr<planning::Plan>>>
       recent_;  // planner thread

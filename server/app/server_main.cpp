@@ -178,8 +178,15 @@ int main(int argc, char** argv) {
                 .map = [&streamer](uint64_t version,
                                    auto changed) { streamer.publish(version, std::move(changed)); },
             },
-        .robot = [&planner](const Pose& T_W_B) { planner.setRobotPose(T_W_B); },
+        .robot = [&planner](const Pose& T_W_B,
+                            double stamp_s) { planner.setRobotPose(T_W_B, stamp_s); },
         .frame = [&camera](const sensors::Frame& frame) { camera.offer(frame); },
+        .sensors =
+            [&planner](const sensors::SourceInfo& info) {
+              if (!info.T_B_C) return;
+              if (const auto unseen_m = sensors::nearestGroundSeenM(info.camera, *info.T_B_C))
+                planner.setUnseenStartRadius(*unseen_m);
+            },
         .loop_closure = {},  // the pipeline logs and counts them
     });
     planner.start();

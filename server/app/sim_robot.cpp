@@ -2,6 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <chrono>
+#include <cmath>
+#include <deque>
 
 #include "app/internal/sensor_messages.h"
 #include "app/sim_body.h"
@@ -15,25 +17,42 @@ namespace {
 using Clock = std::chrono::steady_clock;
 constexpr auto kReconnectWait = std::chrono::milliseconds(200);
 
+constexpr double kPoseHistory_s = 3;  // older estimates than this are anchored to the oldest
+
+// The body's true poses at the source times of the frames it pushed, newest last.
+using PoseHistory = std::deque<std::pair<double, planning::RobotState>>;
+
+// Where the body was when it took the frame of source time `stamp_s` (the nearest kept).
+const planning::RobotState& poseAt(const PoseHistory& history, double stamp_s) {
+  auto nearest = history.begin();
+  for (auto it = history.begin(); it != history.end(); ++it)
+    if (std::abs(it->first - stamp_s) < std::abs(nearest->first - stamp_s)) nearest = it;
+  return nearest->second;
+}
+
 // The command in the body's true frame: the carrot is followed relative to the pose the
-// server estimated, as a robot that knows its pose only by odometry would, so the server's
-// tracking error moves the robot as it would a real one.
-SimCommand simCommandOf(const v1::MotionCommand& command, const planning::RobotState& body) {
+// server estimated from one of its frames, anchored where the body was when it took that
+// frame, as a robot that knows its pose only by odometry would: the server's tracking error
+// moves the robot as it would a real one, its latency does not.
+SimCommand simCommandOf(const v1::MotionCommand& command, const PoseHistory& history) {
+  const planning::RobotState& body = history.back().second;
   SimCommand out;
   out.stop = command.stop();
   out.gait = static_cast<planning::Gait>(command.gait());
   out.speed_limit_m_s = command.speed_limit_m_s();
   v1::Waypoint estimated = command.estimated_pose();
+  const planning::RobotState& then =
+      command.has_estimated_pose() ? poseAt(history, command.estimated_pose_stamp_s()) : body;
   if (!command.has_estimated_pose()) {  // a carrot in the body's own W
     estimated.set_x(body.position_W.x());
     estimated.set_y(body.position_W.y());
     estimated.set_theta(body.theta_rad);
   }
   const Eigen::Vector2d estimated_W(estimated.x(), estimated.y());
-  const double turn_rad = body.theta_rad - estimated.theta();
+  const double turn_rad = then.theta_rad - estimated.theta();
   const Eigen::Rotation2Dd estimated_to_true(turn_rad);
   for (const v1::Waypoint& w : command.carrot()) {
-    const Eigen::Vector2d xy_W = body.position_W.head<2>() +
+    const Eigen::Vector2d xy_W = then.position_W.head<2>() +
                                  estimated_to_true * (Eigen::Vector2d(w.x(), w.y()) - estimated_W);
     out.carrot_W.push_back({Eigen::Vector3d(xy_W.x(), xy_W.y(), w.z()), w.theta() + turn_rad});
   }
@@ -103,6 +122,8 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
   const Clock::time_point start = Clock::now();
   Clock::time_point last = start;
   int64_t frames = 0;
+  double t_s = 0;       // of the newest frame rendered
+  PoseHistory history;  // the body's pose at each frame's time
   while (!stopping_) {
     if (!link) {
       auto connected = client::RobotLink::connect(connect, *sensors);
@@ -123,8 +144,10 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
     v1::MotionCommand command;
     command.set_stop(true);
     if (link->command()) command = *link->command();
-    const bool moved = body.step(simCommandOf(command, body.state()), dt_s);
-    const double t_s = std::chrono::duration<double>(now - start).count();
+    history.emplace_back(t_s, body.state());  // where the previous frame was taken
+    while (history.front().first < t_s - kPoseHistory_s) history.pop_front();
+    const bool moved = body.step(simCommandOf(command, history), dt_s);
+    t_s = std::chrono::duration<double>(now - start).count();
     camera.render(body.T_W_B(), t_s, frames, frame);
     if (status.ok()) status = link->push(internal::sensorFrameOf(frame, info, encoding));
     v1::RobotFeedback feedback;

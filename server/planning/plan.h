@@ -21,6 +21,12 @@ struct RobotState {
   double theta_rad = 0;
 };
 
+// The robot's state as estimated from the sensor frame of source time `stamp_s`.
+struct RobotEstimate {
+  RobotState state;
+  double stamp_s = 0;
+};
+
 inline constexpr int kCostFeatureCount = 7;
 // The execution-cost features of section 6.3, in the paper's order (see execution_cost.h).
 using CostFeatures = std::array<double, kCostFeatureCount>;

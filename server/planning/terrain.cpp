@@ -130,18 +130,39 @@ std::optional<SurfaceRef> neighbourAcrossGap(const TerrainGrid& grid, const Robo
   return std::nullopt;
 }
 
+namespace {
+
+// A level polygon through `corners` at the base's height, labelled as ground the robot stands
+// on: ground near z = 0, level elsewhere.
+TerrainPolygon standingPolygon(const Eigen::Vector3d& base_W,
+                               const std::vector<Eigen::Vector3d>& corners, uint64_t id) {
+  constexpr double kGroundHeight_m = 0.02;  // the ground seed tolerance of section 5.4
+  return {
+      id, std::abs(base_W.z()) <= kGroundHeight_m ? Label::kGround : Label::kLevel,
+      *ConvexPolygon::fromPoints(Plane::throughPoint(Eigen::Vector3d::UnitZ(), base_W), corners)};
+}
+
+}  // namespace
+
 TerrainPolygon footprintPolygon(const Eigen::Vector3d& base_W, double theta_rad,
                                 const RobotProfile& robot, uint64_t id) {
-  constexpr double kGroundHeight_m = 0.02;  // the ground seed tolerance of section 5.4
   const Eigen::Vector3d forward(std::cos(theta_rad), std::sin(theta_rad), 0);
   const Eigen::Vector3d left(-forward.y(), forward.x(), 0);
   const double l = 0.5 * robot.length_m, w = 0.5 * robot.width_m;
   const std::vector<Eigen::Vector3d> corners = {
       base_W + l * forward + w * left, base_W - l * forward + w * left,
       base_W - l * forward - w * left, base_W + l * forward - w * left};
-  return {
-      id, std::abs(base_W.z()) <= kGroundHeight_m ? Label::kGround : Label::kLevel,
-      *ConvexPolygon::fromPoints(Plane::throughPoint(Eigen::Vector3d::UnitZ(), base_W), corners)};
+  return standingPolygon(base_W, corners, id);
+}
+
+TerrainPolygon unseenStartPolygon(const Eigen::Vector3d& base_W, double radius_m, uint64_t id) {
+  constexpr int kSides = 16;
+  std::vector<Eigen::Vector3d> corners;
+  for (int k = 0; k < kSides; ++k) {
+    const double a = 2 * M_PI * k / kSides;
+    corners.push_back(base_W + radius_m * Eigen::Vector3d(std::cos(a), std::sin(a), 0));
+  }
+  return standingPolygon(base_W, corners, id);
 }
 
 double maxStep(const RobotProfile& robot, Label label) {

@@ -167,5 +167,8 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
 // the map's polygons for the poses the robot has stood on.
 TerrainPolygon footprintPolygon(const Eigen::Vector3d& base_W, double theta_rad,
                                 const RobotProfile& robot, uint64_t id);
+// The ground around the robot where it first stood, out to `radius_m`, which its camera could
+// not see from there (sensors::nearestGroundSeenM): a level 16-gon labelled as a footprint.
+TerrainPolygon unseenStartPolygon(const Eigen::Vector3d& base_W, double radius_m, uint64_t id);
 
 }  // namespace flatland::planning

@@ -3,8 +3,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <vector>
 
+#include "core/pose.h"
 #include "core/status.h"
 
 namespace flatland::sensors {
@@ -27,5 +29,11 @@ struct PinholeCamera {
   // outside the image, non-finite values).
   Status validate() const;
 };
+
+// How far from the robot base the nearest ground its camera sees is (horizontally, on the
+// base's z = 0 plane, mounted at `T_B_C`): the ground nearer than this is hidden by the
+// robot until it has seen it from further away. 0 when the camera sees the ground under the
+// base; none when it sees no ground at all.
+std::optional<double> nearestGroundSeenM(const PinholeCamera& camera, const Pose& T_B_C);
 
 }  // namespace flatland::sensors

@@ -244,8 +244,8 @@ class Session : public std::enable_shared_from_this<Session> {
       return write();
     }
     const auto& backend = shared_.backend;
-    auto plan_request = planRequestFromJson(body, backend.robot ? backend.robot() : std::nullopt,
-                                            backend.default_aggressiveness);
+    auto plan_request =
+        planRequestFromJson(body, estimatedRobotState(backend), backend.default_aggressiveness);
     if (!plan_request.ok())
       return answer(request.version(), request.keep_alive(), plan_request.status());
     const unsigned version = request.version();
@@ -473,6 +473,13 @@ struct HttpServer::Impl {
   tcp::acceptor acceptor;
   std::thread thread;
 };
+
+std::optional<planning::RobotState> estimatedRobotState(const Backend& backend) {
+  if (!backend.robot) return std::nullopt;
+  const std::optional<planning::RobotEstimate> estimate = backend.robot();
+  if (!estimate) return std::nullopt;
+  return estimate->state;
+}
 
 HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry, Backend backend)
     : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(backend))) {}

@@ -34,8 +34,8 @@ struct Backend {
   // ResourceExhausted when it cannot be queued.
   using PlanDone = std::function<void(StatusOr<planning::Plan>)>;
   std::function<Status(const planning::PlanRequest&, PlanDone)> plan;
-  // The robot's current state on the terrain, if known.
-  std::function<std::optional<planning::RobotState>()> robot;
+  // The robot's latest estimated state on the terrain, if known.
+  std::function<std::optional<planning::RobotEstimate>()> robot;
   double default_aggressiveness = 0.5;
   // The map streams to WebSocket clients from here (null: /ws answers 503).
   streaming::MapStreamer* streamer = nullptr;
@@ -53,6 +53,9 @@ struct Backend {
   // Empty: the server has no camera view.
   std::function<std::shared_ptr<const v1::CameraImage>()> camera;
 };
+
+// The robot's latest estimated state from `backend`, if it has one.
+std::optional<planning::RobotState> estimatedRobotState(const Backend& backend);
 
 class HttpServer {
  public:

@@ -57,7 +57,7 @@ void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uin
 
 v1::RobotState Hub::robotState() const {
   v1::RobotState state;
-  if (const auto robot = backend_.robot ? backend_.robot() : std::nullopt) {
+  if (const auto robot = estimatedRobotState(backend_)) {
     v1::PoseMsg* pose = state.mutable_t_w_b();
     pose->mutable_translation()->set_x(robot->position_W.x());
     pose->mutable_translation()->set_y(robot->position_W.y());
@@ -95,8 +95,7 @@ void Hub::expire(Clock::time_point now) {
 }
 
 Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
-  const std::optional<planning::RobotState> robot =
-      backend_.robot ? backend_.robot() : std::nullopt;
+  const std::optional<planning::RobotState> robot = estimatedRobotState(backend_);
   std::optional<double> reference_heading_W_rad;
   bool held = false;
   {
@@ -275,9 +274,10 @@ v1::MotionCommand Hub::motionCommand(Clock::time_point now) {
       }
     } else if (!follower_) {
       command = stopCommand(held_stop_);
-    } else if (const auto robot = backend_.robot ? backend_.robot() : std::nullopt; !robot) {
+    } else if (const auto estimate = backend_.robot ? backend_.robot() : std::nullopt; !estimate) {
       command = stopCommand(v1::STOP_REASON_TRACKING_LOST);
     } else {
+      const planning::RobotState* robot = &estimate->state;
       const planning::FollowStep step = follower_->step(*robot);
       if (step.reached) {
         command = stopCommand(v1::STOP_REASON_GOAL_REACHED);
@@ -291,6 +291,7 @@ v1::MotionCommand Hub::motionCommand(Clock::time_point now) {
         estimated->set_y(robot->position_W.y());
         estimated->set_z(robot->position_W.z());
         estimated->set_theta(robot->theta_rad);
+        command.set_estimated_pose_stamp_s(estimate->stamp_s);
         for (const planning::RobotState& w : step.carrot) {
           v1::Waypoint* waypoint = command.add_carrot();
           waypoint->set_x(w.position_W.x());
@@ -337,7 +338,7 @@ Status Hub::plan(uint64_t id, const v1::PlanRequest& request, uint64_t seq) {
     plan_tokens_ -= 1;
   }
   if (!backend_.plan) return unavailable("planning is not available on this server");
-  auto converted = planRequestFromProto(request, backend_.robot ? backend_.robot() : std::nullopt);
+  auto converted = planRequestFromProto(request, estimatedRobotState(backend_));
   if (!converted.ok()) return converted.status();
   const Status queued = backend_.plan(*converted, [this, id, seq](StatusOr<planning::Plan> plan) {
     deliver(id, seq, std::move(plan));

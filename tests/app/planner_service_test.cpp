@@ -68,17 +68,17 @@ TEST_F(PlannerServiceTest, DecomposesWhenTheMapChangesOrTheRobotLeavesTheKnownGr
   EXPECT_EQ(plan({0, 0, 0}).status().code(), StatusCode::kFailedPrecondition) << "no map yet";
   service_.setTerrain(groundWithHoles(), 1);
   // Standing in the first hole: only its footprint makes the start known ground.
-  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0)));
+  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0)), 0);
   auto first = plan({0, 0, 0});
   ASSERT_TRUE(first.ok()) << first.status();
   EXPECT_TRUE(first->reached_goal);
   EXPECT_EQ(decompositions(), 1);
   // A step on, still on its footprint: the terrain as decomposed serves.
-  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.15, 0, 0)));
+  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.15, 0, 0)), 0);
   ASSERT_TRUE(plan({0.15, 0, 0}).ok());
   EXPECT_EQ(decompositions(), 1);
   // Off every known surface (the second hole): decomposed again with the new footprint.
-  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(3, 0, 0)));
+  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(3, 0, 0)), 0);
   auto third = plan({3, 0, 0});
   ASSERT_TRUE(third.ok()) << third.status();
   EXPECT_TRUE(third->reached_goal);
@@ -87,6 +87,32 @@ TEST_F(PlannerServiceTest, DecomposesWhenTheMapChangesOrTheRobotLeavesTheKnownGr
   service_.setTerrain(groundWithHoles(), 2);
   ASSERT_TRUE(plan({3, 0, 0}).ok());
   EXPECT_EQ(decompositions(), 3);
+}
+
+// Ground to x = 6 m around a 1.2 m square the camera of a robot standing in its middle cannot
+// see (its nearest ground seen 0.61 m away, as `flat`'s camera mount gives).
+PlannerService::Terrain groundSeenFromTheStart() {
+  auto terrain = std::make_shared<std::vector<TerrainPolygon>>();
+  terrain->push_back(ground(1, -2, -2, -0.6, 2));
+  terrain->push_back(ground(2, 0.6, -2, 6, 2));
+  terrain->push_back(ground(3, -0.6, -2, 0.6, -0.6));
+  terrain->push_back(ground(4, -0.6, 0.6, 0.6, 2));
+  return terrain;
+}
+
+TEST_F(PlannerServiceTest, TheFirstPlanLeavesTheGroundTheCameraCouldNotSeeAroundTheStart) {
+  service_.setTerrain(groundSeenFromTheStart(), 1);
+  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0)), 0);
+  // Only its footprint known where it stands: a moat of unseen ground all round.
+  auto enclosed = plan({0, 0, 0});
+  ASSERT_TRUE(enclosed.ok()) << enclosed.status();
+  EXPECT_FALSE(enclosed->reached_goal);
+
+  service_.setUnseenStartRadius(0.61);
+  service_.setTerrain(groundSeenFromTheStart(), 2);
+  auto free = plan({0, 0, 0});
+  ASSERT_TRUE(free.ok()) << free.status();
+  EXPECT_TRUE(free->reached_goal);
 }
 
 }  // namespace

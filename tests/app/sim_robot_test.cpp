@@ -1,9 +1,11 @@
 // The simulated robot on the real server (--source sim:WORLD): driven only through the robot
-// link, it follows the operator's joystick, its frames grow the map, and it stops when the
-// operator lets go (the deadman).
+// link, it follows the operator's joystick, its frames grow the map, it stops when the
+// operator lets go (the deadman), and it walks round an obstacle to a point target.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -151,6 +153,64 @@ TEST(SimRobotTest, OnTwoLevelLettingGoStopsTheWalkingRobotWithinTheDeadmanTimeou
   EXPECT_GT(changes, 0) << "it was not moving when released";
   EXPECT_LE(last_change_s - released_s, 0.5 + 0.1 + 0.1);
   EXPECT_EQ(status(server)["sim_robot"]["collisions"], 0);
+}
+
+// Where the point `p_sim` of the simulated world is in the map's frame W, from where the robot
+// stands now in both (the map's frame starts at the robot's first pose, floor-aligned).
+Eigen::Vector3d inMapFrame(const Eigen::Vector3d& p_sim, const nlohmann::json& sim_status,
+                           const v1::RobotState& robot) {
+  const auto& pose = sim_status["sim_robot"]["pose"];
+  const Eigen::Vector2d robot_sim(pose[0].get<double>(), pose[1].get<double>());
+  const double yaw_sim = pose[3].get<double>();
+  const auto& q = robot.t_w_b().rotation();
+  const Eigen::Quaterniond rotation(q.w(), q.x(), q.y(), q.z());
+  const Eigen::Vector3d forward_W = rotation * Eigen::Vector3d::UnitX();
+  const double yaw_W = std::atan2(forward_W.y(), forward_W.x());
+  const Eigen::Vector2d robot_W(robot.t_w_b().translation().x(), robot.t_w_b().translation().y());
+  const Eigen::Vector2d p_W =
+      robot_W + Eigen::Rotation2Dd(yaw_W - yaw_sim) * (p_sim.head<2>() - robot_sim);
+  return {p_W.x(), p_W.y(), 0};
+}
+
+TEST(SimRobotTest, APointTargetBeyondTheDumpsterIsReachedAroundItWithoutCollision) {
+  testing::ServerProcess server("dumpster", 0, simArgs("dumpster"));
+  ASSERT_GT(server.port(), 0);
+  nlohmann::json s = waitForMapping(server);
+  ASSERT_EQ(s["robot_link"]["state"], "online") << s.dump();
+  client::ConnectOptions options;
+  options.url = server.wsUrl();
+  auto driver = client::Client::connect(options);
+  ASSERT_TRUE(driver.ok()) << driver.status().message();
+  for (int i = 0; i < 100 && !(*driver)->robotState(); ++i)
+    (void)(*driver)->poll(std::chrono::milliseconds(100));
+  ASSERT_TRUE((*driver)->robotState().has_value());
+
+  // The box spans x 2.8..5.2, y -0.8..0.8 of the world; the target is 1.3 m behind it, out of
+  // the camera's sight until the robot is round it.
+  const Eigen::Vector3d target_sim(6.5, 0, 0);
+  const Eigen::Vector3d target_W = inMapFrame(target_sim, status(server), *(*driver)->robotState());
+  v1::TeleopCommand command;
+  command.set_control_token("driver");
+  command.set_aggressiveness(0.5);
+  command.mutable_point_target()->set_x(target_W.x());
+  command.mutable_point_target()->set_y(target_W.y());
+  command.mutable_point_target()->set_z(target_W.z());
+  const auto distance = [&](const nlohmann::json& now) {
+    return (simPosition(now) - target_sim).head<2>().norm();
+  };
+  // Until the server says the goal is reached (by its estimate) and the robot has stopped.
+  const auto reached = [&](const nlohmann::json&) {
+    const auto& robot = (*driver)->robotState();
+    return robot && robot->feedback().state() == v1::RobotFeedback::STATE_REACHED;
+  };
+  s = holdJoystick(server, **driver, command, std::chrono::seconds(180), reached);
+  std::printf("%s %.2f m from the target after %.1f s (simulated), %d collisions\n",
+              reached(s) ? "reached," : "not reached,", distance(s), simSeconds(s),
+              s["sim_robot"]["collisions"].get<int>());
+  EXPECT_TRUE(reached(s));
+  // The goal's tolerance (0.15 m) on the server's estimate, and the odometry's drift.
+  EXPECT_LT(distance(s), 0.3) << s.dump();
+  EXPECT_EQ(s["sim_robot"]["collisions"], 0);
 }
 
 }  // namespace

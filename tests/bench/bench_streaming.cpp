@@ -309,7 +309,7 @@ void teleopLatency(const mapping::PolygonMap& flat_map) {
   planner.setTerrain(
       std::make_shared<const std::vector<planning::TerrainPolygon>>(app::terrainOf(flat_map)),
       flat_map.version());
-  planner.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0, 0)));
+  planner.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0, 0)), 0);
   planner.start();
   streaming::MapStreamer streamer(streaming::StreamingConfig{}, 0.1, {});
   service::ServiceConfig config;

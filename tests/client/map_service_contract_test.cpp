@@ -48,7 +48,7 @@ struct Served {
     planner->setTerrain(
         std::make_shared<const std::vector<planning::TerrainPolygon>>(app::terrainOf(map)),
         map.version());
-    planner->setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0, 0)));
+    planner->setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(1.0, 0, 0)), 0);
     planner->start();
     service::ServiceConfig config;
     config.port = 0;

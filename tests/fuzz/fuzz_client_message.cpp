@@ -64,7 +64,7 @@ class Server {
     planner_->setTerrain(
         std::make_shared<const std::vector<planning::TerrainPolygon>>(app::terrainOf(map)),
         map.version());
-    planner_->setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.5, 0, 0)));
+    planner_->setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0.5, 0, 0)), 0);
     planner_->start();
 
     service::ServiceConfig service = config->service;

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 
 #include "sensors/frame_source.h"
 #include "sensors/renderer.h"
@@ -88,6 +89,37 @@ TEST(SyntheticTest, DepthOfKnownPlaneIsExact) {
       EXPECT_EQ(view.label.at(x, y), Label::kGround);
     }
   }
+}
+
+// The ground the robot's camera cannot see around the base, against the rendered view: the
+// nearest ground pixel of the flat world lies where nearestGroundSeenM says it begins.
+TEST(SyntheticTest, TheNearestGroundSeenIsWhereTheRenderedGroundBegins) {
+  auto world = SyntheticWorld::load(worldPath("flat"));
+  ASSERT_TRUE(world.ok());
+  Renderer renderer(*world, 2);
+  const PinholeCamera cam = world->camera();
+  const Pose T_B_C = world->T_B_C();  // 0.6 m up, 0.1 m ahead, pitched 25 degrees down
+  RenderedView view;
+  renderer.render(cam, T_B_C, view);  // the base at the world's origin
+  double rendered_m = std::numeric_limits<double>::infinity();
+  for (int y = 0; y < cam.height; ++y)
+    for (int x = 0; x < cam.width; ++x)
+      if (view.label.at(x, y) == Label::kGround && std::isfinite(view.depth.at(x, y)))
+        rendered_m = std::min(
+            rendered_m, (T_B_C * cam.backProject(x, y, view.depth.at(x, y))).head<2>().norm());
+  const std::optional<double> nearest_m = nearestGroundSeenM(cam, T_B_C);
+  ASSERT_TRUE(nearest_m.has_value());
+  std::printf("nearest ground seen %.3f m from the base, rendered %.3f m\n", *nearest_m,
+              rendered_m);
+  EXPECT_NEAR(*nearest_m, rendered_m, 0.005);  // half a pixel's ground at the image's edge
+
+  // Looking up it sees no ground; straight down over the base it sees the ground under it.
+  Eigen::Matrix3d up;  // columns: the camera's x, y, z axes in B; its optical axis +z of B
+  up << 0, 1, 0, -1, 0, 0, 0, 0, 1;
+  EXPECT_FALSE(nearestGroundSeenM(cam, Pose(up, Eigen::Vector3d(0, 0, 0.6))).has_value());
+  Eigen::Matrix3d down;
+  down << 1, 0, 0, 0, -1, 0, 0, 0, -1;
+  EXPECT_EQ(nearestGroundSeenM(cam, Pose(down, Eigen::Vector3d(0, 0, 0.6))), 0.0);
 }
 
 TEST(SyntheticTest, LabelsOfStairsAndWalls) {
