@@ -13,6 +13,7 @@ constexpr double kAtPointM = 0.02;      // a carrot's end this near is where the
 constexpr double kTurnFirstRad = 0.6;   // a heading error over this: turn in place first
 constexpr double kClearanceM = 0.01;    // over the surface it stands on
 constexpr double kBehindCos = -0.5;     // more than 120 degrees off a carrot's heading: behind
+constexpr double kSettleRateMS = 0.1;   // the legs lift or lower the body at least this fast
 
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
@@ -49,11 +50,37 @@ SimBody::SimBody(const sensors::SyntheticWorld& world, const planning::RobotProf
   state_.theta_rad = std::atan2(forward.y(), forward.x());
   state_.position_W = {t.x(), t.y(),
                        surfaceBelow(t.x(), t.y(), t.z() + robot.max_step_m).value_or(t.z())};
+  carried_z_m_ = state_.position_W.z();
+  carry(robot.max_step_m, std::numeric_limits<double>::infinity(), 1);
 }
 
 Pose SimBody::T_W_B() const {
-  return Pose(Eigen::Quaterniond(Eigen::AngleAxisd(state_.theta_rad, Eigen::Vector3d::UnitZ())),
-              state_.position_W);
+  // Nose up is a negative turn about the base's y axis.
+  const Eigen::Quaterniond rotation =
+      Eigen::AngleAxisd(state_.theta_rad, Eigen::Vector3d::UnitZ()) *
+      Eigen::AngleAxisd(-pitch_rad_, Eigen::Vector3d::UnitY());
+  return Pose(rotation, {state_.position_W.x(), state_.position_W.y(), carried_z_m_});
+}
+
+void SimBody::carry(double rise_m, double rate_m_s, double dt_s) {
+  constexpr int kFootholds = 5;  // along the body's length, rear to front
+  const double half_l = robot_.length_m / 2;
+  const double c = std::cos(state_.theta_rad), s = std::sin(state_.theta_rad);
+  double sum_m = 0, rear_m = 0, front_m = 0;
+  for (int k = 0; k < kFootholds; ++k) {
+    const double u = -half_l + 2 * half_l * k / (kFootholds - 1);
+    const double z = surfaceBelow(state_.position_W.x() + c * u, state_.position_W.y() + s * u,
+                                  state_.position_W.z() + 2 * rise_m)
+                         .value_or(state_.position_W.z());
+    sum_m += z;
+    if (k == 0) rear_m = z;
+    if (k == kFootholds - 1) front_m = z;
+  }
+  const double max_m = rate_m_s * dt_s;
+  carried_z_m_ += std::clamp(sum_m / kFootholds - carried_z_m_, -max_m, max_m);
+  const double max_rad = max_m / half_l;
+  pitch_rad_ +=
+      std::clamp(std::atan2(front_m - rear_m, robot_.length_m) - pitch_rad_, -max_rad, max_rad);
 }
 
 std::optional<double> SimBody::surfaceBelow(double x, double y, double z_max) const {
@@ -93,9 +120,12 @@ bool SimBody::blocked(double x, double y, double theta, double z, double rise_m,
 }
 
 bool SimBody::step(const SimCommand& command, double dt_s) {
-  if (command.stop || command.carrot_W.empty() || dt_s <= 0) return true;
+  if (dt_s <= 0) return true;
   const planning::GaitProfile* gait = robot_.find(command.gait);
-  if (!gait) return true;
+  if (command.stop || command.carrot_W.empty() || !gait) {
+    carry(robot_.max_step_m, kSettleRateMS, dt_s);  // standing: the legs settle it
+    return true;
+  }
   // The first carrot point out of reach, or the carrot's end: reached, the body turns to its
   // heading.
   const planning::RobotState* target = &command.carrot_W.back();
@@ -128,11 +158,13 @@ bool SimBody::step(const SimCommand& command, double dt_s) {
   if (!z || *z < state_.position_W.z() - rise_m || blocked(x, y, theta, *z, rise_m, climbing)) {
     if (!was_blocked_) ++collisions_;
     was_blocked_ = true;
+    carry(rise_m, std::max(gait->speed_m_s, kSettleRateMS), dt_s);
     return false;
   }
   was_blocked_ = false;
   state_.position_W = {x, y, *z};
   state_.theta_rad = theta;
+  carry(rise_m, std::max(gait->speed_m_s, kSettleRateMS), dt_s);
   return true;
 }
 

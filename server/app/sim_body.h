@@ -5,7 +5,9 @@
 // surface it can step onto (the robot's max_step_m, or max_stair_rise_m in the stair gait, up or
 // down; climbing, its ends pitch by one more rise), and anything else in the volume its
 // footprint and height sweep stops it: the move is refused and counted as a collision, never passed
-// through.
+// through. Its legs carry the body: the base rides at the mean height of the footholds along
+// its length and pitches with the slope between its ends, moving there no faster than the
+// gait's speed (a camera on it rises up a flight as on a ramp, not a tread at a time).
 #pragma once
 
 #include <Eigen/Core>
@@ -36,7 +38,7 @@ class SimBody {
   // Moves for `dt_s` under `command`; false when a collision stopped it.
   bool step(const SimCommand& command, double dt_s);
 
-  // The base on its surface, x forward and z up.
+  // The base as the legs carry it, x forward and z up.
   Pose T_W_B() const;
   const planning::RobotState& state() const { return state_; }
   int64_t collisions() const { return collisions_; }
@@ -49,10 +51,13 @@ class SimBody {
   // Whether the body at (x, y, heading theta) standing at `z` would overlap something; a
   // climbing body pitches with the flight.
   bool blocked(double x, double y, double theta, double z, double rise_m, bool climbing) const;
+  // Moves the carried base towards the footholds' mean height and slope, at `rate_m_s`.
+  void carry(double rise_m, double rate_m_s, double dt_s);
 
   const sensors::SyntheticWorld& world_;
   const planning::RobotProfile& robot_;
-  planning::RobotState state_;
+  planning::RobotState state_;  // its surface under the base centre
+  double carried_z_m_ = 0, pitch_rad_ = 0;
   int64_t collisions_ = 0;
   bool was_blocked_ = false;
 };

@@ -5,6 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
 #include "test_data.h"
 
 namespace flatland::app {
@@ -49,6 +53,29 @@ TEST(SimBodyTest, AWalkingGaitStopsAtTheFirstRiserAndTheStairGaitClimbsToTheUppe
   EXPECT_GT(climber.state().position_W.x(), 5.7);
   EXPECT_NEAR(climber.state().position_W.z(), 1.02, 1e-6) << "not on the upper floor";
   EXPECT_EQ(climber.collisions(), 0);
+}
+
+// The camera rides on the carried base: up the flight it rises as on a ramp, never a tread
+// at a time, pitched with the flight, and level again on the upper floor.
+TEST(SimBodyTest, UpTheFlightTheCarriedBaseRisesSmoothlyAndPitchesWithIt) {
+  TwoLevel w;
+  SimBody climber(w.world, w.robot, at(3.4, -1));
+  const SimCommand up = towards(planning::Gait::kStairClimb, {7, -1, 1.02}, 0.15);
+  double z_m = climber.T_W_B().translation().z(), max_rise_m = 0, max_pitch_rad = 0;
+  for (int i = 0; i < 40 * 30; ++i) {
+    climber.step(up, 1.0 / 30);
+    const Pose T_W_B = climber.T_W_B();
+    max_rise_m = std::max(max_rise_m, std::abs(T_W_B.translation().z() - z_m));
+    z_m = T_W_B.translation().z();
+    const Eigen::Vector3d forward = T_W_B.rotation() * Eigen::Vector3d::UnitX();
+    max_pitch_rad = std::max(max_pitch_rad, std::asin(forward.z()));
+  }
+  std::printf("largest rise in a frame %.4f m, steepest pitch %.1f degrees\n", max_rise_m,
+              max_pitch_rad * 180 / M_PI);
+  EXPECT_LE(max_rise_m, 0.15 / 30 + 1e-9) << "the stair gait's speed in a 30 Hz frame";
+  EXPECT_GT(max_pitch_rad, 20 * M_PI / 180);  // the flight rises 0.17 m per 0.30 m tread
+  EXPECT_NEAR(climber.T_W_B().translation().z(), 1.02, 1e-6);
+  EXPECT_NEAR((climber.T_W_B().rotation() * Eigen::Vector3d::UnitX()).z(), 0, 1e-6);
 }
 
 TEST(SimBodyTest, ClimbingAcrossTheFlightItPitchesWithItButNotOverTwoRises) {
