@@ -184,3 +184,6 @@ flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
 flatland_bench(bench_load SOURCES bench/bench_load.cpp DEPS flatland::client Boost::headers GTest::gtest)
 target_compile_definitions(bench_load PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(bench_load flatland-server)
+flatland_bench(bench_loop SOURCES bench/bench_loop.cpp DEPS flatland::app GTest::gtest)
+target_compile_definitions(bench_loop PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(bench_loop flatland-server)

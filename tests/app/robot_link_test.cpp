@@ -337,7 +337,9 @@ TEST(RobotLinkTest, ViewersWhoAskSeeTheRobotCameraDownscaledAtMostAtTheServersRa
     EXPECT_EQ(image.height(), 24u);
     EXPECT_NEAR(image.stamp_s(), 0.1 * static_cast<double>(image.frame_index()), 1e-9);
     // At most 5 a second in the robot's own time, though the watcher asked for 30.
-    if (k > 0) EXPECT_GE(image.stamp_s() - seen[k - 1].stamp_s(), 0.2 - 1e-9);
+    if (k > 0) {
+      EXPECT_GE(image.stamp_s() - seen[k - 1].stamp_s(), 0.2 - 1e-9);
+    }
   }
   auto decoded = sensors::decodeColor(seen.back().jpeg(), "CameraImage.jpeg");
   ASSERT_TRUE(decoded.ok()) << decoded.status().message();
