@@ -85,6 +85,10 @@ Latencies robotLink() {
     std::exit(1);
   }
   auto sensors_info = app::internal::sensorInfoOf((*source)->info(), frame, "bench-robot");
+  if (!sensors_info.ok()) {
+    std::fprintf(stderr, "bench_loop: %s\n", sensors_info.status().message().c_str());
+    std::exit(1);
+  }
   flatland::client::ConnectOptions robot_options;
   robot_options.url = "ws://127.0.0.1:" + std::to_string(server.port()) + "/robot";
   robot_options.token = "robot";
@@ -92,7 +96,7 @@ Latencies robotLink() {
   flatland::client::ConnectOptions operator_options;
   operator_options.url = server.wsUrl();
   auto driver = flatland::client::Client::connect(operator_options);
-  if (!sensors_info.ok() || !link.ok() || !driver.ok()) {
+  if (!link.ok() || !driver.ok()) {
     std::fprintf(stderr, "bench_loop: the robot or the operator could not connect\n");
     std::exit(1);
   }
