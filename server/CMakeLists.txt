@@ -60,7 +60,7 @@ configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/versio
 flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/flatland_home.cpp app/frame_trace.cpp app/frontend_stage.cpp app/loop_closure_stage.cpp
   app/internal/sensor_messages.cpp app/mapper_stage.cpp app/persistence_stage.cpp app/pipeline.cpp
-  app/internal/camera_preview.cpp app/robot_frame_source.cpp app/sim_body.cpp app/sim_robot.cpp
+  app/internal/camera_preview.cpp app/robot_frame_source.cpp app/sim_body.cpp app/sim_imu.cpp app/sim_robot.cpp
   app/source_stage.cpp
   app/trajectory_log.cpp app/world_correction.cpp app/planner_service.cpp
   app/state_identity.cpp

@@ -65,7 +65,7 @@ flatland_test(core_test unit
   DEPS flatland::core ASAN "*" TSAN "BoundedQueueTest.*:MetricsTest.*")
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto ASAN "*")
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/bench_report_test.cpp
-  app/sim_body_test.cpp
+  app/sim_body_test.cpp app/sim_imu_test.cpp
   app/command_line_test.cpp app/planner_service_test.cpp app/state_identity_test.cpp
   app/terrain_evaluation_test.cpp
   DEPS flatland::app flatland::evaluation NEEDS_SERVER ASAN "*:-*StreetStereoGetsItsProfile*")

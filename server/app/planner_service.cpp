@@ -10,7 +10,10 @@ namespace flatland::app {
 namespace {
 
 constexpr size_t kMaxQueuedPlans = 8;
-constexpr double kFootprintSpacing_m = 0.1;               // poses stood on, decimated
+constexpr double kFootprintSpacing_m = 0.1;  // poses stood on, decimated
+// A footprint is level ground only where the body stood level: on a flight, pitched across
+// two treads, it would lay a phantom floor between them.
+constexpr double kLevelFootprintTilt_rad = 10 * M_PI / 180;
 constexpr uint64_t kFootprintIdBase = uint64_t{1} << 62;  // apart from map polygon ids
 constexpr uint64_t kUnseenStartId = kFootprintIdBase - 1;
 // The unseen ring reaches this far into the ground seen beyond it, across the map's ragged edge.
@@ -53,8 +56,10 @@ void PlannerService::setRobotPose(const Pose& T_W_B, double stamp_s) {
   const planning::RobotState state{T_W_B.translation(), std::atan2(x_W.y(), x_W.x())};
   std::lock_guard lock(mutex_);
   robot_ = planning::RobotEstimate{state, stamp_s};
-  if (stood_on_.empty() ||
-      (stood_on_.back().position_W - state.position_W).norm() >= kFootprintSpacing_m)
+  const bool level =
+      (T_W_B.rotation() * Eigen::Vector3d::UnitZ()).z() >= std::cos(kLevelFootprintTilt_rad);
+  if (level && (stood_on_.empty() ||
+                (stood_on_.back().position_W - state.position_W).norm() >= kFootprintSpacing_m))
     stood_on_.push_back(state);
 }
 

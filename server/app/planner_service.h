@@ -64,7 +64,7 @@ class PlannerService {
   size_t planned_footprints_ = 0;
   bool decomposed_ = false;
   std::optional<planning::RobotEstimate> robot_;
-  std::vector<planning::RobotState> stood_on_;  // decimated base poses
+  std::vector<planning::RobotState> stood_on_;  // decimated base poses, where it stood level
   double unseen_start_radius_m_ = 0;
   static constexpr size_t kRecentPlans = 8;
   std::vector<std::pair<planning::PlanRequest, StatusOr<planning::Plan>>>

@@ -51,7 +51,7 @@ SimBody::SimBody(const sensors::SyntheticWorld& world, const planning::RobotProf
   state_.position_W = {t.x(), t.y(),
                        surfaceBelow(t.x(), t.y(), t.z() + robot.max_step_m).value_or(t.z())};
   carried_z_m_ = state_.position_W.z();
-  carry(robot.max_step_m, std::numeric_limits<double>::infinity(), 1);
+  carry(std::numeric_limits<double>::infinity(), 1);
 }
 
 Pose SimBody::T_W_B() const {
@@ -62,25 +62,36 @@ Pose SimBody::T_W_B() const {
   return Pose(rotation, {state_.position_W.x(), state_.position_W.y(), carried_z_m_});
 }
 
-void SimBody::carry(double rise_m, double rate_m_s, double dt_s) {
+void SimBody::carry(double rate_m_s, double dt_s) {
   constexpr int kFootholds = 5;  // along the body's length, rear to front
+  // A foothold bears on a surface within a stair rise of the one under the centre (a body on a
+  // flight spans a rise either way); over the side of a flight it bears nothing.
+  const double reach_m = robot_.max_stair_rise_m;
   const double half_l = robot_.length_m / 2;
   const double c = std::cos(state_.theta_rad), s = std::sin(state_.theta_rad);
-  double sum_m = 0, rear_m = 0, front_m = 0;
+  const double z_m = state_.position_W.z();
+  double sum_m = 0;
+  int bearing = 0;
+  std::optional<std::pair<double, double>> rear, front;  // (u, z) of the outermost bearing
   for (int k = 0; k < kFootholds; ++k) {
     const double u = -half_l + 2 * half_l * k / (kFootholds - 1);
-    const double z = surfaceBelow(state_.position_W.x() + c * u, state_.position_W.y() + s * u,
-                                  state_.position_W.z() + 2 * rise_m)
-                         .value_or(state_.position_W.z());
-    sum_m += z;
-    if (k == 0) rear_m = z;
-    if (k == kFootholds - 1) front_m = z;
+    const std::optional<double> z =
+        surfaceBelow(state_.position_W.x() + c * u, state_.position_W.y() + s * u, z_m + reach_m);
+    if (!z || *z < z_m - reach_m) continue;
+    sum_m += *z;
+    ++bearing;
+    if (!rear) rear = {u, *z};
+    front = {u, *z};
   }
+  const double mean_m = bearing > 0 ? sum_m / bearing : z_m;
+  const double slope_rad =
+      rear && front->first > rear->first
+          ? std::atan2(front->second - rear->second, front->first - rear->first)
+          : 0.0;
   const double max_m = rate_m_s * dt_s;
-  carried_z_m_ += std::clamp(sum_m / kFootholds - carried_z_m_, -max_m, max_m);
+  carried_z_m_ += std::clamp(mean_m - carried_z_m_, -max_m, max_m);
   const double max_rad = max_m / half_l;
-  pitch_rad_ +=
-      std::clamp(std::atan2(front_m - rear_m, robot_.length_m) - pitch_rad_, -max_rad, max_rad);
+  pitch_rad_ += std::clamp(slope_rad - pitch_rad_, -max_rad, max_rad);
 }
 
 std::optional<double> SimBody::surfaceBelow(double x, double y, double z_max) const {
@@ -123,7 +134,7 @@ bool SimBody::step(const SimCommand& command, double dt_s) {
   if (dt_s <= 0) return true;
   const planning::GaitProfile* gait = robot_.find(command.gait);
   if (command.stop || command.carrot_W.empty() || !gait) {
-    carry(robot_.max_step_m, kSettleRateMS, dt_s);  // standing: the legs settle it
+    carry(kSettleRateMS, dt_s);  // standing: the legs settle it
     return true;
   }
   // The first carrot point out of reach, or the carrot's end: reached, the body turns to its
@@ -158,13 +169,13 @@ bool SimBody::step(const SimCommand& command, double dt_s) {
   if (!z || *z < state_.position_W.z() - rise_m || blocked(x, y, theta, *z, rise_m, climbing)) {
     if (!was_blocked_) ++collisions_;
     was_blocked_ = true;
-    carry(rise_m, std::max(gait->speed_m_s, kSettleRateMS), dt_s);
+    carry(std::max(gait->speed_m_s, kSettleRateMS), dt_s);
     return false;
   }
   was_blocked_ = false;
   state_.position_W = {x, y, *z};
   state_.theta_rad = theta;
-  carry(rise_m, std::max(gait->speed_m_s, kSettleRateMS), dt_s);
+  carry(std::max(gait->speed_m_s, kSettleRateMS), dt_s);
   return true;
 }
 

@@ -6,8 +6,9 @@
 // down; climbing, its ends pitch by one more rise), and anything else in the volume its
 // footprint and height sweep stops it: the move is refused and counted as a collision, never passed
 // through. Its legs carry the body: the base rides at the mean height of the footholds along
-// its length and pitches with the slope between its ends, moving there no faster than the
-// gait's speed (a camera on it rises up a flight as on a ramp, not a tread at a time).
+// its length that bear (a surface within a leg's reach) and pitches with the slope between the
+// outermost two, moving there no faster than the gait's speed (a camera on it rises up a
+// flight as on a ramp, not a tread at a time).
 #pragma once
 
 #include <Eigen/Core>
@@ -51,8 +52,9 @@ class SimBody {
   // Whether the body at (x, y, heading theta) standing at `z` would overlap something; a
   // climbing body pitches with the flight.
   bool blocked(double x, double y, double theta, double z, double rise_m, bool climbing) const;
-  // Moves the carried base towards the footholds' mean height and slope, at `rate_m_s`.
-  void carry(double rise_m, double rate_m_s, double dt_s);
+  // Moves the carried base towards the mean height and slope of the footholds that bear, at
+  // `rate_m_s`.
+  void carry(double rate_m_s, double dt_s);
 
   const sensors::SyntheticWorld& world_;
   const planning::RobotProfile& robot_;

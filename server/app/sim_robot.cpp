@@ -7,6 +7,7 @@
 
 #include "app/internal/sensor_messages.h"
 #include "app/sim_body.h"
+#include "app/sim_imu.h"
 #include "core/log.h"
 #include "core/threads.h"
 #include "flatland/client/robot_link.h"
@@ -105,8 +106,11 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
   sensors::SyntheticSource& camera = *world_->camera;
   const sensors::SourceInfo& info = camera.info();
   SimBody body(camera.world(), robot_, camera.trajectory().T_W_B(0));
+  const double period_s = 1.0 / info.nominal_rate_hz;
+  // Standing for a frame before it starts: the first frame declares the IMU's rate.
+  SimImu imu(camera.imuRateHz(), body.T_W_B(), -period_s);
   sensors::Frame frame;
-  camera.render(body.T_W_B(), 0, 0, frame);
+  camera.render(body.T_W_B(), 0, 0, imu.advance(body.T_W_B(), 0), frame);
   auto sensors = internal::sensorInfoOf(info, frame, "sim:" + camera.world().spec().name);
   if (!sensors.ok()) {
     log::error("simulated robot: {}", sensors.status().message());
@@ -118,7 +122,6 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
   connect.ca_file = ca_file;
   std::unique_ptr<client::RobotLink> link;
   const internal::FrameEncoding encoding;  // JPEG colour, as a robot on a real link
-  const double period_s = 1.0 / info.nominal_rate_hz;
   const Clock::time_point start = Clock::now();
   Clock::time_point last = start;
   int64_t frames = 0;
@@ -148,7 +151,7 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
     while (history.front().first < t_s - kPoseHistory_s) history.pop_front();
     const bool moved = body.step(simCommandOf(command, history), dt_s);
     t_s = std::chrono::duration<double>(now - start).count();
-    camera.render(body.T_W_B(), t_s, frames, frame);
+    camera.render(body.T_W_B(), t_s, frames, imu.advance(body.T_W_B(), t_s), frame);
     if (status.ok()) status = link->push(internal::sensorFrameOf(frame, info, encoding));
     v1::RobotFeedback feedback;
     feedback.set_state(feedbackOf(command, moved));

@@ -3,8 +3,9 @@
 // own thread connects to /robot over loopback like any robot, declares the world's camera,
 // and at the world's camera rate (or as fast as it can render, if slower) moves its SimBody
 // under the latest command, renders what the camera sees from the true pose (with the
-// configured noise) and pushes the frame, then reports its feedback. With no command it
-// stands still; it runs until stopped, reconnecting when the link drops.
+// configured noise) and its IMU's samples of the motion, and pushes the frame, then reports its
+// feedback. With no command it stands still; it runs until stopped, reconnecting when the link
+// drops.
 #pragma once
 
 #include <atomic>

@@ -369,6 +369,12 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
   PrimitiveQuery query;
   query.request = request;
   ASSIGN_OR_RETURN(Plan plan, AStarPlanner(terrain_, robot_, config_).plan(query));
+  // The search reached the virtual goal whatever the climb cost: cut as a routed line is.
+  if (line_goal_W && plan.reached_goal) {
+    plan = cutWhereProgressStopsPaying(
+        std::move(plan), *line_goal_W,
+        earlyTerminationWeight(request.aggressiveness, cheapestMovingCostPerM(robot_)));
+  }
   plan.planner = "multi_region/astar";
   plan.planning_ms = elapsedMs(started);
   return plan;

@@ -14,6 +14,8 @@
 
 namespace flatland::sensors {
 
+constexpr double kStandardGravity_m_s2 = 9.80665;
+
 // One IMU reading in the IMU frame I: angular rate (rad/s) and specific force (m/s^2,
 // gravity included: at rest the accelerometer reads +9.81 upwards).
 struct ImuSample {

@@ -82,19 +82,25 @@ StatusOr<bool> SyntheticSource::next(Frame& frame) {
     const double t_prev = (k - 1) / rate;
     for (int64_t j = static_cast<int64_t>(std::floor(t_prev / dt)) + 1; j * dt <= t + 1e-12; ++j) {
       ImuSample s = trajectory_.idealImu(j * dt);
-      for (int a = 0; a < 3; ++a) {
-        s.gyro_rad_s[a] += gyro_bias_[a] + noise_.gyro_noise_rad_s * rng.normal();
-        s.accel_m_s2[a] += accel_bias_[a] + noise_.accel_noise_m_s2 * rng.normal();
-      }
+      addImuNoise(s, rng);
       frame.imu.push_back(s);
     }
   }
   return true;
 }
 
-void SyntheticSource::render(const Pose& T_W_B, double t, int64_t index, Frame& frame) {
-  renderAt(T_W_B, t, index, frame);
-  frame.imu.clear();
+void SyntheticSource::render(const Pose& T_W_B, double t, int64_t index,
+                             std::vector<ImuSample> ideal_imu, Frame& frame) {
+  FastRandom rng = renderAt(T_W_B, t, index, frame);
+  for (ImuSample& s : ideal_imu) addImuNoise(s, rng);
+  frame.imu = std::move(ideal_imu);
+}
+
+void SyntheticSource::addImuNoise(ImuSample& sample, FastRandom& rng) const {
+  for (int a = 0; a < 3; ++a) {
+    sample.gyro_rad_s[a] += gyro_bias_[a] + noise_.gyro_noise_rad_s * rng.normal();
+    sample.accel_m_s2[a] += accel_bias_[a] + noise_.accel_noise_m_s2 * rng.normal();
+  }
 }
 
 FastRandom SyntheticSource::renderAt(const Pose& T_W_B, double t, int64_t k, Frame& frame) {

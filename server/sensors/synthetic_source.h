@@ -33,8 +33,11 @@ class SyntheticSource : public FrameSource {
   }
 
   // Frame `index` at time `t` seen from the robot base at T_W_B instead of the trajectory's
-  // pose, with the configured noise and no IMU samples (a simulated robot's camera).
-  void render(const Pose& T_W_B, double t, int64_t index, Frame& frame);
+  // pose, with the configured noise; its IMU samples are `ideal_imu` (the motion's since the
+  // previous frame) with the configured noise and biases (a simulated robot's sensors).
+  void render(const Pose& T_W_B, double t, int64_t index, std::vector<ImuSample> ideal_imu,
+              Frame& frame);
+  double imuRateHz() const { return noise_.imu_rate_hz; }
 
   const SyntheticWorld& world() const { return *world_; }
   const Trajectory& trajectory() const { return trajectory_; }
@@ -44,6 +47,8 @@ class SyntheticSource : public FrameSource {
                   int64_t frame_count);
   // The images, depth and ground truth of frame `k`; the noise generator, to draw the IMU's.
   internal::FastRandom renderAt(const Pose& T_W_B, double t, int64_t k, Frame& frame);
+  // The IMU's white noise and biases, drawn from `rng`.
+  void addImuNoise(ImuSample& sample, internal::FastRandom& rng) const;
 
   std::unique_ptr<SyntheticWorld> world_;  // heap: the renderer keeps a reference
   SyntheticNoiseConfig noise_;

@@ -6,7 +6,6 @@
 
 namespace flatland::sensors {
 namespace {
-constexpr double kGravity_m_s2 = 9.80665;
 constexpr double kDerivativeStep_s = 1e-3;
 }  // namespace
 
@@ -75,7 +74,8 @@ ImuSample Trajectory::idealImu(double t_s) const {
   ImuSample sample;
   sample.timestamp_s = t_s;
   sample.gyro_rad_s = Eigen::Vector3d(0, 0, dyaw / (2 * h));  // yaw-only motion: rate about z
-  sample.accel_m_s2 = T.rotation().conjugate() * (a_W + Eigen::Vector3d(0, 0, kGravity_m_s2));
+  sample.accel_m_s2 =
+      T.rotation().conjugate() * (a_W + Eigen::Vector3d(0, 0, kStandardGravity_m_s2));
   return sample;
 }
 

@@ -89,6 +89,23 @@ TEST_F(PlannerServiceTest, DecomposesWhenTheMapChangesOrTheRobotLeavesTheKnownGr
   EXPECT_EQ(decompositions(), 3);
 }
 
+TEST_F(PlannerServiceTest, APitchedBodyLaysNoFootprint) {
+  service_.setTerrain(groundWithHoles(), 1);
+  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(0, 0, 0)), 0);
+  ASSERT_TRUE(plan({0, 0, 0}).ok());
+  EXPECT_EQ(decompositions(), 1);
+  // In the second hole pitched 20 degrees, as across two treads of a flight: a level footprint
+  // there would be a floor where there is none, so none is added to decompose.
+  const Eigen::Quaterniond pitched(Eigen::AngleAxisd(-20 * M_PI / 180, Eigen::Vector3d::UnitY()));
+  service_.setRobotPose(Pose(pitched, Eigen::Vector3d(3, 0, 0.1)), 1);
+  ASSERT_TRUE(plan({3, 0, 0}).ok());
+  EXPECT_EQ(decompositions(), 1);
+  // Level there, it is.
+  service_.setRobotPose(Pose(Eigen::Quaterniond::Identity(), Eigen::Vector3d(3, 0, 0)), 2);
+  ASSERT_TRUE(plan({3, 0, 0}).ok());
+  EXPECT_EQ(decompositions(), 2);
+}
+
 // Ground to x = 6 m around a 1.2 m square the camera of a robot standing in its middle cannot
 // see (its nearest ground seen 0.61 m away, as `flat`'s camera mount gives).
 PlannerService::Terrain groundSeenFromTheStart() {

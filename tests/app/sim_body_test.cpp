@@ -21,9 +21,9 @@ struct TwoLevel {
       *planning::loadRobotProfile(testing::sourcePath("config/robots/rhex.yaml"));
 };
 
-Pose at(double x, double y, double theta = 0) {
+Pose at(double x, double y, double theta = 0, double z = 0) {
   return Pose(Eigen::Quaterniond(Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ())),
-              Eigen::Vector3d(x, y, 0));
+              Eigen::Vector3d(x, y, z));
 }
 
 SimCommand towards(planning::Gait gait, Eigen::Vector3d target, double speed_m_s) {
@@ -90,6 +90,22 @@ TEST(SimBodyTest, ClimbingAcrossTheFlightItPitchesWithItButNotOverTwoRises) {
   SimBody sideways(w.world, w.robot, at(4.9, -2.4, M_PI / 2));
   drive(sideways, towards(planning::Gait::kStairClimb, {4.9, 0, 0.68}, 0.15), 20);
   EXPECT_GE(sideways.collisions(), 1);
+}
+
+// The legs bear only on what they reach: turned on a tread at the flight's side, the feet over
+// the edge find the ground a flight below and carry nothing; on the top tread turned towards
+// the upper floor, the front feet carry it there.
+TEST(SimBodyTest, OnTheFlightOnlyTheFeetThatReachASurfaceCarryTheBase) {
+  TwoLevel w;
+  SimBody turned(w.world, w.robot, at(4.68, -0.43, M_PI / 2, 0.34));  // tread 2, y < -0.4
+  drive(turned, SimCommand{}, 5);
+  EXPECT_NEAR(turned.state().position_W.z(), 0.34, 1e-6);
+  EXPECT_NEAR(turned.T_W_B().translation().z(), 0.34, 1e-6) << "sank towards the ground";
+
+  SimBody top(w.world, w.robot, at(5.6, -1.2, 0.68, 0.85));  // tread 5, the upper floor ahead
+  drive(top, SimCommand{}, 5);
+  EXPECT_GT(top.T_W_B().translation().z(), 0.85) << "carried below the tread it stands on";
+  EXPECT_LT(top.T_W_B().translation().z(), 1.02);
 }
 
 TEST(SimBodyTest, AWallStopsTheBodyBeforeItAndTurningComesFirst) {

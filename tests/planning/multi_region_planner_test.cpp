@@ -191,6 +191,28 @@ TEST(MultiRegionPlannerTest, AJoystickTowardsTheStairsClimbsOnlyWhenBold) {
       << "it did not walk on towards the flight";
 }
 
+// Half the flight mapped, as a robot walking up to it sees it: the line's virtual goal lies on
+// the last tread seen; whether routed through regions or planned by the A* search over the
+// whole terrain, a timid joystick's plan is cut at the foot.
+TEST(MultiRegionPlannerTest, ATimidJoystickStaysOffAFlightSeenInPart) {
+  std::vector<TerrainPolygon> seen;
+  for (const TerrainPolygon& p : testing::mappedWorld("two_level"))
+    if (p.polygon.centroid().z() < 0.6) seen.push_back(p);
+  MultiRegionPlanner planner(rhex(), PlanningConfig{});
+  planner.setTerrain(seen);
+  PlanRequest request;
+  request.start = {{3.4, -0.9, 0}, 0};
+  request.direction = Eigen::Vector2d(1, 0.2).normalized();
+  request.aggressiveness = 0.1;
+  MultiRegionStats stats;
+  const auto timid = planner.plan(request, &stats);
+  ASSERT_TRUE(timid.ok()) << timid.status();
+  print("joystick, aggressiveness 0.1, half the flight seen", *timid, stats);
+  for (const auto& s : timid->segments)
+    for (const auto& w : s.waypoints)
+      EXPECT_LT(w.position_W.z(), 0.1) << "a timid joystick climbed";
+}
+
 TEST(MultiRegionPlannerTest, AJoystickOnTheFlightClimbsOnAlongItsFallLine) {
   MultiRegionPlanner planner(rhex(), PlanningConfig{});
   planner.setTerrain(testing::mappedWorld("two_level"));
