@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "planning/execution_cost.h"
+
 namespace flatland::app {
 namespace {
 
@@ -160,7 +162,7 @@ bool SimBody::step(const SimCommand& command, double dt_s) {
   double distance = 0;
   if (!at_target && std::abs(error) <= kTurnFirstRad)
     distance = (backwards ? -1 : 1) * std::min(speed_m_s * dt_s, to_target.norm());
-  const bool climbing = command.gait == planning::Gait::kStairClimb;
+  const bool climbing = planning::climbs(*gait);  // as the planner's climbing gaits
   const double rise_m = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
   const double x = state_.position_W.x() + distance * std::cos(theta);
   const double y = state_.position_W.y() + distance * std::sin(theta);

@@ -2,13 +2,14 @@
 // a synthetic world's true surfaces. It turns towards the command's carrot at the gait's turn
 // rate and walks at its speed limit (backwards to a carrot that faces away; a carrot that ends
 // at the body: it turns to the end's heading, as in a turn in place); it stands on the highest
-// surface it can step onto (the robot's max_step_m, or max_stair_rise_m in the stair gait, up or
-// down; climbing, its ends pitch by one more rise), and anything else in the volume its
+// surface it can step onto (the robot's max_step_m, or max_stair_rise_m in a climbing gait,
+// stair or obstacle, as the planner has it, up or down; climbing, its ends pitch by one more
+// rise), and anything else in the volume its
 // footprint and height sweep stops it: the move is refused and counted as a collision, never passed
 // through. Its legs carry the body: the base rides at the mean height of the footholds along
-// its length that bear (a surface within a leg's reach) and pitches with the slope between the
-// outermost two, moving there no faster than the gait's speed (a camera on it rises up a
-// flight as on a ramp, not a tread at a time).
+// its length that bear (a surface within a stair rise of the centre's) and pitches with the slope
+// between the outermost two, moving there no faster than the gait's speed (a camera on it rises up
+// a flight as on a ramp, not a tread at a time).
 #pragma once
 
 #include <Eigen/Core>

@@ -55,6 +55,16 @@ TEST(SimBodyTest, AWalkingGaitStopsAtTheFirstRiserAndTheStairGaitClimbsToTheUppe
   EXPECT_EQ(climber.collisions(), 0);
 }
 
+// The planner climbs a rise in either climbing gait (onto a platform's edge the map left
+// unlabelled, it takes the obstacle gait): so does the body.
+TEST(SimBodyTest, TheObstacleGaitClimbsARiseAsTheStairGaitDoes) {
+  TwoLevel w;
+  SimBody climber(w.world, w.robot, at(3.8, -1));
+  drive(climber, towards(planning::Gait::kObstacleClimb, {4.35, -1, 0.17}, 0.1), 10);
+  EXPECT_NEAR(climber.state().position_W.z(), 0.17, 1e-6) << "not on the first tread";
+  EXPECT_EQ(climber.collisions(), 0);
+}
+
 // The camera rides on the carried base: up the flight it rises as on a ramp, never a tread
 // at a time, pitched with the flight, and level again on the upper floor.
 TEST(SimBodyTest, UpTheFlightTheCarriedBaseRisesSmoothlyAndPitchesWithIt) {
