@@ -146,6 +146,13 @@ add_test(NAME server_install
           -P ${CMAKE_CURRENT_SOURCE_DIR}/app/server_install_test.cmake)
 set_tests_properties(server_install PROPERTIES LABELS integration TIMEOUT 300)
 
+# The Python client (client-py/) with Debian's interpreter, against real servers.
+add_test(NAME client_py
+  COMMAND ${FLATLAND_PYTHON3} -m pytest -q -rs -p no:cacheprovider
+          ${PROJECT_SOURCE_DIR}/client-py/tests)
+set_tests_properties(client_py PROPERTIES LABELS integration TIMEOUT 600
+  ENVIRONMENT "PYTHONPATH=${FLATLAND_PYTHON_DIR};PYTHONDONTWRITEBYTECODE=1;FLATLAND_SERVER=${PROJECT_BINARY_DIR}/bin/flatland-server;FLATLAND_SOURCE_DIR=${PROJECT_SOURCE_DIR};FLATLAND_TEST_LOGS=${PROJECT_BINARY_DIR}")
+
 # The browser UI (web/, built by ./flatland build): Vitest unit tests, and the end-to-end test
 # in Debian's Chromium against a real flatland-server (screenshots in build/<type>/e2e/).
 find_program(FLATLAND_NODE node)
