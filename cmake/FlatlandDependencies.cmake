@@ -9,8 +9,10 @@ find_package(Protobuf REQUIRED)
 find_package(draco REQUIRED)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(OpenSSL 3 REQUIRED)  # TLS for the server and the client library
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d video)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d features2d video videoio)
 find_package(OpenCV 4 QUIET COMPONENTS rgbd)  # contrib: only the odometry benchmark's peer
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OPENNI2 REQUIRED IMPORTED_TARGET libopenni2)  # RGB-D cameras (openni2:)
 
 # PCL's config pulls in VTK (hence project(... C CXX)); only the components we use.
 find_package(PCL 1.12 REQUIRED COMPONENTS common io sample_consensus segmentation surface features

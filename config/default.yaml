@@ -12,11 +12,12 @@ threads:                          # inside the libraries (Flatland): the pipelin
   opencv: 1                       # threads per OpenCV call (SGBM, optical flow, ORB); 0 = one per core
 
 source:
-  uri: "synthetic:two_level"      # KIND:PATH: synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd
+  uri: "synthetic:two_level"      # KIND:PATH: synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd, gst
   max_frames: 0                   # 0 = every frame
   realtime: true                  # replay at the recorded rate (--headless: as fast as possible)
   playback_speed: 1.0             # realtime: the recorded rate times this (1.5: 10 Hz at 15 Hz)
   worlds_dir: config/worlds       # where synthetic:NAME finds NAME.yaml
+  stereo_calibration: ""          # gst: the stereo camera's file (flatland-calibrate stereo)
   thread_nice: 5                  # the reader's nice value: reading has slack, keyframes' odometry
                                   # and map update are latency (7-Scenes at 30 Hz: p99 -4 to -7 ms) (Flatland)
 

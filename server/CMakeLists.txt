@@ -16,10 +16,11 @@ flatland_module(sensors
           sensors/synthetic_world.cpp sensors/renderer.cpp sensors/trajectory.cpp
           sensors/image_codec.cpp sensors/internal/mat_images.cpp
           sensors/synthetic_source.cpp sensors/rgbd_sources.cpp sensors/stereo_sources.cpp
-          sensors/euroc_source.cpp sensors/pcd_source.cpp sensors/internal/dataset_io.cpp
+          sensors/euroc_source.cpp sensors/stereo_calibration.cpp sensors/stereo_rectifier.cpp
+          sensors/gst_source.cpp sensors/openni2_source.cpp sensors/pcd_source.cpp sensors/internal/dataset_io.cpp
           sensors/internal/indexed_source.cpp
   DEPS flatland::core
-  PRIVATE_DEPS flatland::opencv flatland::pcl)
+  PRIVATE_DEPS flatland::opencv flatland::pcl PkgConfig::OPENNI2)
 if(FLATLAND_SANITIZER_SUBSET AND NOT FLATLAND_SANITIZE STREQUAL "thread")
   # The synthetic worlds' per-pixel ray casting, under ASan, UBSan and the fuzzers' coverage,
   # took 20 times its time and most of every synthetic test's: it is the tests' camera, built
@@ -82,6 +83,11 @@ target_link_libraries(flatland-robot PRIVATE flatland::app flatland::client Boos
                                              flatland_warnings)
 set_target_properties(flatland-robot PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
+add_executable(flatland-calibrate app/calibrate_main.cpp)
+target_link_libraries(flatland-calibrate PRIVATE flatland::sensors Boost::program_options
+                                                 nlohmann_json::nlohmann_json flatland_warnings)
+set_target_properties(flatland-calibrate PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
 add_executable(flatland-eval evaluation/eval_main.cpp)
 target_link_libraries(flatland-eval PRIVATE flatland::evaluation flatland_warnings)
 set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
@@ -89,7 +95,7 @@ set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJEC
 # `cmake --install` puts the server and flatland-eval in bin/, and what they read by relative
 # paths (config/, the built UI) in share/flatland/, their home there (app/flatland_home.h).
 include(GNUInstallDirs)
-install(TARGETS flatland-server flatland-eval flatland-robot COMPONENT server
+install(TARGETS flatland-server flatland-eval flatland-robot flatland-calibrate COMPONENT server
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ COMPONENT server
   DESTINATION ${CMAKE_INSTALL_DATADIR}/flatland/config)

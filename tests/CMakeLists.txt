@@ -75,10 +75,15 @@ flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
   service/ws_bad_input_test.cpp service/teleop_lease_test.cpp
   DEPS flatland::service ASAN "*" TSAN "*")
-flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp DEPS flatland::sensors
-  ASAN "-SyntheticTest.ImuMatchesTrajectory")
+flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp sensors/openni2_source_test.cpp
+  DEPS flatland::sensors ASAN "-SyntheticTest.ImuMatchesTrajectory:OpenNi2SourceTest.*")
 flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
-  DEPS flatland::sensors flatland::opencv ASAN "-SevenScenesTest.ReadsTheDevClip")
+  sensors/stereo_calibration_test.cpp sensors/gst_source_test.cpp
+  DEPS flatland::sensors flatland::opencv nlohmann_json::nlohmann_json
+  ASAN "-SevenScenesTest.ReadsTheDevClip:StereoCalibrationTest.TheCommandLine*:GstSourceTest.*")
+if(TARGET datasets_test)
+  add_dependencies(datasets_test flatland-calibrate)
+endif()
 flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::stereo ASAN "*")
 flatland_test(server_process_test integration SOURCES app/server_process_test.cpp
   DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER

@@ -2,18 +2,16 @@
 // distortion and T_BS; images rectified with OpenCV; IMU from mav0/imu0/data.csv.
 #include <yaml-cpp/yaml.h>
 
-#include <Eigen/Core>  // before opencv2/core/eigen.hpp, which needs it
+#include <Eigen/Core>
 #include <charconv>
 #include <filesystem>
 #include <fstream>
-#include <opencv2/calib3d.hpp>
-#include <opencv2/core/eigen.hpp>
-#include <opencv2/imgproc.hpp>
 #include <sstream>
 
 #include "sensors/internal/adapters.h"
 #include "sensors/internal/dataset_io.h"
 #include "sensors/internal/indexed_source.h"
+#include "sensors/stereo_rectifier.h"
 
 namespace flatland::sensors::internal {
 namespace fs = std::filesystem;
@@ -127,73 +125,48 @@ StatusOr<std::vector<ImuSample>> readImu(const std::string& path) {
   return out;
 }
 
-cv::Mat toCv(const Eigen::Matrix3d& m) {
-  cv::Mat out;
-  cv::eigen2cv(m, out);
-  return out;
+// The pair's calibration: p_C1 = R_C1_C0 p_C0 + t_C1_C0.
+StereoCalibration stereoCalibrationOf(const EurocCamera& cam0, const EurocCamera& cam1) {
+  const Pose T_C1_C0 = cam1.T_B_S.inverse() * cam0.T_B_S;
+  StereoCalibration calibration;
+  calibration.left = cam0.raw;
+  calibration.right = cam1.raw;
+  calibration.R_R_L = T_C1_C0.rotationMatrix();
+  calibration.t_R_L_m = T_C1_C0.translation();
+  return calibration;
 }
 
-struct Rectifier {
-  cv::Mat map_left_x, map_left_y, map_right_x, map_right_y;
-  void apply(GrayImage& left, GrayImage& right) const {
-    for (auto [image, mx, my] : {std::tuple{&left, &map_left_x, &map_left_y},
-                                 std::tuple{&right, &map_right_x, &map_right_y}}) {
-      GrayImage out(image->width(), image->height());
-      cv::remap(cv::Mat(image->height(), image->width(), CV_8UC1, image->data()),
-                cv::Mat(out.height(), out.width(), CV_8UC1, out.data()), *mx, *my,
-                cv::INTER_LINEAR);
-      *image = std::move(out);
-    }
-  }
-};
+std::string mavFolder(const std::string& dir) {
+  return fs::exists(joinPath(dir, "mav0")) ? joinPath(dir, "mav0") : dir;
+}
 
 }  // namespace
 
+StatusOr<StereoCalibration> readEurocStereoCalibration(const std::string& dir) {
+  const std::string mav = mavFolder(dir);
+  ASSIGN_OR_RETURN(EurocCamera cam0, readCamera(joinPath(mav, "cam0/sensor.yaml")));
+  ASSIGN_OR_RETURN(EurocCamera cam1, readCamera(joinPath(mav, "cam1/sensor.yaml")));
+  return stereoCalibrationOf(cam0, cam1);
+}
+
 StatusOr<SourcePtr> openEuroc(const std::string& dir, int64_t max_frames) {
-  const std::string mav = fs::exists(joinPath(dir, "mav0")) ? joinPath(dir, "mav0") : dir;
+  const std::string mav = mavFolder(dir);
   ASSIGN_OR_RETURN(EurocCamera cam0, readCamera(joinPath(mav, "cam0/sensor.yaml")));
   ASSIGN_OR_RETURN(EurocCamera cam1, readCamera(joinPath(mav, "cam1/sensor.yaml")));
   ASSIGN_OR_RETURN(auto left_list, readImageList(joinPath(mav, "cam0/data.csv")));
   ASSIGN_OR_RETURN(auto right_list, readImageList(joinPath(mav, "cam1/data.csv")));
 
-  // Stereo rectification: p_C1 = R p_C0 + T.
-  const Pose T_C1_C0 = cam1.T_B_S.inverse() * cam0.T_B_S;
-  const cv::Size size(cam0.raw.width, cam0.raw.height);
-  auto K = [](const PinholeCamera& c) {
-    Eigen::Matrix3d k;
-    k << c.fx, 0, c.cx, 0, c.fy, c.cy, 0, 0, 1;
-    return toCv(k);
-  };
-  cv::Mat R0, R1, P0, P1, Q;
-  cv::Mat T = (cv::Mat_<double>(3, 1) << T_C1_C0.translation().x(), T_C1_C0.translation().y(),
-               T_C1_C0.translation().z());
-  const cv::Mat D0(cam0.raw.distortion), D1(cam1.raw.distortion);
-  cv::stereoRectify(K(cam0.raw), D0, K(cam1.raw), D1, size, toCv(T_C1_C0.rotationMatrix()), T, R0,
-                    R1, P0, P1, Q, cv::CALIB_ZERO_DISPARITY, 0);
-  auto rectifier = std::make_shared<Rectifier>();
-  cv::initUndistortRectifyMap(K(cam0.raw), D0, R0, P0, size, CV_32FC1, rectifier->map_left_x,
-                              rectifier->map_left_y);
-  cv::initUndistortRectifyMap(K(cam1.raw), D1, R1, P1, size, CV_32FC1, rectifier->map_right_x,
-                              rectifier->map_right_y);
+  const StereoCalibration calibration = stereoCalibrationOf(cam0, cam1);
+  auto rectifier = std::make_shared<const StereoRectifier>(calibration);
 
   SourceInfo info;
   info.kind = "euroc";
   info.path = dir;
   info.has_right = true;
   info.nominal_rate_hz = cam0.rate_hz;
-  info.camera = {size.width,
-                 size.height,
-                 P0.at<double>(0, 0),
-                 P0.at<double>(1, 1),
-                 P0.at<double>(0, 2),
-                 P0.at<double>(1, 2),
-                 {}};
-  info.baseline_m = -P1.at<double>(0, 3) / P1.at<double>(0, 0);
-  // The rectified left camera R is the raw one turned by R0: p_R = R0 p_C0.
-  Eigen::Matrix3d R0e;
-  cv::cv2eigen(R0, R0e);
-  const Pose T_C0_R(Eigen::Matrix3d(R0e.transpose()), Eigen::Vector3d::Zero());
-  const Pose T_B_R = cam0.T_B_S * T_C0_R;
+  info.camera = rectifier->camera();
+  info.baseline_m = rectifier->baselineM();
+  const Pose T_B_R = cam0.T_B_S * rectifier->T_L_R();
   info.T_B_C = T_B_R;
 
   std::vector<ImuSample> imu;

@@ -32,12 +32,13 @@ StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
   }
   const std::string kind = config.uri.substr(0, colon);
   const std::string path = config.uri.substr(colon + 1);
-  if (path.empty()) return invalidArgument("source '" + config.uri + "': empty path");
+  if (path.empty() && kind != "openni2")
+    return invalidArgument("source '" + config.uri + "': empty path");
   const int64_t max = config.max_frames;
   using namespace internal;
   StatusOr<SourcePtr> source = invalidArgument(
       "unknown source kind '" + kind +
-      "' (expected synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd, or none)");
+      "' (expected synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd, gst, openni2, or none)");
   if (kind == "synthetic") {
     auto synthetic = SyntheticSource::open(worldFile(config, path), noise, max);
     if (!synthetic.ok()) return synthetic.status();
@@ -54,6 +55,10 @@ StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
     source = openMiddlebury(path, max);
   } else if (kind == "pcd") {
     source = openPcd(path, max);
+  } else if (kind == "gst") {
+    source = openGstreamer(path, config.stereo_calibration, max);
+  } else if (kind == "openni2") {
+    source = openOpenNi2(path, max);
   }
   return source;
 }

@@ -19,6 +19,8 @@ struct SourceConfig {
   // The recorded rate times this when realtime: 1.5 plays a 10 Hz recording at 15 Hz.
   double playback_speed = 1.0;
   std::string worlds_dir = "config/worlds";
+  // gst: the side-by-side stereo camera's calibration file (flatland-calibrate stereo).
+  std::string stereo_calibration;
   // Nice value of the thread that reads frames: reading has slack within a frame's period,
   // while a keyframe's odometry and map update are its latency.
   int thread_nice = 5;
@@ -30,6 +32,7 @@ struct SourceConfig {
     f("realtime", realtime);
     f("playback_speed", playback_speed);
     f("worlds_dir", worlds_dir);
+    f("stereo_calibration", stereo_calibration);
     f("thread_nice", thread_nice);
   }
   Status validate() const;
