@@ -1,6 +1,7 @@
 // The simulated robot on the real server (--source sim:WORLD): driven only through the robot
 // link, it follows the operator's joystick, its frames grow the map, it stops when the
-// operator lets go (the deadman), and it walks round an obstacle to a point target.
+// operator lets go (the deadman), it walks round an obstacle to a point target, and a bold
+// joystick takes it up a flight that a timid one keeps it off.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -212,6 +213,56 @@ TEST(SimRobotTest, APointTargetBeyondTheDumpsterIsReachedAroundItWithoutCollisio
   // 9 m walk round the box (0.06 to 0.41 m measured, more on a loaded machine).
   EXPECT_LT(distance(s), 0.5) << s.dump();
   EXPECT_EQ(s["sim_robot"]["collisions"], 0);
+}
+
+// Holds the joystick towards the middle of `two_level`'s flight, 5 m ahead of the robot, as
+// the operator sees it, at `aggressiveness`, for up to `limit_s` simulated seconds or until
+// the robot is up 1 m; the last status and its start.
+std::pair<nlohmann::json, nlohmann::json> holdTowardsTheFlight(double aggressiveness,
+                                                               double limit_s) {
+  testing::ServerProcess server("two_level", 0, simArgs("two_level"));
+  EXPECT_GT(server.port(), 0);
+  const nlohmann::json start = waitForMapping(server);
+  EXPECT_EQ(start["robot_link"]["state"], "online") << start.dump();
+  client::ConnectOptions options;
+  options.url = server.wsUrl();
+  auto driver = client::Client::connect(options);
+  EXPECT_TRUE(driver.ok()) << driver.status().message();
+  if (!driver.ok()) return {start, start};
+  for (int i = 0; i < 100 && !(*driver)->robotState(); ++i)
+    (void)(*driver)->poll(std::chrono::milliseconds(50));
+  EXPECT_TRUE((*driver)->robotState().has_value());
+  if (!(*driver)->robotState()) return {start, start};
+  const v1::PoseMsg& T_W_B = (*driver)->robotState()->t_w_b();
+  const v1::Quaternion& q = T_W_B.rotation();
+  const double heading_rad =
+      std::atan2(2 * (q.w() * q.z() + q.x() * q.y()), 1 - 2 * (q.y() * q.y() + q.z() * q.z()));
+  const double direction_rad =
+      std::atan2(-1 - T_W_B.translation().y(), 4.2 - T_W_B.translation().x()) - heading_rad;
+  const double start_z = simPosition(start).z(), start_s = simSeconds(start);
+  const nlohmann::json end = holdJoystick(
+      server, **driver, testing::joystick("driver", direction_rad, aggressiveness),
+      std::chrono::seconds(static_cast<int>(3 * limit_s)), [&](const nlohmann::json& now) {
+        return simPosition(now).z() >= start_z + 1.0 || simSeconds(now) - start_s > limit_s;
+      });
+  std::printf("aggressiveness %.1f: at (%.2f, %.2f, %.2f) after %.1f s (simulated)\n",
+              aggressiveness, simPosition(end).x(), simPosition(end).y(), simPosition(end).z(),
+              simSeconds(end) - start_s);
+  return {start, end};
+}
+
+TEST(SimRobotTest, HeldTowardsTheStairsABoldJoystickClimbsToTheUpperFloor) {
+  const auto [start, end] = holdTowardsTheFlight(1.0, 120);
+  EXPECT_GE(simPosition(end).z(), simPosition(start).z() + 1.0) << end.dump();
+  EXPECT_LE(simSeconds(end) - simSeconds(start), 120);
+  EXPECT_EQ(end["sim_robot"]["collisions"], 0);
+}
+
+TEST(SimRobotTest, HeldTowardsTheStairsATimidJoystickStaysOnTheGroundFloor) {
+  const auto [start, end] = holdTowardsTheFlight(0.1, 40);
+  EXPECT_LT(simPosition(end).z(), simPosition(start).z() + 0.05) << end.dump();
+  EXPECT_GT(simPosition(end).x() - simPosition(start).x(), 3.0) << "it did not walk to the foot";
+  EXPECT_EQ(end["sim_robot"]["collisions"], 0);
 }
 
 }  // namespace
