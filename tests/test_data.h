@@ -3,6 +3,7 @@
 #pragma once
 
 #include <gtest/gtest.h>
+#include <unistd.h>
 
 #include <cstdlib>
 #include <filesystem>
@@ -23,6 +24,15 @@ inline std::string dataPath(const std::string& relative) {
 
 inline std::string sourcePath(const std::string& relative) {
   return (std::filesystem::path(FLATLAND_SOURCE_DIR) / relative).string();
+}
+
+// An empty folder of this test process's own for files it writes.
+inline std::filesystem::path scratchDir(const std::string& name) {
+  const std::filesystem::path dir = std::filesystem::temp_directory_path() /
+                                    ("flatland_" + name + "_" + std::to_string(::getpid()));
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
 }
 
 }  // namespace flatland::testing

@@ -18,7 +18,7 @@ def run(coroutine):
     return asyncio.run(asyncio.wait_for(coroutine, 120))
 
 
-async def first(stream, timeout_s=10):
+async def first(stream):
     async for item in stream:
         return item
     raise AssertionError("the stream ended")

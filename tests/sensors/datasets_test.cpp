@@ -34,13 +34,7 @@ int64_t countFrames(FrameSource& source) {
   return n;
 }
 
-fs::path scratchDir(const std::string& name) {
-  const fs::path dir =
-      fs::temp_directory_path() / ("flatland_" + name + "_" + std::to_string(::getpid()));
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
+using flatland::testing::scratchDir;
 
 TEST(SevenScenesTest, ReadsTheDevClip) {
   FLATLAND_REQUIRE_DATA();

@@ -22,13 +22,6 @@ using testing::dataPath;
 
 constexpr const char* kEuroc = "stereo-imu/euroc-v1-01-micro";
 
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(FLATLAND_BINARY_DIR) / "test_scratch" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 std::vector<fs::path> imagesIn(const fs::path& dir) {
   std::vector<fs::path> out;
   for (const auto& e : fs::directory_iterator(dir))
@@ -73,7 +66,7 @@ double meanAbsoluteDifference(const GrayImage& a, const GrayImage& b) {
 
 TEST(GstSourceTest, ASideBySideVideoOfRawPairsReplaysAsTheFolderOfThemDoes) {
   FLATLAND_REQUIRE_DATA();
-  const fs::path dir = scratch("gst_source");
+  const fs::path dir = testing::scratchDir("gst_source");
   const fs::path video = sideBySideVideo(dir);
   const std::string calibration = (dir / "euroc.yaml").string();
   auto euroc_calibration = internal::readEurocStereoCalibration(dataPath(kEuroc));
@@ -115,7 +108,7 @@ TEST(GstSourceTest, ASideBySideVideoOfRawPairsReplaysAsTheFolderOfThemDoes) {
 
 TEST(GstSourceTest, AMissingCalibrationAWrongSizeAndABadPipelineAreNamed) {
   FLATLAND_REQUIRE_DATA();
-  const fs::path dir = scratch("gst_source_errors");
+  const fs::path dir = testing::scratchDir("gst_source_errors");
   const fs::path video = sideBySideVideo(dir);
   SourceConfig config;
   config.uri = "gst:filesrc location=" + video.string() + " ! decodebin";

@@ -51,13 +51,6 @@ std::vector<cv::Point2f> corners(const GrayImage& image) {
   return found;
 }
 
-fs::path scratch(const std::string& name) {
-  const fs::path dir = fs::path(FLATLAND_BINARY_DIR) / "test_scratch" / name;
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  return dir;
-}
-
 TEST(StereoCalibrationTest, RectifiedPairsItNeverSawHaveTheBoardOnTheSameRows) {
   FLATLAND_REQUIRE_DATA();
   std::vector<std::pair<GrayImage, GrayImage>> pairs;
@@ -105,7 +98,7 @@ TEST(StereoCalibrationTest, TheFileRoundTripsAndBadFilesAreNamed) {
   c.t_R_L_m = {-0.12, 0.001, 0.0005};
   c.rms_reprojection_px = 0.31;
   c.pairs_used = 12;
-  const fs::path dir = scratch("stereo_calibration");
+  const fs::path dir = testing::scratchDir("stereo_calibration");
   const std::string path = (dir / "stereo.yaml").string();
   ASSERT_TRUE(writeStereoCalibration(c, path).ok());
   auto read = readStereoCalibration(path);
@@ -138,7 +131,7 @@ TEST(StereoCalibrationTest, TheFileRoundTripsAndBadFilesAreNamed) {
 
 TEST(StereoCalibrationTest, TheCommandLineWritesTheFileAndSaysWhatItFound) {
   FLATLAND_REQUIRE_DATA();
-  const fs::path dir = scratch("flatland_calibrate");
+  const fs::path dir = testing::scratchDir("flatland_calibrate");
   const std::string samples = dataPath(kSamples);
   const auto run = testing::runBinary(
       "flatland-calibrate", "stereo --left '" + samples + "/left*.jpg' --right '" + samples +
