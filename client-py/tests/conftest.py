@@ -66,8 +66,9 @@ class Server:
 @pytest.fixture(scope="module")
 def flat_server():
     """A server that mapped 90 frames of the synthetic world `flat` (a recording: plans are
-    shown, not executed)."""
-    server = Server("flat", ["--set", "source.uri=synthetic:flat", "--max-frames", "90"])
+    shown, not executed), losing none on a busy machine."""
+    server = Server("flat", ["--set", "source.uri=synthetic:flat", "--max-frames", "90",
+                             "--set", "source.realtime=false"])
     server.wait_for(lambda s: s["frames_processed"] >= 90)
     yield server
     assert server.stop() == 0, f"the server did not stop cleanly: see {server.log}"
