@@ -194,6 +194,8 @@ service:
   plan_rate_limit_per_s: 10
   max_robot_message_bytes: 16777216  # largest robot message (a SensorFrame with its images)
   robot_timeout_ms: 1000          # a robot silent this long is cut off and shown offline
+  foxglove_enabled: false         # the Foxglove endpoint (foxglove.websocket.v1), view only
+  foxglove_port: 8765             # its own port; address, TLS, view token as above
 
 persistence:
   state_dir: ""                   # map snapshot + journal (one fsynced record per keyframe); "" = off

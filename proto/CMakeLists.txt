@@ -1,23 +1,36 @@
-# flatland::proto: the generated C++ of proto/flatland/v1/*.proto.
-set(FLATLAND_PROTO_NAMES flatland map_file)
+# flatland::proto: the generated C++ of proto/flatland/v1/*.proto (the wire protocol, also
+# installed with the client library); flatland::foxglove_proto: the Foxglove schemas the
+# server's Foxglove endpoint speaks (proto/foxglove/*.proto).
 set(FLATLAND_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${FLATLAND_PROTO_OUT})
-set(FLATLAND_PROTO_FILES "")
-set(FLATLAND_PROTO_SOURCES "")
-set(FLATLAND_PROTO_HEADERS "")
-foreach(name ${FLATLAND_PROTO_NAMES})
-  list(APPEND FLATLAND_PROTO_FILES ${CMAKE_CURRENT_SOURCE_DIR}/flatland/v1/${name}.proto)
-  list(APPEND FLATLAND_PROTO_SOURCES ${FLATLAND_PROTO_OUT}/flatland/v1/${name}.pb.cc)
-  list(APPEND FLATLAND_PROTO_HEADERS ${FLATLAND_PROTO_OUT}/flatland/v1/${name}.pb.h)
-endforeach()
-add_custom_command(
-  OUTPUT ${FLATLAND_PROTO_SOURCES} ${FLATLAND_PROTO_HEADERS}
-  COMMAND protobuf::protoc --cpp_out=${FLATLAND_PROTO_OUT} -I ${CMAKE_CURRENT_SOURCE_DIR}
-          ${FLATLAND_PROTO_FILES}
-  DEPENDS ${FLATLAND_PROTO_FILES} protobuf::protoc
-  COMMENT "Generating C++ from proto/flatland/v1")
-add_library(flatland_proto ${FLATLAND_PROTO_SOURCES})
+
+# flatland_proto_library(TARGET NAMES...): a library of the generated C++ of proto/NAME.proto;
+# the generated headers in TARGET_HEADERS.
+function(flatland_proto_library target)
+  set(files "")
+  set(sources "")
+  set(headers "")
+  foreach(name ${ARGN})
+    list(APPEND files ${CMAKE_CURRENT_SOURCE_DIR}/${name}.proto)
+    list(APPEND sources ${FLATLAND_PROTO_OUT}/${name}.pb.cc)
+    list(APPEND headers ${FLATLAND_PROTO_OUT}/${name}.pb.h)
+  endforeach()
+  add_custom_command(
+    OUTPUT ${sources} ${headers}
+    COMMAND protobuf::protoc --cpp_out=${FLATLAND_PROTO_OUT} -I ${CMAKE_CURRENT_SOURCE_DIR}
+            ${files}
+    DEPENDS ${files} protobuf::protoc
+    COMMENT "Generating C++ for ${target}")
+  add_library(${target} ${sources})
+  target_include_directories(${target} SYSTEM PUBLIC $<BUILD_INTERFACE:${FLATLAND_PROTO_OUT}>)
+  target_link_libraries(${target} PUBLIC protobuf::libprotobuf)
+  set(${target}_HEADERS ${headers} PARENT_SCOPE)
+endfunction()
+
+flatland_proto_library(flatland_proto flatland/v1/flatland flatland/v1/map_file)
 add_library(flatland::proto ALIAS flatland_proto)
-target_include_directories(flatland_proto SYSTEM PUBLIC $<BUILD_INTERFACE:${FLATLAND_PROTO_OUT}>)
-target_link_libraries(flatland_proto PUBLIC protobuf::libprotobuf)
-set(FLATLAND_PROTO_HEADERS ${FLATLAND_PROTO_HEADERS} PARENT_SCOPE)  # installed with the client
+set(FLATLAND_PROTO_HEADERS ${flatland_proto_HEADERS} PARENT_SCOPE)  # installed with the client
+
+flatland_proto_library(flatland_foxglove_proto foxglove/geometry foxglove/scene
+  foxglove/point_cloud foxglove/frame_transform foxglove/compressed_image)
+add_library(flatland::foxglove_proto ALIAS flatland_foxglove_proto)

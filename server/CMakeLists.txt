@@ -52,9 +52,10 @@ flatland_module(streaming SOURCES streaming/streaming_config.cpp streaming/map_s
   DEPS flatland::mapping flatland::protocol)
 flatland_module(service SOURCES service/service_config.cpp service/http_server.cpp
   service/plan_json.cpp service/plan_proto.cpp service/teleop_lease.cpp service/client_messages.cpp service/robot_session.cpp
-  service/hub.cpp service/server_state.cpp service/ws_session.cpp
+  service/hub.cpp service/server_state.cpp service/ws_session.cpp service/foxglove_scene.cpp
+  service/foxglove_session.cpp
   DEPS flatland::streaming flatland::planning nlohmann_json::nlohmann_json Boost::headers
-  OpenSSL::SSL)
+  OpenSSL::SSL PRIVATE_DEPS flatland::foxglove_proto)
 target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)

@@ -73,8 +73,8 @@ flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp
   DEPS flatland::app flatland::evaluation
   ASAN "PipelineTest.LivePacing*" TSAN "PipelineTest.LivePacing*")
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
-  service/ws_bad_input_test.cpp service/teleop_lease_test.cpp
-  DEPS flatland::service ASAN "*" TSAN "*")
+  service/ws_bad_input_test.cpp service/teleop_lease_test.cpp service/foxglove_scene_test.cpp
+  DEPS flatland::service flatland::foxglove_proto ASAN "*" TSAN "*")
 flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp sensors/openni2_source_test.cpp
   DEPS flatland::sensors ASAN "-SyntheticTest.ImuMatchesTrajectory:OpenNi2SourceTest.*")
 flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
@@ -170,6 +170,12 @@ if(FLATLAND_NODE AND EXISTS ${PROJECT_SOURCE_DIR}/web/package.json)
             --out ${PROJECT_BINARY_DIR}/e2e
     WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
   set_tests_properties(web_e2e PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+  # The Foxglove endpoint with Foxglove's own client (@foxglove/ws-protocol, @foxglove/schemas).
+  add_test(NAME web_foxglove
+    COMMAND ${FLATLAND_NODE} ${PROJECT_SOURCE_DIR}/web/e2e/foxglove.js
+            --server ${PROJECT_BINARY_DIR}/bin/flatland-server --root ${PROJECT_SOURCE_DIR}
+    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
+  set_tests_properties(web_foxglove PROPERTIES LABELS integration TIMEOUT 300)
 endif()
 
 # flatland_bench(NAME SOURCES... DEPS...): a Google Benchmark binary in bin/, run by ./flatland bench.

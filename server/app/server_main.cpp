@@ -237,6 +237,10 @@ int main(int argc, char** argv) {
     log::info("serving on {}://{}:{}/ (Ctrl-C to stop)",
               config->service.tls_cert_file.empty() ? "http" : "https",
               config->service.bind_address, server.port());
+    if (config->service.foxglove_enabled)
+      log::info("Foxglove on {}://{}:{}/ (foxglove.websocket.v1)",
+                config->service.tls_cert_file.empty() ? "ws" : "wss", config->service.bind_address,
+                server.foxglovePort());
     pipeline.start(config->source.realtime);
     if (sim) {
       const bool tls = !service_config.tls_cert_file.empty();

@@ -6,6 +6,8 @@
 #include <optional>
 #include <string_view>
 
+#include "core/image.h"
+
 namespace flatland {
 
 enum class Label : uint8_t {
@@ -37,6 +39,24 @@ constexpr std::string_view labelName(Label label) {
       return "ramp";
   }
   return "none";
+}
+
+// The paper's label colours, as the map exports and viewers draw them.
+constexpr Rgb8 labelColor(Label label) {
+  switch (label) {
+    case Label::kGround:
+      return {40, 180, 60};
+    case Label::kLevel:
+      return {230, 210, 40};
+    case Label::kVertical:
+      return {210, 50, 40};
+    case Label::kStairs:
+      return {140, 60, 200};
+    case Label::kRamp:
+      return {40, 160, 220};
+    default:
+      return {150, 150, 150};
+  }
 }
 
 constexpr std::optional<Label> parseLabel(std::string_view name) {

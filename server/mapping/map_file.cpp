@@ -22,23 +22,6 @@ using internal::readLittleEndian;
 constexpr char kMagic[8] = {'F', 'L', 'M', 'A', 'P', '\r', '\n', '\x1a'};
 constexpr size_t kHeaderBytes = 8 + 4 + 8;
 
-Rgb8 labelColor(Label label) {
-  switch (label) {  // the paper's colours
-    case Label::kGround:
-      return {40, 180, 60};
-    case Label::kLevel:
-      return {230, 210, 40};
-    case Label::kVertical:
-      return {210, 50, 40};
-    case Label::kStairs:
-      return {140, 60, 200};
-    case Label::kRamp:
-      return {40, 160, 220};
-    default:
-      return {150, 150, 150};
-  }
-}
-
 }  // namespace
 
 std::string internal::mapFileBytes(const v1::MapFile& file) {

@@ -15,6 +15,7 @@
 
 #include "core/log.h"
 #include "core/threads.h"
+#include "service/internal/foxglove_session.h"
 #include "service/internal/robot_session.h"
 #include "service/internal/server_state.h"
 #include "service/internal/ws_session.h"
@@ -147,12 +148,15 @@ using internal::TlsStream;
 // One HTTP connection, over TCP or TLS (with a certificate configured, every connection).
 class Session : public std::enable_shared_from_this<Session> {
  public:
-  Session(tcp::socket&& socket, ServerState& shared)
+  // `foxglove`: a connection to the Foxglove port, which only upgrades to
+  // foxglove.websocket.v1.
+  Session(tcp::socket&& socket, ServerState& shared, bool foxglove)
       : stream_(shared.tls ? std::variant<PlainStream, TlsStream>(std::in_place_type<TlsStream>,
                                                                   std::move(socket), *shared.tls)
                            : std::variant<PlainStream, TlsStream>(std::in_place_type<PlainStream>,
                                                                   std::move(socket))),
-        shared_(shared) {}
+        shared_(shared),
+        foxglove_(foxglove) {}
   void run() {
     net::dispatch(lowest().get_executor(), [self = shared_from_this()] { self->handshake(); });
   }
@@ -216,7 +220,12 @@ class Session : public std::enable_shared_from_this<Session> {
       const std::string& view_token = shared_.config.view_token;
       const bool needs_token = path.starts_with("/api/") || path == "/metrics";
       if (beast::websocket::is_upgrade(request)) return upgrade();
-      if (needs_token && !view_token.empty() && !tokensEqual(requestToken(request), view_token)) {
+      if (foxglove_) {
+        response_ = errorResponse(request, http::status::not_found,
+                                  "this is the Foxglove port: connect a Foxglove client "
+                                  "(WebSocket, foxglove.websocket.v1); HTTP is on service.port");
+      } else if (needs_token && !view_token.empty() &&
+                 !tokensEqual(requestToken(request), view_token)) {
         response_ = errorResponse(request, http::status::unauthorized,
                                   "a view token is required: ?token=T or Authorization: Bearer T");
       } else if (path == "/api/v1/plan" && request.method() == http::verb::post) {
@@ -318,8 +327,8 @@ class Session : public std::enable_shared_from_this<Session> {
     write();
   }
 
-  // /ws: checks the subprotocol, the view token and the origin, then hands the connection to
-  // a WebSocket session.
+  // A WebSocket upgrade: /ws and /robot on the main port, any path on the Foxglove port; the
+  // checks passed, the connection goes to that endpoint's session.
   void upgrade() {
     http::request<http::string_body> request = parser_->release();
     const std::string target(request.target());
@@ -329,14 +338,24 @@ class Session : public std::enable_shared_from_this<Session> {
       response_.keep_alive(false);
       write();
     };
+    if (foxglove_)
+      return upgradeViewer<internal::FoxgloveSession>(std::move(request), refuse,
+                                                      internal::FoxgloveSession::kSubprotocol);
     if (path == "/robot") return upgradeRobot(std::move(request), refuse);
     if (path != "/ws")
       return refuse(http::status::not_found, "WebSocket endpoints are /ws and /robot");
+    upgradeViewer<internal::WsSession>(std::move(request), refuse, "flatland.v1");
+  }
+
+  // A viewer (/ws, or the Foxglove port): the subprotocol, the view token and the origin.
+  template <typename ViewerSession, typename Refuse>
+  void upgradeViewer(http::request<http::string_body> request, Refuse& refuse,
+                     const std::string& subprotocol) {
     if (!shared_.backend.streamer)
       return refuse(http::status::service_unavailable, "this server streams no map");
-    if (!offersSubprotocol(request[http::field::sec_websocket_protocol], "flatland.v1"))
+    if (!offersSubprotocol(request[http::field::sec_websocket_protocol], subprotocol))
       return refuse(http::status::bad_request,
-                    "WebSocket subprotocol must be flatland.v1 (Sec-WebSocket-Protocol)");
+                    "WebSocket subprotocol must be " + subprotocol + " (Sec-WebSocket-Protocol)");
     const ServiceConfig& config = shared_.config;
     if (!config.view_token.empty() && !tokensEqual(requestToken(request), config.view_token))
       return refuse(http::status::unauthorized,
@@ -347,7 +366,7 @@ class Session : public std::enable_shared_from_this<Session> {
     lowest().expires_never();
     std::visit(
         [&](auto& s) {
-          std::make_shared<internal::WsSession>(std::move(s), shared_)->run(std::move(request));
+          std::make_shared<ViewerSession>(std::move(s), shared_)->run(std::move(request));
         },
         stream_);
   }
@@ -424,6 +443,7 @@ class Session : public std::enable_shared_from_this<Session> {
   std::array<char, 16384> linger_buffer_;
   size_t lingered_bytes_ = 0;
   ServerState& shared_;
+  const bool foxglove_;
   std::optional<http::request_parser<http::string_body>> parser_;
   http::response<http::string_body> response_;
 };
@@ -450,27 +470,32 @@ StatusOr<net::ssl::context> tlsContext(const ServiceConfig& config) {
 
 struct HttpServer::Impl {
   Impl(ServiceConfig config, metrics::Registry& registry, Backend backend)
-      : shared(std::move(config), registry, std::move(backend)), acceptor(io) {}
+      : shared(std::move(config), registry, std::move(backend)),
+        acceptor(io),
+        foxglove_acceptor(io) {}
 
-  void accept() {
-    acceptor.async_accept(net::make_strand(io), [this](beast::error_code ec, tcp::socket socket) {
-      if (ec) {
-        if (ec != net::error::operation_aborted) log::warn("accept failed: {}", ec.message());
-        if (!acceptor.is_open()) return;
-      } else {
-        if (const int bytes = shared.config.socket_send_buffer_bytes; bytes > 0) {
-          beast::error_code ignored;  // the kernel's default then
-          socket.set_option(net::socket_base::send_buffer_size(bytes), ignored);
-        }
-        std::make_shared<Session>(std::move(socket), shared)->run();
-      }
-      accept();
-    });
+  void accept(tcp::acceptor& from, bool foxglove) {
+    from.async_accept(net::make_strand(io),
+                      [this, &from, foxglove](beast::error_code ec, tcp::socket socket) {
+                        if (ec) {
+                          if (ec != net::error::operation_aborted)
+                            log::warn("accept failed: {}", ec.message());
+                          if (!from.is_open()) return;
+                        } else {
+                          if (const int bytes = shared.config.socket_send_buffer_bytes; bytes > 0) {
+                            beast::error_code ignored;  // the kernel's default then
+                            socket.set_option(net::socket_base::send_buffer_size(bytes), ignored);
+                          }
+                          std::make_shared<Session>(std::move(socket), shared, foxglove)->run();
+                        }
+                        accept(from, foxglove);
+                      });
   }
 
   ServerState shared;
   net::io_context io;
   tcp::acceptor acceptor;
+  tcp::acceptor foxglove_acceptor;  // open with service.foxglove_enabled
   std::thread thread;
 };
 
@@ -492,21 +517,32 @@ Status HttpServer::start() {
   const auto address = net::ip::make_address(config.bind_address, ec);
   if (ec)
     return invalidArgument("service.bind_address '" + config.bind_address + "': " + ec.message());
-  const tcp::endpoint endpoint(address, static_cast<uint16_t>(config.port));
-  auto& acceptor = impl_->acceptor;
-  acceptor.open(endpoint.protocol(), ec);
-  if (!ec) acceptor.set_option(net::socket_base::reuse_address(true), ec);
-  if (!ec) acceptor.bind(endpoint, ec);
-  if (!ec) acceptor.listen(net::socket_base::max_listen_connections, ec);
-  if (ec) {
-    return unavailable("cannot listen on " + config.bind_address + ":" +
-                       std::to_string(config.port) + ": " + ec.message());
+  const auto listen = [&](tcp::acceptor& acceptor, int port) -> Status {
+    const tcp::endpoint endpoint(address, static_cast<uint16_t>(port));
+    acceptor.open(endpoint.protocol(), ec);
+    if (!ec) acceptor.set_option(net::socket_base::reuse_address(true), ec);
+    if (!ec) acceptor.bind(endpoint, ec);
+    if (!ec) acceptor.listen(net::socket_base::max_listen_connections, ec);
+    if (ec) {
+      return unavailable("cannot listen on " + config.bind_address + ":" + std::to_string(port) +
+                         ": " + ec.message());
+    }
+    return okStatus();
+  };
+  RETURN_IF_ERROR(listen(impl_->acceptor, config.port));
+  if (config.foxglove_enabled) {
+    if (Status listening = listen(impl_->foxglove_acceptor, config.foxglove_port);
+        !listening.ok()) {
+      impl_->acceptor.close(ec);
+      return listening;
+    }
   }
   if (!config.tls_cert_file.empty()) {
     ASSIGN_OR_RETURN(net::ssl::context tls, tlsContext(config));
     impl_->shared.tls.emplace(std::move(tls));
   }
-  impl_->accept();
+  impl_->accept(impl_->acceptor, false);
+  if (config.foxglove_enabled) impl_->accept(impl_->foxglove_acceptor, true);
   net::post(impl_->shared.workers, [] { nameThisThread("fl-exports"); });
   impl_->thread = std::thread([this] {
     nameThisThread("fl-network");
@@ -521,6 +557,7 @@ void HttpServer::stop() {
   net::post(impl_->io, [this] {
     beast::error_code ignored;
     impl_->acceptor.close(ignored);
+    impl_->foxglove_acceptor.close(ignored);
     impl_->io.stop();
   });
   impl_->thread.join();
@@ -529,6 +566,12 @@ void HttpServer::stop() {
 int HttpServer::port() const {
   beast::error_code ec;
   const auto endpoint = impl_->acceptor.local_endpoint(ec);
+  return ec ? -1 : endpoint.port();
+}
+
+int HttpServer::foxglovePort() const {
+  beast::error_code ec;
+  const auto endpoint = impl_->foxglove_acceptor.local_endpoint(ec);
   return ec ? -1 : endpoint.port();
 }
 

@@ -2,8 +2,9 @@
 // (GET /api/v1/status, POST /api/v1/plan, GET /api/v1/map?format=flmap|ply|glb, GET /metrics,
 // the built web UI from `static_dir`)
 // and the WebSocket at /ws (subprotocol flatland.v1: Hello, Subscribe, budgeted map deltas,
-// robot state, plans, stats, teleop under the control lease). It runs its own io_context
-// thread, one strand per connection, one write in flight; handlers never block on the
+// robot state, plans, stats, teleop under the control lease); with service.foxglove_enabled,
+// the Foxglove WebSocket endpoint (foxglove.websocket.v1) on its own port. It runs its own
+// io_context thread, one strand per connection, one write in flight; handlers never block on the
 // pipeline: plans are computed elsewhere and answered when they are done.
 #pragma once
 
@@ -70,6 +71,8 @@ class HttpServer {
   void stop();
   // The bound port (useful with port 0, which picks a free one).
   int port() const;
+  // The Foxglove endpoint's bound port; -1 without service.foxglove_enabled.
+  int foxglovePort() const;
 
  private:
   struct Impl;

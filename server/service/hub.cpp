@@ -42,6 +42,7 @@ void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uin
   std::vector<std::shared_ptr<WsSession>> sessions;
   {
     std::lock_guard lock(mutex_);
+    if (message->has_plan()) latest_plan_ = message;
     for (const auto& [id, weak] : sessions_)
       if (auto session = weak.lock()) sessions.push_back(std::move(session));
   }
@@ -53,6 +54,11 @@ void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uin
   }
   for (const auto& session : sessions)
     session->post(anonymous && session->id() != requester ? anonymous : message);
+}
+
+std::shared_ptr<const v1::ServerMessage> Hub::latestPlan() const {
+  std::lock_guard lock(mutex_);
+  return latest_plan_;
 }
 
 v1::RobotState Hub::robotState() const {

@@ -16,6 +16,7 @@ ServerState::ServerState(ServiceConfig config_in, metrics::Registry& registry_in
       ws_slow_clients_dropped(
           registry.counter("ws_slow_clients_dropped", "WebSocket clients dropped as too slow")),
       ws_clients(registry.gauge("ws_clients", "Connected WebSocket clients")),
+      foxglove_clients(registry.gauge("foxglove_clients", "Connected Foxglove clients")),
       tls_handshake_failures(
           registry.counter("tls_handshake_failures", "Connections refused in the TLS handshake")),
       request_timeouts(registry.counter("http_request_timeouts",

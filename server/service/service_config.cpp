@@ -11,8 +11,11 @@ Status ServiceConfig::validate() const {
   if (tls_cert_file.empty() != tls_key_file.empty())
     return fieldError(tls_cert_file.empty() ? "tls_cert_file" : "tls_key_file",
                       "TLS needs both tls_cert_file and tls_key_file");
+  if (foxglove_enabled && foxglove_port != 0 && foxglove_port == port)
+    return fieldError("foxglove_port", "must differ from port " + std::to_string(port));
   return firstError(
       {requireInRange("port", port, 0, 65535),
+       requireInRange("foxglove_port", foxglove_port, 0, 65535),
        requireInRange("max_message_bytes", max_message_bytes, 1024, 1 << 28),
        requireInRange("max_http_body_bytes", max_http_body_bytes, 1024, 1 << 28),
        requirePositive("max_send_queue_bytes", static_cast<double>(max_send_queue_bytes)),

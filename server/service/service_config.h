@@ -37,6 +37,10 @@ struct ServiceConfig {
   double plan_rate_limit_per_s = 10;
   int max_robot_message_bytes = 16 << 20;  // a SensorFrame with its images
   int robot_timeout_ms = 1000;             // a robot silent for longer is cut off
+  // The Foxglove WebSocket endpoint (foxglove.websocket.v1, view only) on its own port, with
+  // the same address, TLS, view token and origins as the main port.
+  bool foxglove_enabled = false;
+  int foxglove_port = 8765;  // Foxglove's default
 
   template <typename F>
   void fields(F& f) {
@@ -60,6 +64,8 @@ struct ServiceConfig {
     f("plan_rate_limit_per_s", plan_rate_limit_per_s);
     f("max_robot_message_bytes", max_robot_message_bytes);
     f("robot_timeout_ms", robot_timeout_ms);
+    f("foxglove_enabled", foxglove_enabled);
+    f("foxglove_port", foxglove_port);
   }
   Status validate() const;
 };

@@ -162,6 +162,25 @@ MapStreamer::Changes MapStreamer::changedBlocks(uint64_t since) const {
   return changes;
 }
 
+MapStreamer::BlockContent MapStreamer::blockContent(const CellKey& block_key,
+                                                    v1::ViewMode mode) const {
+  BlockContent content;
+  std::vector<std::pair<CellKey, std::shared_ptr<const mapping::MapCell>>> cells;
+  {
+    std::lock_guard lock(mutex_);
+    const auto block = blocks_.find(block_key);
+    if (block == blocks_.end()) return content;
+    content.version = block->second.version;
+    for (const CellKey& key : block->second.cells)
+      if (const auto& cell = cells_.at(key).cell) cells.emplace_back(key, cell);
+  }
+  for (const auto& [key, cell] : cells) {
+    protocol::CellContent shown = cellContent(key, *cell, mode, polygon_labels_);
+    if (!shown.polygons.empty() || !shown.points.empty()) content.cells.push_back(std::move(shown));
+  }
+  return content;
+}
+
 StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
     const CellKey& block_key, v1::ViewMode mode) {
   static_assert(kParts.size() == kPartCount);

@@ -69,6 +69,14 @@ class MapStreamer {
   // Encodes or returns the cached encoding. Internal when encoding fails.
   StatusOr<std::shared_ptr<const EncodedBlock>> block(const CellKey& block, v1::ViewMode mode);
 
+  // What one block's cells show in `mode` now, unencoded (cells showing nothing left out),
+  // and the block's version (0: no such block).
+  struct BlockContent {
+    uint64_t version = 0;
+    std::vector<protocol::CellContent> cells;
+  };
+  BlockContent blockContent(const CellKey& block, v1::ViewMode mode) const;
+
   CellKey blockOf(const CellKey& cell) const;
   Eigen::Vector3d blockCenterW(const CellKey& block) const;
 

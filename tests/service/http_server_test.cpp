@@ -161,6 +161,32 @@ TEST(HttpServerStartTest, PortInUseIsAnError) {
   EXPECT_EQ(second.start().code(), StatusCode::kUnavailable);
 }
 
+TEST(HttpServerStartTest, TheFoxglovePortIsOffByDefaultAndSpeaksOnlyFoxglove) {
+  metrics::Registry registry;
+  ServiceConfig config;
+  config.port = 0;
+  HttpServer off(config, registry);
+  ASSERT_TRUE(off.start().ok());
+  EXPECT_EQ(off.foxglovePort(), -1);
+
+  config.foxglove_enabled = true;
+  config.foxglove_port = off.port();  // taken
+  EXPECT_EQ(HttpServer(config, registry).start().code(), StatusCode::kUnavailable);
+  config.foxglove_port = 0;
+  HttpServer on(config, registry);
+  ASSERT_TRUE(on.start().ok());
+  ASSERT_GT(on.foxglovePort(), 0);
+  EXPECT_NE(on.foxglovePort(), on.port());
+  const auto res = request(on.foxglovePort(), http::verb::get, "/api/v1/status");
+  EXPECT_EQ(res.result(), http::status::not_found);
+  EXPECT_NE(res.body().find("foxglove.websocket.v1"), std::string::npos) << res.body();
+
+  config.port = 8080;
+  config.foxglove_port = 8080;
+  const Status same = config.validate();
+  EXPECT_NE(same.message().find("foxglove_port"), std::string::npos) << same.toString();
+}
+
 TEST(HttpServerStartTest, TlsFilesThatDoNotLoadAreErrorsNamingTheKey) {
   metrics::Registry registry;
   const std::string tls = std::string(FLATLAND_SOURCE_DIR) + "/tests/data/tls/";

@@ -13,6 +13,8 @@ import { mkdirSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { chromium } from "playwright-core";
 
+import { fail, startServer as startServerIn, stopServer, waitFor } from "./server.js";
+
 const args = Object.fromEntries(
   process.argv.slice(2).reduce((pairs, a, i, all) => (a.startsWith("--") ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []),
 );
@@ -22,51 +24,8 @@ mkdirSync(out, { recursive: true });
 const CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
   "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"];
 
-function fail(message) {
-  throw new Error(message);
-}
-
 function startServer(port, source = ["--source", "synthetic:two_level"]) {
-  const server = spawn(args.server, [
-    "--config", join(root, "config/default.yaml"),
-    "--set", `service.port=${port}`,
-    "--set", `source.worlds_dir=${join(root, "config/worlds")}`,
-    "--set", `planning.robot_profile=${join(root, "config/robots/rhex.yaml")}`,
-    "--set", `service.static_dir=${join(root, "web/dist")}`,
-    "--set", "service.control_token=e2e",
-    ...source,
-  ], { stdio: ["ignore", "ignore", "pipe"] });
-  return new Promise((resolve, reject) => {
-    let log = "";
-    const timer = setTimeout(() => reject(new Error(`server did not start:\n${log}`)), 20000);
-    server.stderr.on("data", (data) => {
-      log += data;
-      const m = /serving on http:\/\/127\.0\.0\.1:(\d+)\//.exec(log);
-      if (m) {
-        clearTimeout(timer);
-        resolve({ server, port: Number(m[1]) });
-      }
-    });
-    server.on("exit", (code) => reject(new Error(`server exited with ${code}:\n${log}`)));
-  });
-}
-
-async function stopServer(server) {
-  server.removeAllListeners("exit");
-  if (server.exitCode !== null) return;
-  const exited = new Promise((resolve) => server.once("exit", resolve));
-  server.kill("SIGTERM");
-  await exited;
-}
-
-async function waitFor(what, check, timeoutMs = 30000) {
-  const start = Date.now();
-  for (;;) {
-    const value = await check();
-    if (value) return value;
-    if (Date.now() - start > timeoutMs) fail(`timed out waiting for ${what}`);
-    await new Promise((r) => setTimeout(r, 200));
-  }
+  return startServerIn(args.server, root, port, ["--set", "service.control_token=e2e", ...source]);
 }
 
 const hudNumber = (page, id) => page.$eval(`#${id}`, (e) => Number(e.textContent));

@@ -41,6 +41,8 @@ class Hub {
   void expire(std::chrono::steady_clock::time_point now);
 
   v1::RobotState robotState() const;
+  // The newest plan broadcast to the viewers (a ServerMessage with a plan), or null.
+  std::shared_ptr<const v1::ServerMessage> latestPlan() const;
 
   // The robot link's command now (called at 10 Hz while a robot is connected).
   v1::MotionCommand motionCommand(std::chrono::steady_clock::time_point now);
@@ -81,6 +83,7 @@ class Hub {
   std::optional<TeleopJob> teleop_waiting_;
   std::optional<double> joystick_heading_W_rad_;  // while the joystick is held
   uint64_t plans_sent_ = 0;
+  std::shared_ptr<const v1::ServerMessage> latest_plan_;
   double plan_tokens_ = 0;
   std::chrono::steady_clock::time_point plan_tokens_at_ = std::chrono::steady_clock::now();
   metrics::Counter& teleop_commands_;

@@ -40,6 +40,7 @@ class ServerState {
   metrics::Counter& ws_bytes_out;
   metrics::Counter& ws_slow_clients_dropped;
   metrics::Gauge& ws_clients;
+  metrics::Gauge& foxglove_clients;
   metrics::Counter& tls_handshake_failures;
   metrics::Counter& request_timeouts;
   metrics::Counter& robot_bytes_in;
