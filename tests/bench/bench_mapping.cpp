@@ -9,7 +9,9 @@
 //  - PCL per cell: pcl::RandomizedMEstimatorSampleConsensus + pcl::ProjectInliers +
 //    pcl::ConvexHull on the same cells;
 //  - PCL organized multi-plane segmentation (integral-image normals +
-//    pcl::OrganizedMultiPlaneSegmentation) on the whole organized cloud;
+//    pcl::OrganizedMultiPlaneSegmentation) on the organized cloud of the stride grid's pixels,
+//    the points Flatland's decomposition keeps, beside Flatland's decomposition and local
+//    model together (the work from a keyframe's points to its planar polygons);
 //  - the labels step on a map that has grown (synthetic:loop, 140 keyframes, about 10k
 //    polygons), kept up to date from update to update, beside labelling the whole map afresh
 //    at every update, as JFR 2009 does.
@@ -29,6 +31,7 @@
 #include <array>
 #include <cstdio>
 #include <map>
+#include <sstream>
 
 #include "mapping/polygon_map.h"
 #include "sensors/synthetic_source.h"
@@ -187,25 +190,36 @@ void BM_PclPerCellRmsacHull(benchmark::State& state) {
   state.counters["polygons_per_keyframe"] = static_cast<double>(polygons) / state.iterations();
 }
 
+// PCL's settings of its organized segmentation demo (depth change 0.02, smoothing 10 px,
+// 200 inliers, in full-resolution pixels), scaled to the stride grid; Flatland's merge angle
+// and distance.
 void BM_PclOrganizedMultiPlane(benchmark::State& state) {
   const auto& kfs = keyframes();
-  size_t i = 0, regions = 0;
+  const auto stride = static_cast<size_t>(config().point_stride);
+  size_t i = 0, regions = 0, points = 0;
   for (auto _ : state) {
     const sensors::PointCloud& c = kfs[i++ % kfs.size()].cloud;
-    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>(c.width, c.height);
-    for (size_t k = 0; k < c.points_C.size(); ++k) {
-      (*cloud)[k] = {c.points_C[k].x(), c.points_C[k].y(), c.points_C[k].z()};
+    const size_t rows = c.points_C.size() / c.width;
+    const size_t grid_width = (c.width + stride - 1) / stride;
+    const size_t grid_height = (rows + stride - 1) / stride;
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>(grid_width, grid_height);
+    for (size_t row = 0; row < grid_height; ++row) {
+      for (size_t col = 0; col < grid_width; ++col) {
+        const Eigen::Vector3f& p = c.points_C[row * stride * c.width + col * stride];
+        (*cloud)(col, row) = {p.x(), p.y(), p.z()};
+      }
     }
+    points += cloud->size();
     cloud->is_dense = false;
     pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
     ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
     ne.setMaxDepthChangeFactor(0.02f);
-    ne.setNormalSmoothingSize(10.0f);
+    ne.setNormalSmoothingSize(10.0f / static_cast<float>(stride));
     ne.setInputCloud(cloud);
     auto normals = std::make_shared<pcl::PointCloud<pcl::Normal>>();
     ne.compute(*normals);
     pcl::OrganizedMultiPlaneSegmentation<pcl::PointXYZ, pcl::Normal, pcl::Label> mps;
-    mps.setMinInliers(200);
+    mps.setMinInliers(static_cast<unsigned>(200 / (stride * stride)));
     mps.setAngularThreshold(static_cast<float>(config().merge_angle_deg * M_PI / 180));
     mps.setDistanceThreshold(static_cast<float>(config().merge_distance_m));
     mps.setInputNormals(normals);
@@ -217,6 +231,7 @@ void BM_PclOrganizedMultiPlane(benchmark::State& state) {
     regions += found.size();
   }
   state.counters["planar_regions_per_keyframe"] = static_cast<double>(regions) / state.iterations();
+  state.counters["points_per_keyframe"] = static_cast<double>(points) / state.iterations();
 }
 
 void BM_FlatlandFullUpdate(benchmark::State& state) {
@@ -338,15 +353,22 @@ class RatioReporter : public benchmark::ConsoleReporter {
     const std::map<std::string, std::string> flatland_step = {
         {"BM_PclTransformOctreeCells", "BM_FlatlandDecompositionGridOnly"},
         {"BM_PclPerCellRmsacHull", "BM_FlatlandLocalModel"},
-        {"BM_PclOrganizedMultiPlane", "BM_FlatlandLocalModel"},
+        {"BM_PclOrganizedMultiPlane", "BM_FlatlandDecomposition+BM_FlatlandLocalModel"},
         {"BM_FlatlandFullUpdate", "BM_FlatlandLocalModel"},
         {"BM_FreshLabelsGrowingMap", "BM_FlatlandLabelsGrowingMap"}};
     std::printf("\n| per keyframe | ms | ratio | to |\n|---|---|---|---|\n");
     for (const auto& [name, ms] : times_) {
       const auto step = flatland_step.find(name);
       const std::string& to = step == flatland_step.end() ? name : step->second;
-      if (times_.count(to) == 0) continue;  // filtered out
-      std::printf("| %s | %.2f | %.2f | %s |\n", name.c_str(), ms, ms / times_[to], to.c_str());
+      // "A+B": the sum of those steps' times.
+      double to_ms = 0;
+      std::stringstream parts(to);
+      for (std::string part; std::getline(parts, part, '+');) {
+        const auto it = times_.find(part);
+        to_ms = it == times_.end() || to_ms < 0 ? -1 : to_ms + it->second;
+      }
+      if (to_ms <= 0) continue;  // filtered out
+      std::printf("| %s | %.2f | %.2f | %s |\n", name.c_str(), ms, ms / to_ms, to.c_str());
     }
     if (paper_steps_ms_ > 0) {
       std::printf(

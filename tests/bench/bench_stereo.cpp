@@ -1,12 +1,17 @@
-// Stereo matching, side by side: Flatland's default (config/default.yaml stereo section), the
-// same at half resolution (stereo.downsample 2, the street setting), and OpenCV StereoSGBM
-// with its default settings (same disparity range), on Middlebury Motorcycle, Aloe and the
-// Karlsruhe pairs. Prints bad-2.0, ms per pair and the ratios.
+// Stereo matching, side by side on Middlebury Motorcycle, Aloe and the Karlsruhe pairs, all
+// with the same disparity range and OpenCV's thread count: Flatland's default
+// (config/default.yaml stereo section), the same at half resolution (stereo.downsample 2, the
+// street setting), OpenCV StereoSGBM at its best (MODE_SGBM_3WAY with OpenCV's recommended
+// P1 = 8 cn bs^2, P2 = 32 cn bs^2, block 5, uniqueness 10, speckle filter 100 / 2, left-right
+// check 1 px: the headline peer), and StereoSGBM with its constructor's defaults (block 3,
+// no smoothing, MODE_SGBM, no speckle filter) for reference. Prints bad-2.0, ms per pair and
+// the time ratios to the tuned peer.
 #include <benchmark/benchmark.h>
 
 #include <cstdio>
 #include <map>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/utility.hpp>
 
 #include "app/app_config.h"
 #include "sensors/frame_source.h"
@@ -42,9 +47,9 @@ const app::AppConfig& config() {
   return c;
 }
 
-// OpenCV's defaults: blockSize 3, P1 = P2 = 0, MODE_SGBM, no speckle filter.
-DisparityFunction opencvDefault() {
-  auto sgbm = cv::StereoSGBM::create(0, config().stereo.num_disparities);
+// OpenCV StereoSGBM as `sgbm` is set, its 16-bit fixed-point disparities as pixels (NaN where
+// it found none).
+DisparityFunction opencv(cv::Ptr<cv::StereoSGBM> sgbm) {
   return [sgbm](const GrayImage& left, const GrayImage& right) -> StatusOr<DisparityImage> {
     cv::Mat fixed;
     sgbm->compute(
@@ -61,6 +66,19 @@ DisparityFunction opencvDefault() {
   };
 }
 
+// The constructor's defaults: blockSize 3, P1 = P2 = 0, MODE_SGBM, no speckle filter.
+DisparityFunction opencvDefault() {
+  return opencv(cv::StereoSGBM::create(0, config().stereo.num_disparities));
+}
+
+// OpenCV's recommended settings for a grey image (cn = 1), three-way on all threads.
+DisparityFunction opencvTuned() {
+  constexpr int kBlock = 5;
+  return opencv(cv::StereoSGBM::create(0, config().stereo.num_disparities, kBlock,
+                                       8 * kBlock * kBlock, 32 * kBlock * kBlock, 1, 63, 10, 100, 2,
+                                       cv::StereoSGBM::MODE_SGBM_3WAY));
+}
+
 DisparityFunction flatland(int downsample) {
   StereoConfig stereo = config().stereo;
   stereo.downsample = downsample;
@@ -74,9 +92,10 @@ std::map<std::string, StereoEvaluation>& results() {
 }
 
 void BM_Stereo(benchmark::State& state, const Dataset& dataset, const std::string& method) {
-  const DisparityFunction matcher = method == "flatland"        ? flatland(1)
-                                    : method == "flatland_half" ? flatland(2)
-                                                                : opencvDefault();
+  const DisparityFunction matcher = method == "flatland"           ? flatland(1)
+                                    : method == "flatland_half"    ? flatland(2)
+                                    : method == "opencv_sgbm_3way" ? opencvTuned()
+                                                                   : opencvDefault();
   StereoEvaluation last;
   for (auto _ : state) {
     sensors::SourceConfig source_config;
@@ -95,7 +114,8 @@ void BM_Stereo(benchmark::State& state, const Dataset& dataset, const std::strin
 
 void registerAll() {
   for (const auto& d : datasets()) {
-    for (const char* method : {"flatland", "flatland_half", "opencv_sgbm_default"}) {
+    for (const char* method :
+         {"flatland", "flatland_half", "opencv_sgbm_3way", "opencv_sgbm_default"}) {
       benchmark::RegisterBenchmark(
           (std::string("BM_Stereo/") + d.name + "/" + method).c_str(),
           [&d, m = std::string(method)](benchmark::State& s) { BM_Stereo(s, d, m); })
@@ -119,23 +139,29 @@ int main(int argc, char** argv) {
   registerAll();
   benchmark::RunSpecifiedBenchmarks();
   std::printf(
-      "\n| dataset | Flatland bad-2.0 | half-res bad-2.0 | OpenCV default bad-2.0 | Flatland ms | "
-      "half-res ms | OpenCV ms | Flatland / OpenCV time | half-res / OpenCV time |\n"
-      "|---|---|---|---|---|---|---|---|---|\n");
+      "\nOpenCV threads: %d for every row (cv::getNumThreads)\n"
+      "| dataset | Flatland bad-2.0 | half-res bad-2.0 | OpenCV 3-way tuned bad-2.0 | "
+      "OpenCV default bad-2.0 | Flatland ms | half-res ms | OpenCV tuned ms | OpenCV default ms | "
+      "Flatland / tuned time | half-res / tuned time |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|\n",
+      cv::getNumThreads());
   for (const auto& d : datasets()) {
-    const auto ours = results().find(std::string(d.name) + "/flatland");
-    const auto half = results().find(std::string(d.name) + "/flatland_half");
-    const auto peer = results().find(std::string(d.name) + "/opencv_sgbm_default");
-    if (ours == results().end() || half == results().end() || peer == results().end()) continue;
+    const auto get = [&](const char* method) {
+      const auto it = results().find(std::string(d.name) + "/" + method);
+      return it == results().end() ? nullptr : &it->second;
+    };
+    const StereoEvaluation *ours = get("flatland"), *half = get("flatland_half"),
+                           *tuned = get("opencv_sgbm_3way"), *plain = get("opencv_sgbm_default");
+    if (!ours || !half || !tuned || !plain) continue;
     auto pct = [](const StereoEvaluation& e) {
       return e.pairs_with_truth > 0 ? std::to_string(100 * e.bad_fraction).substr(0, 5) + " %"
                                     : std::string("n/a");
     };
-    const double peer_ms = peer->second.mean_ms_per_pair;
-    std::printf("| %s | %s | %s | %s | %.1f | %.1f | %.1f | %.2f | %.2f |\n", d.name,
-                pct(ours->second).c_str(), pct(half->second).c_str(), pct(peer->second).c_str(),
-                ours->second.mean_ms_per_pair, half->second.mean_ms_per_pair, peer_ms,
-                ours->second.mean_ms_per_pair / peer_ms, half->second.mean_ms_per_pair / peer_ms);
+    const double peer_ms = tuned->mean_ms_per_pair;
+    std::printf("| %s | %s | %s | %s | %s | %.1f | %.1f | %.1f | %.1f | %.2f | %.2f |\n", d.name,
+                pct(*ours).c_str(), pct(*half).c_str(), pct(*tuned).c_str(), pct(*plain).c_str(),
+                ours->mean_ms_per_pair, half->mean_ms_per_pair, peer_ms, plain->mean_ms_per_pair,
+                ours->mean_ms_per_pair / peer_ms, half->mean_ms_per_pair / peer_ms);
   }
   benchmark::Shutdown();
   return 0;
