@@ -14,6 +14,7 @@ threads:                          # inside the libraries (Flatland): the pipelin
 source:
   uri: "synthetic:two_level"      # KIND:PATH: synthetic, 7scenes, tum, kitti, euroc, middlebury, pcd, gst
   max_frames: 0                   # 0 = every frame
+  first_frame: 0                  # start at this frame of the recording (max_frames count from it)
   realtime: true                  # replay at the recorded rate (--headless: as fast as possible)
   playback_speed: 1.0             # realtime: the recorded rate times this (1.5: 10 Hz at 15 Hz)
   worlds_dir: config/worlds       # where synthetic:NAME finds NAME.yaml
@@ -64,6 +65,8 @@ odometry:
   ransac_inlier_px: 1.0           # reprojection inlier threshold (Flatland; measured)
   min_inliers: 15                 # below this VO has failed and the IMU fills in (Flatland)
   refine_nonlinear: true          # least squares on reprojection error (JFR 2009 section 4)
+  keyframe_min_inlier_fraction: 1 # track a keyframe while this share of its features are inliers; 1: frame to frame
+                                  # (0.85: 7-Scenes ATE 0.7x, chosen on its first half; two_level drifts up 5 cm)
   keyframe_translation_m: 0.1     # keyframe gate (JFR 2009 section 4)
   keyframe_rotation_rad: 0.1      # keyframe gate (JFR 2009 section 4); both 0: every frame
   imu_fill_in: true               # rotation from the IMU when VO fails (JFR 2009 section 4)

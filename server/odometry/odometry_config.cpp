@@ -7,22 +7,24 @@ namespace flatland::odometry {
 using namespace config;  // NOLINT: the require* checks
 
 Status OdometryConfig::validate() const {
-  return firstError({requireOneOf("pose_source", pose_source, {"visual", "ground_truth"}),
-                     requireOneOf("detector", detector, {"fast", "orb", "gftt"}),
-                     requirePositive("max_features", max_features),
-                     requirePositive("fast_threshold", fast_threshold),
-                     requirePositive("klt_window_px", klt_window_px),
-                     requirePositive("klt_pyramid_levels", klt_pyramid_levels),
-                     requirePositive("ransac_iterations", ransac_iterations),
-                     requirePositive("ransac_inlier_px", ransac_inlier_px),
-                     requireInRange("min_inliers", min_inliers, 3, 1e6),
-                     requireNonNegative("keyframe_translation_m", keyframe_translation_m),
-                     requireNonNegative("keyframe_rotation_rad", keyframe_rotation_rad),
-                     requireInRange("icp_alpha", icp_alpha, 0, 1),
-                     requireNonNegative("icp_iterations", icp_iterations),
-                     requirePositive("icp_downsample_m", icp_downsample_m),
-                     requirePositive("icp_max_correspondence_m", icp_max_correspondence_m),
-                     requireInRange("icp_outlier_fraction", icp_outlier_fraction, 0, 0.9)});
+  return firstError(
+      {requireOneOf("pose_source", pose_source, {"visual", "ground_truth"}),
+       requireOneOf("detector", detector, {"fast", "orb", "gftt"}),
+       requirePositive("max_features", max_features),
+       requirePositive("fast_threshold", fast_threshold),
+       requirePositive("klt_window_px", klt_window_px),
+       requirePositive("klt_pyramid_levels", klt_pyramid_levels),
+       requirePositive("ransac_iterations", ransac_iterations),
+       requirePositive("ransac_inlier_px", ransac_inlier_px),
+       requireInRange("min_inliers", min_inliers, 3, 1e6),
+       requireInRange("keyframe_min_inlier_fraction", keyframe_min_inlier_fraction, 0, 1),
+       requireNonNegative("keyframe_translation_m", keyframe_translation_m),
+       requireNonNegative("keyframe_rotation_rad", keyframe_rotation_rad),
+       requireInRange("icp_alpha", icp_alpha, 0, 1),
+       requireNonNegative("icp_iterations", icp_iterations),
+       requirePositive("icp_downsample_m", icp_downsample_m),
+       requirePositive("icp_max_correspondence_m", icp_max_correspondence_m),
+       requireInRange("icp_outlier_fraction", icp_outlier_fraction, 0, 0.9)});
 }
 
 Status LoopClosureConfig::validate() const {

@@ -20,6 +20,11 @@ struct OdometryConfig {
   double ransac_inlier_px = 1.0;
   int min_inliers = 15;
   bool refine_nonlinear = true;
+  // Frames are tracked against a keyframe: a frame becomes the new one when fewer than this
+  // fraction of the keyframe's features are its inliers. 1 (the default): every frame, frame
+  // to frame. Below 1 the keyframe's 3D points serve many frames: 0.85 tracks 7-Scenes better
+  // (chosen on the first half of its dev clip) but drifts in height on two_level's upper floor.
+  double keyframe_min_inlier_fraction = 1;
   double keyframe_translation_m = 0.1;  // JFR 2009 section 4
   double keyframe_rotation_rad = 0.1;   // JFR 2009 section 4
   bool imu_fill_in = true;              // JFR 2009 section 4
@@ -43,6 +48,7 @@ struct OdometryConfig {
     f("ransac_inlier_px", ransac_inlier_px);
     f("min_inliers", min_inliers);
     f("refine_nonlinear", refine_nonlinear);
+    f("keyframe_min_inlier_fraction", keyframe_min_inlier_fraction);
     f("keyframe_translation_m", keyframe_translation_m);
     f("keyframe_rotation_rad", keyframe_rotation_rad);
     f("imu_fill_in", imu_fill_in);

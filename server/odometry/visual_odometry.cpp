@@ -16,7 +16,8 @@ namespace {
 constexpr double kForwardBackwardMaxPx = 1.0;
 constexpr int kMinFeatureSpacingPx = 10;
 constexpr int kRefineIterations = 6;
-constexpr int kMinIcpPairs = 500;  // ICP-only tracking fails below this many dense pairs
+constexpr int kMinIcpPairs = 500;            // ICP-only tracking fails below this many dense pairs
+constexpr size_t kKeyframeInlierMargin = 2;  // times min_inliers, to keep a keyframe
 
 cv::Mat wrap(const GrayImage& image) {
   return cv::Mat(image.height(), image.width(), CV_8UC1, const_cast<uint8_t*>(image.data()));
@@ -46,16 +47,18 @@ struct VisualOdometry::Impl {
 
   OdometryConfig config;
   sensors::PinholeCamera camera;
-  RgbdIcp icp;
+  RgbdIcp icp;  // its source: the keyframe's depth
   Pose T_W_C;
-  Pose velocity;  // T_prev_curr of the last step
-  bool has_previous = false;
-  // Image pyramids (with derivatives) of the previous and current image, built once per frame
-  // and reused by the forward and backward tracking; buffers live across frames.
-  std::vector<cv::Mat> pyramid_previous, pyramid_current;
-  cv::Mat mask, taken;                    // scratch of detect()
-  std::vector<cv::Point2f> points;        // features in the previous image
-  std::vector<Eigen::Vector3d> points_C;  // their 3D points in the previous camera frame
+  Pose velocity;  // T_prev_cur of the last step
+  bool has_keyframe = false;
+  // The frame tracked against: its image pyramid (with derivatives), its features and their
+  // 3D points in its camera frame K, and its pose. Buffers live across frames.
+  std::vector<cv::Mat> pyramid_keyframe, pyramid_current;
+  std::vector<cv::Point2f> points;        // features in the keyframe image
+  std::vector<Eigen::Vector3d> points_K;  // their 3D points in the keyframe camera
+  Pose T_W_K;
+  Pose T_K_prev;        // the previous frame in the keyframe
+  cv::Mat mask, taken;  // scratch of detect()
   std::mt19937 rng{17};
 
   Eigen::Vector2d project(const Eigen::Vector3d& p) const { return camera.project(p); }
@@ -100,8 +103,18 @@ struct VisualOdometry::Impl {
       const double z = depthAt(depth, p);
       if (!(z > 0)) continue;
       points.push_back(p);
-      points_C.push_back(camera.backProject(p.x, p.y, z));
+      points_K.push_back(camera.backProject(p.x, p.y, z));
     }
+  }
+  // The current frame (pyramid_current, `depth`, pose T_W_C) becomes the keyframe, with
+  // `points` / `points_K` already holding the tracks it keeps, topped up with new corners.
+  void makeKeyframe(const cv::Mat& image, const DepthImage& depth) {
+    detect(image, depth);
+    std::swap(pyramid_keyframe, pyramid_current);
+    if (config.icp_alpha < 1) icp.setSource(depth);
+    T_W_K = T_W_C;
+    T_K_prev = Pose();
+    has_keyframe = true;
   }
 };
 
@@ -112,9 +125,9 @@ VisualOdometry::~VisualOdometry() = default;
 
 void VisualOdometry::initialise(const Pose& T_W_C0) {
   impl_->T_W_C = T_W_C0;
-  impl_->has_previous = false;
+  impl_->has_keyframe = false;
   impl_->points.clear();
-  impl_->points_C.clear();
+  impl_->points_K.clear();
   impl_->velocity = Pose();
 }
 
@@ -129,27 +142,36 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
                               /*withDerivatives=*/true, cv::BORDER_REFLECT_101, cv::BORDER_CONSTANT,
                               /*tryReuseInputImage=*/false);
   VoResult result;
-  if (!s.has_previous) {
-    s.detect(current, depth);
-    std::swap(s.pyramid_previous, s.pyramid_current);
-    if (s.config.icp_alpha < 1) s.icp.setSource(depth);
-    s.has_previous = true;
+  if (!s.has_keyframe) {
+    s.makeKeyframe(current, depth);
     result.T_W_C = s.T_W_C;
     result.visual_ok = true;
     return result;
   }
 
-  // Track the previous features forward, and back again to reject unreliable tracks.
-  std::vector<cv::Point2f> forward, backward;
+  // Track the keyframe's features into this frame from where the constant-velocity guess
+  // puts them, and back again to reject unreliable tracks.
+  const Pose T_cur_K_guess = (s.T_K_prev * s.velocity).inverse();
+  std::vector<cv::Point2f> forward(s.points.size()), backward = s.points;
+  for (size_t i = 0; i < s.points.size(); ++i) {
+    const Eigen::Vector3d p = T_cur_K_guess * s.points_K[i];
+    const Eigen::Vector2d u = p.z() > 0 ? s.project(p) : Eigen::Vector2d(-1, -1);
+    const bool inside = u.x() >= 0 && u.y() >= 0 && u.x() < gray.width() && u.y() < gray.height();
+    forward[i] =
+        inside ? cv::Point2f(static_cast<float>(u.x()), static_cast<float>(u.y())) : s.points[i];
+  }
   std::vector<uint8_t> ok_f, ok_b;
   std::vector<float> err;
+  const cv::TermCriteria criteria(cv::TermCriteria::COUNT + cv::TermCriteria::EPS, 30, 0.01);
   if (!s.points.empty()) {
-    cv::calcOpticalFlowPyrLK(s.pyramid_previous, s.pyramid_current, s.points, forward, ok_f, err,
-                             window, s.config.klt_pyramid_levels - 1);
-    cv::calcOpticalFlowPyrLK(s.pyramid_current, s.pyramid_previous, forward, backward, ok_b, err,
-                             window, s.config.klt_pyramid_levels - 1);
+    cv::calcOpticalFlowPyrLK(s.pyramid_keyframe, s.pyramid_current, s.points, forward, ok_f, err,
+                             window, s.config.klt_pyramid_levels - 1, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
+    cv::calcOpticalFlowPyrLK(s.pyramid_current, s.pyramid_keyframe, forward, backward, ok_b, err,
+                             window, s.config.klt_pyramid_levels - 1, criteria,
+                             cv::OPTFLOW_USE_INITIAL_FLOW);
   }
-  std::vector<Eigen::Vector3d> X_prev, Y_cur;  // 3D in the previous and current camera
+  std::vector<Eigen::Vector3d> X_prev, Y_cur;  // 3D in the keyframe and current camera
   std::vector<Eigen::Vector2d> u_cur;
   std::vector<cv::Point2f> kept;
   std::vector<bool> has_depth;
@@ -159,7 +181,7 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
     const cv::Point2f& p = forward[i];
     if (p.x < 0 || p.y < 0 || p.x >= gray.width() - 1 || p.y >= gray.height() - 1) continue;
     const double z = depthAt(depth, p);
-    X_prev.push_back(s.points_C[i]);
+    X_prev.push_back(s.points_K[i]);
     u_cur.emplace_back(p.x, p.y);
     Y_cur.push_back(z > 0 ? s.camera.backProject(p.x, p.y, z) : Eigen::Vector3d::Constant(NAN));
     kept.push_back(p);
@@ -239,7 +261,7 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
       matches.previous_C.push_back(X_prev[i]);
       matches.current_px.push_back(u_cur[i]);
     }
-    const IcpResult icp = s.icp.align(depth, matches, visual_ok ? best : s.velocity.inverse());
+    const IcpResult icp = s.icp.align(depth, matches, visual_ok ? best : T_cur_K_guess);
     result.icp_pairs = icp.dense_pairs;
     result.icp_rms_m = icp.dense_rms_m;
     best = icp.T_cur_prev;
@@ -247,9 +269,9 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
     if (alpha == 0) visual_ok = icp.dense_pairs >= kMinIcpPairs;
   }
 
-  Pose T_prev_cur;
+  Pose T_K_cur;
   if (visual_ok) {
-    T_prev_cur = best.inverse();
+    T_K_cur = best.inverse();
     result.visual_ok = true;
     double sum2 = 0;
     for (size_t i : best_inliers) sum2 += (s.project(best * X_prev[i]) - u_cur[i]).squaredNorm();
@@ -258,7 +280,7 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
     result.failure = alpha == 0 ? "only " + std::to_string(result.icp_pairs) + " ICP pairs"
                                 : "only " + std::to_string(best_inliers.size()) + " inliers of " +
                                       std::to_string(X_prev.size()) + " tracks";
-    T_prev_cur = s.velocity;  // constant velocity
+    Pose T_prev_cur = s.velocity;  // constant velocity
     if (s.config.imu_fill_in && T_C_I && !imu.empty()) {
       // Rotation of the IMU from the previous frame to this one, turned into the camera.
       Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
@@ -274,26 +296,33 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
       T_prev_cur = Pose(q_C, s.velocity.translation());
       result.imu_fill_in = true;
     }
+    T_K_cur = s.T_K_prev * T_prev_cur;
   }
   result.inliers = static_cast<int>(best_inliers.size());
-  s.velocity = T_prev_cur;
-  s.T_W_C = s.T_W_C * T_prev_cur;
+  s.velocity = s.T_K_prev.inverse() * T_K_cur;
+  s.T_K_prev = T_K_cur;
+  s.T_W_C = s.T_W_K * T_K_cur;
   result.T_W_C = s.T_W_C;
 
-  // Next frame: the inlier tracks with depth here, topped up with new corners.
+  // The keyframe stays while enough of its features are inliers, and well more than tracking
+  // needs (so that it is replaced before it fails); else this frame takes over, keeping the
+  // inlier tracks (every track when vision failed) that have depth here.
+  const double kept_fraction =
+      s.points.empty() ? 0 : static_cast<double>(best_inliers.size()) / s.points.size();
+  if (visual_ok && kept_fraction >= s.config.keyframe_min_inlier_fraction &&
+      best_inliers.size() >= kKeyframeInlierMargin * min_inliers)
+    return result;
   std::vector<bool> inlier(X_prev.size(), false);
   for (size_t i : best_inliers) inlier[i] = true;
   s.points.clear();
-  s.points_C.clear();
+  s.points_K.clear();
   for (size_t i = 0; i < kept.size(); ++i) {
     if ((result.visual_ok ? inlier[i] : true) && Y_cur[i].allFinite()) {
       s.points.push_back(kept[i]);
-      s.points_C.push_back(Y_cur[i]);
+      s.points_K.push_back(Y_cur[i]);
     }
   }
-  s.detect(current, depth);
-  std::swap(s.pyramid_previous, s.pyramid_current);
-  if (alpha < 1) s.icp.setSource(depth);
+  s.makeKeyframe(current, depth);
   return result;
 }
 

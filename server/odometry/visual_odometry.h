@@ -1,5 +1,7 @@
-// Frame-to-frame visual odometry for frames with depth (RGB-D, or stereo after disparity),
-// after JFR 2009 section 4: corners tracked with pyramidal KLT, 3D from depth, RANSAC over
+// Visual odometry for frames with depth (RGB-D, or stereo after disparity), after JFR 2009
+// section 4: each frame is tracked against a keyframe (the previous frame by default, see
+// OdometryConfig::keyframe_min_inlier_fraction): the keyframe's corners tracked with pyramidal
+// KLT from where the constant-velocity motion puts them, 3D from depth, RANSAC over
 // three-point absolute-orientation hypotheses scored by reprojection error, the winner
 // refined by Gauss-Newton on reprojection error, then jointly with dense point-to-plane ICP
 // (RGBD-ICP, Henry et al. 2010, weighted by icp_alpha). When vision fails (too few inliers) the

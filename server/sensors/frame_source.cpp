@@ -34,7 +34,8 @@ StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
   const std::string path = config.uri.substr(colon + 1);
   if (path.empty() && kind != "openni2")
     return invalidArgument("source '" + config.uri + "': empty path");
-  const int64_t max = config.max_frames;
+  // Sources count max_frames from the recording's start.
+  const int64_t max = config.max_frames > 0 ? config.first_frame + config.max_frames : 0;
   using namespace internal;
   StatusOr<SourcePtr> source = invalidArgument(
       "unknown source kind '" + kind +
@@ -60,6 +61,7 @@ StatusOr<std::unique_ptr<FrameSource>> openSource(const SourceConfig& config,
   } else if (kind == "openni2") {
     source = openOpenNi2(path, max);
   }
+  if (source.ok() && config.first_frame > 0) RETURN_IF_ERROR((*source)->skipTo(config.first_frame));
   return source;
 }
 

@@ -12,6 +12,7 @@ Status SourceConfig::validate() const {
         "uri", "expected KIND:PATH (e.g. synthetic:two_level), robot or none, got '" + uri + "'");
   }
   return firstError({requireNonNegative("max_frames", static_cast<double>(max_frames)),
+                     requireNonNegative("first_frame", static_cast<double>(first_frame)),
                      requirePositive("playback_speed", playback_speed),
                      requireInRange("thread_nice", thread_nice, 0, 19)});
 }

@@ -12,7 +12,8 @@ struct SourceConfig {
   // "robot": the frames a robot pushes over /robot (the server's robot link); "none": no
   // frames, the server serves a stored map.
   std::string uri = "synthetic:two_level";
-  int64_t max_frames = 0;  // 0 = all frames
+  int64_t max_frames = 0;   // 0 = all frames
+  int64_t first_frame = 0;  // start at this frame of the recording (its index)
   // Replay at the recorded rate, dropping frames when behind (false: as fast as possible,
   // losing none; a robot is then held back instead).
   bool realtime = true;
@@ -29,6 +30,7 @@ struct SourceConfig {
   void fields(F& f) {
     f("uri", uri);
     f("max_frames", max_frames);
+    f("first_frame", first_frame);
     f("realtime", realtime);
     f("playback_speed", playback_speed);
     f("worlds_dir", worlds_dir);

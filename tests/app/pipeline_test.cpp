@@ -71,14 +71,14 @@ std::optional<mapping::PolygonMap> replayedMap(const std::vector<std::string>& o
   return std::move(map).value();
 }
 
-// Odometry that drifts on synthetic:loop (RANSAC alone on 150 features: 0.36 m ATE over the
-// 32 m loop). Measured: ATE 0.355 m without loop closure, 0.218 m with it (the correction can
-// only spread the drift over the loop; most of it comes from two corners); the map re-posed
-// after each closure has 34 to 39 duplicate surfaces (when corrections land varies) against
-// 533 without.
+// Odometry that drifts on synthetic:loop (RANSAC alone on 150 features, frame to frame).
+// Measured: ATE 0.345 m without loop closure, 0.192 m with it (the correction can only spread
+// the drift over the loop; most of it comes from two corners); the map re-posed after each
+// closure has 37 duplicate surfaces (when corrections land varies) against 363 without.
 TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   const std::vector<std::string> drifting = {"source.uri=synthetic:loop", "odometry.icp_alpha=1",
-                                             "odometry.max_features=150"};
+                                             "odometry.max_features=150",
+                                             "odometry.keyframe_min_inlier_fraction=1"};
   std::vector<std::string> without = drifting;
   without.push_back("loop_closure.enabled=false");
   auto closed = std::async(std::launch::async, [&] { return replay(drifting); });

@@ -1,6 +1,8 @@
 // Visual odometry on 7-Scenes dev (RGB-D, 500 frames), side by side with OpenCV contrib's
 // cv::rgbd::RgbdOdometry and cv::rgbd::RgbdICPOdometry on the same frames: ATE against the
-// ground truth and milliseconds per frame, with ratios to Flatland.
+// ground truth and milliseconds per frame on each half of the clip (each tracked from its own
+// first frame) and on the whole, with ratios to OpenCV's RgbdICPOdometry. Flatland's
+// parameters are chosen on the first half; the second is what they were not tuned on.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -37,13 +39,20 @@ struct Outcome {
   double ate_m = 0, ms_per_frame = 0;
 };
 
-// `step(i)` returns T_prev_cur of frame i (i >= 1).
-Outcome run(const Frames& data, const std::function<Pose(size_t)>& step) {
+// Frames [begin, end) of the clip.
+struct Range {
+  const char* name;
+  size_t begin, end;
+};
+
+// `step(i)` returns T_prev_cur of frame i (begin < i < end); `step(begin)` starts a track.
+Outcome run(const Frames& data, const Range& range, const std::function<Pose(size_t)>& step) {
   Trajectory estimate, truth;
-  Pose T_W_C = *data.frames[0].T_W_C_true;
+  Pose T_W_C = *data.frames[range.begin].T_W_C_true;
   double total_ms = 0;
-  for (size_t i = 0; i < data.frames.size(); ++i) {
-    if (i > 0) {
+  (void)step(range.begin);
+  for (size_t i = range.begin; i < range.end; ++i) {
+    if (i > range.begin) {
       const auto start = std::chrono::steady_clock::now();
       T_W_C = T_W_C * step(i);
       total_ms +=
@@ -54,7 +63,7 @@ Outcome run(const Frames& data, const std::function<Pose(size_t)>& step) {
     truth.push_back({data.frames[i].timestamp_s, *data.frames[i].T_W_C_true});
   }
   return {computeAte(estimate, truth, 0.001, Alignment::kSe3)->rmse_m,
-          total_ms / static_cast<double>(data.frames.size() - 1)};
+          total_ms / static_cast<double>(range.end - range.begin - 1)};
 }
 
 cv::Mat grayMat(const sensors::Frame& f) {
@@ -70,12 +79,16 @@ cv::Mat depthMat(const sensors::Frame& f) {
 
 // As a user tracks a stream with OpenCV: each frame becomes an OdometryFrame once, and the
 // pyramids compute() caches in it as the destination serve again when it is the next source.
-Outcome runOpenCv(const Frames& data, const cv::Ptr<cv::rgbd::Odometry>& odometry) {
+Outcome runOpenCv(const Frames& data, const Range& range,
+                  const cv::Ptr<cv::rgbd::Odometry>& odometry) {
   std::vector<cv::Mat> gray, depth;
   for (const auto& f : data.frames) gray.push_back(grayMat(f)), depth.push_back(depthMat(f));
   cv::Ptr<cv::rgbd::OdometryFrame> previous;
-  return run(data, [&](size_t i) {
-    if (!previous) previous = cv::rgbd::OdometryFrame::create(gray[i - 1], depth[i - 1]);
+  return run(data, range, [&](size_t i) {
+    if (i == range.begin) {
+      previous = cv::rgbd::OdometryFrame::create(gray[i], depth[i]);
+      return Pose();
+    }
     cv::Ptr<cv::rgbd::OdometryFrame> current = cv::rgbd::OdometryFrame::create(gray[i], depth[i]);
     cv::Mat Rt;
     const bool tracked = odometry->compute(previous, current, Rt);
@@ -144,40 +157,71 @@ int main() {
     return 0;
   }
   const Frames data = load();
-  auto runFlatland = [&](double icp_alpha) {
-    OdometryConfig config;
-    config.icp_alpha = icp_alpha;
+  const size_t n = data.frames.size();
+  const std::vector<Range> ranges = {
+      {"first half (tuned on)", 0, n / 2}, {"second half", n / 2, n}, {"whole", 0, n}};
+  auto runFlatland = [&](const Range& range, OdometryConfig config) {
     VisualOdometry vo(config, data.camera);
-    vo.initialise(flatland::Pose());
     flatland::Pose last;
-    return run(data, [&](size_t i) {
-      if (i == 1) vo.track(data.frames[0].gray, data.frames[0].depth, 0, {}, std::nullopt);
-      const flatland::Pose now =
-          vo.track(data.frames[i].gray, data.frames[i].depth, 0, {}, std::nullopt).T_W_C;
+    return run(data, range, [&](size_t i) {
+      const flatland::sensors::Frame& f = data.frames[i];
+      if (i == range.begin) vo.initialise(flatland::Pose());
+      const flatland::Pose now = vo.track(f.gray, f.depth, 0, {}, std::nullopt).T_W_C;
       const flatland::Pose step = last.inverse() * now;
       last = now;
       return step;
     });
   };
-  // Henry et al. 2010 experiment 2: RANSAC only, ICP only, and the joint RGBD-ICP.
-  const Outcome ours = runFlatland(OdometryConfig{}.icp_alpha);
-  const Outcome ransac_only = runFlatland(1), icp_only = runFlatland(0), joint = runFlatland(0.5);
+  const auto with = [](auto change) {
+    OdometryConfig config;
+    change(config);
+    return config;
+  };
   cv::Mat K = (cv::Mat_<float>(3, 3) << data.camera.fx, 0, data.camera.cx, 0, data.camera.fy,
                data.camera.cy, 0, 0, 1);
-  const Outcome rgbd = runOpenCv(data, cv::rgbd::RgbdOdometry::create(K));
-  const Outcome icp = runOpenCv(data, cv::rgbd::RgbdICPOdometry::create(K));
+  // Henry et al. 2010 experiment 2: RANSAC only, ICP only, and the joint RGBD-ICP; each
+  // against the keyframe and frame to frame.
+  const std::vector<std::pair<const char*, std::function<Outcome(const Range&)>>> methods = {
+      {"Flatland VO (default config)",
+       [&](const Range& r) { return runFlatland(r, OdometryConfig{}); }},
+      {"Flatland VO against keyframes (keyframe_min_inlier_fraction 0.85)",
+       [&](const Range& r) {
+         return runFlatland(r,
+                            with([](OdometryConfig& c) { c.keyframe_min_inlier_fraction = 0.85; }));
+       }},
+      {"Flatland RANSAC only (icp_alpha 1)",
+       [&](const Range& r) {
+         return runFlatland(r, with([](OdometryConfig& c) { c.icp_alpha = 1; }));
+       }},
+      {"Flatland ICP only (icp_alpha 0)",
+       [&](const Range& r) {
+         return runFlatland(r, with([](OdometryConfig& c) { c.icp_alpha = 0; }));
+       }},
+      {"OpenCV RgbdOdometry",
+       [&](const Range& r) { return runOpenCv(data, r, cv::rgbd::RgbdOdometry::create(K)); }},
+      {"OpenCV RgbdICPOdometry",
+       [&](const Range& r) { return runOpenCv(data, r, cv::rgbd::RgbdICPOdometry::create(K)); }},
+  };
+  std::vector<std::vector<Outcome>> outcomes;
+  for (const auto& [name, method] : methods) {
+    outcomes.emplace_back();
+    for (const Range& range : ranges) outcomes.back().push_back(method(range));
+  }
+  const std::vector<Outcome>& peer = outcomes.back();  // RgbdICPOdometry
   std::printf(
-      "7-Scenes dev, %zu frames, 640x480\n\n| method | ATE (m) | ms per frame | ATE ratio | time "
-      "ratio |\n|---|---|---|---|---|\n",
-      data.frames.size());
-  for (const auto& [name, o] :
-       {std::pair{"Flatland VO (default config)", ours},
-        std::pair{"Flatland RANSAC only (alpha 1)", ransac_only},
-        std::pair{"Flatland ICP only (alpha 0)", icp_only},
-        std::pair{"Flatland RGBD-ICP (alpha 0.5)", joint}, std::pair{"OpenCV RgbdOdometry", rgbd},
-        std::pair{"OpenCV RgbdICPOdometry", icp}}) {
-    std::printf("| %s | %.4f | %.1f | %.2f | %.2f |\n", name, o.ate_m, o.ms_per_frame,
-                o.ate_m / ours.ate_m, o.ms_per_frame / ours.ms_per_frame);
+      "7-Scenes dev, %zu frames, 640x480; ATE in metres, each range tracked from its own "
+      "first frame; ratios to OpenCV RgbdICPOdometry on the same range\n\n| method |",
+      n);
+  for (const Range& r : ranges) std::printf(" ATE %s | ratio |", r.name);
+  std::printf(" ms per frame (whole) | time ratio |\n|---|");
+  for (size_t k = 0; k < ranges.size(); ++k) std::printf("---|---|");
+  std::printf("---|---|\n");
+  for (size_t m = 0; m < methods.size(); ++m) {
+    std::printf("| %s |", methods[m].first);
+    for (size_t k = 0; k < ranges.size(); ++k)
+      std::printf(" %.4f | %.2f |", outcomes[m][k].ate_m, outcomes[m][k].ate_m / peer[k].ate_m);
+    std::printf(" %.1f | %.2f |\n", outcomes[m].back().ms_per_frame,
+                outcomes[m].back().ms_per_frame / peer.back().ms_per_frame);
   }
 
   std::printf(

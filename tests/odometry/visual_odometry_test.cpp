@@ -55,7 +55,7 @@ TrackingRun runWorld(const std::string& world, int64_t max_frames, OdometryConfi
   return run;
 }
 
-// Measured: 0.14 % of the 10.5 m path; 1 frame where vision failed and the gyro filled in.
+// Measured: 0.15 % of the 10.5 m path; 2 frames where vision failed and the gyro filled in.
 TEST(VisualOdometryTest, TwoLevelWithinOnePercentOfPath) {
   const TrackingRun run = runWorld("two_level", 0);
   EXPECT_LT(run.ate_m, 0.01 * run.length_m);

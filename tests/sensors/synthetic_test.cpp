@@ -403,5 +403,20 @@ TEST(SyntheticTest, MaxFramesAndSourceUri) {
   EXPECT_EQ(n, 4);
 }
 
+TEST(SyntheticTest, FirstFrameStartsThereAndMaxFramesCountFromIt) {
+  SourceConfig config;
+  config.uri = "synthetic:two_level";
+  config.worlds_dir = sourcePath("config/worlds");
+  config.first_frame = 100;
+  config.max_frames = 3;
+  auto source = openSource(config, SyntheticNoiseConfig{});
+  ASSERT_TRUE(source.ok()) << source.status();
+  std::vector<int64_t> indices;
+  for (Frame frame; (*source)->next(frame).value();) indices.push_back(frame.index);
+  EXPECT_EQ(indices, (std::vector<int64_t>{100, 101, 102}));
+  config.first_frame = -1;
+  EXPECT_NE(config.validate().message().find("first_frame"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace flatland::sensors
