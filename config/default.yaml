@@ -65,7 +65,7 @@ odometry:
   ransac_inlier_px: 1.0           # reprojection inlier threshold (Flatland; measured)
   min_inliers: 15                 # below this VO has failed and the IMU fills in (Flatland)
   refine_nonlinear: true          # least squares on reprojection error (JFR 2009 section 4)
-  keyframe_min_inlier_fraction: 1 # track a keyframe while this share of its features are inliers; 1: frame to frame
+  keyframe_min_inlier_fraction: 1 # track a keyframe while this share of its features are inliers; 1: in practice frame to frame
                                   # (0.85: 7-Scenes ATE 0.7x, chosen on its first half; two_level drifts up 5 cm)
   keyframe_translation_m: 0.1     # keyframe gate (JFR 2009 section 4)
   keyframe_rotation_rad: 0.1      # keyframe gate (JFR 2009 section 4); both 0: every frame

@@ -21,8 +21,9 @@ struct OdometryConfig {
   int min_inliers = 15;
   bool refine_nonlinear = true;
   // Frames are tracked against a keyframe: a frame becomes the new one when fewer than this
-  // fraction of the keyframe's features are its inliers. 1 (the default): every frame, frame
-  // to frame. Below 1 the keyframe's 3D points serve many frames: 0.85 tracks 7-Scenes better
+  // fraction of the keyframe's features are its inliers. 1 (the default): a keyframe stays only
+  // while every feature is an inlier, in practice frame to frame. Below 1 the keyframe's 3D
+  // points serve many frames: 0.85 tracks 7-Scenes better
   // (chosen on the first half of its dev clip) but drifts in height on two_level's upper floor.
   double keyframe_min_inlier_fraction = 1;
   double keyframe_translation_m = 0.1;  // JFR 2009 section 4

@@ -208,7 +208,6 @@ void FoxgloveSession::tick() {
               state_.config.max_write_stall_ms);
     return close(websocket::close_code::policy_error, "write stalled");
   }
-  const auto subscribed = [&](Channel c) { return subscription_of_channel_.contains(c); };
   const auto stamp = foxgloveTime(std::chrono::system_clock::now());
   const double pose_rate_hz = state_.backend.streamer->config().pose_rate_hz;
   if (subscribed(kTransforms) && queue_.size() < 2 &&
@@ -236,8 +235,8 @@ void FoxgloveSession::tick() {
 
 void FoxgloveSession::pumpMap() {
   if (!open_ || !queue_.empty()) return;
-  if (subscription_of_channel_.contains(kMap)) sendMapBlocks();
-  if (subscription_of_channel_.contains(kSurfels)) sendSurfels(Clock::now());
+  if (subscribed(kMap)) sendMapBlocks();
+  if (subscribed(kSurfels)) sendSurfels(Clock::now());
 }
 
 // Blocks go out only when nothing else waits: a slow client's blocks stay pending, each sent

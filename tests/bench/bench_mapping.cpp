@@ -190,9 +190,8 @@ void BM_PclPerCellRmsacHull(benchmark::State& state) {
   state.counters["polygons_per_keyframe"] = static_cast<double>(polygons) / state.iterations();
 }
 
-// PCL's settings of its organized segmentation demo (depth change 0.02, smoothing 10 px,
-// 200 inliers, in full-resolution pixels), scaled to the stride grid; Flatland's merge angle
-// and distance.
+// Depth change factor 0.02, normal smoothing 10 px and 200 inliers at full resolution, scaled
+// to the stride grid; Flatland's merge angle and distance.
 void BM_PclOrganizedMultiPlane(benchmark::State& state) {
   const auto& kfs = keyframes();
   const auto stride = static_cast<size_t>(config().point_stride);
@@ -362,12 +361,14 @@ class RatioReporter : public benchmark::ConsoleReporter {
       const std::string& to = step == flatland_step.end() ? name : step->second;
       // "A+B": the sum of those steps' times.
       double to_ms = 0;
+      bool measured = true;
       std::stringstream parts(to);
-      for (std::string part; std::getline(parts, part, '+');) {
+      for (std::string part; measured && std::getline(parts, part, '+');) {
         const auto it = times_.find(part);
-        to_ms = it == times_.end() || to_ms < 0 ? -1 : to_ms + it->second;
+        measured = it != times_.end();
+        if (measured) to_ms += it->second;
       }
-      if (to_ms <= 0) continue;  // filtered out
+      if (!measured) continue;  // filtered out
       std::printf("| %s | %.2f | %.2f | %s |\n", name.c_str(), ms, ms / to_ms, to.c_str());
     }
     if (paper_steps_ms_ > 0) {

@@ -47,6 +47,7 @@ class FoxgloveSession : public std::enable_shared_from_this<FoxgloveSession> {
  private:
   enum Channel : uint32_t { kMap = 1, kSurfels = 2, kTransforms = 3, kPlan = 4, kCamera = 5 };
 
+  bool subscribed(Channel channel) const { return subscription_of_channel_.contains(channel); }
   void onAccept(boost::beast::error_code ec);
   nlohmann::json advertisement() const;
   void read();
