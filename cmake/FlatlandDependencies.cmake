@@ -13,6 +13,9 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs calib3d feature
 find_package(OpenCV 4 QUIET COMPONENTS rgbd)  # contrib: only the odometry benchmark's peer
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(OPENNI2 REQUIRED IMPORTED_TARGET libopenni2)  # RGB-D cameras (openni2:)
+# NATS with JetStream (key-value) for the relay tier; by pkg-config, as Debian's CMake files
+# name a static library the package does not ship.
+pkg_check_modules(NATS REQUIRED IMPORTED_TARGET libnats>=3.3)
 
 # PCL's config pulls in VTK (hence project(... C CXX)); only the components we use.
 find_package(PCL 1.12 REQUIRED COMPONENTS common io sample_consensus segmentation surface features

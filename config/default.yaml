@@ -200,6 +200,13 @@ service:
   foxglove_enabled: false         # the Foxglove endpoint (foxglove.websocket.v1), view only
   foxglove_port: 8765             # its own port; address, TLS, view token as above
 
+relay:                            # the relay tier (docs/relay.md): the map into NATS JetStream
+  nats_url: ""                    # nats://HOST:4222; empty: off
+  robot_id: robot                 # the map's name in NATS (flatland-relay --robot NAME)
+  publish_interval_ms: 500        # the map goes out at most this often (its newest version)
+  state_rate_hz: 10               # the robot's state on flatland.NAME.state
+  status_rate_hz: 1               # the status JSON on flatland.NAME.status
+
 persistence:
   state_dir: ""                   # map snapshot + journal (one fsynced record per keyframe); "" = off
   snapshot_every_keyframes: 100   # a new snapshot (and an empty journal) after this many records

@@ -1,6 +1,7 @@
 # flatland::proto: the generated C++ of proto/flatland/v1/*.proto (the wire protocol, also
 # installed with the client library); flatland::foxglove_proto: the Foxglove schemas the
-# server's Foxglove endpoint speaks (proto/foxglove/*.proto).
+# server's Foxglove endpoint speaks (proto/foxglove/*.proto); flatland::relay_proto: what the
+# server puts into NATS for relays (proto/flatland/nats/v1/relay.proto).
 set(FLATLAND_PROTO_OUT ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${FLATLAND_PROTO_OUT})
 
@@ -34,3 +35,7 @@ set(FLATLAND_PROTO_HEADERS ${flatland_proto_HEADERS} PARENT_SCOPE)  # installed 
 flatland_proto_library(flatland_foxglove_proto foxglove/geometry foxglove/scene
   foxglove/point_cloud foxglove/frame_transform foxglove/compressed_image)
 add_library(flatland::foxglove_proto ALIAS flatland_foxglove_proto)
+
+flatland_proto_library(flatland_relay_proto flatland/nats/v1/relay)
+target_link_libraries(flatland_relay_proto PUBLIC flatland_proto)
+add_library(flatland::relay_proto ALIAS flatland_relay_proto)

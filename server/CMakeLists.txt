@@ -1,6 +1,6 @@
 # One library target per module, linking what it includes; dependencies point one way
 # (docs/design.md, checked by tests/layout_test.sh): app -> service -> {streaming, planning};
-# streaming -> {mapping, protocol} -> core; app -> {odometry, stereo} -> sensors -> core;
+# relay -> streaming; app -> relay; streaming -> {mapping, protocol} -> core; app -> {odometry, stereo} -> sensors -> core;
 # evaluation (scoring what the others produce, the benchmark report, flatland-eval) -> all.
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
@@ -58,6 +58,11 @@ flatland_module(service SOURCES service/service_config.cpp service/http_server.c
   OpenSSL::SSL PRIVATE_DEPS flatland::foxglove_proto)
 target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
+flatland_module(relay SOURCES relay/relay_config.cpp relay/nats_client.cpp relay/map_publisher.cpp
+  relay/replicated_map.cpp relay/relayed_robot.cpp
+  DEPS flatland::streaming flatland::relay_proto nlohmann_json::nlohmann_json
+  PRIVATE_DEPS PkgConfig::NATS)
+
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)
 flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/flatland_home.cpp app/frame_trace.cpp app/frontend_stage.cpp app/loop_closure_stage.cpp
@@ -67,7 +72,8 @@ flatland_module(app SOURCES app/app_config.cpp app/command_line.cpp
   app/trajectory_log.cpp app/world_correction.cpp app/planner_service.cpp
   app/state_identity.cpp
   app/terrain_snapshot.cpp app/local_map_service.cpp
-  DEPS flatland::service flatland::odometry flatland::stereo flatland::client Boost::program_options
+  DEPS flatland::service flatland::relay flatland::odometry flatland::stereo flatland::client
+  Boost::program_options
   PRIVATE_DEPS flatland::opencv)
 target_include_directories(flatland_app PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/generated>)
 
@@ -78,6 +84,10 @@ flatland_module(evaluation SOURCES evaluation/label_evaluation.cpp evaluation/te
 add_executable(flatland-server app/server_main.cpp)
 target_link_libraries(flatland-server PRIVATE flatland::app flatland_warnings)
 set_target_properties(flatland-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+
+add_executable(flatland-relay app/relay_main.cpp)
+target_link_libraries(flatland-relay PRIVATE flatland::app flatland_warnings)
+set_target_properties(flatland-relay PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 
 add_executable(flatland-robot app/robot_main.cpp)
 target_link_libraries(flatland-robot PRIVATE flatland::app flatland::client Boost::program_options
@@ -96,7 +106,7 @@ set_target_properties(flatland-eval PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJEC
 # `cmake --install` puts the server and flatland-eval in bin/, and what they read by relative
 # paths (config/, the built UI) in share/flatland/, their home there (app/flatland_home.h).
 include(GNUInstallDirs)
-install(TARGETS flatland-server flatland-eval flatland-robot flatland-calibrate COMPONENT server
+install(TARGETS flatland-server flatland-relay flatland-eval flatland-robot flatland-calibrate COMPONENT server
   RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(DIRECTORY ${PROJECT_SOURCE_DIR}/config/ COMPONENT server
   DESTINATION ${CMAKE_INSTALL_DATADIR}/flatland/config)

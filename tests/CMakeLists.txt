@@ -135,6 +135,11 @@ flatland_test(client_test integration SOURCES client/client_test.cpp
   ASAN "*.Tls*")
 flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client flatland::streaming Boost::headers
   NEEDS_SERVER)
+flatland_test(relay_test integration SOURCES relay/relay_test.cpp
+  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json NEEDS_SERVER)
+if(TARGET relay_test)
+  add_dependencies(relay_test flatland-relay)
+endif()
 flatland_test(map_service_test integration SOURCES client/map_service_contract_test.cpp
   DEPS flatland::app flatland::client ASAN "*" TSAN "*")
 if(FLATLAND_SANITIZER_SUBSET)

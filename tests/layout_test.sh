@@ -4,7 +4,7 @@
 # - a module never includes another module's internal/ headers;
 # - public headers (not internal/) of server/ stay free of third-party types: no PCL, OpenCV,
 #   OMPL, Draco, Ceres or Beast, and protobuf only in the wire modules (protocol, streaming,
-#   service).
+#   service, relay).
 # Prints every breach with file and line, exits 1 if there is any.
 set -uo pipefail
 root=${1:-$(cd "$(dirname "$0")/.." && pwd)}
@@ -21,7 +21,8 @@ declare -A allowed=(
   [streaming]="core mapping planning protocol proto"
   [evaluation]="core sensors stereo odometry mapping planning app"
   [service]="core planning protocol streaming proto"
-  [app]="core sensors stereo odometry mapping planning protocol streaming service proto"
+  [relay]="core protocol streaming proto"
+  [app]="core sensors stereo odometry mapping planning protocol streaming service relay proto"
 )
 modules="${!allowed[*]}"
 bad=0
@@ -48,7 +49,7 @@ while IFS=: read -r file line text; do
   if [[ "$text" =~ \<(pcl|opencv2|ompl|draco|ceres|boost/beast)/ ]]; then
     breach "$file:$line: a public header includes ${BASH_REMATCH[1]} (keep it in a .cpp or internal/)"
   fi
-  case "$file" in server/protocol/* | server/streaming/* | server/service/*) continue ;; esac
+  case "$file" in server/protocol/* | server/streaming/* | server/service/* | server/relay/*) continue ;; esac
   if [[ "$text" == *'"flatland/v1/'* ]]; then
     breach "$file:$line: protobuf types in a public header outside the wire modules"
   fi

@@ -10,6 +10,7 @@
 #include "mapping/mapping_config.h"
 #include "odometry/odometry_config.h"
 #include "planning/planning_config.h"
+#include "relay/relay_config.h"
 #include "sensors/sensors_config.h"
 #include "service/service_config.h"
 #include "stereo/stereo_config.h"
@@ -71,6 +72,7 @@ struct AppConfig {
   planning::PlanningConfig planning;
   streaming::StreamingConfig streaming;
   service::ServiceConfig service;
+  relay::RelayConfig relay;
   PersistenceConfig persistence;
 
   template <typename F>
@@ -86,6 +88,7 @@ struct AppConfig {
     f("planning", planning);
     f("streaming", streaming);
     f("service", service);
+    f("relay", relay);
     f("persistence", persistence);
   }
 };

@@ -25,6 +25,7 @@
 #include "core/metrics.h"
 #include "core/text_file.h"
 #include "mapping/map_file.h"
+#include "relay/map_publisher.h"
 #include "service/http_server.h"
 #include "streaming/map_streamer.h"
 
@@ -168,6 +169,7 @@ int main(int argc, char** argv) {
     streaming::MapStreamer streamer(config->streaming, config->mapping.cell_size_m,
                                     std::move(polygon_labels));
     app::internal::CameraPreview camera(config->streaming);
+    std::unique_ptr<relay::MapPublisher> relay;  // with relay.nats_url
     pipeline.setListeners({
         .mapper =
             {
@@ -175,8 +177,11 @@ int main(int argc, char** argv) {
                     [&planner](auto terrain, uint64_t version) {
                       planner.setTerrain(std::move(terrain), version);
                     },
-                .map = [&streamer](uint64_t version,
-                                   auto changed) { streamer.publish(version, std::move(changed)); },
+                .map =
+                    [&streamer, &relay](uint64_t version, auto changed) {
+                      streamer.publish(version, std::move(changed));
+                      if (relay) relay->mapChanged();
+                    },
             },
         .robot = [&planner](const Pose& T_W_B,
                             double stamp_s) { planner.setRobotPose(T_W_B, stamp_s); },
@@ -205,9 +210,10 @@ int main(int argc, char** argv) {
     service::Backend backend{
         .server_version = app::kVersion,
         .status =
-            [&pipeline, &sim] {
+            [&pipeline, &sim, &relay] {
               nlohmann::json status = pipeline.statusJson();
               if (sim) status["sim_robot"] = sim->statusJson();
+              if (relay) status["relay"] = relay->statusJson();
               return status;
             },
         .plan =
@@ -217,6 +223,7 @@ int main(int argc, char** argv) {
         .robot = [&planner] { return planner.robot(); },
         .default_aggressiveness = config->planning.default_aggressiveness,
         .streamer = &streamer,
+        .scene = &streamer,
         .export_map =
             [&streamer, &config](const std::string& format) {
               return exportMap(streamer, config->mapping, format);
@@ -226,6 +233,7 @@ int main(int argc, char** argv) {
         .carrot_lookahead_m = config->planning.carrot_lookahead_m,
         .held_replan_remaining_m = config->planning.held_replan_remaining_m,
         .camera = [&camera] { return camera.latest(); },
+        .relayed_state = {},
     };
     service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);
     if (sim && service_config.robot_token.empty()) service_config.robot_token = randomToken();
@@ -233,6 +241,22 @@ int main(int argc, char** argv) {
     if (Status status = server.start(); !status.ok()) {
       log::error("{}", status.message());
       return kExitRuntime;
+    }
+    if (!config->relay.nats_url.empty()) {
+      relay = std::make_unique<relay::MapPublisher>(
+          config->relay, streamer,
+          relay::MapPublisher::Sources{
+              .server_version = app::kVersion,
+              .robot_state = [&server] { return server.robotState(); },
+              .status = [&pipeline] { return pipeline.statusJson(); },
+          },
+          metrics::Registry::global());
+      if (Status status = relay->start(); !status.ok()) {
+        log::error("relay.nats_url: {}", status.message());
+        return kExitUsage;
+      }
+      log::info("publishing the map to {} as robot '{}' (relay tier)", config->relay.nats_url,
+                config->relay.robot_id);
     }
     log::info("serving on {}://{}:{}/ (Ctrl-C to stop)",
               config->service.tls_cert_file.empty() ? "http" : "https",
@@ -256,6 +280,7 @@ int main(int argc, char** argv) {
     if (sim) sim->stop();
     pipeline.stop();
     planner.stop();
+    if (relay) relay->stop();
     server.stop();
   }
   if (options.save_map_path) {

@@ -209,7 +209,7 @@ void FoxgloveSession::tick() {
     return close(websocket::close_code::policy_error, "write stalled");
   }
   const auto stamp = foxgloveTime(std::chrono::system_clock::now());
-  const double pose_rate_hz = state_.backend.streamer->config().pose_rate_hz;
+  const double pose_rate_hz = state_.backend.scene->config().pose_rate_hz;
   if (subscribed(kTransforms) && queue_.size() < 2 &&
       now - transform_sent_at_ >= std::chrono::duration<double>(1 / pose_rate_hz)) {
     const v1::RobotState robot = state_.hub.robotState();
@@ -242,8 +242,8 @@ void FoxgloveSession::pumpMap() {
 // Blocks go out only when nothing else waits: a slow client's blocks stay pending, each sent
 // at its version then, instead of queueing stale geometry.
 void FoxgloveSession::sendMapBlocks() {
-  const streaming::MapStreamer& streamer = *state_.backend.streamer;
-  const streaming::MapStreamer::Changes changes = streamer.changedBlocks(map_since_);
+  const streaming::MapStreamer& streamer = *state_.backend.scene;
+  const streaming::BlockChanges changes = streamer.changedBlocks(map_since_);
   pending_blocks_.insert(changes.blocks.begin(), changes.blocks.end());
   map_since_ = changes.version;
   if (!queue_.empty() || pending_blocks_.empty()) return;
@@ -279,9 +279,9 @@ void FoxgloveSession::sendMapBlocks() {
 // The whole map's surfels in one cloud (a Foxglove panel shows a topic's latest message), at
 // most once per kSurfelsPeriod while the map changes.
 void FoxgloveSession::sendSurfels(Clock::time_point now) {
-  const streaming::MapStreamer& streamer = *state_.backend.streamer;
+  const streaming::MapStreamer& streamer = *state_.backend.scene;
   if (!queue_.empty() || now - surfels_sent_at_ < kSurfelsPeriod) return;
-  const streaming::MapStreamer::Changes all = streamer.changedBlocks(0);
+  const streaming::BlockChanges all = streamer.changedBlocks(0);
   if (surfels_version_ == all.version) return;
   std::vector<protocol::CellContent> cells;
   for (const CellKey& block : all.blocks) {

@@ -338,6 +338,8 @@ class Session : public std::enable_shared_from_this<Session> {
       response_.keep_alive(false);
       write();
     };
+    if (foxglove_ && !shared_.backend.scene)
+      return refuse(http::status::service_unavailable, "this server has no map scene for Foxglove");
     if (foxglove_)
       return upgradeViewer<internal::FoxgloveSession>(std::move(request), refuse,
                                                       internal::FoxgloveSession::kSubprotocol);
@@ -568,6 +570,8 @@ int HttpServer::port() const {
   const auto endpoint = impl_->acceptor.local_endpoint(ec);
   return ec ? -1 : endpoint.port();
 }
+
+v1::RobotState HttpServer::robotState() const { return impl_->shared.hub.robotState(); }
 
 int HttpServer::foxglovePort() const {
   beast::error_code ec;

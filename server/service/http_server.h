@@ -39,7 +39,9 @@ struct Backend {
   std::function<std::optional<planning::RobotEstimate>()> robot;
   double default_aggressiveness = 0.5;
   // The map streams to WebSocket clients from here (null: /ws answers 503).
-  streaming::MapStreamer* streamer = nullptr;
+  streaming::BlockSource* streamer = nullptr;
+  // The map's cells, which the Foxglove endpoint shows (null: it cannot be enabled).
+  const streaming::MapStreamer* scene = nullptr;
   // The current map as a file of `format` (flmap, ply, glb) for GET /api/v1/map; runs on a
   // worker thread, never on the network thread.
   std::function<StatusOr<std::string>(const std::string& format)> export_map;
@@ -53,6 +55,9 @@ struct Backend {
   // The robot camera's newest live view, or null (none yet); called on the server thread.
   // Empty: the server has no camera view.
   std::function<std::shared_ptr<const v1::CameraImage>()> camera;
+  // A relay's: the robot's state as its own server reports it, which viewers get as it is
+  // (empty, or nullopt: the state from `robot`, the lease and the robot link here).
+  std::function<std::optional<v1::RobotState>()> relayed_state;
 };
 
 // The robot's latest estimated state from `backend`, if it has one.
@@ -73,6 +78,8 @@ class HttpServer {
   int port() const;
   // The Foxglove endpoint's bound port; -1 without service.foxglove_enabled.
   int foxglovePort() const;
+  // The robot's state as viewers see it now (what a relay passes on).
+  v1::RobotState robotState() const;
 
  private:
   struct Impl;

@@ -62,6 +62,8 @@ std::shared_ptr<const v1::ServerMessage> Hub::latestPlan() const {
 }
 
 v1::RobotState Hub::robotState() const {
+  if (backend_.relayed_state)
+    if (std::optional<v1::RobotState> relayed = backend_.relayed_state()) return *relayed;
   v1::RobotState state;
   if (const auto robot = estimatedRobotState(backend_)) {
     v1::PoseMsg* pose = state.mutable_t_w_b();

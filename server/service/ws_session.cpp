@@ -70,7 +70,7 @@ void WsSession::onAccept(beast::error_code ec) {
   if (state_.backend.plan) h->add_capabilities("plan");
   if (!state_.config.control_token.empty()) h->add_capabilities("teleop");
   if (state_.backend.camera) h->add_capabilities("camera");
-  const streaming::MapStreamer* streamer = state_.backend.streamer;
+  const streaming::BlockSource* streamer = state_.backend.streamer;
   h->set_map_version(streamer->version());
   h->set_cell_size_m(streamer->cellSizeM());
   h->set_block_cells(static_cast<uint32_t>(streamer->config().chunk_block_cells));
@@ -157,7 +157,7 @@ void WsSession::subscribe(const v1::Subscribe& subscribe, uint64_t seq) {
     return sendError(v1::Error::CODE_INVALID_ARGUMENT,
                      "subscribe: unknown view mode " + std::to_string(subscribe.view_mode()), seq);
   }
-  streaming::MapStreamer& streamer = *state_.backend.streamer;
+  streaming::BlockSource& streamer = *state_.backend.streamer;
   const v1::ViewMode mode = subscribe.view_mode() == v1::VIEW_MODE_UNSPECIFIED
                                 ? v1::VIEW_MODE_HYBRID
                                 : subscribe.view_mode();

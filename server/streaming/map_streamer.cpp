@@ -116,10 +116,6 @@ CellKey MapStreamer::blockOf(const CellKey& cell) const {
   return protocol::blockOf(cell, config_.chunk_block_cells);
 }
 
-Eigen::Vector3d MapStreamer::blockCenterW(const CellKey& block) const {
-  return block.center(cell_size_m_ * config_.chunk_block_cells);
-}
-
 void MapStreamer::publish(uint64_t version, std::vector<CellChange> changed) {
   std::lock_guard lock(mutex_);
   version_ = std::max(version_, version);
@@ -153,9 +149,9 @@ std::pair<uint64_t, std::vector<CellChange>> MapStreamer::snapshot() const {
   return {version_, std::move(cells)};
 }
 
-MapStreamer::Changes MapStreamer::changedBlocks(uint64_t since) const {
+BlockChanges MapStreamer::changedBlocks(uint64_t since) const {
   std::lock_guard lock(mutex_);
-  Changes changes;
+  BlockChanges changes;
   changes.version = version_;
   for (const auto& [key, block] : blocks_)
     if (block.version > since) changes.blocks.push_back(key);
@@ -181,8 +177,8 @@ MapStreamer::BlockContent MapStreamer::blockContent(const CellKey& block_key,
   return content;
 }
 
-StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
-    const CellKey& block_key, v1::ViewMode mode) {
+StatusOr<std::shared_ptr<const EncodedBlock>> MapStreamer::block(const CellKey& block_key,
+                                                                 v1::ViewMode mode) {
   static_assert(kParts.size() == kPartCount);
   std::vector<CellEntry> cells;
   std::vector<CellKey> keys;
@@ -253,14 +249,14 @@ StatusOr<std::shared_ptr<const MapStreamer::EncodedBlock>> MapStreamer::block(
   return std::shared_ptr<const EncodedBlock>(encoded);
 }
 
-ClientStream::ClientStream(MapStreamer& streamer, v1::ViewMode mode, uint64_t budget_bytes_per_s,
+ClientStream::ClientStream(BlockSource& source, v1::ViewMode mode, uint64_t budget_bytes_per_s,
                            uint64_t have_version, size_t max_delta_bytes, Clock::time_point now)
-    : streamer_(streamer),
+    : source_(source),
       mode_(mode),
       budget_bytes_per_s_(budget_bytes_per_s),
       max_delta_bytes_(max_delta_bytes),
       refilled_(now) {
-  const uint64_t server_version = streamer.version();
+  const uint64_t server_version = source.version();
   full_snapshot_pending_ = have_version == 0 || have_version > server_version;
   complete_version_ = full_snapshot_pending_ ? 0 : have_version;
   target_version_ = complete_version_;
@@ -281,7 +277,7 @@ void ClientStream::refill(Clock::time_point now) {
 bool ClientStream::extrasWithinBudget(Clock::time_point now) {
   if (!withinBudget(now)) return false;
   const bool map_pending =
-      !pending_.empty() || full_snapshot_pending_ || streamer_.version() > target_version_;
+      !pending_.empty() || full_snapshot_pending_ || source_.version() > target_version_;
   return budget_bytes_per_s_ == 0 || !map_pending || extras_tokens_bytes_ > 0;
 }
 
@@ -302,8 +298,8 @@ bool ClientStream::withinBudget(Clock::time_point now) {
 
 StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
     Clock::time_point now, const std::vector<Eigen::Vector3d>& focus_W) {
-  if (streamer_.version() > target_version_ || (full_snapshot_pending_ && pending_.empty())) {
-    const auto changes = streamer_.changedBlocks(full_snapshot_pending_ ? 0 : target_version_);
+  if (source_.version() > target_version_ || (full_snapshot_pending_ && pending_.empty())) {
+    const auto changes = source_.changedBlocks(full_snapshot_pending_ ? 0 : target_version_);
     pending_.insert(changes.blocks.begin(), changes.blocks.end());
     target_version_ = changes.version;
   }
@@ -314,7 +310,7 @@ StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
   std::vector<std::pair<double, CellKey>> order;
   order.reserve(pending_.size());
   for (const CellKey& block : pending_) {
-    const Eigen::Vector3d center = streamer_.blockCenterW(block);
+    const Eigen::Vector3d center = source_.blockCenterW(block);
     double nearest = focus_W.empty() ? center.norm() : std::numeric_limits<double>::infinity();
     for (const Eigen::Vector3d& focus : focus_W)
       nearest = std::min(nearest, (center - focus).norm());
@@ -339,9 +335,9 @@ StatusOr<std::optional<v1::MapDelta>> ClientStream::next(
                         order.begin() + static_cast<std::ptrdiff_t>(sorted), order.end());
     }
     const CellKey block = order[i].second;
-    auto encoded = streamer_.block(block, mode_);
+    auto encoded = source_.block(block, mode_);
     if (!encoded.ok()) return encoded.status();
-    const MapStreamer::EncodedBlock& b = **encoded;
+    const EncodedBlock& b = **encoded;
     if (bytes > 0 && bytes + b.bytes > cap) break;
     for (const auto& chunk : b.chunks) *delta.add_chunks() = *chunk;
     for (const auto& [key, emptied] : b.empty_cells) {

@@ -23,6 +23,7 @@
 #include "flatland/v1/flatland.pb.h"
 #include "mapping/polygon_map.h"
 #include "protocol/geometry_codec.h"
+#include "streaming/block_source.h"
 #include "streaming/streaming_config.h"
 
 namespace flatland::streaming {
@@ -37,37 +38,23 @@ using mapping::changedCells;               // what the mapper publishes to the s
 protocol::CellContent cellContent(const CellKey& key, const mapping::MapCell& cell,
                                   v1::ViewMode mode, const std::vector<Label>& polygon_labels);
 
-class MapStreamer {
+class MapStreamer : public BlockSource {
  public:
   MapStreamer(StreamingConfig config, double cell_size_m, std::vector<Label> polygon_labels);
 
   // The cells map version `version` changed (mapper thread). Versions only increase.
   void publish(uint64_t version, std::vector<CellChange> changed);
-  uint64_t version() const;
-  double cellSizeM() const { return cell_size_m_; }
-  const StreamingConfig& config() const { return config_; }
+  uint64_t version() const override;
+  double cellSizeM() const override { return cell_size_m_; }
+  const StreamingConfig& config() const override { return config_; }
 
   // Every cell with content at version() (for exports), and that version.
   std::pair<uint64_t, std::vector<CellChange>> snapshot() const;
 
-  // The blocks changed after `since` (every block when since is 0), at version() then.
-  struct Changes {
-    uint64_t version = 0;
-    std::vector<CellKey> blocks;
-  };
-  Changes changedBlocks(uint64_t since) const;
-
-  // One block in one view mode at the current version: its chunks and the cells that show
-  // nothing in that mode now, each with the version it stopped showing anything at (0: never
-  // shown).
-  struct EncodedBlock {
-    std::vector<std::shared_ptr<const v1::GeometryChunk>> chunks;
-    std::vector<std::pair<CellKey, uint64_t>> empty_cells;
-    size_t bytes = 0;  // serialized size of the chunks
-    uint32_t polygons = 0, points = 0;
-  };
-  // Encodes or returns the cached encoding. Internal when encoding fails.
-  StatusOr<std::shared_ptr<const EncodedBlock>> block(const CellKey& block, v1::ViewMode mode);
+  BlockChanges changedBlocks(uint64_t since) const override;
+  // Encodes or returns the cached encoding.
+  StatusOr<std::shared_ptr<const EncodedBlock>> block(const CellKey& block,
+                                                      v1::ViewMode mode) override;
 
   // What one block's cells show in `mode` now, unencoded (cells showing nothing left out),
   // and the block's version (0: no such block).
@@ -78,7 +65,6 @@ class MapStreamer {
   BlockContent blockContent(const CellKey& block, v1::ViewMode mode) const;
 
   CellKey blockOf(const CellKey& cell) const;
-  Eigen::Vector3d blockCenterW(const CellKey& block) const;
 
  private:
   struct CellEntry {
@@ -121,7 +107,7 @@ class ClientStream {
  public:
   // `have_version` 0 or newer than the streamer's: a full snapshot. `budget_bytes_per_s` 0:
   // unlimited (bounded only by `max_delta_bytes` per message and the caller's send queue).
-  ClientStream(MapStreamer& streamer, v1::ViewMode mode, uint64_t budget_bytes_per_s,
+  ClientStream(BlockSource& source, v1::ViewMode mode, uint64_t budget_bytes_per_s,
                uint64_t have_version, size_t max_delta_bytes, Clock::time_point now);
 
   // The next delta to send at `now`, if the budget allows one and anything is pending:
@@ -150,7 +136,7 @@ class ClientStream {
  private:
   void refill(Clock::time_point now);
 
-  MapStreamer& streamer_;
+  BlockSource& source_;
   v1::ViewMode mode_;
   uint64_t budget_bytes_per_s_;
   size_t max_delta_bytes_;

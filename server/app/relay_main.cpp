@@ -1,0 +1,172 @@
+// flatland-relay: serves one robot's map to browsers and clients from NATS JetStream, not from
+// the robot (docs/relay.md): the same /ws protocol (flatland.v1), budgets, nearest-first order
+// and resume from a version, and the UI; as many relays as wanted, none holding state of its
+// own. The robot's flatland-server publishes with relay.nats_url and relay.robot_id.
+//   flatland-relay [--nats nats://127.0.0.1:4222] [--robot NAME] [--listen ADDR:PORT]
+//                  [--config FILE] [--set section.key=value ...]
+
+#include <signal.h>
+
+#include <boost/program_options.hpp>
+#include <cmath>
+#include <iostream>
+
+#include "app/app_config.h"
+#include "app/flatland_home.h"
+#include "app/version.h"
+#include "core/log.h"
+#include "core/metrics.h"
+#include "relay/nats_client.h"
+#include "relay/relayed_robot.h"
+#include "service/http_server.h"
+
+namespace {
+
+namespace po = boost::program_options;
+using namespace flatland;
+constexpr int kExitUsage = 2, kExitRuntime = 1;
+
+struct Options {
+  std::string nats_url, robot, listen;
+  std::string config_path = "config/default.yaml";
+  std::vector<std::string> overrides;
+};
+
+// "ADDR:PORT" into the service's address and port; InvalidArgument when it is not one.
+Status applyListen(const std::string& listen, service::ServiceConfig& service) {
+  const size_t colon = listen.rfind(':');
+  int port = -1;
+  if (colon != std::string::npos && colon > 0) {
+    try {
+      size_t used = 0;
+      port = std::stoi(listen.substr(colon + 1), &used);
+      if (used != listen.size() - colon - 1) port = -1;
+    } catch (const std::exception&) {
+      port = -1;
+    }
+  }
+  if (port < 0 || port > 65535)
+    return invalidArgument("--listen " + listen + ": expected ADDR:PORT, such as 0.0.0.0:8081");
+  service.bind_address = listen.substr(0, colon);
+  service.port = port;
+  return okStatus();
+}
+
+// The robot state's pose as the planner's estimate (for nearest-first streaming).
+std::optional<planning::RobotEstimate> estimateOf(const std::optional<v1::RobotState>& state) {
+  if (!state || state->tracking() != "ok") return std::nullopt;
+  const v1::PoseMsg& pose = state->t_w_b();
+  planning::RobotEstimate estimate;
+  estimate.state.position_W = {pose.translation().x(), pose.translation().y(),
+                               pose.translation().z()};
+  estimate.state.theta_rad = 2 * std::atan2(pose.rotation().z(), pose.rotation().w());
+  estimate.stamp_s = state->stamp_s();
+  return estimate;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  Options options;
+  po::options_description described("flatland-relay options");
+  described.add_options()("help,h", "this help")(
+      "nats", po::value(&options.nats_url)->value_name("URL"),
+      "the NATS server (default: relay.nats_url, else nats://127.0.0.1:4222)")(
+      "robot", po::value(&options.robot)->value_name("NAME"),
+      "the robot whose map to serve (default: relay.robot_id)")(
+      "listen", po::value(&options.listen)->value_name("ADDR:PORT"),
+      "where to serve (default: service.bind_address and service.port)")(
+      "config", po::value(&options.config_path)->value_name("FILE"),
+      "the configuration (its service and streaming sections apply)")(
+      "set", po::value(&options.overrides)->value_name("KEY=VALUE")->composing(),
+      "override a configuration value (repeatable)");
+  po::variables_map vm;
+  try {
+    po::store(po::parse_command_line(argc, argv, described), vm);
+    po::notify(vm);
+  } catch (const po::error& e) {
+    std::cerr << "flatland-relay: " << e.what() << "\n" << described;
+    return kExitUsage;
+  }
+  if (vm.count("help")) {
+    std::cout << described;
+    return 0;
+  }
+  if (!options.nats_url.empty()) options.overrides.push_back("relay.nats_url=" + options.nats_url);
+  if (!options.robot.empty()) options.overrides.push_back("relay.robot_id=" + options.robot);
+  const std::string config_path =
+      vm.count("config") ? options.config_path : app::resolveDataPath(options.config_path);
+  auto config = app::loadAppConfig(config_path, options.overrides);
+  if (!config.ok()) {
+    std::cerr << "flatland-relay: invalid configuration:\n" << config.status().message() << "\n";
+    return kExitUsage;
+  }
+  app::resolveDataPaths(*config);
+  if (config->relay.nats_url.empty()) config->relay.nats_url = "nats://127.0.0.1:4222";
+  service::ServiceConfig service = app::withTokensFromEnvironment(config->service);
+  if (!options.listen.empty()) {
+    if (Status status = applyListen(options.listen, service); !status.ok()) {
+      std::cerr << "flatland-relay: " << status.message() << "\n";
+      return kExitUsage;
+    }
+  }
+  // Teleop and the robot link belong to the robot's own server: a relay offers neither.
+  service.control_token.clear();
+  service.robot_token.clear();
+  if (service.foxglove_enabled) {
+    std::cerr << "flatland-relay: service.foxglove_enabled: a relay has no Foxglove endpoint "
+                 "(enable it on flatland-server)\n";
+    return kExitUsage;
+  }
+  log::initStderr(*log::parseLevel(config->logging.level));
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGINT);
+  sigaddset(&signals, SIGTERM);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  auto nats = relay::NatsClient::connect(config->relay.nats_url, "flatland-relay");
+  if (!nats.ok()) {
+    std::cerr << "flatland-relay: " << nats.status().message() << "\n";
+    return kExitUsage;
+  }
+  relay::RelayedRobot robot(config->relay.robot_id, config->streaming);
+  if (Status status = robot.follow(**nats); !status.ok()) {
+    log::error("{}", status.message());
+    return kExitRuntime;
+  }
+  log::info("flatland-relay {}: waiting for robot '{}' on {}", app::kVersion, robot.id(),
+            config->relay.nats_url);
+  // Clients need the map's cell size from the first head before they can be served.
+  const timespec poll{0, 50'000'000};
+  for (int waited = 0; !robot.map().hasHead(); ++waited) {
+    if (sigtimedwait(&signals, nullptr, &poll) > 0) return 0;
+    if (waited > 0 && waited % 200 == 0)
+      log::info("still waiting for robot '{}' (is its server running with relay.nats_url?)",
+                robot.id());
+  }
+  relay::NatsClient* client = nats->get();
+  service::Backend backend;
+  backend.server_version = app::kVersion;
+  backend.status = [&robot, client, &config] {
+    return nlohmann::json{
+        {"relay", {{"nats_url", config->relay.nats_url}, {"connected", client->connected()}}},
+        {"robot", robot.statusJson()}};
+  };
+  backend.robot = [&robot] { return estimateOf(robot.state()); };
+  backend.streamer = &robot.map();
+  backend.relayed_state = [&robot] { return robot.state(); };
+  service::HttpServer server(service, metrics::Registry::global(), std::move(backend));
+  if (Status status = server.start(); !status.ok()) {
+    log::error("{}", status.message());
+    return kExitRuntime;
+  }
+  log::info("serving on {}://{}:{}/ (robot '{}' from {}; Ctrl-C to stop)",
+            service.tls_cert_file.empty() ? "http" : "https", service.bind_address, server.port(),
+            robot.id(), config->relay.nats_url);
+  int received = 0;
+  sigwait(&signals, &received);
+  log::info("signal {} received, shutting down", received);
+  server.stop();
+  return 0;
+}

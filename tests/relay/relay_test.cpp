@@ -1,0 +1,222 @@
+// The relay tier on a real NATS server (Debian's nats-server with JetStream, on loopback): a
+// flatland-server publishes its map, flatland-relay processes serve it, and viewers of a
+// relay get what viewers of the server get.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <thread>
+
+#include "child_process.h"
+#include "flatland/client/client.h"
+#include "http_test_client.h"
+#include "server_process.h"
+
+namespace flatland::relay {
+namespace {
+
+using flatland::testing::ChildProcess;
+using flatland::testing::ServerProcess;
+using namespace std::chrono_literals;
+
+std::string scratchDir(const std::string& name) {
+  const std::string dir = std::string(FLATLAND_BINARY_DIR) + "/relay_test_" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// nats-server with JetStream on loopback, storing under `store_dir`; port 0: a free one.
+class NatsServer {
+ public:
+  NatsServer(const std::string& store_dir, int port, const std::string& name)
+      : process_({"nats-server", "-js", "-a", "127.0.0.1", "-p", port ? std::to_string(port) : "-1",
+                  "-sd", store_dir},
+                 std::string(FLATLAND_BINARY_DIR) + "/nats_" + name + ".log") {
+    const auto found = process_.waitForLog(
+        std::regex(R"(Listening for client connections on 127\.0\.0\.1:(\d+))"), 20s);
+    port_ = found ? std::stoi(*found) : 0;
+  }
+  int port() const { return port_; }
+  std::string url() const { return "nats://127.0.0.1:" + std::to_string(port_); }
+  void stop() { process_.stop(); }
+
+ private:
+  ChildProcess process_;
+  int port_ = 0;
+};
+
+// flatland-relay serving robot `robot` from `nats_url` on a free loopback port.
+class RelayProcess {
+ public:
+  RelayProcess(const std::string& nats_url, const std::string& robot, const std::string& name)
+      : process_({std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-relay", "--config",
+                  std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml", "--nats", nats_url,
+                  "--robot", robot, "--listen", "127.0.0.1:0"},
+                 std::string(FLATLAND_BINARY_DIR) + "/relay_" + name + ".log") {
+    const auto found =
+        process_.waitForLog(std::regex(R"(serving on http://127\.0\.0\.1:(\d+)/)"), 60s);
+    port_ = found ? std::stoi(*found) : 0;
+  }
+  int port() const { return port_; }
+  std::string wsUrl() const { return "ws://127.0.0.1:" + std::to_string(port_) + "/ws"; }
+  nlohmann::json status() const {
+    return nlohmann::json::parse(
+        flatland::testing::httpRequest(port_, boost::beast::http::verb::get, "/api/v1/status")
+            .body());
+  }
+  // Waits until the relay holds map version `version` (or a newer one); the version it holds.
+  uint64_t waitForVersion(uint64_t version) const {
+    uint64_t held = 0;
+    for (const auto deadline = std::chrono::steady_clock::now() + 60s;
+         held < version && std::chrono::steady_clock::now() < deadline;) {
+      held = status()["robot"]["map_version"].get<uint64_t>();
+      if (held < version) std::this_thread::sleep_for(50ms);
+    }
+    return held;
+  }
+  void stop() { process_.stop(); }
+
+ private:
+  ChildProcess process_;
+  int port_ = 0;
+};
+
+std::unique_ptr<client::Client> connectTo(const std::string& url) {
+  auto connected = client::Client::connect({url, "", 10s, ""});
+  EXPECT_TRUE(connected.ok()) << url << ": " << connected.status();
+  return connected.ok() ? std::move(*connected) : nullptr;
+}
+
+// Two replicas of one map version: the same polygons (id, label, vertices) and points.
+void expectSameMap(const protocol::MapReplica& got, const protocol::MapReplica& want) {
+  EXPECT_EQ(got.version(), want.version());
+  std::map<uint32_t, const protocol::WirePolygon*> by_id;
+  for (const auto* polygon : got.polygons()) by_id[polygon->id] = polygon;
+  ASSERT_EQ(by_id.size(), want.polygons().size());
+  for (const auto* polygon : want.polygons()) {
+    const auto it = by_id.find(polygon->id);
+    ASSERT_NE(it, by_id.end()) << "polygon " << polygon->id << " missing";
+    EXPECT_EQ(it->second->label, polygon->label);
+    EXPECT_EQ(it->second->vertices_W, polygon->vertices_W) << "polygon " << polygon->id;
+  }
+  EXPECT_EQ(got.points().size(), want.points().size());
+  EXPECT_EQ(got.cellCount(), want.cellCount());
+}
+
+int64_t frames(const ServerProcess& server) {
+  return nlohmann::json::parse(server.get("/api/v1/status"))["frames_processed"].get<int64_t>();
+}
+
+// Viewers of two relays get the server's map, polygon for polygon and point for point, and its
+// robot state; a viewer whose relay goes away resumes on the other from the version it has,
+// with nothing resent.
+TEST(RelayTest, RelaysServeTheServersMapAndAViewerResumesOnAnotherRelay) {
+  NatsServer nats(scratchDir("two_relays"), 0, "two_relays");
+  ASSERT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
+  ServerProcess server("two_level", 200,
+                       {"--set", "source.realtime=false", "--set", "relay.nats_url=" + nats.url(),
+                        "--set", "relay.robot_id=alpha"});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  RelayProcess first(nats.url(), "alpha", "first"), second(nats.url(), "alpha", "second");
+  ASSERT_GT(first.port(), 0);
+  ASSERT_GT(second.port(), 0);
+  ASSERT_EQ(server.waitForFrames(200), 200);
+
+  auto direct = connectTo(server.wsUrl());
+  ASSERT_TRUE(direct);
+  for (const v1::ViewMode mode : {v1::VIEW_MODE_SCHEMATIC, v1::VIEW_MODE_HYBRID}) {
+    SCOPED_TRACE(v1::ViewMode_Name(mode));
+    ASSERT_TRUE(direct->syncMap(mode, 60s).ok());
+    const uint64_t version = direct->map().version();
+    ASSERT_GT(direct->map().polygons().size(), 100u);
+    ASSERT_EQ(first.waitForVersion(version), version);
+    auto viewer = connectTo(first.wsUrl());
+    ASSERT_TRUE(viewer);
+    EXPECT_EQ(viewer->hello().map_version(), version);
+    ASSERT_TRUE(viewer->syncMap(mode, 60s).ok());
+    expectSameMap(viewer->map(), direct->map());
+  }
+
+  // The robot's state comes through as the server reports it.
+  const auto stateOf = [](client::Client& client) {
+    for (int i = 0; i < 100; ++i) {
+      auto message = client.poll(200ms);
+      if (message.ok() && message->has_robot_state()) return message->robot_state();
+    }
+    return v1::RobotState();
+  };
+  auto viewer = connectTo(first.wsUrl());
+  ASSERT_TRUE(viewer);
+  ASSERT_TRUE(viewer->subscribe(0, v1::VIEW_MODE_SCHEMATIC).ok());
+  const v1::RobotState relayed = stateOf(*viewer), own = stateOf(*direct);
+  EXPECT_EQ(relayed.tracking(), "ok");
+  EXPECT_NEAR(relayed.t_w_b().translation().x(), own.t_w_b().translation().x(), 1e-9);
+  EXPECT_NEAR(relayed.t_w_b().translation().z(), own.t_w_b().translation().z(), 1e-9);
+
+  // Resume: the first relay goes away; its viewer asks the second from the version it holds.
+  ASSERT_TRUE(viewer->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
+  const uint64_t held = viewer->map().version();
+  first.stop();
+  ASSERT_EQ(second.waitForVersion(held), held);
+  auto resumed = connectTo(second.wsUrl());
+  ASSERT_TRUE(resumed);
+  ASSERT_TRUE(resumed->subscribe(0, v1::VIEW_MODE_SCHEMATIC, held).ok());
+  // Up to date, it gets robot states and no map: a resend would come first, on subscribing.
+  int states = 0;
+  for (int i = 0; i < 200 && states < 10; ++i) {
+    auto message = resumed->poll(200ms);
+    if (!message.ok()) continue;
+    states += message->has_robot_state();
+    if (message->has_map_delta()) {
+      EXPECT_FALSE(message->map_delta().full_snapshot());
+      EXPECT_EQ(message->map_delta().chunks_size(), 0)
+          << "the second relay resent blocks the viewer holds";
+    }
+  }
+  EXPECT_EQ(states, 10);
+}
+
+// NATS goes away mid-run and comes back empty (a new store): the server keeps mapping, then
+// puts the whole map again, and a relay that watched throughout converges to the server's map.
+TEST(RelayTest, AfterNatsComesBackEmptyTheRelayConvergesToTheServersMap) {
+  auto nats = std::make_unique<NatsServer>(scratchDir("restart_a"), 0, "restart_a");
+  ASSERT_GT(nats->port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
+  const int port = nats->port();
+  const std::string url = nats->url();
+  ServerProcess server("two_level", 300,
+                       {"--set", "source.realtime=true", "--set", "relay.nats_url=" + url, "--set",
+                        "relay.robot_id=beta"});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  RelayProcess relay(url, "beta", "restart");
+  ASSERT_GT(relay.port(), 0);
+  // Played at the recorded rate (so that NATS goes away mid-run), a loaded machine drops some.
+  ASSERT_GE(server.waitForFrames(60, true), 60);
+
+  nats->stop();
+  const int64_t frames_at_stop = frames(server);
+  ASSERT_GE(server.waitForFrames(frames_at_stop + 60), frames_at_stop + 60)
+      << "the server stopped mapping without NATS";
+  nats = std::make_unique<NatsServer>(scratchDir("restart_b"), port, "restart_b");
+  ASSERT_EQ(nats->port(), port);
+  ASSERT_EQ(server.waitForFrames(300, true), 300);
+
+  auto direct = connectTo(server.wsUrl());
+  ASSERT_TRUE(direct);
+  ASSERT_TRUE(direct->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
+  const uint64_t version = direct->map().version();
+  ASSERT_EQ(relay.waitForVersion(version), version);
+  auto viewer = connectTo(relay.wsUrl());
+  ASSERT_TRUE(viewer);
+  ASSERT_TRUE(viewer->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
+  expectSameMap(viewer->map(), direct->map());
+  const auto status = nlohmann::json::parse(server.get("/api/v1/status"));
+  EXPECT_TRUE(status["relay"]["connected"].get<bool>());
+  EXPECT_EQ(status["relay"]["published_version"].get<uint64_t>(), version);
+}
+
+}  // namespace
+}  // namespace flatland::relay
