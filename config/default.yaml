@@ -200,7 +200,7 @@ service:
   foxglove_enabled: false         # the Foxglove endpoint (foxglove.websocket.v1), view only
   foxglove_port: 8765             # its own port; address, TLS, view token as above
 
-relay:                            # the relay tier (docs/relay.md): the map into NATS JetStream
+relay:                            # the relay tier (docs/protocol.md, "Relay"): NATS JetStream
   nats_url: ""                    # nats://HOST:4222; empty: off
   robot_id: robot                 # the map's name in NATS (flatland-relay --robot NAME)
   publish_interval_ms: 500        # the map goes out at most this often (its newest version)

@@ -58,9 +58,9 @@ flatland_module(service SOURCES service/service_config.cpp service/http_server.c
   OpenSSL::SSL PRIVATE_DEPS flatland::foxglove_proto)
 target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
-flatland_module(relay SOURCES relay/relay_config.cpp relay/nats_client.cpp relay/map_publisher.cpp
-  relay/replicated_map.cpp relay/relayed_robot.cpp
-  DEPS flatland::streaming flatland::relay_proto nlohmann_json::nlohmann_json
+flatland_module(relay SOURCES relay/relay_config.cpp relay/nats_client.cpp relay/server_relay.cpp
+  relay/replicated_map.cpp relay/relayed_robot.cpp relay/plan_job.cpp
+  DEPS flatland::service flatland::relay_proto nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::NATS)
 
 configure_file(app/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/generated/app/version.h @ONLY)

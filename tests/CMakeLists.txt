@@ -135,6 +135,8 @@ flatland_test(client_test integration SOURCES client/client_test.cpp
   ASAN "*.Tls*")
 flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::client flatland::streaming Boost::headers
   NEEDS_SERVER)
+flatland_test(relay_records_test unit SOURCES relay/relay_records_test.cpp DEPS flatland::relay
+  ASAN "*")
 flatland_test(relay_test integration SOURCES relay/relay_test.cpp
   DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json NEEDS_SERVER)
 if(TARGET relay_test)

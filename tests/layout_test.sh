@@ -21,7 +21,7 @@ declare -A allowed=(
   [streaming]="core mapping planning protocol proto"
   [evaluation]="core sensors stereo odometry mapping planning app"
   [service]="core planning protocol streaming proto"
-  [relay]="core protocol streaming proto"
+  [relay]="core planning protocol streaming service proto"
   [app]="core sensors stereo odometry mapping planning protocol streaming service relay proto"
 )
 modules="${!allowed[*]}"

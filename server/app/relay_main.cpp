@@ -1,12 +1,18 @@
 // flatland-relay: serves one robot's map to browsers and clients from NATS JetStream, not from
-// the robot (docs/relay.md): the same /ws protocol (flatland.v1), budgets, nearest-first order
-// and resume from a version, and the UI; as many relays as wanted, none holding state of its
-// own. The robot's flatland-server publishes with relay.nats_url and relay.robot_id.
+// the robot (docs/protocol.md, "Relay"): the same /ws protocol (flatland.v1), budgets,
+// nearest-first order and resume from a version, plan requests (passed on to the robot's
+// server), and the UI; as many relays as wanted, none holding state of its own. The robot's
+// flatland-server publishes with relay.nats_url and relay.robot_id.
 //   flatland-relay [--nats nats://127.0.0.1:4222] [--robot NAME] [--listen ADDR:PORT]
 //                  [--config FILE] [--set section.key=value ...]
 
 #include <signal.h>
 
+// clang-format off
+#include <utility>  // before Boost.Asio: its awaitable.hpp uses std::exchange without it
+// clang-format on
+#include <boost/asio/post.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/program_options.hpp>
 #include <cmath>
 #include <iostream>
@@ -17,6 +23,7 @@
 #include "core/log.h"
 #include "core/metrics.h"
 #include "relay/nats_client.h"
+#include "relay/plan_job.h"
 #include "relay/relayed_robot.h"
 #include "service/http_server.h"
 
@@ -25,6 +32,7 @@ namespace {
 namespace po = boost::program_options;
 using namespace flatland;
 constexpr int kExitUsage = 2, kExitRuntime = 1;
+constexpr int64_t kPlanTimeoutMs = 10000;  // the robot's server queues and plans meanwhile
 
 struct Options {
   std::string nats_url, robot, listen;
@@ -154,6 +162,25 @@ int main(int argc, char** argv) {
         {"robot", robot.statusJson()}};
   };
   backend.robot = [&robot] { return estimateOf(robot.state()); };
+  // Plans go to the robot's server (request-reply), off the network thread.
+  boost::asio::thread_pool plan_workers(2);
+  backend.plan = [&plan_workers, client, &robot](const planning::PlanRequest& request,
+                                                 service::Backend::PlanDone done) {
+    boost::asio::post(
+        plan_workers, [client, &robot, job = relay::planJobOf(request), done = std::move(done)] {
+          auto reply = client->request(relay::planSubject(robot.id()), job.SerializeAsString(),
+                                       kPlanTimeoutMs);
+          if (!reply.ok())
+            return done(unavailable("the robot's server did not answer the plan request: " +
+                                    reply.status().message()));
+          nats::v1::PlanReply parsed;
+          if (!parsed.ParseFromString(*reply))
+            return done(internalError("the robot's server answered the plan with no PlanReply"));
+          done(relay::planOutcomeOf(parsed));
+        });
+    return okStatus();
+  };
+  backend.default_aggressiveness = config->planning.default_aggressiveness;
   backend.streamer = &robot.map();
   backend.relayed_state = [&robot] { return robot.state(); };
   service::HttpServer server(service, metrics::Registry::global(), std::move(backend));
@@ -168,5 +195,6 @@ int main(int argc, char** argv) {
   sigwait(&signals, &received);
   log::info("signal {} received, shutting down", received);
   server.stop();
+  plan_workers.join();
   return 0;
 }

@@ -25,7 +25,7 @@
 #include "core/metrics.h"
 #include "core/text_file.h"
 #include "mapping/map_file.h"
-#include "relay/map_publisher.h"
+#include "relay/server_relay.h"
 #include "service/http_server.h"
 #include "streaming/map_streamer.h"
 
@@ -169,7 +169,7 @@ int main(int argc, char** argv) {
     streaming::MapStreamer streamer(config->streaming, config->mapping.cell_size_m,
                                     std::move(polygon_labels));
     app::internal::CameraPreview camera(config->streaming);
-    std::unique_ptr<relay::MapPublisher> relay;  // with relay.nats_url
+    std::unique_ptr<relay::ServerRelay> relay;  // with relay.nats_url
     pipeline.setListeners({
         .mapper =
             {
@@ -243,12 +243,18 @@ int main(int argc, char** argv) {
       return kExitRuntime;
     }
     if (!config->relay.nats_url.empty()) {
-      relay = std::make_unique<relay::MapPublisher>(
+      relay = std::make_unique<relay::ServerRelay>(
           config->relay, streamer,
-          relay::MapPublisher::Sources{
+          relay::ServerRelay::Sources{
               .server_version = app::kVersion,
               .robot_state = [&server] { return server.robotState(); },
               .status = [&pipeline] { return pipeline.statusJson(); },
+              .plan = [&planner](const planning::PlanRequest& request,
+                                 auto done) { return planner.submit(request, std::move(done)); },
+              .robot = [&planner]() -> std::optional<planning::RobotState> {
+                if (const auto estimate = planner.robot()) return estimate->state;
+                return std::nullopt;
+              },
           },
           metrics::Registry::global());
       if (Status status = relay->start(); !status.ok()) {

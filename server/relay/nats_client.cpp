@@ -50,6 +50,7 @@ struct NatsClient::Impl {
   std::mutex callbacks_mutex;
   std::function<void()> on_reconnected;
   std::list<std::function<void(std::string_view)>> handlers;  // stable addresses: closures
+  std::list<std::function<void(std::string_view, Respond)>> servers;
   std::list<natsSubscription*> subscriptions;
   std::thread watch_thread;
   std::atomic<bool> stopping{false}, rewatch{false};
@@ -96,6 +97,20 @@ struct NatsClient::Impl {
       callback = impl->on_reconnected;
     }
     if (callback) callback();
+  }
+
+  static void request(natsConnection* nc, natsSubscription*, natsMsg* msg, void* closure) {
+    const auto* handler =
+        static_cast<const std::function<void(std::string_view, Respond)>*>(closure);
+    const char* reply_to = natsMsg_GetReply(msg);
+    Respond respond = [nc, reply = std::string(reply_to ? reply_to : "")](std::string_view data) {
+      if (!reply.empty())
+        natsConnection_Publish(nc, reply.c_str(), data.data(), static_cast<int>(data.size()));
+    };
+    (*handler)(
+        std::string_view(natsMsg_GetData(msg), static_cast<size_t>(natsMsg_GetDataLength(msg))),
+        std::move(respond));
+    natsMsg_Destroy(msg);
   }
 
   static void message(natsConnection*, natsSubscription*, natsMsg* msg, void* closure) {
@@ -191,6 +206,33 @@ Status NatsClient::subscribe(const std::string& subject,
   }
   impl_->subscriptions.push_back(sub);
   return okStatus();
+}
+
+Status NatsClient::serve(const std::string& subject,
+                         std::function<void(std::string_view, Respond)> handler) {
+  std::lock_guard lock(impl_->callbacks_mutex);
+  auto& stored = impl_->servers.emplace_back(std::move(handler));
+  natsSubscription* sub = nullptr;
+  const natsStatus s =
+      natsConnection_Subscribe(&sub, impl_->connection, subject.c_str(), &Impl::request, &stored);
+  if (s != NATS_OK) {
+    impl_->servers.pop_back();
+    return natsError("NATS serve " + subject, s);
+  }
+  impl_->subscriptions.push_back(sub);
+  return okStatus();
+}
+
+StatusOr<std::string> NatsClient::request(const std::string& subject, std::string_view data,
+                                          int64_t timeout_ms) {
+  natsMsg* reply = nullptr;
+  const natsStatus s =
+      natsConnection_Request(&reply, impl_->connection, subject.c_str(), data.data(),
+                             static_cast<int>(data.size()), timeout_ms);
+  if (s != NATS_OK) return natsError("NATS request " + subject, s);
+  std::string answer(natsMsg_GetData(reply), static_cast<size_t>(natsMsg_GetDataLength(reply)));
+  natsMsg_Destroy(reply);
+  return answer;
 }
 
 Status NatsClient::watch(const std::string& keys,

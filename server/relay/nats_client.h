@@ -35,6 +35,16 @@ class NatsClient {
   // Calls `handler` on the client's thread for every message on `subject`, for the client's
   // life.
   Status subscribe(const std::string& subject, std::function<void(std::string_view)> handler);
+  // Answers requests on `subject`: `handler` gets each request's data and a function that
+  // sends the reply, which may be called later, from any thread, at most once, while the
+  // client lives.
+  using Respond = std::function<void(std::string_view reply)>;
+  Status serve(const std::string& subject,
+               std::function<void(std::string_view request, Respond respond)> handler);
+  // Sends a request on `subject` and waits up to `timeout_ms` for its reply (blocking);
+  // Unavailable when nobody answers in time.
+  StatusOr<std::string> request(const std::string& subject, std::string_view data,
+                                int64_t timeout_ms);
   // Follows the bucket's keys matching `keys` (NAME.>) on a thread of its own: `handler`
   // gets the latest value of each, in the order they were put, then every later put. When
   // the connection comes back it starts over (the latest of each again), so a handler must

@@ -42,5 +42,6 @@ std::string stateSubject(const std::string& robot_id) { return "flatland." + rob
 std::string statusSubject(const std::string& robot_id) {
   return "flatland." + robot_id + ".status";
 }
+std::string planSubject(const std::string& robot_id) { return "flatland." + robot_id + ".plan"; }
 
 }  // namespace flatland::relay

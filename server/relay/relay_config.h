@@ -38,5 +38,6 @@ std::string blockKey(const std::string& robot_id, int view_mode, int x, int y, i
 std::string robotKeys(const std::string& robot_id);  // the pattern of every key of the robot
 std::string stateSubject(const std::string& robot_id);
 std::string statusSubject(const std::string& robot_id);
+std::string planSubject(const std::string& robot_id);  // request-reply: PlanJob, PlanReply
 
 }  // namespace flatland::relay

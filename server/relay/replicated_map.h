@@ -1,4 +1,4 @@
-// A relay's copy of one robot's map, filled from the NATS bucket (relay/map_publisher.h) and
+// A relay's copy of one robot's map, filled from the NATS bucket (relay/server_relay.h) and
 // streamed to the relay's viewers like the server's own (streaming::BlockSource): the
 // blocks as the server encoded them, in every view mode, at the version of the newest head.
 #pragma once

@@ -111,10 +111,10 @@ int64_t frames(const ServerProcess& server) {
   return nlohmann::json::parse(server.get("/api/v1/status"))["frames_processed"].get<int64_t>();
 }
 
-// Viewers of two relays get the server's map, polygon for polygon and point for point, and its
-// robot state; a viewer whose relay goes away resumes on the other from the version it has,
-// with nothing resent.
-TEST(RelayTest, RelaysServeTheServersMapAndAViewerResumesOnAnotherRelay) {
+// Viewers of two relays get the server's map, polygon for polygon, and its robot state; their
+// plans are the server's; a viewer whose relay goes away resumes on the other from the
+// version it has, with nothing resent.
+TEST(RelayTest, RelaysServeTheServersMapAndPlansAndAViewerResumesOnAnother) {
   NatsServer nats(scratchDir("two_relays"), 0, "two_relays");
   ASSERT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
   ServerProcess server("two_level", 200,
@@ -156,6 +156,31 @@ TEST(RelayTest, RelaysServeTheServersMapAndAViewerResumesOnAnotherRelay) {
   EXPECT_EQ(relayed.tracking(), "ok");
   EXPECT_NEAR(relayed.t_w_b().translation().x(), own.t_w_b().translation().x(), 1e-9);
   EXPECT_NEAR(relayed.t_w_b().translation().z(), own.t_w_b().translation().z(), 1e-9);
+
+  // A plan asked of a relay is planned by the robot's server, from the robot's own pose: the
+  // plan the server gives its own client, over WebSocket and over REST.
+  const Eigen::Vector3d goal_W(2, 0, 0);
+  auto relayed_plan = viewer->requestPlan(goal_W, 0.5, 30s);
+  ASSERT_TRUE(relayed_plan.ok()) << relayed_plan.status();
+  auto own_plan = direct->requestPlan(goal_W, 0.5, 30s);
+  ASSERT_TRUE(own_plan.ok()) << own_plan.status();
+  ASSERT_EQ(own_plan->status(), v1::PLAN_STATUS_SOLVED);
+  EXPECT_EQ(relayed_plan->status(), own_plan->status());
+  ASSERT_EQ(relayed_plan->segments_size(), own_plan->segments_size());
+  const v1::Waypoint& relayed_start = relayed_plan->segments(0).waypoints(0);
+  const v1::Waypoint& own_start = own_plan->segments(0).waypoints(0);
+  EXPECT_NEAR(relayed_start.x(), own_start.x(), 1e-9);
+  EXPECT_NEAR(relayed_start.y(), own_start.y(), 1e-9);
+  const auto rest =
+      flatland::testing::httpRequest(first.port(), boost::beast::http::verb::post, "/api/v1/plan",
+                                     R"({"goal": [2, 0, 0], "aggressiveness": 0.5})");
+  ASSERT_EQ(rest.result_int(), 200) << rest.body();
+  EXPECT_EQ(nlohmann::json::parse(rest.body())["segments"].size(),
+            static_cast<size_t>(own_plan->segments_size()));
+  const auto bad =
+      flatland::testing::httpRequest(first.port(), boost::beast::http::verb::post, "/api/v1/plan",
+                                     R"({"goal": [2, 0, 0], "aggressiveness": 7})");
+  EXPECT_EQ(bad.result_int(), 400) << bad.body();
 
   // Resume: the first relay goes away; its viewer asks the second from the version it holds.
   ASSERT_TRUE(viewer->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());

@@ -1,9 +1,10 @@
 // The server's side of the relay tier (docs/design.md, "Relay tier"): it puts every block the
 // map changed into NATS once per map version, in each view mode, then the head of that version
-// (proto/flatland/nats/v1/relay.proto), whatever the number of viewers; and it publishes the
-// robot's state and the server's status. While NATS is away the server maps and serves as
-// before, and the publisher catches the bucket up when NATS is back; a bucket that lost its
-// keys (a NATS server that restarted empty) gets the whole map again.
+// (proto/flatland/nats/v1/relay.proto), whatever the number of viewers; it publishes the
+// robot's state and the server's status, and answers the plan requests relays pass on. While NATS
+// is away the server maps and serves as before, and the publisher catches the bucket up when NATS
+// is back; a bucket that lost its keys (a NATS server that restarted empty) gets the whole map
+// again.
 #pragma once
 
 #include <condition_variable>
@@ -16,6 +17,7 @@
 
 #include "core/metrics.h"
 #include "flatland/v1/flatland.pb.h"
+#include "planning/plan.h"
 #include "relay/relay_config.h"
 #include "streaming/map_streamer.h"
 
@@ -23,18 +25,23 @@ namespace flatland::relay {
 
 class NatsClient;
 
-class MapPublisher {
+class ServerRelay {
  public:
   struct Sources {
     std::string server_version;
     std::function<v1::RobotState()> robot_state;  // the state viewers of the server see
     std::function<nlohmann::json()> status;       // the body of /api/v1/status
+    // Queues a plan, as service::Backend::plan does; the robot's estimated state, if any.
+    std::function<Status(const planning::PlanRequest&,
+                         std::function<void(StatusOr<planning::Plan>)>)>
+        plan;
+    std::function<std::optional<planning::RobotState>()> robot;
   };
-  MapPublisher(RelayConfig config, streaming::MapStreamer& streamer, Sources sources,
-               metrics::Registry& registry);
-  ~MapPublisher();
-  MapPublisher(const MapPublisher&) = delete;
-  MapPublisher& operator=(const MapPublisher&) = delete;
+  ServerRelay(RelayConfig config, streaming::MapStreamer& streamer, Sources sources,
+              metrics::Registry& registry);
+  ~ServerRelay();
+  ServerRelay(const ServerRelay&) = delete;
+  ServerRelay& operator=(const ServerRelay&) = delete;
 
   // Connects and starts publishing; a NATS server that is down is no error (the publisher
   // waits for it). InvalidArgument for a bad relay.nats_url.
@@ -47,6 +54,8 @@ class MapPublisher {
 
  private:
   void run();
+  // A relayed PlanJob: planned from the robot's own estimate, answered with a PlanReply.
+  void answerPlan(std::string_view job, std::function<void(std::string_view)> respond);
   // Puts the blocks changed after published_version_ and their head; false on a NATS error.
   bool publishMap();
 

@@ -1,4 +1,4 @@
-#include "relay/map_publisher.h"
+#include "relay/server_relay.h"
 
 #include <algorithm>
 
@@ -6,6 +6,7 @@
 #include "core/threads.h"
 #include "flatland/nats/v1/relay.pb.h"
 #include "relay/nats_client.h"
+#include "relay/plan_job.h"
 
 namespace flatland::relay {
 namespace {
@@ -29,8 +30,8 @@ v1::CellId cellId(const CellKey& key) {
 
 }  // namespace
 
-MapPublisher::MapPublisher(RelayConfig config, streaming::MapStreamer& streamer, Sources sources,
-                           metrics::Registry& registry)
+ServerRelay::ServerRelay(RelayConfig config, streaming::MapStreamer& streamer, Sources sources,
+                         metrics::Registry& registry)
     : config_(std::move(config)),
       streamer_(streamer),
       sources_(std::move(sources)),
@@ -39,9 +40,9 @@ MapPublisher::MapPublisher(RelayConfig config, streaming::MapStreamer& streamer,
       blocks_put_(registry.counter("relay_blocks_put", "block records put into NATS")),
       errors_(registry.counter("relay_errors", "failed NATS puts and publishes")) {}
 
-MapPublisher::~MapPublisher() { stop(); }
+ServerRelay::~ServerRelay() { stop(); }
 
-Status MapPublisher::start() {
+Status ServerRelay::start() {
   ASSIGN_OR_RETURN(nats_,
                    NatsClient::connect(config_.nats_url, "flatland-server " + config_.robot_id));
   nats_->onReconnected([this] {
@@ -50,11 +51,30 @@ Status MapPublisher::start() {
     changed_ = true;
     wake_.notify_one();
   });
+  if (sources_.plan) {
+    RETURN_IF_ERROR(nats_->serve(planSubject(config_.robot_id),
+                                 [this](std::string_view job, NatsClient::Respond respond) {
+                                   answerPlan(job, std::move(respond));
+                                 }));
+  }
   thread_ = std::thread([this] { run(); });
   return okStatus();
 }
 
-void MapPublisher::stop() {
+void ServerRelay::answerPlan(std::string_view job_bytes,
+                             std::function<void(std::string_view)> respond) {
+  const auto reply = [respond](const StatusOr<planning::Plan>& outcome) {
+    respond(planReplyOf(outcome).SerializeAsString());
+  };
+  nats::v1::PlanJob job;
+  if (!job.ParseFromArray(job_bytes.data(), static_cast<int>(job_bytes.size())))
+    return reply(invalidArgument("relayed plan request: not a PlanJob"));
+  auto request = planRequestOf(job, sources_.robot ? sources_.robot() : std::nullopt);
+  if (!request.ok()) return reply(request.status());
+  if (Status queued = sources_.plan(*request, reply); !queued.ok()) reply(queued);
+}
+
+void ServerRelay::stop() {
   {
     std::lock_guard lock(mutex_);
     stopping_ = true;
@@ -64,13 +84,13 @@ void MapPublisher::stop() {
   nats_.reset();
 }
 
-void MapPublisher::mapChanged() {
+void ServerRelay::mapChanged() {
   std::lock_guard lock(mutex_);
   changed_ = true;
   wake_.notify_one();
 }
 
-nlohmann::json MapPublisher::statusJson() const {
+nlohmann::json ServerRelay::statusJson() const {
   std::lock_guard lock(mutex_);
   nlohmann::json status = {{"nats_url", config_.nats_url},
                            {"robot_id", config_.robot_id},
@@ -81,7 +101,7 @@ nlohmann::json MapPublisher::statusJson() const {
   return status;
 }
 
-void MapPublisher::run() {
+void ServerRelay::run() {
   nameThisThread("fl-relay-pub");
   // retry_at: the next round of the map, after a failure or the publish interval.
   Clock::time_point next_state = Clock::now(), next_status = next_state, retry_at = next_state;
@@ -115,7 +135,7 @@ void MapPublisher::run() {
   }
 }
 
-bool MapPublisher::publishMap() {
+bool ServerRelay::publishMap() {
   uint64_t since = 0;
   bool check_bucket = false;
   {
