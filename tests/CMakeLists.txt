@@ -209,6 +209,10 @@ flatland_bench(bench_streaming SOURCES bench/bench_streaming.cpp
 flatland_bench(bench_load SOURCES bench/bench_load.cpp DEPS flatland::client Boost::headers GTest::gtest)
 target_compile_definitions(bench_load PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(bench_load flatland-server)
+flatland_bench(bench_relay SOURCES bench/bench_relay.cpp DEPS flatland::client Boost::headers
+  nlohmann_json::nlohmann_json GTest::gtest)
+target_compile_definitions(bench_relay PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
+add_dependencies(bench_relay flatland-server flatland-relay)
 flatland_bench(bench_loop SOURCES bench/bench_loop.cpp DEPS flatland::app GTest::gtest)
 target_compile_definitions(bench_loop PRIVATE FLATLAND_BINARY_DIR="${PROJECT_BINARY_DIR}")
 add_dependencies(bench_loop flatland-server)

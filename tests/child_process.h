@@ -64,6 +64,7 @@ class ChildProcess {
     return std::string((std::istreambuf_iterator<char>(in)), {});
   }
   const std::string& logPath() const { return log_; }
+  pid_t pid() const { return pid_; }
 
   // SIGTERM (or `signal`) and wait; the exit status, -1 when killed by a signal. Idempotent.
   int stop(int signal = SIGTERM) {

@@ -233,6 +233,7 @@ int main(int argc, char** argv) {
         .carrot_lookahead_m = config->planning.carrot_lookahead_m,
         .held_replan_remaining_m = config->planning.held_replan_remaining_m,
         .camera = [&camera] { return camera.latest(); },
+        .robot_id = {},
         .relayed_state = {},
     };
     service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);

@@ -365,6 +365,11 @@ class Session : public std::enable_shared_from_this<Session> {
     if (!originAllowed(request, config.allowed_origins))
       return refuse(http::status::forbidden,
                     "origin " + std::string(request[http::field::origin]) + " is not allowed");
+    const std::string robot = queryParam(std::string(request.target()), "robot");
+    if (!robot.empty() && !shared_.backend.robot_id.empty() && robot != shared_.backend.robot_id)
+      return refuse(
+          http::status::not_found,
+          "this server serves robot '" + shared_.backend.robot_id + "', not '" + robot + "'");
     lowest().expires_never();
     std::visit(
         [&](auto& s) {

@@ -55,6 +55,9 @@ struct Backend {
   // The robot camera's newest live view, or null (none yet); called on the server thread.
   // Empty: the server has no camera view.
   std::function<std::shared_ptr<const v1::CameraImage>()> camera;
+  // The robot this server serves, which a client may name with ?robot=NAME on /ws (a relay's;
+  // empty: any name is this server's robot).
+  std::string robot_id;
   // A relay's: the robot's state as its own server reports it, which viewers get as it is
   // (empty, or nullopt: the state from `robot`, the lease and the robot link here).
   std::function<std::optional<v1::RobotState>()> relayed_state;

@@ -10,15 +10,16 @@
 #include <regex>
 #include <thread>
 
-#include "child_process.h"
 #include "flatland/client/client.h"
 #include "http_test_client.h"
+#include "relay_processes.h"
 #include "server_process.h"
 
 namespace flatland::relay {
 namespace {
 
-using flatland::testing::ChildProcess;
+using flatland::testing::NatsServer;
+using flatland::testing::RelayProcess;
 using flatland::testing::ServerProcess;
 using namespace std::chrono_literals;
 
@@ -28,62 +29,6 @@ std::string scratchDir(const std::string& name) {
   std::filesystem::create_directories(dir);
   return dir;
 }
-
-// nats-server with JetStream on loopback, storing under `store_dir`; port 0: a free one.
-class NatsServer {
- public:
-  NatsServer(const std::string& store_dir, int port, const std::string& name)
-      : process_({"nats-server", "-js", "-a", "127.0.0.1", "-p", port ? std::to_string(port) : "-1",
-                  "-sd", store_dir},
-                 std::string(FLATLAND_BINARY_DIR) + "/nats_" + name + ".log") {
-    const auto found = process_.waitForLog(
-        std::regex(R"(Listening for client connections on 127\.0\.0\.1:(\d+))"), 20s);
-    port_ = found ? std::stoi(*found) : 0;
-  }
-  int port() const { return port_; }
-  std::string url() const { return "nats://127.0.0.1:" + std::to_string(port_); }
-  void stop() { process_.stop(); }
-
- private:
-  ChildProcess process_;
-  int port_ = 0;
-};
-
-// flatland-relay serving robot `robot` from `nats_url` on a free loopback port.
-class RelayProcess {
- public:
-  RelayProcess(const std::string& nats_url, const std::string& robot, const std::string& name)
-      : process_({std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-relay", "--config",
-                  std::string(FLATLAND_SOURCE_DIR) + "/config/default.yaml", "--nats", nats_url,
-                  "--robot", robot, "--listen", "127.0.0.1:0"},
-                 std::string(FLATLAND_BINARY_DIR) + "/relay_" + name + ".log") {
-    const auto found =
-        process_.waitForLog(std::regex(R"(serving on http://127\.0\.0\.1:(\d+)/)"), 60s);
-    port_ = found ? std::stoi(*found) : 0;
-  }
-  int port() const { return port_; }
-  std::string wsUrl() const { return "ws://127.0.0.1:" + std::to_string(port_) + "/ws"; }
-  nlohmann::json status() const {
-    return nlohmann::json::parse(
-        flatland::testing::httpRequest(port_, boost::beast::http::verb::get, "/api/v1/status")
-            .body());
-  }
-  // Waits until the relay holds map version `version` (or a newer one); the version it holds.
-  uint64_t waitForVersion(uint64_t version) const {
-    uint64_t held = 0;
-    for (const auto deadline = std::chrono::steady_clock::now() + 60s;
-         held < version && std::chrono::steady_clock::now() < deadline;) {
-      held = status()["robot"]["map_version"].get<uint64_t>();
-      if (held < version) std::this_thread::sleep_for(50ms);
-    }
-    return held;
-  }
-  void stop() { process_.stop(); }
-
- private:
-  ChildProcess process_;
-  int port_ = 0;
-};
 
 std::unique_ptr<client::Client> connectTo(const std::string& url) {
   auto connected = client::Client::connect({url, "", 10s, ""});
@@ -156,6 +101,13 @@ TEST(RelayTest, RelaysServeTheServersMapAndPlansAndAViewerResumesOnAnother) {
   EXPECT_EQ(relayed.tracking(), "ok");
   EXPECT_NEAR(relayed.t_w_b().translation().x(), own.t_w_b().translation().x(), 1e-9);
   EXPECT_NEAR(relayed.t_w_b().translation().z(), own.t_w_b().translation().z(), 1e-9);
+
+  // A viewer that names another robot is refused with the one the relay serves.
+  auto other = client::Client::connect({first.wsUrl() + "?robot=beta", "", 10s, ""});
+  ASSERT_FALSE(other.ok());
+  EXPECT_NE(other.status().message().find("serves robot 'alpha', not 'beta'"), std::string::npos)
+      << other.status();
+  EXPECT_TRUE(client::Client::connect({first.wsUrl() + "?robot=alpha", "", 10s, ""}).ok());
 
   // A plan asked of a relay is planned by the robot's server, from the robot's own pose: the
   // plan the server gives its own client, over WebSocket and over REST.

@@ -1,0 +1,176 @@
+// The relay tier: viewers at 64 kB/s served by a flatland-relay from NATS JetStream, against
+// the same viewers on flatland-server itself, both over loopback while synthetic:two_level
+// plays at its recorded rate (26 s of mapping). Prints, per side and viewer count, the CPU the
+// serving took (the relay process; the server's network thread, fl-network) and the viewers
+// that makes per core, the bytes viewers got, the server's uplink into NATS, and the latency
+// of a plan request through a relay against direct.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <thread>
+#include <vector>
+
+#include "flatland/client/client.h"
+#include "process_cpu.h"
+#include "relay_processes.h"
+#include "server_process.h"
+#include "viewer_swarm.h"
+
+namespace {
+
+using namespace std::chrono_literals;
+using flatland::testing::cpuSeconds;
+using flatland::testing::NatsServer;
+using flatland::testing::RelayProcess;
+using flatland::testing::ServerProcess;
+using flatland::testing::ThreadCpu;
+using flatland::testing::ViewerSwarm;
+using Clock = std::chrono::steady_clock;
+namespace v1 = flatland::v1;
+
+constexpr int kFrames = 781;  // all of two_level
+constexpr uint64_t kBudgetBytesPerS = 64000;
+
+int64_t metric(const ServerProcess& server, const std::string& name) {
+  const std::string text = server.get("/metrics");
+  std::smatch m;
+  if (!std::regex_search(text, m, std::regex("\\n" + name + " (\\d+)"))) return -1;
+  return std::stoll(m[1]);
+}
+
+struct Side {
+  double wall_s = 0, serving_cpu_s = 0;
+  uint64_t viewer_bytes = 0;
+  int64_t uplink_bytes = -1;  // relay side only
+  int64_t frames_dropped = 0;
+  double viewersPerCore(int viewers) const {
+    return serving_cpu_s > 0 ? viewers / (serving_cpu_s / wall_s) : 0;
+  }
+};
+
+std::vector<ViewerSwarm::Spec> viewers(int n) {
+  return std::vector<ViewerSwarm::Spec>(static_cast<size_t>(n),
+                                        {kBudgetBytesPerS, v1::VIEW_MODE_HYBRID, true});
+}
+
+// Viewers on `port` for the whole replay of `server`; `serving_cpu` is polled around it.
+template <typename ServingCpu>
+Side watchReplay(const ServerProcess& server, int port, int n, ServingCpu serving_cpu) {
+  ViewerSwarm swarm(port, viewers(n));
+  swarm.start();
+  Side side;
+  const auto start = Clock::now();
+  const double cpu_at_start = serving_cpu();
+  server.waitForFrames(kFrames, /*count_dropped=*/true);
+  side.serving_cpu_s = serving_cpu() - cpu_at_start;
+  side.wall_s = std::chrono::duration<double>(Clock::now() - start).count();
+  for (uint64_t bytes : swarm.bytesPerViewer()) side.viewer_bytes += bytes;
+  swarm.stop();
+  side.frames_dropped = nlohmann::json::parse(server.get("/api/v1/status"))["frames_dropped"];
+  return side;
+}
+
+double threadCpu(pid_t pid, const std::string& name) {
+  ThreadCpu cpu(pid);
+  cpu.poll();
+  const auto by_name = cpu.byName();
+  const auto it = by_name.find(name);
+  return it == by_name.end() ? 0 : it->second;
+}
+
+std::vector<std::string> replay(const std::vector<std::string>& extra = {}) {
+  std::vector<std::string> args = {"--set", "source.realtime=true"};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return args;
+}
+
+double percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0;
+  std::sort(values.begin(), values.end());
+  return values[static_cast<size_t>(p * static_cast<double>(values.size() - 1))];
+}
+
+// Plan requests 5 a second (under service.plan_rate_limit_per_s), each to a goal of its own
+// (none answered from the planner's cache): the latencies of those answered with a plan.
+std::vector<double> planLatenciesMs(const std::string& ws_url, int requests, int& failed) {
+  std::vector<double> ms;
+  auto client = flatland::client::Client::connect({ws_url, "", 10s, ""});
+  if (!client.ok()) return ms;
+  for (int i = 0; i < requests; ++i) {
+    const auto sent = Clock::now();
+    auto plan = (*client)->requestPlan({1.5 + 0.05 * i, 0.02 * (i % 7), 0}, 0.5, 30s);
+    if (plan.ok() && plan->segments_size() > 0)
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
+    else
+      ++failed;
+    std::this_thread::sleep_until(sent + 200ms);
+  }
+  return ms;
+}
+
+}  // namespace
+
+int main() {
+  const std::string store =
+      (std::filesystem::temp_directory_path() / "flatland_bench_relay_nats").string();
+  std::printf(
+      "| viewers (64 kB/s, hybrid) | side | serving CPU | viewers per core | "
+      "bytes to viewers | server uplink to NATS | frames dropped "
+      "|\n|---|---|---|---|---|---|---|\n");
+  std::vector<double> direct_ms, relayed_ms;
+  int direct_failed = 0, relayed_failed = 0;
+  for (const int n : {50, 200}) {
+    Side direct;
+    {
+      ServerProcess server("two_level", kFrames, replay(), "bench_relay_direct");
+      if (server.port() <= 0) return std::fprintf(stderr, "the server did not start\n"), 1;
+      direct = watchReplay(server, server.port(), n,
+                           [&] { return threadCpu(server.pid(), "fl-network"); });
+    }
+    Side relayed;
+    {
+      std::filesystem::remove_all(store);
+      NatsServer nats(store, 0, "bench_relay");
+      if (nats.port() <= 0) return std::fprintf(stderr, "nats-server did not start\n"), 1;
+      ServerProcess server(
+          "two_level", kFrames,
+          replay({"--set", "relay.nats_url=" + nats.url(), "--set", "relay.robot_id=bench"}),
+          "bench_relay_relayed");
+      RelayProcess relay(nats.url(), "bench", "bench");
+      if (server.port() <= 0 || relay.port() <= 0)
+        return std::fprintf(stderr, "the server or the relay did not start\n"), 1;
+      const pid_t relay_pid = relay.pid();
+      relayed = watchReplay(server, relay.port(), n, [&] {
+        return cpuSeconds("/proc/" + std::to_string(relay_pid) + "/stat");
+      });
+      relayed.uplink_bytes = metric(server, "flatland_relay_bytes_put_total");
+      if (n == 200) {
+        direct_ms = planLatenciesMs(server.wsUrl(), 30, direct_failed);
+        relayed_ms = planLatenciesMs(relay.wsUrl(), 30, relayed_failed);
+      }
+    }
+    for (const auto& [name, side] :
+         {std::pair<const char*, const Side&>{"server (fl-network)", direct},
+          {"relay (whole process)", relayed}}) {
+      std::printf(
+          "| %d | %s | %.2f s in %.1f s | %.0f | %.1f MB | %s | %lld |\n", n, name,
+          side.serving_cpu_s, side.wall_s, side.viewersPerCore(n),
+          static_cast<double>(side.viewer_bytes) / 1e6,
+          side.uplink_bytes < 0 ? "-" : (std::to_string(side.uplink_bytes / 1000) + " kB").c_str(),
+          static_cast<long long>(side.frames_dropped));
+    }
+  }
+  std::printf(
+      "\n| plan request (goals 1.5-3 m ahead, 5 a second) | p50 | p95 | planned | "
+      "failed |\n|---|---|---|---|---|\n");
+  std::printf("| direct to the server | %.1f ms | %.1f ms | %zu | %d |\n",
+              percentile(direct_ms, 0.5), percentile(direct_ms, 0.95), direct_ms.size(),
+              direct_failed);
+  std::printf("| through a relay (NATS request-reply) | %.1f ms | %.1f ms | %zu | %d |\n",
+              percentile(relayed_ms, 0.5), percentile(relayed_ms, 0.95), relayed_ms.size(),
+              relayed_failed);
+  return 0;
+}
