@@ -206,6 +206,7 @@ relay:                            # the relay tier (docs/protocol.md, "Relay"): 
   publish_interval_ms: 500        # the map goes out at most this often (its newest version)
   state_rate_hz: 10               # the robot's state on flatland.NAME.state
   status_rate_hz: 1               # the status JSON on flatland.NAME.status
+  camera_rate_hz: 2               # the camera's newest view (JPEG) on flatland.NAME.camera; 0: off
 
 persistence:
   state_dir: ""                   # map snapshot + journal (one fsynced record per keyframe); "" = off

@@ -183,6 +183,7 @@ int main(int argc, char** argv) {
   backend.default_aggressiveness = config->planning.default_aggressiveness;
   backend.streamer = &robot.map();
   backend.relayed_state = [&robot] { return robot.state(); };
+  backend.camera = [&robot] { return robot.camera(); };
   backend.robot_id = robot.id();
   service::HttpServer server(service, metrics::Registry::global(), std::move(backend));
   if (Status status = server.start(); !status.ok()) {

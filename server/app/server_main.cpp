@@ -256,6 +256,7 @@ int main(int argc, char** argv) {
                 if (const auto estimate = planner.robot()) return estimate->state;
                 return std::nullopt;
               },
+              .camera = [&camera] { return camera.latest(); },
           },
           metrics::Registry::global());
       if (Status status = relay->start(); !status.ok()) {

@@ -25,7 +25,8 @@ Status RelayConfig::validate() const {
   if (Status id = checkRobotId(robot_id); !id.ok()) return fieldError("robot_id", id.message());
   return firstError({requireInRange("publish_interval_ms", publish_interval_ms, 0, 60000),
                      requirePositive("state_rate_hz", state_rate_hz),
-                     requirePositive("status_rate_hz", status_rate_hz)});
+                     requirePositive("status_rate_hz", status_rate_hz),
+                     requireInRange("camera_rate_hz", camera_rate_hz, 0.0, 30.0)});
 }
 
 std::string headKey(const std::string& robot_id) { return robot_id + ".head"; }
@@ -43,5 +44,8 @@ std::string statusSubject(const std::string& robot_id) {
   return "flatland." + robot_id + ".status";
 }
 std::string planSubject(const std::string& robot_id) { return "flatland." + robot_id + ".plan"; }
+std::string cameraSubject(const std::string& robot_id) {
+  return "flatland." + robot_id + ".camera";
+}
 
 }  // namespace flatland::relay

@@ -16,6 +16,7 @@ struct RelayConfig {
   int publish_interval_ms = 500;
   double state_rate_hz = 10;  // the robot's state on flatland.NAME.state
   double status_rate_hz = 1;  // the status JSON on flatland.NAME.status
+  double camera_rate_hz = 2;  // the camera's newest view on flatland.NAME.camera (0: none)
 
   template <typename F>
   void fields(F& f) {
@@ -24,6 +25,7 @@ struct RelayConfig {
     f("publish_interval_ms", publish_interval_ms);
     f("state_rate_hz", state_rate_hz);
     f("status_rate_hz", status_rate_hz);
+    f("camera_rate_hz", camera_rate_hz);
   }
   Status validate() const;
 };
@@ -38,6 +40,7 @@ std::string blockKey(const std::string& robot_id, int view_mode, int x, int y, i
 std::string robotKeys(const std::string& robot_id);  // the pattern of every key of the robot
 std::string stateSubject(const std::string& robot_id);
 std::string statusSubject(const std::string& robot_id);
-std::string planSubject(const std::string& robot_id);  // request-reply: PlanJob, PlanReply
+std::string planSubject(const std::string& robot_id);
+std::string cameraSubject(const std::string& robot_id);  // request-reply: PlanJob, PlanReply
 
 }  // namespace flatland::relay

@@ -20,6 +20,15 @@ Status RelayedRobot::follow(NatsClient& nats) {
     state_ = std::move(state);
     state_at_ = Clock::now();
   }));
+  RETURN_IF_ERROR(nats.subscribe(cameraSubject(robot_id_), [this](std::string_view data) {
+    auto image = std::make_shared<v1::CameraImage>();
+    if (!image->ParseFromArray(data.data(), static_cast<int>(data.size()))) {
+      ++bad_records_;
+      return;
+    }
+    std::lock_guard lock(mutex_);
+    camera_ = std::move(image);
+  }));
   RETURN_IF_ERROR(nats.subscribe(statusSubject(robot_id_), [this](std::string_view data) {
     auto status = nlohmann::json::parse(data, nullptr, /*allow_exceptions=*/false);
     if (status.is_discarded()) {
@@ -40,6 +49,11 @@ Status RelayedRobot::follow(NatsClient& nats) {
 std::optional<v1::RobotState> RelayedRobot::state() const {
   std::lock_guard lock(mutex_);
   return state_;
+}
+
+std::shared_ptr<const v1::CameraImage> RelayedRobot::camera() const {
+  std::lock_guard lock(mutex_);
+  return camera_;
 }
 
 nlohmann::json RelayedRobot::statusJson() const {

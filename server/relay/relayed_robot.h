@@ -1,9 +1,10 @@
 // What a relay knows of one robot from NATS: its map (a ReplicatedMap of the bucket's keys),
-// its latest state and its server's latest status, and how long ago they came.
+// its latest state, camera view and server status, and how long ago the state came.
 #pragma once
 
 #include <atomic>
 #include <chrono>
+#include <memory>
 #include <mutex>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -27,6 +28,8 @@ class RelayedRobot {
   const std::string& id() const { return robot_id_; }
   // The newest state the robot's server published, if any.
   std::optional<v1::RobotState> state() const;
+  // The newest camera view its server published, or null.
+  std::shared_ptr<const v1::CameraImage> camera() const;
   // robot_id, map_version, blocks, bad_records, state_age_s, and the server's status.
   nlohmann::json statusJson() const;
 
@@ -38,6 +41,7 @@ class RelayedRobot {
   std::optional<v1::RobotState> state_;
   Clock::time_point state_at_;
   nlohmann::json server_status_;
+  std::shared_ptr<const v1::CameraImage> camera_;
   std::atomic<int64_t> bad_records_{0};
 };
 

@@ -105,11 +105,15 @@ void ServerRelay::run() {
   nameThisThread("fl-relay-pub");
   // retry_at: the next round of the map, after a failure or the publish interval.
   Clock::time_point next_state = Clock::now(), next_status = next_state, retry_at = next_state;
+  Clock::time_point next_camera = next_state;
+  const bool camera = sources_.camera && config_.camera_rate_hz > 0;
+  int64_t camera_frame_sent = -1;
   bool map_pending = true;
   for (;;) {
     {
       std::unique_lock lock(mutex_);
       Clock::time_point until = std::min(next_state, next_status);
+      if (camera) until = std::min(until, next_camera);
       if (map_pending) until = std::min(until, retry_at);
       wake_.wait_until(lock, until, [this] { return stopping_ || changed_; });
       if (stopping_) return;
@@ -126,6 +130,15 @@ void ServerRelay::run() {
       const std::string state = sources_.robot_state().SerializeAsString();
       if (!nats_->publish(stateSubject(config_.robot_id), state).ok()) errors_.increment();
       next_state = now + period(config_.state_rate_hz);
+    }
+    if (camera && now >= next_camera && nats_->connected()) {
+      const std::shared_ptr<const v1::CameraImage> image = sources_.camera();
+      if (image && image->frame_index() != camera_frame_sent) {
+        camera_frame_sent = image->frame_index();
+        if (!nats_->publish(cameraSubject(config_.robot_id), image->SerializeAsString()).ok())
+          errors_.increment();
+      }
+      next_camera = now + period(config_.camera_rate_hz);
     }
     if (now >= next_status && nats_->connected()) {
       nlohmann::json status = sources_.status();

@@ -36,6 +36,8 @@ class ServerRelay {
                          std::function<void(StatusOr<planning::Plan>)>)>
         plan;
     std::function<std::optional<planning::RobotState>()> robot;
+    // The robot camera's newest view, or null (none yet); empty: the server has no camera.
+    std::function<std::shared_ptr<const v1::CameraImage>()> camera;
   };
   ServerRelay(RelayConfig config, streaming::MapStreamer& streamer, Sources sources,
               metrics::Registry& registry);

@@ -3,6 +3,7 @@
 // relay get what viewers of the server get.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
@@ -56,8 +57,8 @@ int64_t frames(const ServerProcess& server) {
   return nlohmann::json::parse(server.get("/api/v1/status"))["frames_processed"].get<int64_t>();
 }
 
-// Viewers of two relays get the server's map, polygon for polygon, and its robot state; their
-// plans are the server's; a viewer whose relay goes away resumes on the other from the
+// Viewers of two relays get the server's map, polygon for polygon, its robot state and camera
+// view; their plans are the server's; a viewer whose relay goes away resumes on the other from the
 // version it has, with nothing resent.
 TEST(RelayTest, RelaysServeTheServersMapAndPlansAndAViewerResumesOnAnother) {
   NatsServer nats(scratchDir("two_relays"), 0, "two_relays");
@@ -101,6 +102,23 @@ TEST(RelayTest, RelaysServeTheServersMapAndPlansAndAViewerResumesOnAnother) {
   EXPECT_EQ(relayed.tracking(), "ok");
   EXPECT_NEAR(relayed.t_w_b().translation().x(), own.t_w_b().translation().x(), 1e-9);
   EXPECT_NEAR(relayed.t_w_b().translation().z(), own.t_w_b().translation().z(), 1e-9);
+
+  // The robot camera's view comes through as a JPEG.
+  auto watcher = connectTo(first.wsUrl());
+  ASSERT_TRUE(watcher);
+  const auto& capabilities = watcher->hello().capabilities();
+  EXPECT_NE(std::find(capabilities.begin(), capabilities.end(), "camera"), capabilities.end());
+  ASSERT_TRUE(watcher->subscribe(0, v1::VIEW_MODE_SCHEMATIC, std::nullopt, 2).ok());
+  std::optional<v1::CameraImage> image;
+  for (int i = 0; i < 100 && !image; ++i) {
+    auto message = watcher->poll(200ms);
+    if (message.ok() && message->has_camera_image()) image = message->camera_image();
+  }
+  ASSERT_TRUE(image) << "no camera image through the relay";
+  ASSERT_GT(image->jpeg().size(), 2u);
+  EXPECT_EQ(static_cast<unsigned char>(image->jpeg()[0]), 0xFF);
+  EXPECT_EQ(static_cast<unsigned char>(image->jpeg()[1]), 0xD8);
+  EXPECT_GT(image->width(), 0u);
 
   // A viewer that names another robot is refused with the one the relay serves.
   auto other = client::Client::connect({first.wsUrl() + "?robot=beta", "", 10s, ""});
