@@ -81,7 +81,6 @@ void ServerRelay::stop() {
     wake_.notify_one();
   }
   if (thread_.joinable()) thread_.join();
-  nats_.reset();
 }
 
 void ServerRelay::mapChanged() {
