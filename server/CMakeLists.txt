@@ -60,6 +60,7 @@ target_compile_options(flatland_service PRIVATE ${FLATLAND_IO_CODE_OPTIONS})
 
 flatland_module(relay SOURCES relay/relay_config.cpp relay/nats_client.cpp relay/server_relay.cpp
   relay/replicated_map.cpp relay/relayed_robot.cpp relay/plan_job.cpp
+  relay/remote_sessions.cpp relay/teleop_forwarder.cpp
   DEPS flatland::service flatland::relay_proto nlohmann_json::nlohmann_json
   PRIVATE_DEPS PkgConfig::NATS)
 

@@ -63,7 +63,7 @@ class RelayProcess {
     }
     return held;
   }
-  void stop() { process_.stop(); }
+  void stop(int signal = SIGTERM) { process_.stop(signal); }
   pid_t pid() const { return process_.pid(); }
 
  private:

@@ -1,7 +1,8 @@
 // flatland-relay: serves one robot's map to browsers and clients from NATS JetStream, not from
 // the robot (docs/protocol.md, "Relay"): the same /ws protocol (flatland.v1), budgets,
-// nearest-first order and resume from a version, plan requests (passed on to the robot's
-// server), and the UI; as many relays as wanted, none holding state of its own. The robot's
+// nearest-first order and resume from a version, plan requests and teleop commands (passed on
+// to the robot's server, whose control lease decides), and the UI; as many relays as wanted,
+// none holding state of its own. The robot's
 // flatland-server publishes with relay.nats_url and relay.robot_id.
 //   flatland-relay [--nats nats://127.0.0.1:4222] [--robot NAME] [--listen ADDR:PORT]
 //                  [--config FILE] [--set section.key=value ...]
@@ -25,6 +26,7 @@
 #include "relay/nats_client.h"
 #include "relay/plan_job.h"
 #include "relay/relayed_robot.h"
+#include "relay/teleop_forwarder.h"
 #include "service/http_server.h"
 
 namespace {
@@ -118,7 +120,8 @@ int main(int argc, char** argv) {
       return kExitUsage;
     }
   }
-  // Teleop and the robot link belong to the robot's own server: a relay offers neither.
+  // The control lease and the robot link belong to the robot's own server: a relay passes
+  // teleop commands on with their tokens and has no robot endpoint.
   service.control_token.clear();
   service.robot_token.clear();
   if (service.foxglove_enabled) {
@@ -185,7 +188,13 @@ int main(int argc, char** argv) {
   backend.relayed_state = [&robot] { return robot.state(); };
   backend.camera = [&robot] { return robot.camera(); };
   backend.robot_id = robot.id();
+  relay::TeleopForwarder teleop(*client, robot.id(), relay::newRelayId());
+  backend.teleop_forward = teleop.hooks();
   service::HttpServer server(service, metrics::Registry::global(), std::move(backend));
+  if (Status status = teleop.deliverTo(server); !status.ok()) {
+    log::error("{}", status.message());
+    return kExitRuntime;
+  }
   if (Status status = server.start(); !status.ok()) {
     log::error("{}", status.message());
     return kExitRuntime;

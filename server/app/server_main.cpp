@@ -235,14 +235,11 @@ int main(int argc, char** argv) {
         .camera = [&camera] { return camera.latest(); },
         .robot_id = {},
         .relayed_state = {},
+        .teleop_forward = {},
     };
     service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);
     if (sim && service_config.robot_token.empty()) service_config.robot_token = randomToken();
     service::HttpServer server(service_config, metrics::Registry::global(), std::move(backend));
-    if (Status status = server.start(); !status.ok()) {
-      log::error("{}", status.message());
-      return kExitRuntime;
-    }
     if (!config->relay.nats_url.empty()) {
       relay = std::make_unique<relay::ServerRelay>(
           config->relay, streamer,
@@ -257,14 +254,21 @@ int main(int argc, char** argv) {
                 return std::nullopt;
               },
               .camera = [&camera] { return camera.latest(); },
+              .teleop_server = service_config.control_token.empty() ? nullptr : &server,
           },
           metrics::Registry::global());
       if (Status status = relay->start(); !status.ok()) {
         log::error("relay.nats_url: {}", status.message());
+        relay->stop();
         return kExitUsage;
       }
       log::info("publishing the map to {} as robot '{}' (relay tier)", config->relay.nats_url,
                 config->relay.robot_id);
+    }
+    if (Status status = server.start(); !status.ok()) {
+      log::error("{}", status.message());
+      if (relay) relay->stop();  // before the server it takes teleop commands for goes
+      return kExitRuntime;
     }
     log::info("serving on {}://{}:{}/ (Ctrl-C to stop)",
               config->service.tls_cert_file.empty() ? "http" : "https",

@@ -47,5 +47,14 @@ std::string planSubject(const std::string& robot_id) { return "flatland." + robo
 std::string cameraSubject(const std::string& robot_id) {
   return "flatland." + robot_id + ".camera";
 }
+std::string teleopSubject(const std::string& robot_id) {
+  return "flatland." + robot_id + ".teleop";
+}
+std::string broadcastSubject(const std::string& robot_id) {
+  return "flatland." + robot_id + ".broadcast";
+}
+std::string relaySubject(const std::string& robot_id, const std::string& relay_id) {
+  return "flatland." + robot_id + ".relay." + relay_id;
+}
 
 }  // namespace flatland::relay

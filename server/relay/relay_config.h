@@ -40,7 +40,11 @@ std::string blockKey(const std::string& robot_id, int view_mode, int x, int y, i
 std::string robotKeys(const std::string& robot_id);  // the pattern of every key of the robot
 std::string stateSubject(const std::string& robot_id);
 std::string statusSubject(const std::string& robot_id);
-std::string planSubject(const std::string& robot_id);
-std::string cameraSubject(const std::string& robot_id);  // request-reply: PlanJob, PlanReply
+std::string planSubject(const std::string& robot_id);  // request-reply: PlanJob, PlanReply
+std::string cameraSubject(const std::string& robot_id);
+std::string teleopSubject(const std::string& robot_id);     // TeleopForward
+std::string broadcastSubject(const std::string& robot_id);  // RelayedMessage, for every viewer
+// RelayedMessage for one relay's viewers.
+std::string relaySubject(const std::string& robot_id, const std::string& relay_id);
 
 }  // namespace flatland::relay

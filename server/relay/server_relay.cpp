@@ -13,6 +13,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 constexpr auto kRetry = std::chrono::seconds(1);  // after a failed put
+// A relay viewer that sent no teleop command for this long has gone with its relay (one that
+// leaves says so); far beyond the lease and deadman timeouts, which stop the robot first.
+constexpr auto kRemoteSessionIdle = std::chrono::seconds(60);
 constexpr std::array<v1::ViewMode, 3> kModes = {v1::VIEW_MODE_SCHEMATIC, v1::VIEW_MODE_ACTUAL,
                                                 v1::VIEW_MODE_HYBRID};
 
@@ -57,6 +60,10 @@ Status ServerRelay::start() {
                                    answerPlan(job, std::move(respond));
                                  }));
   }
+  if (sources_.teleop_server) {
+    remote_sessions_ = std::make_unique<RemoteSessions>(config_.robot_id, *sources_.teleop_server);
+    RETURN_IF_ERROR(remote_sessions_->start(*nats_));
+  }
   thread_ = std::thread([this] { run(); });
   return okStatus();
 }
@@ -81,6 +88,7 @@ void ServerRelay::stop() {
     wake_.notify_one();
   }
   if (thread_.joinable()) thread_.join();
+  if (remote_sessions_) remote_sessions_->stop();
 }
 
 void ServerRelay::mapChanged() {
@@ -95,6 +103,7 @@ nlohmann::json ServerRelay::statusJson() const {
                            {"robot_id", config_.robot_id},
                            {"connected", nats_ && nats_->connected()},
                            {"published_version", published_version_},
+                           {"remote_sessions", remote_sessions_ ? remote_sessions_->size() : 0},
                            {"bytes_put", bytes_put_.value()}};
   if (!last_error_.empty()) status["last_error"] = last_error_;
   return status;
@@ -120,6 +129,7 @@ void ServerRelay::run() {
       changed_ = false;
     }
     const Clock::time_point now = Clock::now();
+    if (remote_sessions_) remote_sessions_->expire(now, kRemoteSessionIdle);
     if (map_pending && now >= retry_at) {
       map_pending = !publishMap();
       retry_at =

@@ -1,7 +1,8 @@
 // The server's side of the relay tier (docs/design.md, "Relay tier"): it puts every block the
 // map changed into NATS once per map version, in each view mode, then the head of that version
 // (proto/flatland/nats/v1/relay.proto), whatever the number of viewers; it publishes the
-// robot's state and the server's status, and answers the plan requests relays pass on. While NATS
+// robot's state and the server's status, answers the plan requests relays pass on and takes
+// their viewers' teleop commands (RemoteSessions). While NATS
 // is away the server maps and serves as before, and the publisher catches the bucket up when NATS
 // is back; a bucket that lost its keys (a NATS server that restarted empty) gets the whole map
 // again.
@@ -19,6 +20,7 @@
 #include "flatland/v1/flatland.pb.h"
 #include "planning/plan.h"
 #include "relay/relay_config.h"
+#include "relay/remote_sessions.h"
 #include "streaming/map_streamer.h"
 
 namespace flatland::relay {
@@ -38,6 +40,9 @@ class ServerRelay {
     std::function<std::optional<planning::RobotState>()> robot;
     // The robot camera's newest view, or null (none yet); empty: the server has no camera.
     std::function<std::shared_ptr<const v1::CameraImage>()> camera;
+    // Relay viewers' teleop commands go to its sessions, under its lease (null: relays
+    // offer no teleop).
+    service::HttpServer* teleop_server = nullptr;
   };
   ServerRelay(RelayConfig config, streaming::MapStreamer& streamer, Sources sources,
               metrics::Registry& registry);
@@ -65,6 +70,7 @@ class ServerRelay {
   streaming::MapStreamer& streamer_;
   Sources sources_;
   std::unique_ptr<NatsClient> nats_;
+  std::unique_ptr<RemoteSessions> remote_sessions_;  // with Sources::teleop_server
   std::thread thread_;
   mutable std::mutex mutex_;
   std::condition_variable wake_;

@@ -15,6 +15,7 @@
 
 #include "core/log.h"
 #include "core/threads.h"
+#include "service/internal/client_messages.h"
 #include "service/internal/foxglove_session.h"
 #include "service/internal/robot_session.h"
 #include "service/internal/server_state.h"
@@ -577,6 +578,33 @@ int HttpServer::port() const {
 }
 
 v1::RobotState HttpServer::robotState() const { return impl_->shared.hub.robotState(); }
+
+uint64_t HttpServer::joinRemote(Post post) {
+  const uint64_t id = impl_->shared.next_session_id++;
+  impl_->shared.hub.joinRemote(id, std::move(post));
+  return id;
+}
+
+void HttpServer::leaveRemote(uint64_t id) { impl_->shared.hub.leave(id); }
+
+void HttpServer::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
+  if (Status status = impl_->shared.hub.teleop(id, command, seq); !status.ok()) {
+    impl_->shared.ws_bad_messages.increment();
+    impl_->shared.hub.postTo(id, internal::errorMessage(status, seq));
+  }
+}
+
+void HttpServer::setBroadcastListener(BroadcastListener listener) {
+  impl_->shared.hub.setBroadcastListener(std::move(listener));
+}
+
+void HttpServer::post(uint64_t id, std::shared_ptr<const v1::ServerMessage> message) {
+  impl_->shared.hub.postTo(id, std::move(message));
+}
+
+void HttpServer::broadcast(std::shared_ptr<const v1::ServerMessage> message, uint64_t requester) {
+  impl_->shared.hub.broadcast(message, requester);
+}
 
 int HttpServer::foxglovePort() const {
   beast::error_code ec;

@@ -61,6 +61,13 @@ struct Backend {
   // A relay's: the robot's state as its own server reports it, which viewers get as it is
   // (empty, or nullopt: the state from `robot`, the lease and the robot link here).
   std::function<std::optional<v1::RobotState>()> relayed_state;
+  // A relay's: teleop commands go to the robot's server, whose lease decides, instead of to a
+  // lease here. `command` fails when it cannot be passed on; `left` says that session `id`
+  // has gone (called for every session that leaves).
+  struct TeleopForward {
+    std::function<Status(uint64_t session, const v1::TeleopCommand&, uint64_t seq)> command;
+    std::function<void(uint64_t session)> left;
+  } teleop_forward;
 };
 
 // The robot's latest estimated state from `backend`, if it has one.
@@ -83,6 +90,25 @@ class HttpServer {
   int foxglovePort() const;
   // The robot's state as viewers see it now (what a relay passes on).
   v1::RobotState robotState() const;
+
+  // Viewers of other processes (a relay's), which the server takes as its own sessions:
+  // their teleop commands hold the same lease, and the messages meant for them alone
+  // (refusals, plan failures, a held joystick's kept plan) go to their `post`, from any
+  // thread. Broadcasts (plans, stops) go to the broadcast listener instead, once for all.
+  using Post = std::function<void(std::shared_ptr<const v1::ServerMessage>)>;
+  using BroadcastListener =
+      std::function<void(const std::shared_ptr<const v1::ServerMessage>&, uint64_t requester)>;
+  uint64_t joinRemote(Post post);  // the remote session's id
+  void leaveRemote(uint64_t id);   // it loses the lease (the robot stops if it was driving)
+  // Remote session `id`'s teleop command, as a /ws session's (a refusal goes to its post).
+  void teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq);
+  // Every broadcast also goes to `listener` (any thread), with the id of the session that
+  // asked for it (0: none).
+  void setBroadcastListener(BroadcastListener listener);
+  // A relay's: messages of the robot's server for session `id`, or for every session (a
+  // plan keeping its request_seq only for `requester`).
+  void post(uint64_t id, std::shared_ptr<const v1::ServerMessage> message);
+  void broadcast(std::shared_ptr<const v1::ServerMessage> message, uint64_t requester);
 
  private:
   struct Impl;

@@ -26,11 +26,23 @@ void Hub::join(uint64_t id, const std::shared_ptr<WsSession>& session) {
   sessions_[id] = session;
 }
 
+void Hub::joinRemote(uint64_t id, HttpServer::Post post) {
+  std::lock_guard lock(mutex_);
+  remote_[id] = std::move(post);
+}
+
+void Hub::setBroadcastListener(HttpServer::BroadcastListener listener) {
+  std::lock_guard lock(mutex_);
+  broadcast_listener_ = std::move(listener);
+}
+
 void Hub::leave(uint64_t id) {
+  if (backend_.teleop_forward.left) backend_.teleop_forward.left(id);
   std::shared_ptr<const v1::ServerMessage> stopped;
   {
     std::lock_guard lock(mutex_);
     sessions_.erase(id);
+    remote_.erase(id);
     const bool was_driving = lease_.holder() == id && !lease_.stopped();
     lease_.disconnect(id);
     if (was_driving) stopped = robotStateMessage();
@@ -40,12 +52,15 @@ void Hub::leave(uint64_t id) {
 
 void Hub::broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uint64_t requester) {
   std::vector<std::shared_ptr<WsSession>> sessions;
+  HttpServer::BroadcastListener listener;
   {
     std::lock_guard lock(mutex_);
     if (message->has_plan()) latest_plan_ = message;
     for (const auto& [id, weak] : sessions_)
       if (auto session = weak.lock()) sessions.push_back(std::move(session));
+    listener = broadcast_listener_;
   }
+  if (listener) listener(message, requester);
   // request_seq numbers the requester's messages: other viewers get the plan without it.
   std::shared_ptr<v1::ServerMessage> anonymous;
   if (message->has_plan() && message->plan().request_seq() != 0) {
@@ -103,6 +118,7 @@ void Hub::expire(Clock::time_point now) {
 }
 
 Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
+  if (backend_.teleop_forward.command) return backend_.teleop_forward.command(id, command, seq);
   const std::optional<planning::RobotState> robot = estimatedRobotState(backend_);
   std::optional<double> reference_heading_W_rad;
   bool held = false;
@@ -226,11 +242,14 @@ std::shared_ptr<const v1::ServerMessage> Hub::deliver(uint64_t id, uint64_t seq,
 
 void Hub::postTo(uint64_t id, std::shared_ptr<const v1::ServerMessage> message) {
   std::shared_ptr<WsSession> session;
+  HttpServer::Post remote;
   {
     std::lock_guard lock(mutex_);
     if (const auto it = sessions_.find(id); it != sessions_.end()) session = it->second.lock();
+    if (const auto it = remote_.find(id); it != remote_.end()) remote = it->second;
   }
   if (session) session->post(std::move(message));
+  if (remote) remote(std::move(message));
 }
 
 bool Hub::execute(uint64_t session, uint64_t plan_id, const planning::Plan& plan,

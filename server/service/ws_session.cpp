@@ -68,7 +68,8 @@ void WsSession::onAccept(beast::error_code ec) {
   h->set_protocol("flatland.v1");
   h->add_capabilities("map_stream");
   if (state_.backend.plan) h->add_capabilities("plan");
-  if (!state_.config.control_token.empty()) h->add_capabilities("teleop");
+  if (!state_.config.control_token.empty() || state_.backend.teleop_forward.command)
+    h->add_capabilities("teleop");
   if (state_.backend.camera) h->add_capabilities("camera");
   const streaming::BlockSource* streamer = state_.backend.streamer;
   h->set_map_version(streamer->version());

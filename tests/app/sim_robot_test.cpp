@@ -248,6 +248,22 @@ std::pair<nlohmann::json, nlohmann::json> holdTowardsTheFlight(double aggressive
   std::printf("aggressiveness %.1f: at (%.2f, %.2f, %.2f) after %.1f s (simulated)\n",
               aggressiveness, simPosition(end).x(), simPosition(end).y(), simPosition(end).z(),
               simSeconds(end) - start_s);
+  // Where the server thinks the robot is, and the last plan it made, for a robot that stalls.
+  const v1::PoseMsg& estimate = (*driver)->robotState()->t_w_b();
+  std::printf("estimated at (%.2f, %.2f, %.2f) in the map frame\n", estimate.translation().x(),
+              estimate.translation().y(), estimate.translation().z());
+  if (const auto& plan = (*driver)->lastPlan()) {
+    const v1::PlanSegment* last = plan->segments_size() ? &*plan->segments().rbegin() : nullptr;
+    const v1::Waypoint* end_W =
+        last && last->waypoints_size() ? &*last->waypoints().rbegin() : nullptr;
+    std::printf(
+        "last plan %lu (%s, status %d '%s', map version %lu): %d segments to (%.2f, "
+        "%.2f, %.2f)\n",
+        static_cast<unsigned long>(plan->plan_id()), plan->planner().c_str(),
+        static_cast<int>(plan->status()), plan->message().c_str(),
+        static_cast<unsigned long>(plan->map_version()), plan->segments_size(),
+        end_W ? end_W->x() : 0.0, end_W ? end_W->y() : 0.0, end_W ? end_W->z() : 0.0);
+  }
   return {start, end};
 }
 

@@ -3,8 +3,10 @@
 // relay get what viewers of the server get.
 #include <gtest/gtest.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <chrono>
+#include <csignal>
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -15,6 +17,7 @@
 #include "http_test_client.h"
 #include "relay_processes.h"
 #include "server_process.h"
+#include "teleop_commands.h"
 
 namespace flatland::relay {
 namespace {
@@ -211,6 +214,86 @@ TEST(RelayTest, AfterNatsComesBackEmptyTheRelayConvergesToTheServersMap) {
   const auto status = nlohmann::json::parse(server.get("/api/v1/status"));
   EXPECT_TRUE(status["relay"]["connected"].get<bool>());
   EXPECT_EQ(status["relay"]["published_version"].get<uint64_t>(), version);
+}
+
+Eigen::Vector2d simPosition(const ServerProcess& server) {
+  const auto pose = nlohmann::json::parse(server.get("/api/v1/status"))["sim_robot"]["pose"];
+  return {pose[0].get<double>(), pose[1].get<double>()};
+}
+
+// Polls `viewer` until `done()` or `timeout`; done() at the end.
+template <typename Done>
+bool pollUntil(client::Client& viewer, std::chrono::seconds timeout, Done done) {
+  for (const auto deadline = std::chrono::steady_clock::now() + timeout;
+       !done() && std::chrono::steady_clock::now() < deadline;)
+    (void)viewer.poll(50ms);
+  return done();
+}
+
+// A relay viewer drives the simulated robot under the server's control lease and token: a
+// wrong token is refused, the lease held through the relay refuses the server's own viewers,
+// every viewer sees the plans, and when the relay vanishes the deadman stops the robot and the
+// lease lapses to a viewer of the server.
+TEST(RelayTest, TeleopThroughARelayHoldsTheServersLeaseAndTheDeadmanStopsTheRobot) {
+  NatsServer nats(scratchDir("teleop"), 0, "teleop");
+  ASSERT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
+  ServerProcess server("flat", 0,
+                       {"--set", "source.uri=sim:flat", "--set", "service.control_token=driver",
+                        "--set", "relay.nats_url=" + nats.url(), "--set", "relay.robot_id=gamma"});
+  ASSERT_GT(server.port(), 0) << "the server did not start";
+  RelayProcess relay(nats.url(), "gamma", "teleop");
+  ASSERT_GT(relay.port(), 0);
+  auto driver = connectTo(relay.wsUrl());
+  auto watcher = connectTo(relay.wsUrl());
+  auto local = connectTo(server.wsUrl());
+  ASSERT_TRUE(driver && watcher && local);
+  // The robot's frames are mapped, and its state comes through the relay.
+  const auto mapped = [&] {
+    const auto status = nlohmann::json::parse(server.get("/api/v1/status"));
+    return status["robot_link"]["state"] == "online" && status["map"]["polygons"].get<int>() > 0;
+  };
+  ASSERT_TRUE(pollUntil(*local, 60s, mapped)) << server.get("/api/v1/status");
+  ASSERT_TRUE(pollUntil(*driver, 60s, [&] {
+    return driver->robotState() && driver->robotState()->tracking() == "ok";
+  })) << "no robot state through the relay";
+
+  auto refused = driver->teleop(testing::joystick("wrong", 0, 0.5), 20s);
+  EXPECT_EQ(refused.status().code(), StatusCode::kPermissionDenied) << refused.status();
+
+  // Straight ahead through the relay: planned on the server, answered to the driver.
+  auto planned = driver->teleop(testing::joystick("driver", 0, 0.5), 20s);
+  ASSERT_TRUE(planned.ok()) << planned.status();
+  ASSERT_TRUE(planned->has_value());
+  EXPECT_GT((*planned)->segments_size(), 0) << (*planned)->DebugString();
+  const Eigen::Vector2d start = simPosition(server);
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while ((simPosition(server) - start).norm() < 1.0 &&
+         std::chrono::steady_clock::now() < deadline) {
+    ASSERT_TRUE(driver->sendTeleop(testing::joystick("driver", 0, 0.5)).ok());
+    const auto until = std::chrono::steady_clock::now() + 200ms;
+    while (std::chrono::steady_clock::now() < until) (void)driver->poll(50ms);
+    // The lease is the server's: its own viewers are refused while the relay viewer drives.
+    auto other = local->teleop(testing::joystick("driver", 0, 0.5), 20s);
+    EXPECT_EQ(other.status().code(), StatusCode::kFailedPrecondition) << other.status();
+  }
+  EXPECT_GE((simPosition(server) - start).norm(), 1.0) << "the robot did not move";
+  EXPECT_TRUE(pollUntil(*watcher, 10s, [&] { return watcher->lastPlan().has_value(); }))
+      << "a relay viewer did not get the plans";
+  EXPECT_TRUE(local->lastPlan().has_value()) << "a viewer of the server did not get the plans";
+
+  // The relay vanishes mid-drive: the deadman stops the robot.
+  relay.stop(SIGKILL);
+  ASSERT_TRUE(pollUntil(*local, 20s, [&] {
+    return local->robotState() && local->robotState()->stopped() &&
+           local->robotState()->stop_reason().starts_with("deadman");
+  })) << (local->robotState() ? local->robotState()->stop_reason() : "no robot state");
+  // The lease lapses (service.lease_timeout_ms): the server's own viewer may drive.
+  StatusOr<std::optional<v1::Plan>> taken = failedPrecondition("not tried");
+  for (int i = 0; i < 100 && taken.status().code() == StatusCode::kFailedPrecondition; ++i) {
+    taken = local->teleop(testing::joystick("driver", 0, 0.5), 20s);
+    if (taken.status().code() == StatusCode::kFailedPrecondition) (void)local->poll(100ms);
+  }
+  EXPECT_TRUE(taken.ok()) << taken.status();
 }
 
 }  // namespace

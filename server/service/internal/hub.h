@@ -26,13 +26,19 @@ class Hub {
   Hub(const ServiceConfig& config, Backend& backend, metrics::Registry& registry);
 
   void join(uint64_t id, const std::shared_ptr<WsSession>& session);
+  // A client of another process (a relay's viewer), a session whose messages go to `post`.
+  void joinRemote(uint64_t id, HttpServer::Post post);
   void leave(uint64_t id);
-  // Posts `message` to every session's strand (a plan's request_seq only to `requester`).
+  // Posts `message` to every session's strand (a plan's request_seq only to `requester`),
+  // and gives it to the broadcast listener; remote clients get only what is posted to them.
   void broadcast(const std::shared_ptr<const v1::ServerMessage>& message, uint64_t requester = 0);
+  void setBroadcastListener(HttpServer::BroadcastListener listener);
+  void postTo(uint64_t id, std::shared_ptr<const v1::ServerMessage> message);
 
   // A teleop command from session `id` (request sequence `seq`): the lease decides, then its
   // intent is planned; teleop plans are coalesced (one in flight, the newest waits) and
-  // broadcast. The returned error goes back to the sender only.
+  // broadcast. The returned error goes back to the sender only. On a relay
+  // (Backend::teleop_forward) it goes to the robot's server instead.
   Status teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq);
   // A plan request from session `id`, rate-limited over all clients (ResourceExhausted
   // beyond the limit); the plan is broadcast, a failure goes back to the sender.
@@ -61,7 +67,6 @@ class Hub {
   // Sends the plan; the message sent, null for a failure.
   std::shared_ptr<const v1::ServerMessage> deliver(uint64_t id, uint64_t seq,
                                                    StatusOr<planning::Plan> plan);
-  void postTo(uint64_t id, std::shared_ptr<const v1::ServerMessage> message);
   // The plan a held joystick's `request` keeps, or null: the plan the robot (online) follows,
   // for the same intent, with more than backend_.held_replan_remaining_m (or half of a shorter
   // plan) of it left.
@@ -78,6 +83,8 @@ class Hub {
   double plan_rate_limit_per_s_;
   mutable std::mutex mutex_;
   std::unordered_map<uint64_t, std::weak_ptr<WsSession>> sessions_;
+  std::unordered_map<uint64_t, HttpServer::Post> remote_;
+  HttpServer::BroadcastListener broadcast_listener_;
   TeleopLease lease_;
   bool teleop_plan_in_flight_ = false;
   std::optional<TeleopJob> teleop_waiting_;
