@@ -97,8 +97,12 @@ flatland_test(robot_link_test integration SOURCES app/robot_link_test.cpp
   DEPS flatland::app flatland::client Boost::headers nlohmann_json::nlohmann_json
   Threads::Threads NEEDS_SERVER ASAN "*.BadFrames*:*.ASilentRobot*"
   TSAN "*.BadFrames*:*.TheLeaseHolder*")
+# The simulated robot runs in real time, as a robot does: its walks and climbs are closed-loop
+# (frames, mapping, planning, motion at 30 Hz), so its cases run alone, each with the machine
+# to itself, as a robot's server has its own.
 flatland_test(sim_robot_test integration SOURCES app/sim_robot_test.cpp
-  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER)
+  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER
+  PROPERTIES RUN_SERIAL TRUE)
 if(TARGET robot_link_test)
   add_dependencies(robot_link_test flatland-robot)
 endif()

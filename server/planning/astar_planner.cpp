@@ -87,13 +87,15 @@ std::optional<Eigen::Vector3d> virtualGoal(const TerrainGrid& grid, const RobotP
     auto fits = [&](const GaitProfile* gait) {
       return gait && gait->allows(s->label) && cost.evaluate(c, heading_rad, s->z_m, *gait);
     };
+    // The walk follows the terrain's height where the robot cannot stand too: a tread mapped
+    // narrower than its footprint still leads up to the next one.
+    if (s) z_m = s->z_m;
     if (!s || !standable(*s, robot) || !query.allows(s->region) ||
         !(fits(robot.cheapestOn(s->label)) || fits(robot.find(Gait::kStairClimb)))) {
       gap_m += step_m;
       continue;
     }
     gap_m = 0;
-    z_m = s->z_m;
     farthest = Eigen::Vector3d(c.x(), c.y(), z_m);
   }
   return farthest;

@@ -68,6 +68,26 @@ TEST(AStarPlannerTest, AJoystickLineGoalPassesATreadMislabelledLevel) {
   EXPECT_NEAR(goal->z(), 0.51, 0.02) << "the line stopped at " << goal->transpose();
 }
 
+// Treads mapped only in strips narrower than the robot's footprint (seen at a grazing angle
+// from the flight's foot): the line climbs with them, so its virtual goal is on the first
+// tread mapped whole, not back where the robot stands.
+TEST(AStarPlannerTest, AJoystickLineGoalClimbsTreadsMappedNarrowerThanTheRobot) {
+  const PlanningSetup s = setup("flat");
+  const std::vector<TerrainPolygon> flight = {
+      testing::slab(1, Label::kGround, -2, -1, 0, 1, 0),
+      testing::slab(2, Label::kStairs, 0.2, -1, 0.3, 1, 0.17),
+      testing::slab(3, Label::kStairs, 0.5, -1, 0.6, 1, 0.34),
+      testing::slab(4, Label::kStairs, 0.6, -1, 0.9, 1, 0.51),
+      testing::slab(5, Label::kStairs, 0.9, -1, 1.2, 1, 0.68)};
+  const Decomposition terrain = decompose(flight, s.robot, s.config.grid_resolution_m);
+  PrimitiveQuery query;
+  query.request.start = {{-0.5, 0, 0}, 0};
+  query.request.direction = Eigen::Vector2d::UnitX();
+  const auto goal = AStarPlanner(terrain, s.robot, s.config).lineGoal(query);
+  ASSERT_TRUE(goal.ok()) << goal.status();
+  EXPECT_GE(goal->z(), 0.5) << "the line stopped at " << goal->transpose();
+}
+
 TEST(AStarPlannerTest, FiveMetresOnFlatGround) {
   const PlanningSetup s = setup("flat");
   const auto plan = planFor(s, {1, 0, 0}, 0, {6, 0, 0});
