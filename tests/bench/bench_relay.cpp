@@ -3,7 +3,7 @@
 // plays at its recorded rate (26 s of mapping). Prints, per side and viewer count, the CPU the
 // serving took (the relay process; the server's network thread, fl-network) and the viewers
 // that makes per core, the bytes viewers got, the server's uplink into NATS, and the latency
-// of a plan request through a relay against direct.
+// of a plan request and of a teleop command through a relay against direct.
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -17,6 +17,7 @@
 #include "process_cpu.h"
 #include "relay_processes.h"
 #include "server_process.h"
+#include "teleop_commands.h"
 #include "viewer_swarm.h"
 
 namespace {
@@ -32,6 +33,7 @@ using Clock = std::chrono::steady_clock;
 namespace v1 = flatland::v1;
 
 constexpr int kFrames = 781;  // all of two_level
+constexpr const char* kControlToken = "bench";
 constexpr uint64_t kBudgetBytesPerS = 64000;
 
 int64_t metric(const ServerProcess& server, const std::string& name) {
@@ -111,6 +113,33 @@ std::vector<double> planLatenciesMs(const std::string& ws_url, int requests, int
   return ms;
 }
 
+// Teleop commands 5 a second, the joystick swung a little further each time (so none is
+// answered from the planner's cache): the latencies from a command to the plan answering it.
+std::vector<double> teleopLatenciesMs(const std::string& ws_url, int commands, int& failed,
+                                      std::vector<double>& planning_ms) {
+  std::vector<double> ms;
+  auto client = flatland::client::Client::connect({ws_url, "", 10s, ""});
+  if (!client.ok()) return ms;
+  for (int i = 0; i < commands; ++i) {
+    const auto sent = Clock::now();
+    auto plan =
+        (*client)->teleop(flatland::testing::joystick(kControlToken, 0.01 * i - 0.15, 0.5), 30s);
+    if (plan.ok() && *plan && (*plan)->segments_size() > 0) {
+      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
+      planning_ms.push_back((*plan)->planning_time_ms());
+    } else {
+      ++failed;
+    }
+    std::this_thread::sleep_until(sent + 200ms);
+  }
+  return ms;
+}
+
+void printLatencies(const char* what, const std::vector<double>& ms, int failed) {
+  std::printf("| %s | %.1f ms | %.1f ms | %zu | %d |\n", what, percentile(ms, 0.5),
+              percentile(ms, 0.95), ms.size(), failed);
+}
+
 }  // namespace
 
 int main() {
@@ -120,8 +149,9 @@ int main() {
       "| viewers (64 kB/s, hybrid) | side | serving CPU | viewers per core | "
       "bytes to viewers | server uplink to NATS | frames dropped "
       "|\n|---|---|---|---|---|---|---|\n");
-  std::vector<double> direct_ms, relayed_ms;
-  int direct_failed = 0, relayed_failed = 0;
+  std::vector<double> direct_ms, relayed_ms, teleop_direct_ms, teleop_relayed_ms;
+  int direct_failed = 0, relayed_failed = 0, teleop_direct_failed = 0, teleop_relayed_failed = 0;
+  std::vector<double> teleop_planning_ms;  // of both sides: what the planner itself took
   for (const int n : {50, 200}) {
     Side direct;
     {
@@ -137,7 +167,8 @@ int main() {
       if (nats.port() <= 0) return std::fprintf(stderr, "nats-server did not start\n"), 1;
       ServerProcess server(
           "two_level", kFrames,
-          replay({"--set", "relay.nats_url=" + nats.url(), "--set", "relay.robot_id=bench"}),
+          replay({"--set", "relay.nats_url=" + nats.url(), "--set", "relay.robot_id=bench", "--set",
+                  std::string("service.control_token=") + kControlToken}),
           "bench_relay_relayed");
       RelayProcess relay(nats.url(), "bench", "bench");
       if (server.port() <= 0 || relay.port() <= 0)
@@ -150,6 +181,10 @@ int main() {
       if (n == 200) {
         direct_ms = planLatenciesMs(server.wsUrl(), 30, direct_failed);
         relayed_ms = planLatenciesMs(relay.wsUrl(), 30, relayed_failed);
+        teleop_direct_ms =
+            teleopLatenciesMs(server.wsUrl(), 30, teleop_direct_failed, teleop_planning_ms);
+        teleop_relayed_ms =
+            teleopLatenciesMs(relay.wsUrl(), 30, teleop_relayed_failed, teleop_planning_ms);
       }
     }
     for (const auto& [name, side] :
@@ -166,11 +201,15 @@ int main() {
   std::printf(
       "\n| plan request (goals 1.5-3 m ahead, 5 a second) | p50 | p95 | planned | "
       "failed |\n|---|---|---|---|---|\n");
-  std::printf("| direct to the server | %.1f ms | %.1f ms | %zu | %d |\n",
-              percentile(direct_ms, 0.5), percentile(direct_ms, 0.95), direct_ms.size(),
-              direct_failed);
-  std::printf("| through a relay (NATS request-reply) | %.1f ms | %.1f ms | %zu | %d |\n",
-              percentile(relayed_ms, 0.5), percentile(relayed_ms, 0.95), relayed_ms.size(),
-              relayed_failed);
+  printLatencies("direct to the server", direct_ms, direct_failed);
+  printLatencies("through a relay (NATS request-reply)", relayed_ms, relayed_failed);
+  std::printf(
+      "\n| teleop command to its plan (joystick, 5 a second) | p50 | p95 | planned | "
+      "failed |\n|---|---|---|---|---|\n");
+  printLatencies("direct to the server", teleop_direct_ms, teleop_direct_failed);
+  printLatencies("through a relay (TeleopForward, RelayedMessage)", teleop_relayed_ms,
+                 teleop_relayed_failed);
+  std::printf("\nThe planner took %.1f ms (p50) of each teleop plan, %.1f ms at p95.\n",
+              percentile(teleop_planning_ms, 0.5), percentile(teleop_planning_ms, 0.95));
   return 0;
 }
