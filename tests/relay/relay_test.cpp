@@ -296,5 +296,75 @@ TEST(RelayTest, TeleopThroughARelayHoldsTheServersLeaseAndTheDeadmanStopsTheRobo
   EXPECT_TRUE(taken.ok()) << taken.status();
 }
 
+// Two robots' servers in one NATS, each with the same control token, and a relay for each: a
+// relay's viewers get their own robot's map and state, and teleop through one relay drives
+// only its robot.
+TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
+  NatsServer nats(scratchDir("two_robots"), 0, "two_robots");
+  ASSERT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
+  const auto robotArgs = [&](const std::string& world, const std::string& name) {
+    return std::vector<std::string>{
+        "--set", "source.uri=sim:" + world,      "--set", "service.control_token=driver",
+        "--set", "relay.nats_url=" + nats.url(), "--set", "relay.robot_id=" + name};
+  };
+  ServerProcess flat("flat", 0, robotArgs("flat", "delta"), "two_robots_delta");
+  ServerProcess loop("loop", 0, robotArgs("loop", "epsilon"), "two_robots_epsilon");
+  ASSERT_GT(flat.port(), 0);
+  ASSERT_GT(loop.port(), 0);
+  RelayProcess to_flat(nats.url(), "delta", "two_robots_delta");
+  RelayProcess to_loop(nats.url(), "epsilon", "two_robots_epsilon");
+  ASSERT_GT(to_flat.port(), 0);
+  ASSERT_GT(to_loop.port(), 0);
+
+  // Each relay serves its own robot's map, as that robot's server does.
+  std::vector<std::unique_ptr<client::Client>> viewers;
+  for (const auto& side :
+       {std::pair<const ServerProcess*, const RelayProcess*>{&flat, &to_flat}, {&loop, &to_loop}}) {
+    const ServerProcess* server = side.first;
+    const RelayProcess* relay = side.second;
+    auto direct = connectTo(server->wsUrl());
+    ASSERT_TRUE(direct);
+    ASSERT_TRUE(pollUntil(*direct, 60s, [&] {
+      const auto status = nlohmann::json::parse(server->get("/api/v1/status"));
+      return status["robot_link"]["state"] == "online" && status["map"]["polygons"].get<int>() > 0;
+    })) << server->get("/api/v1/status");
+    ASSERT_TRUE(direct->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
+    const uint64_t version = direct->map().version();
+    ASSERT_EQ(relay->waitForVersion(version), version);
+    auto viewer = connectTo(relay->wsUrl());
+    ASSERT_TRUE(viewer);
+    ASSERT_TRUE(viewer->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
+    expectSameMap(viewer->map(), direct->map());
+    viewers.push_back(std::move(viewer));
+  }
+  EXPECT_NE(viewers[0]->map().cellCount(), viewers[1]->map().cellCount());
+
+  // Driving through the flat robot's relay moves the flat robot alone.
+  const Eigen::Vector2d flat_start = simPosition(flat), loop_start = simPosition(loop);
+  const auto relayedPosition = [](client::Client& viewer) {
+    (void)viewer.poll(50ms);
+    const auto& t = viewer.robotState()->t_w_b().translation();
+    return Eigen::Vector2d(t.x(), t.y());
+  };
+  ASSERT_TRUE(pollUntil(*viewers[1], 10s, [&] { return viewers[1]->robotState().has_value(); }));
+  const Eigen::Vector2d loop_relayed_start = relayedPosition(*viewers[1]);
+  client::Client& driver = *viewers[0];
+  auto planned = driver.teleop(testing::joystick("driver", 0, 0.5), 20s);
+  ASSERT_TRUE(planned.ok()) << planned.status();
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while ((simPosition(flat) - flat_start).norm() < 1.0 &&
+         std::chrono::steady_clock::now() < deadline) {
+    ASSERT_TRUE(driver.sendTeleop(testing::joystick("driver", 0, 0.5)).ok());
+    const auto until = std::chrono::steady_clock::now() + 200ms;
+    while (std::chrono::steady_clock::now() < until) (void)driver.poll(50ms);
+  }
+  EXPECT_GE((simPosition(flat) - flat_start).norm(), 1.0) << "the flat robot did not move";
+  EXPECT_LT((simPosition(loop) - loop_start).norm(), 0.01) << "the other robot moved";
+  // Each relay's viewers see their own robot's state: the loop robot's has stayed put.
+  EXPECT_LT((relayedPosition(*viewers[1]) - loop_relayed_start).norm(), 0.05);
+  const auto loop_status = nlohmann::json::parse(loop.get("/api/v1/status"));
+  EXPECT_EQ(loop_status["relay"]["remote_sessions"].get<int>(), 0) << loop_status.dump();
+}
+
 }  // namespace
 }  // namespace flatland::relay
