@@ -5,7 +5,7 @@
 flatland_module(core
   SOURCES core/status.cpp core/log.cpp core/config.cpp core/metrics.cpp core/pose.cpp
           core/plane.cpp core/convex_polygon.cpp core/cell_key.cpp core/text_file.cpp core/rmsac.cpp
-          core/allocator.cpp core/threads.cpp
+          core/allocator.cpp core/threads.cpp core/random_hex.cpp
   DEPS Eigen3::Eigen yaml-cpp::yaml-cpp spdlog::spdlog Threads::Threads
   PRIVATE_DEPS nlohmann_json::nlohmann_json)
 # RMSAC's scoring loops are `omp simd` reductions: vectorised, without the OpenMP runtime.

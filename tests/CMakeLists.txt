@@ -61,7 +61,7 @@ endif()
 flatland_test(core_test unit
   SOURCES core/status_test.cpp core/config_test.cpp core/metrics_test.cpp core/pose_test.cpp
           core/plane_test.cpp core/convex_polygon_test.cpp core/cell_key_test.cpp
-          core/bounded_queue_test.cpp core/flat_index_test.cpp
+          core/bounded_queue_test.cpp core/flat_index_test.cpp core/random_hex_test.cpp
   DEPS flatland::core ASAN "*" TSAN "BoundedQueueTest.*:MetricsTest.*")
 flatland_test(proto_test unit SOURCES proto/proto_roundtrip_test.cpp DEPS flatland::proto ASAN "*")
 flatland_test(app_test unit SOURCES app/app_config_test.cpp app/bench_report_test.cpp

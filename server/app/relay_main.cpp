@@ -23,6 +23,7 @@
 #include "app/version.h"
 #include "core/log.h"
 #include "core/metrics.h"
+#include "core/random_hex.h"
 #include "relay/nats_client.h"
 #include "relay/plan_job.h"
 #include "relay/relayed_robot.h"
@@ -188,7 +189,7 @@ int main(int argc, char** argv) {
   backend.relayed_state = [&robot] { return robot.state(); };
   backend.camera = [&robot] { return robot.camera(); };
   backend.robot_id = robot.id();
-  relay::TeleopForwarder teleop(*client, robot.id(), relay::newRelayId());
+  relay::TeleopForwarder teleop(*client, robot.id(), randomHex(16));
   backend.teleop_forward = teleop.hooks();
   service::HttpServer server(service, metrics::Registry::global(), std::move(backend));
   if (Status status = teleop.deliverTo(server); !status.ok()) {

@@ -5,11 +5,8 @@
 
 #include <csignal>
 #include <cstdio>
-#include <iomanip>
 #include <iostream>
 #include <nlohmann/json.hpp>
-#include <random>
-#include <sstream>
 
 #include "app/app_config.h"
 #include "app/command_line.h"
@@ -23,6 +20,7 @@
 #include "core/config.h"
 #include "core/log.h"
 #include "core/metrics.h"
+#include "core/random_hex.h"
 #include "core/text_file.h"
 #include "mapping/map_file.h"
 #include "relay/server_relay.h"
@@ -71,14 +69,6 @@ flatland::Status checkOutputPaths(const flatland::app::ServerOptions& options) {
       return flatland::invalidArgument(std::string(flag) + " " + **path + ": " + status.message());
   }
   return flatland::okStatus();
-}
-
-// A robot token for this process's simulated robot, when none is configured.
-std::string randomToken() {
-  std::random_device device;
-  std::ostringstream out;
-  for (int i = 0; i < 4; ++i) out << std::hex << std::setw(8) << std::setfill('0') << device();
-  return out.str();
 }
 
 }  // namespace
@@ -238,7 +228,8 @@ int main(int argc, char** argv) {
         .teleop_forward = {},
     };
     service::ServiceConfig service_config = app::withTokensFromEnvironment(config->service);
-    if (sim && service_config.robot_token.empty()) service_config.robot_token = randomToken();
+    // The simulated robot's token, when none is configured.
+    if (sim && service_config.robot_token.empty()) service_config.robot_token = randomHex(32);
     service::HttpServer server(service_config, metrics::Registry::global(), std::move(backend));
     if (!config->relay.nats_url.empty()) {
       relay = std::make_unique<relay::ServerRelay>(

@@ -1,8 +1,5 @@
 #include "relay/teleop_forwarder.h"
 
-#include <cstdio>
-#include <random>
-
 #include "core/log.h"
 #include "flatland/nats/v1/relay.pb.h"
 #include "relay/nats_client.h"
@@ -23,15 +20,6 @@ std::optional<nats::v1::RelayedMessage> relayedMessage(std::string_view bytes,
 }
 
 }  // namespace
-
-std::string newRelayId() {
-  std::random_device entropy;
-  std::uniform_int_distribution<uint64_t> any;
-  const uint64_t bits = any(entropy);
-  char hex[17];
-  std::snprintf(hex, sizeof hex, "%016llx", static_cast<unsigned long long>(bits));
-  return hex;
-}
 
 TeleopForwarder::TeleopForwarder(NatsClient& nats, std::string robot_id, std::string relay_id)
     : nats_(nats), robot_id_(std::move(robot_id)), relay_id_(std::move(relay_id)) {}

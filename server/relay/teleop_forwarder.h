@@ -27,8 +27,6 @@ class TeleopForwarder {
   // life.
   Status deliverTo(service::HttpServer& server);
 
-  const std::string& relayId() const { return relay_id_; }
-
  private:
   Status command(uint64_t session, const v1::TeleopCommand& command, uint64_t seq);
   void left(uint64_t session);
@@ -38,8 +36,5 @@ class TeleopForwarder {
   std::mutex mutex_;
   std::unordered_set<uint64_t> senders_;  // sessions that sent a command (the server knows them)
 };
-
-// A name for a relay unique while it runs: 16 random hex digits.
-std::string newRelayId();
 
 }  // namespace flatland::relay

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <regex>
 #include <thread>
 #include <vector>
@@ -95,44 +96,51 @@ double percentile(std::vector<double> values, double p) {
   return values[static_cast<size_t>(p * static_cast<double>(values.size() - 1))];
 }
 
-// Plan requests 5 a second (under service.plan_rate_limit_per_s), each to a goal of its own
-// (none answered from the planner's cache): the latencies of those answered with a plan.
-std::vector<double> planLatenciesMs(const std::string& ws_url, int requests, int& failed) {
+// `ask(i)` for i = 0..requests-1, 5 a second, each returning the plan that answered it (or
+// none): the latencies of those answered with a plan, and what the planner took of each.
+template <typename Ask>
+std::vector<double> latenciesMs(int requests, int& failed, std::vector<double>& planning_ms,
+                                Ask ask) {
   std::vector<double> ms;
-  auto client = flatland::client::Client::connect({ws_url, "", 10s, ""});
-  if (!client.ok()) return ms;
   for (int i = 0; i < requests; ++i) {
     const auto sent = Clock::now();
-    auto plan = (*client)->requestPlan({1.5 + 0.05 * i, 0.02 * (i % 7), 0}, 0.5, 30s);
-    if (plan.ok() && plan->segments_size() > 0)
+    const std::optional<v1::Plan> plan = ask(i);
+    if (plan && plan->segments_size() > 0) {
       ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
-    else
-      ++failed;
-    std::this_thread::sleep_until(sent + 200ms);
-  }
-  return ms;
-}
-
-// Teleop commands 5 a second, the joystick swung a little further each time (so none is
-// answered from the planner's cache): the latencies from a command to the plan answering it.
-std::vector<double> teleopLatenciesMs(const std::string& ws_url, int commands, int& failed,
-                                      std::vector<double>& planning_ms) {
-  std::vector<double> ms;
-  auto client = flatland::client::Client::connect({ws_url, "", 10s, ""});
-  if (!client.ok()) return ms;
-  for (int i = 0; i < commands; ++i) {
-    const auto sent = Clock::now();
-    auto plan =
-        (*client)->teleop(flatland::testing::joystick(kControlToken, 0.01 * i - 0.15, 0.5), 30s);
-    if (plan.ok() && *plan && (*plan)->segments_size() > 0) {
-      ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - sent).count());
-      planning_ms.push_back((*plan)->planning_time_ms());
+      planning_ms.push_back(plan->planning_time_ms());
     } else {
       ++failed;
     }
     std::this_thread::sleep_until(sent + 200ms);
   }
   return ms;
+}
+
+// Plan requests (under service.plan_rate_limit_per_s), each to a goal of its own (none
+// answered from the planner's cache).
+std::vector<double> planLatenciesMs(const std::string& ws_url, int requests, int& failed) {
+  auto client = flatland::client::Client::connect({ws_url, "", 10s, ""});
+  if (!client.ok()) return {};
+  std::vector<double> planning_ms;
+  return latenciesMs(requests, failed, planning_ms, [&](int i) -> std::optional<v1::Plan> {
+    auto plan = (*client)->requestPlan({1.5 + 0.05 * i, 0.02 * (i % 7), 0}, 0.5, 30s);
+    if (!plan.ok()) return std::nullopt;
+    return *plan;
+  });
+}
+
+// Teleop commands, the joystick swung a little further each time (so none is answered from
+// the planner's cache): from a command to the plan answering it.
+std::vector<double> teleopLatenciesMs(const std::string& ws_url, int commands, int& failed,
+                                      std::vector<double>& planning_ms) {
+  auto client = flatland::client::Client::connect({ws_url, "", 10s, ""});
+  if (!client.ok()) return {};
+  return latenciesMs(commands, failed, planning_ms, [&](int i) -> std::optional<v1::Plan> {
+    auto plan =
+        (*client)->teleop(flatland::testing::joystick(kControlToken, 0.01 * i - 0.15, 0.5), 30s);
+    if (!plan.ok() || !*plan) return std::nullopt;
+    return **plan;
+  });
 }
 
 void printLatencies(const char* what, const std::vector<double>& ms, int failed) {

@@ -49,6 +49,17 @@ void print(const char* what, const Plan& plan) {
   testing::printSegments(plan);
 }
 
+// The virtual goal of a joystick pushed along +x from `start` over `terrain` alone.
+StatusOr<Eigen::Vector3d> lineGoalOver(const PlanningSetup& s,
+                                       const std::vector<TerrainPolygon>& terrain,
+                                       const Eigen::Vector3d& start) {
+  const Decomposition decomposed = decompose(terrain, s.robot, s.config.grid_resolution_m);
+  PrimitiveQuery query;
+  query.request.start = {start, 0};
+  query.request.direction = Eigen::Vector2d::UnitX();
+  return AStarPlanner(decomposed, s.robot, s.config).lineGoal(query);
+}
+
 // Measured: 4.93 m of fast walk on ground, cost 5.5.
 // A tread the map labelled level between two stairs treads (one patch too small to be seen as
 // part of the flight): the joystick's virtual goal lies beyond it, where the stair gait fits.
@@ -59,11 +70,7 @@ TEST(AStarPlannerTest, AJoystickLineGoalPassesATreadMislabelledLevel) {
       testing::slab(2, Label::kStairs, 0, -1, 0.3, 1, 0.17),
       testing::slab(3, Label::kLevel, 0.3, -1, 0.6, 1, 0.34),
       testing::slab(4, Label::kStairs, 0.6, -1, 0.9, 1, 0.51)};
-  const Decomposition terrain = decompose(flight, s.robot, s.config.grid_resolution_m);
-  PrimitiveQuery query;
-  query.request.start = {{0.15, 0, 0.17}, 0};
-  query.request.direction = Eigen::Vector2d::UnitX();
-  const auto goal = AStarPlanner(terrain, s.robot, s.config).lineGoal(query);
+  const auto goal = lineGoalOver(s, flight, {0.15, 0, 0.17});
   ASSERT_TRUE(goal.ok()) << goal.status();
   EXPECT_NEAR(goal->z(), 0.51, 0.02) << "the line stopped at " << goal->transpose();
 }
@@ -79,11 +86,7 @@ TEST(AStarPlannerTest, AJoystickLineGoalClimbsTreadsMappedNarrowerThanTheRobot) 
       testing::slab(3, Label::kStairs, 0.5, -1, 0.6, 1, 0.34),
       testing::slab(4, Label::kStairs, 0.6, -1, 0.9, 1, 0.51),
       testing::slab(5, Label::kStairs, 0.9, -1, 1.2, 1, 0.68)};
-  const Decomposition terrain = decompose(flight, s.robot, s.config.grid_resolution_m);
-  PrimitiveQuery query;
-  query.request.start = {{-0.5, 0, 0}, 0};
-  query.request.direction = Eigen::Vector2d::UnitX();
-  const auto goal = AStarPlanner(terrain, s.robot, s.config).lineGoal(query);
+  const auto goal = lineGoalOver(s, flight, {-0.5, 0, 0});
   ASSERT_TRUE(goal.ok()) << goal.status();
   EXPECT_GE(goal->z(), 0.5) << "the line stopped at " << goal->transpose();
 }

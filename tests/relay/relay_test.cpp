@@ -230,6 +230,23 @@ bool pollUntil(client::Client& viewer, std::chrono::seconds timeout, Done done) 
   return done();
 }
 
+// Holds `driver`'s joystick straight ahead, 5 commands a second, until `server`'s simulated
+// robot has moved 1 m or a minute has passed, calling `between()` after each command; the
+// distance moved.
+template <typename Between>
+double driveAhead(client::Client& driver, const ServerProcess& server, Between between) {
+  const Eigen::Vector2d start = simPosition(server);
+  const auto deadline = std::chrono::steady_clock::now() + 60s;
+  while ((simPosition(server) - start).norm() < 1.0 &&
+         std::chrono::steady_clock::now() < deadline) {
+    EXPECT_TRUE(driver.sendTeleop(testing::joystick("driver", 0, 0.5)).ok());
+    const auto until = std::chrono::steady_clock::now() + 200ms;
+    while (std::chrono::steady_clock::now() < until) (void)driver.poll(50ms);
+    between();
+  }
+  return (simPosition(server) - start).norm();
+}
+
 // A relay viewer drives the simulated robot under the server's control lease and token: a
 // wrong token is refused, the lease held through the relay refuses the server's own viewers,
 // every viewer sees the plans, and when the relay vanishes the deadman stops the robot and the
@@ -265,18 +282,12 @@ TEST(RelayTest, TeleopThroughARelayHoldsTheServersLeaseAndTheDeadmanStopsTheRobo
   ASSERT_TRUE(planned.ok()) << planned.status();
   ASSERT_TRUE(planned->has_value());
   EXPECT_GT((*planned)->segments_size(), 0) << (*planned)->DebugString();
-  const Eigen::Vector2d start = simPosition(server);
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  while ((simPosition(server) - start).norm() < 1.0 &&
-         std::chrono::steady_clock::now() < deadline) {
-    ASSERT_TRUE(driver->sendTeleop(testing::joystick("driver", 0, 0.5)).ok());
-    const auto until = std::chrono::steady_clock::now() + 200ms;
-    while (std::chrono::steady_clock::now() < until) (void)driver->poll(50ms);
-    // The lease is the server's: its own viewers are refused while the relay viewer drives.
+  // The lease is the server's: its own viewers are refused while the relay viewer drives.
+  const double moved_m = driveAhead(*driver, server, [&] {
     auto other = local->teleop(testing::joystick("driver", 0, 0.5), 20s);
     EXPECT_EQ(other.status().code(), StatusCode::kFailedPrecondition) << other.status();
-  }
-  EXPECT_GE((simPosition(server) - start).norm(), 1.0) << "the robot did not move";
+  });
+  EXPECT_GE(moved_m, 1.0) << "the robot did not move";
   EXPECT_TRUE(pollUntil(*watcher, 10s, [&] { return watcher->lastPlan().has_value(); }))
       << "a relay viewer did not get the plans";
   EXPECT_TRUE(local->lastPlan().has_value()) << "a viewer of the server did not get the plans";
@@ -340,7 +351,7 @@ TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
   EXPECT_NE(viewers[0]->map().cellCount(), viewers[1]->map().cellCount());
 
   // Driving through the flat robot's relay moves the flat robot alone.
-  const Eigen::Vector2d flat_start = simPosition(flat), loop_start = simPosition(loop);
+  const Eigen::Vector2d loop_start = simPosition(loop);
   const auto relayedPosition = [](client::Client& viewer) {
     (void)viewer.poll(50ms);
     const auto& t = viewer.robotState()->t_w_b().translation();
@@ -351,14 +362,7 @@ TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
   client::Client& driver = *viewers[0];
   auto planned = driver.teleop(testing::joystick("driver", 0, 0.5), 20s);
   ASSERT_TRUE(planned.ok()) << planned.status();
-  const auto deadline = std::chrono::steady_clock::now() + 60s;
-  while ((simPosition(flat) - flat_start).norm() < 1.0 &&
-         std::chrono::steady_clock::now() < deadline) {
-    ASSERT_TRUE(driver.sendTeleop(testing::joystick("driver", 0, 0.5)).ok());
-    const auto until = std::chrono::steady_clock::now() + 200ms;
-    while (std::chrono::steady_clock::now() < until) (void)driver.poll(50ms);
-  }
-  EXPECT_GE((simPosition(flat) - flat_start).norm(), 1.0) << "the flat robot did not move";
+  EXPECT_GE(driveAhead(driver, flat, [] {}), 1.0) << "the flat robot did not move";
   EXPECT_LT((simPosition(loop) - loop_start).norm(), 0.01) << "the other robot moved";
   // Each relay's viewers see their own robot's state: the loop robot's has stayed put.
   EXPECT_LT((relayedPosition(*viewers[1]) - loop_relayed_start).norm(), 0.05);
