@@ -175,8 +175,9 @@ class AStarPlanner::Search {
   void expand(int32_t current);
   // The gait (and the memo of its terrain cost) that can make the move onto surface `j` of
   // column (jx, jy) at `bin`: walking within a step, else climbing; none if no gait can.
+  // `from_start`: n is where the robot starts, where its own height counts too.
   std::pair<const MoveGait*, int32_t> gaitFor(const Node& n, int jx, int jy, int j, int bin,
-                                              bool turn, const ColumnSurface& t);
+                                              bool turn, const ColumnSurface& t, bool from_start);
   Eigen::Vector3d positionOf(const Node& n) const {
     const Eigen::Vector2d c = grid_.centre(n.ix, n.iy);
     return Eigen::Vector3d(c.x(), c.y(), n.z);
@@ -314,14 +315,21 @@ void AStarPlanner::Search::run(const GridCell& cell, int surface) {
 }
 
 std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
-    const Node& n, int jx, int jy, int j, int bin, bool turn, const ColumnSurface& t) {
+    const Node& n, int jx, int jy, int j, int bin, bool turn, const ColumnSurface& t,
+    bool from_start) {
   const size_t surface = grid_.surfaceIndex(jx, jy, j);
   const auto& gaits = p_.move_gaits_[static_cast<int>(t.label)];
   const MoveGait* candidates[3] = {nullptr, nullptr, nullptr};
   if (turn) {
     candidates[0] = &p_.turn_gaits_[static_cast<int>(t.label)];
   } else {
-    if (std::abs(t.z_m - n.z) <= p_.robot_.max_step_m) candidates[0] = &gaits[0];
+    // The base's height is its feet's: more than a step from the surface the map puts the
+    // robot on (its feet on the treads before a flight's top, the map's edge a cell off), it
+    // climbs off the start.
+    const double max_step_m = p_.robot_.max_step_m;
+    if (std::abs(t.z_m - n.z) <= max_step_m &&
+        (!from_start || std::abs(t.z_m - query_.request.start.position_W.z()) <= max_step_m))
+      candidates[0] = &gaits[0];
     candidates[1] = &gaits[1];
     candidates[2] = &gaits[2];
   }
@@ -356,6 +364,9 @@ void AStarPlanner::Search::expand(int32_t current) {
                          {(n.bin + bins_ - 1) % bins_, arc_[(n.bin + bins_ - 1) % bins_]},
                          {(n.bin + 1) % bins_, Eigen::Vector2i::Zero()},
                          {(n.bin + bins_ - 1) % bins_, Eigen::Vector2i::Zero()}};
+  // Turned in place, the robot is still where it started.
+  const bool at_start =
+      n.ix == nodes_[0].ix && n.iy == nodes_[0].iy && n.surface == nodes_[0].surface;
   for (const Move& move : moves) {
     const int jx = n.ix + move.displacement.x(), jy = n.iy + move.displacement.y();
     const bool turn = move.displacement.isZero();
@@ -366,7 +377,7 @@ void AStarPlanner::Search::expand(int32_t current) {
     const size_t surface = grid_.surfaceIndex(jx, jy, j);
     if (const int32_t known = slots_.node(surface, move.bin); known >= 0 && closed_[known])
       continue;
-    const auto [gait, footprint] = gaitFor(n, jx, jy, j, move.bin, turn, t);
+    const auto [gait, footprint] = gaitFor(n, jx, jy, j, move.bin, turn, t, at_start);
     if (!gait) continue;
     const Eigen::Vector3d q(grid_.centre(jx, jy).x(), grid_.centre(jx, jy).y(), t.z_m);
     const double length = (q - p).norm();

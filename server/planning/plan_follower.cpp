@@ -13,13 +13,19 @@ namespace {
 // place's waypoints share a position and differ only in heading.
 constexpr double kHeadingWeightMPerRad = 0.25;
 
-double poseDistance(const RobotState& a, const RobotState& b) {
+}  // namespace
+
+// Horizontal: a waypoint's height is the surface under the robot's centre, the robot's the
+// base's over all its feet, and on a flight the two differ by up to a rise, more than the
+// waypoints' spacing. Heights tell apart only levels more than a rise apart.
+double PlanFollower::poseDistance(const RobotState& a, const RobotState& b) const {
   const double turn =
       std::atan2(std::sin(a.theta_rad - b.theta_rad), std::cos(a.theta_rad - b.theta_rad));
-  return (a.position_W - b.position_W).norm() + kHeadingWeightMPerRad * std::abs(turn);
+  const double level_m =
+      std::max(0.0, std::abs(a.position_W.z() - b.position_W.z()) - robot_.max_stair_rise_m);
+  return (a.position_W - b.position_W).head<2>().norm() + level_m +
+         kHeadingWeightMPerRad * std::abs(turn);
 }
-
-}  // namespace
 
 PlanFollower::PlanFollower(const Plan& plan, const RobotProfile& robot, double aggressiveness,
                            double lookahead_m, double goal_tolerance_m)

@@ -40,6 +40,7 @@ class PlanFollower {
     Gait gait;
     double along_m;  // path length from the start
   };
+  double poseDistance(const RobotState& a, const RobotState& b) const;
   bool lastOfSegment(size_t i) const {
     return i + 1 == path_.size() || path_[i + 1].segment != path_[i].segment;
   }

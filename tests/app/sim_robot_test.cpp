@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
 #include <thread>
 
 #include "flatland/client/client.h"
@@ -264,6 +266,13 @@ std::pair<nlohmann::json, nlohmann::json> holdTowardsTheFlight(double aggressive
         static_cast<unsigned long>(plan->map_version()), plan->segments_size(),
         end_W ? end_W->x() : 0.0, end_W ? end_W->y() : 0.0, end_W ? end_W->z() : 0.0);
   }
+  // The planner's and the teleop hub's counters: whether plans were asked for, made, refused.
+  std::istringstream metrics(server.get("/metrics"));
+  for (std::string line; std::getline(metrics, line);)
+    if (!line.starts_with("#") &&
+        (line.find("plan") != std::string::npos || line.find("teleop") != std::string::npos ||
+         line.find("deadman") != std::string::npos))
+      std::printf("%s\n", line.c_str());
   return {start, end};
 }
 

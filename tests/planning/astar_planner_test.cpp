@@ -91,6 +91,27 @@ TEST(AStarPlannerTest, AJoystickLineGoalClimbsTreadsMappedNarrowerThanTheRobot) 
   EXPECT_GE(goal->z(), 0.5) << "the line stopped at " << goal->transpose();
 }
 
+// The robot at the top of a flight, its centre 3 cm short of the landing's edge and its feet on
+// the last treads (its base 0.14 m below the landing), where the map has the landing only: the
+// start is on the landing, but the robot climbs off it, as a walk could not get it up there.
+TEST(AStarPlannerTest, ARobotBelowTheSurfaceItStartsOnClimbsOffTheStart) {
+  PlanningSetup s = setup("flat");
+  const std::vector<TerrainPolygon> landing = {testing::slab(1, Label::kLevel, 0, -1, 3, 1, 1.02)};
+  s.terrain = decompose(landing, s.robot, s.config.grid_resolution_m);
+  const auto plan = planFor(s, {-0.03, 0, 0.884}, 0, {2, 0, 1.02}, 1.0);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("off the top tread", *plan);
+  ASSERT_FALSE(plan->segments.empty());
+  EXPECT_TRUE(climbs(*s.robot.find(plan->segments.front().gait)))
+      << "the first segment walks: " << static_cast<int>(plan->segments.front().gait);
+  EXPECT_FALSE(climbs(*s.robot.find(plan->segments.back().gait)));  // then it walks on
+
+  // On the level, as it stands (its base at the surface's height): it walks from the start.
+  const auto level = planFor(s, {0.1, 0, 1.02}, 0, {2, 0, 1.02}, 1.0);
+  ASSERT_TRUE(level.ok()) << level.status();
+  EXPECT_FALSE(climbs(*s.robot.find(level->segments.front().gait)));
+}
+
 TEST(AStarPlannerTest, FiveMetresOnFlatGround) {
   const PlanningSetup s = setup("flat");
   const auto plan = planFor(s, {1, 0, 0}, 0, {6, 0, 0});

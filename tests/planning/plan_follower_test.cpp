@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 #include "test_data.h"
 
 namespace flatland::planning {
@@ -86,6 +88,33 @@ TEST(PlanFollowerTest, ATurnInPlaceIsFollowedByHeadingThenHandsOnToTheWalk) {
   step = follower.step({{0, 0, 0}, M_PI / 2});
   EXPECT_EQ(step.gait, Gait::kFastWalk);
   EXPECT_NEAR(step.carrot.back().position_W.y(), 1.0, 1e-9);
+}
+
+TEST(PlanFollowerTest, OnAFlightTheRobotIsPlacedByItsPositionNotByItsBasesHeight) {
+  const RobotProfile robot = rhex();
+  // Up two 0.17 m rises 0.30 m apart, waypoints every 0.05 m at the height of the tread under
+  // each, then a walk on along the upper tread.
+  constexpr double kRiseM = 0.17, kRunM = 0.30, kSpacingM = 0.05;
+  auto tread = [&](double x) { return kRiseM * std::floor(x / kRunM + 1e-9); };
+  Plan plan;
+  PlanSegment climb;
+  climb.gait = Gait::kStairClimb;
+  climb.terrain = Label::kStairs;
+  for (int i = 0; i <= 12; ++i)
+    climb.waypoints.push_back({{kSpacingM * i, 0, tread(kSpacingM * i)}, 0});
+  PlanSegment walk;
+  walk.gait = Gait::kSlowWalk;
+  walk.terrain = Label::kLevel;
+  for (int i = 12; i <= 20; ++i) walk.waypoints.push_back({{kSpacingM * i, 0, tread(0.6)}, 0});
+  plan.segments = {climb, walk};
+  PlanFollower follower(plan, robot, 1.0, 1.0, 0.15);
+
+  // 1 cm short of the climb's end, the base 9 cm below the tread there (its rear feet are on the
+  // tread below): the climb is done, the walk on is the carrot.
+  const FollowStep step = follower.step({{0.59, 0, tread(0.6) - 0.09}, 0});
+  EXPECT_EQ(step.gait, Gait::kSlowWalk);
+  ASSERT_FALSE(step.carrot.empty());
+  EXPECT_GT(step.carrot.back().position_W.x(), 0.9);
 }
 
 }  // namespace
