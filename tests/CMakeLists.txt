@@ -74,6 +74,7 @@ flatland_test(pipeline_test integration SOURCES app/pipeline_test.cpp
   ASAN "PipelineTest.LivePacing*" TSAN "PipelineTest.LivePacing*")
 flatland_test(service_test integration SOURCES service/http_server_test.cpp service/plan_json_test.cpp
   service/ws_bad_input_test.cpp service/teleop_lease_test.cpp service/foxglove_scene_test.cpp
+  service/teleop_joystick_test.cpp
   DEPS flatland::service flatland::foxglove_proto ASAN "*" TSAN "*")
 flatland_test(sensors_test unit SOURCES sensors/synthetic_test.cpp sensors/openni2_source_test.cpp
   DEPS flatland::sensors ASAN "-SyntheticTest.ImuMatchesTrajectory:OpenNi2SourceTest.*")

@@ -125,8 +125,14 @@ Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) 
   {
     std::lock_guard lock(mutex_);
     const Clock::time_point now = Clock::now();
-    lease_.expire(now);
+    if (lease_.expire(now)) deadman_stops_.increment();  // no tick came between the commands
     held = lease_.holder() == id && !lease_.stopped();
+    // Still the push that set the joystick's heading: the holder's commands, the robot not
+    // stopped, or stopped by the deadman only (its commands came late; a joystick let go sends
+    // stops).
+    const bool same_push =
+        lease_.holder() == id &&
+        (!lease_.stopped() || lease_.stopCause() == TeleopLease::StopCause::kDeadman);
     if (Status granted = lease_.command(id, command.control_token(), now); !granted.ok()) {
       teleop_refused_.increment();
       return granted;
@@ -134,7 +140,7 @@ Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) 
     teleop_commands_.increment();
     // A held joystick keeps the heading the robot had when it was pushed: its line stays put
     // in W while the robot turns along the plan, instead of turning with it.
-    if (!held || !command.has_direction_rad()) joystick_heading_W_rad_.reset();
+    if (!same_push || !command.has_direction_rad()) joystick_heading_W_rad_.reset();
     if (command.has_direction_rad() && !joystick_heading_W_rad_ && robot)
       joystick_heading_W_rad_ = robot->theta_rad;
     reference_heading_W_rad = joystick_heading_W_rad_;
