@@ -48,17 +48,21 @@ class RelayProcess {
     port_ = found ? std::stoi(*found) : 0;
   }
   int port() const { return port_; }
-  std::string wsUrl() const { return "ws://127.0.0.1:" + std::to_string(port_) + "/ws"; }
-  nlohmann::json status() const {
-    return nlohmann::json::parse(
-        httpRequest(port_, boost::beast::http::verb::get, "/api/v1/status").body());
+  // `robot`: which of the relay's robots (empty: its first).
+  std::string wsUrl(const std::string& robot = "") const {
+    return "ws://127.0.0.1:" + std::to_string(port_) + "/ws" + query(robot);
   }
-  // Waits until the relay holds map version `version` (or a newer one); the version it holds.
-  uint64_t waitForVersion(uint64_t version) const {
+  nlohmann::json status(const std::string& robot = "") const {
+    return nlohmann::json::parse(
+        httpRequest(port_, boost::beast::http::verb::get, "/api/v1/status" + query(robot)).body());
+  }
+  // Waits until the relay holds map version `version` (or a newer one) of `robot`; the version
+  // it holds.
+  uint64_t waitForVersion(uint64_t version, const std::string& robot = "") const {
     uint64_t held = 0;
     for (const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
          held < version && std::chrono::steady_clock::now() < deadline;) {
-      held = status()["robot"]["map_version"].get<uint64_t>();
+      held = status(robot)["robot"]["map_version"].get<uint64_t>();
       if (held < version) std::this_thread::sleep_for(std::chrono::milliseconds(50));
     }
     return held;
@@ -67,6 +71,9 @@ class RelayProcess {
   pid_t pid() const { return process_.pid(); }
 
  private:
+  static std::string query(const std::string& robot) {
+    return robot.empty() ? "" : "?robot=" + robot;
+  }
   static std::vector<std::string> arguments(const std::string& nats_url, const std::string& robot,
                                             std::vector<std::string> extra) {
     std::vector<std::string> args = {std::string(FLATLAND_BINARY_DIR) + "/bin/flatland-relay",

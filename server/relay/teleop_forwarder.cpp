@@ -72,9 +72,11 @@ Status TeleopForwarder::deliverTo(service::HttpServer& server) {
     auto relayed = relayedMessage(bytes, all);
     if (!relayed) return;
     const uint64_t requester = relayed->relay_id() == relay_id_ ? relayed->session_id() : 0;
-    server.broadcast(
+    const Status served = server.broadcast(
+        robot_id_,
         std::make_shared<const v1::ServerMessage>(std::move(*relayed->mutable_message())),
         requester);
+    if (!served.ok()) log::warn("{}: {}", all, served.message());
   });
 }
 

@@ -66,7 +66,7 @@ void FoxgloveSession::onAccept(beast::error_code ec) {
   const auto started = std::chrono::duration_cast<std::chrono::milliseconds>(
       std::chrono::system_clock::now().time_since_epoch());
   sendText({{"op", "serverInfo"},
-            {"name", "flatland-server " + state_.backend.server_version},
+            {"name", "flatland-server " + state_.local().backend.server_version},
             {"capabilities", nlohmann::json::array()},
             {"supportedEncodings", nlohmann::json::array()},
             {"metadata", nlohmann::json::object()},
@@ -91,7 +91,7 @@ nlohmann::json FoxgloveSession::advertisement() const {
   channel(kSurfels, "/flatland/surfels", *foxglove::PointCloud::descriptor());
   channel(kTransforms, "/tf", *foxglove::FrameTransform::descriptor());
   channel(kPlan, "/flatland/plan", *foxglove::SceneUpdate::descriptor());
-  if (state_.backend.camera)
+  if (state_.local().backend.camera)
     channel(kCamera, "/flatland/camera", *foxglove::CompressedImage::descriptor());
   return {{"op", "advertise"}, {"channels", std::move(channels)}};
 }
@@ -156,7 +156,7 @@ void FoxgloveSession::subscribe(const nlohmann::json& subscriptions) {
     }
     const uint32_t id = s["id"], channel = s["channelId"];
     const bool known = channel >= kMap && channel <= kCamera &&
-                       (channel != kCamera || static_cast<bool>(state_.backend.camera));
+                       (channel != kCamera || static_cast<bool>(state_.local().backend.camera));
     if (!known) {
       state_.ws_bad_messages.increment();
       sendStatus(kStatusError, "subscribe: no channel " + std::to_string(channel));
@@ -209,10 +209,10 @@ void FoxgloveSession::tick() {
     return close(websocket::close_code::policy_error, "write stalled");
   }
   const auto stamp = foxgloveTime(std::chrono::system_clock::now());
-  const double pose_rate_hz = state_.backend.scene->config().pose_rate_hz;
+  const double pose_rate_hz = state_.local().backend.scene->config().pose_rate_hz;
   if (subscribed(kTransforms) && queue_.size() < 2 &&
       now - transform_sent_at_ >= std::chrono::duration<double>(1 / pose_rate_hz)) {
-    const v1::RobotState robot = state_.hub.robotState();
+    const v1::RobotState robot = state_.local().hub.robotState();
     if (robot.has_t_w_b()) {
       sendMessage(kTransforms, foxgloveRobotTransform(robot.t_w_b(), stamp));
       transform_sent_at_ = now;
@@ -220,7 +220,7 @@ void FoxgloveSession::tick() {
   }
   if (subscribed(kPlan)) sendPlan();
   if (subscribed(kCamera) && queue_.size() < 2) {
-    const auto image = state_.backend.camera();
+    const auto image = state_.local().backend.camera();
     if (image && image->stamp_s() != camera_stamp_s_) {
       camera_stamp_s_ = image->stamp_s();
       sendMessage(kCamera, foxgloveCameraImage(*image, stamp));
@@ -242,13 +242,13 @@ void FoxgloveSession::pumpMap() {
 // Blocks go out only when nothing else waits: a slow client's blocks stay pending, each sent
 // at its version then, instead of queueing stale geometry.
 void FoxgloveSession::sendMapBlocks() {
-  const streaming::MapStreamer& streamer = *state_.backend.scene;
+  const streaming::MapStreamer& streamer = *state_.local().backend.scene;
   const streaming::BlockChanges changes = streamer.changedBlocks(map_since_);
   pending_blocks_.insert(changes.blocks.begin(), changes.blocks.end());
   map_since_ = changes.version;
   if (!queue_.empty() || pending_blocks_.empty()) return;
   std::vector<CellKey> blocks(pending_blocks_.begin(), pending_blocks_.end());
-  const v1::RobotState robot = state_.hub.robotState();
+  const v1::RobotState robot = state_.local().hub.robotState();
   const Eigen::Vector3d focus_W(robot.t_w_b().translation().x(), robot.t_w_b().translation().y(),
                                 robot.t_w_b().translation().z());
   const auto distance = [&](const CellKey& b) {
@@ -279,7 +279,7 @@ void FoxgloveSession::sendMapBlocks() {
 // The whole map's surfels in one cloud (a Foxglove panel shows a topic's latest message), at
 // most once per kSurfelsPeriod while the map changes.
 void FoxgloveSession::sendSurfels(Clock::time_point now) {
-  const streaming::MapStreamer& streamer = *state_.backend.scene;
+  const streaming::MapStreamer& streamer = *state_.local().backend.scene;
   if (!queue_.empty() || now - surfels_sent_at_ < kSurfelsPeriod) return;
   const streaming::BlockChanges all = streamer.changedBlocks(0);
   if (surfels_version_ == all.version) return;
@@ -294,7 +294,7 @@ void FoxgloveSession::sendSurfels(Clock::time_point now) {
 }
 
 void FoxgloveSession::sendPlan() {
-  const auto plan = state_.hub.latestPlan();
+  const auto plan = state_.local().hub.latestPlan();
   if (plan_sent_ && *plan_sent_ == plan) return;
   plan_sent_ = plan;
   sendMessage(kPlan, foxglovePlanUpdate(plan ? &plan->plan() : nullptr,

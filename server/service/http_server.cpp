@@ -68,7 +68,7 @@ http::response<http::string_body> errorResponse(const http::request<http::string
                       "application/json");
 }
 
-http::response<http::string_body> route(ServerState& shared,
+http::response<http::string_body> route(ServerState& shared, const Backend& robot,
                                         const http::request<http::string_body>& request) {
   const std::string target(request.target());
   const std::string path = target.substr(0, target.find('?'));
@@ -82,8 +82,11 @@ http::response<http::string_body> route(ServerState& shared,
                          "POST a JSON plan request to /api/v1/plan");
   }
   if (path == "/api/v1/status") {
-    nlohmann::json body =
-        shared.backend.status ? shared.backend.status() : nlohmann::json::object();
+    nlohmann::json body = robot.status ? robot.status() : nlohmann::json::object();
+    if (shared.sites.size() > 1) {
+      body["robots"] = nlohmann::json::array();
+      for (const auto& site : shared.sites) body["robots"].push_back(site->backend.robot_id);
+    }
     body["uptime_s"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - shared.started).count();
     return textResponse(request, http::status::ok, body.dump(2) + "\n", "application/json");
@@ -229,31 +232,32 @@ class Session : public std::enable_shared_from_this<Session> {
                  !tokensEqual(requestToken(request), view_token)) {
         response_ = errorResponse(request, http::status::unauthorized,
                                   "a view token is required: ?token=T or Authorization: Bearer T");
+      } else if (const auto site = shared_.site(queryParam(target, "robot")); !site.ok()) {
+        response_ = errorResponse(request, http::status::not_found, site.status().message());
       } else if (path == "/api/v1/plan" && request.method() == http::verb::post) {
-        return plan(request);
+        return plan(request, (*site)->backend);
       } else if (path == "/api/v1/map" && request.method() == http::verb::get) {
-        return exportMap(request);
+        return exportMap(request, (*site)->backend);
       } else {
-        response_ = route(shared_, request);
+        response_ = route(shared_, (*site)->backend, request);
       }
     }
     write();
   }
 
   // Answered asynchronously: the planner runs on its own thread and replies onto our strand.
-  void plan(const http::request<http::string_body>& request) {
+  void plan(const http::request<http::string_body>& request, const Backend& backend) {
     const nlohmann::json body = nlohmann::json::parse(request.body(), nullptr, false);
     if (body.is_discarded()) {
       response_ = errorResponse(request, http::status::bad_request,
                                 "plan request: the body is not valid JSON");
       return write();
     }
-    if (!shared_.backend.plan) {
+    if (!backend.plan) {
       response_ = errorResponse(request, http::status::service_unavailable,
                                 "planning is not available on this server");
       return write();
     }
-    const auto& backend = shared_.backend;
     auto plan_request =
         planRequestFromJson(body, estimatedRobotState(backend), backend.default_aggressiveness);
     if (!plan_request.ok())
@@ -273,22 +277,22 @@ class Session : public std::enable_shared_from_this<Session> {
   }
 
   // Exports take a while on a large map: they run on the worker pool.
-  void exportMap(const http::request<http::string_body>& request) {
+  void exportMap(const http::request<http::string_body>& request, const Backend& backend) {
     const std::string format = queryParam(std::string(request.target()), "format");
     if (format != "flmap" && format != "ply" && format != "glb") {
       response_ = errorResponse(request, http::status::bad_request,
                                 "map export: give ?format=flmap, ply or glb");
       return write();
     }
-    if (!shared_.backend.export_map) {
+    if (!backend.export_map) {
       response_ = errorResponse(request, http::status::service_unavailable,
                                 "map export is not available on this server");
       return write();
     }
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
-    net::post(shared_.workers, [self = shared_from_this(), format, version, keep_alive] {
-      StatusOr<std::string> bytes = self->shared_.backend.export_map(format);
+    net::post(shared_.workers, [self = shared_from_this(), &backend, format, version, keep_alive] {
+      StatusOr<std::string> bytes = backend.export_map(format);
       net::post(self->lowest().get_executor(),
                 [self, format, version, keep_alive, bytes = std::move(bytes)]() mutable {
                   if (!bytes.ok()) return self->answer(version, keep_alive, bytes.status());
@@ -339,42 +343,57 @@ class Session : public std::enable_shared_from_this<Session> {
       response_.keep_alive(false);
       write();
     };
-    if (foxglove_ && !shared_.backend.scene)
-      return refuse(http::status::service_unavailable, "this server has no map scene for Foxglove");
-    if (foxglove_)
-      return upgradeViewer<internal::FoxgloveSession>(std::move(request), refuse,
-                                                      internal::FoxgloveSession::kSubprotocol);
+    if (foxglove_) {
+      if (!shared_.local().backend.scene)
+        return refuse(http::status::service_unavailable,
+                      "this server has no map scene for Foxglove");
+      if (!viewerAllowed(request, refuse, internal::FoxgloveSession::kSubprotocol)) return;
+      return startSession<internal::FoxgloveSession>(std::move(request));
+    }
     if (path == "/robot") return upgradeRobot(std::move(request), refuse);
     if (path != "/ws")
       return refuse(http::status::not_found, "WebSocket endpoints are /ws and /robot");
-    upgradeViewer<internal::WsSession>(std::move(request), refuse, "flatland.v1");
+    if (!viewerAllowed(request, refuse, "flatland.v1")) return;
+    const auto site = shared_.site(queryParam(target, "robot"));
+    if (!site.ok()) return refuse(http::status::not_found, site.status().message());
+    if (!(*site)->backend.streamer)
+      return refuse(http::status::service_unavailable, "this server streams no map");
+    startSession<internal::WsSession>(std::move(request), **site);
   }
 
-  // A viewer (/ws, or the Foxglove port): the subprotocol, the view token and the origin.
-  template <typename ViewerSession, typename Refuse>
-  void upgradeViewer(http::request<http::string_body> request, Refuse& refuse,
+  // A viewer's checks (/ws, or the Foxglove port): the subprotocol, the view token and the
+  // origin; false when `refuse` was called.
+  template <typename Refuse>
+  bool viewerAllowed(const http::request<http::string_body>& request, Refuse& refuse,
                      const std::string& subprotocol) {
-    if (!shared_.backend.streamer)
-      return refuse(http::status::service_unavailable, "this server streams no map");
-    if (!offersSubprotocol(request[http::field::sec_websocket_protocol], subprotocol))
-      return refuse(http::status::bad_request,
-                    "WebSocket subprotocol must be " + subprotocol + " (Sec-WebSocket-Protocol)");
+    if (!offersSubprotocol(request[http::field::sec_websocket_protocol], subprotocol)) {
+      refuse(http::status::bad_request,
+             "WebSocket subprotocol must be " + subprotocol + " (Sec-WebSocket-Protocol)");
+      return false;
+    }
     const ServiceConfig& config = shared_.config;
-    if (!config.view_token.empty() && !tokensEqual(requestToken(request), config.view_token))
-      return refuse(http::status::unauthorized,
-                    "a view token is required: ?token=T or Authorization: Bearer T");
-    if (!originAllowed(request, config.allowed_origins))
-      return refuse(http::status::forbidden,
-                    "origin " + std::string(request[http::field::origin]) + " is not allowed");
-    const std::string robot = queryParam(std::string(request.target()), "robot");
-    if (!robot.empty() && !shared_.backend.robot_id.empty() && robot != shared_.backend.robot_id)
-      return refuse(
-          http::status::not_found,
-          "this server serves robot '" + shared_.backend.robot_id + "', not '" + robot + "'");
+    if (!config.view_token.empty() && !tokensEqual(requestToken(request), config.view_token)) {
+      refuse(http::status::unauthorized,
+             "a view token is required: ?token=T or Authorization: Bearer T");
+      return false;
+    }
+    if (!originAllowed(request, config.allowed_origins)) {
+      refuse(http::status::forbidden,
+             "origin " + std::string(request[http::field::origin]) + " is not allowed");
+      return false;
+    }
+    return true;
+  }
+
+  // The connection becomes an endpoint's session, made of its stream, the shared state and
+  // `args`.
+  template <typename EndpointSession, typename... Args>
+  void startSession(http::request<http::string_body> request, Args&... args) {
     lowest().expires_never();
     std::visit(
         [&](auto& s) {
-          std::make_shared<ViewerSession>(std::move(s), shared_)->run(std::move(request));
+          std::make_shared<EndpointSession>(std::move(s), shared_, args...)
+              ->run(std::move(request));
         },
         stream_);
   }
@@ -382,7 +401,7 @@ class Session : public std::enable_shared_from_this<Session> {
   // /robot: the robot token, the subprotocol, one robot at a time.
   template <typename Refuse>
   void upgradeRobot(http::request<http::string_body> request, Refuse& refuse) {
-    if (!shared_.backend.robot_link)
+    if (!shared_.local().backend.robot_link)
       return refuse(http::status::not_found,
                     "this server maps no robot (start it with --source robot)");
     if (!offersSubprotocol(request[http::field::sec_websocket_protocol], "flatland.robot.v1"))
@@ -403,12 +422,7 @@ class Session : public std::enable_shared_from_this<Session> {
       shared_.robot_refused.increment();
       return refuse(http::status::conflict, "a robot is already connected; one robot at a time");
     }
-    lowest().expires_never();
-    std::visit(
-        [&](auto& s) {
-          std::make_shared<internal::RobotSession>(std::move(s), shared_)->run(std::move(request));
-        },
-        stream_);
+    startSession<internal::RobotSession>(std::move(request));
   }
 
   void write() {
@@ -477,8 +491,8 @@ StatusOr<net::ssl::context> tlsContext(const ServiceConfig& config) {
 }  // namespace
 
 struct HttpServer::Impl {
-  Impl(ServiceConfig config, metrics::Registry& registry, Backend backend)
-      : shared(std::move(config), registry, std::move(backend)),
+  Impl(ServiceConfig config, metrics::Registry& registry, std::vector<Backend> robots)
+      : shared(std::move(config), registry, std::move(robots)),
         acceptor(io),
         foxglove_acceptor(io) {}
 
@@ -515,7 +529,15 @@ std::optional<planning::RobotState> estimatedRobotState(const Backend& backend) 
 }
 
 HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry, Backend backend)
-    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(backend))) {}
+    : HttpServer(std::move(config), registry, [&] {
+        std::vector<Backend> robots;
+        robots.push_back(std::move(backend));
+        return robots;
+      }()) {}
+
+HttpServer::HttpServer(ServiceConfig config, metrics::Registry& registry,
+                       std::vector<Backend> robots)
+    : impl_(std::make_unique<Impl>(std::move(config), registry, std::move(robots))) {}
 
 HttpServer::~HttpServer() { stop(); }
 
@@ -577,33 +599,36 @@ int HttpServer::port() const {
   return ec ? -1 : endpoint.port();
 }
 
-v1::RobotState HttpServer::robotState() const { return impl_->shared.hub.robotState(); }
+v1::RobotState HttpServer::robotState() const { return impl_->shared.local().hub.robotState(); }
 
 uint64_t HttpServer::joinRemote(Post post) {
   const uint64_t id = impl_->shared.next_session_id++;
-  impl_->shared.hub.joinRemote(id, std::move(post));
+  impl_->shared.local().hub.joinRemote(id, std::move(post));
   return id;
 }
 
-void HttpServer::leaveRemote(uint64_t id) { impl_->shared.hub.leave(id); }
+void HttpServer::leaveRemote(uint64_t id) { impl_->shared.local().hub.leave(id); }
 
 void HttpServer::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
-  if (Status status = impl_->shared.hub.teleop(id, command, seq); !status.ok()) {
+  if (Status status = impl_->shared.local().hub.teleop(id, command, seq); !status.ok()) {
     impl_->shared.ws_bad_messages.increment();
-    impl_->shared.hub.postTo(id, internal::errorMessage(status, seq));
+    impl_->shared.local().hub.postTo(id, internal::errorMessage(status, seq));
   }
 }
 
 void HttpServer::setBroadcastListener(BroadcastListener listener) {
-  impl_->shared.hub.setBroadcastListener(std::move(listener));
+  impl_->shared.local().hub.setBroadcastListener(std::move(listener));
 }
 
 void HttpServer::post(uint64_t id, std::shared_ptr<const v1::ServerMessage> message) {
-  impl_->shared.hub.postTo(id, std::move(message));
+  for (const auto& site : impl_->shared.sites) site->hub.postTo(id, message);
 }
 
-void HttpServer::broadcast(std::shared_ptr<const v1::ServerMessage> message, uint64_t requester) {
-  impl_->shared.hub.broadcast(message, requester);
+Status HttpServer::broadcast(const std::string& robot_id,
+                             std::shared_ptr<const v1::ServerMessage> message, uint64_t requester) {
+  ASSIGN_OR_RETURN(internal::RobotSite * site, impl_->shared.site(robot_id));
+  site->hub.broadcast(message, requester);
+  return okStatus();
 }
 
 int HttpServer::foxglovePort() const {

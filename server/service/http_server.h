@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "core/metrics.h"
 #include "core/status.h"
@@ -76,6 +77,9 @@ std::optional<planning::RobotState> estimatedRobotState(const Backend& backend);
 class HttpServer {
  public:
   HttpServer(ServiceConfig config, metrics::Registry& registry, Backend backend = {});
+  // A relay's: several robots, by their distinct robot_ids; a viewer picks one with
+  // ?robot=NAME on /ws and the REST endpoints (none: the first).
+  HttpServer(ServiceConfig config, metrics::Registry& registry, std::vector<Backend> robots);
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
@@ -105,10 +109,12 @@ class HttpServer {
   // Every broadcast also goes to `listener` (any thread), with the id of the session that
   // asked for it (0: none).
   void setBroadcastListener(BroadcastListener listener);
-  // A relay's: messages of the robot's server for session `id`, or for every session (a
-  // plan keeping its request_seq only for `requester`).
+  // A relay's: messages of a robot's server for session `id`, or for every session of robot
+  // `robot_id` (a plan keeping its request_seq only for `requester`; NotFound for a robot not
+  // served).
   void post(uint64_t id, std::shared_ptr<const v1::ServerMessage> message);
-  void broadcast(std::shared_ptr<const v1::ServerMessage> message, uint64_t requester);
+  Status broadcast(const std::string& robot_id, std::shared_ptr<const v1::ServerMessage> message,
+                   uint64_t requester);
 
  private:
   struct Impl;

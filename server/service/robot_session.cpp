@@ -88,7 +88,7 @@ void RobotSession::onRead(beast::error_code ec, size_t bytes) {
 
 void RobotSession::readWhenRoom() {
   if (!open_) return;
-  if (!declared_ || state_.backend.robot_link->hasRoom()) return read();
+  if (!declared_ || state_.local().backend.robot_link->hasRoom()) return read();
   last_message_ = Clock::now();  // held back by the server, not silent
   room_timer_.expires_after(kRoomPoll);
   room_timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
@@ -97,7 +97,7 @@ void RobotSession::readWhenRoom() {
 }
 
 void RobotSession::handle(v1::RobotMessage& message, size_t bytes) {
-  RobotLink& link = *state_.backend.robot_link;
+  RobotLink& link = *state_.local().backend.robot_link;
   const uint64_t seq = message.header().seq();
   Status status;
   switch (message.body_case()) {
@@ -133,7 +133,7 @@ void RobotSession::handle(v1::RobotMessage& message, size_t bytes) {
     case v1::RobotMessage::kFeedback:
       if (declared_) {
         link.feedback(message.feedback());
-        state_.hub.robotFeedback(message.feedback());
+        state_.local().hub.robotFeedback(message.feedback());
       }
       break;
     case v1::RobotMessage::BODY_NOT_SET:
@@ -195,7 +195,7 @@ void RobotSession::tick() {
 
 void RobotSession::sendCommand() {
   v1::RobotServerMessage message;
-  *message.mutable_command() = state_.hub.motionCommand(Clock::now());
+  *message.mutable_command() = state_.local().hub.motionCommand(Clock::now());
   send(std::move(message));
 }
 
@@ -213,8 +213,8 @@ void RobotSession::shutdown(const std::string& reason) {
   timer_.cancel();
   room_timer_.cancel();
   if (declared_) {
-    state_.backend.robot_link->disconnect(reason);
-    state_.hub.robotLinkDown();
+    state_.local().backend.robot_link->disconnect(reason);
+    state_.local().hub.robotLinkDown();
   }
   log::info("robot link: offline ({})", reason);
   state_.releaseRobot();

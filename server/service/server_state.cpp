@@ -1,12 +1,15 @@
 #include "service/internal/server_state.h"
 
+#include <set>
+
+#include "core/check.h"
+
 namespace flatland::service::internal {
 
 ServerState::ServerState(ServiceConfig config_in, metrics::Registry& registry_in,
-                         Backend backend_in)
+                         std::vector<Backend> robots)
     : config(std::move(config_in)),
       registry(registry_in),
-      backend(std::move(backend_in)),
       requests(registry.counter("http_requests", "HTTP requests received")),
       errors(registry.counter("http_errors", "HTTP requests answered with an error")),
       ws_messages_in(registry.counter("ws_messages_received", "WebSocket messages received")),
@@ -28,8 +31,26 @@ ServerState::ServerState(ServiceConfig config_in, metrics::Registry& registry_in
       robot_timeouts(registry.counter("robot_link_timeouts",
                                       "Robot links cut off after service.robot_timeout_ms silent")),
       robot_refused(registry.counter("robot_links_refused",
-                                     "Robot connections refused (token, a robot already there)")),
-      hub(config, backend, registry) {}
+                                     "Robot connections refused (token, a robot already there)")) {
+  FLATLAND_CHECK(!robots.empty(), "a server serves a robot");
+  std::set<std::string> names;
+  for (Backend& robot : robots) {
+    FLATLAND_CHECK(robots.size() == 1 || names.insert(robot.robot_id).second,
+                   "the robots of one server have distinct names");
+    sites.push_back(std::make_unique<RobotSite>(config, std::move(robot), registry));
+  }
+}
+
+StatusOr<RobotSite*> ServerState::site(const std::string& name) {
+  if (name.empty() || (sites.size() == 1 && sites.front()->backend.robot_id.empty()))
+    return sites.front().get();
+  std::string served;
+  for (const auto& site : sites) {
+    if (site->backend.robot_id == name) return site.get();
+    served += (served.empty() ? "'" : ", '") + site->backend.robot_id + "'";
+  }
+  return notFound("this server serves robot " + served + ", not '" + name + "'");
+}
 
 bool ServerState::claimRobot() {
   std::lock_guard lock(robot_mutex_);

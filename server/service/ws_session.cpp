@@ -22,17 +22,18 @@ constexpr size_t kMaxDeltaBytes = 256 << 10;
 
 }  // namespace
 
-WsSession::WsSession(PlainStream&& stream, ServerState& state)
-    : WsSession(std::variant<PlainWs, TlsWs>(std::in_place_type<PlainWs>, std::move(stream)),
-                state) {}
+WsSession::WsSession(PlainStream&& stream, ServerState& state, RobotSite& site)
+    : WsSession(std::variant<PlainWs, TlsWs>(std::in_place_type<PlainWs>, std::move(stream)), state,
+                site) {}
 
-WsSession::WsSession(TlsStream&& stream, ServerState& state)
-    : WsSession(std::variant<PlainWs, TlsWs>(std::in_place_type<TlsWs>, std::move(stream)), state) {
-}
+WsSession::WsSession(TlsStream&& stream, ServerState& state, RobotSite& site)
+    : WsSession(std::variant<PlainWs, TlsWs>(std::in_place_type<TlsWs>, std::move(stream)), state,
+                site) {}
 
-WsSession::WsSession(std::variant<PlainWs, TlsWs> ws, ServerState& state)
+WsSession::WsSession(std::variant<PlainWs, TlsWs> ws, ServerState& state, RobotSite& site)
     : ws_(std::move(ws)),
       state_(state),
+      site_(site),
       id_(state.next_session_id++),
       timer_(withWs([](auto& ws) { return ws.get_executor(); })) {}
 
@@ -42,7 +43,7 @@ void WsSession::shutdown() {
   if (!open_) return;
   open_ = false;
   timer_.cancel();
-  state_.hub.leave(id_);
+  site_.hub.leave(id_);
   state_.ws_clients.set(state_.ws_clients.value() - 1);
 }
 
@@ -61,17 +62,17 @@ void WsSession::onAccept(beast::error_code ec) {
   }
   open_ = true;
   state_.ws_clients.set(state_.ws_clients.value() + 1);
-  state_.hub.join(id_, shared_from_this());
+  site_.hub.join(id_, shared_from_this());
   v1::ServerMessage hello;
   v1::Hello* h = hello.mutable_hello();
-  h->set_server_version(state_.backend.server_version);
+  h->set_server_version(site_.backend.server_version);
   h->set_protocol("flatland.v1");
   h->add_capabilities("map_stream");
-  if (state_.backend.plan) h->add_capabilities("plan");
-  if (!state_.config.control_token.empty() || state_.backend.teleop_forward.command)
+  if (site_.backend.plan) h->add_capabilities("plan");
+  if (!state_.config.control_token.empty() || site_.backend.teleop_forward.command)
     h->add_capabilities("teleop");
-  if (state_.backend.camera) h->add_capabilities("camera");
-  const streaming::BlockSource* streamer = state_.backend.streamer;
+  if (site_.backend.camera) h->add_capabilities("camera");
+  const streaming::BlockSource* streamer = site_.backend.streamer;
   h->set_map_version(streamer->version());
   h->set_cell_size_m(streamer->cellSizeM());
   h->set_block_cells(static_cast<uint32_t>(streamer->config().chunk_block_cells));
@@ -137,10 +138,10 @@ void WsSession::handle(const v1::ClientMessage& message) {
     case v1::ClientMessage::kSubscribe:
       return subscribe(message.subscribe(), seq);
     case v1::ClientMessage::kPlanRequest:
-      status = state_.hub.plan(id_, message.plan_request(), seq);
+      status = site_.hub.plan(id_, message.plan_request(), seq);
       break;
     case v1::ClientMessage::kTeleop:
-      status = state_.hub.teleop(id_, message.teleop(), seq);
+      status = site_.hub.teleop(id_, message.teleop(), seq);
       break;
     case v1::ClientMessage::BODY_NOT_SET:
       status = invalidArgument("ClientMessage has no body this server knows");
@@ -158,7 +159,7 @@ void WsSession::subscribe(const v1::Subscribe& subscribe, uint64_t seq) {
     return sendError(v1::Error::CODE_INVALID_ARGUMENT,
                      "subscribe: unknown view mode " + std::to_string(subscribe.view_mode()), seq);
   }
-  streaming::BlockSource& streamer = *state_.backend.streamer;
+  streaming::BlockSource& streamer = *site_.backend.streamer;
   const v1::ViewMode mode = subscribe.view_mode() == v1::VIEW_MODE_UNSPECIFIED
                                 ? v1::VIEW_MODE_HYBRID
                                 : subscribe.view_mode();
@@ -187,8 +188,8 @@ void WsSession::post(std::shared_ptr<const v1::ServerMessage> message) {
     if (message->has_plan()) {
       // The path's waypoints half a block apart: every block near the path stays near one,
       // and ordering the map by distance costs a few points, not hundreds.
-      const double spacing_m = 0.5 * self->state_.backend.streamer->cellSizeM() *
-                               self->state_.backend.streamer->config().chunk_block_cells;
+      const double spacing_m = 0.5 * self->site_.backend.streamer->cellSizeM() *
+                               self->site_.backend.streamer->config().chunk_block_cells;
       self->focus_W_.clear();
       Eigen::Vector3d last_W = Eigen::Vector3d::Zero();
       for (const auto& segment : message->plan().segments()) {
@@ -220,11 +221,11 @@ void WsSession::tick() {
     withWs([&](auto& ws) { beast::get_lowest_layer(ws).socket().close(ignored); });
     return;
   }
-  state_.hub.expire(now);
-  const streaming::StreamingConfig& streaming = state_.backend.streamer->config();
+  site_.hub.expire(now);
+  const streaming::StreamingConfig& streaming = site_.backend.streamer->config();
   if (now >= next_pose_) {
     v1::ServerMessage message;
-    *message.mutable_robot_state() = state_.hub.robotState();
+    *message.mutable_robot_state() = site_.hub.robotState();
     send(message);
     next_pose_ = now + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>(1.0 / streaming.pose_rate_hz));
@@ -232,9 +233,9 @@ void WsSession::tick() {
   if (now >= next_stats_) {
     v1::ServerMessage message;
     v1::Stats* stats = message.mutable_stats();
-    stats->set_map_version(state_.backend.streamer->version());
-    if (state_.backend.status) {
-      const nlohmann::json status = state_.backend.status();
+    stats->set_map_version(site_.backend.streamer->version());
+    if (site_.backend.status) {
+      const nlohmann::json status = site_.backend.status();
       if (status.contains("map")) {
         stats->set_cells(status["map"].value("cells", 0u));
         stats->set_polygons(status["map"].value("polygons", 0u));
@@ -270,10 +271,10 @@ void WsSession::tick() {
 }
 
 void WsSession::sendCamera(Clock::time_point now) {
-  if (camera_rate_hz_ <= 0 || now < next_camera_ || !state_.backend.camera) return;
+  if (camera_rate_hz_ <= 0 || now < next_camera_ || !site_.backend.camera) return;
   next_camera_ = now + std::chrono::duration_cast<Clock::duration>(
                            std::chrono::duration<double>(1.0 / camera_rate_hz_));
-  const std::shared_ptr<const v1::CameraImage> image = state_.backend.camera();
+  const std::shared_ptr<const v1::CameraImage> image = site_.backend.camera();
   if (!image || image->frame_index() == camera_frame_sent_) return;
   camera_frame_sent_ = image->frame_index();
   v1::ServerMessage message;
@@ -294,7 +295,7 @@ void WsSession::sendHeld() {
 void WsSession::pumpMap() {
   if (!stream_ || !queue_.empty()) return;
   std::vector<Eigen::Vector3d> focus = focus_W_;
-  const v1::RobotState robot = state_.hub.robotState();
+  const v1::RobotState robot = site_.hub.robotState();
   if (robot.has_t_w_b()) {
     const auto& t = robot.t_w_b().translation();
     focus.emplace_back(t.x(), t.y(), t.z());

@@ -18,6 +18,7 @@
 #include "relay_processes.h"
 #include "server_process.h"
 #include "teleop_commands.h"
+#include "viewer_swarm.h"
 
 namespace flatland::relay {
 namespace {
@@ -25,6 +26,7 @@ namespace {
 using flatland::testing::NatsServer;
 using flatland::testing::RelayProcess;
 using flatland::testing::ServerProcess;
+using flatland::testing::ViewerSwarm;
 using namespace std::chrono_literals;
 
 std::string scratchDir(const std::string& name) {
@@ -310,7 +312,90 @@ TEST(RelayTest, TeleopThroughARelayHoldsTheServersLeaseAndTheDeadmanStopsTheRobo
 // Two robots' servers in one NATS, each with the same control token, and a relay for each: a
 // relay's viewers get their own robot's map and state, and teleop through one relay drives
 // only its robot.
-TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
+// The bytes the server put into NATS, and the map it mapped, while `viewers` (split over two
+// relays) watched `frames` of two_level played at the recorded rate, each viewer of its
+// budget and view mode; every viewer kept its connection and got map deltas, and a viewer of
+// each relay syncs to the server's map.
+struct Watched {
+  int64_t uplink_bytes = -1;
+  int64_t frames_dropped = 0;
+};
+Watched watchThroughTwoRelays(const std::string& name, int frames,
+                              const std::vector<ViewerSwarm::Spec>& viewers) {
+  Watched watched;
+  NatsServer nats(scratchDir(name), 0, name);
+  EXPECT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
+  ServerProcess server("two_level", frames,
+                       {"--set", "source.realtime=true", "--set", "relay.nats_url=" + nats.url(),
+                        "--set", "relay.robot_id=alpha"},
+                       name);
+  EXPECT_GT(server.port(), 0) << "the server did not start";
+  RelayProcess first(nats.url(), "alpha", name + "_first"),
+      second(nats.url(), "alpha", name + "_second");
+  if (nats.port() <= 0 || server.port() <= 0 || first.port() <= 0 || second.port() <= 0) {
+    ADD_FAILURE() << "the relay tier did not start";
+    return watched;
+  }
+  const size_t half = (viewers.size() + 1) / 2;
+  ViewerSwarm on_first(first.port(), {viewers.begin(), viewers.begin() + half});
+  ViewerSwarm on_second(second.port(), {viewers.begin() + half, viewers.end()});
+  on_first.start();
+  on_second.start();
+  EXPECT_EQ(server.waitForFrames(frames, /*count_dropped=*/true), frames);
+  auto direct = connectTo(server.wsUrl());
+  if (!direct) return watched;
+  EXPECT_TRUE(direct->syncMap(v1::VIEW_MODE_HYBRID, 60s).ok());
+  const uint64_t version = direct->map().version();
+  for (const RelayProcess* relay : {&first, &second}) {
+    EXPECT_EQ(relay->waitForVersion(version), version);
+    auto viewer = connectTo(relay->wsUrl());
+    if (!viewer) continue;
+    EXPECT_TRUE(viewer->syncMap(v1::VIEW_MODE_HYBRID, 60s).ok());
+    expectSameMap(viewer->map(), direct->map());
+  }
+  on_first.stop();
+  on_second.stop();
+  for (const ViewerSwarm* swarm : {&on_first, &on_second}) {
+    for (size_t i = 0; i < swarm->size(); ++i) {
+      EXPECT_FALSE(swarm->counters(i).closed) << "viewer " << i << " lost its connection";
+      EXPECT_GT(swarm->counters(i).map_deltas, 0u) << "viewer " << i << " got no map";
+    }
+  }
+  const std::string metrics = server.get("/metrics");
+  std::smatch m;
+  if (std::regex_search(metrics, m, std::regex("\\nflatland_relay_bytes_put_total (\\d+)")))
+    watched.uplink_bytes = std::stoll(m[1]);
+  watched.frames_dropped =
+      nlohmann::json::parse(server.get("/api/v1/status"))["frames_dropped"].get<int64_t>();
+  return watched;
+}
+
+// 200 viewers over two relays, budgets and view modes mixed, cost the robot's uplink what one
+// viewer does: each map block goes into NATS once, whoever watches. Each side is a fresh run
+// of the same frames at the recorded rate.
+TEST(RelayTest, TwoHundredViewersOverTwoRelaysCostTheServersUplinkWhatOneDoes) {
+  constexpr int kFrames = 450;  // 15 s of two_level: the ground floor, the flight's foot
+  const Watched one =
+      watchThroughTwoRelays("one_viewer", kFrames, {{64000, v1::VIEW_MODE_HYBRID, true}});
+  std::vector<ViewerSwarm::Spec> many;
+  for (int i = 0; i < 200; ++i) {
+    const uint64_t budgets[] = {16000, 64000, 250000};
+    many.push_back({i % 25 == 0 ? 0 : budgets[i % 3],
+                    i % 2 ? v1::VIEW_MODE_SCHEMATIC : v1::VIEW_MODE_HYBRID, true});
+  }
+  const Watched two_hundred = watchThroughTwoRelays("two_hundred_viewers", kFrames, many);
+  std::printf(
+      "server uplink into NATS: %lld bytes with 1 viewer, %lld with 200 (frames dropped: "
+      "%lld, %lld)\n",
+      static_cast<long long>(one.uplink_bytes), static_cast<long long>(two_hundred.uplink_bytes),
+      static_cast<long long>(one.frames_dropped),
+      static_cast<long long>(two_hundred.frames_dropped));
+  ASSERT_GT(one.uplink_bytes, 0);
+  EXPECT_NEAR(static_cast<double>(two_hundred.uplink_bytes), static_cast<double>(one.uplink_bytes),
+              0.1 * static_cast<double>(one.uplink_bytes));
+}
+
+TEST(RelayTest, OneRelayServesTwoRobotsOfOneNatsApart) {
   NatsServer nats(scratchDir("two_robots"), 0, "two_robots");
   ASSERT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";
   const auto robotArgs = [&](const std::string& world, const std::string& name) {
@@ -322,17 +407,22 @@ TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
   ServerProcess loop("loop", 0, robotArgs("loop", "epsilon"), "two_robots_epsilon");
   ASSERT_GT(flat.port(), 0);
   ASSERT_GT(loop.port(), 0);
-  RelayProcess to_flat(nats.url(), "delta", "two_robots_delta");
-  RelayProcess to_loop(nats.url(), "epsilon", "two_robots_epsilon");
-  ASSERT_GT(to_flat.port(), 0);
-  ASSERT_GT(to_loop.port(), 0);
+  RelayProcess relay(nats.url(), "delta", "two_robots", {"--robot", "epsilon"});
+  ASSERT_GT(relay.port(), 0);
+  EXPECT_EQ(relay.status()["robots"], nlohmann::json::parse(R"(["delta", "epsilon"])"));
+  // A robot the relay does not serve: refused, naming those it does.
+  const auto unknown = testing::httpRequest(relay.port(), boost::beast::http::verb::get,
+                                            "/api/v1/status?robot=zeta");
+  EXPECT_EQ(unknown.result_int(), 404);
+  EXPECT_NE(unknown.body().find("'delta', 'epsilon', not 'zeta'"), std::string::npos)
+      << unknown.body();
+  EXPECT_FALSE(client::Client::connect({relay.wsUrl("zeta"), "", 10s, ""}).ok());
 
-  // Each relay serves its own robot's map, as that robot's server does.
+  // Each robot's viewers get its own map, as that robot's server serves it.
   std::vector<std::unique_ptr<client::Client>> viewers;
   for (const auto& side :
-       {std::pair<const ServerProcess*, const RelayProcess*>{&flat, &to_flat}, {&loop, &to_loop}}) {
+       {std::pair<const ServerProcess*, std::string>{&flat, "delta"}, {&loop, "epsilon"}}) {
     const ServerProcess* server = side.first;
-    const RelayProcess* relay = side.second;
     auto direct = connectTo(server->wsUrl());
     ASSERT_TRUE(direct);
     ASSERT_TRUE(pollUntil(*direct, 60s, [&] {
@@ -341,8 +431,8 @@ TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
     })) << server->get("/api/v1/status");
     ASSERT_TRUE(direct->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
     const uint64_t version = direct->map().version();
-    ASSERT_EQ(relay->waitForVersion(version), version);
-    auto viewer = connectTo(relay->wsUrl());
+    ASSERT_EQ(relay.waitForVersion(version, side.second), version);
+    auto viewer = connectTo(relay.wsUrl(side.second));
     ASSERT_TRUE(viewer);
     ASSERT_TRUE(viewer->syncMap(v1::VIEW_MODE_SCHEMATIC, 60s).ok());
     expectSameMap(viewer->map(), direct->map());
@@ -350,7 +440,7 @@ TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
   }
   EXPECT_NE(viewers[0]->map().cellCount(), viewers[1]->map().cellCount());
 
-  // Driving through the flat robot's relay moves the flat robot alone.
+  // Driving the flat robot through the relay moves the flat robot alone.
   const Eigen::Vector2d loop_start = simPosition(loop);
   const auto relayedPosition = [](client::Client& viewer) {
     (void)viewer.poll(50ms);
@@ -364,7 +454,7 @@ TEST(RelayTest, TwoRobotsInOneNatsStayApart) {
   ASSERT_TRUE(planned.ok()) << planned.status();
   EXPECT_GE(driveAhead(driver, flat, [] {}), 1.0) << "the flat robot did not move";
   EXPECT_LT((simPosition(loop) - loop_start).norm(), 0.01) << "the other robot moved";
-  // Each relay's viewers see their own robot's state: the loop robot's has stayed put.
+  // The loop robot's viewer sees its own robot's state, which has stayed put.
   EXPECT_LT((relayedPosition(*viewers[1]) - loop_relayed_start).norm(), 0.05);
   const auto loop_status = nlohmann::json::parse(loop.get("/api/v1/status"));
   EXPECT_EQ(loop_status["relay"]["remote_sessions"].get<int>(), 0) << loop_status.dump();

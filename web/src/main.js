@@ -24,8 +24,10 @@ const map = new MapState(
   },
 );
 const page = new URLSearchParams(location.search);
-const viewToken = page.get("token");
-const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${viewToken ? `?token=${encodeURIComponent(viewToken)}` : ""}`;
+// ?token=T (the view token) and, on a relay of several robots, ?robot=NAME pass on to /ws.
+const wsQuery = new URLSearchParams();
+for (const key of ["token", "robot"]) if (page.get(key)) wsQuery.set(key, page.get(key));
+const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.host}/ws${`${wsQuery}` ? `?${wsQuery}` : ""}`;
 
 // What tests and the console may inspect.
 // lastTeleopSeq: the sequence number of the newest teleop command sent (plans answer it).

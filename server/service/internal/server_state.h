@@ -1,5 +1,6 @@
-// State shared by every connection of the HttpServer: configuration, the backend, metrics,
-// and the hub of WebSocket sessions (broadcasts, the teleop lease, plan coalescing).
+// State shared by every connection of the HttpServer: configuration, metrics, and the robots it
+// serves, each with its backend and the hub of its WebSocket sessions (broadcasts, the teleop
+// lease, plan coalescing).
 #pragma once
 
 // clang-format off
@@ -14,11 +15,12 @@
 #include <mutex>
 #include <optional>
 #include <unordered_map>
+#include <vector>
 
 #include "core/metrics.h"
 #include "flatland/v1/flatland.pb.h"
 #include "service/http_server.h"
-#include "service/internal/hub.h"
+#include "service/internal/robot_site.h"
 
 namespace flatland::service::internal {
 
@@ -28,11 +30,18 @@ using TlsStream = boost::beast::ssl_stream<boost::beast::tcp_stream>;
 
 class ServerState {
  public:
-  ServerState(ServiceConfig config, metrics::Registry& registry, Backend backend);
+  // `robots`: one, or several with distinct robot_ids.
+  ServerState(ServiceConfig config, metrics::Registry& registry, std::vector<Backend> robots);
+
+  // The robot ?robot=`name` picks (empty: the first), or NotFound naming the robots served.
+  StatusOr<RobotSite*> site(const std::string& name);
+  // The first robot: a robot's own server's, which its robot link, Foxglove endpoint and
+  // remote sessions serve.
+  RobotSite& local() { return *sites.front(); }
 
   ServiceConfig config;
   metrics::Registry& registry;
-  Backend backend;
+  std::vector<std::unique_ptr<RobotSite>> sites;
   metrics::Counter& requests;
   metrics::Counter& errors;
   metrics::Counter& ws_messages_in;
@@ -47,7 +56,6 @@ class ServerState {
   metrics::Counter& robot_bad_messages;
   metrics::Counter& robot_timeouts;
   metrics::Counter& robot_refused;
-  Hub hub;
   // With service.tls_cert_file: every connection speaks TLS (HTTPS, WSS). Set by start().
   std::optional<boost::asio::ssl::context> tls;
   boost::asio::thread_pool workers{1};  // slow jobs (map exports) off the network thread

@@ -31,9 +31,10 @@ namespace flatland::service::internal {
 
 class WsSession : public std::enable_shared_from_this<WsSession> {
  public:
-  // Takes over an HTTP connection's stream (its timeout off: the WebSocket keeps its own).
-  WsSession(PlainStream&& stream, ServerState& state);
-  WsSession(TlsStream&& stream, ServerState& state);
+  // Takes over an HTTP connection's stream (its timeout off: the WebSocket keeps its own), for
+  // a viewer of `site`'s robot.
+  WsSession(PlainStream&& stream, ServerState& state, RobotSite& site);
+  WsSession(TlsStream&& stream, ServerState& state, RobotSite& site);
   ~WsSession();
 
   // Completes the upgrade `request` (already checked: path, subprotocol, token, origin).
@@ -65,10 +66,11 @@ class WsSession : public std::enable_shared_from_this<WsSession> {
 
   using PlainWs = boost::beast::websocket::stream<PlainStream>;
   using TlsWs = boost::beast::websocket::stream<TlsStream>;
-  WsSession(std::variant<PlainWs, TlsWs> ws, ServerState& state);
+  WsSession(std::variant<PlainWs, TlsWs> ws, ServerState& state, RobotSite& site);
 
   std::variant<PlainWs, TlsWs> ws_;
   ServerState& state_;
+  RobotSite& site_;
   const uint64_t id_;
   boost::beast::flat_buffer buffer_;
   boost::asio::steady_timer timer_;
