@@ -18,6 +18,8 @@ constexpr double kMinPenaltyRatio = 3;
 constexpr double kMaxPenaltyRatio = 20;
 // A joystick line crosses obstacles and unmapped gaps up to this long to a virtual goal beyond.
 constexpr double kMaxVirtualGoalGap_m = 1.0;
+// Climbing off a start on a flight, the share of the footprint the map may have no tread for.
+constexpr double kMaxMissingShareAtStart = 0.75;
 
 struct Node {
   int ix, iy, bin, surface;
@@ -335,6 +337,17 @@ std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
   }
   for (const MoveGait* candidate : candidates) {
     if (!candidate || !candidate->profile) continue;
+    if (from_start && candidate->climbing && t.label == Label::kStairs) {
+      // The robot stands on the flight there: where the map has no tread under it is the map's
+      // gap (tread edges behind their risers, or seen at a grazing angle), not the world's.
+      footprints_.push_back(
+          p_.cost_.evaluateTerrain({jx, jy}, footprint_at_[footprintBin(bin)][candidate->climbing],
+                                   t.z_m, candidate->climbing, kMaxMissingShareAtStart));
+      terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
+      if (std::isfinite(terrain_per_m_.back()))
+        return {candidate, static_cast<int32_t>(footprints_.size() - 1)};
+      continue;
+    }
     // The terrain under a pose depends on the pose and on whether the gait climbs only, and a
     // footprint facing the other way covers the same rectangle: up to five moves and two
     // headings share one evaluation.

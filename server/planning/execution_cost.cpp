@@ -7,8 +7,6 @@
 namespace flatland::planning {
 namespace {
 
-constexpr double kMaxMissingShare = 0.5;
-
 struct Sample {
   double u, v, z;  // in the robot's frame
 };
@@ -87,7 +85,8 @@ void ExecutionCost::fillFootprint(double theta, const Eigen::Vector2d& offset_g,
 
 std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell,
                                                             const Footprint& footprint,
-                                                            double base_z_m, bool climbing) const {
+                                                            double base_z_m, bool climbing,
+                                                            double max_missing_share) const {
   // Climbing gaits take terrain up to a stair rise above the base; walking gaits a step.
   const double reach = climbing ? robot_.max_stair_rise_m : robot_.max_step_m;
   const Eigen::Vector2d &forward = footprint.forward, &left = footprint.left;
@@ -129,7 +128,7 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
                                   n_W.x() * left.x() + n_W.y() * left.y(), n_W.z());
   }
   const double missing = 1.0 - static_cast<double>(found) / total;
-  if (missing > kMaxMissingShare || found < 3) return std::nullopt;
+  if (missing > max_missing_share || found < 3) return std::nullopt;
   Eigen::Matrix3d A;
   A << suu, suv, su, suv, svv, sv, su, sv, found;
   const Eigen::Vector3d plane = A.ldlt().solve(Eigen::Vector3d(suz, svz, sz));

@@ -55,8 +55,11 @@ class ExecutionCost {
   // The footprint at heading `theta` centred at `offset_g` (grid units) in its cell (walking:
   // grown by the robot's footprint margin), and evaluateTerrain() for it centred in `cell`.
   Footprint footprint(double theta, const Eigen::Vector2d& offset_g, bool climbing) const;
+  // `max_missing_share`: of the footprint's samples, the most the map may have no terrain for.
+  static constexpr double kMaxMissingShare = 0.5;
   std::optional<FootprintCost> evaluateTerrain(const GridCell& cell, const Footprint& footprint,
-                                               double base_z_m, bool climbing) const;
+                                               double base_z_m, bool climbing,
+                                               double max_missing_share = kMaxMissingShare) const;
   FootprintCost withGait(FootprintCost terrain, const GaitProfile& gait) const;
   double weight(int feature) const { return weights_[feature]; }
 

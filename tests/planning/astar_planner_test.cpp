@@ -330,6 +330,28 @@ TEST(AStarPlannerTest, AJoystickUpTheStairsReachesTheUpperFloor) {
   EXPECT_TRUE(climbed);
 }
 
+// A flight whose treads the map has only in strips (their edges behind the risers never
+// seen): standing on one, more than half the climbing footprint has no tread under it, yet
+// the robot climbs on off it (two_level, as the simulated robot mapped it).
+TEST(AStarPlannerTest, ARobotOnTreadsMappedInStripsClimbsOn) {
+  PlanningSetup s = setup("flat");
+  const std::vector<TerrainPolygon> strips = {
+      testing::slab(1, Label::kGround, 2, -2, 4.2, 0, 0),
+      testing::slab(2, Label::kStairs, 4.40, -1.6, 4.50, -0.4, 0.17),
+      testing::slab(3, Label::kStairs, 4.55, -1.6, 4.75, -0.4, 0.34),
+      testing::slab(4, Label::kStairs, 4.85, -1.6, 5.05, -0.4, 0.50),
+      testing::slab(5, Label::kStairs, 5.25, -1.6, 5.40, -0.4, 0.68),
+      testing::slab(6, Label::kStairs, 5.55, -1.6, 5.70, -0.4, 0.85),
+      testing::slab(7, Label::kLevel, 5.70, -2, 8, 0, 1.02)};
+  s.terrain = decompose(strips, s.robot, s.config.grid_resolution_m);
+  const Eigen::Vector3d start(4.82, -1.0, 0.42);  // its base: its feet on three treads
+  const auto plan = joystickPlan(s, start, {1, 0}, 1.0);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("off a tread strip", *plan);
+  ASSERT_FALSE(plan->segments.empty()) << "no move off the start";
+  EXPECT_GT((waypoints(*plan).back().position_W - start).head<2>().norm(), 0.1);
+}
+
 TEST(AStarPlannerTest, BadRequestsAreNamed) {
   const PlanningSetup s = setup("flat");
   const auto off_map = planFor(s, {100, 100, 0}, 0, {6, 0, 0});
