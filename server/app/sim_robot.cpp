@@ -149,7 +149,16 @@ void SimRobot::run(const std::string& url, const std::string& token, const std::
     if (link->command()) command = *link->command();
     history.emplace_back(t_s, body.state());  // where the previous frame was taken
     while (history.front().first < t_s - kPoseHistory_s) history.pop_front();
+    const int64_t collisions = body.collisions();
     const bool moved = body.step(simCommandOf(command, history), dt_s);
+    if (body.collisions() > collisions) {
+      const planning::RobotState& at = body.state();
+      log::info(
+          "simulated robot: blocked at ({:.2f}, {:.2f}, {:.2f}) heading {:.2f} rad in {} "
+          "(plan {})",
+          at.position_W.x(), at.position_W.y(), at.position_W.z(), at.theta_rad,
+          planning::gaitName(static_cast<planning::Gait>(command.gait())), command.plan_id());
+    }
     t_s = std::chrono::duration<double>(now - start).count();
     camera.render(body.T_W_B(), t_s, frames, imu.advance(body.T_W_B(), t_s), frame);
     if (status.ok()) status = link->push(internal::sensorFrameOf(frame, info, encoding));
