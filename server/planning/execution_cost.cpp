@@ -110,14 +110,23 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
       if (o.top_m > low && o.bottom_m < high) return std::nullopt;  // a wall in the way
     }
     const ColumnSurface* support = nullptr;
+    bool drop = false;  // terrain here, all of it more than the reach below the base
     for (const ColumnSurface& s : grid_.column(ix, iy)) {
       if (s.z_m > low && s.z_m < high) return std::nullopt;  // terrain too high to take
       if (s.z_m - base_z_m <= reach_here && base_z_m - s.z_m <= reach &&
           (!support || std::abs(s.z_m - base_z_m) < std::abs(support->z_m - base_z_m)))
         support = &s;
+      drop |= base_z_m - s.z_m > reach;
     }
     // (Overhangs lower than the robot are surfaces in (low, high) above, caught here too.)
-    if (!support) continue;
+    if (!support) {
+      // A walking body's weight is over its centre: with the pose and the map a few
+      // centimetres off, a drop within the footprint margin of it would be under it.
+      if (drop && !climbing && std::abs(at.u_m) <= robot_.footprint_margin_m &&
+          std::abs(at.v_m) <= robot_.footprint_margin_m)
+        return std::nullopt;
+      continue;
+    }
     const double u = at.u_m, v = at.v_m, z = support->z_m;
     samples.push_back({u, v, z});
     ++found;

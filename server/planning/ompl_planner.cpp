@@ -10,6 +10,7 @@
 #include <ompl/util/RandomNumbers.h>
 
 #include <chrono>
+#include <cmath>
 #include <mutex>
 
 #include "core/log.h"
@@ -143,9 +144,10 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
                                                                   space->getMaximumExtent());
   ob::ScopedState<ob::SE2StateSpace> start(space), goal(space);
   start->setXY(request.start.position_W.x(), request.start.position_W.y());
-  start->setYaw(request.start.theta_rad);
+  // OMPL's SO2 space holds yaws in [-pi, pi] (its distance asserts it).
+  start->setYaw(std::remainder(request.start.theta_rad, 2 * M_PI));
   goal->setXY(request.goal_W.x(), request.goal_W.y());
-  goal->setYaw(goal_theta);
+  goal->setYaw(std::remainder(goal_theta, 2 * M_PI));
   setup.setStartAndGoalStates(start, goal, request.goal_tolerance_m);
   if (algorithm_ == SamplingPlanner::kSbl) {
     auto sbl = std::make_shared<og::SBL>(setup.getSpaceInformation());

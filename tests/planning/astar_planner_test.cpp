@@ -235,6 +235,23 @@ TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
   EXPECT_GT(valid, 20);  // the stairs' poses, most of them climbable
 }
 
+// At the top of a flight a walking body's centre keeps the footprint margin (5 cm) from the
+// landing's edge: a few centimetres of pose or map error would put it over the last tread,
+// which a walk cannot step up from. Climbing, it may stand there.
+TEST(AStarPlannerTest, AWalkingBodyKeepsItsCentreOffALedge) {
+  PlanningSetup s = setup("flat");
+  const std::vector<TerrainPolygon> top = {testing::slab(1, Label::kStairs, 5.1, -2, 5.4, 0, 0.68),
+                                           testing::slab(2, Label::kStairs, 5.4, -2, 5.7, 0, 0.85),
+                                           testing::slab(3, Label::kLevel, 5.7, -2, 8, 0, 1.02)};
+  s.terrain = decompose(top, s.robot, s.config.grid_resolution_m);
+  const ExecutionCost cost(s.terrain.grid, s.robot, s.config.cost_weights);
+  const GaitProfile& walk = *s.robot.find(Gait::kFastWalk);
+  const GaitProfile& climb = *s.robot.find(Gait::kStairClimb);
+  EXPECT_FALSE(cost.evaluate({5.725, -1.0}, 0, 1.02, walk));  // 2.5 cm onto the landing
+  EXPECT_TRUE(cost.evaluate({5.725, -1.0}, 0, 1.02, climb));
+  EXPECT_TRUE(cost.evaluate({5.825, -1.0}, 0, 1.02, walk));  // 12.5 cm onto it
+}
+
 // A pose off the map, far off it or not finite (a sampler's or a client's) has no terrain
 // under it: no cost, and no cell index computed from it.
 TEST(AStarPlannerTest, APoseOffTheMapHasNoFootprintCost) {
