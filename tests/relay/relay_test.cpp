@@ -343,16 +343,25 @@ Watched watchThroughTwoRelays(const std::string& name, int frames,
   on_second.start();
   EXPECT_EQ(server.waitForFrames(frames, /*count_dropped=*/true), frames);
   auto direct = connectTo(server.wsUrl());
-  if (!direct) return watched;
-  EXPECT_TRUE(direct->syncMap(v1::VIEW_MODE_HYBRID, 60s).ok());
-  const uint64_t version = direct->map().version();
-  for (const RelayProcess* relay : {&first, &second}) {
-    EXPECT_EQ(relay->waitForVersion(version), version);
-    auto viewer = connectTo(relay->wsUrl());
-    if (!viewer) continue;
-    EXPECT_TRUE(viewer->syncMap(v1::VIEW_MODE_HYBRID, 60s).ok());
-    expectSameMap(viewer->map(), direct->map());
+  auto on_first_viewer = connectTo(first.wsUrl()), on_second_viewer = connectTo(second.wsUrl());
+  if (!direct || !on_first_viewer || !on_second_viewer) return watched;
+  // The mapper may still integrate the last keyframes, and loop closure re-pose the map:
+  // the server's map and each relay's, synced until they hold one version.
+  const std::vector<std::pair<const RelayProcess*, client::Client*>> relayed = {
+      {&first, on_first_viewer.get()}, {&second, on_second_viewer.get()}};
+  bool synced = false;
+  for (int attempt = 0; attempt < 20 && !synced; ++attempt) {
+    EXPECT_TRUE(direct->syncMap(v1::VIEW_MODE_HYBRID, 60s).ok());
+    const uint64_t version = direct->map().version();
+    synced = true;
+    for (const auto& [relay, viewer] : relayed) {
+      synced &= relay->waitForVersion(version) == version;
+      EXPECT_TRUE(viewer->syncMap(v1::VIEW_MODE_HYBRID, 60s).ok());
+      synced &= viewer->map().version() == version;
+    }
   }
+  EXPECT_TRUE(synced) << "the map kept changing";
+  for (const auto& [relay, viewer] : relayed) expectSameMap(viewer->map(), direct->map());
   on_first.stop();
   on_second.stop();
   for (const ViewerSwarm* swarm : {&on_first, &on_second}) {
