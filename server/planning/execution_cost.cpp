@@ -10,6 +10,9 @@ namespace {
 struct Sample {
   double u, v, z;  // in the robot's frame
 };
+// A walking body's centre keeps this far from a drop of more than a step: on a flight the
+// robot's pose and the map drift apart by up to about this much.
+constexpr double kLedgeClearanceM = 0.10;
 constexpr double kMaxStairSlopeDeg = 40;  // climbing: 0.17 m rise over 0.30 m run is 29.5 deg
 constexpr int kFloorShift = 1 << 16;      // cells: far more than a footprint spans
 
@@ -120,10 +123,10 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
     }
     // (Overhangs lower than the robot are surfaces in (low, high) above, caught here too.)
     if (!support) {
-      // A walking body's weight is over its centre: with the pose and the map a few
-      // centimetres off, a drop within the footprint margin of it would be under it.
-      if (drop && !climbing && std::abs(at.u_m) <= robot_.footprint_margin_m &&
-          std::abs(at.v_m) <= robot_.footprint_margin_m)
+      // A walking body's weight is over its centre: with the pose and the map apart as they
+      // drift on a flight, a drop that near it would be under it.
+      if (drop && !climbing && std::abs(at.u_m) <= kLedgeClearanceM &&
+          std::abs(at.v_m) <= kLedgeClearanceM)
         return std::nullopt;
       continue;
     }

@@ -235,9 +235,9 @@ TEST(AStarPlannerTest, AFootprintCostsTheSameFacingEitherWayAndForEveryGait) {
   EXPECT_GT(valid, 20);  // the stairs' poses, most of them climbable
 }
 
-// At the top of a flight a walking body's centre keeps the footprint margin (5 cm) from the
-// landing's edge: a few centimetres of pose or map error would put it over the last tread,
-// which a walk cannot step up from. Climbing, it may stand there.
+// At the top of a flight a walking body's centre keeps 10 cm from the landing's edge: the
+// pose and the map drifting apart would put it over the last tread, which a walk cannot step
+// up from. Climbing, it may stand there.
 TEST(AStarPlannerTest, AWalkingBodyKeepsItsCentreOffALedge) {
   PlanningSetup s = setup("flat");
   const std::vector<TerrainPolygon> top = {testing::slab(1, Label::kStairs, 5.1, -2, 5.4, 0, 0.68),
