@@ -210,10 +210,16 @@ int main(int argc, char** argv) {
             config->relay.nats_url);
   // Clients need a map's cell size from its first head before they can be served.
   const timespec poll{0, 50'000'000};
-  for (int waited = 0;; ++waited) {
-    std::string missing;
+  // The robots that `pick` holds for, as 'a', 'b'.
+  const auto names = [&robots](auto pick) {
+    std::string out;
     for (const auto& robot : robots)
-      if (!robot->map().hasHead()) missing += (missing.empty() ? "'" : ", '") + robot->id() + "'";
+      if (pick(*robot)) out += (out.empty() ? "'" : ", '") + robot->id() + "'";
+    return out;
+  };
+  for (int waited = 0;; ++waited) {
+    const std::string missing =
+        names([](relay::RelayedRobot& robot) { return !robot.map().hasHead(); });
     if (missing.empty()) break;
     if (sigtimedwait(&signals, nullptr, &poll) > 0) return 0;
     if (waited > 0 && waited % 200 == 0)
@@ -240,11 +246,9 @@ int main(int argc, char** argv) {
     log::error("{}", status.message());
     return kExitRuntime;
   }
-  std::string names;
-  for (const auto& robot : robots) names += (names.empty() ? "'" : ", '") + robot->id() + "'";
   log::info("serving on {}://{}:{}/ (robot {} from {}; Ctrl-C to stop)",
             service.tls_cert_file.empty() ? "http" : "https", service.bind_address, server.port(),
-            names, config->relay.nats_url);
+            names([](const relay::RelayedRobot&) { return true; }), config->relay.nats_url);
   int received = 0;
   sigwait(&signals, &received);
   log::info("signal {} received, shutting down", received);

@@ -335,31 +335,30 @@ std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
     candidates[1] = &gaits[1];
     candidates[2] = &gaits[2];
   }
+  // Appends the terrain cost of `gait`'s footprint here; its index.
+  const auto evaluated = [&](const MoveGait& gait, double max_missing_share) {
+    footprints_.push_back(p_.cost_.evaluateTerrain({jx, jy},
+                                                   footprint_at_[footprintBin(bin)][gait.climbing],
+                                                   t.z_m, gait.climbing, max_missing_share));
+    terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
+    return static_cast<int32_t>(footprints_.size() - 1);
+  };
   for (const MoveGait* candidate : candidates) {
     if (!candidate || !candidate->profile) continue;
+    int32_t index = -1;
     if (from_start && candidate->climbing && t.label == Label::kStairs) {
       // The robot stands on the flight there: where the map has no tread under it is the map's
       // gap (tread edges behind their risers, or seen at a grazing angle), not the world's.
-      footprints_.push_back(
-          p_.cost_.evaluateTerrain({jx, jy}, footprint_at_[footprintBin(bin)][candidate->climbing],
-                                   t.z_m, candidate->climbing, kMaxMissingShareAtStart));
-      terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
-      if (std::isfinite(terrain_per_m_.back()))
-        return {candidate, static_cast<int32_t>(footprints_.size() - 1)};
-      continue;
+      index = evaluated(*candidate, kMaxMissingShareAtStart);
+    } else {
+      // The terrain under a pose depends on the pose and on whether the gait climbs only, and
+      // a footprint facing the other way covers the same rectangle: up to five moves and two
+      // headings share one evaluation.
+      int32_t& memo = slots_.footprint(surface, footprintBin(bin), candidate->climbing);
+      if (memo < 0) memo = evaluated(*candidate, ExecutionCost::kMaxMissingShare);
+      index = memo;
     }
-    // The terrain under a pose depends on the pose and on whether the gait climbs only, and a
-    // footprint facing the other way covers the same rectangle: up to five moves and two
-    // headings share one evaluation.
-    int32_t& memo = slots_.footprint(surface, footprintBin(bin), candidate->climbing);
-    if (memo < 0) {
-      memo = static_cast<int32_t>(footprints_.size());
-      footprints_.push_back(
-          p_.cost_.evaluateTerrain({jx, jy}, footprint_at_[footprintBin(bin)][candidate->climbing],
-                                   t.z_m, candidate->climbing));
-      terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
-    }
-    if (std::isfinite(terrain_per_m_[memo])) return {candidate, memo};
+    if (std::isfinite(terrain_per_m_[index])) return {candidate, index};
   }
   return {nullptr, -1};
 }
