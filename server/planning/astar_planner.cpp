@@ -63,23 +63,23 @@ class PoseSlots {
 double wrapAngle(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 // The virtual goal of a joystick direction (JFR 2009 section 7): the farthest point within
-// `horizon_m` along the line from `start_W` where the robot could stand, found by walking the
-// line cell by cell from the start's height (up or down at most a stair rise per cell, across
-// obstacles and unmapped gaps shorter than kMaxVirtualGoalGap_m, so that a detour around a
-// dumpster stays possible). A goal in a wall, off the map or at the start's height above a
-// flight of stairs could never be reached, and the search spent its whole budget on it. The
-// robot must fit there facing along the line (its footprint clear of walls).
+// `horizon_m` along the line from `from_W` (the start, or its foot on an anchored line) where the
+// robot could stand, found by walking the line cell by cell from the start's height (up or down at
+// most a stair rise per cell, across obstacles and unmapped gaps shorter than kMaxVirtualGoalGap_m,
+// so that a detour around a dumpster stays possible). A goal in a wall, off the map or at the
+// start's height above a flight of stairs could never be reached, and the search spent its whole
+// budget on it. The robot must fit there facing along the line (its footprint clear of walls).
 std::optional<Eigen::Vector3d> virtualGoal(const TerrainGrid& grid, const RobotProfile& robot,
                                            const ExecutionCost& cost, const PrimitiveQuery& query,
-                                           const Eigen::Vector3d& start_W,
+                                           const Eigen::Vector3d& from_W,
                                            const Eigen::Vector2d& direction, double horizon_m) {
   const double heading_rad = std::atan2(direction.y(), direction.x());
   const double step_m = grid.resolution();
   const int steps = static_cast<int>(horizon_m / step_m + 1e-6);
-  double z_m = start_W.z(), gap_m = 0;
+  double z_m = from_W.z(), gap_m = 0;
   std::optional<Eigen::Vector3d> farthest;
   for (int k = 1; k <= steps && gap_m <= kMaxVirtualGoalGap_m; ++k) {
-    const auto cell = grid.cellAt(start_W.head<2>() + k * step_m * direction);
+    const auto cell = grid.cellAt(from_W.head<2>() + k * step_m * direction);
     if (!cell) break;  // nothing further is mapped
     const int j = grid.surfaceNear(cell->ix, cell->iy, z_m, robot.max_stair_rise_m);
     const ColumnSurface* s = j >= 0 ? &grid.column(cell->ix, cell->iy)[j] : nullptr;
@@ -180,6 +180,10 @@ class AStarPlanner::Search {
   // `from_start`: n is where the robot starts, where its own height counts too.
   std::pair<const MoveGait*, int32_t> gaitFor(const Node& n, int jx, int jy, int j, int bin,
                                               bool turn, const ColumnSurface& t, bool from_start);
+  // The memo index of the terrain cost of a walking or climbing footprint on surface j of
+  // column (ix, iy) at `bin`, at height z_m; evaluated() appends one unmemoised.
+  int32_t footprintOf(int ix, int iy, int j, int bin, bool climbing, double z_m);
+  int32_t evaluated(int ix, int iy, int bin, bool climbing, double z_m, double max_missing_share);
   Eigen::Vector3d positionOf(const Node& n) const {
     const Eigen::Vector2d c = grid_.centre(n.ix, n.iy);
     return Eigen::Vector3d(c.x(), c.y(), n.z);
@@ -232,14 +236,20 @@ StatusOr<AStarPlanner::Target> AStarPlanner::targetOf(const PrimitiveQuery& quer
   // The goal point, or a virtual goal ahead along the joystick direction (when the line has
   // no ground to stand on, the horizon point, approached as far as it can be).
   const PlanRequest& request = query.request;
-  Target target{request.goal_W, Eigen::Vector2d::Zero()};
+  Target target{request.goal_W, Eigen::Vector2d::Zero(), Eigen::Vector2d::Zero()};
   if (request.direction) {
     if (!(request.direction->norm() > 0))
       return invalidArgument("plan: the joystick direction is zero");
     target.line_direction = request.direction->normalized();
-    target.point_W = request.start.position_W;
+    target.line_origin_W = request.line_origin_W.value_or(request.start.position_W.head<2>());
+    // The start's foot on the line, at the start's height.
+    Eigen::Vector3d from_W = request.start.position_W;
+    from_W.head<2>() = target.line_origin_W +
+                       (from_W.head<2>() - target.line_origin_W).dot(target.line_direction) *
+                           target.line_direction;
+    target.point_W = from_W;
     target.point_W.head<2>() += config_.line_horizon_m * target.line_direction;
-    if (const auto goal = virtualGoal(terrain_.grid, robot_, cost_, query, request.start.position_W,
+    if (const auto goal = virtualGoal(terrain_.grid, robot_, cost_, query, from_W,
                                       target.line_direction, config_.line_horizon_m))
       target.point_W = *goal;
   }
@@ -319,7 +329,6 @@ void AStarPlanner::Search::run(const GridCell& cell, int surface) {
 std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
     const Node& n, int jx, int jy, int j, int bin, bool turn, const ColumnSurface& t,
     bool from_start) {
-  const size_t surface = grid_.surfaceIndex(jx, jy, j);
   const auto& gaits = p_.move_gaits_[static_cast<int>(t.label)];
   const MoveGait* candidates[3] = {nullptr, nullptr, nullptr};
   if (turn) {
@@ -327,40 +336,46 @@ std::pair<const AStarPlanner::MoveGait*, int32_t> AStarPlanner::Search::gaitFor(
   } else {
     // The base's height is its feet's: more than a step from the surface the map puts the
     // robot on (its feet on the treads before a flight's top, the map's edge a cell off), it
-    // climbs off the start.
+    // climbs off the start. A walk out of a climb starts where a walking body may stand (its
+    // centre off the flight's top edge), not a cell onto the landing.
     const double max_step_m = p_.robot_.max_step_m;
     if (std::abs(t.z_m - n.z) <= max_step_m &&
-        (!from_start || std::abs(t.z_m - query_.request.start.position_W.z()) <= max_step_m))
+        (from_start ? std::abs(t.z_m - query_.request.start.position_W.z()) <= max_step_m
+                    : std::isfinite(
+                          terrain_per_m_[footprintOf(n.ix, n.iy, n.surface, n.bin, false, n.z)])))
       candidates[0] = &gaits[0];
     candidates[1] = &gaits[1];
     candidates[2] = &gaits[2];
   }
-  // Appends the terrain cost of `gait`'s footprint here; its index.
-  const auto evaluated = [&](const MoveGait& gait, double max_missing_share) {
-    footprints_.push_back(p_.cost_.evaluateTerrain({jx, jy},
-                                                   footprint_at_[footprintBin(bin)][gait.climbing],
-                                                   t.z_m, gait.climbing, max_missing_share));
-    terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
-    return static_cast<int32_t>(footprints_.size() - 1);
-  };
   for (const MoveGait* candidate : candidates) {
     if (!candidate || !candidate->profile) continue;
-    int32_t index = -1;
-    if (from_start && candidate->climbing && t.label == Label::kStairs) {
-      // The robot stands on the flight there: where the map has no tread under it is the map's
-      // gap (tread edges behind their risers, or seen at a grazing angle), not the world's.
-      index = evaluated(*candidate, kMaxMissingShareAtStart);
-    } else {
-      // The terrain under a pose depends on the pose and on whether the gait climbs only, and
-      // a footprint facing the other way covers the same rectangle: up to five moves and two
-      // headings share one evaluation.
-      int32_t& memo = slots_.footprint(surface, footprintBin(bin), candidate->climbing);
-      if (memo < 0) memo = evaluated(*candidate, ExecutionCost::kMaxMissingShare);
-      index = memo;
-    }
+    const int32_t index = from_start && candidate->climbing && t.label == Label::kStairs
+                              // The robot stands on the flight there: where the map has no tread
+                              // under it is the map's gap (tread edges behind their risers, or seen
+                              // at a grazing angle), not the world's.
+                              ? evaluated(jx, jy, bin, true, t.z_m, kMaxMissingShareAtStart)
+                              : footprintOf(jx, jy, j, bin, candidate->climbing, t.z_m);
     if (std::isfinite(terrain_per_m_[index])) return {candidate, index};
   }
   return {nullptr, -1};
+}
+
+int32_t AStarPlanner::Search::evaluated(int ix, int iy, int bin, bool climbing, double z_m,
+                                        double max_missing_share) {
+  footprints_.push_back(p_.cost_.evaluateTerrain(
+      {ix, iy}, footprint_at_[footprintBin(bin)][climbing], z_m, climbing, max_missing_share));
+  terrain_per_m_.push_back(footprints_.back() ? footprints_.back()->weighted : kImpossible);
+  return static_cast<int32_t>(footprints_.size() - 1);
+}
+
+int32_t AStarPlanner::Search::footprintOf(int ix, int iy, int j, int bin, bool climbing,
+                                          double z_m) {
+  // The terrain under a pose depends on the pose and on whether the gait climbs only, and a
+  // footprint facing the other way covers the same rectangle: up to five moves and two
+  // headings share one evaluation.
+  int32_t& memo = slots_.footprint(grid_.surfaceIndex(ix, iy, j), footprintBin(bin), climbing);
+  if (memo < 0) memo = evaluated(ix, iy, bin, climbing, z_m, ExecutionCost::kMaxMissingShare);
+  return memo;
 }
 
 void AStarPlanner::Search::expand(int32_t current) {
@@ -397,7 +412,7 @@ void AStarPlanner::Search::expand(int32_t current) {
         length * (terrain_per_m_[footprint] + p_.cost_.weight(6) * gait->profile->cost_per_m) +
         bin_rad_ * gait->profile->turn_cost_per_rad * (move.bin == n.bin ? 0 : 1);
     if (request.direction) {
-      const Eigen::Vector2d offset = q.head<2>() - request.start.position_W.head<2>();
+      const Eigen::Vector2d offset = q.head<2>() - target_.line_origin_W;
       const Eigen::Vector2d& line = target_.line_direction;
       const double lateral = std::abs(line.x() * offset.y() - line.y() * offset.x());
       move_cost += p_.config_.line_following_weight * lateral * std::max(length, bin_rad_ * 0.1);

@@ -46,6 +46,7 @@ class AStarPlanner : public PrimitivePlanner {
   struct Target {
     Eigen::Vector3d point_W;
     Eigen::Vector2d line_direction;  // unit; zero for a point goal
+    Eigen::Vector2d line_origin_W;   // a point of the line, x-y
   };
   // The start's grid cell and surface; InvalidArgument or FailedPrecondition when it is not
   // finite or not on terrain the robot can stand on.

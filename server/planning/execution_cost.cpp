@@ -102,6 +102,9 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
   // Scratch kept per thread: the planners call this for every footprint pose they try.
   thread_local std::vector<Sample> samples;
   samples.clear();
+  // Whether some sample has terrain only far below, and whether one near the centre has none
+  // to stand on.
+  bool footprint_drops = false, centre_unsupported = false;
   for (const Footprint::Sample& at : footprint.samples) {
     const int ix = cell.ix + at.dx, iy = cell.iy + at.dy;
     // Climbing, the body pitches with the flight (up or down it, so a footprint costs the same
@@ -123,11 +126,9 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
     }
     // (Overhangs lower than the robot are surfaces in (low, high) above, caught here too.)
     if (!support) {
-      // A walking body's weight is over its centre: with the pose and the map apart as they
-      // drift on a flight, a drop that near it would be under it.
-      if (drop && !climbing && std::abs(at.u_m) <= kLedgeClearanceM &&
-          std::abs(at.v_m) <= kLedgeClearanceM)
-        return std::nullopt;
+      footprint_drops |= drop;
+      centre_unsupported |=
+          std::abs(at.u_m) <= kLedgeClearanceM && std::abs(at.v_m) <= kLedgeClearanceM;
       continue;
     }
     const double u = at.u_m, v = at.v_m, z = support->z_m;
@@ -139,6 +140,10 @@ std::optional<FootprintCost> ExecutionCost::evaluateTerrain(const GridCell& cell
     normal_sum += Eigen::Vector3d(n_W.x() * forward.x() + n_W.y() * forward.y(),
                                   n_W.x() * left.x() + n_W.y() * left.y(), n_W.z());
   }
+  // A walking body's weight is over its centre: with the pose and the map apart as they drift
+  // on a flight, a ledge that near it would be under it. Near a drop, a cell there the map has
+  // no terrain for is taken for the ledge (a riser's edge is seen late, or not at all).
+  if (!climbing && footprint_drops && centre_unsupported) return std::nullopt;
   const double missing = 1.0 - static_cast<double>(found) / total;
   if (missing > max_missing_share || found < 3) return std::nullopt;
   Eigen::Matrix3d A;

@@ -327,6 +327,7 @@ StatusOr<Plan> MultiRegionPlanner::plan(const PlanRequest& request, MultiRegionS
     query.request = request;
     ASSIGN_OR_RETURN(line_goal_W, AStarPlanner(terrain_, robot_, config_).lineGoal(query));
     routed.direction.reset();
+    routed.line_origin_W.reset();
     routed.goal_W = *line_goal_W;
   }
   int goal_region = terrain_.regionAt(routed.goal_W, tolerance);

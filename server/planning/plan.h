@@ -55,6 +55,9 @@ struct PlanRequest {
   RobotState start;
   Eigen::Vector3d goal_W = Eigen::Vector3d::Zero();
   std::optional<Eigen::Vector2d> direction;  // line following instead of a point goal
+  // A point of the line in W, x-y, where it is not the start: a held joystick keeps its line
+  // where it was pushed, so that replanning from wherever the robot has got to does not move it.
+  std::optional<Eigen::Vector2d> line_origin_W;
   double goal_tolerance_m = 0.15;
   double aggressiveness = 0.5;  // [0, 1]
 };

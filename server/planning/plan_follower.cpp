@@ -12,6 +12,10 @@ namespace {
 // How far a heading error counts as, when finding where the robot is on the path: a turn in
 // place's waypoints share a position and differ only in heading.
 constexpr double kHeadingWeightMPerRad = 0.25;
+// A segment's end is reached this near along the path: the next gait starts where the plan
+// starts it (a walk off a flight's top only once the body is on the landing), not half a
+// waypoint spacing early. The robot drives to the carrot's last point closer than this.
+constexpr double kSegmentEndReachM = 0.03;
 
 }  // namespace
 
@@ -60,7 +64,8 @@ FollowStep PlanFollower::step(const RobotState& robot) {
     }
   }
   progress_ = nearest;
-  if (lastOfSegment(progress_) && progress_ + 1 < path_.size()) ++progress_;
+  if (lastOfSegment(progress_) && progress_ + 1 < path_.size() && reachedSegmentEnd(robot))
+    ++progress_;
   FollowStep step;
   const PathPoint& here = path_[progress_];
   step.gait = here.gait;
@@ -72,8 +77,19 @@ FollowStep PlanFollower::step(const RobotState& robot) {
     step.carrot.push_back(path_[i + 1].pose);
     if (path_[i + 1].along_m - here.along_m >= lookahead_m_) break;
   }
-  if (step.carrot.empty()) step.carrot.push_back(path_.back().pose);
+  if (step.carrot.empty()) step.carrot.push_back(here.pose);  // a segment's or the plan's end
   return step;
+}
+
+bool PlanFollower::reachedSegmentEnd(const RobotState& robot) const {
+  const PathPoint& end = path_[progress_];
+  // A turn in place ends where it started: the nearest point by heading is its end.
+  if (progress_ == 0 || path_[progress_ - 1].segment != end.segment) return true;
+  const Eigen::Vector2d last_step =
+      (end.pose.position_W - path_[progress_ - 1].pose.position_W).head<2>();
+  if (last_step.norm() < 1e-6) return true;
+  return (end.pose.position_W - robot.position_W).head<2>().dot(last_step.normalized()) <=
+         kSegmentEndReachM;
 }
 
 }  // namespace flatland::planning

@@ -3,7 +3,8 @@
 // (position, and heading so that it moves on through a turn in place); the carrot is the
 // waypoints of that point's segment within the lookahead past it, the gait that segment's,
 // the speed limit that gait's speed scaled by the aggressiveness (half of it at 0, all of it
-// at 1). A segment's end hands on to the next segment. Progress along the plan only moves
+// at 1). A segment's end hands on to the next segment once the robot is there (within 3 cm
+// along the path). Progress along the plan only moves
 // forward, so a path that passes near itself is followed in order.
 #pragma once
 
@@ -41,6 +42,8 @@ class PlanFollower {
     double along_m;  // path length from the start
   };
   double poseDistance(const RobotState& a, const RobotState& b) const;
+  // Whether the robot, nearest to the last point of a segment (progress_), is at it.
+  bool reachedSegmentEnd(const RobotState& robot) const;
   bool lastOfSegment(size_t i) const {
     return i + 1 == path_.size() || path_[i + 1].segment != path_[i].segment;
   }

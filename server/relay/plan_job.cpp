@@ -51,6 +51,10 @@ nats::v1::PlanJob planJobOf(const planning::PlanRequest& request) {
     job.set_follow_direction(true);
     job.set_direction_x(request.direction->x());
     job.set_direction_y(request.direction->y());
+    if (request.line_origin_W) {
+      job.mutable_line_origin()->set_x(request.line_origin_W->x());
+      job.mutable_line_origin()->set_y(request.line_origin_W->y());
+    }
   }
   job.set_goal_tolerance_m(request.goal_tolerance_m);
   job.set_aggressiveness(request.aggressiveness);
@@ -67,6 +71,11 @@ StatusOr<planning::PlanRequest> planRequestOf(const nats::v1::PlanJob& job,
     if (!direction.allFinite() || direction.norm() < 1e-9)
       return invalidArgument("relayed plan request: direction must be a finite non-zero vector");
     request.direction = direction.normalized();
+    if (job.has_line_origin()) {
+      request.line_origin_W = Eigen::Vector2d(job.line_origin().x(), job.line_origin().y());
+      if (!request.line_origin_W->allFinite())
+        return invalidArgument("relayed plan request: line_origin is not finite");
+    }
   }
   request.goal_tolerance_m = job.goal_tolerance_m();
   request.aggressiveness = job.aggressiveness();

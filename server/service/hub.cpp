@@ -120,7 +120,7 @@ void Hub::expire(Clock::time_point now) {
 Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) {
   if (backend_.teleop_forward.command) return backend_.teleop_forward.command(id, command, seq);
   const std::optional<planning::RobotState> robot = estimatedRobotState(backend_);
-  std::optional<double> reference_heading_W_rad;
+  std::optional<planning::RobotState> pushed_from;
   bool held = false;
   {
     std::lock_guard lock(mutex_);
@@ -138,12 +138,13 @@ Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) 
       return granted;
     }
     teleop_commands_.increment();
-    // A held joystick keeps the heading the robot had when it was pushed: its line stays put
-    // in W while the robot turns along the plan, instead of turning with it.
-    if (!same_push || !command.has_direction_rad()) joystick_heading_W_rad_.reset();
-    if (command.has_direction_rad() && !joystick_heading_W_rad_ && robot)
-      joystick_heading_W_rad_ = robot->theta_rad;
-    reference_heading_W_rad = joystick_heading_W_rad_;
+    // A held joystick keeps the line of the pose the robot had when it was pushed: the line
+    // stays put in W while the robot turns along the plan and drifts off it, instead of
+    // turning and moving with it.
+    if (!same_push || !command.has_direction_rad()) joystick_pushed_from_.reset();
+    if (command.has_direction_rad() && !joystick_pushed_from_ && robot)
+      joystick_pushed_from_ = robot;
+    pushed_from = joystick_pushed_from_;
   }
   if (command.has_stop()) {
     std::shared_ptr<const v1::ServerMessage> stopped;
@@ -158,7 +159,7 @@ Status Hub::teleop(uint64_t id, const v1::TeleopCommand& command, uint64_t seq) 
     return okStatus();
   }
   if (!backend_.plan) return unavailable("planning is not available on this server");
-  auto request = planRequestFromTeleop(command, robot, reference_heading_W_rad);
+  auto request = planRequestFromTeleop(command, robot, pushed_from);
   if (!request.ok()) return request.status();
   if (held) {
     if (auto kept = keptPlan(*request)) {

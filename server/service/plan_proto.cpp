@@ -42,7 +42,7 @@ StatusOr<planning::PlanRequest> planRequestFromProto(
 
 StatusOr<planning::PlanRequest> planRequestFromTeleop(
     const v1::TeleopCommand& command, const std::optional<planning::RobotState>& robot,
-    std::optional<double> reference_heading_W_rad) {
+    const std::optional<planning::RobotState>& pushed_from) {
   RETURN_IF_ERROR(checkAggressiveness(command.aggressiveness(), "teleop"));
   planning::PlanRequest out;
   out.aggressiveness = command.aggressiveness();
@@ -52,8 +52,9 @@ StatusOr<planning::PlanRequest> planRequestFromTeleop(
         return invalidArgument("teleop: direction_rad is not finite");
       ASSIGN_OR_RETURN(out.start, start(robot, "teleop"));
       const double heading_W =
-          reference_heading_W_rad.value_or(out.start.theta_rad) + command.direction_rad();
+          (pushed_from ? pushed_from->theta_rad : out.start.theta_rad) + command.direction_rad();
       out.direction = Eigen::Vector2d(std::cos(heading_W), std::sin(heading_W));
+      if (pushed_from) out.line_origin_W = pushed_from->position_W.head<2>();
       return out;
     }
     case v1::TeleopCommand::kPointTarget: {

@@ -14,13 +14,14 @@ namespace flatland::service {
 // FailedPrecondition when the robot has no pose yet.
 StatusOr<planning::PlanRequest> planRequestFromProto(
     const v1::PlanRequest& request, const std::optional<planning::RobotState>& robot);
-// A teleop intent as a plan request (JFR 2009 section 7): a joystick direction, relative to
-// `reference_heading_W_rad` (the robot's heading when none is given), becomes a line to follow
-// in W, a point target a goal. InvalidArgument for a stop command (it plans nothing), a
-// missing intent or bad numbers.
+// A teleop intent as a plan request (JFR 2009 section 7): a joystick direction becomes a line
+// to follow in W, a point target a goal. The line goes through `pushed_from` (where a held
+// joystick was pushed), at the direction relative to its heading; without it, through the
+// robot's pose. InvalidArgument for a stop command (it plans nothing), a missing intent or bad
+// numbers.
 StatusOr<planning::PlanRequest> planRequestFromTeleop(
     const v1::TeleopCommand& command, const std::optional<planning::RobotState>& robot,
-    std::optional<double> reference_heading_W_rad = std::nullopt);
+    const std::optional<planning::RobotState>& pushed_from = std::nullopt);
 
 v1::Plan planToProto(const planning::Plan& plan);
 // What a client receives for a planning outcome: the plan; a failure about the request as a

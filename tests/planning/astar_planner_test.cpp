@@ -252,6 +252,23 @@ TEST(AStarPlannerTest, AWalkingBodyKeepsItsCentreOffALedge) {
   EXPECT_TRUE(cost.evaluate({5.825, -1.0}, 0, 1.02, walk));  // 12.5 cm onto it
 }
 
+// The map often has no terrain along a riser's top edge (seen late or not at all): near a
+// drop, such a gap counts as the ledge. Away from any drop a hole under the centre is only
+// unmapped ground.
+TEST(AStarPlannerTest, NearADropAnUnmappedStripCountsAsTheLedge) {
+  PlanningSetup s = setup("flat");
+  const std::vector<TerrainPolygon> top = {testing::slab(1, Label::kStairs, 5.1, -2, 5.6, 0, 0.85),
+                                           testing::slab(2, Label::kLevel, 5.7, -2, 8, 0, 1.02),
+                                           testing::slab(3, Label::kGround, 0, -2, 2.0, 0, 0),
+                                           testing::slab(4, Label::kGround, 2.1, -2, 4, 0, 0)};
+  s.terrain = decompose(top, s.robot, s.config.grid_resolution_m);
+  const ExecutionCost cost(s.terrain.grid, s.robot, s.config.cost_weights);
+  const GaitProfile& walk = *s.robot.find(Gait::kFastWalk);
+  EXPECT_FALSE(cost.evaluate({5.775, -1.0}, 0, 1.02, walk));  // 7.5 cm onto the landing
+  EXPECT_TRUE(cost.evaluate({5.875, -1.0}, 0, 1.02, walk));   // 17.5 cm onto it
+  EXPECT_TRUE(cost.evaluate({2.05, -1.0}, 0, 0, walk));       // over a 10 cm hole in the ground
+}
+
 // A pose off the map, far off it or not finite (a sampler's or a client's) has no terrain
 // under it: no cost, and no cell index computed from it.
 TEST(AStarPlannerTest, APoseOffTheMapHasNoFootprintCost) {
@@ -308,6 +325,28 @@ TEST(AStarPlannerTest, FollowsAJoystickDirection) {
   EXPECT_LT(worst_lateral, 0.25);  // the stated tolerance: a quarter of a metre
 }
 
+// A held joystick's line stays where it was pushed: a robot that has drifted 0.5 m off it is
+// led back onto it, not along a parallel line through where it stands.
+TEST(AStarPlannerTest, ARobotOffAnAnchoredLineIsLedBackOntoIt) {
+  const PlanningSetup s = setup("flat");
+  AStarPlanner planner(s.terrain, s.robot, s.config);
+  PrimitiveQuery query;
+  query.request.start = {{2, 0.5, 0}, 0};
+  query.request.direction = Eigen::Vector2d::UnitX();
+  query.request.line_origin_W = Eigen::Vector2d(0, 0);
+  const auto plan = planner.plan(query);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("anchored line", *plan);
+  const RobotState end = waypoints(*plan).back();
+  EXPECT_GT(end.position_W.x(), 2 + s.config.line_horizon_m - 0.3);
+  EXPECT_LT(std::abs(end.position_W.y()), 0.15) << "it kept to a line through its start";
+  // Unanchored, the line goes through the start.
+  query.request.line_origin_W.reset();
+  const auto unanchored = planner.plan(query);
+  ASSERT_TRUE(unanchored.ok()) << unanchored.status();
+  EXPECT_NEAR(waypoints(*unanchored).back().position_W.y(), 0.5, 0.15);
+}
+
 StatusOr<Plan> joystickPlan(const PlanningSetup& s, const Eigen::Vector3d& start,
                             const Eigen::Vector2d& direction, double aggressiveness) {
   AStarPlanner planner(s.terrain, s.robot, s.config);
@@ -342,8 +381,15 @@ TEST(AStarPlannerTest, AJoystickUpTheStairsReachesTheUpperFloor) {
   EXPECT_TRUE(plan->reached_goal);
   EXPECT_NEAR(waypoints(*plan).back().position_W.z(), 1.02, 0.05);  // the upper floor
   bool climbed = false;
-  for (const auto& segment : plan->segments)
+  for (const auto& segment : plan->segments) {
     climbed |= segment.terrain == Label::kStairs && segment.gait == Gait::kStairClimb;
+    // A walk starts with the body's centre 10 cm onto the landing (its top riser at x = 5.7),
+    // where a walk may stand, not on the last cell the climb reached.
+    const bool walks = segment.gait == Gait::kFastWalk || segment.gait == Gait::kSlowWalk;
+    if (walks && segment.waypoints.front().position_W.z() > 1.0) {
+      EXPECT_GE(segment.waypoints.front().position_W.x(), 5.8 - 1e-9);
+    }
+  }
   EXPECT_TRUE(climbed);
 }
 

@@ -15,20 +15,27 @@ RobotProfile rhex() {
 
 RobotState at(double x, double y = 0) { return {Eigen::Vector3d(x, y, 0), 0}; }
 
-// 0..2 m fast walk, then 2..3 m stair climb, waypoints every 0.25 m.
-Plan straightPlan() {
+// Along x with waypoints every `spacing_m`: waypoints 0..`first_end` in `first`, then on to
+// `second_end` in `second`.
+Plan twoSegments(Gait first, Label first_terrain, int first_end, Gait second, Label second_terrain,
+                 int second_end, double spacing_m) {
   Plan plan;
-  PlanSegment walk;
-  walk.gait = Gait::kFastWalk;
-  walk.terrain = Label::kGround;
-  for (int i = 0; i <= 8; ++i) walk.waypoints.push_back(at(0.25 * i));
-  PlanSegment climb;
-  climb.gait = Gait::kStairClimb;
-  climb.terrain = Label::kStairs;
-  for (int i = 8; i <= 12; ++i) climb.waypoints.push_back(at(0.25 * i));
-  plan.segments = {walk, climb};
+  plan.segments.resize(2);
+  plan.segments[0].gait = first;
+  plan.segments[0].terrain = first_terrain;
+  for (int i = 0; i <= first_end; ++i) plan.segments[0].waypoints.push_back(at(spacing_m * i));
+  plan.segments[1].gait = second;
+  plan.segments[1].terrain = second_terrain;
+  for (int i = first_end; i <= second_end; ++i)
+    plan.segments[1].waypoints.push_back(at(spacing_m * i));
   plan.reached_goal = true;
   return plan;
+}
+
+// 0..2 m fast walk, then 2..3 m stair climb, waypoints every 0.25 m.
+Plan straightPlan() {
+  return twoSegments(Gait::kFastWalk, Label::kGround, 8, Gait::kStairClimb, Label::kStairs, 12,
+                     0.25);
 }
 
 TEST(PlanFollowerTest, TheCarrotLeadsByTheLookaheadInTheGaitOfTheSegment) {
@@ -115,6 +122,24 @@ TEST(PlanFollowerTest, OnAFlightTheRobotIsPlacedByItsPositionNotByItsBasesHeight
   EXPECT_EQ(step.gait, Gait::kSlowWalk);
   ASSERT_FALSE(step.carrot.empty());
   EXPECT_GT(step.carrot.back().position_W.x(), 0.9);
+}
+
+// Waypoints 15 cm apart, as the A* spaces them: 7 cm short of the climb's end the robot is
+// nearest to it, but still on the flight, so it climbs on to it; at the end it walks.
+TEST(PlanFollowerTest, TheNextGaitStartsAtTheSegmentsEndNotHalfAWaypointEarly) {
+  const RobotProfile robot = rhex();
+  PlanFollower follower(
+      twoSegments(Gait::kStairClimb, Label::kStairs, 4, Gait::kFastWalk, Label::kLevel, 10, 0.15),
+      robot, 1.0, 1.0, 0.15);
+
+  FollowStep step = follower.step(at(0.53, 0.02));
+  EXPECT_EQ(step.gait, Gait::kStairClimb);
+  ASSERT_EQ(step.carrot.size(), 1u);
+  EXPECT_NEAR(step.carrot.front().position_W.x(), 0.6, 1e-9);  // the climb's end
+  EXPECT_FALSE(step.reached);
+  step = follower.step(at(0.58, 0.02));
+  EXPECT_EQ(step.gait, Gait::kFastWalk);
+  EXPECT_NEAR(step.carrot.back().position_W.x(), 1.5, 1e-9);
 }
 
 }  // namespace

@@ -2,6 +2,8 @@
 // copy of a map built from block records and heads.
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "flatland/nats/v1/relay.pb.h"
 #include "relay/plan_job.h"
 #include "relay/relay_config.h"
@@ -49,6 +51,11 @@ TEST(PlanJobTest, APlanAndItsRequestComeThroughAsTheyWere) {
   back = planRequestOf(planJobOf(request), std::nullopt);
   ASSERT_TRUE(back.ok() && back->direction);
   EXPECT_EQ(*back->direction, Eigen::Vector2d(0, 1));
+  EXPECT_FALSE(back->line_origin_W);
+  request.line_origin_W = Eigen::Vector2d(-1, 3);
+  back = planRequestOf(planJobOf(request), std::nullopt);
+  ASSERT_TRUE(back.ok() && back->line_origin_W);
+  EXPECT_EQ(*back->line_origin_W, Eigen::Vector2d(-1, 3));
 
   const planning::Plan plan = twoSegmentPlan();
   auto outcome = planOutcomeOf(planReplyOf(plan));
@@ -84,6 +91,12 @@ TEST(PlanJobTest, BadNumbersFromTheNetworkAreRefusedByName) {
   job = planJobOf(request);
   job.set_follow_direction(true);  // a zero direction
   EXPECT_NE(planRequestOf(job, std::nullopt).status().message().find("direction"),
+            std::string::npos);
+  job = planJobOf(request);
+  job.set_follow_direction(true);
+  job.set_direction_x(1);
+  job.mutable_line_origin()->set_x(std::numeric_limits<double>::infinity());
+  EXPECT_NE(planRequestOf(job, std::nullopt).status().message().find("line_origin"),
             std::string::npos);
   job = planJobOf(request);
   job.set_goal_tolerance_m(0);

@@ -1,10 +1,11 @@
 // The joystick's line through the server's hub (HttpServer's session API, as a relay's viewers
-// use it): the heading it is pushed from, kept while it is held.
+// use it): the pose it is pushed from, kept while it is held.
 #include <gtest/gtest.h>
 
 #include <chrono>
 #include <cmath>
 #include <mutex>
+#include <optional>
 #include <thread>
 #include <vector>
 
@@ -23,28 +24,33 @@ v1::TeleopCommand joystick(double direction_rad) {
   return command;
 }
 
-// A held joystick's line stays put in W while the robot turns, and through a deadman stop (its
-// commands came late); after the operator's stop, the next push is from the robot's heading
-// then.
+// A held joystick's line stays put in W while the robot turns and moves off it, and through a
+// deadman stop (its commands came late); after the operator's stop, the next push is from the
+// robot's pose then.
 TEST(TeleopJoystickTest, AHeldJoystickKeepsItsLineThroughADeadmanStop) {
   ServiceConfig config;
   config.port = 0;
   config.control_token = "driver";
   config.deadman_timeout_ms = kDeadmanMs;
   std::mutex mutex;
-  double heading_rad = 0;
-  std::vector<double> planned_rad;  // the world direction of each plan asked for
+  planning::RobotState robot;
+  struct Line {
+    double direction_rad;  // in W
+    std::optional<Eigen::Vector2d> origin_W;
+  };
+  std::vector<Line> planned;  // the line of each plan asked for
   Backend backend;
   backend.robot = [&]() -> std::optional<planning::RobotEstimate> {
     std::lock_guard lock(mutex);
     planning::RobotEstimate estimate;
-    estimate.state.theta_rad = heading_rad;
+    estimate.state = robot;
     return estimate;
   };
   backend.plan = [&](const planning::PlanRequest& request, Backend::PlanDone done) {
     {
       std::lock_guard lock(mutex);
-      planned_rad.push_back(std::atan2(request.direction->y(), request.direction->x()));
+      planned.push_back(
+          {std::atan2(request.direction->y(), request.direction->x()), request.line_origin_W});
     }
     done(failedPrecondition("this test plans nothing"));
     return okStatus();
@@ -52,26 +58,32 @@ TEST(TeleopJoystickTest, AHeldJoystickKeepsItsLineThroughADeadmanStop) {
   metrics::Registry registry;
   HttpServer server(config, registry, std::move(backend));
   const uint64_t driver = server.joinRemote([](std::shared_ptr<const v1::ServerMessage>) {});
-  const auto turnTo = [&](double rad) {
+  const auto moveTo = [&](double x_m, double y_m, double theta_rad) {
     std::lock_guard lock(mutex);
-    heading_rad = rad;
+    robot = {{x_m, y_m, 0}, theta_rad};
   };
   const auto lastPlanned = [&] {
     std::lock_guard lock(mutex);
-    return planned_rad.back();
+    return planned.back();
+  };
+  const auto expectLine = [&](double direction_rad, const Eigen::Vector2d& origin_W) {
+    const Line line = lastPlanned();
+    EXPECT_NEAR(line.direction_rad, direction_rad, 1e-9);
+    ASSERT_TRUE(line.origin_W);
+    EXPECT_EQ(*line.origin_W, origin_W);
   };
 
   uint64_t seq = 0;
   server.teleop(driver, joystick(0.2), ++seq);
-  EXPECT_NEAR(lastPlanned(), 0.2, 1e-9);
-  turnTo(0.5);  // the robot turns along its plan, the joystick held
+  expectLine(0.2, {0, 0});
+  moveTo(1, 0.4, 0.5);  // the robot turns along its plan and drifts, the joystick held
   server.teleop(driver, joystick(0.2), ++seq);
-  EXPECT_NEAR(lastPlanned(), 0.2, 1e-9);
+  expectLine(0.2, {0, 0});
   // A command later than the deadman: the robot stopped, the joystick still held.
   const auto late = std::chrono::steady_clock::now() + std::chrono::milliseconds(2 * kDeadmanMs);
   std::this_thread::sleep_until(late);
   server.teleop(driver, joystick(0.2), ++seq);
-  EXPECT_NEAR(lastPlanned(), 0.2, 1e-9);
+  expectLine(0.2, {0, 0});
   EXPECT_NE(registry.renderPrometheus().find("flatland_deadman_stops_total 1"), std::string::npos)
       << "the deadman did not stop the robot";
   // Let go (a stop), pushed again: from the heading the robot has now.
@@ -80,7 +92,7 @@ TEST(TeleopJoystickTest, AHeldJoystickKeepsItsLineThroughADeadmanStop) {
   stop.set_stop(true);
   server.teleop(driver, stop, ++seq);
   server.teleop(driver, joystick(0.2), ++seq);
-  EXPECT_NEAR(lastPlanned(), 0.7, 1e-9);
+  expectLine(0.7, {1, 0.4});
   server.leaveRemote(driver);
 }
 

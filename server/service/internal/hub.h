@@ -88,7 +88,7 @@ class Hub {
   TeleopLease lease_;
   bool teleop_plan_in_flight_ = false;
   std::optional<TeleopJob> teleop_waiting_;
-  std::optional<double> joystick_heading_W_rad_;  // while the joystick is held
+  std::optional<planning::RobotState> joystick_pushed_from_;  // while the joystick is held
   uint64_t plans_sent_ = 0;
   std::shared_ptr<const v1::ServerMessage> latest_plan_;
   double plan_tokens_ = 0;
