@@ -142,8 +142,11 @@ flatland_test(load_test integration SOURCES client/load_test.cpp DEPS flatland::
   NEEDS_SERVER)
 flatland_test(relay_records_test unit SOURCES relay/relay_records_test.cpp DEPS flatland::relay
   ASAN "*")
+# Real-time replays whose uplink is compared across runs: alone, so that another test's load
+# does not make the server drop frames (and map something else).
 flatland_test(relay_test integration SOURCES relay/relay_test.cpp
-  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json NEEDS_SERVER)
+  DEPS flatland::client Boost::headers nlohmann_json::nlohmann_json NEEDS_SERVER
+  PROPERTIES RUN_SERIAL TRUE)
 if(TARGET relay_test)
   add_dependencies(relay_test flatland-relay)
 endif()
@@ -176,12 +179,19 @@ find_program(FLATLAND_NODE node)
 if(FLATLAND_NODE AND EXISTS ${PROJECT_SOURCE_DIR}/web/package.json)
   add_test(NAME web_unit COMMAND npm --prefix ${PROJECT_SOURCE_DIR}/web run --silent test)
   set_tests_properties(web_unit PROPERTIES LABELS unit TIMEOUT 300)
-  add_test(NAME web_e2e
-    COMMAND ${FLATLAND_NODE} ${PROJECT_SOURCE_DIR}/web/e2e/run.js
-            --server ${PROJECT_BINARY_DIR}/bin/flatland-server --root ${PROJECT_SOURCE_DIR}
-            --out ${PROJECT_BINARY_DIR}/e2e
-    WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
-  set_tests_properties(web_e2e PROPERTIES LABELS integration TIMEOUT 300 RUN_SERIAL TRUE)
+  # flatland_browser_test(NAME SCRIPT TIMEOUT_S): a web/e2e script against the built server,
+  # alone (the browser and the server share the cores), screenshots in build/<type>/e2e/.
+  function(flatland_browser_test name script timeout_s)
+    add_test(NAME ${name}
+      COMMAND ${FLATLAND_NODE} ${PROJECT_SOURCE_DIR}/web/e2e/${script}
+              --server ${PROJECT_BINARY_DIR}/bin/flatland-server --root ${PROJECT_SOURCE_DIR}
+              --out ${PROJECT_BINARY_DIR}/e2e
+      WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}/web)
+    set_tests_properties(${name} PROPERTIES LABELS integration TIMEOUT ${timeout_s} RUN_SERIAL TRUE)
+  endfunction()
+  flatland_browser_test(web_e2e run.js 300)
+  # Driving the simulated robot towards and up the two_level flight from the browser.
+  flatland_browser_test(web_sim_stairs sim_stairs.js 420)
   # The Foxglove endpoint with Foxglove's own client (@foxglove/ws-protocol, @foxglove/schemas).
   add_test(NAME web_foxglove
     COMMAND ${FLATLAND_NODE} ${PROJECT_SOURCE_DIR}/web/e2e/foxglove.js

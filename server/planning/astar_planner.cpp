@@ -153,10 +153,13 @@ class AStarPlanner::Search {
     arc_.resize(bins_);
     for (int b = 0; b < bins_; ++b) {
       const double a = b * bin_rad_, mid = (b + 0.5) * bin_rad_;
-      straight_[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(a))),
-                                     static_cast<int>(std::lround(kStepCells * std::sin(a))));
-      arc_[b] = Eigen::Vector2i(static_cast<int>(std::lround(kStepCells * std::cos(mid))),
-                                static_cast<int>(std::lround(kStepCells * std::sin(mid))));
+      for (int k = 0; k <= kMaxGapCells; ++k) {
+        const double cells = kStepCells + k;
+        straight_[b][k] = Eigen::Vector2i(static_cast<int>(std::lround(cells * std::cos(a))),
+                                          static_cast<int>(std::lround(cells * std::sin(a))));
+        arc_[b][k] = Eigen::Vector2i(static_cast<int>(std::lround(cells * std::cos(mid))),
+                                     static_cast<int>(std::lround(cells * std::sin(mid))));
+      }
     }
     footprint_at_.resize(footprint_bins_);  // by footprint bin, centred in a cell
     for (int b = 0; b < footprint_bins_; ++b)
@@ -204,7 +207,10 @@ class AStarPlanner::Search {
   const std::chrono::steady_clock::time_point started_;
   double heuristic_per_m_ = 0, inflation_ = 1, penalty_per_m_ = 0;
   size_t max_expansions_ = 0;
-  std::vector<Eigen::Vector2i> straight_, arc_;
+  // By heading bin, a move's displacement in cells: [0] the move's, [k] k cells longer, to
+  // land across a gap of k unmapped columns (at stair risers and landing edges).
+  using Reach = std::array<Eigen::Vector2i, kMaxGapCells + 1>;
+  std::vector<Reach> straight_, arc_;
   std::vector<std::array<Footprint, 2>> footprint_at_;  // walking, climbing
   // Nodes and whether each is closed, apart: the closed test of every move's successor
   // missed the cache in nodes of tens of bytes.
@@ -384,20 +390,36 @@ void AStarPlanner::Search::expand(int32_t current) {
   const PlanRequest& request = query_.request;
   struct Move {
     int bin;
-    Eigen::Vector2i displacement;
+    const Reach* reach;  // none: a turn in place
   };
-  const Move moves[5] = {{n.bin, straight_[n.bin]},
-                         {(n.bin + 1) % bins_, arc_[n.bin]},
-                         {(n.bin + bins_ - 1) % bins_, arc_[(n.bin + bins_ - 1) % bins_]},
-                         {(n.bin + 1) % bins_, Eigen::Vector2i::Zero()},
-                         {(n.bin + bins_ - 1) % bins_, Eigen::Vector2i::Zero()}};
+  const Move moves[5] = {{n.bin, &straight_[n.bin]},
+                         {(n.bin + 1) % bins_, &arc_[n.bin]},
+                         {(n.bin + bins_ - 1) % bins_, &arc_[(n.bin + bins_ - 1) % bins_]},
+                         {(n.bin + 1) % bins_, nullptr},
+                         {(n.bin + bins_ - 1) % bins_, nullptr}};
   // Turned in place, the robot is still where it started.
   const bool at_start =
       n.ix == nodes_[0].ix && n.iy == nodes_[0].iy && n.surface == nodes_[0].surface;
   for (const Move& move : moves) {
-    const int jx = n.ix + move.displacement.x(), jy = n.iy + move.displacement.y();
-    const bool turn = move.displacement.isZero();
-    const int j = turn ? n.surface : grid_.surfaceNear(jx, jy, n.z, p_.robot_.max_stair_rise_m);
+    const bool turn = !move.reach;
+    int jx = n.ix, jy = n.iy, j = n.surface;
+    if (!turn) {
+      // The move's cell, or past columns with nowhere to stand (unmapped, or a riser's face
+      // at a stair's edge) and nothing higher than a stair rise, onto the first where the
+      // robot can.
+      for (const Eigen::Vector2i& d : *move.reach) {
+        jx = n.ix + d.x(), jy = n.iy + d.y();
+        j = grid_.surfaceNear(jx, jy, n.z, p_.robot_.max_stair_rise_m);
+        if (j >= 0 && standable(grid_.column(jx, jy)[j], p_.robot_)) break;
+        j = -1;
+        const auto obstacles = grid_.obstacles(jx, jy);
+        if (!grid_.contains(jx, jy) ||
+            std::any_of(obstacles.begin(), obstacles.end(), [&](const ColumnObstacle& o) {
+              return o.top_m > n.z + p_.robot_.max_stair_rise_m;
+            }))
+          break;
+      }
+    }
     if (j < 0) continue;
     const ColumnSurface& t = grid_.column(jx, jy)[j];
     if (!standable(t, p_.robot_) || !query_.allows(t.region)) continue;

@@ -393,6 +393,28 @@ TEST(AStarPlannerTest, AJoystickUpTheStairsReachesTheUpperFloor) {
   EXPECT_TRUE(climbed);
 }
 
+// At a flight's foot the map has nothing, or only the riser's steep face, in the columns
+// before the first tread: a robot whose moves land there steps across them onto the tread.
+TEST(AStarPlannerTest, AtAFlightsFootAMoveStepsAcrossTheRisersColumns) {
+  PlanningSetup s = setup("flat");
+  const std::vector<Eigen::Vector3d> riser = {
+      {4.15, -2, 0}, {4.20, -2, 0.17}, {4.20, 0, 0.17}, {4.15, 0, 0}};
+  const Eigen::Vector3d riser_normal = Eigen::Vector3d(-0.34, 0, 0.05).normalized();
+  const std::vector<TerrainPolygon> foot = {
+      testing::slab(1, Label::kGround, 2, -2, 4.10, 0, 0),
+      {2, Label::kStairs,
+       *ConvexPolygon::fromPoints(Plane::throughPoint(riser_normal, riser[0]), riser)},
+      testing::slab(3, Label::kStairs, 4.20, -2, 4.50, 0, 0.17),
+      testing::slab(4, Label::kStairs, 4.50, -2, 4.80, 0, 0.34),
+      testing::slab(5, Label::kStairs, 4.80, -2, 5.10, 0, 0.51)};
+  s.terrain = decompose(foot, s.robot, s.config.grid_resolution_m);
+  const auto plan = joystickPlan(s, {4.0, -1.0, 0}, {1, 0}, 1.0);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  print("at the flight's foot", *plan);
+  ASSERT_FALSE(plan->segments.empty()) << "no move out of the start";
+  EXPECT_GT(waypoints(*plan).back().position_W.z(), 0.3);
+}
+
 // A flight whose treads the map has only in strips (their edges behind the risers never
 // seen): standing on one, more than half the climbing footprint has no tread under it, yet
 // the robot climbs on off it (two_level, as the simulated robot mapped it).

@@ -309,13 +309,11 @@ TEST(RelayTest, TeleopThroughARelayHoldsTheServersLeaseAndTheDeadmanStopsTheRobo
   EXPECT_TRUE(taken.ok()) << taken.status();
 }
 
-// Two robots' servers in one NATS, each with the same control token, and a relay for each: a
-// relay's viewers get their own robot's map and state, and teleop through one relay drives
-// only its robot.
-// The bytes the server put into NATS, and the map it mapped, while `viewers` (split over two
-// relays) watched `frames` of two_level played at the recorded rate, each viewer of its
-// budget and view mode; every viewer kept its connection and got map deltas, and a viewer of
-// each relay syncs to the server's map.
+// The bytes the server put into NATS while `viewers` (split over two relays) watched `frames`
+// of two_level, each viewer of its budget and view mode; every viewer kept its connection and
+// got map deltas, and a viewer of each relay syncs to the server's map. At the recorded rate,
+// as the server puts what changed every relay.publish_interval_ms: played faster, fewer puts
+// carry more changes each.
 struct Watched {
   int64_t uplink_bytes = -1;
   int64_t frames_dropped = 0;
@@ -381,7 +379,7 @@ Watched watchThroughTwoRelays(const std::string& name, int frames,
 
 // 200 viewers over two relays, budgets and view modes mixed, cost the robot's uplink what one
 // viewer does: each map block goes into NATS once, whoever watches. Each side is a fresh run
-// of the same frames at the recorded rate.
+// of the same frames, none dropped (a dropped frame maps something else).
 TEST(RelayTest, TwoHundredViewersOverTwoRelaysCostTheServersUplinkWhatOneDoes) {
   constexpr int kFrames = 450;  // 15 s of two_level: the ground floor, the flight's foot
   const Watched one =
@@ -400,10 +398,15 @@ TEST(RelayTest, TwoHundredViewersOverTwoRelaysCostTheServersUplinkWhatOneDoes) {
       static_cast<long long>(one.frames_dropped),
       static_cast<long long>(two_hundred.frames_dropped));
   ASSERT_GT(one.uplink_bytes, 0);
+  EXPECT_EQ(one.frames_dropped, 0);
+  EXPECT_EQ(two_hundred.frames_dropped, 0);
   EXPECT_NEAR(static_cast<double>(two_hundred.uplink_bytes), static_cast<double>(one.uplink_bytes),
               0.1 * static_cast<double>(one.uplink_bytes));
 }
 
+// Two robots' servers in one NATS, each with the same control token, and a relay for each: a
+// relay's viewers get their own robot's map and state, and teleop through one relay drives
+// only its robot.
 TEST(RelayTest, OneRelayServesTwoRobotsOfOneNatsApart) {
   NatsServer nats(scratchDir("two_robots"), 0, "two_robots");
   ASSERT_GT(nats.port(), 0) << "nats-server did not start (is it installed? ./flatland deps)";

@@ -20,12 +20,10 @@ import WebSocket from "ws";
 
 import { ClientMessageSchema, ServerMessageSchema } from "../src/gen/flatland/v1/flatland_pb.js";
 import { GAIT_COLORS, LABEL_COLORS, Label, SUBPROTOCOL } from "../src/protocol.js";
-import { fail, startServer, stopServer, waitFor } from "./server.js";
+import { fail, parseArgs, startServer, stopServer, waitFor } from "./server.js";
 
 const { FoxgloveClient } = wsProtocol;
-const args = Object.fromEntries(
-  process.argv.slice(2).reduce((pairs, a, i, all) => (a.startsWith("--") ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []),
-);
+const args = parseArgs(process.argv.slice(2));
 const FRAMES = 150;
 
 // A decoded message as Foxglove's JSON schemas have it: times as {sec, nsec}.

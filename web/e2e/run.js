@@ -13,16 +13,12 @@ import { mkdirSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { chromium } from "playwright-core";
 
-import { fail, startServer as startServerIn, stopServer, waitFor } from "./server.js";
+import { CHROMIUM_FLAGS, fail, parseArgs, startServer as startServerIn, stopServer, waitFor } from "./server.js";
 
-const args = Object.fromEntries(
-  process.argv.slice(2).reduce((pairs, a, i, all) => (a.startsWith("--") ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []),
-);
+const args = parseArgs(process.argv.slice(2));
 const root = args.root;
 const out = args.out ?? "e2e-artifacts";
 mkdirSync(out, { recursive: true });
-const CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
-  "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"];
 
 function startServer(port, source = ["--source", "synthetic:two_level"]) {
   return startServerIn(args.server, root, port, ["--set", "service.control_token=e2e", ...source]);

@@ -3,6 +3,15 @@
 import { spawn } from "node:child_process";
 import { join } from "node:path";
 
+// The command line's "--name value" pairs, by name.
+export function parseArgs(argv) {
+  return Object.fromEntries(argv.reduce((pairs, a, i, all) => (a.startsWith("--") ? [...pairs, [a.slice(2), all[i + 1]]] : pairs), []));
+}
+
+// Debian's Chromium, headless, WebGL through SwiftShader, nothing fetched from the network.
+export const CHROMIUM_FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--enable-unsafe-swiftshader", "--use-angle=swiftshader",
+  "--disable-quic", "--no-first-run", "--disable-background-networking", "--disable-component-update", "--disable-sync"];
+
 export function fail(message) {
   throw new Error(message);
 }

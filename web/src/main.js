@@ -31,7 +31,7 @@ const wsUrl = `${location.protocol === "https:" ? "wss" : "ws"}://${location.hos
 
 // What tests and the console may inspect.
 // lastTeleopSeq: the sequence number of the newest teleop command sent (plans answer it).
-const state = { map, lastPlan: null, teleopSent: 0, lastTeleopSeq: 0, controlling: false, errors: [], cameraImages: 0 };
+const state = { map, lastPlan: null, robotState: null, teleopSent: 0, lastTeleopSeq: 0, controlling: false, errors: [], cameraImages: 0 };
 window.flatland = state;
 
 // The robot camera's view: a few images a second are enough to see where it is going, and
@@ -77,6 +77,7 @@ const connection = new Connection(wsUrl, {
         subscribe();
       });
     } else if (kind === "robotState") {
+      state.robotState = value;
       if (value.tWB) view.setRobot(value.tWB);
       $("robot-state").textContent = robotText(value);
       const offline = value.robotLink === RobotLinkState.ROBOT_LINK_OFFLINE;
