@@ -23,6 +23,13 @@ namespace og = ompl::geometric;
 
 constexpr double kWaypointSpacing_m = 0.1;
 
+// A yaw as OMPL's SO2 space holds it, in [-pi, pi): its motion checks assert that range, and
+// a goal straight behind along -x has atan2's +pi.
+double omplYaw(double yaw_rad) {
+  const double wrapped = std::remainder(yaw_rad, 2 * M_PI);
+  return wrapped >= M_PI ? wrapped - 2 * M_PI : wrapped;
+}
+
 // OMPL's messages into Flatland's log.
 class OmplLog : public ompl::msg::OutputHandler {
  public:
@@ -144,10 +151,9 @@ StatusOr<Plan> OmplPlanner::plan(const PrimitiveQuery& query) const {
                                                                   space->getMaximumExtent());
   ob::ScopedState<ob::SE2StateSpace> start(space), goal(space);
   start->setXY(request.start.position_W.x(), request.start.position_W.y());
-  // OMPL's SO2 space holds yaws in [-pi, pi] (its distance asserts it).
-  start->setYaw(std::remainder(request.start.theta_rad, 2 * M_PI));
+  start->setYaw(omplYaw(request.start.theta_rad));
   goal->setXY(request.goal_W.x(), request.goal_W.y());
-  goal->setYaw(std::remainder(goal_theta, 2 * M_PI));
+  goal->setYaw(omplYaw(goal_theta));
   setup.setStartAndGoalStates(start, goal, request.goal_tolerance_m);
   if (algorithm_ == SamplingPlanner::kSbl) {
     auto sbl = std::make_shared<og::SBL>(setup.getSpaceInformation());

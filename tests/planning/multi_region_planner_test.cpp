@@ -106,6 +106,22 @@ TEST(OmplPlannerTest, DirectCurveWhenItIsFreeSblWhenItIsBlocked) {
   EXPECT_TRUE(passed);
 }
 
+// Facing -x with the goal straight ahead along -x: both yaws are +pi (atan2 of a zero y),
+// outside the [-pi, pi) OMPL's motion checks assert.
+TEST(OmplPlannerTest, AStartAndGoalFacingMinusXArePlanned) {
+  const RobotProfile robot = rhex();
+  PlanningConfig config;
+  const Decomposition flat =
+      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
+  PrimitiveQuery query;
+  query.request.start = {{6, 0, 0}, M_PI};
+  query.request.goal_W = {2, 0, 0};
+  const auto plan = OmplPlanner(flat, robot, config).plan(query);
+  ASSERT_TRUE(plan.ok()) << plan.status();
+  EXPECT_TRUE(plan->reached_goal);
+  EXPECT_NEAR(plan->segments.back().waypoints.back().position_W.x(), 2, 0.15);
+}
+
 TEST(OmplPlannerTest, AGoalWithinToleranceIsReachedByTurningInPlace) {
   const RobotProfile robot = rhex();
   PlanningConfig config;
