@@ -24,6 +24,15 @@ void print(const char* what, const Plan& plan, const MultiRegionStats& stats) {
   testing::printSegments(plan);
 }
 
+// The flat-ground planner's plan for `query` over the mapped `flat` world, default settings.
+StatusOr<Plan> flatGroundPlan(const PrimitiveQuery& query) {
+  const RobotProfile robot = rhex();
+  const PlanningConfig config;
+  const Decomposition flat =
+      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
+  return OmplPlanner(flat, robot, config).plan(query);
+}
+
 TEST(RlsCostModelTest, LearnsALine) {
   RlsCostModel model(1.0, 0.0, 0.98);
   for (int k = 0; k < 50; ++k)
@@ -109,14 +118,10 @@ TEST(OmplPlannerTest, DirectCurveWhenItIsFreeSblWhenItIsBlocked) {
 // Facing -x with the goal straight ahead along -x: both yaws are +pi (atan2 of a zero y),
 // outside the [-pi, pi) OMPL's motion checks assert.
 TEST(OmplPlannerTest, AStartAndGoalFacingMinusXArePlanned) {
-  const RobotProfile robot = rhex();
-  PlanningConfig config;
-  const Decomposition flat =
-      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
   PrimitiveQuery query;
   query.request.start = {{6, 0, 0}, M_PI};
   query.request.goal_W = {2, 0, 0};
-  const auto plan = OmplPlanner(flat, robot, config).plan(query);
+  const auto plan = flatGroundPlan(query);
   ASSERT_TRUE(plan.ok()) << plan.status();
   EXPECT_TRUE(plan->reached_goal);
   EXPECT_NEAR(plan->segments.back().waypoints.back().position_W.x(), 2, 0.15);
@@ -124,14 +129,11 @@ TEST(OmplPlannerTest, AStartAndGoalFacingMinusXArePlanned) {
 
 TEST(OmplPlannerTest, AGoalWithinToleranceIsReachedByTurningInPlace) {
   const RobotProfile robot = rhex();
-  PlanningConfig config;
-  const Decomposition flat =
-      decompose(testing::mappedWorld("flat"), robot, config.grid_resolution_m);
   PrimitiveQuery query;
   query.request.start = {{1, 0, 0}, 0};
   query.request.goal_W = {1.02, 0.03, 0};  // 3.6 cm away, well inside the 0.15 m tolerance
   query.goal_theta_rad = 0.5;
-  const auto plan = OmplPlanner(flat, robot, config).plan(query);
+  const auto plan = flatGroundPlan(query);
   ASSERT_TRUE(plan.ok()) << plan.status();
   EXPECT_TRUE(plan->reached_goal);
   ASSERT_EQ(plan->segments.size(), 1u) << "not one turn in place";
