@@ -375,22 +375,24 @@ TEST(AStarPlannerTest, AJoystickAtAWallDrivesUpToIt) {
 // floor of `two_level`, and the plan climbs to it with the stair gait.
 TEST(AStarPlannerTest, AJoystickUpTheStairsReachesTheUpperFloor) {
   const PlanningSetup s = setup("two_level");
-  const auto plan = joystickPlan(s, {3.0, -1.0, 0}, {1, 0}, 1.0);
+  const auto plan = joystickPlan(s, {3.6, -1.0, 0}, {1, 0}, 1.0);
   ASSERT_TRUE(plan.ok()) << plan.status();
   print("joystick up the stairs", *plan);
   EXPECT_TRUE(plan->reached_goal);
   EXPECT_NEAR(waypoints(*plan).back().position_W.z(), 1.02, 0.05);  // the upper floor
-  bool climbed = false;
+  bool climbed = false, walked_on_top = false;
   for (const auto& segment : plan->segments) {
     climbed |= segment.terrain == Label::kStairs && segment.gait == Gait::kStairClimb;
     // A walk starts with the body's centre 10 cm onto the landing (its top riser at x = 5.7),
     // where a walk may stand, not on the last cell the climb reached.
     const bool walks = segment.gait == Gait::kFastWalk || segment.gait == Gait::kSlowWalk;
     if (walks && segment.waypoints.front().position_W.z() > 1.0) {
+      walked_on_top = true;
       EXPECT_GE(segment.waypoints.front().position_W.x(), 5.8 - 1e-9);
     }
   }
   EXPECT_TRUE(climbed);
+  EXPECT_TRUE(walked_on_top) << "no walk on the upper floor to check";
 }
 
 // At a flight's foot the map has nothing, or only the riser's steep face, in the columns
