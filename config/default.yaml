@@ -66,10 +66,13 @@ odometry:
   min_inliers: 15                 # below this VO has failed and the IMU fills in (Flatland)
   refine_nonlinear: true          # least squares on reprojection error (JFR 2009 section 4)
   keyframe_min_inlier_fraction: 1 # track a keyframe while this share of its features are inliers; 1: in practice frame to frame
-                                  # (0.85: 7-Scenes ATE 0.7x, chosen on its first half; two_level drifts up 5 cm)
+                                  # (0.85: 7-Scenes ATE 0.7x, chosen on its first half; worse on two_level)
   keyframe_translation_m: 0.1     # keyframe gate (JFR 2009 section 4)
   keyframe_rotation_rad: 0.1      # keyframe gate (JFR 2009 section 4); both 0: every frame
   imu_fill_in: true               # rotation from the IMU when VO fails (JFR 2009 section 4)
+  imu_tilt_time_constant_s: 1     # roll and pitch held to the accelerometer's gravity; 0: off
+                                  # (Flatland; chosen on two_level, reported on stairs)
+  imu_tilt_window_s: 2            # the accelerometer integrated over this window against the VO's velocity
   icp_alpha: 0.5                  # RGBD-ICP feature weight: 0 = ICP only, 1 = RANSAC only (Henry 2010;
                                   # 7-Scenes dev ATE 0.048 m vs 0.056 RANSAC only, 0.22 ICP only)
   icp_iterations: 5               # Flatland: converged on 7-Scenes dev (3 is worse, 10 no better)

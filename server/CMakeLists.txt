@@ -30,7 +30,7 @@ endif()
 flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
-  odometry/floor_alignment.cpp odometry/rgbd_icp.cpp odometry/visual_odometry.cpp
+  odometry/floor_alignment.cpp odometry/gravity_tilt_filter.cpp odometry/rgbd_icp.cpp odometry/visual_odometry.cpp
   odometry/pose_graph.cpp odometry/place_recognition.cpp odometry/loop_closure.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv Ceres::ceres)
 flatland_module(mapping

@@ -109,7 +109,7 @@ if(TARGET robot_link_test)
 endif()
 flatland_test(odometry_test unit SOURCES odometry/trajectory_evaluation_test.cpp
   odometry/floor_alignment_test.cpp odometry/visual_odometry_test.cpp odometry/pose_graph_test.cpp
-  odometry/place_recognition_test.cpp
+  odometry/place_recognition_test.cpp odometry/gravity_tilt_filter_test.cpp
   DEPS flatland::odometry
   ASAN "AteTest.*:RpeTest.*:TrajectoryFileTest.*:FloorAlignmentTest.*:KeyframeGateTest.*:PoseGraphTest.*:PlaceRecognitionTest.*:RgbdIcpTest.RecoversTheMotion*")
 flatland_test(loop_closure_test integration SOURCES odometry/loop_closure_test.cpp

@@ -20,6 +20,8 @@ Status OdometryConfig::validate() const {
        requireInRange("keyframe_min_inlier_fraction", keyframe_min_inlier_fraction, 0, 1),
        requireNonNegative("keyframe_translation_m", keyframe_translation_m),
        requireNonNegative("keyframe_rotation_rad", keyframe_rotation_rad),
+       requireNonNegative("imu_tilt_time_constant_s", imu_tilt_time_constant_s),
+       requirePositive("imu_tilt_window_s", imu_tilt_window_s),
        requireInRange("icp_alpha", icp_alpha, 0, 1),
        requireNonNegative("icp_iterations", icp_iterations),
        requirePositive("icp_downsample_m", icp_downsample_m),

@@ -24,11 +24,15 @@ struct OdometryConfig {
   // fraction of the keyframe's features are its inliers. 1 (the default): a keyframe stays only
   // while every feature is an inlier, in practice frame to frame. Below 1 the keyframe's 3D
   // points serve many frames: 0.85 tracks 7-Scenes better
-  // (chosen on the first half of its dev clip) but drifts in height on two_level's upper floor.
+  // (chosen on the first half of its dev clip) but does worse on two_level.
   double keyframe_min_inlier_fraction = 1;
   double keyframe_translation_m = 0.1;  // JFR 2009 section 4
   double keyframe_rotation_rad = 0.1;   // JFR 2009 section 4
   bool imu_fill_in = true;              // JFR 2009 section 4
+  // Roll and pitch held to the accelerometer's gravity (GravityTiltFilter): a tilt error is
+  // removed with this time constant (0: off), measured over this window.
+  double imu_tilt_time_constant_s = 1;
+  double imu_tilt_window_s = 2;
   // RGBD-ICP, Henry et al. 2010 section III-B
   double icp_alpha = 0.5;  // 0 = ICP only, 1 = RANSAC only
   int icp_iterations = 5;
@@ -53,6 +57,8 @@ struct OdometryConfig {
     f("keyframe_translation_m", keyframe_translation_m);
     f("keyframe_rotation_rad", keyframe_rotation_rad);
     f("imu_fill_in", imu_fill_in);
+    f("imu_tilt_time_constant_s", imu_tilt_time_constant_s);
+    f("imu_tilt_window_s", imu_tilt_window_s);
     f("icp_alpha", icp_alpha);
     f("icp_iterations", icp_iterations);
     f("icp_downsample_m", icp_downsample_m);

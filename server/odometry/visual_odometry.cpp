@@ -8,6 +8,7 @@
 #include <opencv2/video/tracking.hpp>
 #include <random>
 
+#include "odometry/gravity_tilt_filter.h"
 #include "odometry/rgbd_icp.h"
 
 namespace flatland::odometry {
@@ -43,11 +44,12 @@ Pose absoluteOrientation(const std::vector<Eigen::Vector3d>& a,
 
 struct VisualOdometry::Impl {
   Impl(const OdometryConfig& c, const sensors::PinholeCamera& k)
-      : config(c), camera(k), icp(c, k) {}
+      : config(c), camera(k), icp(c, k), tilt(c.imu_tilt_window_s, c.imu_tilt_time_constant_s) {}
 
   OdometryConfig config;
   sensors::PinholeCamera camera;
   RgbdIcp icp;  // its source: the keyframe's depth
+  GravityTiltFilter tilt;
   Pose T_W_C;
   Pose velocity;  // T_prev_cur of the last step
   bool has_keyframe = false;
@@ -129,9 +131,10 @@ void VisualOdometry::initialise(const Pose& T_W_C0) {
   impl_->points.clear();
   impl_->points_K.clear();
   impl_->velocity = Pose();
+  impl_->tilt.reset();
 }
 
-VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, double,
+VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, double timestamp_s,
                                const std::vector<sensors::ImuSample>& imu,
                                const std::optional<Pose>& T_C_I) {
   Impl& s = *impl_;
@@ -252,21 +255,23 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
   const size_t min_inliers = static_cast<size_t>(s.config.min_inliers);
   bool visual_ok = best_inliers.size() >= min_inliers;
   // RGBD-ICP: the feature inliers and dense point-to-plane pairs together (ICP alone when
-  // alpha is 0, from the constant-velocity guess).
+  // alpha is 0, from the constant-velocity guess). With too few inliers for vision alone (a
+  // close, smooth surface), the dense pairs and what inliers there are still track the frame.
   const double alpha = s.config.icp_alpha;
-  if (alpha < 1 && s.icp.hasSource() && (visual_ok || alpha == 0)) {
+  if (alpha < 1 && s.icp.hasSource()) {
     FeatureMatches matches;
     for (size_t i : best_inliers) {
       if (alpha == 0) break;
       matches.previous_C.push_back(X_prev[i]);
       matches.current_px.push_back(u_cur[i]);
     }
-    const IcpResult icp = s.icp.align(depth, matches, visual_ok ? best : T_cur_K_guess);
+    // From RANSAC's best hypothesis where it has inliers, else the constant-velocity guess.
+    const IcpResult icp = s.icp.align(depth, matches, best_inliers.empty() ? T_cur_K_guess : best);
     result.icp_pairs = icp.dense_pairs;
     result.icp_rms_m = icp.dense_rms_m;
     best = icp.T_cur_prev;
     best_inliers = inliersOf(best);
-    if (alpha == 0) visual_ok = icp.dense_pairs >= kMinIcpPairs;
+    if (alpha == 0 || !visual_ok) visual_ok = icp.dense_pairs >= kMinIcpPairs;
   }
 
   Pose T_K_cur;
@@ -302,6 +307,12 @@ VoResult VisualOdometry::track(const GrayImage& gray, const DepthImage& depth, d
   s.velocity = s.T_K_prev.inverse() * T_K_cur;
   s.T_K_prev = T_K_cur;
   s.T_W_C = s.T_W_K * T_K_cur;
+  if (s.config.imu_tilt_time_constant_s > 0 && T_C_I) {
+    const Eigen::Quaterniond correction = s.tilt.update(timestamp_s, s.T_W_C, imu, *T_C_I);
+    // About the camera: the correction turns the keyframe (and so this frame) in place.
+    s.T_W_C = Pose(correction * s.T_W_C.rotation(), s.T_W_C.translation());
+    s.T_W_K = s.T_W_C * T_K_cur.inverse();
+  }
   result.T_W_C = s.T_W_C;
 
   // The keyframe stays while enough of its features are inliers, and well more than tracking

@@ -5,7 +5,8 @@
 // three-point absolute-orientation hypotheses scored by reprojection error, the winner
 // refined by Gauss-Newton on reprojection error, then jointly with dense point-to-plane ICP
 // (RGBD-ICP, Henry et al. 2010, weighted by icp_alpha). When vision fails (too few inliers) the
-// rotation comes from the integrated gyro and the velocity is kept (IMU fill-in).
+// rotation comes from the integrated gyro and the velocity is kept (IMU fill-in). With an
+// accelerometer, roll and pitch are held to gravity (GravityTiltFilter).
 #pragma once
 
 #include <memory>

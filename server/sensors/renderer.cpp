@@ -10,6 +10,11 @@ namespace flatland::sensors {
 namespace {
 
 constexpr double kNearClip_m = 0.01;
+// Texture samples along the long side of an oblique pixel's footprint (anisotropic filtering);
+// beyond this elongation each sample covers more than the short side.
+constexpr int kMaxFootprintSamples = 4;
+// Below this cosine of incidence the footprint stops growing along the slant.
+constexpr double kMinIncidence = 0.03;
 
 uint32_t hash3(int32_t x, int32_t y, uint32_t seed) {
   uint32_t h = seed ^ 0x9E3779B9u;
@@ -96,14 +101,16 @@ void projectedBounds(const WorldBox& box, const PinholeCamera& camera, const Pos
 
 Renderer::Renderer(const SyntheticWorld& world, int threads)
     : world_(world), threads_(std::max(1, threads)) {
-  textureTile();  // build it now, not during the first frame
+  textureLevels();  // build them now, not during the first frame
 }
 
-const std::vector<uint8_t>& Renderer::textureTile() {
+const std::vector<std::vector<uint8_t>>& Renderer::textureLevels() {
   // Four octaves of value noise, periodic over kTileUnits noise units, computed once: per
   // pixel the renderer then only interpolates (about ten times cheaper than evaluating it).
-  static const std::vector<uint8_t> tile = [] {
-    std::vector<uint8_t> texels(static_cast<size_t>(kTileTexels) * kTileTexels);
+  static const std::vector<std::vector<uint8_t>> levels = [] {
+    std::vector<std::vector<uint8_t>> out(1);
+    std::vector<uint8_t>& texels = out[0];
+    texels.resize(static_cast<size_t>(kTileTexels) * kTileTexels);
     const double per_unit = static_cast<double>(kTileTexels) / kTileUnits;
     auto periodic = [](double u, double v, double period, uint32_t seed) {
       // Value noise whose lattice wraps every `period` cells.
@@ -132,33 +139,77 @@ const std::vector<uint8_t>& Renderer::textureTile() {
             static_cast<uint8_t>(std::lround(255 * std::clamp(2.2 * (n - 0.5) + 0.5, 0.0, 1.0)));
       }
     }
-    return texels;
+    for (int size = kTileTexels / 2; size >= 1; size /= 2) {
+      const std::vector<uint8_t>& fine = out.back();
+      std::vector<uint8_t> coarse(static_cast<size_t>(size) * size);
+      const size_t fine_size = static_cast<size_t>(size) * 2;
+      for (int y = 0; y < size; ++y) {
+        for (int x = 0; x < size; ++x) {
+          const size_t i = 2 * static_cast<size_t>(y) * fine_size + 2 * static_cast<size_t>(x);
+          coarse[static_cast<size_t>(y) * size + x] = static_cast<uint8_t>(
+              (fine[i] + fine[i + 1] + fine[i + fine_size] + fine[i + fine_size + 1] + 2) / 4);
+        }
+      }
+      out.push_back(std::move(coarse));
+    }
+    return out;
   }();
-  return tile;
+  return levels;
 }
 
-double Renderer::textureAt(int box_index, int face, const Eigen::Vector3d& p_W) const {
+double Renderer::textureAt(int box_index, int face, const Eigen::Vector3d& p_W, double across_m,
+                           const Eigen::Vector3d& along_W) const {
   const WorldBox& box = world_.boxes()[box_index];
   const Eigen::Vector3d local = box.R_W_B.transpose() * (p_W - box.center_W);
   // The two in-face axes, from the box corner, in metres: continuous across a face. Each face
   // starts at its own pseudo-random place in the tile.
-  const int axis = face / 2;
+  const int axis = face / 2, a1 = (axis + 1) % 3, a2 = (axis + 2) % 3;
   const uint32_t seed = box.texture_seed * 6 + static_cast<uint32_t>(face);
   const double per_metre = kTileTexels / (kTileUnits * box.texture_scale_m);
-  double u = (local[(axis + 1) % 3] + box.half_extent_m[(axis + 1) % 3]) * per_metre +
-             (hash3(1, 0, seed) % kTileTexels);
-  double v = (local[(axis + 2) % 3] + box.half_extent_m[(axis + 2) % 3]) * per_metre +
-             (hash3(0, 1, seed) % kTileTexels);
-  const double fu = std::floor(u), fv = std::floor(v);
-  const int x0 = static_cast<int>(fu) & (kTileTexels - 1),
-            y0 = static_cast<int>(fv) & (kTileTexels - 1);
-  const int x1 = (x0 + 1) & (kTileTexels - 1), y1 = (y0 + 1) & (kTileTexels - 1);
-  u -= fu, v -= fv;
-  const auto& tile = textureTile();
-  auto texel = [&](int x, int y) { return tile[static_cast<size_t>(y) * kTileTexels + x]; };
-  const double top = texel(x0, y0) + (texel(x1, y0) - texel(x0, y0)) * u;
-  const double bottom = texel(x0, y1) + (texel(x1, y1) - texel(x0, y1)) * u;
-  return (top + (bottom - top) * v) / 255.0;
+  const double u =
+      (local[a1] + box.half_extent_m[a1]) * per_metre + (hash3(1, 0, seed) % kTileTexels);
+  const double v =
+      (local[a2] + box.half_extent_m[a2]) * per_metre + (hash3(0, 1, seed) % kTileTexels);
+  const Eigen::Vector3d along_B = box.R_W_B.transpose() * along_W;
+  const double along_u = along_B[a1] * per_metre, along_v = along_B[a2] * per_metre;
+  // Samples spread along the footprint's long side, each trilinear over its share of it.
+  const double along_texels = std::sqrt(along_u * along_u + along_v * along_v);
+  const double across_texels = across_m * per_metre;
+  const int samples =
+      std::clamp(static_cast<int>(std::ceil(along_texels / std::max(across_texels, 1.0))), 1,
+                 kMaxFootprintSamples);
+  const auto& levels = textureLevels();
+  const double max_level = static_cast<double>(levels.size() - 1);
+  const double level =
+      std::clamp(std::log2(std::max({across_texels, along_texels / samples, 1.0})), 0.0, max_level);
+  const int fine = static_cast<int>(level);
+  const int coarse = std::min(fine + 1, static_cast<int>(max_level));
+  const double blend = level - fine;
+  auto bilinear = [&](int k, double uu, double vv) {
+    const int size = kTileTexels >> k;
+    const double scale = 1.0 / (1 << k);
+    // Texel centres of level k sit at (i + 0.5) * 2^k - 0.5 in level-0 texels.
+    const double uk = (uu + 0.5) * scale - 0.5, vk = (vv + 0.5) * scale - 0.5;
+    const double fu = std::floor(uk), fv = std::floor(vk);
+    const int x0 = static_cast<int>(fu) & (size - 1), y0 = static_cast<int>(fv) & (size - 1);
+    const int x1 = (x0 + 1) & (size - 1), y1 = (y0 + 1) & (size - 1);
+    const double tu = uk - fu, tv = vk - fv;
+    const uint8_t* tile = levels[static_cast<size_t>(k)].data();
+    auto texel = [&](int x, int y) {
+      return static_cast<double>(tile[static_cast<size_t>(y) * size + x]);
+    };
+    const double top = texel(x0, y0) + (texel(x1, y0) - texel(x0, y0)) * tu;
+    const double bottom = texel(x0, y1) + (texel(x1, y1) - texel(x0, y1)) * tu;
+    return top + (bottom - top) * tv;
+  };
+  double sum = 0;
+  for (int k = 0; k < samples; ++k) {
+    const double offset = (k + 0.5) / samples - 0.5;
+    const double uu = u + offset * along_u, vv = v + offset * along_v;
+    const double at_fine = bilinear(fine, uu, vv);
+    sum += blend > 0 ? at_fine + (bilinear(coarse, uu, vv) - at_fine) * blend : at_fine;
+  }
+  return sum / (255.0 * samples);
 }
 
 void Renderer::render(const PinholeCamera& camera, const Pose& T_W_C, RenderedView& out) const {
@@ -228,7 +279,19 @@ void Renderer::renderRows(const PinholeCamera& camera, const Pose& T_W_C, int ro
       const Eigen::Vector3d ray_C((x - camera.cx) / camera.fx, (y - camera.cy) / camera.fy, 1);
       const Eigen::Vector3d p_W = origin_W + R_W_C * ray_C * static_cast<double>(t_best[i]);
       const int face = faceOf(box, p_W);
-      const double texture = textureAt(hit_box[i], face, p_W);
+      // A pixel sees range / fx across, and a surface seen obliquely 1 / incidence times that
+      // along the slant: the texture is averaged over that footprint, as a pixel integrates
+      // the light it receives (point samples alias into patterns that move unlike the surface).
+      const Eigen::Vector3d ray_W = R_W_C * ray_C.normalized();
+      const Eigen::Vector3d normal_W = box.R_W_B.col(face / 2);
+      const double incidence = std::max(std::abs(normal_W.dot(ray_W)), kMinIncidence);
+      const double across_m = ray_C.norm() * static_cast<double>(t_best[i]) / camera.fx;
+      const Eigen::Vector3d slant_W = ray_W - normal_W.dot(ray_W) * normal_W;
+      const double slant_norm = slant_W.norm();
+      const Eigen::Vector3d along_W =
+          slant_norm > 0 ? Eigen::Vector3d(slant_W * (across_m / incidence / slant_norm))
+                         : Eigen::Vector3d::Zero();
+      const double texture = textureAt(hit_box[i], face, p_W, across_m, along_W);
       const double shade = 0.35 + 0.65 * texture;
       out.depth.at(x, y) = t_best[i];
       out.surface_id.at(x, y) = static_cast<uint16_t>(box.first_surface_id + face);

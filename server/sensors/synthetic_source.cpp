@@ -81,7 +81,7 @@ StatusOr<bool> SyntheticSource::next(Frame& frame) {
     const double dt = 1.0 / noise_.imu_rate_hz;
     const double t_prev = (k - 1) / rate;
     for (int64_t j = static_cast<int64_t>(std::floor(t_prev / dt)) + 1; j * dt <= t + 1e-12; ++j) {
-      ImuSample s = trajectory_.idealImu(j * dt);
+      ImuSample s = trajectory_.idealImu(j * dt, dt);
       addImuNoise(s, rng);
       frame.imu.push_back(s);
     }

@@ -65,15 +65,23 @@ Pose Trajectory::T_W_B(double t_s) const {
               position(t_s));
 }
 
-ImuSample Trajectory::idealImu(double t_s) const {
-  const double h = kDerivativeStep_s;
-  const Eigen::Vector3d a_W = (position(t_s + h) - 2 * position(t_s) + position(t_s - h)) / (h * h);
-  double dyaw = yaw(t_s + h) - yaw(t_s - h);
-  dyaw = std::remainder(dyaw, 2 * M_PI);
-  const Pose T = T_W_B(t_s);
+Eigen::Vector3d Trajectory::velocity(double t_s) const {
+  // Inside the path, so that a difference across its start or end does not halve the speed.
+  const double t = std::clamp(t_s, kDerivativeStep_s,
+                              std::max(kDerivativeStep_s, duration_s_ - kDerivativeStep_s));
+  return (position(t + kDerivativeStep_s) - position(t - kDerivativeStep_s)) /
+         (2 * kDerivativeStep_s);
+}
+
+ImuSample Trajectory::idealImu(double t_s, double period_s) const {
+  // Means over the period, so that the samples integrate to the trajectory's velocity and
+  // heading changes, its steps at the waypoints included.
+  const Eigen::Vector3d a_W = (velocity(t_s) - velocity(t_s - period_s)) / period_s;
+  const double turn = std::remainder(yaw(t_s) - yaw(t_s - period_s), 2 * M_PI);
+  const Pose T = T_W_B(t_s - period_s / 2);
   ImuSample sample;
   sample.timestamp_s = t_s;
-  sample.gyro_rad_s = Eigen::Vector3d(0, 0, dyaw / (2 * h));  // yaw-only motion: rate about z
+  sample.gyro_rad_s = Eigen::Vector3d(0, 0, turn / period_s);  // yaw-only motion: rate about z
   sample.accel_m_s2 =
       T.rotation().conjugate() * (a_W + Eigen::Vector3d(0, 0, kStandardGravity_m_s2));
   return sample;

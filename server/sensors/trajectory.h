@@ -19,11 +19,13 @@ class Trajectory {
   double duration_s() const { return duration_s_; }
   double length_m() const { return total_length_m_; }
   Pose T_W_B(double t_s) const;
-  // Noise-free IMU in B: angular rate, and specific force a - g (g = -9.80665 z).
-  ImuSample idealImu(double t_s) const;
+  // Noise-free IMU in B at t_s, as one that averages over its sample period (t_s - period_s,
+  // t_s]: angular rate, and specific force a - g (g = -9.80665 z).
+  ImuSample idealImu(double t_s, double period_s) const;
 
  private:
   Eigen::Vector3d position(double t_s) const;
+  Eigen::Vector3d velocity(double t_s) const;
   double yaw(double t_s) const;
 
   std::vector<Eigen::Vector3d> points_;

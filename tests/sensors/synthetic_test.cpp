@@ -122,6 +122,56 @@ TEST(SyntheticTest, TheNearestGroundSeenIsWhereTheRenderedGroundBegins) {
   EXPECT_EQ(nearestGroundSeenM(cam, Pose(down, Eigen::Vector3d(0, 0, 0.6))), 0.0);
 }
 
+// A pixel integrates the light from all of the surface it sees: far down an oblique floor
+// the rendered image matches the floor's texture averaged over each pixel (8 x 8 rays), where
+// the texture at the pixel's centre alone (the renderer before it filtered) aliases.
+TEST(SyntheticTest, AFarObliqueFloorRendersAsAPixelIntegratesIt) {
+  auto world = SyntheticWorld::load(worldPath("flat"));
+  ASSERT_TRUE(world.ok());
+  Renderer renderer(*world, 2);
+  const PinholeCamera cam = world->camera();
+  const Pose T_W_C = world->T_B_C();
+  RenderedView view;
+  renderer.render(cam, T_W_C, view);
+  const WorldBox& ground = world->boxes()[0];
+  constexpr int kTop = 5;
+  ASSERT_EQ(ground.face_labels[kTop], Label::kGround);
+  const double top_z = ground.center_W.z() + ground.half_extent_m.z();
+  const double luma = 0.299 * ground.color.r + 0.587 * ground.color.g + 0.114 * ground.color.b;
+  const auto grey = [&](double texture) { return luma * (0.35 + 0.65 * texture); };
+  const auto floorAt = [&](double x, double y) {
+    const Eigen::Vector3d ray_W =
+        T_W_C.rotation() * Eigen::Vector3d((x - cam.cx) / cam.fx, (y - cam.cy) / cam.fy, 1);
+    const Eigen::Vector3d& origin = T_W_C.translation();
+    return Eigen::Vector3d(origin + ray_W * ((top_z - origin.z()) / ray_W.z()));
+  };
+  double filtered = 0, point = 0;
+  int pixels = 0;
+  for (int y = 0; y < cam.height; y += 3) {
+    for (int x = 0; x < cam.width; x += 3) {
+      if (view.label.at(x, y) != Label::kGround) continue;
+      if ((floorAt(x, y) - T_W_C.translation()).norm() < 2.5) continue;  // far pixels only
+      constexpr int kRays = 8;
+      double reference = 0;
+      for (int j = 0; j < kRays; ++j)
+        for (int i = 0; i < kRays; ++i)
+          reference += renderer.textureAt(
+              0, kTop, floorAt(x + (i + 0.5) / kRays - 0.5, y + (j + 0.5) / kRays - 0.5));
+      reference = grey(reference / (kRays * kRays));
+      filtered += std::abs(view.gray.at(x, y) - reference);
+      point += std::abs(grey(renderer.textureAt(0, kTop, floorAt(x, y))) - reference);
+      ++pixels;
+    }
+  }
+  ASSERT_GT(pixels, 1000);
+  filtered /= pixels, point /= pixels;
+  std::printf(
+      "far floor, mean |image - pixel-integrated texture|: %.2f grey levels rendered, "
+      "%.2f sampled at the pixel's centre (%d pixels)\n",
+      filtered, point, pixels);
+  EXPECT_LT(filtered, 0.5 * point);
+}
+
 TEST(SyntheticTest, LabelsOfStairsAndWalls) {
   auto world = SyntheticWorld::load(worldPath("stairs"));
   ASSERT_TRUE(world.ok());
@@ -291,9 +341,34 @@ TEST(SyntheticTest, IdealImuIntegratesToTheLoopsFullTurn) {
   const double dt = 1.0 / 200;
   double yaw = 0;
   for (double t = dt; t <= trajectory.duration_s(); t += dt)
-    yaw += trajectory.idealImu(t).gyro_rad_s.z() * dt;
+    yaw += trajectory.idealImu(t, dt).gyro_rad_s.z() * dt;
   EXPECT_NEAR(yaw, 2 * M_PI, 0.05);
   EXPECT_TRUE(trajectory.T_W_B(trajectory.duration_s()).isApprox(trajectory.T_W_B(0), 1e-3));
+}
+
+TEST(SyntheticTest, IdealAccelerometerIntegratesToTheVelocityChange) {
+  // two_level's path turns and climbs at its waypoints, where the velocity steps; an
+  // accelerometer that samples the acceleration at instants would miss those steps.
+  auto world = SyntheticWorld::load(worldPath("two_level"));
+  ASSERT_TRUE(world.ok());
+  const Trajectory trajectory(world->spec().trajectory);
+  const double dt = 1.0 / 200, step = 1e-4;
+  const auto velocity = [&](double t) {
+    return Eigen::Vector3d(
+        (trajectory.T_W_B(t + step).translation() - trajectory.T_W_B(t - step).translation()) /
+        (2 * step));
+  };
+  const Eigen::Vector3d g_W(0, 0, -9.80665);
+  Eigen::Vector3d integrated = Eigen::Vector3d::Zero();
+  double max_error = 0;
+  for (int k = 1; k * dt <= trajectory.duration_s() - 1; ++k) {
+    const double t = 1.0 + k * dt;
+    const ImuSample s = trajectory.idealImu(t, dt);
+    integrated += (trajectory.T_W_B(t - dt / 2).rotation() * s.accel_m_s2 + g_W) * dt;
+    if (k % 40 == 0)  // every 0.2 s
+      max_error = std::max(max_error, (integrated - (velocity(t) - velocity(1.0))).norm());
+  }
+  EXPECT_LT(max_error, 5e-3) << "m/s";
 }
 
 TEST(SyntheticTest, ImuMatchesTrajectory) {
