@@ -14,6 +14,8 @@ constexpr double kSurfaceMinNormalZ = 0.2;
 constexpr float kSameSurfaceM = 0.02f;
 // A grid larger than this (cells) means a corrupt or absurd map, not terrain.
 constexpr size_t kMaxGridCells = size_t{4000} * 4000;
+// How far, in cells, past a polygon's edge a column centre still takes it as a surface.
+constexpr double kSeamFraction = 0.25;
 
 // A polygon crossing a column, before the columns are built.
 struct SurfaceItem {
@@ -218,6 +220,11 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     y1 = std::min(ny - 1, static_cast<int>(std::floor((b.y() - lo.y()) / resolution_m)));
   };
 
+  // The map's polygons are the hulls of their cells' points, a few millimetres inside the cell
+  // edges they share: a column whose centre falls in that seam takes the polygons around it.
+  const double seam_m = kSeamFraction * resolution_m;
+  const Eigen::Vector2d seam = Eigen::Vector2d::Constant(seam_m);
+
   // OVERLAP sets: which polygons cross which column, as surfaces (their height at the column
   // centre) or as obstacles; compact items, grouped by column afterwards.
   std::vector<SurfaceItem> surface_items;
@@ -242,26 +249,36 @@ Decomposition decompose(std::span<const TerrainPolygon> polygons, const RobotPro
     if (n.z() >= kSurfaceMinNormalZ) {
       const double offset = p.polygon.plane().normal().z() >= 0 ? p.polygon.plane().offset()
                                                                 : -p.polygon.plane().offset();
-      cellRange(a, b, x0, y0, x1, y1);
+      cellRange(a - seam, b + seam, x0, y0, x1, y1);
       for (int iy = y0; iy <= y1; ++iy) {
-        // The convex projection's span along the row through the column centres.
-        const double y = lo.y() + resolution_m * (iy + 0.5);
+        // The convex projection's span along the band of the seam about the row through the
+        // column centres: its edges clipped to the band.
+        const double row_y = lo.y() + resolution_m * (iy + 0.5);
+        const double band_lo = row_y - seam_m, band_hi = row_y + seam_m;
         double x_lo = std::numeric_limits<double>::infinity(), x_hi = -x_lo;
         for (size_t i = 0; i < xy.size(); ++i) {
           const Eigen::Vector2d& e0 = xy[i];
           const Eigen::Vector2d& e1 = xy[(i + 1) % xy.size()];
-          if (y < std::min(e0.y(), e1.y()) || y > std::max(e0.y(), e1.y())) continue;
-          // A horizontal edge's far end is the next edge's start.
-          const double x = e0.y() == e1.y()
-                               ? e0.x()
-                               : e0.x() + (y - e0.y()) * (e1.x() - e0.x()) / (e1.y() - e0.y());
-          x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
+          double t0 = 0, t1 = 1;
+          if (e0.y() == e1.y()) {
+            if (e0.y() < band_lo || e0.y() > band_hi) continue;
+          } else {
+            t0 = (band_lo - e0.y()) / (e1.y() - e0.y());
+            t1 = (band_hi - e0.y()) / (e1.y() - e0.y());
+            if (t0 > t1) std::swap(t0, t1);
+            t0 = std::max(t0, 0.0), t1 = std::min(t1, 1.0);
+            if (t0 > t1) continue;
+          }
+          for (const double t : {t0, t1}) {
+            const double x = e0.x() + t * (e1.x() - e0.x());
+            x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x);
+          }
         }
         if (!(x_lo <= x_hi)) continue;
-        const int from =
-            std::max(x0, static_cast<int>(std::ceil((x_lo - lo.x()) / resolution_m - 0.5)));
-        const int to =
-            std::min(x1, static_cast<int>(std::floor((x_hi - lo.x()) / resolution_m - 0.5)));
+        const int from = std::max(
+            x0, static_cast<int>(std::ceil((x_lo - seam_m - lo.x()) / resolution_m - 0.5)));
+        const int to = std::min(
+            x1, static_cast<int>(std::floor((x_hi + seam_m - lo.x()) / resolution_m - 0.5)));
         for (int ix = from; ix <= to; ++ix) {
           const Eigen::Vector2d c = centre(ix, iy);
           surface_items.push_back(

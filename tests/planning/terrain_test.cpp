@@ -150,6 +150,35 @@ TEST(TerrainTest, TreadsWithAnUnseenRiserBetweenThemAreOneFlight) {
   EXPECT_NE(surfaceAt(d, 1.0, 0).region, first) << "a gap wider than a riser was bridged";
 }
 
+// The map's polygons are the hulls of the points in their 10 cm cells, a few millimetres
+// inside the edges they share. With column centres on those seams (the grid's origin set by a
+// patch at -0.025), a floor of such cells still has a surface in every column, and grows by
+// no more than the seam: the column centred 5 cm past its edge stays empty.
+TEST(TerrainTest, AFloorOfMapCellsHasNoHolesAlongTheirSeams) {
+  constexpr double kInset_m = 0.002, kCell_m = 0.1;
+  std::vector<TerrainPolygon> polygons = {slab(1, Label::kGround, -0.025, -0.025, 0, 0, 0)};
+  for (int i = 0; i < 20; ++i) {
+    for (int j = 0; j < 20; ++j) {
+      polygons.push_back(slab(polygons.size() + 1, Label::kGround, i * kCell_m + kInset_m,
+                              j * kCell_m + kInset_m, (i + 1) * kCell_m - kInset_m,
+                              (j + 1) * kCell_m - kInset_m, 0));
+    }
+  }
+  const Decomposition d = decompose(polygons, rhex(), 0.05);
+  int holes = 0;
+  for (double x = 0.05; x < 1.96; x += 0.05) {
+    for (double y = 0.05; y < 1.96; y += 0.05) {
+      const auto cell = d.grid.cellAt({x, y});
+      ASSERT_TRUE(cell);
+      if (d.grid.column(cell->ix, cell->iy).empty()) ++holes;
+    }
+  }
+  EXPECT_EQ(holes, 0);
+  const auto past = d.grid.cellAt({2.05, 1.0});
+  ASSERT_TRUE(past);
+  EXPECT_TRUE(d.grid.column(past->ix, past->iy).empty());
+}
+
 TEST(TerrainTest, EmptyAndAbsurdInput) {
   const Decomposition empty = decompose({}, rhex(), 0.05);
   EXPECT_EQ(empty.grid.nx(), 0);
