@@ -53,6 +53,10 @@ stereo:                           # OpenCV StereoSGBM / StereoBM (JFR 2009 secti
   max_depth_m: 30.0               # farther points are dropped
   fill_holes: true                # invalid pixels take the farther valid neighbour on their row
   downsample: 1                   # match at 1/N resolution (1, 2, 4): ~N^3 less work, N x coarser depth
+  coarse_range: true              # search only the disparities a 1/4-resolution match finds,
+  coarse_range_bands: 4           # ... in each of this many bands of rows
+  coarse_range_margin_px: 8       # ... widened by this much (full-size pixels)
+  coarse_range_outlier_fraction: 0.005  # ... but for isolated clusters of its matches this small
 
 odometry:
   pose_source: visual             # visual | ground_truth (judge the map without odometry error)

@@ -27,7 +27,7 @@ if(FLATLAND_SANITIZER_SUBSET AND NOT FLATLAND_SANITIZE STREQUAL "thread")
   # uninstrumented there (its threads stay under TSan).
   set_source_files_properties(sensors/renderer.cpp PROPERTIES COMPILE_OPTIONS "-O2;-fno-sanitize=all")
 endif()
-flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/stereo_evaluation.cpp
+flatland_module(stereo SOURCES stereo/stereo_config.cpp stereo/stereo_matcher.cpp stereo/internal/disparity_bands.cpp stereo/stereo_evaluation.cpp
   DEPS flatland::sensors PRIVATE_DEPS flatland::opencv)
 flatland_module(odometry SOURCES odometry/odometry_config.cpp odometry/trajectory_evaluation.cpp
   odometry/floor_alignment.cpp odometry/gravity_tilt_filter.cpp odometry/rgbd_icp.cpp odometry/visual_odometry.cpp

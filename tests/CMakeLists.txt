@@ -85,7 +85,8 @@ flatland_test(datasets_test realdata SOURCES sensors/datasets_test.cpp
 if(TARGET datasets_test)
   add_dependencies(datasets_test flatland-calibrate)
 endif()
-flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp DEPS flatland::stereo ASAN "*")
+flatland_test(stereo_test unit SOURCES stereo/stereo_test.cpp stereo/disparity_bands_test.cpp
+  DEPS flatland::stereo flatland::opencv ASAN "*")
 flatland_test(server_process_test integration SOURCES app/server_process_test.cpp
   DEPS Boost::headers nlohmann_json::nlohmann_json Threads::Threads NEEDS_SERVER
   ASAN "*.ServesStatusWhileReplaying*" TSAN "*.ServesStatusWhileReplaying*")

@@ -56,7 +56,7 @@ SyntheticSource::SyntheticSource(std::unique_ptr<SyntheticWorld> world,
   info_.camera = world_->camera();
   info_.baseline_m = world_->spec().camera.baseline_m;
   info_.has_color = info_.has_depth = true;
-  info_.has_right = noise_.render_right_image;
+  info_.has_right = info_.has_disparity_truth = noise_.render_right_image;
   info_.has_imu = info_.has_ground_truth = true;
   info_.gravity_W = Eigen::Vector3d(0, 0, -1);
   info_.T_B_C = world_->T_B_C();
@@ -137,6 +137,16 @@ FastRandom SyntheticSource::renderAt(const Pose& T_W_B, double t, int64_t k, Fra
   frame.depth = left_.depth;
   const double fb = camera.fx * baseline;
   const float nan = std::numeric_limits<float>::quiet_NaN();
+  if (info_.has_right) {
+    frame.disparity_true_px = Image<float>(left_.depth.width(), left_.depth.height());
+    for (size_t i = 0; i < left_.depth.size(); ++i) {
+      const float z = left_.depth.data()[i];
+      frame.disparity_true_px.data()[i] =
+          std::isfinite(z) && z > 0 ? static_cast<float>(fb / z) : nan;
+    }
+  } else {
+    frame.disparity_true_px = {};
+  }
   float* depth = frame.depth.data();
   for (size_t i = 0; i < frame.depth.size(); ++i) {
     double z = depth[i];

@@ -1,7 +1,8 @@
 // synthetic:NAME — frames rendered from config/worlds/NAME.yaml along its trajectory: grey
-// image (and the rectified stereo pair's right image if render_right_image), depth (with the
-// configured noise model), colour, IMU (noise and bias), the true pose and per-pixel
-// ground-truth surface ids and labels. Deterministic for a given seed.
+// image (and the rectified stereo pair's right image and the left image's true disparity if
+// render_right_image), depth (with the configured noise model), colour, IMU (noise and bias),
+// the true pose and per-pixel ground-truth surface ids and labels. Deterministic for a given
+// seed.
 #pragma once
 
 #include <memory>

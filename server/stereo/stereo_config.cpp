@@ -22,12 +22,15 @@ Status StereoConfig::validate() const {
                       "with downsample " + std::to_string(downsample) +
                           " it must be a multiple of " + std::to_string(16 * downsample) +
                           " (and min_disparity of " + std::to_string(downsample) + ")");
-  return firstError({requireOneOf("algorithm", algorithm, {"sgbm", "sgbm_3way", "hh", "bm"}),
-                     requireNonNegative("p1", p1),
-                     requireInRange("uniqueness_ratio", uniqueness_ratio, 0, 100),
-                     requireNonNegative("speckle_window_size", speckle_window_size),
-                     requireNonNegative("speckle_range", speckle_range),
-                     requirePositive("max_depth_m", max_depth_m)});
+  return firstError(
+      {requireOneOf("algorithm", algorithm, {"sgbm", "sgbm_3way", "hh", "bm"}),
+       requireNonNegative("p1", p1), requireInRange("uniqueness_ratio", uniqueness_ratio, 0, 100),
+       requireNonNegative("speckle_window_size", speckle_window_size),
+       requireNonNegative("speckle_range", speckle_range),
+       requirePositive("max_depth_m", max_depth_m),
+       requireInRange("coarse_range_bands", coarse_range_bands, 1, 64),
+       requireNonNegative("coarse_range_margin_px", coarse_range_margin_px),
+       requireInRange("coarse_range_outlier_fraction", coarse_range_outlier_fraction, 0.0, 0.5)});
 }
 
 }  // namespace flatland::stereo

@@ -25,6 +25,15 @@ struct StereoConfig {
   // and scales the disparity back to full size: about downsample^3 times less work, for
   // depth steps downsample times coarser.
   int downsample = 1;
+  // Searches, in each of up to coarse_range_bands bands of rows, only the disparities that a
+  // match at a quarter of the resolution finds there, widened by the margin (full-size
+  // pixels), leaving out clusters of its matches apart from the rest that hold at most the
+  // outlier fraction of the band's (its mismatches): for most scenes a fraction of the range,
+  // and fewer far mismatches.
+  bool coarse_range = true;
+  int coarse_range_bands = 4;
+  int coarse_range_margin_px = 8;
+  double coarse_range_outlier_fraction = 0.005;
 
   template <typename F>
   void fields(F& f) {
@@ -42,6 +51,10 @@ struct StereoConfig {
     f("max_depth_m", max_depth_m);
     f("fill_holes", fill_holes);
     f("downsample", downsample);
+    f("coarse_range", coarse_range);
+    f("coarse_range_bands", coarse_range_bands);
+    f("coarse_range_margin_px", coarse_range_margin_px);
+    f("coarse_range_outlier_fraction", coarse_range_outlier_fraction);
   }
   Status validate() const;
 };

@@ -5,6 +5,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "stereo/internal/disparity_bands.h"
+
 namespace flatland::stereo {
 namespace {
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
@@ -58,38 +60,78 @@ StatusOr<DisparityImage> StereoMatcher::compute(const GrayImage& left,
   if (left.width() != right.width() || left.height() != right.height()) {
     return invalidArgument("stereo: left and right images differ in size");
   }
-  const int range = impl_->config.min_disparity + impl_->config.num_disparities;
-  if (left.width() <= range) {
+  const int max_disparity = impl_->config.min_disparity + impl_->config.num_disparities;
+  if (left.width() <= max_disparity) {
     return invalidArgument("stereo: image width " + std::to_string(left.width()) +
-                           " is not larger than the disparity range " + std::to_string(range));
+                           " is not larger than the disparity range " +
+                           std::to_string(max_disparity));
   }
   const cv::Mat l(left.height(), left.width(), CV_8UC1, const_cast<uint8_t*>(left.data()));
   const cv::Mat r(right.height(), right.width(), CV_8UC1, const_cast<uint8_t*>(right.data()));
-  const int ds = impl_->config.downsample;
-  cv::Mat fixed;  // 16-bit, 4 fractional bits, in downsampled pixels
+  const StereoConfig& config = impl_->config;
+  const int ds = config.downsample;
+  const int min_disparity = config.min_disparity / ds,
+            num_disparities = config.num_disparities / ds;
+  // 16-bit, 4 fractional bits, in downsampled pixels; below the band's minimum: none.
+  cv::Mat fixed;
+  std::vector<internal::DisparityBand> bands;
   try {
-    if (ds == 1) {
-      impl_->matcher->compute(l, r, fixed);
-    } else {
+    cv::Mat l_matched = l, r_matched = r;
+    if (ds != 1) {
       const cv::Size small(left.width() / ds, left.height() / ds);
-      cv::Mat l_small, r_small;
-      cv::resize(l, l_small, small, 0, 0, cv::INTER_AREA);
-      cv::resize(r, r_small, small, 0, 0, cv::INTER_AREA);
-      impl_->matcher->compute(l_small, r_small, fixed);
+      cv::resize(l, l_matched, small, 0, 0, cv::INTER_AREA);
+      cv::resize(r, r_matched, small, 0, 0, cv::INTER_AREA);
+    }
+    bands = config.coarse_range ? internal::disparityBands(l_matched, r_matched, min_disparity,
+                                                           num_disparities, config)
+                                : std::vector<internal::DisparityBand>{
+                                      {0, l_matched.rows, min_disparity, num_disparities}};
+    if (bands.size() == 1) {
+      impl_->matcher->setMinDisparity(bands[0].min_disparity);
+      impl_->matcher->setNumDisparities(bands[0].num_disparities);
+      impl_->matcher->compute(l_matched, r_matched, fixed);
+    } else {
+      fixed.create(l_matched.size(), CV_16S);
+      for (const auto& band : bands) {
+        const int pad = internal::contextRows(band.row_end - band.row_begin, config);
+        const int from = std::max(0, band.row_begin - pad);
+        const int to = std::min(l_matched.rows, band.row_end + pad);
+        cv::Mat band_fixed;
+        impl_->matcher->setMinDisparity(band.min_disparity);
+        impl_->matcher->setNumDisparities(band.num_disparities);
+        impl_->matcher->compute(l_matched.rowRange(from, to), r_matched.rowRange(from, to),
+                                band_fixed);
+        band_fixed.rowRange(band.row_begin - from, band.row_end - from)
+            .copyTo(fixed.rowRange(band.row_begin, band.row_end));
+      }
     }
   } catch (const cv::Exception& e) {
     return internalError(std::string("stereo matching failed: ") + e.what());
   }
   // Back to full size: each pixel takes its downsampled pixel's disparity, times ds.
   DisparityImage disparity(left.width(), left.height());
-  const int invalid_below = impl_->config.min_disparity / ds * 16;
   const float to_pixels = static_cast<float>(ds) / 16.0f;
-  for (int y = 0; y < disparity.height(); ++y) {
-    const int16_t* row = fixed.ptr<int16_t>(std::min(y / ds, fixed.rows - 1));
-    float* out = disparity.row(y);
-    for (int x = 0; x < disparity.width(); ++x) {
-      const int16_t v = row[std::min(x / ds, fixed.cols - 1)];
-      out[x] = v < invalid_below || v <= 0 ? kNaN : v * to_pixels;
+  for (const auto& band : bands) {
+    // A band's search cut short of the configured range: a best match on its last disparity
+    // there may lie beyond it (something nearer or farther than the coarse match saw).
+    const int band_max = band.min_disparity + band.num_disparities;
+    const int invalid_below =
+        (band.min_disparity + (band.min_disparity > min_disparity ? 1 : 0)) * 16;
+    const int invalid_above =
+        band_max < min_disparity + num_disparities ? (band_max - 2) * 16 : INT16_MAX;
+    const int end = &band == &bands.back() ? disparity.height() : band.row_end * ds;
+    for (int y = band.row_begin * ds; y < end; ++y) {
+      const int16_t* row = fixed.ptr<int16_t>(std::min(y / ds, fixed.rows - 1));
+      float* out = disparity.row(y);
+      auto convert = [&](int16_t v) {
+        return v < invalid_below || v > invalid_above || v <= 0 ? kNaN : v * to_pixels;
+      };
+      if (ds == 1) {
+        for (int x = 0; x < disparity.width(); ++x) out[x] = convert(row[x]);
+      } else {
+        for (int x = 0; x < disparity.width(); ++x)
+          out[x] = convert(row[std::min(x / ds, fixed.cols - 1)]);
+      }
     }
   }
   if (impl_->fill_holes) fillHoles(disparity);

@@ -15,6 +15,7 @@ namespace flatland::stereo {
 
 using DisparityImage = Image<float>;  // pixels, NaN = no estimate
 
+// Not thread-safe: OpenCV's matcher inside keeps its buffers and its range between calls.
 class StereoMatcher {
  public:
   // The config must be valid (StereoConfig::validate).

@@ -91,8 +91,8 @@ TEST(VisualOdometryRealDataTest, SevenScenesDevKeyframeTrackingBeatsFrameToFrame
   EXPECT_EQ(tracked.failures, 0);
 }
 
-// Measured: ATE 0.62 m over 64 m of driving (0.97 %) against the GPS/INS positions, stereo
-// depth from SGBM.
+// Measured: ATE 0.82 m over 64 m of driving (1.28 %) against the GPS/INS positions, stereo
+// depth from SGBM over the coarse match's ranges (0.70 m over the whole range).
 TEST(VisualOdometryRealDataTest, KarlsruheStereoWithinTwoPercent) {
   FLATLAND_REQUIRE_DATA();
   const Result r = track(

@@ -121,6 +121,45 @@ TEST(StereoMatcherTest, HalfResolutionMatchingStaysWithinItsFactor) {
   EXPECT_NE(uneven.validate().message().find("downsample"), std::string::npos);
 }
 
+// Searching only the ranges a quarter-resolution match finds loses no more than the isolated
+// clusters it leaves out: over frames of two_level (the flight's treads up close) and stairs,
+// bad-2.0 against the rendered truth is no worse than with the whole range by more than the
+// outlier fraction, and better over all of them.
+TEST(StereoMatcherTest, TheCoarseRangeLosesAtMostItsOutliersOfTheSyntheticWorlds) {
+  StereoConfig whole;
+  whole.coarse_range = false;
+  const StereoMatcher coarse{StereoConfig{}}, full{whole};
+  sensors::SyntheticNoiseConfig noise;
+  noise.render_right_image = true;
+  const std::vector<std::pair<const char*, int64_t>> worlds = {{"two_level", 700}, {"stairs", 500}};
+  double coarse_bad = 0, whole_bad = 0;  // sums over the frames
+  for (const auto& [world, frames] : worlds) {
+    for (int64_t first = 0; first <= frames; first += 100) {
+      sensors::SourceConfig config;
+      config.uri = std::string("synthetic:") + world;
+      config.worlds_dir = sourcePath("config/worlds");
+      config.first_frame = first;
+      config.max_frames = 1;
+      auto evaluate = [&](const StereoMatcher& m) {
+        auto source = sensors::openSource(config, noise);
+        EXPECT_TRUE(source.ok()) << source.status();
+        auto result = evaluateStereo(
+            **source, [&](const GrayImage& l, const GrayImage& r) { return m.compute(l, r); });
+        EXPECT_TRUE(result.ok()) << result.status();
+        return result.ok() ? *result : StereoEvaluation{};
+      };
+      const StereoEvaluation a = evaluate(coarse), b = evaluate(full);
+      ASSERT_EQ(a.pairs_with_truth, 1);
+      std::printf("%s frame %ld: bad-2.0 %.2f %% (coarse range), %.2f %% (whole range)\n", world,
+                  static_cast<long>(first), 100 * a.bad_fraction, 100 * b.bad_fraction);
+      EXPECT_LE(a.bad_fraction, b.bad_fraction + StereoConfig{}.coarse_range_outlier_fraction)
+          << world << " frame " << first;
+      coarse_bad += a.bad_fraction, whole_bad += b.bad_fraction;
+    }
+  }
+  EXPECT_LT(coarse_bad, whole_bad);
+}
+
 StereoEvaluation evaluate(const std::string& uri, const DisparityFunction& f) {
   sensors::SourceConfig config;
   config.uri = uri;
@@ -150,8 +189,9 @@ TEST(StereoRealDataTest, MiddleburyBad2BeatsOpenCvDefaults) {
     const auto b =
         evaluate(uri, [&](const GrayImage& l, const GrayImage& r) { return peer.compute(l, r); });
     EXPECT_EQ(a.pairs_with_truth, 1);
-    // Measured: 15.8 % (Motorcycle) and 14.5 % (Aloe) with the defaults.
-    EXPECT_LT(a.bad_fraction, 0.18) << dir;
+    // Measured: 9.7 % (Motorcycle) and 14.5 % (Aloe) with the defaults; 15.8 and 14.5 %
+    // searching the whole range.
+    EXPECT_LT(a.bad_fraction, 0.16) << dir;
     EXPECT_LT(a.bad_fraction, b.bad_fraction) << dir;
   }
 }
