@@ -377,9 +377,11 @@ Watched watchThroughTwoRelays(const std::string& name, int frames,
   return watched;
 }
 
-// 200 viewers over two relays, budgets and view modes mixed, cost the robot's uplink what one
-// viewer does: each map block goes into NATS once, whoever watches. Each side is a fresh run
-// of the same frames, none dropped (a dropped frame maps something else).
+// 200 viewers over two relays, budgets and view modes mixed, cost the robot's uplink no more
+// than one viewer does: each map block goes into NATS once, whoever watches. Each side is a
+// fresh run of the same frames, none dropped (a dropped frame maps something else). A busier
+// machine may put less: the publisher puts the changes since its last version, so map
+// versions that come while it works go in as one.
 TEST(RelayTest, TwoHundredViewersOverTwoRelaysCostTheServersUplinkWhatOneDoes) {
   constexpr int kFrames = 450;  // 15 s of two_level: the ground floor, the flight's foot
   const Watched one =
@@ -400,8 +402,9 @@ TEST(RelayTest, TwoHundredViewersOverTwoRelaysCostTheServersUplinkWhatOneDoes) {
   ASSERT_GT(one.uplink_bytes, 0);
   EXPECT_EQ(one.frames_dropped, 0);
   EXPECT_EQ(two_hundred.frames_dropped, 0);
-  EXPECT_NEAR(static_cast<double>(two_hundred.uplink_bytes), static_cast<double>(one.uplink_bytes),
-              0.1 * static_cast<double>(one.uplink_bytes));
+  EXPECT_GT(two_hundred.uplink_bytes, 0);
+  EXPECT_LE(static_cast<double>(two_hundred.uplink_bytes),
+            1.1 * static_cast<double>(one.uplink_bytes));
 }
 
 // Two robots' servers in one NATS, each with the same control token, and a relay for each: a
