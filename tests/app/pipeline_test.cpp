@@ -22,7 +22,9 @@ namespace {
 
 struct Replay {
   double ate_m = 0;
-  size_t duplicate_surfaces = 0;
+  size_t duplicate_surfaces = 0;     // parallel pairs 1 to 5 cm apart
+  size_t duplicates_within_3cm = 0;  // ... 1 to 3 cm apart
+  size_t polygons = 0;
   nlohmann::json status;
 };
 
@@ -47,6 +49,8 @@ Replay replay(const std::vector<std::string>& overrides) {
   auto map = mapping::loadMap(path, config->mapping);
   EXPECT_TRUE(map.ok()) << map.status().message();
   r.duplicate_surfaces = evaluation::countDuplicateSurfaces(*map, 0.01, 0.05, 15 * M_PI / 180);
+  r.duplicates_within_3cm = evaluation::countDuplicateSurfaces(*map, 0.01, 0.03, 15 * M_PI / 180);
+  r.polygons = map->polygonCount();
   std::filesystem::remove(path);
   return r;
 }
@@ -94,6 +98,21 @@ TEST(PipelineTest, LoopClosureCorrectsTheTrajectoryAndTheMap) {
   EXPECT_LT(with.ate_m, 0.75 * open.ate_m);
   EXPECT_LE(with.duplicate_surfaces, 0.2 * open.duplicate_surfaces);
   EXPECT_EQ(with.status["loop_closure"]["keyframes"], with.status["map"]["keyframes"]);
+}
+
+// With the default visual odometry (and loop closure), the surfaces around synthetic:loop's
+// start, seen again after its 32 m, merge into their first polygons: under 0.15 % of the map's
+// polygons have a parallel twin 1 to 3 cm away, fewer than in the map from true poses (29 of
+// 11533, 0.25 %, from the depth noise). Measured: 7 or 8 of about 10700 (when corrections land
+// varies); the drifting odometry above, without loop closure, has 363 pairs 1 to 5 cm apart.
+TEST(PipelineTest, WithVisualOdometryASurfaceSeenAgainAfterTheLoopMergesIntoItsFirst) {
+  const Replay r = replay({"source.uri=synthetic:loop"});
+  std::printf(
+      "synthetic:loop, visual odometry: ATE %.4f m, %zu of %zu polygons with a twin 1-3 "
+      "cm away (%s)\n",
+      r.ate_m, r.duplicates_within_3cm, r.polygons, r.status["loop_closure"].dump().c_str());
+  ASSERT_GT(r.polygons, 5000u);
+  EXPECT_LT(static_cast<double>(r.duplicates_within_3cm), 0.0015 * static_cast<double>(r.polygons));
 }
 
 // 7-Scenes' ground truth lives in KinectFusion's frame, where gravity points along +0.90 y: the
