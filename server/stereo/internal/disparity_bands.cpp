@@ -19,6 +19,13 @@ constexpr int kMinBandRows = 64;
 
 int roundUpTo16(int n) { return (n + 15) / 16 * 16; }
 
+// The search over [from, to) within [lo, hi), its count rounded up to 16: a range rounded up
+// past the top slides down to end there, never below the bottom.
+DisparityBand searchBetween(int from, int to, int lo, int hi) {
+  const int count = std::min(roundUpTo16(hi - lo), roundUpTo16(to - from));
+  return {0, 0, std::max(lo, std::min(from, hi - count)), count};
+}
+
 // Clusters of coarse matches apart from the rest by this many empty disparities (8 full-size
 // pixels) may be mismatches.
 constexpr int kGapBins = 2;
@@ -48,16 +55,12 @@ DisparityBand bandRange(const std::vector<int64_t>& histogram, int64_t rows_px, 
                         int lo, int hi, int margin, double outlier_fraction) {
   int64_t valid = 0;
   for (const int64_t n : histogram) valid += n;
-  if (valid < kMinValidFraction * rows_px) return {0, 0, lo, roundUpTo16(hi - lo)};
+  if (valid < kMinValidFraction * rows_px) return searchBetween(lo, hi, lo, hi);
   const auto outliers = static_cast<int64_t>(outlier_fraction * valid);
   const int first = trimmedEnd(histogram, 0, 1, outliers);
   const int last = trimmedEnd(histogram, static_cast<int>(histogram.size()) - 1, -1, outliers);
-  const int from = std::max(lo, (min_small + first) * kCoarseFactor - margin);
-  const int to = std::min(hi, (min_small + last + 1) * kCoarseFactor + margin);
-  DisparityBand band{0, 0, from, std::min(roundUpTo16(hi - lo), roundUpTo16(to - from))};
-  // A range rounded up past the top slides down to end there, never below the bottom.
-  band.min_disparity = std::max(lo, std::min(band.min_disparity, hi - band.num_disparities));
-  return band;
+  return searchBetween(std::max(lo, (min_small + first) * kCoarseFactor - margin),
+                       std::min(hi, (min_small + last + 1) * kCoarseFactor + margin), lo, hi);
 }
 
 }  // namespace
@@ -120,10 +123,10 @@ std::vector<DisparityBand> disparityBands(const cv::Mat& left, const cv::Mat& ri
           (previous_rows + contextRows(previous_rows, config)) * previous.num_disparities +
           (rows + contextRows(rows, config)) * band.num_disparities;
       if (joined <= apart) {
+        const DisparityBand joined_search = searchBetween(lo, hi, min_disparity, max_disparity);
         previous.row_end = row_end;
-        previous.min_disparity =
-            std::max(min_disparity, std::min(lo, max_disparity - roundUpTo16(hi - lo)));
-        previous.num_disparities = roundUpTo16(hi - lo);
+        previous.min_disparity = joined_search.min_disparity;
+        previous.num_disparities = joined_search.num_disparities;
         continue;
       }
     }
